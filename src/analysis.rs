@@ -1,0 +1,329 @@
+//! The analysis pipeline of the paper, from a tube to its drive frequency and measurement
+//! sensitivity: mesh -> elements -> reduced system (eq. 14) -> modes (eqs. 15-17) -> z (eqs. 18-19).
+
+use crate::assembly::{self, SystemMatrices, Transfer, TransferError};
+use crate::element::Element;
+use crate::geometry::path::{Mesh, Planarity};
+use crate::modal::gyroscopic::{self, Eigenpair};
+use crate::modal::measurement::{phase_difference, sensitivity, sensor_motion};
+use crate::modal::undamped::{undamped_modes, UndampedModes};
+use crate::modal::ModalError;
+use crate::scalar::Real;
+use crate::tube::{Fluid, Material, Tube};
+use nalgebra::{Complex, DMatrix, DVector, Vector3};
+
+/// Relative gap below which two frequencies count as one repeated frequency.
+pub const REPEATED_FREQUENCY_TOLERANCE: f64 = 1e-6;
+
+/// Why an analysis could not be completed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    /// The kinematic reduction failed.
+    #[error(transparent)]
+    Transfer(#[from] TransferError),
+    /// The eigen analysis failed.
+    #[error(transparent)]
+    Modal(#[from] ModalError),
+    /// The requested drive mode does not exist.
+    #[error("[drive] mode = {requested}: the tube has only {available} modes")]
+    NoSuchMode {
+        /// Requested 1-based mode.
+        requested: usize,
+        /// Number of modes of the model.
+        available: usize,
+    },
+    /// A sensor does not move along the sensor direction in the drive mode.
+    #[error("sensor node {node} does not move along the sensor direction in the drive mode (mode {mode}): its phase is undefined; choose another node, direction or [drive] mode")]
+    SensorAtRest {
+        /// The sensor node.
+        node: usize,
+        /// The 1-based drive mode.
+        mode: usize,
+    },
+}
+
+/// Options of [`analyze`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// How many of the lowest modes to list (the drive mode is computed regardless).
+    pub mode_count: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { mode_count: 6 }
+    }
+}
+
+/// Character of a mode relative to the tube's plane (or, for a non-planar tube, to the sensor axis).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeKind {
+    /// Motion mostly normal to the tube's plane.
+    OutOfPlane,
+    /// Motion mostly in the tube's plane.
+    InPlane,
+    /// Non-planar tube: motion mostly along the sensor direction.
+    AlongSensor,
+    /// Non-planar tube: motion mostly across the sensor direction.
+    AcrossSensor,
+}
+
+impl ModeKind {
+    /// Label used in reports and JSON.
+    pub fn label(&self) -> &'static str {
+        match self {
+            ModeKind::OutOfPlane => "out-of-plane",
+            ModeKind::InPlane => "in-plane",
+            ModeKind::AlongSensor => "along-sensor",
+            ModeKind::AcrossSensor => "across-sensor",
+        }
+    }
+}
+
+/// One entry of the mode list (zero flow).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModeSummary {
+    /// Circular frequency (rad/s).
+    pub omega: f64,
+    /// Dominant character.
+    pub kind: ModeKind,
+    /// Share of the nodal motion (sum of squared displacements) along the reference axis.
+    pub axis_share: f64,
+}
+
+/// The result of analyzing a tube.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    /// Drive circular frequency at the given flow (rad/s).
+    pub omega: f64,
+    /// Phase difference of eq. (18) at the given flow, `phase(sensor 0) - phase(sensor 1)` (rad),
+    /// for the eigenvalue `s = +i omega` (time factor `exp(i omega t)`).
+    pub phase_difference: f64,
+    /// Measurement sensitivity `|theta| / Q` of eq. (19) (rad s/kg), reported positive.
+    pub sensitivity: f64,
+    /// The sensor node whose motion leads in phase.
+    pub leading_sensor: usize,
+    /// 1-based index of the driven mode in the zero-flow mode list.
+    pub drive_mode: usize,
+    /// Whether the driven frequency is repeated (then the mode moving the sensors along the
+    /// sensor direction was taken).
+    pub drive_repeated: bool,
+    /// The lowest modes at zero flow.
+    pub modes: Vec<ModeSummary>,
+    /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
+    pub drive_shape: Vec<Vector3<Complex<f64>>>,
+    /// The mesh that was analysed.
+    pub mesh: Mesh<f64>,
+    /// Initial lengths `l^0` of the elements (m).
+    pub element_lengths: Vec<f64>,
+    /// Number of degrees of freedom.
+    pub dofs: usize,
+    /// Reference axis used for the mode labels and the plane of a planar tube.
+    pub reference_axis: Vector3<f64>,
+    /// Whether the tube is planar.
+    pub planar: bool,
+}
+
+impl Analysis {
+    /// Drive frequency in Hz.
+    pub fn frequency_hz(&self) -> f64 {
+        self.omega / (2.0 * std::f64::consts::PI)
+    }
+
+    /// Time lag between the sensors per unit flow, `z / omega` (s^2/kg).
+    pub fn time_lag(&self) -> f64 {
+        self.sensitivity / self.omega
+    }
+}
+
+/// The elements of a mesh (sections 3.1-3.2).
+pub fn elements<T: Real>(mesh: &Mesh<T>, material: &Material, fluid: &Fluid) -> Vec<Element<T>> {
+    mesh.nodes
+        .windows(2)
+        .zip(&mesh.sections)
+        .map(|(pair, section)| Element::new(&pair[0], &pair[1], section, material, fluid))
+        .collect()
+}
+
+/// Elements, transfer functions and reduced matrices of a mesh (sections 3.1-3.3).
+pub fn reduced_system<T: Real>(
+    mesh: &Mesh<T>,
+    material: &Material,
+    fluid: &Fluid,
+) -> Result<(Vec<Element<T>>, Transfer<T>, SystemMatrices<T>), TransferError> {
+    let elements = elements(mesh, material, fluid);
+    let transfer = assembly::transfer(&mesh.nodes, &elements)?;
+    let matrices = assembly::system_matrices(&elements, &transfer);
+    Ok((elements, transfer, matrices))
+}
+
+/// Nodal displacement (position rows of eq. 17) of a real DOF vector.
+fn nodal_displacements(transfer: &DMatrix<f64>, shape: &DVector<f64>) -> Vec<Vector3<f64>> {
+    let x = transfer * shape;
+    (0..x.len() / 7)
+        .map(|node| Vector3::new(x[7 * node], x[7 * node + 1], x[7 * node + 2]))
+        .collect()
+}
+
+/// Label a mode by the share of its motion along `axis`.
+fn classify(displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -> ModeSummary {
+    let total: f64 = displacements.iter().map(|u| u.norm_squared()).sum();
+    let along: f64 = displacements.iter().map(|u| u.dot(axis).powi(2)).sum();
+    let share = along / total;
+    let kind = match (planar, share > 0.5) {
+        (true, true) => ModeKind::OutOfPlane,
+        (true, false) => ModeKind::InPlane,
+        (false, true) => ModeKind::AlongSensor,
+        (false, false) => ModeKind::AcrossSensor,
+    };
+    ModeSummary {
+        omega: 0.0,
+        kind,
+        axis_share: share,
+    }
+}
+
+/// The drive mode at zero flow: the requested undamped mode, or, when its frequency is repeated,
+/// the combination of the repeated set that moves the sensors most along the sensor direction.
+/// Returns the shape and the other members of the repeated set (M-orthonormal).
+fn drive_shape_at_rest(
+    tube: &Tube<f64>,
+    modes: &UndampedModes,
+    transfer: &DMatrix<f64>,
+    index: usize,
+) -> (DVector<f64>, Vec<DVector<f64>>) {
+    let omega = modes.omegas[index];
+    let cluster: Vec<usize> = (0..modes.omegas.len())
+        .filter(|&j| (modes.omegas[j] - omega).abs() <= REPEATED_FREQUENCY_TOLERANCE * omega)
+        .collect();
+    let shape = |j: usize| modes.shapes.column(j).into_owned();
+    if cluster.len() == 1 {
+        return (shape(index), Vec::new());
+    }
+    let real = |j: usize, node: usize| {
+        sensor_motion(
+            transfer,
+            &shape(j).map(|x| Complex::new(x, 0.0)),
+            node,
+            &tube.sensors.direction,
+        )
+        .re
+    };
+    let sensor_matrix = DMatrix::from_fn(2, cluster.len(), |s, j| {
+        real(cluster[j], tube.sensors.nodes[s])
+    });
+    let svd = sensor_matrix.svd(false, true);
+    let v_t = svd.v_t.expect("requested V^T");
+    let best = (0..svd.singular_values.len())
+        .max_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+        .unwrap_or(0);
+    // Orthonormal basis of the cluster space with the best combination first (Gram-Schmidt).
+    let mut basis: Vec<DVector<f64>> = vec![v_t.row(best).transpose()];
+    for j in 0..cluster.len() {
+        let mut e = DVector::from_fn(cluster.len(), |i, _| if i == j { 1.0 } else { 0.0 });
+        for b in &basis {
+            e -= b * b.dot(&e);
+        }
+        if e.norm() > 1e-8 && basis.len() < cluster.len() {
+            basis.push(e.normalize());
+        }
+    }
+    let combine = |c: &DVector<f64>| {
+        cluster
+            .iter()
+            .zip(c.iter())
+            .fold(DVector::zeros(modes.shapes.nrows()), |acc, (&j, &w)| {
+                acc + shape(j) * w
+            })
+    };
+    (combine(&basis[0]), basis[1..].iter().map(combine).collect())
+}
+
+/// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
+pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
+    let mesh = tube.path.mesh();
+    let (elements, transfer, matrices) = reduced_system(&mesh, &tube.material, &tube.fluid)?;
+    let modes = undamped_modes(&matrices.mass, &matrices.stiffness)?;
+    let available = modes.omegas.len();
+    if tube.drive_mode == 0 || tube.drive_mode > available {
+        return Err(AnalysisError::NoSuchMode {
+            requested: tube.drive_mode,
+            available,
+        });
+    }
+    let index = tube.drive_mode - 1;
+    let (planar, reference_axis) = match mesh.planarity() {
+        Planarity::Planar(normal) => (true, normal),
+        _ => (false, tube.sensors.direction),
+    };
+    let summaries = (0..options.mode_count.min(available))
+        .map(|j| ModeSummary {
+            omega: modes.omegas[j],
+            ..classify(
+                &nodal_displacements(&transfer.nodal, &modes.shapes.column(j).into_owned()),
+                &reference_axis,
+                planar,
+            )
+        })
+        .collect();
+
+    let (rest_shape, others) = drive_shape_at_rest(tube, &modes, &transfer.nodal, index);
+    // Repeated partners of the drive mode are moved away (K + sigma M w w^T M); exact when the
+    // flow does not couple them with the drive mode, as for a straight tube.
+    let mut stiffness = matrices.stiffness.clone();
+    let omega0 = modes.omegas[index];
+    for w in &others {
+        let mw = &matrices.mass * w;
+        stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
+    }
+    let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
+    let guess = Eigenpair {
+        eigenvalue: Complex::new(0.0, omega0),
+        vector: rest_shape.map(|x| Complex::new(x, 0.0)),
+    };
+    let pair = gyroscopic::refine(&matrices.mass, &damping, &stiffness, guess)?;
+
+    let motion = tube
+        .sensors
+        .nodes
+        .map(|node| sensor_motion(&transfer.nodal, &pair.vector, node, &tube.sensors.direction));
+    let drive_shape: Vec<Vector3<Complex<f64>>> = {
+        let x = transfer.nodal.map(|d| Complex::new(d, 0.0)) * &pair.vector;
+        (0..mesh.nodes.len())
+            .map(|node| Vector3::new(x[7 * node], x[7 * node + 1], x[7 * node + 2]))
+            .collect()
+    };
+    let largest = drive_shape
+        .iter()
+        .map(|u| u.map(|c| c.re).norm())
+        .fold(0.0, f64::max);
+    for (s, m) in motion.iter().enumerate() {
+        if m.re.abs() <= 1e-8 * largest {
+            return Err(AnalysisError::SensorAtRest {
+                node: tube.sensors.nodes[s],
+                mode: tube.drive_mode,
+            });
+        }
+    }
+    let theta = phase_difference(motion[0], motion[1]);
+    let leading_sensor = if theta >= 0.0 {
+        tube.sensors.nodes[0]
+    } else {
+        tube.sensors.nodes[1]
+    };
+    Ok(Analysis {
+        omega: pair.eigenvalue.im.abs(),
+        phase_difference: theta,
+        sensitivity: sensitivity(theta, tube.fluid.mass_flow).abs(),
+        leading_sensor,
+        drive_mode: tube.drive_mode,
+        drive_repeated: !others.is_empty(),
+        modes: summaries,
+        drive_shape,
+        element_lengths: elements.iter().map(|e| e.initial_length).collect(),
+        dofs: transfer.nodal.ncols(),
+        mesh,
+        reference_axis,
+        planar,
+    })
+}

@@ -1,0 +1,170 @@
+//! Inertia of tube and fluid, eqs. (6)-(10): the element mass matrix with the lumped polar
+//! inertia and the Coriolis (gyroscopic) matrix of the flow.
+
+use crate::geometry::euler::rotated_vector_jacobian;
+use crate::geometry::path::Node;
+use crate::scalar::Real;
+use nalgebra::{Matrix4, SMatrix, Vector3};
+
+type Matrix14<T> = SMatrix<T, 14, 14>;
+type Matrix12x14<T> = SMatrix<T, 12, 14>;
+
+/// `Phi = int_0^1 N^T N dxi` of eq. (9) per 3 x 3 block, for the cubic Hermite shape functions
+/// `N1 = 1 - 3xi^2 + 2xi^3`, `N2 = xi - 2xi^2 + xi^3`, `N3 = 3xi^2 - 2xi^3`, `N4 = xi^3 - xi^2`.
+pub const PHI: [[f64; 4]; 4] = [
+    [156.0 / 420.0, 22.0 / 420.0, 54.0 / 420.0, -13.0 / 420.0],
+    [22.0 / 420.0, 4.0 / 420.0, 13.0 / 420.0, -3.0 / 420.0],
+    [54.0 / 420.0, 13.0 / 420.0, 156.0 / 420.0, -22.0 / 420.0],
+    [-13.0 / 420.0, -3.0 / 420.0, -22.0 / 420.0, 4.0 / 420.0],
+];
+
+/// `Phi' = int_0^1 N^T N' dxi` of eq. (9) per 3 x 3 block (row `i`, column `j`: `int N_i N_j'`).
+pub const PHI_PRIME: [[f64; 4]; 4] = [
+    [-30.0 / 60.0, 6.0 / 60.0, 30.0 / 60.0, -6.0 / 60.0],
+    [-6.0 / 60.0, 0.0, 6.0 / 60.0, -1.0 / 60.0],
+    [-30.0 / 60.0, -6.0 / 60.0, 30.0 / 60.0, 6.0 / 60.0],
+    [6.0 / 60.0, 1.0 / 60.0, -6.0 / 60.0, 0.0],
+];
+
+/// `d mu / d u` (12 x 14) for `mu = [x^p, l^0 e_1^p, x^q, l^0 e_1^q]` of eq. (9).
+pub fn interpolation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matrix12x14<T> {
+    let mut d = Matrix12x14::zeros();
+    for (block, node) in [p, q].into_iter().enumerate() {
+        let (row, col) = (6 * block, 7 * block);
+        d.fixed_view_mut::<3, 3>(row, col).fill_with_identity();
+        let tangent = rotated_vector_jacobian(&node.euler, &Vector3::x()) * l0;
+        d.fixed_view_mut::<3, 4>(row + 3, col + 3)
+            .copy_from(&tangent);
+    }
+    d
+}
+
+/// `D^T (Phi (x) I_3) D` for a 4 x 4 block pattern `phi` and `D = d mu/d u`.
+fn block_quadratic_form<T: Real>(d: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
+    let mut out = Matrix14::zeros();
+    for (a, row) in phi.iter().enumerate() {
+        for (b, &value) in row.iter().enumerate() {
+            if value != 0.0 {
+                let da = d.fixed_rows::<3>(3 * a);
+                let db = d.fixed_rows::<3>(3 * b);
+                out.gemm_tr(T::c(value), &da, &db, T::one());
+            }
+        }
+    }
+    out
+}
+
+/// `L` of eq. (10) (2 x 14): `omega_1 = 2 L lambda_dot` picks the angular velocity about `e_1`
+/// at each node, row `{-l1, l0, l3, -l2}` in the node's Euler-parameter columns.
+pub fn polar_selector<T: Real>(p: &Node<T>, q: &Node<T>) -> SMatrix<T, 2, 14> {
+    let mut l = SMatrix::<T, 2, 14>::zeros();
+    for (row, node) in [p, q].into_iter().enumerate() {
+        let e = &node.euler;
+        let values = [-e[1], e[0], e[3], -e[2]];
+        for (i, v) in values.into_iter().enumerate() {
+            l[(row, 7 * row + 3 + i)] = v;
+        }
+    }
+    l
+}
+
+/// Element mass matrix of eq. (6): `(rho A + rho~ A~) l^0 D^T Phi D + 2 rho I_p l^0 L^T L`,
+/// `mass_per_length = rho A + rho~ A~` (kg/m), `polar_inertia_per_length = rho I_p` (kg m).
+pub fn mass_matrix<T: Real>(
+    p: &Node<T>,
+    q: &Node<T>,
+    l0: T,
+    mass_per_length: T,
+    polar_inertia_per_length: T,
+) -> Matrix14<T> {
+    let d = interpolation_jacobian(p, q, l0);
+    let l = polar_selector(p, q);
+    block_quadratic_form(&d, &PHI) * (mass_per_length * l0)
+        + l.transpose() * l * (polar_inertia_per_length * l0 * T::c(2.0))
+}
+
+/// Coriolis matrix of the flow per unit mass flow, from the third term of eq. (7)-(8):
+/// `G = 2 D^T Phi' D`, so that `f = -Q G u_dot` with the mass flow `Q = rho~ A~ v` (kg/s).
+pub fn coriolis_matrix_per_flow<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matrix14<T> {
+    block_quadratic_form(&interpolation_jacobian(p, q, l0), &PHI_PRIME) * T::c(2.0)
+}
+
+/// The Hermite shape functions `N1..N4` and their derivatives at `xi` (used to check Phi, Phi').
+pub fn hermite(xi: f64) -> ([f64; 4], [f64; 4]) {
+    let (x2, x3) = (xi * xi, xi * xi * xi);
+    (
+        [
+            1.0 - 3.0 * x2 + 2.0 * x3,
+            xi - 2.0 * x2 + x3,
+            3.0 * x2 - 2.0 * x3,
+            x3 - x2,
+        ],
+        [
+            -6.0 * xi + 6.0 * x2,
+            1.0 - 4.0 * xi + 3.0 * x2,
+            6.0 * xi - 6.0 * x2,
+            3.0 * x2 - 2.0 * xi,
+        ],
+    )
+}
+
+/// The 4 x 4 patterns `int N^T N` and `int N^T N'` by 4-point Gauss quadrature (exact for degree 7).
+pub fn integrated_patterns() -> (Matrix4<f64>, Matrix4<f64>) {
+    let (a, b) = (
+        (3.0 / 7.0 - 2.0 / 7.0 * (6.0_f64 / 5.0).sqrt()).sqrt(),
+        (3.0 / 7.0 + 2.0 / 7.0 * (6.0_f64 / 5.0).sqrt()).sqrt(),
+    );
+    let (wa, wb) = (
+        (18.0 + 30.0_f64.sqrt()) / 36.0,
+        (18.0 - 30.0_f64.sqrt()) / 36.0,
+    );
+    let mut phi = Matrix4::zeros();
+    let mut phi_prime = Matrix4::zeros();
+    for (t, w) in [(-b, wb), (-a, wa), (a, wa), (b, wb)] {
+        let (n, dn) = hermite(0.5 * (t + 1.0));
+        for i in 0..4 {
+            for j in 0..4 {
+                phi[(i, j)] += 0.5 * w * n[i] * n[j];
+                phi_prime[(i, j)] += 0.5 * w * n[i] * dn[j];
+            }
+        }
+    }
+    (phi, phi_prime)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::Vector4;
+
+    #[test]
+    fn printed_patterns_are_the_hermite_integrals() {
+        let (phi, phi_prime) = integrated_patterns();
+        assert_relative_eq!(phi, Matrix4::from_fn(|i, j| PHI[i][j]), epsilon = 1e-15);
+        assert_relative_eq!(
+            phi_prime,
+            Matrix4::from_fn(|i, j| PHI_PRIME[i][j]),
+            epsilon = 1e-15
+        );
+    }
+
+    #[test]
+    fn straight_element_mass_moves_rigidly_with_total_mass() {
+        let p = Node {
+            position: Vector3::zeros(),
+            euler: Vector4::new(1.0, 0.0, 0.0, 0.0),
+        };
+        let q = Node {
+            position: Vector3::new(0.5, 0.0, 0.0),
+            euler: p.euler,
+        };
+        let m = mass_matrix(&p, &q, 0.5, 3.0, 0.0);
+        // A rigid translation along y: kinetic energy 1/2 (m l) v^2.
+        let mut u = SMatrix::<f64, 14, 1>::zeros();
+        u[1] = 1.0;
+        u[8] = 1.0;
+        assert_relative_eq!((u.transpose() * m * u)[0], 1.5, epsilon = 1e-14);
+        assert_relative_eq!(m, m.transpose(), epsilon = 1e-15);
+    }
+}

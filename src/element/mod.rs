@@ -1,0 +1,62 @@
+//! The two-node flexible tube element (sections 3.1-3.2): deformations (eq. 1), stiffness
+//! (eqs. 4-5) and inertia of tube plus fluid (eqs. 6-10), evaluated at the initial,
+//! stress-free configuration.
+
+pub mod deformation;
+pub mod inertia;
+pub mod stiffness;
+
+use crate::geometry::path::Node;
+use crate::geometry::section::Section;
+use crate::scalar::Real;
+use crate::tube::{Fluid, Material};
+use nalgebra::{Matrix6, SMatrix, Vector6};
+
+pub use deformation::ELEMENT_COORDINATES;
+
+/// Everything the assembly needs of one element at the initial configuration.
+#[derive(Clone, Debug)]
+pub struct Element<T> {
+    /// Initial length `l^0` (m), from `eps_1 = 0` (section 3.1.1).
+    pub initial_length: T,
+    /// Stress-free deformations `eps^0 = D(u^0)` of eq. (4): the pre-curvature of the element.
+    pub stress_free: Vector6<T>,
+    /// `dD/du` at the initial coordinates (6 x 14).
+    pub jacobian: SMatrix<T, 6, ELEMENT_COORDINATES>,
+    /// Stiffness `K` of eq. (5) (6 x 6).
+    pub stiffness: Matrix6<T>,
+    /// Mass matrix of eq. (6) (14 x 14).
+    pub mass: SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>,
+    /// Coriolis matrix of eq. (8) per unit mass flow (14 x 14).
+    pub coriolis_per_flow: SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>,
+}
+
+impl<T: Real> Element<T> {
+    /// Build the element between initial nodes `p` and `q`.
+    pub fn new(
+        p: &Node<T>,
+        q: &Node<T>,
+        section: &Section<T>,
+        material: &Material,
+        fluid: &Fluid,
+    ) -> Self {
+        let props = section.properties();
+        let l0 = deformation::initial_length(p, q);
+        let mass_per_length =
+            props.area * T::c(material.density) + props.fluid_area * T::c(fluid.density);
+        let polar_per_length = props.polar_inertia * T::c(material.density);
+        Element {
+            initial_length: l0,
+            stress_free: deformation::deformations(p, q, l0),
+            jacobian: deformation::deformation_jacobian(p, q, l0),
+            stiffness: stiffness::stiffness(
+                &props,
+                material.youngs_modulus,
+                material.shear_modulus,
+                l0,
+            ),
+            mass: inertia::mass_matrix(p, q, l0, mass_per_length, polar_per_length),
+            coriolis_per_flow: inertia::coriolis_matrix_per_flow(p, q, l0),
+        }
+    }
+}

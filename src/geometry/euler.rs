@@ -1,0 +1,144 @@
+//! Euler parameters (unit quaternions) `lambda = [lambda_0, lambda_1, lambda_2, lambda_3]` that
+//! orient a node's triad `e_1, e_2, e_3` (section 3.1.1).
+
+use crate::scalar::Real;
+use nalgebra::{Matrix3, Matrix3x4, Vector3, Vector4};
+
+/// Rotation matrix `R(lambda) = (l0^2 - lv.lv) I + 2 lv lv^T + 2 l0 [lv]x`, whose columns are the
+/// node triad `e_1, e_2, e_3`.
+pub fn rotation_matrix<T: Real>(l: &Vector4<T>) -> Matrix3<T> {
+    let (l0, lv) = (l[0], Vector3::new(l[1], l[2], l[3]));
+    let two = T::c(2.0);
+    Matrix3::identity() * (l0 * l0 - lv.dot(&lv))
+        + lv * lv.transpose() * two
+        + lv.cross_matrix() * (two * l0)
+}
+
+/// Derivative of a rotated body vector to the Euler parameters: `d(R(lambda) a)/d lambda`
+/// (3 x 4), with `d/d l0 = 2 (l0 a + lv x a)` and
+/// `d/d lv = 2 ((lv.a) I + lv a^T - a lv^T - l0 [a]x)`.
+pub fn rotated_vector_jacobian<T: Real>(l: &Vector4<T>, a: &Vector3<T>) -> Matrix3x4<T> {
+    let (l0, lv) = (l[0], Vector3::new(l[1], l[2], l[3]));
+    let two = T::c(2.0);
+    let d0 = (a * l0 + lv.cross(a)) * two;
+    let dv = (Matrix3::identity() * lv.dot(a) + lv * a.transpose()
+        - a * lv.transpose()
+        - a.cross_matrix() * l0)
+        * two;
+    let mut j = Matrix3x4::zeros();
+    j.set_column(0, &d0);
+    j.fixed_view_mut::<3, 3>(0, 1).copy_from(&dv);
+    j
+}
+
+/// Hamilton product `p * q` of two quaternions (rotation `q` applied first, in the body frame of `p`).
+pub fn multiply<T: Real>(p: &Vector4<T>, q: &Vector4<T>) -> Vector4<T> {
+    let (p0, pv) = (p[0], Vector3::new(p[1], p[2], p[3]));
+    let (q0, qv) = (q[0], Vector3::new(q[1], q[2], q[3]));
+    let v = qv * p0 + pv * q0 + pv.cross(&qv);
+    Vector4::new(p0 * q0 - pv.dot(&qv), v[0], v[1], v[2])
+}
+
+/// Euler parameters of a rotation by `angle` (rad) about the unit `axis`.
+pub fn from_axis_angle<T: Real>(axis: &Vector3<T>, angle: T) -> Vector4<T> {
+    let half = angle * T::c(0.5);
+    let s = half.sin();
+    Vector4::new(half.cos(), axis[0] * s, axis[1] * s, axis[2] * s)
+}
+
+/// Euler parameters of a proper rotation matrix (Shepperd's method: the branch on the largest
+/// of `trace, R_11, R_22, R_33` keeps it well conditioned and smooth in `R`).
+pub fn from_rotation_matrix<T: Real>(r: &Matrix3<T>) -> Vector4<T> {
+    let (one, quarter) = (T::one(), T::c(0.25));
+    let trace = r[(0, 0)] + r[(1, 1)] + r[(2, 2)];
+    let diag = [r[(0, 0)].re(), r[(1, 1)].re(), r[(2, 2)].re()];
+    let (imax, dmax) =
+        diag.iter().enumerate().fold(
+            (0, f64::MIN),
+            |acc, (i, &d)| if d > acc.1 { (i, d) } else { acc },
+        );
+    if trace.re() >= dmax {
+        let l0 = (one + trace).sqrt() * T::c(0.5);
+        let f = quarter / l0;
+        Vector4::new(
+            l0,
+            (r[(2, 1)] - r[(1, 2)]) * f,
+            (r[(0, 2)] - r[(2, 0)]) * f,
+            (r[(1, 0)] - r[(0, 1)]) * f,
+        )
+    } else {
+        let (i, j, k) = (imax, (imax + 1) % 3, (imax + 2) % 3);
+        let li = (one + r[(i, i)] * T::c(2.0) - trace).sqrt() * T::c(0.5);
+        let f = quarter / li;
+        let mut l = Vector4::zeros();
+        l[0] = (r[(k, j)] - r[(j, k)]) * f;
+        l[1 + i] = li;
+        l[1 + j] = (r[(j, i)] + r[(i, j)]) * f;
+        l[1 + k] = (r[(k, i)] + r[(i, k)]) * f;
+        l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use num_dual::{Dual64, DualNum};
+
+    fn sample() -> Vector4<f64> {
+        Vector4::new(0.3, -0.5, 0.7, 0.2).normalize()
+    }
+
+    #[test]
+    fn rotation_matrix_is_orthonormal_and_proper() {
+        let r = rotation_matrix(&sample());
+        assert_relative_eq!(r.transpose() * r, Matrix3::identity(), epsilon = 1e-14);
+        assert_relative_eq!(r.determinant(), 1.0, epsilon = 1e-14);
+    }
+
+    #[test]
+    fn matrix_round_trip_covers_every_shepperd_branch() {
+        for l in [
+            sample(),
+            Vector4::new(0.05, 0.9, 0.1, -0.2),
+            Vector4::new(0.05, 0.1, -0.9, 0.2),
+            Vector4::new(0.05, 0.2, 0.1, 0.95),
+        ] {
+            let l = l.normalize();
+            let back = from_rotation_matrix(&rotation_matrix(&l));
+            let sign = back.dot(&l).signum();
+            assert_relative_eq!(back * sign, l, epsilon = 1e-13);
+        }
+    }
+
+    #[test]
+    fn product_composes_rotations() {
+        let (p, q) = (sample(), from_axis_angle(&Vector3::new(0.0, 0.6, 0.8), 0.7));
+        assert_relative_eq!(
+            rotation_matrix(&multiply(&p, &q)),
+            rotation_matrix(&p) * rotation_matrix(&q),
+            epsilon = 1e-14
+        );
+    }
+
+    #[test]
+    fn rotated_vector_jacobian_matches_dual_numbers() {
+        let (l, a) = (sample(), Vector3::new(0.4, -1.2, 0.9));
+        let j = rotated_vector_jacobian(&l, &a);
+        for c in 0..4 {
+            let ld: Vector4<Dual64> = Vector4::from_fn(|i, _| {
+                if i == c {
+                    Dual64::new(l[i], 1.0)
+                } else {
+                    Dual64::from(l[i])
+                }
+            });
+            let ad = a.map(Dual64::from);
+            let rd = rotation_matrix(&ld) * ad;
+            for r in 0..3 {
+                assert_relative_eq!(j[(r, c)], rd[r].eps, epsilon = 1e-13);
+                assert_relative_eq!(rd[r].re(), (rotation_matrix(&l) * a)[r], epsilon = 1e-14);
+            }
+        }
+    }
+}

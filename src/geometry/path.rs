@@ -1,0 +1,254 @@
+//! The tube centreline as a chain of straight and circular-arc segments, and the mesh of nodes
+//! (positions `x` and Euler parameters `lambda`, section 3.1.1) that it defines.
+
+use super::euler;
+use super::section::Section;
+use crate::scalar::Real;
+use nalgebra::{Matrix3, Vector3, Vector4};
+
+/// The shape of one path segment; angles in radians, lengths in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SegmentShape<T> {
+    /// A straight run of the given length along the current tangent.
+    Straight {
+        /// Length (m).
+        length: T,
+    },
+    /// A circular arc that bends toward the current normal after rotating it by `roll`
+    /// (right-handed about the tangent).
+    Arc {
+        /// Bend radius of the centreline (m).
+        radius: T,
+        /// Bend angle (rad).
+        angle: T,
+        /// Rotation of the bend plane about the tangent (rad).
+        roll: T,
+    },
+}
+
+/// One segment of the path, with its mesh density and cross-section.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment<T> {
+    /// Straight or arc, with its dimensions.
+    pub shape: SegmentShape<T>,
+    /// Number of elements the segment is divided into (each adds one node).
+    pub elements: usize,
+    /// Cross-section of the segment's elements.
+    pub section: Section<T>,
+}
+
+/// A tube centreline: a start point and frame, then a chain of segments. Both ends are clamped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Path<T> {
+    /// Inlet point (m).
+    pub start: Vector3<T>,
+    /// Unit tangent at the inlet (flow direction).
+    pub direction: Vector3<T>,
+    /// Unit vector perpendicular to `direction`: the initial bend normal and cross-section axis `e_2`.
+    pub normal: Vector3<T>,
+    /// The segments, in flow order.
+    pub segments: Vec<Segment<T>>,
+}
+
+/// A node of the mesh in its initial (stress-free) configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node<T> {
+    /// Position `x` (m).
+    pub position: Vector3<T>,
+    /// Euler parameters `lambda` of the triad `e_1` (tangent), `e_2`, `e_3`.
+    pub euler: Vector4<T>,
+}
+
+/// The finite-element mesh of a path: nodes `0..=n` along the flow, element `k` joins nodes `k`
+/// and `k + 1`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh<T> {
+    /// Nodes in flow order; the first and the last are clamped.
+    pub nodes: Vec<Node<T>>,
+    /// Cross-section of each element.
+    pub sections: Vec<Section<T>>,
+    /// Index of the path segment each element belongs to.
+    pub segment_of_element: Vec<usize>,
+}
+
+impl<T: Real> Path<T> {
+    /// Discretize the path into nodes. Along an arc the node triads turn about the bend axis
+    /// (no twist), and at its end the path normal points to the arc's centre.
+    pub fn mesh(&self) -> Mesh<T> {
+        let mut tangent = self.direction.normalize();
+        let mut normal = (self.normal - tangent * tangent.dot(&self.normal)).normalize();
+        let frame = Matrix3::from_columns(&[tangent, normal, tangent.cross(&normal)]);
+        let mut node = Node {
+            position: self.start,
+            euler: euler::from_rotation_matrix(&frame),
+        };
+        let mut mesh = Mesh {
+            nodes: vec![node],
+            sections: Vec::new(),
+            segment_of_element: Vec::new(),
+        };
+        for (index, segment) in self.segments.iter().enumerate() {
+            let m = T::c(segment.elements as f64);
+            let start = node;
+            for k in 1..=segment.elements {
+                let fraction = T::c(k as f64) / m;
+                node = match segment.shape {
+                    SegmentShape::Straight { length } => Node {
+                        position: start.position + tangent * (length * fraction),
+                        euler: start.euler,
+                    },
+                    SegmentShape::Arc {
+                        radius,
+                        angle,
+                        roll,
+                    } => {
+                        let bend_normal = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
+                        let phi = angle * fraction;
+                        let offset =
+                            (tangent * phi.sin() + bend_normal * (T::one() - phi.cos())) * radius;
+                        let turn = euler::from_axis_angle(&tangent.cross(&bend_normal), phi);
+                        Node {
+                            position: start.position + offset,
+                            euler: euler::multiply(&turn, &start.euler),
+                        }
+                    }
+                };
+                mesh.nodes.push(node);
+                mesh.sections.push(segment.section);
+                mesh.segment_of_element.push(index);
+            }
+            match segment.shape {
+                SegmentShape::Straight { .. } => {}
+                SegmentShape::Arc {
+                    radius: _,
+                    angle,
+                    roll,
+                } => {
+                    let bend_normal = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
+                    let new_tangent = tangent * angle.cos() + bend_normal * angle.sin();
+                    normal = bend_normal * angle.cos() - tangent * angle.sin();
+                    tangent = new_tangent;
+                }
+            }
+        }
+        mesh
+    }
+}
+
+impl<T: Real> Mesh<T> {
+    /// Number of elements.
+    pub fn element_count(&self) -> usize {
+        self.sections.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn section() -> Section<f64> {
+        Section {
+            outer_diameter: 0.02,
+            inner_diameter: 0.018,
+        }
+    }
+
+    #[test]
+    fn quarter_arc_ends_where_geometry_says_and_tangent_follows() {
+        let path = Path {
+            start: Vector3::zeros(),
+            direction: Vector3::y(),
+            normal: Vector3::x(),
+            segments: vec![Segment {
+                shape: SegmentShape::Arc {
+                    radius: 2.0,
+                    angle: std::f64::consts::FRAC_PI_2,
+                    roll: 0.0,
+                },
+                elements: 5,
+                section: section(),
+            }],
+        };
+        let mesh = path.mesh();
+        let end = mesh.nodes.last().unwrap();
+        assert_relative_eq!(end.position, Vector3::new(2.0, 2.0, 0.0), epsilon = 1e-14);
+        let triad = euler::rotation_matrix(&end.euler);
+        assert_relative_eq!(triad.column(0).into_owned(), Vector3::x(), epsilon = 1e-14);
+        // The triad turns about the bend axis: its e_2 points to the centre at the end.
+        assert_relative_eq!(triad.column(1).into_owned(), -Vector3::y(), epsilon = 1e-14);
+        for node in &mesh.nodes {
+            assert_relative_eq!(
+                (node.position - Vector3::new(2.0, 0.0, 0.0)).norm(),
+                2.0,
+                epsilon = 1e-14
+            );
+        }
+    }
+
+    #[test]
+    fn roll_turns_the_bend_plane_right_handedly() {
+        let arc = |roll: f64| Segment {
+            shape: SegmentShape::Arc {
+                radius: 1.0,
+                angle: std::f64::consts::FRAC_PI_2,
+                roll,
+            },
+            elements: 3,
+            section: section(),
+        };
+        let path = Path {
+            start: Vector3::zeros(),
+            direction: Vector3::x(),
+            normal: Vector3::y(),
+            segments: vec![arc(std::f64::consts::FRAC_PI_2)],
+        };
+        // Normal y rolled by +90 deg about x is +z: the arc ends at (1, 0, 1).
+        assert_relative_eq!(
+            path.mesh().nodes[3].position,
+            Vector3::new(1.0, 0.0, 1.0),
+            epsilon = 1e-14
+        );
+    }
+}
+
+/// How the centreline fills space; decides the default sensor direction and the mode labels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Planarity {
+    /// All nodes and tangents lie on one line: no unique plane.
+    Straight,
+    /// All nodes and tangents lie in one plane with this unit normal.
+    Planar(Vector3<f64>),
+    /// A genuinely three-dimensional tube.
+    Spatial,
+}
+
+impl Mesh<f64> {
+    /// Classify the centreline from the scatter of node offsets and tangents.
+    pub fn planarity(&self) -> Planarity {
+        let origin = self.nodes[0].position;
+        let scale = self
+            .nodes
+            .iter()
+            .map(|n| (n.position - origin).norm())
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let mut scatter = Matrix3::zeros();
+        for node in &self.nodes {
+            let offset = (node.position - origin) / scale;
+            let tangent = euler::rotation_matrix(&node.euler).column(0).into_owned();
+            scatter += offset * offset.transpose() + tangent * tangent.transpose();
+        }
+        let eigen = scatter.symmetric_eigen();
+        let mut order = [0, 1, 2];
+        order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
+        let largest = eigen.eigenvalues[order[2]];
+        if eigen.eigenvalues[order[1]] <= 1e-12 * largest {
+            Planarity::Straight
+        } else if eigen.eigenvalues[order[0]] <= 1e-12 * largest {
+            Planarity::Planar(eigen.eigenvectors.column(order[0]).into_owned())
+        } else {
+            Planarity::Spatial
+        }
+    }
+}

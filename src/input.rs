@@ -1,0 +1,402 @@
+//! The tube definition file (TOML): schema, defaults and validation, with errors that name the
+//! file, key, segment or node. All lengths in metres, angles in degrees, SI units otherwise.
+
+use crate::geometry::path::{Path, Planarity, Segment, SegmentShape};
+use crate::geometry::section::Section;
+use crate::tube::{Fluid, Material, Sensors, Tube};
+use nalgebra::Vector3;
+use serde::Deserialize;
+use std::path::Path as FsPath;
+
+/// Default mass flow for the phase computation (kg/s): small enough that z does not depend on it.
+pub const DEFAULT_MASS_FLOW: f64 = 1e-3;
+
+/// A problem with a tube file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {message}")]
+    Read {
+        /// File name.
+        file: String,
+        /// OS error.
+        message: String,
+    },
+    /// The file is not valid TOML or does not match the schema (unknown or missing keys, types).
+    #[error("{file}: {message}")]
+    Syntax {
+        /// File name.
+        file: String,
+        /// Parser message with line, column and key.
+        message: String,
+    },
+    /// A value is out of its valid range.
+    #[error("{file}: {key}: {message}")]
+    Invalid {
+        /// File name.
+        file: String,
+        /// The offending key, e.g. `path.segment[2].radius` or `sensors.nodes`.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TubeFile {
+    material: MaterialFile,
+    fluid: FluidFile,
+    section: SectionFile,
+    path: PathFile,
+    sensors: SensorsFile,
+    #[serde(default)]
+    drive: DriveFile,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialFile {
+    youngs_modulus: f64,
+    shear_modulus: f64,
+    density: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FluidFile {
+    density: f64,
+    profile_factor: Option<f64>,
+    mass_flow: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SectionFile {
+    outer_diameter: f64,
+    inner_diameter: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathFile {
+    start: [f64; 3],
+    direction: [f64; 3],
+    normal: [f64; 3],
+    segment: Vec<SegmentFile>,
+}
+
+#[derive(Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+enum SegmentKind {
+    Straight,
+    Arc,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SegmentFile {
+    kind: SegmentKind,
+    elements: i64,
+    length: Option<f64>,
+    radius: Option<f64>,
+    angle: Option<f64>,
+    roll: Option<f64>,
+    outer_diameter: Option<f64>,
+    inner_diameter: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorsFile {
+    nodes: [i64; 2],
+    direction: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DriveFile {
+    mode: i64,
+}
+
+impl Default for DriveFile {
+    fn default() -> Self {
+        DriveFile { mode: 1 }
+    }
+}
+
+/// Validation context: the file name for messages.
+struct Check<'a> {
+    file: &'a str,
+}
+
+impl Check<'_> {
+    fn fail<T>(&self, key: &str, message: impl Into<String>) -> Result<T, InputError> {
+        Err(InputError::Invalid {
+            file: self.file.to_string(),
+            key: key.to_string(),
+            message: message.into(),
+        })
+    }
+
+    fn positive(&self, key: &str, value: f64) -> Result<f64, InputError> {
+        if !value.is_finite() {
+            return self.fail(key, format!("must be a finite number, got {value}"));
+        }
+        if value <= 0.0 {
+            return self.fail(key, format!("must be positive, got {value}"));
+        }
+        Ok(value)
+    }
+
+    fn finite(&self, key: &str, value: f64) -> Result<f64, InputError> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            self.fail(key, format!("must be a finite number, got {value}"))
+        }
+    }
+
+    fn vector(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, InputError> {
+        for x in v {
+            self.finite(key, x)?;
+        }
+        Ok(Vector3::from(v))
+    }
+
+    fn unit(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, InputError> {
+        let v = self.vector(key, v)?;
+        if v.norm() == 0.0 {
+            return self.fail(key, "must be a non-zero vector");
+        }
+        Ok(v.normalize())
+    }
+
+    fn section(&self, key: &str, outer: f64, inner: f64) -> Result<Section<f64>, InputError> {
+        let outer = self.positive(&format!("{key}.outer_diameter"), outer)?;
+        let inner = self.positive(&format!("{key}.inner_diameter"), inner)?;
+        if inner >= outer {
+            return self.fail(
+                &format!("{key}.inner_diameter"),
+                format!("must be smaller than outer_diameter ({inner} >= {outer} m)"),
+            );
+        }
+        Ok(Section {
+            outer_diameter: outer,
+            inner_diameter: inner,
+        })
+    }
+
+    fn segment(
+        &self,
+        index: usize,
+        s: &SegmentFile,
+        default: &Section<f64>,
+    ) -> Result<Segment<f64>, InputError> {
+        let key = format!("path.segment[{index}]");
+        let field = |name: &str| format!("{key}.{name}");
+        if s.elements <= 0 {
+            return self.fail(
+                &field("elements"),
+                format!("must be a positive number of elements, got {}", s.elements),
+            );
+        }
+        let section = match (s.outer_diameter, s.inner_diameter) {
+            (None, None) => *default,
+            (outer, inner) => self.section(
+                &key,
+                outer.unwrap_or(default.outer_diameter),
+                inner.unwrap_or(default.inner_diameter),
+            )?,
+        };
+        let shape = match s.kind {
+            SegmentKind::Straight => {
+                for (name, value) in [("radius", s.radius), ("angle", s.angle), ("roll", s.roll)] {
+                    if value.is_some() {
+                        return self.fail(
+                            &field(name),
+                            "is not a key of a straight segment (it takes `length` and `elements`)",
+                        );
+                    }
+                }
+                let length = s.length.map_or_else(
+                    || {
+                        self.fail(
+                            &field("length"),
+                            "missing: a straight segment needs its length (m)",
+                        )
+                    },
+                    Ok,
+                )?;
+                SegmentShape::Straight {
+                    length: self.positive(&field("length"), length)?,
+                }
+            }
+            SegmentKind::Arc => {
+                if s.length.is_some() {
+                    return self.fail(&field("length"), "is not a key of an arc (it takes `radius`, `angle` in degrees, optional `roll` in degrees, `elements`)");
+                }
+                let radius = s.radius.map_or_else(
+                    || self.fail(&field("radius"), "missing: an arc needs its radius (m)"),
+                    Ok,
+                )?;
+                let angle = s.angle.map_or_else(
+                    || self.fail(&field("angle"), "missing: an arc needs its angle (degrees)"),
+                    Ok,
+                )?;
+                let angle = self.positive(&field("angle"), angle)?;
+                if angle > 360.0 {
+                    return self.fail(
+                        &field("angle"),
+                        format!("must be at most 360 degrees, got {angle}"),
+                    );
+                }
+                SegmentShape::Arc {
+                    radius: self.positive(&field("radius"), radius)?,
+                    angle: angle.to_radians(),
+                    roll: self
+                        .finite(&field("roll"), s.roll.unwrap_or(0.0))?
+                        .to_radians(),
+                }
+            }
+        };
+        Ok(Segment {
+            shape,
+            elements: s.elements as usize,
+            section,
+        })
+    }
+}
+
+/// Parse and validate a tube file's text; `file` names it in error messages.
+pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
+    let raw: TubeFile = toml::from_str(text).map_err(|e| InputError::Syntax {
+        file: file.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let check = Check { file };
+    let material = Material {
+        youngs_modulus: check.positive("material.youngs_modulus", raw.material.youngs_modulus)?,
+        shear_modulus: check.positive("material.shear_modulus", raw.material.shear_modulus)?,
+        density: check.positive("material.density", raw.material.density)?,
+    };
+    let fluid = Fluid {
+        density: check.positive("fluid.density", raw.fluid.density)?,
+        profile_factor: check.positive(
+            "fluid.profile_factor",
+            raw.fluid.profile_factor.unwrap_or(1.0),
+        )?,
+        mass_flow: check.positive(
+            "fluid.mass_flow",
+            raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW),
+        )?,
+    };
+    let section = check.section(
+        "section",
+        raw.section.outer_diameter,
+        raw.section.inner_diameter,
+    )?;
+    let direction = check.unit("path.direction", raw.path.direction)?;
+    let normal = check.unit("path.normal", raw.path.normal)?;
+    if (normal - direction * direction.dot(&normal)).norm() < 1e-9 {
+        return check.fail("path.normal", "must not be parallel to path.direction");
+    }
+    if raw.path.segment.is_empty() {
+        return check.fail(
+            "path.segment",
+            "the path needs at least one [[path.segment]]",
+        );
+    }
+    let segments = raw
+        .path
+        .segment
+        .iter()
+        .enumerate()
+        .map(|(i, s)| check.segment(i, s, &section))
+        .collect::<Result<Vec<_>, _>>()?;
+    let path = Path {
+        start: check.vector("path.start", raw.path.start)?,
+        direction,
+        normal,
+        segments,
+    };
+    let element_count: usize = path.segments.iter().map(|s| s.elements).sum();
+    if element_count < 2 {
+        return check.fail("path.segment", "the tube needs at least 2 elements in all");
+    }
+    let last_node = element_count as i64;
+    for node in raw.sensors.nodes {
+        if node < 0 || node > last_node {
+            return check.fail(
+                "sensors.nodes",
+                format!("node {node} does not exist: nodes are numbered 0..={last_node}"),
+            );
+        }
+        if node == 0 || node == last_node {
+            return check.fail(
+                "sensors.nodes",
+                format!(
+                    "node {node} is a clamped end and does not move: choose nodes 1..={}",
+                    last_node - 1
+                ),
+            );
+        }
+    }
+    if raw.sensors.nodes[0] == raw.sensors.nodes[1] {
+        return check.fail(
+            "sensors.nodes",
+            format!(
+                "the two sensors must be different nodes, both are {}",
+                raw.sensors.nodes[0]
+            ),
+        );
+    }
+    let direction = match raw.sensors.direction {
+        Some(d) => check.unit("sensors.direction", d)?,
+        None => match path.mesh().planarity() {
+            Planarity::Planar(normal) => normal,
+            Planarity::Straight => {
+                return check.fail(
+                    "sensors.direction",
+                    "missing: a straight tube has no plane, give the sensor direction",
+                )
+            }
+            Planarity::Spatial => {
+                return check.fail(
+                    "sensors.direction",
+                    "missing: the tube is not planar, give the sensor direction",
+                )
+            }
+        },
+    };
+    if raw.drive.mode < 1 {
+        return check.fail(
+            "drive.mode",
+            format!(
+                "must be 1 (the lowest mode) or higher, got {}",
+                raw.drive.mode
+            ),
+        );
+    }
+    let sensors = Sensors {
+        nodes: raw.sensors.nodes.map(|n| n as usize),
+        direction,
+    };
+    Ok(Tube {
+        material,
+        fluid,
+        path,
+        sensors,
+        drive_mode: raw.drive.mode as usize,
+    })
+}
+
+/// Read, parse and validate a tube file.
+pub fn load_tube(path: &FsPath) -> Result<Tube<f64>, InputError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::Read {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    parse_tube(&text, &file)
+}

@@ -1,0 +1,21 @@
+//! `coriolis`: the vibrating tube of a Coriolis mass-flow meter after Hakvoort et al.,
+//! "Modeling a Coriolis Mass Flow Meter for Shape Optimization".
+//!
+//! The modules follow the paper's pipeline:
+//! [`geometry`] (path, nodes, sections) -> [`element`] (eqs. 1-10) -> [`assembly`] (eqs. 11-14)
+//! -> [`modal`] (eqs. 15-19) -> [`analysis`] (the whole chain). [`input`] reads tube files.
+//! The numerics are generic over [`scalar::Real`], so they run on `f64` and on dual numbers.
+#![warn(missing_docs)]
+
+pub mod analysis;
+pub mod assembly;
+pub mod element;
+pub mod geometry;
+pub mod input;
+pub mod modal;
+pub mod scalar;
+pub mod tube;
+
+pub use analysis::{analyze, Analysis, AnalysisError, Options};
+pub use input::{load_tube, parse_tube, InputError};
+pub use tube::{Fluid, Material, Sensors, Tube};
