@@ -4,7 +4,7 @@
 use crate::assembly::{self, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
-use crate::modal::gyroscopic::{self, Eigenpair};
+use crate::modal::gyroscopic;
 use crate::modal::measurement::{phase_difference, sensitivity, sensor_motion};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
@@ -160,9 +160,7 @@ pub fn reduced_system<T: Real>(
 /// Nodal displacement (position rows of eq. 17) of a real DOF vector.
 fn nodal_displacements(transfer: &DMatrix<f64>, shape: &DVector<f64>) -> Vec<Vector3<f64>> {
     let x = transfer * shape;
-    (0..x.len() / 7)
-        .map(|node| Vector3::new(x[7 * node], x[7 * node + 1], x[7 * node + 2]))
-        .collect()
+    (0..x.len() / 7).map(|node| Vector3::new(x[7 * node], x[7 * node + 1], x[7 * node + 2])).collect()
 }
 
 /// Label a mode by the share of its motion along `axis`.
@@ -176,11 +174,7 @@ fn classify(displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -
         (false, true) => ModeKind::AlongSensor,
         (false, false) => ModeKind::AcrossSensor,
     };
-    ModeSummary {
-        omega: 0.0,
-        kind,
-        axis_share: share,
-    }
+    ModeSummary { omega: 0.0, kind, axis_share: share }
 }
 
 /// The drive mode at zero flow: the requested undamped mode, or, when its frequency is repeated,
@@ -201,17 +195,9 @@ fn drive_shape_at_rest(
         return (shape(index), Vec::new());
     }
     let real = |j: usize, node: usize| {
-        sensor_motion(
-            transfer,
-            &shape(j).map(|x| Complex::new(x, 0.0)),
-            node,
-            &tube.sensors.direction,
-        )
-        .re
+        sensor_motion(transfer, &shape(j).map(|x| Complex::new(x, 0.0)), node, &tube.sensors.direction).re
     };
-    let sensor_matrix = DMatrix::from_fn(2, cluster.len(), |s, j| {
-        real(cluster[j], tube.sensors.nodes[s])
-    });
+    let sensor_matrix = DMatrix::from_fn(2, cluster.len(), |s, j| real(cluster[j], tube.sensors.nodes[s]));
     let svd = sensor_matrix.svd(false, true);
     let v_t = svd.v_t.expect("requested V^T");
     let best = (0..svd.singular_values.len())
@@ -229,12 +215,7 @@ fn drive_shape_at_rest(
         }
     }
     let combine = |c: &DVector<f64>| {
-        cluster
-            .iter()
-            .zip(c.iter())
-            .fold(DVector::zeros(modes.shapes.nrows()), |acc, (&j, &w)| {
-                acc + shape(j) * w
-            })
+        cluster.iter().zip(c.iter()).fold(DVector::zeros(modes.shapes.nrows()), |acc, (&j, &w)| acc + shape(j) * w)
     };
     (combine(&basis[0]), basis[1..].iter().map(combine).collect())
 }
@@ -243,20 +224,18 @@ fn drive_shape_at_rest(
 pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
     let mesh = tube.path.mesh();
     let (elements, transfer, matrices) = reduced_system(&mesh, &tube.material, &tube.fluid)?;
-    let modes = undamped_modes(&matrices.mass, &matrices.stiffness)?;
-    let available = modes.omegas.len();
+    let available = transfer.nodal.ncols();
     if tube.drive_mode == 0 || tube.drive_mode > available {
-        return Err(AnalysisError::NoSuchMode {
-            requested: tube.drive_mode,
-            available,
-        });
+        return Err(AnalysisError::NoSuchMode { requested: tube.drive_mode, available });
     }
+    // One more than needed, so that a repeated drive frequency is seen whole.
+    let modes = undamped_modes(&matrices.mass, &matrices.stiffness, options.mode_count.max(tube.drive_mode) + 1)?;
     let index = tube.drive_mode - 1;
     let (planar, reference_axis) = match mesh.planarity() {
         Planarity::Planar(normal) => (true, normal),
         _ => (false, tube.sensors.direction),
     };
-    let summaries = (0..options.mode_count.min(available))
+    let summaries = (0..options.mode_count.min(modes.omegas.len()))
         .map(|j| ModeSummary {
             omega: modes.omegas[j],
             ..classify(
@@ -277,40 +256,22 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
         stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
     }
     let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
-    let guess = Eigenpair {
-        eigenvalue: Complex::new(0.0, omega0),
-        vector: rest_shape.map(|x| Complex::new(x, 0.0)),
-    };
-    let pair = gyroscopic::refine(&matrices.mass, &damping, &stiffness, guess)?;
+    let pair = gyroscopic::drive_eigenpair(&matrices.mass, &damping, &stiffness, omega0, &rest_shape)?;
 
-    let motion = tube
-        .sensors
-        .nodes
-        .map(|node| sensor_motion(&transfer.nodal, &pair.vector, node, &tube.sensors.direction));
-    let drive_shape: Vec<Vector3<Complex<f64>>> = {
-        let x = transfer.nodal.map(|d| Complex::new(d, 0.0)) * &pair.vector;
-        (0..mesh.nodes.len())
-            .map(|node| Vector3::new(x[7 * node], x[7 * node + 1], x[7 * node + 2]))
-            .collect()
-    };
-    let largest = drive_shape
-        .iter()
-        .map(|u| u.map(|c| c.re).norm())
-        .fold(0.0, f64::max);
+    let motion =
+        tube.sensors.nodes.map(|node| sensor_motion(&transfer.nodal, &pair.vector, node, &tube.sensors.direction));
+    let (re, im) = (&transfer.nodal * pair.vector.map(|c| c.re), &transfer.nodal * pair.vector.map(|c| c.im));
+    let drive_shape: Vec<Vector3<Complex<f64>>> = (0..mesh.nodes.len())
+        .map(|node| Vector3::from_fn(|i, _| Complex::new(re[7 * node + i], im[7 * node + i])))
+        .collect();
+    let largest = drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max);
     for (s, m) in motion.iter().enumerate() {
         if m.re.abs() <= 1e-8 * largest {
-            return Err(AnalysisError::SensorAtRest {
-                node: tube.sensors.nodes[s],
-                mode: tube.drive_mode,
-            });
+            return Err(AnalysisError::SensorAtRest { node: tube.sensors.nodes[s], mode: tube.drive_mode });
         }
     }
     let theta = phase_difference(motion[0], motion[1]);
-    let leading_sensor = if theta >= 0.0 {
-        tube.sensors.nodes[0]
-    } else {
-        tube.sensors.nodes[1]
-    };
+    let leading_sensor = if theta >= 0.0 { tube.sensors.nodes[0] } else { tube.sensors.nodes[1] };
     Ok(Analysis {
         omega: pair.eigenvalue.im.abs(),
         phase_difference: theta,

@@ -132,11 +132,7 @@ struct Check<'a> {
 
 impl Check<'_> {
     fn fail<T>(&self, key: &str, message: impl Into<String>) -> Result<T, InputError> {
-        Err(InputError::Invalid {
-            file: self.file.to_string(),
-            key: key.to_string(),
-            message: message.into(),
-        })
+        Err(InputError::Invalid { file: self.file.to_string(), key: key.to_string(), message: message.into() })
     }
 
     fn positive(&self, key: &str, value: f64) -> Result<f64, InputError> {
@@ -181,33 +177,20 @@ impl Check<'_> {
                 format!("must be smaller than outer_diameter ({inner} >= {outer} m)"),
             );
         }
-        Ok(Section {
-            outer_diameter: outer,
-            inner_diameter: inner,
-        })
+        Ok(Section { outer_diameter: outer, inner_diameter: inner })
     }
 
-    fn segment(
-        &self,
-        index: usize,
-        s: &SegmentFile,
-        default: &Section<f64>,
-    ) -> Result<Segment<f64>, InputError> {
+    fn segment(&self, index: usize, s: &SegmentFile, default: &Section<f64>) -> Result<Segment<f64>, InputError> {
         let key = format!("path.segment[{index}]");
         let field = |name: &str| format!("{key}.{name}");
         if s.elements <= 0 {
-            return self.fail(
-                &field("elements"),
-                format!("must be a positive number of elements, got {}", s.elements),
-            );
+            return self.fail(&field("elements"), format!("must be a positive number of elements, got {}", s.elements));
         }
         let section = match (s.outer_diameter, s.inner_diameter) {
             (None, None) => *default,
-            (outer, inner) => self.section(
-                &key,
-                outer.unwrap_or(default.outer_diameter),
-                inner.unwrap_or(default.inner_diameter),
-            )?,
+            (outer, inner) => {
+                self.section(&key, outer.unwrap_or(default.outer_diameter), inner.unwrap_or(default.inner_diameter))?
+            }
         };
         let shape = match s.kind {
             SegmentKind::Straight => {
@@ -220,60 +203,39 @@ impl Check<'_> {
                     }
                 }
                 let length = s.length.map_or_else(
-                    || {
-                        self.fail(
-                            &field("length"),
-                            "missing: a straight segment needs its length (m)",
-                        )
-                    },
+                    || self.fail(&field("length"), "missing: a straight segment needs its length (m)"),
                     Ok,
                 )?;
-                SegmentShape::Straight {
-                    length: self.positive(&field("length"), length)?,
-                }
+                SegmentShape::Straight { length: self.positive(&field("length"), length)? }
             }
             SegmentKind::Arc => {
                 if s.length.is_some() {
                     return self.fail(&field("length"), "is not a key of an arc (it takes `radius`, `angle` in degrees, optional `roll` in degrees, `elements`)");
                 }
-                let radius = s.radius.map_or_else(
-                    || self.fail(&field("radius"), "missing: an arc needs its radius (m)"),
-                    Ok,
-                )?;
-                let angle = s.angle.map_or_else(
-                    || self.fail(&field("angle"), "missing: an arc needs its angle (degrees)"),
-                    Ok,
-                )?;
+                let radius =
+                    s.radius.map_or_else(|| self.fail(&field("radius"), "missing: an arc needs its radius (m)"), Ok)?;
+                let angle = s
+                    .angle
+                    .map_or_else(|| self.fail(&field("angle"), "missing: an arc needs its angle (degrees)"), Ok)?;
                 let angle = self.positive(&field("angle"), angle)?;
                 if angle > 360.0 {
-                    return self.fail(
-                        &field("angle"),
-                        format!("must be at most 360 degrees, got {angle}"),
-                    );
+                    return self.fail(&field("angle"), format!("must be at most 360 degrees, got {angle}"));
                 }
                 SegmentShape::Arc {
                     radius: self.positive(&field("radius"), radius)?,
                     angle: angle.to_radians(),
-                    roll: self
-                        .finite(&field("roll"), s.roll.unwrap_or(0.0))?
-                        .to_radians(),
+                    roll: self.finite(&field("roll"), s.roll.unwrap_or(0.0))?.to_radians(),
                 }
             }
         };
-        Ok(Segment {
-            shape,
-            elements: s.elements as usize,
-            section,
-        })
+        Ok(Segment { shape, elements: s.elements as usize, section })
     }
 }
 
 /// Parse and validate a tube file's text; `file` names it in error messages.
 pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
-    let raw: TubeFile = toml::from_str(text).map_err(|e| InputError::Syntax {
-        file: file.to_string(),
-        message: e.to_string().trim_end().to_string(),
-    })?;
+    let raw: TubeFile = toml::from_str(text)
+        .map_err(|e| InputError::Syntax { file: file.to_string(), message: e.to_string().trim_end().to_string() })?;
     let check = Check { file };
     let material = Material {
         youngs_modulus: check.positive("material.youngs_modulus", raw.material.youngs_modulus)?,
@@ -282,30 +244,17 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
     };
     let fluid = Fluid {
         density: check.positive("fluid.density", raw.fluid.density)?,
-        profile_factor: check.positive(
-            "fluid.profile_factor",
-            raw.fluid.profile_factor.unwrap_or(1.0),
-        )?,
-        mass_flow: check.positive(
-            "fluid.mass_flow",
-            raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW),
-        )?,
+        profile_factor: check.positive("fluid.profile_factor", raw.fluid.profile_factor.unwrap_or(1.0))?,
+        mass_flow: check.positive("fluid.mass_flow", raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW))?,
     };
-    let section = check.section(
-        "section",
-        raw.section.outer_diameter,
-        raw.section.inner_diameter,
-    )?;
+    let section = check.section("section", raw.section.outer_diameter, raw.section.inner_diameter)?;
     let direction = check.unit("path.direction", raw.path.direction)?;
     let normal = check.unit("path.normal", raw.path.normal)?;
     if (normal - direction * direction.dot(&normal)).norm() < 1e-9 {
         return check.fail("path.normal", "must not be parallel to path.direction");
     }
     if raw.path.segment.is_empty() {
-        return check.fail(
-            "path.segment",
-            "the path needs at least one [[path.segment]]",
-        );
+        return check.fail("path.segment", "the path needs at least one [[path.segment]]");
     }
     let segments = raw
         .path
@@ -314,12 +263,7 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         .enumerate()
         .map(|(i, s)| check.segment(i, s, &section))
         .collect::<Result<Vec<_>, _>>()?;
-    let path = Path {
-        start: check.vector("path.start", raw.path.start)?,
-        direction,
-        normal,
-        segments,
-    };
+    let path = Path { start: check.vector("path.start", raw.path.start)?, direction, normal, segments };
     let element_count: usize = path.segments.iter().map(|s| s.elements).sum();
     if element_count < 2 {
         return check.fail("path.segment", "the tube needs at least 2 elements in all");
@@ -327,28 +271,20 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
     let last_node = element_count as i64;
     for node in raw.sensors.nodes {
         if node < 0 || node > last_node {
-            return check.fail(
-                "sensors.nodes",
-                format!("node {node} does not exist: nodes are numbered 0..={last_node}"),
-            );
+            return check
+                .fail("sensors.nodes", format!("node {node} does not exist: nodes are numbered 0..={last_node}"));
         }
         if node == 0 || node == last_node {
             return check.fail(
                 "sensors.nodes",
-                format!(
-                    "node {node} is a clamped end and does not move: choose nodes 1..={}",
-                    last_node - 1
-                ),
+                format!("node {node} is a clamped end and does not move: choose nodes 1..={}", last_node - 1),
             );
         }
     }
     if raw.sensors.nodes[0] == raw.sensors.nodes[1] {
         return check.fail(
             "sensors.nodes",
-            format!(
-                "the two sensors must be different nodes, both are {}",
-                raw.sensors.nodes[0]
-            ),
+            format!("the two sensors must be different nodes, both are {}", raw.sensors.nodes[0]),
         );
     }
     let direction = match raw.sensors.direction {
@@ -356,47 +292,25 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         None => match path.mesh().planarity() {
             Planarity::Planar(normal) => normal,
             Planarity::Straight => {
-                return check.fail(
-                    "sensors.direction",
-                    "missing: a straight tube has no plane, give the sensor direction",
-                )
+                return check
+                    .fail("sensors.direction", "missing: a straight tube has no plane, give the sensor direction")
             }
             Planarity::Spatial => {
-                return check.fail(
-                    "sensors.direction",
-                    "missing: the tube is not planar, give the sensor direction",
-                )
+                return check.fail("sensors.direction", "missing: the tube is not planar, give the sensor direction")
             }
         },
     };
     if raw.drive.mode < 1 {
-        return check.fail(
-            "drive.mode",
-            format!(
-                "must be 1 (the lowest mode) or higher, got {}",
-                raw.drive.mode
-            ),
-        );
+        return check.fail("drive.mode", format!("must be 1 (the lowest mode) or higher, got {}", raw.drive.mode));
     }
-    let sensors = Sensors {
-        nodes: raw.sensors.nodes.map(|n| n as usize),
-        direction,
-    };
-    Ok(Tube {
-        material,
-        fluid,
-        path,
-        sensors,
-        drive_mode: raw.drive.mode as usize,
-    })
+    let sensors = Sensors { nodes: raw.sensors.nodes.map(|n| n as usize), direction };
+    Ok(Tube { material, fluid, path, sensors, drive_mode: raw.drive.mode as usize })
 }
 
 /// Read, parse and validate a tube file.
 pub fn load_tube(path: &FsPath) -> Result<Tube<f64>, InputError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::Read {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| InputError::Read { file: file.clone(), message: e.to_string() })?;
     parse_tube(&text, &file)
 }

@@ -30,9 +30,7 @@ pub struct Transfer<T> {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TransferError {
     /// The local 7 x 7 kinematic system of an element is singular (degenerate geometry).
-    #[error(
-        "element {element}: its deformations do not determine its end node (degenerate element)"
-    )]
+    #[error("element {element}: its deformations do not determine its end node (degenerate element)")]
     SingularElement {
         /// Element index.
         element: usize,
@@ -48,10 +46,7 @@ pub fn dof_count(elements: usize) -> usize {
 }
 
 /// Compute the transfer functions of eq. (11) for `nodes` and their `elements`.
-pub fn transfer<T: Real>(
-    nodes: &[Node<T>],
-    elements: &[Element<T>],
-) -> Result<Transfer<T>, TransferError> {
+pub fn transfer<T: Real>(nodes: &[Node<T>], elements: &[Element<T>]) -> Result<Transfer<T>, TransferError> {
     let n = elements.len();
     if n < 2 {
         return Err(TransferError::TooFewElements(n));
@@ -60,43 +55,23 @@ pub fn transfer<T: Real>(
     let mut nodal = DMatrix::<T>::zeros(NODE_COORDINATES * (n + 1), dofs);
     for (k, element) in elements[..n - 1].iter().enumerate() {
         let mut local = SMatrix::<T, 7, 7>::zeros();
-        local
-            .fixed_view_mut::<6, 7>(0, 0)
-            .copy_from(&element.jacobian.fixed_columns::<7>(7));
-        local
-            .fixed_view_mut::<1, 4>(6, 3)
-            .copy_from(&nodes[k + 1].euler.transpose());
-        let inverse = local
-            .try_inverse()
-            .ok_or(TransferError::SingularElement { element: k })?;
+        local.fixed_view_mut::<6, 7>(0, 0).copy_from(&element.jacobian.fixed_columns::<7>(7));
+        local.fixed_view_mut::<1, 4>(6, 3).copy_from(&nodes[k + 1].euler.transpose());
+        let inverse = local.try_inverse().ok_or(TransferError::SingularElement { element: k })?;
         // Node k+1 depends on the DOFs of elements 0..=k only.
         let cols = ELEMENT_DOFS * (k + 1);
         let mut rhs = DMatrix::<T>::zeros(7, cols);
         let upstream = nodal.view((NODE_COORDINATES * k, 0), (NODE_COORDINATES, cols));
-        rhs.view_mut((0, 0), (6, cols)).gemm(
-            -T::one(),
-            &element.jacobian.fixed_columns::<7>(0),
-            &upstream,
-            T::zero(),
-        );
+        rhs.view_mut((0, 0), (6, cols)).gemm(-T::one(), &element.jacobian.fixed_columns::<7>(0), &upstream, T::zero());
         for i in 0..ELEMENT_DOFS {
             rhs[(1 + i, ELEMENT_DOFS * k + i)] += T::one();
         }
-        let mut downstream =
-            nodal.view_mut((NODE_COORDINATES * (k + 1), 0), (NODE_COORDINATES, cols));
+        let mut downstream = nodal.view_mut((NODE_COORDINATES * (k + 1), 0), (NODE_COORDINATES, cols));
         downstream.gemm(T::one(), &inverse, &rhs, T::zero());
     }
     let last = &elements[n - 1];
     let mut last_element = DMatrix::<T>::zeros(6, dofs);
     let upstream = nodal.view((NODE_COORDINATES * (n - 1), 0), (NODE_COORDINATES, dofs));
-    last_element.gemm(
-        T::one(),
-        &last.jacobian.fixed_columns::<7>(0),
-        &upstream,
-        T::zero(),
-    );
-    Ok(Transfer {
-        nodal,
-        last_element,
-    })
+    last_element.gemm(T::one(), &last.jacobian.fixed_columns::<7>(0), &upstream, T::zero());
+    Ok(Transfer { nodal, last_element })
 }

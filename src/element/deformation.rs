@@ -27,39 +27,21 @@ impl<T: Real> Chord<T> {
     fn new(p: &Node<T>, q: &Node<T>) -> Self {
         let d = q.position - p.position;
         let length = d.norm();
-        Chord {
-            length,
-            unit: d / length,
-            triad_p: rotation_matrix(&p.euler),
-            triad_q: rotation_matrix(&q.euler),
-        }
+        Chord { length, unit: d / length, triad_p: rotation_matrix(&p.euler), triad_q: rotation_matrix(&q.euler) }
     }
 
     /// The bending ratios `c_k = ebar_k / l^0`, k = 3..6, which do not depend on `l^0`.
     fn bending_ratios(&self) -> [T; 4] {
         let (e, p, q) = (&self.unit, &self.triad_p, &self.triad_q);
-        [
-            -e.dot(&p.column(2)),
-            e.dot(&q.column(2)),
-            e.dot(&p.column(1)),
-            -e.dot(&q.column(1)),
-        ]
+        [-e.dot(&p.column(2)), e.dot(&q.column(2)), e.dot(&p.column(1)), -e.dot(&q.column(1))]
     }
 
     /// The first-order deformations `ebar_1..ebar_6` of eq. (1).
     fn first_order(&self, l0: T) -> Vector6<T> {
         let (p, q) = (&self.triad_p, &self.triad_q);
-        let torsion =
-            (p.column(2).dot(&q.column(1)) - p.column(1).dot(&q.column(2))) * l0 * T::c(0.5);
+        let torsion = (p.column(2).dot(&q.column(1)) - p.column(1).dot(&q.column(2))) * l0 * T::c(0.5);
         let c = self.bending_ratios();
-        Vector6::new(
-            self.length - l0,
-            torsion,
-            c[0] * l0,
-            c[1] * l0,
-            c[2] * l0,
-            c[3] * l0,
-        )
+        Vector6::new(self.length - l0, torsion, c[0] * l0, c[1] * l0, c[2] * l0, c[3] * l0)
     }
 }
 
@@ -129,31 +111,15 @@ pub fn deformations<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Vector6<T> {
 /// Hand-derived Jacobian `dD_i/du_j` of eq. (1) to the 14 element coordinates (6 x 14):
 /// `d eps/du = (d eps/d ebar) (d ebar/du)` with `de^l/dx^q = (I - e^l e^lT)/l = -de^l/dx^p`
 /// and `d(R(lambda) a)/d lambda` from [`rotated_vector_jacobian`].
-pub fn deformation_jacobian<T: Real>(
-    p: &Node<T>,
-    q: &Node<T>,
-    l0: T,
-) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
+pub fn deformation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
     let chord = Chord::new(p, q);
     let e = chord.unit;
     let projector = (Matrix3::identity() - e * e.transpose()) / chord.length;
     let (y, z) = (Vector3::y(), Vector3::z());
-    let (e2p, e3p) = (
-        chord.triad_p.column(1).into_owned(),
-        chord.triad_p.column(2).into_owned(),
-    );
-    let (e2q, e3q) = (
-        chord.triad_q.column(1).into_owned(),
-        chord.triad_q.column(2).into_owned(),
-    );
-    let (jp2, jp3) = (
-        rotated_vector_jacobian(&p.euler, &y),
-        rotated_vector_jacobian(&p.euler, &z),
-    );
-    let (jq2, jq3) = (
-        rotated_vector_jacobian(&q.euler, &y),
-        rotated_vector_jacobian(&q.euler, &z),
-    );
+    let (e2p, e3p) = (chord.triad_p.column(1).into_owned(), chord.triad_p.column(2).into_owned());
+    let (e2q, e3q) = (chord.triad_q.column(1).into_owned(), chord.triad_q.column(2).into_owned());
+    let (jp2, jp3) = (rotated_vector_jacobian(&p.euler, &y), rotated_vector_jacobian(&p.euler, &z));
+    let (jq2, jq3) = (rotated_vector_jacobian(&q.euler, &y), rotated_vector_jacobian(&q.euler, &z));
 
     let mut d = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
     d.fixed_view_mut::<1, 3>(0, 7).copy_from(&e.transpose());
@@ -171,16 +137,8 @@ pub fn deformation_jacobian<T: Real>(
     let half_l0 = l0 * T::c(0.5);
     let et = e.transpose();
     let rows: [(usize, usize, RowVector4<T>); 6] = [
-        (
-            1,
-            3,
-            (e2q.transpose() * jp3 - e3q.transpose() * jp2) * half_l0,
-        ),
-        (
-            1,
-            10,
-            (e3p.transpose() * jq2 - e2p.transpose() * jq3) * half_l0,
-        ),
+        (1, 3, (e2q.transpose() * jp3 - e3q.transpose() * jp2) * half_l0),
+        (1, 10, (e3p.transpose() * jq2 - e2p.transpose() * jq3) * half_l0),
         (2, 3, et * jp3 * (-l0)),
         (3, 10, et * jq3 * l0),
         (4, 3, et * jp2 * l0),
@@ -202,14 +160,8 @@ mod tests {
 
     /// A deformed, pre-curved element in a general 3D pose.
     fn nodes() -> (Node<f64>, Node<f64>) {
-        let p = Node {
-            position: Vector3::new(0.1, -0.2, 0.3),
-            euler: Vector4::new(0.9, 0.1, -0.3, 0.2).normalize(),
-        };
-        let q = Node {
-            position: Vector3::new(0.35, 0.05, 0.2),
-            euler: Vector4::new(0.8, 0.3, -0.1, 0.35).normalize(),
-        };
+        let p = Node { position: Vector3::new(0.1, -0.2, 0.3), euler: Vector4::new(0.9, 0.1, -0.3, 0.2).normalize() };
+        let q = Node { position: Vector3::new(0.35, 0.05, 0.2), euler: Vector4::new(0.8, 0.3, -0.1, 0.35).normalize() };
         (p, q)
     }
 
@@ -230,14 +182,8 @@ mod tests {
                 Dual64::from(u[i])
             }
         };
-        let p = Node {
-            position: Vector3::from_fn(|i, _| v(i)),
-            euler: Vector4::from_fn(|i, _| v(3 + i)),
-        };
-        let q = Node {
-            position: Vector3::from_fn(|i, _| v(7 + i)),
-            euler: Vector4::from_fn(|i, _| v(10 + i)),
-        };
+        let p = Node { position: Vector3::from_fn(|i, _| v(i)), euler: Vector4::from_fn(|i, _| v(3 + i)) };
+        let q = Node { position: Vector3::from_fn(|i, _| v(7 + i)), euler: Vector4::from_fn(|i, _| v(10 + i)) };
         (p, q)
     }
 
@@ -251,12 +197,7 @@ mod tests {
             let (pd, qd) = dual_nodes(&u, seed);
             let eps = deformations(&pd, &qd, Dual64::from(l0));
             for row in 0..6 {
-                assert_relative_eq!(
-                    jac[(row, seed)],
-                    eps[row].eps,
-                    epsilon = 1e-12,
-                    max_relative = 1e-10
-                );
+                assert_relative_eq!(jac[(row, seed)], eps[row].eps, epsilon = 1e-12, max_relative = 1e-10);
             }
         }
     }
@@ -272,11 +213,7 @@ mod tests {
             position: r * n.position + shift,
             euler: crate::geometry::euler::multiply(&turn, &n.euler),
         };
-        assert_relative_eq!(
-            deformations(&moved(&p), &moved(&q), l0),
-            deformations(&p, &q, l0),
-            epsilon = 1e-14
-        );
+        assert_relative_eq!(deformations(&moved(&p), &moved(&q), l0), deformations(&p, &q, l0), epsilon = 1e-14);
     }
 
     #[test]
@@ -286,10 +223,7 @@ mod tests {
         assert_relative_eq!(deformations(&p, &q, l0)[0], 0.0, epsilon = 1e-15);
         // A circular arc element of radius R and angle beta: l^0 is the arc length R beta to third order.
         let (radius, beta) = (1.0_f64, 0.2_f64);
-        let a = Node {
-            position: Vector3::zeros(),
-            euler: Vector4::new(1.0, 0.0, 0.0, 0.0),
-        };
+        let a = Node { position: Vector3::zeros(), euler: Vector4::new(1.0, 0.0, 0.0, 0.0) };
         let b = Node {
             position: Vector3::new(beta.sin(), 1.0 - beta.cos(), 0.0) * radius,
             euler: from_axis_angle(&Vector3::z(), beta),
@@ -306,14 +240,8 @@ mod tests {
     fn bending_signs_match_the_stiffness_convention() {
         // Equal end rotations of opposite sense about e_2 (constant curvature) give eps_3 = eps_4.
         let phi = 1e-4;
-        let a = Node {
-            position: Vector3::zeros(),
-            euler: from_axis_angle(&Vector3::y(), phi),
-        };
-        let b = Node {
-            position: Vector3::x(),
-            euler: from_axis_angle(&Vector3::y(), -phi),
-        };
+        let a = Node { position: Vector3::zeros(), euler: from_axis_angle(&Vector3::y(), phi) };
+        let b = Node { position: Vector3::x(), euler: from_axis_angle(&Vector3::y(), -phi) };
         let eps = deformations(&a, &b, 1.0);
         assert_relative_eq!(eps[2], eps[3], max_relative = 1e-6);
         assert_relative_eq!(eps[2], -phi, max_relative = 1e-6);

@@ -33,21 +33,27 @@ pub fn interpolation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matri
         let (row, col) = (6 * block, 7 * block);
         d.fixed_view_mut::<3, 3>(row, col).fill_with_identity();
         let tangent = rotated_vector_jacobian(&node.euler, &Vector3::x()) * l0;
-        d.fixed_view_mut::<3, 4>(row + 3, col + 3)
-            .copy_from(&tangent);
+        d.fixed_view_mut::<3, 4>(row + 3, col + 3).copy_from(&tangent);
     }
     d
 }
 
-/// `D^T (Phi (x) I_3) D` for a 4 x 4 block pattern `phi` and `D = d mu/d u`.
+/// The coordinate columns `(first, count)` that each 3-row block of `d mu/d u` depends on:
+/// `x^p`, `lambda^p`, `x^q`, `lambda^q`.
+const BLOCK_COLUMNS: [(usize, usize); 4] = [(0, 3), (3, 4), (7, 3), (10, 4)];
+
+/// `D^T (Phi (x) I_3) D` for a 4 x 4 block pattern `phi` and `D = d mu/d u`, using that block
+/// `a` of `D` is non-zero only in the columns `BLOCK_COLUMNS[a]`.
 fn block_quadratic_form<T: Real>(d: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
     let mut out = Matrix14::zeros();
     for (a, row) in phi.iter().enumerate() {
+        let (ca, wa) = BLOCK_COLUMNS[a];
+        let da = d.view((3 * a, ca), (3, wa));
         for (b, &value) in row.iter().enumerate() {
             if value != 0.0 {
-                let da = d.fixed_rows::<3>(3 * a);
-                let db = d.fixed_rows::<3>(3 * b);
-                out.gemm_tr(T::c(value), &da, &db, T::one());
+                let (cb, wb) = BLOCK_COLUMNS[b];
+                let db = d.view((3 * b, cb), (3, wb));
+                out.view_mut((ca, cb), (wa, wb)).gemm_tr(T::c(value), &da, &db, T::one());
             }
         }
     }
@@ -93,18 +99,8 @@ pub fn coriolis_matrix_per_flow<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Mat
 pub fn hermite(xi: f64) -> ([f64; 4], [f64; 4]) {
     let (x2, x3) = (xi * xi, xi * xi * xi);
     (
-        [
-            1.0 - 3.0 * x2 + 2.0 * x3,
-            xi - 2.0 * x2 + x3,
-            3.0 * x2 - 2.0 * x3,
-            x3 - x2,
-        ],
-        [
-            -6.0 * xi + 6.0 * x2,
-            1.0 - 4.0 * xi + 3.0 * x2,
-            6.0 * xi - 6.0 * x2,
-            3.0 * x2 - 2.0 * xi,
-        ],
+        [1.0 - 3.0 * x2 + 2.0 * x3, xi - 2.0 * x2 + x3, 3.0 * x2 - 2.0 * x3, x3 - x2],
+        [-6.0 * xi + 6.0 * x2, 1.0 - 4.0 * xi + 3.0 * x2, 6.0 * xi - 6.0 * x2, 3.0 * x2 - 2.0 * xi],
     )
 }
 
@@ -114,10 +110,7 @@ pub fn integrated_patterns() -> (Matrix4<f64>, Matrix4<f64>) {
         (3.0 / 7.0 - 2.0 / 7.0 * (6.0_f64 / 5.0).sqrt()).sqrt(),
         (3.0 / 7.0 + 2.0 / 7.0 * (6.0_f64 / 5.0).sqrt()).sqrt(),
     );
-    let (wa, wb) = (
-        (18.0 + 30.0_f64.sqrt()) / 36.0,
-        (18.0 - 30.0_f64.sqrt()) / 36.0,
-    );
+    let (wa, wb) = ((18.0 + 30.0_f64.sqrt()) / 36.0, (18.0 - 30.0_f64.sqrt()) / 36.0);
     let mut phi = Matrix4::zeros();
     let mut phi_prime = Matrix4::zeros();
     for (t, w) in [(-b, wb), (-a, wa), (a, wa), (b, wb)] {
@@ -142,23 +135,24 @@ mod tests {
     fn printed_patterns_are_the_hermite_integrals() {
         let (phi, phi_prime) = integrated_patterns();
         assert_relative_eq!(phi, Matrix4::from_fn(|i, j| PHI[i][j]), epsilon = 1e-15);
-        assert_relative_eq!(
-            phi_prime,
-            Matrix4::from_fn(|i, j| PHI_PRIME[i][j]),
-            epsilon = 1e-15
-        );
+        assert_relative_eq!(phi_prime, Matrix4::from_fn(|i, j| PHI_PRIME[i][j]), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn block_sparse_forms_equal_the_dense_kronecker_products() {
+        let p = Node { position: Vector3::new(0.1, 0.2, -0.1), euler: Vector4::new(0.9, 0.2, -0.3, 0.1).normalize() };
+        let q = Node { position: Vector3::new(0.3, 0.1, 0.0), euler: Vector4::new(0.7, 0.4, -0.2, 0.3).normalize() };
+        let d = interpolation_jacobian(&p, &q, 0.25);
+        for pattern in [&PHI, &PHI_PRIME] {
+            let kron = SMatrix::<f64, 12, 12>::from_fn(|i, j| if i % 3 == j % 3 { pattern[i / 3][j / 3] } else { 0.0 });
+            assert_relative_eq!(block_quadratic_form(&d, pattern), d.transpose() * kron * d, epsilon = 1e-15);
+        }
     }
 
     #[test]
     fn straight_element_mass_moves_rigidly_with_total_mass() {
-        let p = Node {
-            position: Vector3::zeros(),
-            euler: Vector4::new(1.0, 0.0, 0.0, 0.0),
-        };
-        let q = Node {
-            position: Vector3::new(0.5, 0.0, 0.0),
-            euler: p.euler,
-        };
+        let p = Node { position: Vector3::zeros(), euler: Vector4::new(1.0, 0.0, 0.0, 0.0) };
+        let q = Node { position: Vector3::new(0.5, 0.0, 0.0), euler: p.euler };
         let m = mass_matrix(&p, &q, 0.5, 3.0, 0.0);
         // A rigid translation along y: kinetic energy 1/2 (m l) v^2.
         let mut u = SMatrix::<f64, 14, 1>::zeros();

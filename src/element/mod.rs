@@ -33,28 +33,16 @@ pub struct Element<T> {
 
 impl<T: Real> Element<T> {
     /// Build the element between initial nodes `p` and `q`.
-    pub fn new(
-        p: &Node<T>,
-        q: &Node<T>,
-        section: &Section<T>,
-        material: &Material,
-        fluid: &Fluid,
-    ) -> Self {
+    pub fn new(p: &Node<T>, q: &Node<T>, section: &Section<T>, material: &Material, fluid: &Fluid) -> Self {
         let props = section.properties();
         let l0 = deformation::initial_length(p, q);
-        let mass_per_length =
-            props.area * T::c(material.density) + props.fluid_area * T::c(fluid.density);
+        let mass_per_length = props.area * T::c(material.density) + props.fluid_area * T::c(fluid.density);
         let polar_per_length = props.polar_inertia * T::c(material.density);
         Element {
             initial_length: l0,
             stress_free: deformation::deformations(p, q, l0),
             jacobian: deformation::deformation_jacobian(p, q, l0),
-            stiffness: stiffness::stiffness(
-                &props,
-                material.youngs_modulus,
-                material.shear_modulus,
-                l0,
-            ),
+            stiffness: stiffness::stiffness(&props, material.youngs_modulus, material.shear_modulus, l0),
             mass: inertia::mass_matrix(p, q, l0, mass_per_length, polar_per_length),
             coriolis_per_flow: inertia::coriolis_matrix_per_flow(p, q, l0),
         }

@@ -36,11 +36,7 @@ mod tests {
 
     #[test]
     fn stiffness_is_positive_definite_and_scales_with_length() {
-        let section = Section {
-            outer_diameter: 0.02_f64,
-            inner_diameter: 0.016,
-        }
-        .properties();
+        let section = Section { outer_diameter: 0.02_f64, inner_diameter: 0.016 }.properties();
         let k1 = stiffness(&section, 2e11, 8e10, 0.1);
         let k2 = stiffness(&section, 2e11, 8e10, 0.2);
         assert!(k1.cholesky().is_some());

@@ -9,9 +9,7 @@ use nalgebra::{Matrix3, Matrix3x4, Vector3, Vector4};
 pub fn rotation_matrix<T: Real>(l: &Vector4<T>) -> Matrix3<T> {
     let (l0, lv) = (l[0], Vector3::new(l[1], l[2], l[3]));
     let two = T::c(2.0);
-    Matrix3::identity() * (l0 * l0 - lv.dot(&lv))
-        + lv * lv.transpose() * two
-        + lv.cross_matrix() * (two * l0)
+    Matrix3::identity() * (l0 * l0 - lv.dot(&lv)) + lv * lv.transpose() * two + lv.cross_matrix() * (two * l0)
 }
 
 /// Derivative of a rotated body vector to the Euler parameters: `d(R(lambda) a)/d lambda`
@@ -21,10 +19,7 @@ pub fn rotated_vector_jacobian<T: Real>(l: &Vector4<T>, a: &Vector3<T>) -> Matri
     let (l0, lv) = (l[0], Vector3::new(l[1], l[2], l[3]));
     let two = T::c(2.0);
     let d0 = (a * l0 + lv.cross(a)) * two;
-    let dv = (Matrix3::identity() * lv.dot(a) + lv * a.transpose()
-        - a * lv.transpose()
-        - a.cross_matrix() * l0)
-        * two;
+    let dv = (Matrix3::identity() * lv.dot(a) + lv * a.transpose() - a * lv.transpose() - a.cross_matrix() * l0) * two;
     let mut j = Matrix3x4::zeros();
     j.set_column(0, &d0);
     j.fixed_view_mut::<3, 3>(0, 1).copy_from(&dv);
@@ -52,20 +47,11 @@ pub fn from_rotation_matrix<T: Real>(r: &Matrix3<T>) -> Vector4<T> {
     let (one, quarter) = (T::one(), T::c(0.25));
     let trace = r[(0, 0)] + r[(1, 1)] + r[(2, 2)];
     let diag = [r[(0, 0)].re(), r[(1, 1)].re(), r[(2, 2)].re()];
-    let (imax, dmax) =
-        diag.iter().enumerate().fold(
-            (0, f64::MIN),
-            |acc, (i, &d)| if d > acc.1 { (i, d) } else { acc },
-        );
+    let (imax, dmax) = diag.iter().enumerate().fold((0, f64::MIN), |acc, (i, &d)| if d > acc.1 { (i, d) } else { acc });
     if trace.re() >= dmax {
         let l0 = (one + trace).sqrt() * T::c(0.5);
         let f = quarter / l0;
-        Vector4::new(
-            l0,
-            (r[(2, 1)] - r[(1, 2)]) * f,
-            (r[(0, 2)] - r[(2, 0)]) * f,
-            (r[(1, 0)] - r[(0, 1)]) * f,
-        )
+        Vector4::new(l0, (r[(2, 1)] - r[(1, 2)]) * f, (r[(0, 2)] - r[(2, 0)]) * f, (r[(1, 0)] - r[(0, 1)]) * f)
     } else {
         let (i, j, k) = (imax, (imax + 1) % 3, (imax + 2) % 3);
         let li = (one + r[(i, i)] * T::c(2.0) - trace).sqrt() * T::c(0.5);
@@ -126,13 +112,8 @@ mod tests {
         let (l, a) = (sample(), Vector3::new(0.4, -1.2, 0.9));
         let j = rotated_vector_jacobian(&l, &a);
         for c in 0..4 {
-            let ld: Vector4<Dual64> = Vector4::from_fn(|i, _| {
-                if i == c {
-                    Dual64::new(l[i], 1.0)
-                } else {
-                    Dual64::from(l[i])
-                }
-            });
+            let ld: Vector4<Dual64> =
+                Vector4::from_fn(|i, _| if i == c { Dual64::new(l[i], 1.0) } else { Dual64::from(l[i]) });
             let ad = a.map(Dual64::from);
             let rd = rotation_matrix(&ld) * ad;
             for r in 0..3 {

@@ -78,39 +78,23 @@ impl<T: Real> Path<T> {
         let mut tangent = self.direction.normalize();
         let mut normal = (self.normal - tangent * tangent.dot(&self.normal)).normalize();
         let frame = Matrix3::from_columns(&[tangent, normal, tangent.cross(&normal)]);
-        let mut node = Node {
-            position: self.start,
-            euler: euler::from_rotation_matrix(&frame),
-        };
-        let mut mesh = Mesh {
-            nodes: vec![node],
-            sections: Vec::new(),
-            segment_of_element: Vec::new(),
-        };
+        let mut node = Node { position: self.start, euler: euler::from_rotation_matrix(&frame) };
+        let mut mesh = Mesh { nodes: vec![node], sections: Vec::new(), segment_of_element: Vec::new() };
         for (index, segment) in self.segments.iter().enumerate() {
             let m = T::c(segment.elements as f64);
             let start = node;
             for k in 1..=segment.elements {
                 let fraction = T::c(k as f64) / m;
                 node = match segment.shape {
-                    SegmentShape::Straight { length } => Node {
-                        position: start.position + tangent * (length * fraction),
-                        euler: start.euler,
-                    },
-                    SegmentShape::Arc {
-                        radius,
-                        angle,
-                        roll,
-                    } => {
+                    SegmentShape::Straight { length } => {
+                        Node { position: start.position + tangent * (length * fraction), euler: start.euler }
+                    }
+                    SegmentShape::Arc { radius, angle, roll } => {
                         let bend_normal = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
                         let phi = angle * fraction;
-                        let offset =
-                            (tangent * phi.sin() + bend_normal * (T::one() - phi.cos())) * radius;
+                        let offset = (tangent * phi.sin() + bend_normal * (T::one() - phi.cos())) * radius;
                         let turn = euler::from_axis_angle(&tangent.cross(&bend_normal), phi);
-                        Node {
-                            position: start.position + offset,
-                            euler: euler::multiply(&turn, &start.euler),
-                        }
+                        Node { position: start.position + offset, euler: euler::multiply(&turn, &start.euler) }
                     }
                 };
                 mesh.nodes.push(node);
@@ -119,11 +103,7 @@ impl<T: Real> Path<T> {
             }
             match segment.shape {
                 SegmentShape::Straight { .. } => {}
-                SegmentShape::Arc {
-                    radius: _,
-                    angle,
-                    roll,
-                } => {
+                SegmentShape::Arc { radius: _, angle, roll } => {
                     let bend_normal = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
                     let new_tangent = tangent * angle.cos() + bend_normal * angle.sin();
                     normal = bend_normal * angle.cos() - tangent * angle.sin();
@@ -148,10 +128,7 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn section() -> Section<f64> {
-        Section {
-            outer_diameter: 0.02,
-            inner_diameter: 0.018,
-        }
+        Section { outer_diameter: 0.02, inner_diameter: 0.018 }
     }
 
     #[test]
@@ -161,11 +138,7 @@ mod tests {
             direction: Vector3::y(),
             normal: Vector3::x(),
             segments: vec![Segment {
-                shape: SegmentShape::Arc {
-                    radius: 2.0,
-                    angle: std::f64::consts::FRAC_PI_2,
-                    roll: 0.0,
-                },
+                shape: SegmentShape::Arc { radius: 2.0, angle: std::f64::consts::FRAC_PI_2, roll: 0.0 },
                 elements: 5,
                 section: section(),
             }],
@@ -178,22 +151,14 @@ mod tests {
         // The triad turns about the bend axis: its e_2 points to the centre at the end.
         assert_relative_eq!(triad.column(1).into_owned(), -Vector3::y(), epsilon = 1e-14);
         for node in &mesh.nodes {
-            assert_relative_eq!(
-                (node.position - Vector3::new(2.0, 0.0, 0.0)).norm(),
-                2.0,
-                epsilon = 1e-14
-            );
+            assert_relative_eq!((node.position - Vector3::new(2.0, 0.0, 0.0)).norm(), 2.0, epsilon = 1e-14);
         }
     }
 
     #[test]
     fn roll_turns_the_bend_plane_right_handedly() {
         let arc = |roll: f64| Segment {
-            shape: SegmentShape::Arc {
-                radius: 1.0,
-                angle: std::f64::consts::FRAC_PI_2,
-                roll,
-            },
+            shape: SegmentShape::Arc { radius: 1.0, angle: std::f64::consts::FRAC_PI_2, roll },
             elements: 3,
             section: section(),
         };
@@ -204,11 +169,7 @@ mod tests {
             segments: vec![arc(std::f64::consts::FRAC_PI_2)],
         };
         // Normal y rolled by +90 deg about x is +z: the arc ends at (1, 0, 1).
-        assert_relative_eq!(
-            path.mesh().nodes[3].position,
-            Vector3::new(1.0, 0.0, 1.0),
-            epsilon = 1e-14
-        );
+        assert_relative_eq!(path.mesh().nodes[3].position, Vector3::new(1.0, 0.0, 1.0), epsilon = 1e-14);
     }
 }
 
@@ -227,12 +188,7 @@ impl Mesh<f64> {
     /// Classify the centreline from the scatter of node offsets and tangents.
     pub fn planarity(&self) -> Planarity {
         let origin = self.nodes[0].position;
-        let scale = self
-            .nodes
-            .iter()
-            .map(|n| (n.position - origin).norm())
-            .fold(0.0, f64::max)
-            .max(f64::MIN_POSITIVE);
+        let scale = self.nodes.iter().map(|n| (n.position - origin).norm()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
         let mut scatter = Matrix3::zeros();
         for node in &self.nodes {
             let offset = (node.position - origin) / scale;

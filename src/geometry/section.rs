@@ -44,10 +44,7 @@ impl<T: Real> Section<T> {
 
     /// The same section in another scalar type.
     pub fn map<U>(&self, f: impl Fn(T) -> U) -> Section<U> {
-        Section {
-            outer_diameter: f(self.outer_diameter),
-            inner_diameter: f(self.inner_diameter),
-        }
+        Section { outer_diameter: f(self.outer_diameter), inner_diameter: f(self.inner_diameter) }
     }
 }
 
@@ -60,25 +57,9 @@ mod tests {
     fn thin_wall_limits_hold() {
         // A thin wall of mean radius r and thickness t: A = 2 pi r t, I = pi r^3 t.
         let (r, t) = (0.1_f64, 1e-5);
-        let p = Section {
-            outer_diameter: 2.0 * r + t,
-            inner_diameter: 2.0 * r - t,
-        }
-        .properties();
-        assert_relative_eq!(
-            p.area,
-            2.0 * std::f64::consts::PI * r * t,
-            max_relative = 1e-9
-        );
-        assert_relative_eq!(
-            p.bending_inertia,
-            std::f64::consts::PI * r.powi(3) * t,
-            max_relative = 1e-8
-        );
-        assert_relative_eq!(
-            p.fluid_area + p.area,
-            std::f64::consts::PI * (r + t / 2.0).powi(2),
-            max_relative = 1e-12
-        );
+        let p = Section { outer_diameter: 2.0 * r + t, inner_diameter: 2.0 * r - t }.properties();
+        assert_relative_eq!(p.area, 2.0 * std::f64::consts::PI * r * t, max_relative = 1e-9);
+        assert_relative_eq!(p.bending_inertia, std::f64::consts::PI * r.powi(3) * t, max_relative = 1e-8);
+        assert_relative_eq!(p.fluid_area + p.area, std::f64::consts::PI * (r + t / 2.0).powi(2), max_relative = 1e-12);
     }
 }

@@ -18,9 +18,7 @@ pub enum ModalError {
     #[error("the eigenvalue solver did not converge")]
     EigenSolverFailed,
     /// The bordered Newton system is singular (a repeated eigenvalue coupled by the flow).
-    #[error(
-        "the drive eigenvalue is repeated and coupled by the flow: the drive mode is not unique"
-    )]
+    #[error("the drive eigenvalue is repeated and coupled by the flow: the drive mode is not unique")]
     SingularNewtonSystem,
     /// Newton's method did not converge.
     #[error("the drive eigenpair did not converge (the flow is too large for the mode to stay separated)")]
