@@ -178,7 +178,7 @@ mod tests {
 pub enum Planarity {
     /// All nodes and tangents lie on one line: no unique plane.
     Straight,
-    /// All nodes and tangents lie in one plane with this unit normal.
+    /// All nodes and tangents lie in one plane with this unit normal (its largest component positive).
     Planar(Vector3<f64>),
     /// A genuinely three-dimensional tube.
     Spatial,
@@ -202,7 +202,9 @@ impl Mesh<f64> {
         if eigen.eigenvalues[order[1]] <= 1e-12 * largest {
             Planarity::Straight
         } else if eigen.eigenvalues[order[0]] <= 1e-12 * largest {
-            Planarity::Planar(eigen.eigenvectors.column(order[0]).into_owned())
+            // Sign convention: the largest component of the normal is positive.
+            let normal = eigen.eigenvectors.column(order[0]).into_owned();
+            Planarity::Planar(if normal[normal.iamax()] < 0.0 { -normal } else { normal })
         } else {
             Planarity::Spatial
         }

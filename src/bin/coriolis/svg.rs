@@ -1,0 +1,117 @@
+//! SVG drawing of a tube: plan and side views, clamps, sensors, and the drive mode shape.
+
+use coriolis::{Analysis, Tube};
+use nalgebra::Vector3;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Orthonormal view axes: `u1`, `u2` span the plan view, `u3` is the reference axis
+/// (the plane normal of a planar tube, else the sensor direction).
+fn view_axes(a: &Analysis) -> [Vector3<f64>; 3] {
+    let u3 = a.reference_axis.normalize();
+    let nodes = &a.mesh.nodes;
+    let origin = nodes[0].position;
+    let project = |v: Vector3<f64>| v - u3 * u3.dot(&v);
+    let chord = project(nodes[nodes.len() - 1].position - origin);
+    let fallback = project(Vector3::x()).norm().max(0.0);
+    let u1 = if chord.norm() > 1e-9 {
+        chord.normalize()
+    } else if fallback > 1e-6 {
+        project(Vector3::x()).normalize()
+    } else {
+        project(Vector3::y()).normalize()
+    };
+    let mut u2 = u3.cross(&u1);
+    let mut u3 = u3;
+    // Draw the tube "upwards" from its clamps.
+    if nodes.iter().map(|n| (n.position - origin).dot(&u2)).sum::<f64>() < 0.0 {
+        u2 = -u2;
+        u3 = -u3;
+    }
+    [u1, u2, u3]
+}
+
+/// A square data window around the points, with a margin.
+fn window(points: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let half = 0.5 * (x1 - x0).max(y1 - y0).max(1e-6) * 1.15;
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    ((cx - half, cx + half), (cy - half, cy + half))
+}
+
+/// Draw plan and side views with the drive mode (real part) overlaid, to `path`.
+pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
+    let axes = view_axes(a);
+    let positions: Vec<Vector3<f64>> = a.mesh.nodes.iter().map(|n| n.position).collect();
+    let size = positions.iter().map(|p| (p - positions[0]).norm()).fold(0.0, f64::max).max(1e-6);
+    let largest = a.drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let scale = 0.15 * size / largest;
+    let deformed: Vec<Vector3<f64>> =
+        positions.iter().zip(&a.drive_shape).map(|(p, u)| p + u.map(|c| c.re) * scale).collect();
+
+    let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let title = format!(
+        "Drive mode {} ({}): omega = {:.2} rad/s ({:.2} Hz), z = {:.4e} rad s/kg",
+        a.drive_mode,
+        a.modes.get(a.drive_mode - 1).map_or("", |m| m.kind.label()),
+        a.omega,
+        a.frequency_hz(),
+        a.sensitivity
+    );
+    let root = root.titled(&title, ("sans-serif", 22))?;
+    let panels = root.split_evenly((1, 2));
+    let views = [("Plan view", 0, 1, "u1 (m)", "u2 (m)"), ("Side view", 0, 2, "u1 (m)", "u3 (m)")];
+    for (panel, (name, h, v, xl, yl)) in panels.iter().zip(views) {
+        let flat = |p: &Vector3<f64>| (p.dot(&axes[h]), p.dot(&axes[v]));
+        let rest: Vec<(f64, f64)> = positions.iter().map(flat).collect();
+        let moved: Vec<(f64, f64)> = deformed.iter().map(flat).collect();
+        let all: Vec<(f64, f64)> = rest.iter().chain(&moved).copied().collect();
+        let ((x0, x1), (y0, y1)) = window(&all);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(name, ("sans-serif", 18))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart.configure_mesh().x_desc(xl).y_desc(yl).draw()?;
+        chart
+            .draw_series(LineSeries::new(rest.clone(), BLACK.stroke_width(2)))?
+            .label("tube at rest")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(moved.clone(), BLUE.stroke_width(2)))?
+            .label("drive mode shape (real part, scaled)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        chart.draw_series(rest.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
+        let clamps = [rest[0], rest[rest.len() - 1]];
+        chart
+            .draw_series(clamps.iter().map(|&p| Rectangle::new([p, p], BLACK.stroke_width(12))))?
+            .label("clamp")
+            .legend(|(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], BLACK.filled()));
+        chart
+            .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(rest[i], 7, RED.filled())))?
+            .label("sensor")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+        for &i in &tube.sensors.nodes {
+            chart.draw_series(std::iter::once(Text::new(format!("node {i}"), rest[i], ("sans-serif", 14))))?;
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    }
+    let note = format!(
+        "u3 = [{:.3}, {:.3}, {:.3}] ({}); u1, u2 in the plan",
+        axes[2][0],
+        axes[2][1],
+        axes[2][2],
+        if a.planar { "tube plane normal" } else { "sensor direction" }
+    );
+    root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;
+    root.present()?;
+    Ok(())
+}

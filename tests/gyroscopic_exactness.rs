@@ -1,0 +1,59 @@
+//! The drive eigenpair is exact at any flow the model is valid for: at a flow large enough to
+//! shift the frequency visibly, the fast simplified-Newton solver, full Newton and an
+//! independent dense solve of the Hermitian form (`B = diag(M, K) = L L^T`,
+//! `H = i L^-1 [[-C, -K], [K, 0]] L^-T`, eigenvalues `+-omega`) all agree.
+
+mod common;
+use coriolis::analysis::reduced_system;
+use coriolis::modal::gyroscopic::{drive_eigenpair, refine, Eigenpair};
+use coriolis::modal::undamped::undamped_modes;
+use faer::{c64, Mat, Side};
+use nalgebra::{Complex, DMatrix};
+
+/// All |omega| of the gyroscopic problem, ascending, by a dense Hermitian eigen solve.
+fn hermitian_frequencies(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -> Vec<f64> {
+    let n = m.nrows();
+    let b = Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => m[(i, j)],
+        (false, false) => k[(i - n, j - n)],
+        _ => 0.0,
+    });
+    let a = Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => -c[(i, j)],
+        (true, false) => -k[(i, j - n)],
+        (false, true) => k[(i - n, j)],
+        (false, false) => 0.0,
+    });
+    let l = b.llt(Side::Lower).expect("B positive definite").L().to_owned();
+    let mut l_inv = Mat::<f64>::identity(2 * n, 2 * n);
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l.as_ref(), l_inv.as_mut(), faer::Par::Seq);
+    let skew = &l_inv * &a * l_inv.transpose();
+    let h = Mat::<c64>::from_fn(2 * n, 2 * n, |i, j| c64::new(0.0, skew[(i, j)]));
+    let mut omegas: Vec<f64> = h.self_adjoint_eigenvalues(Side::Lower).expect("evd").iter().map(|x| x.abs()).collect();
+    omegas.sort_by(f64::total_cmp);
+    omegas
+}
+
+#[test]
+fn all_three_solvers_agree_at_a_large_flow() {
+    let tube = common::fixture();
+    let (_, _, s) = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+    let flow = 400.0; // kg/s: far beyond a meter's range, enough to shift omega visibly
+    let c = &s.coriolis_per_flow * flow;
+    let modes = undamped_modes(&s.mass, &s.stiffness, 2).expect("modes");
+    let fast = drive_eigenpair(&s.mass, &c, &s.stiffness, modes.omegas[0], &modes.shapes.column(0).into_owned())
+        .expect("simplified Newton");
+    let guess = Eigenpair {
+        eigenvalue: Complex::new(0.0, modes.omegas[0]),
+        vector: modes.shapes.column(0).map(|x| Complex::new(x, 0.0)),
+    };
+    let full = refine(&s.mass, &c, &s.stiffness, guess).expect("full Newton");
+    let dense = hermitian_frequencies(&s.mass, &c, &s.stiffness)[0];
+    let shift = common::relative(dense, modes.omegas[0]);
+    assert!(shift > 1e-5, "the flow must matter for this test: shift {shift:e}");
+    assert!(common::relative(fast.eigenvalue.im, dense) < 1e-10, "fast {} vs dense {dense}", fast.eigenvalue.im);
+    assert!(common::relative(full.eigenvalue.im, dense) < 1e-10, "full {} vs dense {dense}", full.eigenvalue.im);
+    assert!(fast.eigenvalue.re.abs() < 1e-9 * dense, "a conservative system has s = i omega");
+    let gap = (&fast.vector - &full.vector).camax();
+    assert!(gap < 1e-8 * fast.vector.camax(), "eigenvectors differ by {gap:e}");
+}

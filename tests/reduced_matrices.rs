@@ -1,0 +1,100 @@
+//! Properties of the reduced equations of motion (eq. 14) on the U-tube and on a 3D tube:
+//! M and K symmetric positive definite, C skew-symmetric (the per-element matrices are not: the
+//! interior boundary terms cancel in assembly and the clamped ends drop out).
+
+mod common;
+use coriolis::analysis::reduced_system;
+use coriolis::geometry::{Path, Segment, SegmentShape};
+use nalgebra::{DMatrix, Vector3};
+
+fn spatial_tube_mesh() -> coriolis::geometry::Mesh<f64> {
+    let (_, _, section) = common::steel_and_water();
+    let arc = |radius: f64, angle: f64, roll: f64| Segment {
+        shape: SegmentShape::Arc { radius, angle: angle.to_radians(), roll: roll.to_radians() },
+        elements: 5,
+        section,
+    };
+    Path {
+        start: Vector3::new(0.1, -0.2, 0.3),
+        direction: Vector3::new(0.0, 1.0, 0.2),
+        normal: Vector3::new(1.0, 0.0, 0.0),
+        segments: vec![
+            Segment { shape: SegmentShape::Straight { length: 0.2 }, elements: 3, section },
+            arc(0.1, 120.0, 30.0),
+            arc(0.15, 90.0, -60.0),
+            Segment { shape: SegmentShape::Straight { length: 0.1 }, elements: 2, section },
+        ],
+    }
+    .mesh()
+}
+
+fn check(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) {
+    let norm = |a: &DMatrix<f64>| a.abs().max();
+    assert!(norm(&(m - m.transpose())) <= 1e-12 * norm(m), "M symmetric");
+    assert!(norm(&(k - k.transpose())) <= 1e-12 * norm(k), "K symmetric");
+    assert!(norm(&(c + c.transpose())) <= 1e-12 * norm(c), "C skew: {}", norm(&(c + c.transpose())) / norm(c));
+    assert!(m.clone().cholesky().is_some(), "M positive definite");
+    assert!(k.clone().cholesky().is_some(), "K positive definite");
+}
+
+#[test]
+fn utube_matrices_have_the_structure_of_a_gyroscopic_system() {
+    let tube = common::fixture();
+    let (_, _, s) = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+    check(&s.mass, &s.coriolis_per_flow, &s.stiffness);
+}
+
+#[test]
+fn spatial_tube_matrices_have_the_structure_of_a_gyroscopic_system() {
+    let (material, fluid, _) = common::steel_and_water();
+    let (elements, _, s) = reduced_system(&spatial_tube_mesh(), &material, &fluid).expect("reduction");
+    check(&s.mass, &s.coriolis_per_flow, &s.stiffness);
+    // Each element's own Coriolis matrix is not skew (only the assembly is).
+    let g = &elements[3].coriolis_per_flow;
+    assert!((g + g.transpose()).abs().max() > 1e-3 * g.abs().max());
+}
+
+#[test]
+fn kinetic_energy_of_the_reduced_mass_matches_the_nodal_one() {
+    // M^(q) = DF^T M^(x) DF: the kinetic energy of any DOF velocity is the same both ways.
+    let tube = common::fixture();
+    let (elements, transfer, s) = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+    let qdot = nalgebra::DVector::from_fn(s.mass.nrows(), |i, _| ((i * 7 % 11) as f64 - 5.0) * 0.1);
+    let udot = &transfer.nodal * &qdot;
+    let nodal: f64 = elements
+        .iter()
+        .enumerate()
+        .map(|(e, el)| {
+            let ue = udot.rows(7 * e, 14);
+            (ue.transpose() * el.mass * ue)[0]
+        })
+        .sum();
+    let reduced = (qdot.transpose() * &s.mass * &qdot)[0];
+    assert!(common::relative(reduced, nodal) < 1e-12);
+}
+
+#[test]
+fn transfer_functions_satisfy_the_linearized_kinematics() {
+    // For any DOF rate q: element e < n-1 has deformation rates [0, q_e], every free node keeps
+    // |lambda| = 1 to first order, and the clamped end nodes stay put.
+    let tube = common::fixture();
+    let mesh = tube.path.mesh();
+    let (elements, transfer, _) = reduced_system(&mesh, &tube.material, &tube.fluid).expect("reduction");
+    let q = nalgebra::DVector::from_fn(transfer.nodal.ncols(), |i, _| ((i * 5 % 13) as f64 - 6.0) * 0.01);
+    let u = &transfer.nodal * &q;
+    let n = elements.len();
+    for (e, element) in elements[..n - 1].iter().enumerate() {
+        let rates = element.jacobian * u.rows(7 * e, 14);
+        assert!(rates[0].abs() < 1e-13, "element {e}: eps_1 rate {}", rates[0]);
+        for i in 0..5 {
+            assert!((rates[1 + i] - q[5 * e + i]).abs() < 1e-13, "element {e}: eps_{} rate", i + 2);
+        }
+    }
+    for (node, nd) in mesh.nodes.iter().enumerate().skip(1).take(n - 1) {
+        assert!(nd.euler.dot(&u.rows(7 * node + 3, 4)).abs() < 1e-13, "node {node}: Euler norm rate");
+    }
+    assert_eq!(u.rows(0, 7).amax(), 0.0);
+    assert_eq!(u.rows(7 * n, 7).amax(), 0.0);
+    let last = elements[n - 1].jacobian * u.rows(7 * (n - 1), 14);
+    assert!((last - &transfer.last_element * &q).amax() < 1e-12);
+}

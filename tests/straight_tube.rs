@@ -1,0 +1,38 @@
+//! A straight clamped-clamped tube: the Euler-Bernoulli frequency, and a measurement sensitivity
+//! that is the same for every sensor direction across the tube (its two bending planes are
+//! equivalent, so the drive frequency is repeated).
+
+mod common;
+use coriolis::{analyze, Options};
+use nalgebra::Vector3;
+
+#[test]
+fn first_frequency_is_euler_bernoulli() {
+    let length = 1.2;
+    let tube = common::straight_tube(length, 32, Vector3::z());
+    let a = analyze(&tube, &Options::default()).expect("analysis");
+    let (material, fluid, section) = common::steel_and_water();
+    let p = section.properties();
+    let mass_per_length = material.density * p.area + fluid.density * p.fluid_area;
+    let expected =
+        4.7300_f64.powi(2) * (material.youngs_modulus * p.bending_inertia / (mass_per_length * length.powi(4))).sqrt();
+    assert!(common::relative(a.omega, expected) < 1e-3, "omega {} vs Euler-Bernoulli {expected}", a.omega);
+    assert!(a.drive_repeated, "the two bending planes share the frequency");
+}
+
+#[test]
+fn sensitivity_is_the_same_for_every_direction_across_the_tube() {
+    let reference = analyze(&common::straight_tube(1.2, 32, Vector3::z()), &Options::default()).expect("analysis");
+    assert!(reference.sensitivity.is_finite() && reference.sensitivity > 0.0, "z = {}", reference.sensitivity);
+    for angle in [0.3_f64, 1.0, 1.5707963, 2.2, 3.0] {
+        let direction = Vector3::new(0.0, angle.cos(), angle.sin());
+        let a = analyze(&common::straight_tube(1.2, 32, direction), &Options::default()).expect("analysis");
+        assert!(
+            common::relative(a.sensitivity, reference.sensitivity) < 1e-8,
+            "direction {angle} rad: z {} vs {}",
+            a.sensitivity,
+            reference.sensitivity
+        );
+        assert!(common::relative(a.omega, reference.omega) < 1e-9);
+    }
+}
