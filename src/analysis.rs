@@ -145,16 +145,27 @@ pub fn elements<T: Real>(mesh: &Mesh<T>, material: &Material, fluid: &Fluid) -> 
         .collect()
 }
 
+/// The model of a mesh up to the reduced equations of motion (sections 3.1-3.3).
+#[derive(Clone, Debug)]
+pub struct ReducedSystem<T> {
+    /// The elements, in flow order.
+    pub elements: Vec<Element<T>>,
+    /// Transfer functions of eq. (11).
+    pub transfer: Transfer<T>,
+    /// `M^(q)`, `C^(q)/Q`, `K^(q)` of eq. (14).
+    pub matrices: SystemMatrices<T>,
+}
+
 /// Elements, transfer functions and reduced matrices of a mesh (sections 3.1-3.3).
 pub fn reduced_system<T: Real>(
     mesh: &Mesh<T>,
     material: &Material,
     fluid: &Fluid,
-) -> Result<(Vec<Element<T>>, Transfer<T>, SystemMatrices<T>), TransferError> {
+) -> Result<ReducedSystem<T>, TransferError> {
     let elements = elements(mesh, material, fluid);
     let transfer = assembly::transfer(&mesh.nodes, &elements)?;
     let matrices = assembly::system_matrices(&elements, &transfer);
-    Ok((elements, transfer, matrices))
+    Ok(ReducedSystem { elements, transfer, matrices })
 }
 
 /// Nodal displacement (position rows of eq. 17) of a real DOF vector.
@@ -223,7 +234,7 @@ fn drive_shape_at_rest(
 /// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
 pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
     let mesh = tube.path.mesh();
-    let (elements, transfer, matrices) = reduced_system(&mesh, &tube.material, &tube.fluid)?;
+    let ReducedSystem { elements, transfer, matrices } = reduced_system(&mesh, &tube.material, &tube.fluid)?;
     let available = transfer.nodal.ncols();
     if tube.drive_mode == 0 || tube.drive_mode > available {
         return Err(AnalysisError::NoSuchMode { requested: tube.drive_mode, available });

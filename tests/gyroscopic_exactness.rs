@@ -4,7 +4,7 @@
 //! `H = i L^-1 [[-C, -K], [K, 0]] L^-T`, eigenvalues `+-omega`) all agree.
 
 mod common;
-use coriolis::analysis::reduced_system;
+use coriolis::analysis::{reduced_system, ReducedSystem};
 use coriolis::modal::gyroscopic::{drive_eigenpair, refine, Eigenpair};
 use coriolis::modal::undamped::undamped_modes;
 use faer::{c64, Mat, Side};
@@ -37,7 +37,8 @@ fn hermitian_frequencies(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -
 #[test]
 fn all_three_solvers_agree_at_a_large_flow() {
     let tube = common::fixture();
-    let (_, _, s) = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+    let ReducedSystem { matrices: s, .. } =
+        reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
     let flow = 400.0; // kg/s: far beyond a meter's range, enough to shift omega visibly
     let c = &s.coriolis_per_flow * flow;
     let modes = undamped_modes(&s.mass, &s.stiffness, 2).expect("modes");

@@ -3,7 +3,7 @@
 //! interior boundary terms cancel in assembly and the clamped ends drop out).
 
 mod common;
-use coriolis::analysis::reduced_system;
+use coriolis::analysis::{reduced_system, ReducedSystem};
 use coriolis::geometry::{Path, Segment, SegmentShape};
 use nalgebra::{DMatrix, Vector3};
 
@@ -40,14 +40,16 @@ fn check(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) {
 #[test]
 fn utube_matrices_have_the_structure_of_a_gyroscopic_system() {
     let tube = common::fixture();
-    let (_, _, s) = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+    let ReducedSystem { matrices: s, .. } =
+        reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
     check(&s.mass, &s.coriolis_per_flow, &s.stiffness);
 }
 
 #[test]
 fn spatial_tube_matrices_have_the_structure_of_a_gyroscopic_system() {
     let (material, fluid, _) = common::steel_and_water();
-    let (elements, _, s) = reduced_system(&spatial_tube_mesh(), &material, &fluid).expect("reduction");
+    let ReducedSystem { elements, matrices: s, .. } =
+        reduced_system(&spatial_tube_mesh(), &material, &fluid).expect("reduction");
     check(&s.mass, &s.coriolis_per_flow, &s.stiffness);
     // Each element's own Coriolis matrix is not skew (only the assembly is).
     let g = &elements[3].coriolis_per_flow;
@@ -58,7 +60,8 @@ fn spatial_tube_matrices_have_the_structure_of_a_gyroscopic_system() {
 fn kinetic_energy_of_the_reduced_mass_matches_the_nodal_one() {
     // M^(q) = DF^T M^(x) DF: the kinetic energy of any DOF velocity is the same both ways.
     let tube = common::fixture();
-    let (elements, transfer, s) = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+    let ReducedSystem { elements, transfer, matrices: s } =
+        reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
     let qdot = nalgebra::DVector::from_fn(s.mass.nrows(), |i, _| ((i * 7 % 11) as f64 - 5.0) * 0.1);
     let udot = &transfer.nodal * &qdot;
     let nodal: f64 = elements
@@ -79,7 +82,8 @@ fn transfer_functions_satisfy_the_linearized_kinematics() {
     // |lambda| = 1 to first order, and the clamped end nodes stay put.
     let tube = common::fixture();
     let mesh = tube.path.mesh();
-    let (elements, transfer, _) = reduced_system(&mesh, &tube.material, &tube.fluid).expect("reduction");
+    let ReducedSystem { elements, transfer, .. } =
+        reduced_system(&mesh, &tube.material, &tube.fluid).expect("reduction");
     let q = nalgebra::DVector::from_fn(transfer.nodal.ncols(), |i, _| ((i * 5 % 13) as f64 - 6.0) * 0.01);
     let u = &transfer.nodal * &q;
     let n = elements.len();

@@ -24,7 +24,7 @@ fn first_frequency_is_euler_bernoulli() {
 fn sensitivity_is_the_same_for_every_direction_across_the_tube() {
     let reference = analyze(&common::straight_tube(1.2, 32, Vector3::z()), &Options::default()).expect("analysis");
     assert!(reference.sensitivity.is_finite() && reference.sensitivity > 0.0, "z = {}", reference.sensitivity);
-    for angle in [0.3_f64, 1.0, 1.5707963, 2.2, 3.0] {
+    for angle in [0.3_f64, 1.0, std::f64::consts::FRAC_PI_2, 2.2, 3.0] {
         let direction = Vector3::new(0.0, angle.cos(), angle.sin());
         let a = analyze(&common::straight_tube(1.2, 32, direction), &Options::default()).expect("analysis");
         assert!(

@@ -43,7 +43,7 @@ pub fn system_matrices<T: Real>(elements: &[Element<T>], transfer: &Transfer<T>)
         stiffness.view_mut((ELEMENT_DOFS * e, ELEMENT_DOFS * e), (5, 5)).copy_from(&block);
     }
     let last = &transfer.last_element;
-    let k_last = &elements[n - 1].stiffness * last;
+    let k_last = elements[n - 1].stiffness * last;
     stiffness.gemm(T::one(), &last.transpose(), &k_last, T::one());
     SystemMatrices { mass, coriolis_per_flow: coriolis, stiffness }
 }

@@ -156,7 +156,7 @@ mod tests {
     use crate::geometry::euler::from_axis_angle;
     use approx::assert_relative_eq;
     use nalgebra::Vector4;
-    use num_dual::{Dual64, DualNum};
+    use num_dual::Dual64;
 
     /// A deformed, pre-curved element in a general 3D pose.
     fn nodes() -> (Node<f64>, Node<f64>) {

@@ -69,7 +69,7 @@ pub fn from_rotation_matrix<T: Real>(r: &Matrix3<T>) -> Vector4<T> {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use num_dual::{Dual64, DualNum};
+    use num_dual::Dual64;
 
     fn sample() -> Vector4<f64> {
         Vector4::new(0.3, -0.5, 0.7, 0.2).normalize()

@@ -92,23 +92,35 @@ pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
         chart.draw_series(rest.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
         let clamps = [rest[0], rest[rest.len() - 1]];
         chart
-            .draw_series(clamps.iter().map(|&p| Rectangle::new([p, p], BLACK.stroke_width(12))))?
+            .draw_series(
+                clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
+            )?
             .label("clamp")
-            .legend(|(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], BLACK.filled()));
+            .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
         chart
             .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(rest[i], 7, RED.filled())))?
             .label("sensor")
             .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
-        for &i in &tube.sensors.nodes {
-            chart.draw_series(std::iter::once(Text::new(format!("node {i}"), rest[i], ("sans-serif", 14))))?;
+        chart.draw_series(
+            tube.sensors
+                .nodes
+                .iter()
+                .map(|&i| EmptyElement::at(rest[i]) + Text::new(format!("node {i}"), (10, -20), ("sans-serif", 14))),
+        )?;
+        if v == 2 {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()?;
         }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     }
     let note = format!(
         "u3 = [{:.3}, {:.3}, {:.3}] ({}); u1, u2 in the plan",
-        axes[2][0],
-        axes[2][1],
-        axes[2][2],
+        axes[2][0] + 0.0,
+        axes[2][1] + 0.0,
+        axes[2][2] + 0.0,
         if a.planar { "tube plane normal" } else { "sensor direction" }
     );
     root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;

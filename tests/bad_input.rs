@@ -1,0 +1,144 @@
+//! Bad tube files get a clear error that names the file and the key or node, never a panic.
+
+mod common;
+use coriolis::{analyze, parse_tube, AnalysisError, Options};
+use std::process::Command;
+
+/// The error message for the fixture with `from` replaced by `to`.
+fn error_of(from: &str, to: &str) -> String {
+    let text = common::fixture_text();
+    assert!(text.contains(from), "test setup: fixture lacks {from:?}");
+    match parse_tube(&text.replacen(from, to, 1), "bad.toml") {
+        Ok(_) => panic!("{from:?} -> {to:?} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(message: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(message.contains(part), "message {message:?} lacks {part:?}");
+    }
+}
+
+#[test]
+fn missing_key() {
+    assert_mentions(&error_of("density = 8027.0", ""), &["bad.toml", "missing field `density`"]);
+}
+
+#[test]
+fn misspelled_key() {
+    assert_mentions(&error_of("youngs_modulus", "youngs_modulos"), &["bad.toml", "youngs_modulos"]);
+}
+
+#[test]
+fn negative_length() {
+    assert_mentions(&error_of("length = 0.45", "length = -0.45"), &["path.segment[0].length", "positive"]);
+}
+
+#[test]
+fn zero_radius() {
+    assert_mentions(&error_of("radius = 0.15", "radius = 0.0"), &["path.segment[1].radius", "positive"]);
+}
+
+#[test]
+fn zero_elements() {
+    assert_mentions(&error_of("elements = 12", "elements = 0"), &["path.segment[1].elements", "positive"]);
+}
+
+#[test]
+fn negative_modulus() {
+    assert_mentions(
+        &error_of("shear_modulus = 80e9", "shear_modulus = -80e9"),
+        &["material.shear_modulus", "positive"],
+    );
+}
+
+#[test]
+fn inner_not_smaller_than_outer() {
+    assert_mentions(
+        &error_of("inner_diameter = 0.0472", "inner_diameter = 0.0508"),
+        &["section.inner_diameter", "smaller"],
+    );
+}
+
+#[test]
+fn non_finite_number() {
+    assert_mentions(&error_of("density = 1000.0", "density = nan"), &["fluid.density", "finite"]);
+    assert_mentions(
+        &error_of("youngs_modulus = 208e9", "youngs_modulus = inf"),
+        &["material.youngs_modulus", "finite"],
+    );
+}
+
+#[test]
+fn normal_parallel_to_direction() {
+    assert_mentions(&error_of("normal = [1.0, 0.0, 0.0]", "normal = [0.0, -2.0, 0.0]"), &["path.normal", "parallel"]);
+}
+
+#[test]
+fn key_of_the_wrong_segment_kind() {
+    assert_mentions(&error_of("length = 0.45", "radius = 0.45"), &["path.segment[0].radius", "straight"]);
+}
+
+#[test]
+fn sensor_node_out_of_range() {
+    assert_mentions(&error_of("nodes = [2, 14]", "nodes = [2, 17]"), &["sensors.nodes", "node 17", "0..=16"]);
+}
+
+#[test]
+fn sensor_nodes_equal() {
+    assert_mentions(&error_of("nodes = [2, 14]", "nodes = [5, 5]"), &["sensors.nodes", "different"]);
+}
+
+#[test]
+fn sensor_at_a_clamp() {
+    assert_mentions(&error_of("nodes = [2, 14]", "nodes = [0, 14]"), &["sensors.nodes", "node 0", "clamped"]);
+    assert_mentions(&error_of("nodes = [2, 14]", "nodes = [2, 16]"), &["node 16", "clamped"]);
+}
+
+#[test]
+fn sensor_direction_needed_off_the_plane() {
+    // Rolling the second half of the bend out of the plane makes the tube spatial: the sensor axis must be given.
+    let split =
+        "angle = 90.0\nelements = 6\n\n[[path.segment]]\nkind = \"arc\"\nradius = 0.15\nangle = 90.0\nroll = 30.0";
+    assert_mentions(&error_of("angle = 180.0", split), &["sensors.direction", "not planar"]);
+}
+
+#[test]
+fn invalid_drive_mode() {
+    assert_mentions(&error_of("mode = 1 ", "mode = 0 "), &["drive.mode"]);
+    let tube = parse_tube(&common::fixture_text().replacen("mode = 1 ", "mode = 900 ", 1), "bad.toml").expect("parses");
+    let error = analyze(&tube, &Options::default()).expect_err("no mode 900");
+    assert!(matches!(error, AnalysisError::NoSuchMode { requested: 900, available: 75 }), "{error}");
+}
+
+#[test]
+fn sensor_that_does_not_move_in_the_drive_mode() {
+    // The drive mode swings out of the plane: along x (in the plane) the sensors stand still.
+    let text = common::fixture_text().replacen("nodes = [2, 14]", "nodes = [2, 14]\ndirection = [1.0, 0.0, 0.0]", 1);
+    let tube = parse_tube(&text, "bad.toml").expect("parses");
+    let error = analyze(&tube, &Options::default()).expect_err("phase undefined");
+    assert!(matches!(error, AnalysisError::SensorAtRest { node: 2, mode: 1 }), "{error}");
+    assert_mentions(&error.to_string(), &["sensor node 2", "does not move"]);
+}
+
+#[test]
+fn not_toml() {
+    assert_mentions(&error_of("[material]", "[material"), &["bad.toml", "line"]);
+}
+
+#[test]
+fn command_line_reports_errors_without_panicking() {
+    let dir = std::env::temp_dir().join(format!("coriolis-bad-input-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("negative.toml");
+    std::fs::write(&bad, common::fixture_text().replacen("radius = 0.15", "radius = -1", 1)).expect("write");
+    for (file, expected) in [(bad.clone(), "path.segment[1].radius"), (dir.join("missing.toml"), "cannot read")] {
+        let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).arg("analyze").arg(&file).output().expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "stderr: {stderr}");
+        assert!(stderr.contains(expected) && stderr.contains(&*file.display().to_string()), "stderr: {stderr}");
+        assert!(!stderr.contains("panicked"), "stderr: {stderr}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
