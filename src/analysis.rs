@@ -5,7 +5,7 @@ use crate::assembly::{self, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::gyroscopic;
-use crate::modal::measurement::{phase_difference, sensitivity, sensor_motion};
+use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
 use crate::scalar::Real;
@@ -168,10 +168,9 @@ pub fn reduced_system<T: Real>(
     Ok(ReducedSystem { elements, transfer, matrices })
 }
 
-/// Nodal displacement (position rows of eq. 17) of a real DOF vector.
-fn nodal_displacements(transfer: &DMatrix<f64>, shape: &DVector<f64>) -> Vec<Vector3<f64>> {
-    let x = transfer * shape;
-    (0..x.len() / 7).map(|node| Vector3::new(x[7 * node], x[7 * node + 1], x[7 * node + 2])).collect()
+/// Nodal displacements (position rows of eq. 17) of a real DOF vector.
+fn nodal_displacements(transfer: &Transfer<f64>, shape: &DVector<f64>) -> Vec<Vector3<f64>> {
+    transfer.nodal_motion(shape).iter().map(|u| u.fixed_rows::<3>(0).into_owned()).collect()
 }
 
 /// Label a mode by the share of its motion along `axis`.
@@ -194,7 +193,7 @@ fn classify(displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -
 fn drive_shape_at_rest(
     tube: &Tube<f64>,
     modes: &UndampedModes,
-    transfer: &DMatrix<f64>,
+    transfer: &Transfer<f64>,
     index: usize,
 ) -> (DVector<f64>, Vec<DVector<f64>>) {
     let omega = modes.omegas[index];
@@ -205,10 +204,10 @@ fn drive_shape_at_rest(
     if cluster.len() == 1 {
         return (shape(index), Vec::new());
     }
-    let real = |j: usize, node: usize| {
-        sensor_motion(transfer, &shape(j).map(|x| Complex::new(x, 0.0)), node, &tube.sensors.direction).re
-    };
-    let sensor_matrix = DMatrix::from_fn(2, cluster.len(), |s, j| real(cluster[j], tube.sensors.nodes[s]));
+    let displacements: Vec<Vec<Vector3<f64>>> =
+        cluster.iter().map(|&j| nodal_displacements(transfer, &shape(j))).collect();
+    let sensor_matrix =
+        DMatrix::from_fn(2, cluster.len(), |s, j| displacements[j][tube.sensors.nodes[s]].dot(&tube.sensors.direction));
     let svd = sensor_matrix.svd(false, true);
     let v_t = svd.v_t.expect("requested V^T");
     let best = (0..svd.singular_values.len())
@@ -235,7 +234,7 @@ fn drive_shape_at_rest(
 pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
     let mesh = tube.path.mesh();
     let ReducedSystem { elements, transfer, matrices } = reduced_system(&mesh, &tube.material, &tube.fluid)?;
-    let available = transfer.nodal.ncols();
+    let available = transfer.dofs();
     if tube.drive_mode == 0 || tube.drive_mode > available {
         return Err(AnalysisError::NoSuchMode { requested: tube.drive_mode, available });
     }
@@ -249,15 +248,11 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
     let summaries = (0..options.mode_count.min(modes.omegas.len()))
         .map(|j| ModeSummary {
             omega: modes.omegas[j],
-            ..classify(
-                &nodal_displacements(&transfer.nodal, &modes.shapes.column(j).into_owned()),
-                &reference_axis,
-                planar,
-            )
+            ..classify(&nodal_displacements(&transfer, &modes.shapes.column(j).into_owned()), &reference_axis, planar)
         })
         .collect();
 
-    let (rest_shape, others) = drive_shape_at_rest(tube, &modes, &transfer.nodal, index);
+    let (rest_shape, others) = drive_shape_at_rest(tube, &modes, &transfer, index);
     // Repeated partners of the drive mode are moved away (K + sigma M w w^T M); exact when the
     // flow does not couple them with the drive mode, as for a straight tube.
     let mut stiffness = matrices.stiffness.clone();
@@ -269,12 +264,8 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
     let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
     let pair = gyroscopic::drive_eigenpair(&matrices.mass, &damping, &stiffness, omega0, &rest_shape)?;
 
-    let motion =
-        tube.sensors.nodes.map(|node| sensor_motion(&transfer.nodal, &pair.vector, node, &tube.sensors.direction));
-    let (re, im) = (&transfer.nodal * pair.vector.map(|c| c.re), &transfer.nodal * pair.vector.map(|c| c.im));
-    let drive_shape: Vec<Vector3<Complex<f64>>> = (0..mesh.nodes.len())
-        .map(|node| Vector3::from_fn(|i, _| Complex::new(re[7 * node + i], im[7 * node + i])))
-        .collect();
+    let drive_shape = nodal_mode(&transfer, &pair.vector);
+    let motion = tube.sensors.nodes.map(|node| along(&drive_shape[node], &tube.sensors.direction));
     let largest = drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max);
     for (s, m) in motion.iter().enumerate() {
         if m.re.abs() <= 1e-8 * largest {
@@ -293,7 +284,7 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
         modes: summaries,
         drive_shape,
         element_lengths: elements.iter().map(|e| e.initial_length).collect(),
-        dofs: transfer.nodal.ncols(),
+        dofs: transfer.dofs(),
         mesh,
         reference_axis,
         planar,

@@ -63,7 +63,7 @@ fn kinetic_energy_of_the_reduced_mass_matches_the_nodal_one() {
     let ReducedSystem { elements, transfer, matrices: s } =
         reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
     let qdot = nalgebra::DVector::from_fn(s.mass.nrows(), |i, _| ((i * 7 % 11) as f64 - 5.0) * 0.1);
-    let udot = &transfer.nodal * &qdot;
+    let udot = &transfer.nodal_matrix() * &qdot;
     let nodal: f64 = elements
         .iter()
         .enumerate()
@@ -84,8 +84,8 @@ fn transfer_functions_satisfy_the_linearized_kinematics() {
     let mesh = tube.path.mesh();
     let ReducedSystem { elements, transfer, .. } =
         reduced_system(&mesh, &tube.material, &tube.fluid).expect("reduction");
-    let q = nalgebra::DVector::from_fn(transfer.nodal.ncols(), |i, _| ((i * 5 % 13) as f64 - 6.0) * 0.01);
-    let u = &transfer.nodal * &q;
+    let q = nalgebra::DVector::from_fn(transfer.dofs(), |i, _| ((i * 5 % 13) as f64 - 6.0) * 0.01);
+    let u = &transfer.nodal_matrix() * &q;
     let n = elements.len();
     for (e, element) in elements[..n - 1].iter().enumerate() {
         let rates = element.jacobian * u.rows(7 * e, 14);
@@ -101,4 +101,25 @@ fn transfer_functions_satisfy_the_linearized_kinematics() {
     assert_eq!(u.rows(7 * n, 7).amax(), 0.0);
     let last = elements[n - 1].jacobian * u.rows(7 * (n - 1), 14);
     assert!((last - &transfer.last_element * &q).amax() < 1e-12);
+}
+
+#[test]
+fn composite_sweep_equals_the_dense_triple_products() {
+    // M^(q) and C^(q) from the O(n^2) sweep against DF^T X^(x) DF with the dense DF and the
+    // assembled nodal matrices, on a 3D tube (C^(x) is not symmetric, so both halves count).
+    let (material, fluid, _) = common::steel_and_water();
+    let ReducedSystem { elements, transfer, matrices } =
+        reduced_system(&spatial_tube_mesh(), &material, &fluid).expect("reduction");
+    let df = transfer.nodal_matrix();
+    let size = df.nrows();
+    for (reduced, pick) in [(&matrices.mass, 0), (&matrices.coriolis_per_flow, 1)] {
+        let mut nodal = DMatrix::<f64>::zeros(size, size);
+        for (e, el) in elements.iter().enumerate() {
+            let x = if pick == 0 { el.mass } else { el.coriolis_per_flow };
+            let mut view = nodal.view_mut((7 * e, 7 * e), (14, 14));
+            view += x;
+        }
+        let dense = df.transpose() * nodal * &df;
+        assert!((reduced - &dense).abs().max() <= 1e-12 * dense.abs().max(), "matrix {pick}");
+    }
 }

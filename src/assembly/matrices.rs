@@ -2,11 +2,23 @@
 //! `M^(q) = DF^(x)T M^(x) DF^(x)`, `C^(q) = DF^(x)T G DF^(x)` (here per unit mass flow, so
 //! `C^(q) = Q C1`), `K^(q) = DF^(eps)T K^(eps) DF^(eps)`, at the stress-free initial
 //! configuration (no geometric stiffness, and the `v^2` terms dropped at small flow).
+//!
+//! The products are formed without the dense `DF^(x)`, by a composite-body sweep over the
+//! chain (cost O(n^2) instead of O(n^3)). With the propagators `du^{j+1} = T_j du^j + B_j dq_j`,
+//! the assembled node blocks `D_j` (diagonal), `U_j` (node j to j+1) and `L_j` (j+1 to j) of
+//! `X^(x)`, and the composite `S_j = D_j + U_j T_j + T_j^T L_j + T_j^T S_{j+1} T_j` (`S_n = 0`,
+//! the outlet clamp), the 5 x 5 blocks of `X^(q)` are
+//! `X_ll = B_l^T S_{l+1} B_l`,
+//! `X_kl = B_k^T T_{k+1}^T ... T_{l-1}^T (T_l^T S_{l+1} + U_l) B_l` and
+//! `X_lk = B_l^T (S_{l+1} T_l + L_l) T_{l-1} ... T_{k+1} B_k` for `k < l`.
 
-use super::transfer::{Transfer, ELEMENT_DOFS, NODE_COORDINATES};
+use super::transfer::{Transfer, ELEMENT_DOFS};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, SMatrix};
+
+type Matrix7<T> = SMatrix<T, 7, 7>;
+type Matrix14<T> = SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>;
 
 /// `M^(q)`, `C^(q)/Q` and `K^(q)` of eq. (14).
 #[derive(Clone, Debug)]
@@ -19,24 +31,61 @@ pub struct SystemMatrices<T> {
     pub stiffness: DMatrix<T>,
 }
 
-/// Assemble eq. (14) element by element: each element adds `DF_e^T M_e DF_e` on the DOFs its
-/// nodes depend on (those of the elements upstream of it).
-pub fn system_matrices<T: Real>(elements: &[Element<T>], transfer: &Transfer<T>) -> SystemMatrices<T> {
-    let n = elements.len();
-    let dofs = transfer.nodal.ncols();
-    let mut mass = DMatrix::<T>::zeros(dofs, dofs);
-    let mut coriolis = DMatrix::<T>::zeros(dofs, dofs);
-    let mut work = DMatrix::<T>::zeros(ELEMENT_COORDINATES, dofs);
-    for (e, element) in elements.iter().enumerate() {
-        let cols = (ELEMENT_DOFS * (e + 1)).min(dofs);
-        let df = transfer.nodal.view((NODE_COORDINATES * e, 0), (ELEMENT_COORDINATES, cols));
-        let df_t = df.transpose();
-        for (global, local) in [(&mut mass, &element.mass), (&mut coriolis, &element.coriolis_per_flow)] {
-            let mut w = work.view_mut((0, 0), (ELEMENT_COORDINATES, cols));
-            w.gemm(T::one(), local, &df, T::zero());
-            global.view_mut((0, 0), (cols, cols)).gemm(T::one(), &df_t, &w, T::one());
+/// `DF^(x)T X^(x) DF^(x)` for element matrices `x(e)` over the nodal coordinates, by the
+/// composite-body sweep described in the module documentation.
+pub fn reduce_nodal_matrix<'a, T: Real>(
+    transfer: &Transfer<T>,
+    element_count: usize,
+    x: impl Fn(usize) -> &'a Matrix14<T>,
+) -> DMatrix<T> {
+    let props = &transfer.propagators;
+    let free = props.len();
+    let block = |e: usize, r: usize, c: usize| -> Matrix7<T> { x(e).fixed_view::<7, 7>(7 * r, 7 * c).into_owned() };
+    let mut out = DMatrix::<T>::zeros(transfer.dofs(), transfer.dofs());
+    // composite[j] = S_j for the free nodes j = 1..=n-1 (index j - 1); S_n = 0.
+    let mut composite = vec![Matrix7::<T>::zeros(); free];
+    for j in (1..element_count).rev() {
+        let mut s = block(j - 1, 1, 1) + block(j, 0, 0);
+        if j < free {
+            let t = &props[j].upstream;
+            s += block(j, 0, 1) * t + t.transpose() * block(j, 1, 0) + t.transpose() * composite[j] * t;
+        }
+        composite[j - 1] = s;
+    }
+    for l in 0..free {
+        let b_l = &props[l].dofs;
+        let s_next = &composite[l];
+        let diagonal = b_l.transpose() * s_next * b_l;
+        out.view_mut((ELEMENT_DOFS * l, ELEMENT_DOFS * l), (ELEMENT_DOFS, ELEMENT_DOFS)).copy_from(&diagonal);
+        if l == 0 {
+            continue;
+        }
+        // Node l carries the DOFs of elements k < l through T_{l-1} ... T_{k+1} B_k.
+        let t_l = &props[l].upstream;
+        let mut up = (t_l.transpose() * s_next + block(l, 0, 1)) * b_l;
+        let mut down = b_l.transpose() * (s_next * t_l + block(l, 1, 0));
+        for k in (0..l).rev() {
+            let b_k = &props[k].dofs;
+            let upper = b_k.transpose() * up;
+            let lower = down * b_k;
+            out.view_mut((ELEMENT_DOFS * k, ELEMENT_DOFS * l), (ELEMENT_DOFS, ELEMENT_DOFS)).copy_from(&upper);
+            out.view_mut((ELEMENT_DOFS * l, ELEMENT_DOFS * k), (ELEMENT_DOFS, ELEMENT_DOFS)).copy_from(&lower);
+            let t_k = &props[k].upstream;
+            up = t_k.transpose() * up;
+            down *= t_k;
         }
     }
+    out
+}
+
+/// Assemble eq. (14): `M^(q)` and `C^(q)/Q` by [`reduce_nodal_matrix`]; `K^(q)` is block
+/// diagonal (element `k < n - 1` contributes `K[2..6, 2..6]` of its own DOFs) plus the last
+/// element's `dF^(eps)T K dF^(eps)`.
+pub fn system_matrices<T: Real>(elements: &[Element<T>], transfer: &Transfer<T>) -> SystemMatrices<T> {
+    let n = elements.len();
+    let mass = reduce_nodal_matrix(transfer, n, |e| &elements[e].mass);
+    let coriolis_per_flow = reduce_nodal_matrix(transfer, n, |e| &elements[e].coriolis_per_flow);
+    let dofs = transfer.dofs();
     let mut stiffness = DMatrix::<T>::zeros(dofs, dofs);
     for (e, element) in elements[..n - 1].iter().enumerate() {
         let block = element.stiffness.fixed_view::<5, 5>(1, 1);
@@ -45,5 +94,5 @@ pub fn system_matrices<T: Real>(elements: &[Element<T>], transfer: &Transfer<T>)
     let last = &transfer.last_element;
     let k_last = elements[n - 1].stiffness * last;
     stiffness.gemm(T::one(), &last.transpose(), &k_last, T::one());
-    SystemMatrices { mass, coriolis_per_flow: coriolis, stiffness }
+    SystemMatrices { mass, coriolis_per_flow, stiffness }
 }

@@ -1,28 +1,20 @@
 //! From the drive eigenvector to the measurement: nodal mode `v^(x) = DF^(x) v^(q)` (eq. 17),
 //! phase difference of two sensors (eq. 18) and sensitivity `z = theta / Q` (eq. 19).
 
-use crate::assembly::transfer::NODE_COORDINATES;
+use crate::assembly::Transfer;
 use crate::scalar::Real;
-use nalgebra::{Complex, DMatrix, DVector, Vector3};
+use nalgebra::{Complex, DVector, Vector3};
 
-/// The complex motion of `node` along `direction` in the mode `v^(q)`: the position rows of
-/// eq. (17), `d . v^(x)_node`.
-pub fn sensor_motion<T: Real>(
-    nodal_transfer: &DMatrix<T>,
-    mode: &DVector<Complex<T>>,
-    node: usize,
-    direction: &Vector3<f64>,
-) -> Complex<T> {
-    let mut total = Complex::new(T::zero(), T::zero());
-    for axis in 0..3 {
-        let row = nodal_transfer.row(NODE_COORDINATES * node + axis);
-        let mut component = Complex::new(T::zero(), T::zero());
-        for (df, v) in row.iter().zip(mode.iter()) {
-            component += v * *df;
-        }
-        total += component * T::c(direction[axis]);
-    }
-    total
+/// The position part of eq. (17), `v^(x) = DF^(x) v^(q)`, for every node (complex mode).
+pub fn nodal_mode<T: Real>(transfer: &Transfer<T>, mode: &DVector<Complex<T>>) -> Vec<Vector3<Complex<T>>> {
+    let re = transfer.nodal_motion(&mode.map(|c| c.re));
+    let im = transfer.nodal_motion(&mode.map(|c| c.im));
+    re.iter().zip(&im).map(|(r, i)| Vector3::from_fn(|k, _| Complex::new(r[k], i[k]))).collect()
+}
+
+/// The motion of a node along `direction`: `d . v^(x)_node`.
+pub fn along<T: Real>(motion: &Vector3<Complex<T>>, direction: &Vector3<f64>) -> Complex<T> {
+    (0..3).fold(Complex::new(T::zero(), T::zero()), |acc, k| acc + motion[k] * T::c(direction[k]))
 }
 
 /// Small-angle phase difference of eq. (18): `theta_nm = Im(v_n)/Re(v_n) - Im(v_m)/Re(v_m)` (rad).

@@ -1,13 +1,17 @@
 //! Undamped modes `K phi = omega^2 M phi` (eq. 15 without flow), the start of the gyroscopic
-//! solve and the source of the mode list. f64 only: dense LLT and self-adjoint EVD from faer.
+//! solve and the source of the mode list. f64 only: dense LLT, QR and EVD from faer.
 //!
-//! The problem is solved in its inverted form `L^-1 M L^-T y = omega^-2 y` with `K = L L^T`:
+//! The problem is solved in its inverted form `S y = omega^-2 y`, `S = L^-1 M L^-T`, `K = L L^T`:
 //! the lowest modes are then the largest eigenvalues and keep full relative accuracy, whereas
 //! `M^-1 K` loses them to the stiff, light torsion and tangent coordinates of fine meshes.
+//! Only the lowest few modes are wanted, so they come from subspace iteration with
+//! Rayleigh-Ritz on a block of `max(2p, p + 8)` vectors (each step one application of `S`:
+//! two triangular solves and a product with `M`); small problems (under 8 blocks), or a block
+//! that does not converge, use the full dense EVD of `S`.
 
 use super::ModalError;
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
-use faer::{Mat, Par, Side};
+use faer::{Mat, MatRef, Par, Side};
 use nalgebra::DMatrix;
 
 /// Undamped eigenpairs, ascending in frequency.
@@ -19,8 +23,63 @@ pub struct UndampedModes {
     pub shapes: DMatrix<f64>,
 }
 
+/// Largest number of subspace iterations before the dense EVD takes over.
+const MAX_SUBSPACE_ITERATIONS: usize = 300;
+/// Relative Ritz residual `|S x - mu x| / mu_1` at which a wanted mode has converged.
+const RESIDUAL_TOLERANCE: f64 = 1e-12;
+
 fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// `S X = L^-1 M L^-T X`.
+fn apply(l: MatRef<'_, f64>, mass: &Mat<f64>, x: &Mat<f64>) -> Mat<f64> {
+    let mut y = x.clone();
+    solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
+    let mut z = mass * &y;
+    solve_lower_triangular_in_place(l, z.as_mut(), Par::Seq);
+    z
+}
+
+/// Eigenpairs of the symmetric `h`, largest first.
+fn descending_eigen(h: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), ModalError> {
+    let evd = h.self_adjoint_eigen(Side::Lower).map_err(|_| ModalError::EigenSolverFailed)?;
+    let n = h.nrows();
+    let values = (0..n).map(|j| evd.S()[n - 1 - j]).collect();
+    Ok((values, Mat::from_fn(n, n, |i, j| evd.U()[(i, n - 1 - j)])))
+}
+
+/// The `count` largest eigenpairs of `S` by subspace iteration, or `None` if it does not converge.
+fn subspace_iteration(
+    l: MatRef<'_, f64>,
+    mass: &Mat<f64>,
+    count: usize,
+    block: usize,
+) -> Result<Option<(Vec<f64>, Mat<f64>)>, ModalError> {
+    let n = mass.nrows();
+    // A fixed, well-spread start (a linear congruential sequence), so that results repeat.
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let start = Mat::<f64>::from_fn(n, block, |_, _| {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    });
+    let mut q = apply(l, mass, &start).qr().compute_thin_Q();
+    for _ in 0..MAX_SUBSPACE_ITERATIONS {
+        let w = apply(l, mass, &q);
+        let mut h = q.transpose() * &w;
+        h = Mat::from_fn(block, block, |i, j| 0.5 * (h[(i, j)] + h[(j, i)]));
+        let (mu, z) = descending_eigen(&h)?;
+        let (x, sx) = (&q * &z, &w * &z);
+        let converged = (0..count).all(|j| {
+            let residual = (0..n).map(|i| (sx[(i, j)] - mu[j] * x[(i, j)]).powi(2)).sum::<f64>().sqrt();
+            residual <= RESIDUAL_TOLERANCE * mu[0]
+        });
+        if converged {
+            return Ok(Some((mu, x)));
+        }
+        q = sx.qr().compute_thin_Q();
+    }
+    Ok(None)
 }
 
 /// The `count` lowest modes of `K phi = omega^2 M phi` (all of them if `count` is larger).
@@ -30,31 +89,36 @@ pub fn undamped_modes(
     count: usize,
 ) -> Result<UndampedModes, ModalError> {
     let n = mass.nrows();
+    let count = count.min(n);
     let llt = to_faer(stiffness).llt(Side::Lower).map_err(|_| ModalError::StiffnessNotPositiveDefinite)?;
     let l = llt.L();
-    // X = L^-1 M, then S = L^-1 X^T = L^-1 M L^-T (M symmetric).
-    let mut x = to_faer(mass);
-    solve_lower_triangular_in_place(l, x.as_mut(), Par::Seq);
-    let mut s = x.transpose().to_owned();
-    solve_lower_triangular_in_place(l, s.as_mut(), Par::Seq);
-    let evd = s.self_adjoint_eigen(Side::Lower).map_err(|_| ModalError::EigenSolverFailed)?;
-    let (eigenvalues, vectors) = (evd.S(), evd.U());
-    let count = count.min(n);
-    // Ascending omega = descending omega^-2: the last columns first.
-    let mut y = Mat::<f64>::from_fn(n, count, |i, j| vectors[(i, n - 1 - j)]);
+    let mass = to_faer(mass);
+    let block = (2 * count).max(count + 8);
+    // Below about 8 blocks the dense EVD is as fast (measured on the U-tube meshes).
+    let iterated = if 8 * block <= n { subspace_iteration(l, &mass, count, block)? } else { None };
+    let (mu, mut y) = match iterated {
+        Some(pair) => pair,
+        None => {
+            // S = L^-1 (L^-1 M)^T = L^-1 M L^-T, dense.
+            let mut x = mass.clone();
+            solve_lower_triangular_in_place(l, x.as_mut(), Par::Seq);
+            let mut s = x.transpose().to_owned();
+            solve_lower_triangular_in_place(l, s.as_mut(), Par::Seq);
+            descending_eigen(&s)?
+        }
+    };
     solve_upper_triangular_in_place(l.transpose(), y.as_mut(), Par::Seq);
     let mut omegas = Vec::with_capacity(count);
     let mut shapes = DMatrix::zeros(n, count);
     for j in 0..count {
-        let inverse_square = eigenvalues[n - 1 - j];
-        if inverse_square <= 0.0 || !inverse_square.is_finite() {
+        if mu[j] <= 0.0 || !mu[j].is_finite() {
             return Err(ModalError::MassNotPositiveDefinite);
         }
-        omegas.push(inverse_square.sqrt().recip());
-        // y^T y = 1 gives phi^T K phi = 1, so phi^T M phi = omega^-2: rescale to eq. (16).
-        let scale = inverse_square.sqrt().recip();
+        // y^T y = 1 gave phi^T K phi = 1, so phi^T M phi = omega^-2: rescale to eq. (16).
+        let omega = mu[j].sqrt().recip();
+        omegas.push(omega);
         for i in 0..n {
-            shapes[(i, j)] = y[(i, j)] * scale;
+            shapes[(i, j)] = y[(i, j)] * omega;
         }
     }
     Ok(UndampedModes { omegas, shapes })
