@@ -41,8 +41,11 @@ fn apply(l: MatRef<'_, f64>, mass: &Mat<f64>, x: &Mat<f64>) -> Mat<f64> {
     z
 }
 
+/// Eigenvalues, largest first, and their eigenvectors as columns.
+type Eigenpairs = (Vec<f64>, Mat<f64>);
+
 /// Eigenpairs of the symmetric `h`, largest first.
-fn descending_eigen(h: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), ModalError> {
+fn descending_eigen(h: &Mat<f64>) -> Result<Eigenpairs, ModalError> {
     let evd = h.self_adjoint_eigen(Side::Lower).map_err(|_| ModalError::EigenSolverFailed)?;
     let n = h.nrows();
     let values = (0..n).map(|j| evd.S()[n - 1 - j]).collect();
@@ -55,7 +58,7 @@ fn subspace_iteration(
     mass: &Mat<f64>,
     count: usize,
     block: usize,
-) -> Result<Option<(Vec<f64>, Mat<f64>)>, ModalError> {
+) -> Result<Option<Eigenpairs>, ModalError> {
     let n = mass.nrows();
     // A fixed, well-spread start (a linear congruential sequence), so that results repeat.
     let mut seed = 0x2545_f491_4f6c_dd1d_u64;
