@@ -1,27 +1,37 @@
-//! Full analysis (parsed tube -> omega and z) of the U-tube fixture and of finer meshes of it.
+//! Full analysis (parsed tube -> omega and z) of the U-tube fixture and of finer meshes of it,
+//! with a baseline measured in the same run: one dense symmetric EVD (faer) of the fixture's
+//! size (75 x 75), so that figures can be read as ratios independent of the machine.
 
 use coriolis::{analyze, load_tube, Options, Tube};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 
-fn utube(elements_per_leg: usize) -> Tube<f64> {
-    let mut tube =
-        load_tube(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml")))
-            .expect("fixture loads");
-    let scale = elements_per_leg as f64 / 2.0;
+fn utube(factor: usize) -> Tube<f64> {
+    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml"));
+    let mut tube = load_tube(path).expect("fixture loads");
     for segment in &mut tube.path.segments {
-        segment.elements = (segment.elements as f64 * scale) as usize;
+        segment.elements *= factor;
     }
     let n: usize = tube.path.segments.iter().map(|s| s.elements).sum();
-    tube.sensors.nodes = [elements_per_leg, n - elements_per_leg];
+    tube.sensors.nodes = [2 * factor, n - 2 * factor];
     tube
+}
+
+fn baseline(c: &mut Criterion) {
+    let n = 75;
+    let a = faer::Mat::<f64>::from_fn(n, n, |i, j| {
+        1.0 / (1.0 + (i as f64 - j as f64).abs()) + if i == j { 4.0 } else { 0.0 }
+    });
+    c.bench_function("baseline/dense_evd_75", |b| {
+        b.iter(|| black_box(&a).self_adjoint_eigen(faer::Side::Lower).expect("evd"))
+    });
 }
 
 fn full_analysis(c: &mut Criterion) {
     let mut group = c.benchmark_group("analyze");
     group.sample_size(10);
-    for per_leg in [2, 8, 32] {
-        let tube = utube(per_leg);
+    for factor in [1, 4, 16] {
+        let tube = utube(factor);
         let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
         group.bench_with_input(BenchmarkId::new("elements", elements), &tube, |b, tube| {
             b.iter(|| analyze(black_box(tube), &Options::default()).expect("analysis"))
@@ -30,5 +40,5 @@ fn full_analysis(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, full_analysis);
+criterion_group!(benches, baseline, full_analysis);
 criterion_main!(benches);

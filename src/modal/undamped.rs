@@ -126,3 +126,34 @@ pub fn undamped_modes(
     }
     Ok(UndampedModes { omegas, shapes })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A well-spread SPD matrix `A^T A + n I` from a deterministic sequence.
+    fn spd(n: usize, salt: usize) -> DMatrix<f64> {
+        let a = DMatrix::from_fn(n, n, |i, j| (((i * 31 + j * 17 + salt) % 23) as f64 - 11.0) / 11.0);
+        a.transpose() * &a + DMatrix::identity(n, n) * (n as f64)
+    }
+
+    #[test]
+    fn subspace_iteration_finds_the_lowest_modes_of_the_dense_problem() {
+        let n = 160; // above 8 blocks of 16: the subspace path
+        let (m, k) = (spd(n, 3), spd(n, 7) * 1e4);
+        let modes = undamped_modes(&m, &k, 7).expect("modes");
+        // Independent reference: nalgebra, K^-1/2-free form M^-1/2 K M^-1/2.
+        let l = m.clone().cholesky().expect("spd").l();
+        let l_inv = l.clone().try_inverse().expect("invertible");
+        let mut reference: Vec<f64> =
+            (&l_inv * &k * l_inv.transpose()).symmetric_eigen().eigenvalues.iter().map(|x| x.sqrt()).collect();
+        reference.sort_by(f64::total_cmp);
+        for j in 0..7 {
+            assert!((modes.omegas[j] - reference[j]).abs() < 1e-10 * reference[j], "mode {j}");
+            let phi = modes.shapes.column(j);
+            assert!(((phi.transpose() * &m * phi)[0] - 1.0).abs() < 1e-10, "eq. (16) normalization");
+            let residual = &k * phi - &m * phi * modes.omegas[j].powi(2);
+            assert!(residual.norm() < 1e-8 * (&k * phi).norm(), "mode {j} residual");
+        }
+    }
+}

@@ -13,7 +13,7 @@ use std::process::ExitCode;
 /// sensitivity and mode list, after Hakvoort et al., "Modeling a Coriolis Mass Flow Meter for
 /// Shape Optimization". All quantities in SI units.
 #[derive(Parser)]
-#[command(name = "coriolis", version, about, long_about = None)]
+#[command(name = "coriolis", version)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -6,6 +6,15 @@ use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;
 
+/// Round rounding noise of unit vectors to zero for printing (avoids `-0.0000`).
+pub fn tidy(x: f64) -> f64 {
+    if x.abs() < 1e-12 {
+        0.0
+    } else {
+        x
+    }
+}
+
 /// Role of a node for the node table.
 fn node_note(tube: &Tube<f64>, analysis: &Analysis, node: usize) -> &'static str {
     let last = analysis.mesh.nodes.len() - 1;
@@ -50,7 +59,12 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis) -> String {
         tube.fluid.density, tube.fluid.mass_flow
     );
     let plane = if a.planar {
-        format!("planar, normal [{:.4}, {:.4}, {:.4}]", a.reference_axis[0], a.reference_axis[1], a.reference_axis[2])
+        format!(
+            "planar, normal [{:.4}, {:.4}, {:.4}]",
+            tidy(a.reference_axis[0]),
+            tidy(a.reference_axis[1]),
+            tidy(a.reference_axis[2])
+        )
     } else {
         "not planar".to_string()
     };
@@ -95,9 +109,9 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis) -> String {
         "  sensors: nodes {} and {} along [{:.4}, {:.4}, {:.4}]; node {} leads; theta = {:.6e} rad at Q = {:e} kg/s",
         tube.sensors.nodes[0],
         tube.sensors.nodes[1],
-        d[0],
-        d[1],
-        d[2],
+        tidy(d[0]),
+        d[1] + 0.0,
+        d[2] + 0.0,
         a.leading_sensor,
         a.phase_difference,
         tube.fluid.mass_flow

@@ -1,5 +1,6 @@
 //! SVG drawing of a tube: plan and side views, clamps, sensors, and the drive mode shape.
 
+use crate::report::tidy;
 use coriolis::{Analysis, Tube};
 use nalgebra::Vector3;
 use plotters::prelude::*;
@@ -118,9 +119,9 @@ pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
     }
     let note = format!(
         "u3 = [{:.3}, {:.3}, {:.3}] ({}); u1, u2 in the plan",
-        axes[2][0] + 0.0,
-        axes[2][1] + 0.0,
-        axes[2][2] + 0.0,
+        tidy(axes[2][0]),
+        tidy(axes[2][1]),
+        tidy(axes[2][2]),
         if a.planar { "tube plane normal" } else { "sensor direction" }
     );
     root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;
