@@ -4,7 +4,7 @@
 use crate::assembly::{self, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
-use crate::modal::gyroscopic;
+use crate::modal::gyroscopic::{self, Eigenpair};
 use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
@@ -230,9 +230,31 @@ fn drive_shape_at_rest(
     (combine(&basis[0]), basis[1..].iter().map(combine).collect())
 }
 
+/// The solved drive problem behind an [`Analysis`], kept for the sensitivity analysis.
+#[derive(Clone, Debug)]
+pub struct DriveState {
+    /// Elements, transfer functions and reduced matrices.
+    pub system: ReducedSystem<f64>,
+    /// `C^(q)` at the tube's mass flow.
+    pub damping: DMatrix<f64>,
+    /// `K^(q)`, with repeated partners of the drive mode moved away (equal to `K^(q)` otherwise).
+    pub stiffness: DMatrix<f64>,
+    /// The drive eigenpair `(s, v^(q))`, `s = i omega`, `v^T M v = 1`.
+    pub pair: Eigenpair<f64>,
+}
+
 /// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
 pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
-    let mesh = tube.path.mesh();
+    analyze_mesh(tube, tube.path.mesh(), options).map(|(analysis, _)| analysis)
+}
+
+/// Analyse a given mesh of the tube (for example one with moved nodes), returning the solved
+/// drive problem too.
+pub fn analyze_mesh(
+    tube: &Tube<f64>,
+    mesh: Mesh<f64>,
+    options: &Options,
+) -> Result<(Analysis, DriveState), AnalysisError> {
     let ReducedSystem { elements, transfer, matrices } = reduced_system(&mesh, &tube.material, &tube.fluid)?;
     let available = transfer.dofs();
     if tube.drive_mode == 0 || tube.drive_mode > available {
@@ -274,7 +296,9 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
     }
     let theta = phase_difference(motion[0], motion[1]);
     let leading_sensor = if theta >= 0.0 { tube.sensors.nodes[0] } else { tube.sensors.nodes[1] };
-    Ok(Analysis {
+    let element_lengths = elements.iter().map(|e| e.initial_length).collect();
+    let dofs = transfer.dofs();
+    let analysis = Analysis {
         omega: pair.eigenvalue.im.abs(),
         phase_difference: theta,
         sensitivity: sensitivity(theta, tube.fluid.mass_flow).abs(),
@@ -283,10 +307,12 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
         drive_repeated: !others.is_empty(),
         modes: summaries,
         drive_shape,
-        element_lengths: elements.iter().map(|e| e.initial_length).collect(),
-        dofs: transfer.dofs(),
+        element_lengths,
+        dofs,
         mesh,
         reference_axis,
         planar,
-    })
+    };
+    let system = ReducedSystem { elements, transfer, matrices };
+    Ok((analysis, DriveState { system, damping, stiffness, pair }))
 }

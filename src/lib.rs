@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod input;
 pub mod modal;
 pub mod scalar;
+pub mod sensitivity;
 pub mod tube;
 
 pub use analysis::{analyze, Analysis, AnalysisError, Options};

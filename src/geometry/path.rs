@@ -210,3 +210,25 @@ impl Mesh<f64> {
         }
     }
 }
+
+impl<T: Real> Path<T> {
+    /// The same path in another scalar type (e.g. `f64` lifted to dual numbers).
+    pub fn map<U: Real>(&self, f: impl Fn(T) -> U) -> Path<U> {
+        let shape = |s: &SegmentShape<T>| match *s {
+            SegmentShape::Straight { length } => SegmentShape::Straight { length: f(length) },
+            SegmentShape::Arc { radius, angle, roll } => {
+                SegmentShape::Arc { radius: f(radius), angle: f(angle), roll: f(roll) }
+            }
+        };
+        Path {
+            start: self.start.map(&f),
+            direction: self.direction.map(&f),
+            normal: self.normal.map(&f),
+            segments: self
+                .segments
+                .iter()
+                .map(|s| Segment { shape: shape(&s.shape), elements: s.elements, section: s.section.map(&f) })
+                .collect(),
+        }
+    }
+}

@@ -148,8 +148,8 @@ mod tests {
         let mut reference: Vec<f64> =
             (&l_inv * &k * l_inv.transpose()).symmetric_eigen().eigenvalues.iter().map(|x| x.sqrt()).collect();
         reference.sort_by(f64::total_cmp);
-        for j in 0..7 {
-            assert!((modes.omegas[j] - reference[j]).abs() < 1e-10 * reference[j], "mode {j}");
+        for (j, expected) in reference.iter().enumerate().take(7) {
+            assert!((modes.omegas[j] - expected).abs() < 1e-10 * expected, "mode {j}");
             let phi = modes.shapes.column(j);
             assert!(((phi.transpose() * &m * phi)[0] - 1.0).abs() < 1e-10, "eq. (16) normalization");
             let residual = &k * phi - &m * phi * modes.omegas[j].powi(2);

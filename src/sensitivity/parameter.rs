@@ -1,0 +1,259 @@
+//! Shape parameters (section 3: cross-section parameters `r_i` and initial nodal coordinates
+//! `u^0_i`, plus the path dimensions of the tube file), their stable names, and the mesh they
+//! shape, generic over the scalar so that a dual number can seed one of them.
+//!
+//! Names: `outer_diameter`, `inner_diameter` (whole tube), `segment.K.outer_diameter`,
+//! `segment.K.inner_diameter`, `segment.K.length` (straight), `segment.K.radius`,
+//! `segment.K.angle`, `segment.K.roll` (arc), `node.N.x|y|z` (initial position of free node N,
+//! its orientation held fixed) and `node.N.rot_x|rot_y|rot_z` (a small rotation of its initial
+//! orientation about a world axis). Values are SI: m, and rad for angles and rotations.
+
+use crate::geometry::euler;
+use crate::geometry::path::{Mesh, SegmentShape};
+use crate::scalar::Real;
+use crate::tube::Tube;
+use nalgebra::Vector3;
+
+/// Which diameter a cross-section parameter changes (the other one is held fixed).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Diameter {
+    /// The outer diameter `D` (the fluid is unchanged, as in section 4.2).
+    Outer,
+    /// The inner diameter `d` (wall and fluid change).
+    Inner,
+}
+
+/// A dimension of a path segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dimension {
+    /// A straight segment's length.
+    Length,
+    /// An arc's radius.
+    Radius,
+    /// An arc's angle.
+    Angle,
+    /// An arc's roll.
+    Roll,
+}
+
+/// One shape parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Parameter {
+    /// A diameter of every segment (`None`) or of one segment.
+    Section {
+        /// Which diameter.
+        diameter: Diameter,
+        /// The segment, or all of them.
+        segment: Option<usize>,
+    },
+    /// The initial position of a free node along a world axis (0 = x, 1 = y, 2 = z).
+    NodePosition {
+        /// Node number.
+        node: usize,
+        /// World axis.
+        axis: usize,
+    },
+    /// A small rotation of a free node's initial orientation about a world axis.
+    NodeRotation {
+        /// Node number.
+        node: usize,
+        /// World axis.
+        axis: usize,
+    },
+    /// A path dimension; it moves every node downstream of the segment's start.
+    Segment {
+        /// Segment index.
+        segment: usize,
+        /// Which dimension.
+        dimension: Dimension,
+    },
+}
+
+/// A parameter name that does not fit the tube.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter `{name}`: {message}")]
+pub struct ParameterError {
+    /// The name as given.
+    pub name: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl Parameter {
+    /// The stable name, e.g. `node.8.y` or `segment.1.radius`.
+    pub fn name(&self) -> String {
+        let diameter = |d: Diameter| if d == Diameter::Outer { "outer_diameter" } else { "inner_diameter" };
+        match *self {
+            Parameter::Section { diameter: d, segment: None } => diameter(d).to_string(),
+            Parameter::Section { diameter: d, segment: Some(k) } => format!("segment.{k}.{}", diameter(d)),
+            Parameter::NodePosition { node, axis } => format!("node.{node}.{}", AXES[axis]),
+            Parameter::NodeRotation { node, axis } => format!("node.{node}.rot_{}", AXES[axis]),
+            Parameter::Segment { segment, dimension } => {
+                let what = match dimension {
+                    Dimension::Length => "length",
+                    Dimension::Radius => "radius",
+                    Dimension::Angle => "angle",
+                    Dimension::Roll => "roll",
+                };
+                format!("segment.{segment}.{what}")
+            }
+        }
+    }
+
+    /// The SI unit of the parameter.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Parameter::NodeRotation { .. } => "rad",
+            Parameter::Segment { dimension: Dimension::Angle | Dimension::Roll, .. } => "rad",
+            _ => "m",
+        }
+    }
+
+    /// Parse a name against a tube (node and segment numbers must exist and fit).
+    pub fn parse(name: &str, tube: &Tube<f64>) -> Result<Parameter, ParameterError> {
+        let fail = |message: String| ParameterError { name: name.to_string(), message };
+        let parts: Vec<&str> = name.split('.').collect();
+        let diameter = |word: &str| match word {
+            "outer_diameter" => Some(Diameter::Outer),
+            "inner_diameter" => Some(Diameter::Inner),
+            _ => None,
+        };
+        let number = |word: &str, what: &str| {
+            word.parse::<usize>().map_err(|_| fail(format!("`{word}` is not a {what} number")))
+        };
+        let parameter = match parts.as_slice() {
+            [word] => diameter(word).map(|d| Parameter::Section { diameter: d, segment: None }),
+            ["segment", k, word] => {
+                let segment = number(k, "segment")?;
+                let shape = tube.path.segments.get(segment).map(|s| s.shape).ok_or_else(|| {
+                    fail(format!("segment {segment} does not exist (the path has {})", tube.path.segments.len()))
+                })?;
+                let dimension = match *word {
+                    "length" => Some(Dimension::Length),
+                    "radius" => Some(Dimension::Radius),
+                    "angle" => Some(Dimension::Angle),
+                    "roll" => Some(Dimension::Roll),
+                    _ => None,
+                };
+                match (diameter(word), dimension, shape) {
+                    (Some(d), _, _) => Some(Parameter::Section { diameter: d, segment: Some(segment) }),
+                    (None, Some(Dimension::Length), SegmentShape::Straight { .. }) => {
+                        Some(Parameter::Segment { segment, dimension: Dimension::Length })
+                    }
+                    (None, Some(Dimension::Length), SegmentShape::Arc { .. }) => {
+                        return Err(fail(format!("segment {segment} is an arc: it has radius, angle and roll")))
+                    }
+                    (None, Some(dimension), SegmentShape::Arc { .. }) => {
+                        Some(Parameter::Segment { segment, dimension })
+                    }
+                    (None, Some(_), SegmentShape::Straight { .. }) => {
+                        return Err(fail(format!("segment {segment} is straight: it has a length only")))
+                    }
+                    _ => None,
+                }
+            }
+            ["node", n, word] => {
+                let node = number(n, "node")?;
+                let last = tube.path.segments.iter().map(|s| s.elements).sum::<usize>();
+                if node == 0 || node >= last {
+                    return Err(fail(format!("node {node} is not a free node (free nodes are 1..={})", last - 1)));
+                }
+                let axis = |w: &str| AXES.iter().position(|a| *a == w);
+                match word.strip_prefix("rot_") {
+                    Some(a) => axis(a).map(|axis| Parameter::NodeRotation { node, axis }),
+                    None => axis(word).map(|axis| Parameter::NodePosition { node, axis }),
+                }
+            }
+            _ => None,
+        };
+        parameter.ok_or_else(|| {
+            fail("unknown parameter; names are outer_diameter, inner_diameter, segment.K.{outer_diameter, inner_diameter, length, radius, angle, roll}, node.N.{x, y, z, rot_x, rot_y, rot_z}".to_string())
+        })
+    }
+
+    /// Every parameter of a tube: both diameters (whole tube, and per segment if there are
+    /// several), each segment's dimensions, and position and rotation of every free node.
+    pub fn all(tube: &Tube<f64>) -> Vec<Parameter> {
+        let mut list = vec![
+            Parameter::Section { diameter: Diameter::Outer, segment: None },
+            Parameter::Section { diameter: Diameter::Inner, segment: None },
+        ];
+        for (segment, s) in tube.path.segments.iter().enumerate() {
+            if tube.path.segments.len() > 1 {
+                for diameter in [Diameter::Outer, Diameter::Inner] {
+                    list.push(Parameter::Section { diameter, segment: Some(segment) });
+                }
+            }
+            let dimensions: &[Dimension] = match s.shape {
+                SegmentShape::Straight { .. } => &[Dimension::Length],
+                SegmentShape::Arc { .. } => &[Dimension::Radius, Dimension::Angle, Dimension::Roll],
+            };
+            list.extend(dimensions.iter().map(|&dimension| Parameter::Segment { segment, dimension }));
+        }
+        let nodes: usize = tube.path.segments.iter().map(|s| s.elements).sum();
+        for node in 1..nodes {
+            list.extend((0..3).map(|axis| Parameter::NodePosition { node, axis }));
+            list.extend((0..3).map(|axis| Parameter::NodeRotation { node, axis }));
+        }
+        list
+    }
+
+    /// The parameter's value in the tube (SI; node rotations are 0 by definition).
+    pub fn nominal(&self, tube: &Tube<f64>) -> f64 {
+        let segment_section = |k: Option<usize>| tube.path.segments[k.unwrap_or(0)].section;
+        match *self {
+            Parameter::Section { diameter: Diameter::Outer, segment } => segment_section(segment).outer_diameter,
+            Parameter::Section { diameter: Diameter::Inner, segment } => segment_section(segment).inner_diameter,
+            Parameter::NodePosition { node, axis } => tube.path.mesh().nodes[node].position[axis],
+            Parameter::NodeRotation { .. } => 0.0,
+            Parameter::Segment { segment, dimension } => match (tube.path.segments[segment].shape, dimension) {
+                (SegmentShape::Straight { length }, _) => length,
+                (SegmentShape::Arc { radius, .. }, Dimension::Radius) => radius,
+                (SegmentShape::Arc { angle, .. }, Dimension::Angle) => angle,
+                (SegmentShape::Arc { roll, .. }, _) => roll,
+            },
+        }
+    }
+
+    /// The mesh of `tube` with this parameter changed by `delta` from its nominal value.
+    pub fn shaped_mesh<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Mesh<T> {
+        let mut path = tube.path.map(T::c);
+        match *self {
+            Parameter::Section { diameter, segment } => {
+                for (k, s) in path.segments.iter_mut().enumerate() {
+                    if segment.is_none_or(|only| only == k) {
+                        match diameter {
+                            Diameter::Outer => s.section.outer_diameter += delta,
+                            Diameter::Inner => s.section.inner_diameter += delta,
+                        }
+                    }
+                }
+            }
+            Parameter::Segment { segment, dimension } => {
+                let shape = &mut path.segments[segment].shape;
+                match (shape, dimension) {
+                    (SegmentShape::Straight { length }, _) => *length += delta,
+                    (SegmentShape::Arc { radius, .. }, Dimension::Radius) => *radius += delta,
+                    (SegmentShape::Arc { angle, .. }, Dimension::Angle) => *angle += delta,
+                    (SegmentShape::Arc { roll, .. }, _) => *roll += delta,
+                }
+            }
+            Parameter::NodePosition { .. } | Parameter::NodeRotation { .. } => {}
+        }
+        let mut mesh = path.mesh();
+        match *self {
+            Parameter::NodePosition { node, axis } => mesh.nodes[node].position[axis] += delta,
+            Parameter::NodeRotation { node, axis } => {
+                let turn = euler::from_axis_angle(
+                    &Vector3::from_fn(|i, _| if i == axis { T::one() } else { T::zero() }),
+                    delta,
+                );
+                mesh.nodes[node].euler = euler::multiply(&turn, &mesh.nodes[node].euler);
+            }
+            _ => {}
+        }
+        mesh
+    }
+}
