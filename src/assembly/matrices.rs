@@ -15,7 +15,7 @@
 use super::transfer::{Transfer, ELEMENT_DOFS};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
-use nalgebra::{DMatrix, SMatrix};
+use nalgebra::{DMatrix, Matrix6, SMatrix};
 
 type Matrix7<T> = SMatrix<T, 7, 7>;
 type Matrix14<T> = SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>;
@@ -78,21 +78,32 @@ pub fn reduce_nodal_matrix<'a, T: Real>(
     out
 }
 
-/// Assemble eq. (14): `M^(q)` and `C^(q)/Q` by [`reduce_nodal_matrix`]; `K^(q)` is block
-/// diagonal (element `k < n - 1` contributes `K[2..6, 2..6]` of its own DOFs) plus the last
-/// element's `dF^(eps)T K dF^(eps)`.
-pub fn system_matrices<T: Real>(elements: &[Element<T>], transfer: &Transfer<T>) -> SystemMatrices<T> {
-    let n = elements.len();
-    let mass = reduce_nodal_matrix(transfer, n, |e| &elements[e].mass);
-    let coriolis_per_flow = reduce_nodal_matrix(transfer, n, |e| &elements[e].coriolis_per_flow);
+/// `DF^(eps)T X^(eps) DF^(eps)` for element matrices `x(e)` over the deformations: block
+/// diagonal (element `k < n - 1` contributes `X[2..6, 2..6]` on its own DOFs) plus the last
+/// element's `dF^(eps)T X dF^(eps)`.
+pub fn reduce_deformation_matrix<'a, T: Real>(
+    transfer: &Transfer<T>,
+    element_count: usize,
+    x: impl Fn(usize) -> &'a Matrix6<T>,
+) -> DMatrix<T> {
     let dofs = transfer.dofs();
-    let mut stiffness = DMatrix::<T>::zeros(dofs, dofs);
-    for (e, element) in elements[..n - 1].iter().enumerate() {
-        let block = element.stiffness.fixed_view::<5, 5>(1, 1);
-        stiffness.view_mut((ELEMENT_DOFS * e, ELEMENT_DOFS * e), (5, 5)).copy_from(&block);
+    let mut out = DMatrix::<T>::zeros(dofs, dofs);
+    for e in 0..element_count - 1 {
+        out.view_mut((ELEMENT_DOFS * e, ELEMENT_DOFS * e), (5, 5)).copy_from(&x(e).fixed_view::<5, 5>(1, 1));
     }
     let last = &transfer.last_element;
-    let k_last = elements[n - 1].stiffness * last;
-    stiffness.gemm(T::one(), &last.transpose(), &k_last, T::one());
-    SystemMatrices { mass, coriolis_per_flow, stiffness }
+    let x_last = x(element_count - 1) * last;
+    out.gemm(T::one(), &last.transpose(), &x_last, T::one());
+    out
+}
+
+/// Assemble eq. (14): `M^(q)` and `C^(q)/Q` by [`reduce_nodal_matrix`], `K^(q)` by
+/// [`reduce_deformation_matrix`].
+pub fn system_matrices<T: Real>(elements: &[Element<T>], transfer: &Transfer<T>) -> SystemMatrices<T> {
+    let n = elements.len();
+    SystemMatrices {
+        mass: reduce_nodal_matrix(transfer, n, |e| &elements[e].mass),
+        coriolis_per_flow: reduce_nodal_matrix(transfer, n, |e| &elements[e].coriolis_per_flow),
+        stiffness: reduce_deformation_matrix(transfer, n, |e| &elements[e].stiffness),
+    }
 }

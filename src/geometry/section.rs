@@ -42,6 +42,34 @@ impl<T: Real> Section<T> {
         }
     }
 
+    /// Hand-derived `d(properties)/dD` with `d` held fixed:
+    /// `dA = pi D / 2`, `dA~ = 0`, `dI = pi D^3 / 16`, `dI_p = dI_t = 2 dI`.
+    pub fn outer_diameter_derivative(&self) -> SectionProperties<T> {
+        let (pi, d) = (T::pi(), self.outer_diameter);
+        let bending = pi * d * d * d / T::c(16.0);
+        SectionProperties {
+            area: pi * d / T::c(2.0),
+            fluid_area: T::zero(),
+            bending_inertia: bending,
+            polar_inertia: bending * T::c(2.0),
+            torsion_constant: bending * T::c(2.0),
+        }
+    }
+
+    /// Hand-derived `d(properties)/dd` with `D` held fixed:
+    /// `dA = -pi d / 2`, `dA~ = pi d / 2`, `dI = -pi d^3 / 16`, `dI_p = dI_t = 2 dI`.
+    pub fn inner_diameter_derivative(&self) -> SectionProperties<T> {
+        let (pi, d) = (T::pi(), self.inner_diameter);
+        let bending = -pi * d * d * d / T::c(16.0);
+        SectionProperties {
+            area: -pi * d / T::c(2.0),
+            fluid_area: pi * d / T::c(2.0),
+            bending_inertia: bending,
+            polar_inertia: bending * T::c(2.0),
+            torsion_constant: bending * T::c(2.0),
+        }
+    }
+
     /// The same section in another scalar type.
     pub fn map<U>(&self, f: impl Fn(T) -> U) -> Section<U> {
         Section { outer_diameter: f(self.outer_diameter), inner_diameter: f(self.inner_diameter) }
@@ -52,6 +80,33 @@ impl<T: Real> Section<T> {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn hand_derivatives_match_dual_numbers() {
+        use num_dual::Dual64;
+        let section = Section { outer_diameter: 0.0508, inner_diameter: 0.0472 };
+        let seeded = |outer: bool| {
+            let lift = |x: f64, seed: bool| if seed { Dual64::new(x, 1.0) } else { Dual64::from(x) };
+            Section {
+                outer_diameter: lift(section.outer_diameter, outer),
+                inner_diameter: lift(section.inner_diameter, !outer),
+            }
+            .properties()
+        };
+        for (outer, hand) in [(true, section.outer_diameter_derivative()), (false, section.inner_diameter_derivative())]
+        {
+            let dual = seeded(outer);
+            for (h, d) in [
+                (hand.area, dual.area),
+                (hand.fluid_area, dual.fluid_area),
+                (hand.bending_inertia, dual.bending_inertia),
+                (hand.polar_inertia, dual.polar_inertia),
+                (hand.torsion_constant, dual.torsion_constant),
+            ] {
+                assert_relative_eq!(h, d.eps, max_relative = 1e-14, epsilon = 1e-300);
+            }
+        }
+    }
 
     #[test]
     fn thin_wall_limits_hold() {

@@ -1,6 +1,13 @@
 //! Sensitivities of the drive frequency and the measurement sensitivity to the shape
-//! (sections 3.1.2, 3.2.2, 3.3.2, 3.4.2, 3.5.2).
+//! (sections 3.1.2, 3.2.2, 3.3.2, 3.4.2, 3.5.2), three independent ways: hand-derived
+//! ([`hand`], with [`nelson`]), dual numbers ([`dual`]) and finite differences
+//! ([`finite_difference`]); [`check`] compares them.
 
+pub mod check;
+pub mod dual;
+pub mod finite_difference;
+pub mod hand;
+pub mod nelson;
 pub mod parameter;
 
 pub use parameter::{Diameter, Dimension, Parameter, ParameterError};

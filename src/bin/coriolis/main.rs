@@ -36,6 +36,22 @@ enum Command {
         #[arg(long, value_name = "N", default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..))]
         modes: u32,
     },
+    /// Check the derivatives of omega and z to shape parameters three ways: hand-derived
+    /// (Nelson's method), dual numbers, and central finite differences of the analysis. Exits
+    /// with status 1 when any check fails. Derivatives are in SI units of the quantity per SI
+    /// unit of the parameter (m, or rad for angles and rotations).
+    Gradcheck {
+        /// Tube definition file (TOML).
+        tube: PathBuf,
+        /// Comma-separated parameter names, or `all`: outer_diameter, inner_diameter,
+        /// segment.K.{outer_diameter, inner_diameter, length, radius, angle, roll},
+        /// node.N.{x, y, z, rot_x, rot_y, rot_z}.
+        #[arg(long, value_name = "LIST", default_value = "all")]
+        params: String,
+        /// Print the rows as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -58,6 +74,30 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             }
             Ok(())
+        }
+        Command::Gradcheck { tube: file, params, json } => {
+            let tube = coriolis::load_tube(&file)?;
+            let parameters = if params.trim() == "all" {
+                coriolis::sensitivity::Parameter::all(&tube)
+            } else {
+                params
+                    .split(',')
+                    .map(|name| coriolis::sensitivity::Parameter::parse(name.trim(), &tube))
+                    .collect::<Result<Vec<_>, _>>()
+                    .with_context(|| format!("{}: --params", file.display()))?
+            };
+            let check = coriolis::sensitivity::check::gradient_check(&tube, &parameters)
+                .with_context(|| format!("{}: gradient check", file.display()))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report::gradcheck_json(&check))?);
+            } else {
+                print!("{}", report::gradcheck_text(&file, &check));
+            }
+            if check.rows.iter().all(|r| r.pass) {
+                Ok(())
+            } else {
+                Err(anyhow::anyhow!("{}: some derivative checks failed", file.display()))
+            }
         }
     }
 }

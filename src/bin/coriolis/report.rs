@@ -1,6 +1,7 @@
 //! Readable and JSON reports of an analysis.
 
 use coriolis::geometry::SegmentShape;
+use coriolis::sensitivity::check::{GradientCheck, DIFFERENCE_TOLERANCE, EXACT_TOLERANCE, FLOOR};
 use coriolis::{Analysis, Tube};
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -187,5 +188,90 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis) -> Value {
         "nodes": nodes,
         "elements": elements,
         "dofs": a.dofs,
+    })
+}
+
+fn optional(x: Option<f64>) -> String {
+    x.map_or_else(|| "n/a".to_string(), |v| format!("{v:.6e}"))
+}
+
+/// The readable gradient-check table.
+pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Gradient check of {}: omega = {:.6} rad/s, z = {:.6e} rad s/kg",
+        file.display(),
+        check.nominal.0,
+        check.nominal.1
+    );
+    let _ = writeln!(
+        out,
+        "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e}, |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e}, relative to \
+         max(|reference|, {FLOOR:e} |q| / scale); derivatives per SI unit of the parameter"
+    );
+    let _ = writeln!(
+        out,
+        "{:<32} {:>5} {:>14} {:>14} {:>14} {:>10} {:>9} {:>9} {:>9}  verdict",
+        "parameter", "q", "hand", "dual", "fd", "fd step", "hand/dual", "hand/fd", "dual/fd"
+    );
+    for r in &check.rows {
+        let _ = writeln!(
+            out,
+            "{:<32} {:>5} {:>14} {:>14.6e} {:>14.6e} {:>10.2e} {:>9} {:>9} {:>9.1e}  {}",
+            format!("{} ({})", r.parameter, r.unit),
+            r.quantity.label(),
+            optional(r.hand),
+            r.dual,
+            r.fd,
+            r.fd_step,
+            r.rel_hand_dual.map_or("n/a".to_string(), |x| format!("{x:.1e}")),
+            r.rel_hand_fd.map_or("n/a".to_string(), |x| format!("{x:.1e}")),
+            r.rel_dual_fd,
+            if r.pass { "PASS" } else { "FAIL" }
+        );
+    }
+    let failed = check.rows.iter().filter(|r| !r.pass).count();
+    let without_hand = check.rows.iter().filter(|r| r.hand.is_none()).count();
+    let _ = writeln!(
+        out,
+        "{} checks: {} passed, {failed} failed{}",
+        check.rows.len(),
+        check.rows.len() - failed,
+        if without_hand > 0 {
+            format!(" ({without_hand} without a hand-derived value: dual vs fd only)")
+        } else {
+            String::new()
+        }
+    );
+    out
+}
+
+/// The gradient check as JSON: `{"rows": [...], "all_pass"}`.
+pub fn gradcheck_json(check: &GradientCheck) -> Value {
+    let rows: Vec<Value> = check
+        .rows
+        .iter()
+        .map(|r| {
+            json!({
+                "parameter": r.parameter,
+                "unit": r.unit,
+                "quantity": r.quantity.label(),
+                "hand": r.hand,
+                "dual": r.dual,
+                "fd": r.fd,
+                "fd_step": r.fd_step,
+                "rel_hand_dual": r.rel_hand_dual,
+                "rel_hand_fd": r.rel_hand_fd,
+                "rel_dual_fd": r.rel_dual_fd,
+                "pass": r.pass,
+            })
+        })
+        .collect();
+    json!({
+        "omega_rad_s": check.nominal.0,
+        "sensitivity_rad_s_per_kg": check.nominal.1,
+        "rows": rows,
+        "all_pass": check.rows.iter().all(|r| r.pass),
     })
 }

@@ -1,0 +1,81 @@
+//! Derivatives of the complex drive eigenpair (section 3.4.2): Nelson's method as adapted by
+//! Friswell and Adhikari to non-proportionally damped systems, for the plain normalization
+//! `v^T M v = 1` of eq. (16) and a skew-symmetric `C`.
+//!
+//! With `A(s) = s^2 M + s C + K` and `A(s) v = 0`: the left eigenvector `u` solves
+//! `u^T A(s) = 0`; since `A(s)^T = A(-s)` and `-s = conj(s)`, `u = conj(v)`. Differentiating,
+//! `ds = -u^T dA v / u^T (2 s M + C) v`, `dA = s^2 dM + s dC + dK`, and
+//! `A(s) dv = -(dA + ds (2 s M + C)) v`. Nelson's particular solution `x` has `x_k = 0` at the
+//! largest component `k` of `v` (the system with row and column `k` removed is regular), and
+//! `dv = x + c v` with `c = -(v^T dM v / 2 + v^T M x)` from `d(v^T M v) = 0`. The factorization
+//! of the reduced `A(s)` is computed once and reused for every parameter.
+
+use crate::modal::gyroscopic::Eigenpair;
+use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::Mat;
+use nalgebra::{Complex, DMatrix, DVector};
+
+type C64 = Complex<f64>;
+
+/// The factorized data of one eigenpair, ready for any number of parameter derivatives.
+pub struct EigenDerivative {
+    mass: DMatrix<f64>,
+    pair: Eigenpair<f64>,
+    /// `(2 s M + C) v`.
+    tangent: DVector<C64>,
+    /// `u^T (2 s M + C) v` with `u = conj(v)`.
+    denominator: C64,
+    /// Index of the largest component of `v`.
+    pivot: usize,
+    /// LU of `A(s)` without row and column `pivot`.
+    reduced: PartialPivLu<C64>,
+}
+
+fn complex_product(m: &DMatrix<f64>, v: &DVector<C64>) -> DVector<C64> {
+    let (re, im) = (m * v.map(|c| c.re), m * v.map(|c| c.im));
+    DVector::from_fn(v.len(), |i, _| Complex::new(re[i], im[i]))
+}
+
+impl EigenDerivative {
+    /// Prepare the derivatives of `pair`, an eigenpair of `(s^2 M + s C + K) v = 0`.
+    pub fn new(mass: &DMatrix<f64>, damping: &DMatrix<f64>, stiffness: &DMatrix<f64>, pair: &Eigenpair<f64>) -> Self {
+        let (s, v) = (pair.eigenvalue, &pair.vector);
+        let n = v.len();
+        let tangent = complex_product(mass, v) * (s * 2.0) + complex_product(damping, v);
+        let denominator = v.iter().zip(tangent.iter()).map(|(a, b)| a.conj() * b).sum();
+        let pivot = v.iter().enumerate().fold(0, |best, (i, c)| if c.norm() > v[best].norm() { i } else { best });
+        let skip = |i: usize| if i < pivot { i } else { i + 1 };
+        let a = Mat::<C64>::from_fn(n - 1, n - 1, |i, j| {
+            let (i, j) = (skip(i), skip(j));
+            s * s * mass[(i, j)] + s * damping[(i, j)] + stiffness[(i, j)]
+        });
+        EigenDerivative {
+            mass: mass.clone(),
+            pair: pair.clone(),
+            tangent,
+            denominator,
+            pivot,
+            reduced: a.partial_piv_lu(),
+        }
+    }
+
+    /// `(ds, dv)` for the matrix derivatives `dM`, `dC`, `dK` of one parameter.
+    pub fn derivative(&self, dm: &DMatrix<f64>, dc: &DMatrix<f64>, dk: &DMatrix<f64>) -> (C64, DVector<C64>) {
+        let (s, v) = (self.pair.eigenvalue, &self.pair.vector);
+        let n = v.len();
+        let dm_v = complex_product(dm, v);
+        let da_v = &dm_v * (s * s) + complex_product(dc, v) * s + complex_product(dk, v);
+        let ds = -v.iter().zip(da_v.iter()).map(|(a, b)| a.conj() * b).sum::<C64>() / self.denominator;
+        let rhs_full = -(da_v + &self.tangent * ds);
+        let skip = |i: usize| if i < self.pivot { i } else { i + 1 };
+        let rhs = Mat::<C64>::from_fn(n - 1, 1, |i, _| rhs_full[skip(i)]);
+        let solution = self.reduced.solve(&rhs);
+        let mut x = DVector::<C64>::zeros(n);
+        for i in 0..n - 1 {
+            x[skip(i)] = solution[(i, 0)];
+        }
+        let m_x = complex_product(&self.mass, &x);
+        let c = -(v.dot(&dm_v) * 0.5 + v.dot(&m_x));
+        (ds, x + v * c)
+    }
+}
