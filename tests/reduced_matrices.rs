@@ -123,3 +123,15 @@ fn composite_sweep_equals_the_dense_triple_products() {
         assert!((reduced - &dense).abs().max() <= 1e-12 * dense.abs().max(), "matrix {pick}");
     }
 }
+
+#[test]
+fn adjoint_sweep_is_the_transpose_of_the_forward_sweep() {
+    let (material, fluid, _) = common::steel_and_water();
+    let ReducedSystem { transfer, .. } = reduced_system(&spatial_tube_mesh(), &material, &fluid).expect("reduction");
+    let df = transfer.nodal_matrix();
+    let y: Vec<nalgebra::SVector<f64, 7>> =
+        (0..df.nrows() / 7).map(|j| nalgebra::SVector::from_fn(|i, _| ((7 * j + i) % 5) as f64 - 2.0)).collect();
+    let stacked = nalgebra::DVector::from_fn(df.nrows(), |i, _| y[i / 7][i % 7]);
+    let reference = df.transpose() * stacked;
+    assert!((transfer.adjoint(&y) - &reference).amax() <= 1e-12 * reference.amax());
+}

@@ -25,6 +25,8 @@ pub struct Propagator<T> {
     pub upstream: SMatrix<T, 7, 7>,
     /// `B_k = A_k^-1 [0; I_5; 0]` (7 x 5): how the element's own DOFs move its end node.
     pub dofs: SMatrix<T, 7, 5>,
+    /// `A_k^-1`, with `A_k = [D_q; 0 0 0 lambda^T]` (7 x 7).
+    pub inverse: SMatrix<T, 7, 7>,
 }
 
 /// The linearized kinematics of the reduced system.
@@ -69,7 +71,7 @@ pub fn transfer<T: Real>(nodes: &[Node<T>], elements: &[Element<T>]) -> Result<T
         let inverse = local.try_inverse().ok_or(TransferError::SingularElement { element: k })?;
         let upstream = -inverse.fixed_columns::<6>(0) * element.jacobian.fixed_columns::<7>(0);
         let dofs = inverse.fixed_columns::<5>(1).into_owned();
-        propagators.push(Propagator { upstream, dofs });
+        propagators.push(Propagator { upstream, dofs, inverse });
     }
     // d eps_last = D_p du^{n-1}, du^{n-1} = sum_k T_{n-2} ... T_{k+1} B_k dq_k: sweep upstream.
     let dofs = dof_count(n);
@@ -100,6 +102,21 @@ impl<T: Real> Transfer<T> {
         }
         motion.push(SVector::zeros());
         motion
+    }
+
+    /// The adjoint sweep `dF^(u)T y` for nodal vectors `y` (7 per node, `n + 1` nodes):
+    /// `w_{n-1} = y_{n-1}`, `w_j = y_j + T_j^T w_{j+1}`, and block `k` of the result is `B_k^T w_{k+1}`.
+    pub fn adjoint(&self, y: &[SVector<T, 7>]) -> DVector<T> {
+        let free = self.propagators.len();
+        let mut out = DVector::<T>::zeros(self.dofs());
+        let mut w = y[free];
+        for k in (0..free).rev() {
+            out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k).copy_from(&(self.propagators[k].dofs.transpose() * w));
+            if k > 0 {
+                w = y[k] + self.propagators[k].upstream.transpose() * w;
+            }
+        }
+        out
     }
 
     /// The dense `dF^(u)/dq` (7 (n + 1) x 5 (n - 1)), column by column (for inspection and tests).

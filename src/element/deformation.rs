@@ -6,7 +6,7 @@
 use crate::geometry::euler::{rotated_vector_jacobian, rotation_matrix};
 use crate::geometry::path::Node;
 use crate::scalar::Real;
-use nalgebra::{Matrix3, RowVector4, SMatrix, Vector3, Vector6};
+use nalgebra::{Matrix3, RowVector4, SMatrix, SVector, Vector3, Vector6};
 
 /// Number of nodal coordinates of one element.
 pub const ELEMENT_COORDINATES: usize = 14;
@@ -150,6 +150,165 @@ pub fn deformation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> SMatrix
     second_order_jacobian(&chord.first_order(l0), l0) * d
 }
 
+/// Directional derivative of [`initial_length`] along the rates `dp`, `dq` of the initial
+/// coordinates of the two nodes (eq. 2 of section 3.1.2, from `eps_1 = 0`):
+/// `dl^0 = dl / (1 - S/30) + l dS / (30 (1 - S/30)^2)`, `dS = sum_k (dS/dc_k) dc_k`,
+/// `dc_k = +-(de . e_j + e . de_j)`, `de = (I - e e^T) d(x^q - x^p) / l`, `de_j = d(R a)/d lambda dlambda`.
+pub fn initial_length_derivative<T: Real>(p: &Node<T>, q: &Node<T>, dp: &Node<T>, dq: &Node<T>) -> T {
+    let chord = Chord::new(p, q);
+    let rate = ChordRate::new(&chord, p, q, dp, dq);
+    let [c3, c4, c5, c6] = chord.bending_ratios();
+    let [d3, d4, d5, d6] = rate.bending_ratios(&chord);
+    let four = T::c(4.0);
+    let ds = (four * c3 + c4) * d3 + (c3 + four * c4) * d4 + (four * c5 + c6) * d5 + (c5 + four * c6) * d6;
+    let shrink = T::one() - elongation_form(c3, c4, c5, c6) / T::c(30.0);
+    rate.length / shrink + chord.length * ds / (T::c(30.0) * shrink * shrink)
+}
+
+/// First-order rates of the chord quantities along `(dp, dq)`.
+struct ChordRate<T> {
+    /// `dl = e . d(x^q - x^p)`.
+    length: T,
+    /// `de = (I - e e^T) d(x^q - x^p) / l`.
+    unit: Vector3<T>,
+    /// `d e_2^p, d e_3^p, d e_2^q, d e_3^q`.
+    axes: [Vector3<T>; 4],
+}
+
+impl<T: Real> ChordRate<T> {
+    fn new(chord: &Chord<T>, p: &Node<T>, q: &Node<T>, dp: &Node<T>, dq: &Node<T>) -> Self {
+        let dd = dq.position - dp.position;
+        let e = chord.unit;
+        let length = e.dot(&dd);
+        let unit = (dd - e * length) / chord.length;
+        let turn =
+            |node: &Node<T>, rate: &Node<T>, axis: Vector3<T>| rotated_vector_jacobian(&node.euler, &axis) * rate.euler;
+        let (y, z) = (Vector3::y(), Vector3::z());
+        ChordRate { length, unit, axes: [turn(p, dp, y), turn(p, dp, z), turn(q, dq, y), turn(q, dq, z)] }
+    }
+
+    /// Rates of the bending ratios `c_3..c_6`.
+    fn bending_ratios(&self, chord: &Chord<T>) -> [T; 4] {
+        let (e, de) = (&chord.unit, &self.unit);
+        let (p, q) = (&chord.triad_p, &chord.triad_q);
+        let [de2p, de3p, de2q, de3q] = &self.axes;
+        [
+            -(de.dot(&p.column(2)) + e.dot(de3p)),
+            de.dot(&q.column(2)) + e.dot(de3q),
+            de.dot(&p.column(1)) + e.dot(de2p),
+            -(de.dot(&q.column(1)) + e.dot(de2q)),
+        ]
+    }
+}
+
+/// Directional derivative of [`deformation_jacobian`] along the coordinate rates `dp`, `dq` and
+/// the initial-length rate `dl0` (the second derivatives of eq. (1) used in section 3.3.2):
+/// with `J = G(ebar, l^0) Dbar(u, l^0)`, `dJ = dG Dbar + G dDbar`, where `G - I` is linear in
+/// `ebar` over `l^0` (so `dG = (G(d ebar) - I) - (G - I) dl^0 / l^0`),
+/// `d ebar = Dbar du + (d ebar/d l^0) dl^0`, and `dDbar` follows term by term from
+/// `d(I - e e^T)/l = -(de e^T + e de^T)/l - (I - e e^T) dl / l^2` and `dJ(lambda, a) = J(dlambda, a)`
+/// (`d(R a)/d lambda` is linear in `lambda`).
+pub fn deformation_jacobian_derivative<T: Real>(
+    p: &Node<T>,
+    q: &Node<T>,
+    l0: T,
+    dp: &Node<T>,
+    dq: &Node<T>,
+    dl0: T,
+) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
+    let chord = Chord::new(p, q);
+    let rate = ChordRate::new(&chord, p, q, dp, dq);
+    let (e, de, l) = (chord.unit, rate.unit, chord.length);
+    let projector = (Matrix3::identity() - e * e.transpose()) / l;
+    let d_projector = -(de * e.transpose() + e * de.transpose()) / l - projector * (rate.length / l);
+    let (y, z) = (Vector3::y(), Vector3::z());
+    let axes = [chord.triad_p.column(1), chord.triad_p.column(2), chord.triad_q.column(1), chord.triad_q.column(2)]
+        .map(|c| c.into_owned());
+    let [e2p, e3p, e2q, e3q] = axes;
+    let [de2p, de3p, de2q, de3q] = rate.axes;
+    let (jp2, jp3) = (rotated_vector_jacobian(&p.euler, &y), rotated_vector_jacobian(&p.euler, &z));
+    let (jq2, jq3) = (rotated_vector_jacobian(&q.euler, &y), rotated_vector_jacobian(&q.euler, &z));
+    let (djp2, djp3) = (rotated_vector_jacobian(&dp.euler, &y), rotated_vector_jacobian(&dp.euler, &z));
+    let (djq2, djq3) = (rotated_vector_jacobian(&dq.euler, &y), rotated_vector_jacobian(&dq.euler, &z));
+
+    // Dbar (as in deformation_jacobian) and its rate dDbar.
+    let mut bar = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
+    let mut d_bar = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
+    let put = |m: &mut SMatrix<T, 6, ELEMENT_COORDINATES>, row: usize, col: usize, v: &[T]| {
+        for (i, x) in v.iter().enumerate() {
+            m[(row, col + i)] = *x;
+        }
+    };
+    put(&mut bar, 0, 7, e.as_slice());
+    put(&mut bar, 0, 0, (-e).as_slice());
+    put(&mut d_bar, 0, 7, de.as_slice());
+    put(&mut d_bar, 0, 0, (-de).as_slice());
+    for (row, axis, d_axis, sign) in
+        [(2, e3p, de3p, -T::one()), (3, e3q, de3q, T::one()), (4, e2p, de2p, T::one()), (5, e2q, de2q, -T::one())]
+    {
+        let value = projector * axis * (l0 * sign);
+        let d_value = (projector * axis * dl0 + (d_projector * axis + projector * d_axis) * l0) * sign;
+        put(&mut bar, row, 7, value.as_slice());
+        put(&mut bar, row, 0, (-value).as_slice());
+        put(&mut d_bar, row, 7, d_value.as_slice());
+        put(&mut d_bar, row, 0, (-d_value).as_slice());
+    }
+    let half = T::c(0.5);
+    let torsion_p = e2q.transpose() * jp3 - e3q.transpose() * jp2;
+    let d_torsion_p = de2q.transpose() * jp3 + e2q.transpose() * djp3 - de3q.transpose() * jp2 - e3q.transpose() * djp2;
+    let torsion_q = e3p.transpose() * jq2 - e2p.transpose() * jq3;
+    let d_torsion_q = de3p.transpose() * jq2 + e3p.transpose() * djq2 - de2p.transpose() * jq3 - e2p.transpose() * djq3;
+    let rows = [
+        (1, 3, torsion_p * (l0 * half), (torsion_p * dl0 + d_torsion_p * l0) * half),
+        (1, 10, torsion_q * (l0 * half), (torsion_q * dl0 + d_torsion_q * l0) * half),
+        (
+            2,
+            3,
+            e.transpose() * jp3 * (-l0),
+            -((e.transpose() * jp3) * dl0 + (de.transpose() * jp3 + e.transpose() * djp3) * l0),
+        ),
+        (
+            3,
+            10,
+            e.transpose() * jq3 * l0,
+            (e.transpose() * jq3) * dl0 + (de.transpose() * jq3 + e.transpose() * djq3) * l0,
+        ),
+        (
+            4,
+            3,
+            e.transpose() * jp2 * l0,
+            (e.transpose() * jp2) * dl0 + (de.transpose() * jp2 + e.transpose() * djp2) * l0,
+        ),
+        (
+            5,
+            10,
+            e.transpose() * jq2 * (-l0),
+            -((e.transpose() * jq2) * dl0 + (de.transpose() * jq2 + e.transpose() * djq2) * l0),
+        ),
+    ];
+    for (row, col, value, d_value) in rows {
+        put(&mut bar, row, col, value.as_slice());
+        put(&mut d_bar, row, col, d_value.as_slice());
+    }
+
+    let ebar = chord.first_order(l0);
+    let mut coordinate_rates = SVector::<T, ELEMENT_COORDINATES>::zeros();
+    coordinate_rates.fixed_rows_mut::<3>(0).copy_from(&dp.position);
+    coordinate_rates.fixed_rows_mut::<4>(3).copy_from(&dp.euler);
+    coordinate_rates.fixed_rows_mut::<3>(7).copy_from(&dq.position);
+    coordinate_rates.fixed_rows_mut::<4>(10).copy_from(&dq.euler);
+    // d ebar/d l^0 = [-1, ebar_2..6 / l^0].
+    let mut d_ebar = bar * coordinate_rates;
+    d_ebar[0] -= dl0;
+    for k in 1..6 {
+        d_ebar[k] += ebar[k] / l0 * dl0;
+    }
+    let identity = SMatrix::<T, 6, 6>::identity();
+    let g = second_order_jacobian(&ebar, l0);
+    let d_g = (second_order_jacobian(&d_ebar, l0) - identity) - (g - identity) * (dl0 / l0);
+    d_g * bar + g * d_bar
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,6 +358,46 @@ mod tests {
             for row in 0..6 {
                 assert_relative_eq!(jac[(row, seed)], eps[row].eps, epsilon = 1e-12, max_relative = 1e-10);
             }
+        }
+    }
+
+    /// Nodes seeded along a direction `t` of all 14 coordinates.
+    fn dual_nodes_along(u: &[f64; 14], t: &[f64; 14]) -> (Node<Dual64>, Node<Dual64>) {
+        let v = |i: usize| Dual64::new(u[i], t[i]);
+        let p = Node { position: Vector3::from_fn(|i, _| v(i)), euler: Vector4::from_fn(|i, _| v(3 + i)) };
+        let q = Node { position: Vector3::from_fn(|i, _| v(7 + i)), euler: Vector4::from_fn(|i, _| v(10 + i)) };
+        (p, q)
+    }
+
+    fn rates(t: &[f64; 14]) -> (Node<f64>, Node<f64>) {
+        let dp = Node { position: Vector3::new(t[0], t[1], t[2]), euler: Vector4::new(t[3], t[4], t[5], t[6]) };
+        let dq = Node { position: Vector3::new(t[7], t[8], t[9]), euler: Vector4::new(t[10], t[11], t[12], t[13]) };
+        (dp, dq)
+    }
+
+    #[test]
+    fn initial_length_and_jacobian_rates_match_dual_numbers() {
+        let (p, q) = nodes();
+        let u = coordinates(&p, &q);
+        let t = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.3, -0.1, 0.6, 0.2, 0.25, -0.3, 0.1, 0.4];
+        let (dp, dq) = rates(&t);
+        let (pd, qd) = dual_nodes_along(&u, &t);
+        let l0 = initial_length(&pd, &qd);
+        let hand_dl0 = initial_length_derivative(&p, &q, &dp, &dq);
+        assert_relative_eq!(hand_dl0, l0.eps, max_relative = 1e-12);
+        // The Jacobian's rate with l^0 following the coordinates (section 3.3.2) ...
+        let dual = deformation_jacobian(&pd, &qd, l0);
+        let hand = deformation_jacobian_derivative(&p, &q, l0.re, &dp, &dq, hand_dl0);
+        for (h, d) in hand.iter().zip(dual.iter()) {
+            assert_relative_eq!(*h, d.eps, epsilon = 1e-12, max_relative = 1e-10);
+        }
+        // ... and with l^0 changed alone.
+        let (p0, q0) = dual_nodes_along(&u, &[0.0; 14]);
+        let dual = deformation_jacobian(&p0, &q0, Dual64::new(0.4, 1.0));
+        let (zero_p, zero_q) = rates(&[0.0; 14]);
+        let hand = deformation_jacobian_derivative(&p, &q, 0.4, &zero_p, &zero_q, 1.0);
+        for (h, d) in hand.iter().zip(dual.iter()) {
+            assert_relative_eq!(*h, d.eps, epsilon = 1e-12, max_relative = 1e-10);
         }
     }
 

@@ -42,22 +42,47 @@ pub fn interpolation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matri
 /// `x^p`, `lambda^p`, `x^q`, `lambda^q`.
 const BLOCK_COLUMNS: [(usize, usize); 4] = [(0, 3), (3, 4), (7, 3), (10, 4)];
 
-/// `D^T (Phi (x) I_3) D` for a 4 x 4 block pattern `phi` and `D = d mu/d u`, using that block
-/// `a` of `D` is non-zero only in the columns `BLOCK_COLUMNS[a]`.
-fn block_quadratic_form<T: Real>(d: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
+/// `D1^T (Phi (x) I_3) D2` for a 4 x 4 block pattern `phi` and `D1`, `D2` shaped like
+/// `d mu/d u` (or its rate), using that block `a` is non-zero only in the columns `BLOCK_COLUMNS[a]`.
+fn block_bilinear_form<T: Real>(d1: &Matrix12x14<T>, d2: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
     let mut out = Matrix14::zeros();
     for (a, row) in phi.iter().enumerate() {
         let (ca, wa) = BLOCK_COLUMNS[a];
-        let da = d.view((3 * a, ca), (3, wa));
+        let da = d1.view((3 * a, ca), (3, wa));
         for (b, &value) in row.iter().enumerate() {
             if value != 0.0 {
                 let (cb, wb) = BLOCK_COLUMNS[b];
-                let db = d.view((3 * b, cb), (3, wb));
+                let db = d2.view((3 * b, cb), (3, wb));
                 out.view_mut((ca, cb), (wa, wb)).gemm_tr(T::c(value), &da, &db, T::one());
             }
         }
     }
     out
+}
+
+/// `D^T (Phi (x) I_3) D`.
+fn block_quadratic_form<T: Real>(d: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
+    block_bilinear_form(d, d, phi)
+}
+
+/// Rate of `d mu/d u` along the Euler-parameter rates of `dp`, `dq` and `dl0`: the tangent blocks
+/// `l^0 d(R x)/d lambda` are linear in `lambda`, so their rate is
+/// `dl^0 d(R x)/d lambda + l^0 d(R x)/d lambda |_(d lambda)`; the identity blocks are constant.
+pub fn interpolation_jacobian_derivative<T: Real>(
+    p: &Node<T>,
+    q: &Node<T>,
+    l0: T,
+    dp: &Node<T>,
+    dq: &Node<T>,
+    dl0: T,
+) -> Matrix12x14<T> {
+    let mut d = Matrix12x14::zeros();
+    for (block, (node, rate)) in [(p, dp), (q, dq)].into_iter().enumerate() {
+        let x = Vector3::x();
+        let tangent = rotated_vector_jacobian(&node.euler, &x) * dl0 + rotated_vector_jacobian(&rate.euler, &x) * l0;
+        d.fixed_view_mut::<3, 4>(6 * block + 3, 7 * block + 3).copy_from(&tangent);
+    }
+    d
 }
 
 /// `L` of eq. (10) (2 x 14): `omega_1 = 2 L lambda_dot` picks the angular velocity about `e_1`
@@ -93,6 +118,52 @@ pub fn mass_matrix<T: Real>(
 /// `G = 2 D^T Phi' D`, so that `f = -Q G u_dot` with the mass flow `Q = rho~ A~ v` (kg/s).
 pub fn coriolis_matrix_per_flow<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matrix14<T> {
     block_quadratic_form(&interpolation_jacobian(p, q, l0), &PHI_PRIME) * T::c(2.0)
+}
+
+/// Rate of the mass matrix of eq. (6) (section 3.2.2) along the coordinate rates `dp`, `dq`,
+/// `dl0` and the rates `d_mass_per_length`, `d_polar_inertia_per_length` of the section:
+/// product rule over `m l^0 D^T Phi D + 2 rho I_p l^0 L^T L` with [`interpolation_jacobian_derivative`]
+/// and `dL = L(d lambda)` (`L` is linear in `lambda`).
+#[allow(clippy::too_many_arguments)]
+pub fn mass_matrix_derivative<T: Real>(
+    p: &Node<T>,
+    q: &Node<T>,
+    l0: T,
+    mass_per_length: T,
+    polar_inertia_per_length: T,
+    dp: &Node<T>,
+    dq: &Node<T>,
+    dl0: T,
+    d_mass_per_length: T,
+    d_polar_inertia_per_length: T,
+) -> Matrix14<T> {
+    let d = interpolation_jacobian(p, q, l0);
+    let dd = interpolation_jacobian_derivative(p, q, l0, dp, dq, dl0);
+    let l = polar_selector(p, q);
+    let dl = polar_selector(dp, dq);
+    let translational = block_quadratic_form(&d, &PHI);
+    let d_translational = block_bilinear_form(&dd, &d, &PHI) + block_bilinear_form(&d, &dd, &PHI);
+    let polar = l.transpose() * l;
+    let d_polar = dl.transpose() * l + l.transpose() * dl;
+    let two = T::c(2.0);
+    translational * (d_mass_per_length * l0 + mass_per_length * dl0)
+        + d_translational * (mass_per_length * l0)
+        + polar * ((d_polar_inertia_per_length * l0 + polar_inertia_per_length * dl0) * two)
+        + d_polar * (polar_inertia_per_length * l0 * two)
+}
+
+/// Rate of [`coriolis_matrix_per_flow`] along `dp`, `dq`, `dl0`: `2 (dD^T Phi' D + D^T Phi' dD)`.
+pub fn coriolis_matrix_per_flow_derivative<T: Real>(
+    p: &Node<T>,
+    q: &Node<T>,
+    l0: T,
+    dp: &Node<T>,
+    dq: &Node<T>,
+    dl0: T,
+) -> Matrix14<T> {
+    let d = interpolation_jacobian(p, q, l0);
+    let dd = interpolation_jacobian_derivative(p, q, l0, dp, dq, dl0);
+    (block_bilinear_form(&dd, &d, &PHI_PRIME) + block_bilinear_form(&d, &dd, &PHI_PRIME)) * T::c(2.0)
 }
 
 /// The Hermite shape functions `N1..N4` and their derivatives at `xi` (used to check Phi, Phi').
@@ -146,6 +217,28 @@ mod tests {
         for pattern in [&PHI, &PHI_PRIME] {
             let kron = SMatrix::<f64, 12, 12>::from_fn(|i, j| if i % 3 == j % 3 { pattern[i / 3][j / 3] } else { 0.0 });
             assert_relative_eq!(block_quadratic_form(&d, pattern), d.transpose() * kron * d, epsilon = 1e-15);
+        }
+    }
+
+    #[test]
+    fn mass_and_coriolis_rates_match_dual_numbers() {
+        use num_dual::Dual64;
+        let p = Node { position: Vector3::new(0.1, 0.2, -0.1), euler: Vector4::new(0.9, 0.2, -0.3, 0.1).normalize() };
+        let q = Node { position: Vector3::new(0.3, 0.1, 0.0), euler: Vector4::new(0.7, 0.4, -0.2, 0.3).normalize() };
+        let dp = Node { position: Vector3::new(0.2, -0.1, 0.3), euler: Vector4::new(0.1, -0.3, 0.2, 0.05) };
+        let dq = Node { position: Vector3::new(-0.1, 0.4, 0.2), euler: Vector4::new(-0.2, 0.1, 0.3, -0.1) };
+        let (l0, dl0, m, dm, j, dj) = (0.25, 0.03, 3.0, 0.2, 0.01, -0.002);
+        let lift = |n: &Node<f64>, r: &Node<f64>| Node {
+            position: Vector3::from_fn(|i, _| Dual64::new(n.position[i], r.position[i])),
+            euler: Vector4::from_fn(|i, _| Dual64::new(n.euler[i], r.euler[i])),
+        };
+        let (pd, qd) = (lift(&p, &dp), lift(&q, &dq));
+        let dual_mass = mass_matrix(&pd, &qd, Dual64::new(l0, dl0), Dual64::new(m, dm), Dual64::new(j, dj));
+        let hand_mass = mass_matrix_derivative(&p, &q, l0, m, j, &dp, &dq, dl0, dm, dj);
+        let dual_coriolis = coriolis_matrix_per_flow(&pd, &qd, Dual64::new(l0, dl0));
+        let hand_coriolis = coriolis_matrix_per_flow_derivative(&p, &q, l0, &dp, &dq, dl0);
+        for (h, d) in hand_mass.iter().zip(dual_mass.iter()).chain(hand_coriolis.iter().zip(dual_coriolis.iter())) {
+            assert_relative_eq!(*h, d.eps, epsilon = 1e-14, max_relative = 1e-12);
         }
     }
 

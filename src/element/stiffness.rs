@@ -29,10 +29,39 @@ pub fn stiffness<T: Real>(
     k
 }
 
+/// Rate of eq. (5) along the section-constant rates `d_section` and `dl0`: each entry is
+/// linear in the section constants and goes as `1/l^0` (`K_11`) or `1/l^0^3` (the others).
+pub fn stiffness_derivative<T: Real>(
+    section: &SectionProperties<T>,
+    d_section: &SectionProperties<T>,
+    youngs_modulus: f64,
+    shear_modulus: f64,
+    l0: T,
+    dl0: T,
+) -> Matrix6<T> {
+    let mut k = stiffness(section, youngs_modulus, shear_modulus, l0) * (-T::c(3.0) * dl0 / l0);
+    k[(0, 0)] /= T::c(3.0);
+    k + stiffness(d_section, youngs_modulus, shear_modulus, l0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::section::Section;
+
+    #[test]
+    fn stiffness_rate_matches_dual_numbers() {
+        use num_dual::Dual64;
+        let section = Section { outer_diameter: 0.02_f64, inner_diameter: 0.016 };
+        let (l0, dl0) = (0.1, 0.01);
+        let seeded = Section { outer_diameter: Dual64::new(0.02, 1.0), inner_diameter: Dual64::from(0.016) };
+        let dual = stiffness(&seeded.properties(), 2e11, 8e10, Dual64::new(l0, dl0));
+        let hand =
+            stiffness_derivative(&section.properties(), &section.outer_diameter_derivative(), 2e11, 8e10, l0, dl0);
+        for (h, d) in hand.iter().zip(dual.iter()) {
+            assert!((h - d.eps).abs() <= 1e-12 * d.eps.abs().max(1.0), "{h} vs {}", d.eps);
+        }
+    }
 
     #[test]
     fn stiffness_is_positive_definite_and_scales_with_length() {

@@ -110,7 +110,7 @@ pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<Grad
         let h = step(parameter, tube);
         let fd = central_difference(tube, parameter, h)?;
         let dual = dual_derivative(tube, &state, parameter, sign)?;
-        let exact = hand.derivative(parameter);
+        let exact = Some(hand.derivative(parameter));
         for (quantity, value) in [(Quantity::Omega, nominal.0), (Quantity::Z, nominal.1)] {
             let pick = |pair: (f64, f64)| if quantity == Quantity::Omega { pair.0 } else { pair.1 };
             let (d, f, hd) = (pick(dual), pick(fd), exact.map(pick));

@@ -1,22 +1,16 @@
-//! The hand-derived sensitivities, the production path (f64): derivatives of the element
-//! matrices (section 3.2.2), of the reduced matrices (section 3.3.2), of the eigenpair by
-//! Nelson's method (section 3.4.2, [`super::nelson`]), of the nodal mode (eq. 17), of the phase
-//! difference (eq. 20) and of `z` (eq. 19).
-//!
-//! Implemented for the cross-section parameters, which leave the kinematics and hence the
-//! transfer functions and `C^(q)` unchanged (section 3.3.2): `dM_e` and `dK_e` are the element
-//! matrices of eqs. (5)-(6) evaluated with the derivatives of the section constants, which enter
-//! linearly. Node and path parameters need the second derivatives of the deformations and are
-//! not hand-derived yet ([`HandSensitivity::derivative`] returns `None` for them).
+//! The hand-derived sensitivities, the production path (f64): rates of the initial shape
+//! ([`super::shape_rates`]), of the element matrices and kinematics (sections 3.1.2, 3.2.2), of
+//! the reduced matrices applied to the eigenvector (section 3.3.2, [`super::system_rates`]), of
+//! the eigenpair by Nelson's method (section 3.4.2, [`super::nelson`]), of the nodal mode
+//! (eq. 17: `dv^(x) = dDF v + DF dv`), of the phase difference (eq. 20) and of `z` (eq. 19).
 
 use super::nelson::EigenDerivative;
-use super::parameter::{Diameter, Parameter};
+use super::parameter::Parameter;
+use super::shape_rates::ShapeRate;
+use super::system_rates::{Operator, SystemRate};
 use crate::analysis::{Analysis, DriveState};
-use crate::assembly::matrices::{reduce_deformation_matrix, reduce_nodal_matrix};
-use crate::element::{inertia, stiffness};
-use crate::modal::measurement::{along, nodal_mode};
 use crate::tube::Tube;
-use nalgebra::{Complex, DMatrix, Matrix6, SMatrix};
+use nalgebra::{Complex, DVector, SVector};
 
 /// Hand-derived `(d omega/dp, d z/dp)` for one analysed tube, factorizations shared by all parameters.
 pub struct HandSensitivity<'a> {
@@ -27,6 +21,10 @@ pub struct HandSensitivity<'a> {
     sign: f64,
 }
 
+fn combine(re: DVector<f64>, im: DVector<f64>) -> DVector<Complex<f64>> {
+    DVector::from_fn(re.len(), |i, _| Complex::new(re[i], im[i]))
+}
+
 impl<'a> HandSensitivity<'a> {
     /// Prepare the derivatives of an analysed tube; `sign` makes the nominal `z` positive.
     pub fn new(tube: &'a Tube<f64>, analysis: &'a Analysis, state: &'a DriveState, sign: f64) -> Self {
@@ -35,50 +33,36 @@ impl<'a> HandSensitivity<'a> {
         HandSensitivity { tube, analysis, state, eigen, sign }
     }
 
-    /// `(d omega/dp, d z/dp)` in SI units, or `None` where the hand path is not implemented.
-    pub fn derivative(&self, parameter: &Parameter) -> Option<(f64, f64)> {
-        let Parameter::Section { diameter, segment } = *parameter else {
-            return None;
-        };
+    /// `(d omega/dp, d z/dp)` in SI units (per m, or per rad).
+    pub fn derivative(&self, parameter: &Parameter) -> (f64, f64) {
         let (tube, mesh) = (self.tube, &self.analysis.mesh);
-        let system = &self.state.system;
-        let n = system.elements.len();
-        let mut dm_e = vec![SMatrix::<f64, 14, 14>::zeros(); n];
-        let mut dk_e = vec![Matrix6::<f64>::zeros(); n];
-        for e in 0..n {
-            if segment.is_some_and(|k| mesh.segment_of_element[e] != k) {
-                continue;
-            }
-            let section = &mesh.sections[e];
-            let d = match diameter {
-                Diameter::Outer => section.outer_diameter_derivative(),
-                Diameter::Inner => section.inner_diameter_derivative(),
-            };
-            let l0 = system.elements[e].initial_length;
-            let (p, q) = (&mesh.nodes[e], &mesh.nodes[e + 1]);
-            let d_mass = d.area * tube.material.density + d.fluid_area * tube.fluid.density;
-            dm_e[e] = inertia::mass_matrix(p, q, l0, d_mass, d.polar_inertia * tube.material.density);
-            dk_e[e] = stiffness::stiffness(&d, tube.material.youngs_modulus, tube.material.shear_modulus, l0);
-        }
-        let dm = reduce_nodal_matrix(&system.transfer, n, |e| &dm_e[e]);
-        let dk = reduce_deformation_matrix(&system.transfer, n, |e| &dk_e[e]);
-        let dc = DMatrix::zeros(dm.nrows(), dm.ncols());
-        let (ds, dv) = self.eigen.derivative(&dm, &dc, &dk);
-        // Eq. (17) with an unchanged DF, then eq. (20).
-        let shape = nodal_mode(&system.transfer, &self.state.pair.vector);
-        let d_shape = nodal_mode(&system.transfer, &dv);
+        let shape = ShapeRate::new(tube, mesh, parameter);
+        let rate = SystemRate::new(tube, mesh, &self.state.system, &shape);
+        let (s, v) = (self.state.pair.eigenvalue, &self.state.pair.vector);
+        let (a, b) = (v.map(|c| c.re), v.map(|c| c.im));
+        let product = |op: Operator| combine(rate.product(op, &a), rate.product(op, &b));
+        let dm_v = product(Operator::Mass);
+        let da_v =
+            &dm_v * (s * s) + product(Operator::Coriolis) * (s * tube.fluid.mass_flow) + product(Operator::Stiffness);
+        let (ds, dv) = self.eigen.derivative(&dm_v, &da_v);
+        // Eq. (17) differentiated: the sensors' motion changes with the mode and with DF.
+        let ((u_re, du_re), (u_im, du_im)) = (rate.forward(&a), rate.forward(&b));
+        let (dv_re, dv_im) = (rate.forward(&dv.map(|c| c.re)).0, rate.forward(&dv.map(|c| c.im)).0);
+        let d = &tube.sensors.direction;
+        let along = |x: &SVector<f64, 7>| x[0] * d[0] + x[1] * d[1] + x[2] * d[2];
         let d_theta: f64 = tube
             .sensors
             .nodes
             .iter()
             .zip([1.0, -1.0])
             .map(|(&node, sign)| {
-                let v = along(&shape[node], &tube.sensors.direction);
-                let dv = along(&d_shape[node], &tube.sensors.direction);
-                sign * phase_derivative(v, dv)
+                let motion = Complex::new(along(&u_re[node]), along(&u_im[node]));
+                let d_motion =
+                    Complex::new(along(&du_re[node]) + along(&dv_re[node]), along(&du_im[node]) + along(&dv_im[node]));
+                sign * phase_derivative(motion, d_motion)
             })
             .sum();
-        Some((ds.im, self.sign * d_theta / tube.fluid.mass_flow))
+        (ds.im, self.sign * d_theta / tube.fluid.mass_flow)
     }
 }
 

@@ -9,5 +9,7 @@ pub mod finite_difference;
 pub mod hand;
 pub mod nelson;
 pub mod parameter;
+pub mod shape_rates;
+pub mod system_rates;
 
 pub use parameter::{Diameter, Dimension, Parameter, ParameterError};

@@ -59,12 +59,11 @@ impl EigenDerivative {
         }
     }
 
-    /// `(ds, dv)` for the matrix derivatives `dM`, `dC`, `dK` of one parameter.
-    pub fn derivative(&self, dm: &DMatrix<f64>, dc: &DMatrix<f64>, dk: &DMatrix<f64>) -> (C64, DVector<C64>) {
-        let (s, v) = (self.pair.eigenvalue, &self.pair.vector);
+    /// `(ds, dv)` of one parameter from the products of the matrix rates with `v`:
+    /// `dm_v = dM v` and `da_v = dA v = s^2 dM v + s dC v + dK v`.
+    pub fn derivative(&self, dm_v: &DVector<C64>, da_v: &DVector<C64>) -> (C64, DVector<C64>) {
+        let v = &self.pair.vector;
         let n = v.len();
-        let dm_v = complex_product(dm, v);
-        let da_v = &dm_v * (s * s) + complex_product(dc, v) * s + complex_product(dk, v);
         let ds = -v.iter().zip(da_v.iter()).map(|(a, b)| a.conj() * b).sum::<C64>() / self.denominator;
         let rhs_full = -(da_v + &self.tangent * ds);
         let skip = |i: usize| if i < self.pivot { i } else { i + 1 };
@@ -75,7 +74,7 @@ impl EigenDerivative {
             x[skip(i)] = solution[(i, 0)];
         }
         let m_x = complex_product(&self.mass, &x);
-        let c = -(v.dot(&dm_v) * 0.5 + v.dot(&m_x));
+        let c = -(v.dot(dm_v) * 0.5 + v.dot(&m_x));
         (ds, x + v * c)
     }
 }

@@ -1,0 +1,119 @@
+//! Hand-derived rates of the initial shape with a parameter: `d u^0 / dp` of every node
+//! (position and Euler parameters) and `d(section)/dp` of every element.
+//!
+//! A node parameter moves one node; a path parameter moves every node downstream of its
+//! segment's start: a straight's length or an arc's radius translates them, an arc's angle
+//! turns them rigidly about the bend axis through the arc's end, and an arc's roll turns them
+//! about the tangent through the arc's start, each triad then untwisted about its own `e_1`
+//! (`d lambda = (0, t)/2 * lambda - lambda * (0, x)/2`), as the mesh builds them.
+
+use super::parameter::{Diameter, Dimension, Parameter};
+use crate::geometry::euler;
+use crate::geometry::path::{Mesh, Node, SegmentShape};
+use crate::geometry::section::SectionProperties;
+use crate::tube::Tube;
+use nalgebra::{Vector3, Vector4};
+
+/// Rate of the initial shape along one parameter.
+pub struct ShapeRate {
+    /// `d x^0/dp` and `d lambda^0/dp` of each node (zero where the node does not move).
+    pub nodes: Vec<Node<f64>>,
+    /// `d(section constants)/dp` of each element, where the section changes.
+    pub sections: Vec<Option<SectionProperties<f64>>>,
+}
+
+/// `(0, w)/2 * lambda`: the rate of Euler parameters under a world angular velocity `w`.
+fn spun(w: &Vector3<f64>, lambda: &Vector4<f64>) -> Vector4<f64> {
+    euler::multiply(&Vector4::new(0.0, w[0], w[1], w[2]), lambda) * 0.5
+}
+
+fn still() -> Node<f64> {
+    Node { position: Vector3::zeros(), euler: Vector4::zeros() }
+}
+
+/// The path frame (tangent, normal) at the start of every segment, as [`crate::geometry::Path::mesh`] carries it.
+fn segment_frames(tube: &Tube<f64>) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    let path = &tube.path;
+    let mut tangent = path.direction.normalize();
+    let mut normal = (path.normal - tangent * tangent.dot(&path.normal)).normalize();
+    let mut frames = Vec::new();
+    for segment in &path.segments {
+        frames.push((tangent, normal));
+        if let SegmentShape::Arc { angle, roll, .. } = segment.shape {
+            let bend = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
+            let new_tangent = tangent * angle.cos() + bend * angle.sin();
+            normal = bend * angle.cos() - tangent * angle.sin();
+            tangent = new_tangent;
+        }
+    }
+    frames
+}
+
+impl ShapeRate {
+    /// The rates of `mesh` (the tube's nominal mesh) along `parameter`.
+    pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, parameter: &Parameter) -> ShapeRate {
+        let n = mesh.element_count();
+        let mut nodes = vec![still(); n + 1];
+        let mut sections = vec![None; n];
+        match *parameter {
+            Parameter::Section { diameter, segment } => {
+                for (e, slot) in sections.iter_mut().enumerate() {
+                    if segment.is_none_or(|k| k == mesh.segment_of_element[e]) {
+                        let s = &mesh.sections[e];
+                        *slot = Some(match diameter {
+                            Diameter::Outer => s.outer_diameter_derivative(),
+                            Diameter::Inner => s.inner_diameter_derivative(),
+                        });
+                    }
+                }
+            }
+            Parameter::NodePosition { node, axis } => nodes[node].position[axis] = 1.0,
+            Parameter::NodeRotation { node, axis } => {
+                nodes[node].euler =
+                    spun(&Vector3::from_fn(|i, _| if i == axis { 1.0 } else { 0.0 }), &mesh.nodes[node].euler)
+            }
+            Parameter::Segment { segment, dimension } => {
+                let first = tube.path.segments[..segment].iter().map(|s| s.elements).sum::<usize>();
+                let m = tube.path.segments[segment].elements;
+                let (tangent, normal) = segment_frames(tube)[segment];
+                let start = mesh.nodes[first].position;
+                let end = mesh.nodes[first + m].position;
+                for (j, rate) in nodes.iter_mut().enumerate().skip(first + 1) {
+                    let node = &mesh.nodes[j];
+                    let k = (j - first).min(m) as f64;
+                    let fraction = k / m as f64;
+                    *rate = match (tube.path.segments[segment].shape, dimension) {
+                        (SegmentShape::Straight { .. }, _) => {
+                            Node { position: tangent * fraction, euler: Vector4::zeros() }
+                        }
+                        (SegmentShape::Arc { radius, angle, roll }, Dimension::Radius | Dimension::Angle) => {
+                            let bend = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
+                            let phi = angle * fraction;
+                            if dimension == Dimension::Radius {
+                                let offset = tangent * phi.sin() + bend * (1.0 - phi.cos());
+                                Node { position: offset, euler: Vector4::zeros() }
+                            } else {
+                                let axis = tangent.cross(&bend);
+                                // Along the arc, phi grows with the angle; beyond it, a rigid turn about the end.
+                                let local = (tangent * phi.cos() + bend * phi.sin()) * (radius * fraction);
+                                let beyond = axis.cross(&(node.position - end));
+                                let end_rate = (tangent * angle.cos() + bend * angle.sin()) * radius;
+                                if j <= first + m {
+                                    Node { position: local, euler: spun(&(axis * fraction), &node.euler) }
+                                } else {
+                                    Node { position: beyond + end_rate, euler: spun(&axis, &node.euler) }
+                                }
+                            }
+                        }
+                        (SegmentShape::Arc { .. }, _) => Node {
+                            position: tangent.cross(&(node.position - start)),
+                            euler: spun(&tangent, &node.euler)
+                                - euler::multiply(&node.euler, &Vector4::new(0.0, 0.5, 0.0, 0.0)),
+                        },
+                    };
+                }
+            }
+        }
+        ShapeRate { nodes, sections }
+    }
+}

@@ -1,0 +1,189 @@
+//! Hand-derived rates of the reduced system along one parameter (sections 3.2.2 and 3.3.2),
+//! applied to vectors rather than formed as matrices: for a DOF vector `x`,
+//! `d(X^(q) x) = d(DF^T X^(x) DF x)` by the product rule over the forward sweep
+//! `U_{k+1} = T_k U_k + B_k x_k` (rate `dU_{k+1} = dT_k U_k + T_k dU_k + dB_k x_k`), the nodal
+//! matrices (`dY = dX^(x) U + X^(x) dU`) and the adjoint sweep `w_j = y_j + T_j^T w_{j+1}`,
+//! `out_k = B_k^T w_{k+1}` (rate `dw_j = dy_j + dT_j^T w_{j+1} + T_j^T dw_{j+1}`,
+//! `d out_k = dB_k^T w_{k+1} + B_k^T dw_{k+1}`). With `A_k = [D_q; 0 0 0 lambda^T]`,
+//! `dT_k = -A_k^-1 (dA_k T_k + [dD_p; 0])` and `dB_k = -A_k^-1 dA_k B_k`.
+//! Each product costs O(n), so a parameter costs O(n) plus one solve in Nelson's method.
+
+use super::shape_rates::ShapeRate;
+use crate::analysis::ReducedSystem;
+use crate::assembly::transfer::ELEMENT_DOFS;
+use crate::element::{deformation, inertia, stiffness};
+use crate::geometry::path::{Mesh, Node};
+use crate::tube::Tube;
+use nalgebra::{DVector, Matrix6, SMatrix, SVector};
+
+type Vector7 = SVector<f64, 7>;
+type Matrix7 = SMatrix<f64, 7, 7>;
+type Matrix14 = SMatrix<f64, 14, 14>;
+
+/// The element and transfer-function rates of one parameter.
+pub struct SystemRate<'a> {
+    system: &'a ReducedSystem<f64>,
+    /// `dM_e`, `dG_e` (Coriolis per flow) and `dK_e` per element (`None`: unchanged).
+    elements: Vec<Option<(Matrix14, Matrix14, Matrix6<f64>)>>,
+    /// `dT_k`, `dB_k` per propagator.
+    propagators: Vec<(Matrix7, SMatrix<f64, 7, 5>)>,
+    /// `d D_p` of the last element (its rate of `d eps_last / d u^{n-1}`).
+    last_closure: SMatrix<f64, 6, 7>,
+}
+
+/// Which reduced matrix a product is about.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Operator {
+    /// `M^(q)`.
+    Mass,
+    /// `C^(q) / Q`.
+    Coriolis,
+    /// `K^(q)`.
+    Stiffness,
+}
+
+impl<'a> SystemRate<'a> {
+    /// The rates of `system` (built from `mesh`) along the shape rate `rate`.
+    pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, system: &'a ReducedSystem<f64>, rate: &ShapeRate) -> Self {
+        let n = system.elements.len();
+        let mut elements = Vec::with_capacity(n);
+        let mut jacobian_rates = Vec::with_capacity(n);
+        let still = |node: &Node<f64>| node.position.norm() == 0.0 && node.euler.norm() == 0.0;
+        for e in 0..n {
+            let (p, q, dp, dq) = (&mesh.nodes[e], &mesh.nodes[e + 1], &rate.nodes[e], &rate.nodes[e + 1]);
+            if still(dp) && still(dq) && rate.sections[e].is_none() {
+                elements.push(None);
+                jacobian_rates.push(SMatrix::<f64, 6, 14>::zeros());
+                continue;
+            }
+            let element = &system.elements[e];
+            let l0 = element.initial_length;
+            let dl0 = deformation::initial_length_derivative(p, q, dp, dq);
+            let props = mesh.sections[e].properties();
+            let d_props = rate.sections[e].unwrap_or(crate::geometry::section::SectionProperties {
+                area: 0.0,
+                fluid_area: 0.0,
+                bending_inertia: 0.0,
+                polar_inertia: 0.0,
+                torsion_constant: 0.0,
+            });
+            let (rho, rho_f) = (tube.material.density, tube.fluid.density);
+            let mass = inertia::mass_matrix_derivative(
+                p,
+                q,
+                l0,
+                props.area * rho + props.fluid_area * rho_f,
+                props.polar_inertia * rho,
+                dp,
+                dq,
+                dl0,
+                d_props.area * rho + d_props.fluid_area * rho_f,
+                d_props.polar_inertia * rho,
+            );
+            let coriolis = inertia::coriolis_matrix_per_flow_derivative(p, q, l0, dp, dq, dl0);
+            let stiff = stiffness::stiffness_derivative(
+                &props,
+                &d_props,
+                tube.material.youngs_modulus,
+                tube.material.shear_modulus,
+                l0,
+                dl0,
+            );
+            elements.push(Some((mass, coriolis, stiff)));
+            jacobian_rates.push(deformation::deformation_jacobian_derivative(p, q, l0, dp, dq, dl0));
+        }
+        let props = &system.transfer.propagators;
+        let propagators = props
+            .iter()
+            .enumerate()
+            .map(|(k, prop)| {
+                let mut da = Matrix7::zeros();
+                da.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian_rates[k].fixed_columns::<7>(7));
+                da.fixed_view_mut::<1, 4>(6, 3).copy_from(&rate.nodes[k + 1].euler.transpose());
+                let mut dp = Matrix7::zeros();
+                dp.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian_rates[k].fixed_columns::<7>(0));
+                (-prop.inverse * (da * prop.upstream + dp), -prop.inverse * da * prop.dofs)
+            })
+            .collect();
+        let last_closure = jacobian_rates[n - 1].fixed_columns::<7>(0).into_owned();
+        SystemRate { system, elements, propagators, last_closure }
+    }
+
+    /// Forward sweep `U = DF x` and its rate `dU = dDF x` (nodes `0..=n`).
+    pub fn forward(&self, x: &DVector<f64>) -> (Vec<Vector7>, Vec<Vector7>) {
+        let props = &self.system.transfer.propagators;
+        let (mut u, mut du) = (vec![Vector7::zeros()], vec![Vector7::zeros()]);
+        for (k, (p, (dt, db))) in props.iter().zip(&self.propagators).enumerate() {
+            let xk = x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
+            du.push(dt * u[k] + p.upstream * du[k] + db * xk);
+            u.push(p.upstream * u[k] + p.dofs * xk);
+        }
+        u.push(Vector7::zeros());
+        du.push(Vector7::zeros());
+        (u, du)
+    }
+
+    /// Rate of the adjoint sweep `DF^T y` for nodal `y` with rate `dy`.
+    fn adjoint_rate(&self, y: &[Vector7], dy: &[Vector7]) -> DVector<f64> {
+        let props = &self.system.transfer.propagators;
+        let free = props.len();
+        let mut out = DVector::<f64>::zeros(ELEMENT_DOFS * free);
+        let (mut w, mut dw) = (y[free], dy[free]);
+        for k in (0..free).rev() {
+            let (db, dt) = (&self.propagators[k].1, &self.propagators[k].0);
+            let block = db.transpose() * w + props[k].dofs.transpose() * dw;
+            out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k).copy_from(&block);
+            if k > 0 {
+                dw = dy[k] + dt.transpose() * w + props[k].upstream.transpose() * dw;
+                w = y[k] + props[k].upstream.transpose() * w;
+            }
+        }
+        out
+    }
+
+    /// `d(X^(q) x)` for the real DOF vector `x` (`X = M`, `C/Q` or `K`).
+    pub fn product(&self, operator: Operator, x: &DVector<f64>) -> DVector<f64> {
+        let (u, du) = self.forward(x);
+        let n = self.system.elements.len();
+        let mut y = vec![Vector7::zeros(); n + 1];
+        let mut dy = vec![Vector7::zeros(); n + 1];
+        let mut out = DVector::<f64>::zeros(x.len());
+        if operator == Operator::Stiffness {
+            // Block-diagonal part: d(K_e[2..6, 2..6]) x_e; the last element through the loop.
+            for (e, rates) in self.elements[..n - 1].iter().enumerate() {
+                if let Some((_, _, dk)) = rates {
+                    let block = dk.fixed_view::<5, 5>(1, 1) * x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * e);
+                    out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * e).copy_from(&block);
+                }
+            }
+            let last = &self.system.elements[n - 1];
+            let p = last.jacobian.fixed_columns::<7>(0).into_owned();
+            let dk = self.elements[n - 1].map_or(Matrix6::zeros(), |r| r.2);
+            let dp = &self.last_closure;
+            let k = &last.stiffness;
+            y[n - 1] = p.transpose() * k * p * u[n - 1];
+            dy[n - 1] = (dp.transpose() * k * p + p.transpose() * dk * p + p.transpose() * k * dp) * u[n - 1]
+                + p.transpose() * k * p * du[n - 1];
+        } else {
+            for (e, element) in self.system.elements.iter().enumerate() {
+                let x_e = if operator == Operator::Mass { &element.mass } else { &element.coriolis_per_flow };
+                let mut ue = SVector::<f64, 14>::zeros();
+                let mut due = SVector::<f64, 14>::zeros();
+                ue.fixed_rows_mut::<7>(0).copy_from(&u[e]);
+                ue.fixed_rows_mut::<7>(7).copy_from(&u[e + 1]);
+                due.fixed_rows_mut::<7>(0).copy_from(&du[e]);
+                due.fixed_rows_mut::<7>(7).copy_from(&du[e + 1]);
+                let mut dye = x_e * due;
+                if let Some((dm, dg, _)) = &self.elements[e] {
+                    dye += if operator == Operator::Mass { dm } else { dg } * ue;
+                }
+                let ye = x_e * ue;
+                y[e] += ye.fixed_rows::<7>(0);
+                y[e + 1] += ye.fixed_rows::<7>(7);
+                dy[e] += dye.fixed_rows::<7>(0);
+                dy[e + 1] += dye.fixed_rows::<7>(7);
+            }
+        }
+        out + self.adjoint_rate(&y, &dy)
+    }
+}
