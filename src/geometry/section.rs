@@ -26,6 +26,19 @@ pub struct SectionProperties<T> {
     pub torsion_constant: T,
 }
 
+impl<T: Real> SectionProperties<T> {
+    /// All constants zero (the rate of a section that does not change).
+    pub fn zero() -> Self {
+        SectionProperties {
+            area: T::zero(),
+            fluid_area: T::zero(),
+            bending_inertia: T::zero(),
+            polar_inertia: T::zero(),
+            torsion_constant: T::zero(),
+        }
+    }
+}
+
 impl<T: Real> Section<T> {
     /// The section constants of this circular tube.
     pub fn properties(&self) -> SectionProperties<T> {

@@ -13,6 +13,7 @@ use crate::analysis::ReducedSystem;
 use crate::assembly::transfer::ELEMENT_DOFS;
 use crate::element::{deformation, inertia, stiffness};
 use crate::geometry::path::{Mesh, Node};
+use crate::geometry::section::SectionProperties;
 use crate::tube::Tube;
 use nalgebra::{DVector, Matrix6, SMatrix, SVector};
 
@@ -60,13 +61,7 @@ impl<'a> SystemRate<'a> {
             let l0 = element.initial_length;
             let dl0 = deformation::initial_length_derivative(p, q, dp, dq);
             let props = mesh.sections[e].properties();
-            let d_props = rate.sections[e].unwrap_or(crate::geometry::section::SectionProperties {
-                area: 0.0,
-                fluid_area: 0.0,
-                bending_inertia: 0.0,
-                polar_inertia: 0.0,
-                torsion_constant: 0.0,
-            });
+            let d_props = rate.sections[e].unwrap_or_else(SectionProperties::zero);
             let (rho, rho_f) = (tube.material.density, tube.fluid.density);
             let mass = inertia::mass_matrix_derivative(
                 p,

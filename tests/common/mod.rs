@@ -61,3 +61,30 @@ pub fn straight_tube(length: f64, elements: usize, direction: Vector3<f64>) -> T
 pub fn relative(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// A spatial tube: a straight, two rolled arcs and a straight, sensors measuring along z.
+pub fn spatial_tube() -> Tube<f64> {
+    let (material, fluid, section) = steel_and_water();
+    let arc = |radius: f64, angle: f64, roll: f64| Segment {
+        shape: SegmentShape::Arc { radius, angle: angle.to_radians(), roll: roll.to_radians() },
+        elements: 5,
+        section,
+    };
+    Tube {
+        material,
+        fluid,
+        path: Path {
+            start: Vector3::new(0.1, -0.2, 0.3),
+            direction: Vector3::new(0.0, 1.0, 0.2),
+            normal: Vector3::new(1.0, 0.0, 0.0),
+            segments: vec![
+                Segment { shape: SegmentShape::Straight { length: 0.2 }, elements: 3, section },
+                arc(0.1, 120.0, 30.0),
+                arc(0.15, 90.0, -60.0),
+                Segment { shape: SegmentShape::Straight { length: 0.1 }, elements: 2, section },
+            ],
+        },
+        sensors: Sensors { nodes: [3, 12], direction: Vector3::new(0.3, -0.2, 1.0).normalize() },
+        drive_mode: 1,
+    }
+}
