@@ -111,7 +111,7 @@ pub fn drive_eigenpair(
     });
     let lu = jacobian.partial_piv_lu();
     let (mut a, mut b) = (shape.clone(), DVector::<f64>::zeros(n));
-    let mut w = Complex::new(omega0, 0.0);
+    let mut w = Complex::new(omega0, 0.0_f64);
     let mut previous_step = f64::INFINITY;
     for _ in 0..SIMPLIFIED_ITERATIONS {
         let (ma, mb, ca, cb) = (mass * &a, mass * &b, damping * &a, damping * &b);
@@ -131,7 +131,10 @@ pub fn drive_eigenpair(
             a[i] += step[(i, 0)];
             b[i] += step[(i, 1)];
         }
-        let dw = Complex::new(step[(n, 0)], step[(n, 1)]);
+        // The system is conservative (M, K symmetric positive definite, C skew), so s = i w
+        // with w real: keeping w real stops rounding in Im(w) from leaking into the small,
+        // flow-induced imaginary part of v, which carries the phase of eq. (18).
+        let dw = Complex::new(step[(n, 0)], 0.0);
         w += dw;
         let size = a.amax().max(b.amax());
         let vector_step = (0..n).map(|i| step[(i, 0)].hypot(step[(i, 1)])).fold(0.0, f64::max) / size;

@@ -12,14 +12,56 @@ use crate::tube::Tube;
 /// so they differ only by rounding through the eigen solves.
 pub const EXACT_TOLERANCE: f64 = 1e-7;
 /// Largest relative disagreement of an exact derivative with the central difference, whose
-/// truncation error is `O(h^2)` (about `1e-10` relative at the chosen steps) and whose rounding
-/// error is about `1e-13 / 1e-5 = 1e-8` relative.
+/// truncation error is `O(h^2)` (about `1e-8` relative at the chosen steps).
 pub const DIFFERENCE_TOLERANCE: f64 = 1e-4;
-/// Derivatives are compared relative to `max(|reference|, FLOOR |q| / scale)`: a derivative that
-/// changes the quantity `q` by less than `FLOOR` relative over the parameter's scale (its value,
-/// or the tube's size for node positions, or 1 rad) is compared as zero. Finite differences
-/// resolve such derivatives only to their rounding error, about `1e-8 |q| / scale`.
-pub const FLOOR: f64 = 1e-4;
+/// Allowance for the rounding of exact derivatives, in units of the value's rounding over the
+/// parameter's scale: parameters that move much of the tube rigidly (an arc's roll or angle;
+/// the first segment's roll turns the whole tube and leaves omega exactly unchanged) sum large
+/// cancelling rates of the stiff element matrices, and their hand-derived rates were seen to
+/// carry up to about 400 times `delta / scale` on random tubes.
+pub const EXACT_NOISE_MARGIN: f64 = 1000.0;
+/// Allowance for the rounding of central differences, in units of `delta / (2 h)`: the
+/// Richardson combination carries about `3 delta / (2 h)`, and `delta` sampled at a few points
+/// ([`rounding_level`]) was seen to fall short of the worst case by up to 4 times.
+pub const DIFFERENCE_NOISE_MARGIN: f64 = 30.0;
+
+/// Near-zero floors, from the rounding level `delta` of the quantity itself.
+///
+/// Derivatives are compared relative to `max(|reference|, floor)`, so that the test reads
+/// `|a - b| <= tolerance |b| + tolerance floor`: relative agreement, or agreement to a few
+/// times the rounding the derivative carries. The rounding of `omega` and `z` depends on the
+/// tube: about `1e-15` relative on the U-tube, up to `1e-10` for `z` on slender tubes whose
+/// sensors see a tiny flow-induced phase (`theta ~ z Q` is the imaginary part of the mode
+/// relative to its real part). It is measured on the tube being checked ([`rounding_level`]);
+/// an exact derivative then carries about `delta / scale` (the scale being the parameter's
+/// value, the shorter element next to a node for node positions, or 1 rad) and a central
+/// difference of step `h` about `delta / (2 h)`:
+/// `exact floor = EXACT_NOISE_MARGIN delta / scale / EXACT_TOLERANCE`,
+/// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`.
+fn floors(delta: f64, scale: f64, h: f64) -> (f64, f64) {
+    (
+        EXACT_NOISE_MARGIN * delta / scale / EXACT_TOLERANCE,
+        DIFFERENCE_NOISE_MARGIN * delta / (2.0 * h) / DIFFERENCE_TOLERANCE,
+    )
+}
+
+/// Rounding level `(delta_omega, delta_z)` of the analysis of `tube`: the largest change of
+/// omega and z when the outer diameter moves by a few units of its last digit (far below any
+/// physical effect), at least 4 machine epsilons of the value.
+pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
+    let options = Options { mode_count: tube.drive_mode };
+    let parameter = Parameter::Section { diameter: super::parameter::Diameter::Outer, segment: None };
+    let diameter = parameter.nominal(tube);
+    let (base, _) = analyze_mesh(tube, tube.path.mesh(), &options)?;
+    let (mut d_omega, mut d_z) = (4.0 * f64::EPSILON * base.omega, 4.0 * f64::EPSILON * base.sensitivity);
+    for k in 1..=8 {
+        let (a, _) =
+            analyze_mesh(tube, parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * diameter), &options)?;
+        d_omega = d_omega.max((a.omega - base.omega).abs());
+        d_z = d_z.max((a.sensitivity - base.sensitivity).abs());
+    }
+    Ok((d_omega, d_z))
+}
 
 /// Which of the two results a row is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,6 +114,8 @@ pub struct CheckRow {
 pub struct GradientCheck {
     /// Nominal omega (rad/s) and z (rad s/kg).
     pub nominal: (f64, f64),
+    /// Their measured rounding levels (same units), see [`rounding_level`].
+    pub rounding: (f64, f64),
     /// One row per parameter and quantity.
     pub rows: Vec<CheckRow>,
 }
@@ -87,7 +131,7 @@ pub enum CheckError {
     RepeatedDriveFrequency,
 }
 
-/// The characteristic scale of a parameter used for the near-zero floor.
+/// The characteristic scale of a parameter used for the near-zero floors.
 fn scale(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     match parameter {
         Parameter::NodePosition { .. } => step(parameter, tube) / super::finite_difference::RELATIVE_STEP,
@@ -105,20 +149,22 @@ pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<Grad
     let sign = analysis.phase_difference.signum();
     let hand = HandSensitivity::new(tube, &analysis, &state, sign);
     let nominal = (analysis.omega, analysis.sensitivity);
+    let rounding = rounding_level(tube)?;
     let mut rows = Vec::new();
     for parameter in parameters {
         let h = step(parameter, tube);
         let fd = central_difference(tube, parameter, h)?;
         let dual = dual_derivative(tube, &state, parameter, sign)?;
         let exact = Some(hand.derivative(parameter));
-        for (quantity, value) in [(Quantity::Omega, nominal.0), (Quantity::Z, nominal.1)] {
+        for quantity in [Quantity::Omega, Quantity::Z] {
             let pick = |pair: (f64, f64)| if quantity == Quantity::Omega { pair.0 } else { pair.1 };
             let (d, f, hd) = (pick(dual), pick(fd), exact.map(pick));
-            let floor = FLOOR * value.abs() / scale(parameter, tube);
-            let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(floor);
-            let rel_hand_dual = hd.map(|x| rel(x, d));
-            let rel_hand_fd = hd.map(|x| rel(x, f));
-            let rel_dual_fd = rel(d, f);
+            let delta = if quantity == Quantity::Omega { rounding.0 } else { rounding.1 };
+            let (exact_floor, difference_floor) = floors(delta, scale(parameter, tube), h);
+            let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
+            let rel_hand_dual = hd.map(|x| rel(x, d, exact_floor));
+            let rel_hand_fd = hd.map(|x| rel(x, f, difference_floor));
+            let rel_dual_fd = rel(d, f, difference_floor);
             let pass = rel_hand_dual.is_none_or(|r| r <= EXACT_TOLERANCE)
                 && rel_hand_fd.is_none_or(|r| r <= DIFFERENCE_TOLERANCE)
                 && rel_dual_fd <= DIFFERENCE_TOLERANCE;
@@ -137,5 +183,5 @@ pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<Grad
             });
         }
     }
-    Ok(GradientCheck { nominal, rows })
+    Ok(GradientCheck { nominal, rounding, rows })
 }

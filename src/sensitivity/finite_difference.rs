@@ -4,26 +4,30 @@ use crate::analysis::{analyze_mesh, AnalysisError, Options};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 
-/// Relative step of the central differences: about the cube root of the rounding error of
-/// `omega` and `z` (1e-15 relative), balancing truncation `h^2` against rounding `eps / h`.
-pub const RELATIVE_STEP: f64 = 1e-5;
+/// Relative step of the central differences, near the optimum `(3 delta / |f'''|)^(1/3)` for
+/// the rounding `delta` of the analysis: `omega` and `z` carry up to about `1e-11` relative
+/// rounding on stiff, slender tubes (measured on random tubes), so a step of `1e-4` keeps the
+/// rounding part of a difference near `5e-8 |q| / scale` and the truncation part (`h^2`) near
+/// `1e-8` relative.
+pub const RELATIVE_STEP: f64 = 1e-4;
 
 /// The step used for a parameter: relative to its value for diameters, lengths and radii, to
-/// the tube's size for node positions, and `RELATIVE_STEP` rad for angles and rotations.
+/// the shorter of its two elements for a node position (the scale on which the shape around the
+/// node changes), and `RELATIVE_STEP` rad for angles and rotations.
 pub fn step(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
-    match parameter {
-        Parameter::NodePosition { .. } => {
+    match *parameter {
+        Parameter::NodePosition { node, .. } => {
             let nodes = tube.path.mesh().nodes;
-            let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
-            RELATIVE_STEP * size
+            let chord = |a: usize, b: usize| (nodes[a].position - nodes[b].position).norm();
+            RELATIVE_STEP * chord(node - 1, node).min(chord(node, node + 1))
         }
         _ if parameter.unit() == "rad" => RELATIVE_STEP,
         _ => RELATIVE_STEP * parameter.nominal(tube).abs(),
     }
 }
 
-/// `(d omega/dp, d z/dp)` by central differences with step `h`: `(f(p + h) - f(p - h)) / 2h`.
-pub fn central_difference(tube: &Tube<f64>, parameter: &Parameter, h: f64) -> Result<(f64, f64), AnalysisError> {
+/// Central difference `(f(p + h) - f(p - h)) / 2h` of `(omega, z)`.
+fn central(tube: &Tube<f64>, parameter: &Parameter, h: f64) -> Result<(f64, f64), AnalysisError> {
     let options = Options { mode_count: tube.drive_mode };
     let mut values = [(0.0, 0.0); 2];
     for (slot, delta) in values.iter_mut().zip([h, -h]) {
@@ -31,4 +35,13 @@ pub fn central_difference(tube: &Tube<f64>, parameter: &Parameter, h: f64) -> Re
         *slot = (analysis.omega, analysis.sensitivity);
     }
     Ok(((values[0].0 - values[1].0) / (2.0 * h), (values[0].1 - values[1].1) / (2.0 * h)))
+}
+
+/// `(d omega/dp, d z/dp)` by central differences with steps `h` and `h/2`, Richardson-extrapolated
+/// (`(4 D(h/2) - D(h)) / 3`): the truncation error drops from `O(h^2)` to `O(h^4)`, which matters
+/// near mode crossings, where the curvature is large; the rounding grows to about three times
+/// that of one difference, `3 delta / (2 h)`.
+pub fn central_difference(tube: &Tube<f64>, parameter: &Parameter, h: f64) -> Result<(f64, f64), AnalysisError> {
+    let (coarse, fine) = (central(tube, parameter, h)?, central(tube, parameter, 0.5 * h)?);
+    Ok(((4.0 * fine.0 - coarse.0) / 3.0, (4.0 * fine.1 - coarse.1) / 3.0))
 }

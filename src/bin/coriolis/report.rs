@@ -1,7 +1,9 @@
 //! Readable and JSON reports of an analysis.
 
 use coriolis::geometry::SegmentShape;
-use coriolis::sensitivity::check::{GradientCheck, DIFFERENCE_TOLERANCE, EXACT_TOLERANCE, FLOOR};
+use coriolis::sensitivity::check::{
+    GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_TOLERANCE,
+};
 use coriolis::{Analysis, Tube};
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -207,8 +209,11 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     );
     let _ = writeln!(
         out,
-        "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e}, |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e}, relative to \
-         max(|reference|, {FLOOR:e} |q| / scale); derivatives per SI unit of the parameter"
+        "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e} relative (or {EXACT_NOISE_MARGIN} x the rounding of an exact \
+         derivative), |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e} relative (or {DIFFERENCE_NOISE_MARGIN} x the rounding \
+         of the difference); measured rounding: omega {:.1e} rad/s, z {:.1e} rad s/kg; derivatives per SI unit of the parameter",
+        check.rounding.0,
+        check.rounding.1
     );
     let _ = writeln!(
         out,
@@ -271,6 +276,8 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
     json!({
         "omega_rad_s": check.nominal.0,
         "sensitivity_rad_s_per_kg": check.nominal.1,
+        "rounding_omega_rad_s": check.rounding.0,
+        "rounding_sensitivity_rad_s_per_kg": check.rounding.1,
         "rows": rows,
         "all_pass": check.rows.iter().all(|r| r.pass),
     })

@@ -1,0 +1,82 @@
+//! Property test over random tubes: random chains of 2-6 straight and rolled arc segments (3D
+//! shapes), diameters, materials and sensor pairs; for random shape parameters the hand-derived
+//! and dual derivatives of omega and z agree to 1e-7 and both agree with central differences to
+//! 1e-4 (relative, with the near-zero floor of `sensitivity::check`).
+
+use coriolis::analysis::{analyze, Options};
+use coriolis::geometry::{Path, Section, Segment, SegmentShape};
+use coriolis::sensitivity::check::gradient_check;
+use coriolis::sensitivity::Parameter;
+use coriolis::{Fluid, Material, Sensors, Tube};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+fn segment() -> impl Strategy<Value = SegmentShape<f64>> {
+    prop_oneof![
+        (0.05f64..0.5).prop_map(|length| SegmentShape::Straight { length }),
+        (0.05f64..0.3, 20.0f64..200.0, -180.0f64..180.0).prop_map(|(radius, angle, roll): (f64, f64, f64)| {
+            SegmentShape::Arc { radius, angle: angle.to_radians(), roll: roll.to_radians() }
+        }),
+    ]
+}
+
+prop_compose! {
+    fn random_tube()(
+        shapes in prop::collection::vec((segment(), 2usize..5), 2..=6),
+        outer in 0.005f64..0.05,
+        wall in 0.6f64..0.95,
+        youngs in 50e9f64..300e9,
+        density in 2000.0f64..9000.0,
+        fluid in 500.0f64..1500.0,
+        sensor_fractions in (0.05f64..0.45, 0.55f64..0.95),
+        direction in prop::array::uniform3(-1.0f64..1.0).prop_filter("non-zero", |d| d.iter().map(|x| x * x).sum::<f64>() > 0.1),
+    ) -> Tube<f64> {
+        let section = Section { outer_diameter: outer, inner_diameter: outer * wall };
+        let segments: Vec<Segment<f64>> = shapes.iter().map(|&(shape, elements)| Segment { shape, elements, section }).collect();
+        let n: usize = segments.iter().map(|s| s.elements).sum();
+        let node = |f: f64| ((f * n as f64) as usize).clamp(1, n - 1);
+        let mut nodes = [node(sensor_fractions.0), node(sensor_fractions.1)];
+        if nodes[0] == nodes[1] { nodes[1] = (nodes[0] + 1).min(n - 1); nodes[0] = nodes[1] - 1; }
+        Tube {
+            material: Material { youngs_modulus: youngs, shear_modulus: youngs / 2.6, density },
+            fluid: Fluid { density: fluid, profile_factor: 1.0, mass_flow: 1e-3 },
+            path: Path { start: Vector3::zeros(), direction: Vector3::y(), normal: Vector3::x(), segments },
+            sensors: Sensors { nodes, direction: Vector3::from(direction).normalize() },
+            drive_mode: 1,
+        }
+    }
+}
+
+/// Tubes whose derivatives are well posed for a finite-difference check: the drive mode
+/// separated from the next by 5 % (near a crossing the curvature of omega and z is large and
+/// differences need far smaller steps than rounding allows), and both sensors moving along
+/// their axis by at least 5 % of the largest motion (the phase of eq. (18) divides by it).
+fn well_posed(tube: &Tube<f64>) -> bool {
+    let Ok(a) = analyze(tube, &Options { mode_count: 2 }) else { return false };
+    let separated = a.modes.len() == 2 && a.modes[1].omega > 1.05 * a.modes[0].omega;
+    let largest = a.drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max);
+    let moving = tube.sensors.nodes.iter().all(|&n| {
+        let u = a.drive_shape[n].map(|c| c.re);
+        u.dot(&tube.sensors.direction).abs() > 5e-2 * largest
+    });
+    separated && moving && !a.drive_repeated
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+    #[test]
+    fn hand_dual_and_differences_agree_on_random_tubes(tube in random_tube(), picks in prop::array::uniform3(any::<prop::sample::Index>())) {
+        prop_assume!(well_posed(&tube));
+        let all = Parameter::all(&tube);
+        let parameters: Vec<Parameter> = picks.iter().map(|i| *i.get(&all)).collect();
+        let check = gradient_check(&tube, &parameters).expect("check runs on a well-posed tube");
+        for row in &check.rows {
+            prop_assert!(
+                row.pass,
+                "{} {}: hand {:?} dual {:e} fd {:e} (rel hand/dual {:?}, dual/fd {:e}; values {:?}, rounding {:?}) on {:?}",
+                row.parameter, row.quantity.label(), row.hand, row.dual, row.fd, row.rel_hand_dual, row.rel_dual_fd,
+                check.nominal, check.rounding, tube
+            );
+        }
+    }
+}
