@@ -10,6 +10,7 @@ pub mod hand;
 pub mod nelson;
 pub mod parameter;
 pub mod shape_rates;
+pub mod sweep;
 pub mod system_rates;
 
 pub use parameter::{Diameter, Dimension, Parameter, ParameterError};

@@ -217,8 +217,19 @@ impl Parameter {
         }
     }
 
-    /// The mesh of `tube` with this parameter changed by `delta` from its nominal value.
-    pub fn shaped_mesh<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Mesh<T> {
+    /// The tube with this parameter changed by `delta` (SI): its path changes for section and
+    /// path parameters; a node parameter changes only the mesh ([`Parameter::shaped_mesh`]), so the
+    /// tube is returned unchanged.
+    pub fn shaped_tube(&self, tube: &Tube<f64>, delta: f64) -> Tube<f64> {
+        let mut shaped = tube.clone();
+        if let Parameter::Section { .. } | Parameter::Segment { .. } = self {
+            shaped.path.segments = self.shaped_path_segments(tube, delta);
+        }
+        shaped
+    }
+
+    /// The path segments with a section or path parameter changed by `delta`.
+    fn shaped_path_segments<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Vec<crate::geometry::Segment<T>> {
         let mut path = tube.path.map(T::c);
         match *self {
             Parameter::Section { diameter, segment } => {
@@ -242,6 +253,13 @@ impl Parameter {
             }
             Parameter::NodePosition { .. } | Parameter::NodeRotation { .. } => {}
         }
+        path.segments
+    }
+
+    /// The mesh of `tube` with this parameter changed by `delta` from its nominal value.
+    pub fn shaped_mesh<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Mesh<T> {
+        let mut path = tube.path.map(T::c);
+        path.segments = self.shaped_path_segments(tube, delta);
         let mut mesh = path.mesh();
         match *self {
             Parameter::NodePosition { node, axis } => mesh.nodes[node].position[axis] += delta,

@@ -52,6 +52,33 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Sweep one shape parameter (the paper's Figure 2): omega and z with their hand-derived
+    /// derivatives at each value, and the central-difference slopes between neighbouring values.
+    Sweep {
+        /// Tube definition file (TOML).
+        tube: PathBuf,
+        /// Parameter name, e.g. outer_diameter, node.8.y, segment.1.radius (see `gradcheck --help`).
+        #[arg(long, value_name = "NAME")]
+        param: String,
+        /// First value, as a factor of the nominal value.
+        #[arg(long, value_name = "FACTOR", default_value_t = 0.9, allow_negative_numbers = true)]
+        from: f64,
+        /// Last value, as a factor of the nominal value.
+        #[arg(long, value_name = "FACTOR", default_value_t = 1.1, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of values (at least 3).
+        #[arg(long, value_name = "N", default_value_t = 9)]
+        steps: usize,
+        /// Write the table as CSV to this file.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+        /// Draw the four panels (omega, d omega/dp, z, dz/dp) to this SVG file.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
+        /// Print the points as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -98,6 +125,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             } else {
                 Err(anyhow::anyhow!("{}: some derivative checks failed", file.display()))
             }
+        }
+        Command::Sweep { tube: file, param, from, to, steps, csv, svg: svg_file, json } => {
+            let tube = coriolis::load_tube(&file)?;
+            let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
+                .with_context(|| format!("{}: --param", file.display()))?;
+            let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps)
+                .with_context(|| format!("{}: sweep of {}", file.display(), parameter.name()))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report::sweep_json(&parameter, &points))?);
+            } else {
+                print!("{}", report::sweep_text(&file, &parameter, &points));
+            }
+            if let Some(path) = csv {
+                std::fs::write(&path, report::sweep_csv(&parameter, &points))
+                    .with_context(|| format!("{}: cannot write the table", path.display()))?;
+            }
+            if let Some(path) = svg_file {
+                svg::draw_sweep(&path, &parameter, &points)
+                    .with_context(|| format!("{}: cannot write the drawing", path.display()))?;
+            }
+            Ok(())
         }
     }
 }

@@ -1,6 +1,8 @@
 //! SVG drawing of a tube: plan and side views, clamps, sensors, and the drive mode shape.
 
 use crate::report::tidy;
+use coriolis::sensitivity::sweep::SweepPoint;
+use coriolis::sensitivity::Parameter;
 use coriolis::{Analysis, Tube};
 use nalgebra::Vector3;
 use plotters::prelude::*;
@@ -125,6 +127,66 @@ pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
         if a.planar { "tube plane normal" } else { "sensor direction" }
     );
     root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;
+    root.present()?;
+    Ok(())
+}
+
+/// A data range with a margin (and some width if all values are equal).
+fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let pad = ((hi - lo) * 0.08).max(1e-9 * hi.abs().max(lo.abs()).max(1e-300));
+    (lo - pad)..(hi + pad)
+}
+
+/// The paper's Figure 2 for one parameter: value panels of omega and z, and derivative panels
+/// with the hand-derived derivative as a line and the central-difference slopes as crosses.
+pub fn draw_sweep(path: &Path, parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Result<()> {
+    let root = SVGBackend::new(path, (1100, 820)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(&format!("Sweep of {} ({})", parameter.name(), parameter.unit()), ("sans-serif", 22))?;
+    let panels = root.split_evenly((2, 2));
+    let unit = parameter.unit();
+    let x_label = format!("{} ({unit})", parameter.name());
+    type Pick = fn(&SweepPoint) -> f64;
+    type Slope = fn(&SweepPoint) -> Option<f64>;
+    let values: [(&str, String, Pick); 2] =
+        [("omega", "omega (rad/s)".to_string(), |p| p.omega), ("z", "z (rad s/kg)".to_string(), |p| p.z)];
+    let rates: [(&str, String, Pick, Slope); 2] = [
+        ("d omega/dp", format!("d omega/dp (rad/s/{unit})"), |p| p.d_omega, |p| p.d_omega_difference),
+        ("dz/dp", format!("dz/dp (rad s/kg/{unit})"), |p| p.d_z, |p| p.d_z_difference),
+    ];
+    let x_range = range(points.iter().map(|p| p.value));
+    for (column, ((name, label, pick), (rate_name, rate_label, rate, slope))) in values.iter().zip(rates).enumerate() {
+        let mut chart = ChartBuilder::on(&panels[column])
+            .caption(*name, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x_range.clone(), range(points.iter().map(pick)))?;
+        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).draw()?;
+        chart.draw_series(LineSeries::new(points.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
+        chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
+
+        let all = points.iter().map(rate).chain(points.iter().filter_map(slope));
+        let mut chart = ChartBuilder::on(&panels[2 + column])
+            .caption(rate_name, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x_range.clone(), range(all))?;
+        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(rate_label.as_str()).draw()?;
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?
+            .label("hand-derived")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        chart
+            .draw_series(
+                points.iter().filter_map(|p| slope(p).map(|s| Cross::new((p.value, s), 6, RED.stroke_width(2)))),
+            )?
+            .label("difference of neighbours")
+            .legend(|(x, y)| Cross::new((x + 10, y), 5, RED.stroke_width(2)));
+        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+    }
     root.present()?;
     Ok(())
 }

@@ -1,0 +1,80 @@
+//! The paper's Figure 2 observation: the hand-derived derivatives match the central-difference
+//! slopes between neighbouring sweep points, and the gap shrinks as the grid is refined.
+
+mod common;
+use coriolis::sensitivity::sweep::{sweep, SweepError};
+use coriolis::sensitivity::Parameter;
+use std::process::Command;
+
+/// Largest gap between the hand-derived derivative and the neighbour slopes, relative to the
+/// largest derivative of the sweep (the derivative itself may cross zero, as omega's does for
+/// the apex height near its nominal value).
+fn largest_gap(name: &str, from: f64, to: f64, steps: usize) -> (f64, f64) {
+    let tube = common::fixture();
+    let parameter = Parameter::parse(name, &tube).expect("name");
+    let points = sweep(&tube, &parameter, from, to, steps).expect("sweep");
+    assert_eq!(points.len(), steps);
+    let scale_omega = points.iter().map(|p| p.d_omega.abs()).fold(0.0, f64::max);
+    let scale_z = points.iter().map(|p| p.d_z.abs()).fold(0.0, f64::max);
+    let gap = |exact: f64, slope: Option<f64>| slope.map_or(0.0, |s| (s - exact).abs());
+    points.iter().fold((0.0, 0.0), |(w, z), p| {
+        (
+            f64::max(w, gap(p.d_omega, p.d_omega_difference) / scale_omega),
+            f64::max(z, gap(p.d_z, p.d_z_difference) / scale_z),
+        )
+    })
+}
+
+#[test]
+fn derivatives_match_the_slopes_and_refining_the_grid_closes_the_gap() {
+    for (name, from, to) in [("outer_diameter", 1.0, 1.1), ("node.8.y", 0.9, 1.1)] {
+        let coarse = largest_gap(name, from, to, 9);
+        let fine = largest_gap(name, from, to, 33);
+        // A central difference's O(h^2) gap falls by about 16 on a 4 times finer grid ...
+        assert!(fine.0 < coarse.0 / 8.0 && fine.1 < coarse.1 / 8.0, "{name}: gaps {coarse:?} -> {fine:?}");
+        // ... and is then within 1 %: the slopes converge to the hand-derived derivatives.
+        assert!(fine.0 < 0.01 && fine.1 < 0.01, "{name}: fine gaps {fine:?}");
+    }
+}
+
+#[test]
+fn bad_sweeps_are_refused_with_a_reason() {
+    let tube = common::fixture();
+    let rotation = Parameter::parse("node.8.rot_z", &tube).expect("name");
+    assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9), Err(SweepError::ZeroNominal(_))));
+    let diameter = Parameter::parse("outer_diameter", &tube).expect("name");
+    assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9), Err(SweepError::BadRange { .. })));
+    assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2), Err(SweepError::BadRange { .. })));
+}
+
+#[test]
+fn sweep_command_writes_csv_and_svg() {
+    let dir = std::env::temp_dir().join(format!("coriolis-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let (csv, svg) = (dir.join("s.csv"), dir.join("s.svg"));
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args([
+            "sweep",
+            common::FIXTURE,
+            "--param",
+            "segment.1.radius",
+            "--from",
+            "0.95",
+            "--to",
+            "1.05",
+            "--steps",
+            "5",
+        ])
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--svg")
+        .arg(&svg)
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let table = std::fs::read_to_string(&csv).expect("csv written");
+    assert_eq!(table.lines().count(), 6, "header and 5 rows");
+    assert!(table.starts_with("factor,value_m,omega_rad_s"));
+    assert!(std::fs::read_to_string(&svg).expect("svg written").contains("<svg"));
+    std::fs::remove_dir_all(&dir).ok();
+}
