@@ -40,5 +40,41 @@ fn full_analysis(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, baseline, full_analysis);
+/// The derivatives of omega and z to every shape parameter of the fixture (103 parameters),
+/// three ways, against one analysis measured in the same group.
+fn gradient(c: &mut Criterion) {
+    use coriolis::analysis::analyze_mesh;
+    use coriolis::sensitivity::dual::dual_derivative;
+    use coriolis::sensitivity::finite_difference::central_difference;
+    use coriolis::sensitivity::hand::HandSensitivity;
+    use coriolis::sensitivity::Parameter;
+    let tube = utube(1);
+    let parameters = Parameter::all(&tube);
+    let options = Options { mode_count: 1 };
+    let mut group = c.benchmark_group("gradient_103_parameters");
+    group.sample_size(10);
+    group.bench_function("one_analysis", |b| {
+        b.iter(|| analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis"))
+    });
+    group.bench_function("hand", |b| {
+        b.iter(|| {
+            let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");
+            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
+            parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
+        })
+    });
+    group.bench_function("dual", |b| {
+        b.iter(|| {
+            let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");
+            let sign = analysis.phase_difference.signum();
+            parameters.iter().map(|p| dual_derivative(&tube, &state, p, sign).expect("dual")).collect::<Vec<_>>()
+        })
+    });
+    group.bench_function("central_differences", |b| {
+        b.iter(|| parameters.iter().map(|p| central_difference(&tube, p, 1e-6).expect("fd")).collect::<Vec<_>>())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, baseline, full_analysis, gradient);
 criterion_main!(benches);

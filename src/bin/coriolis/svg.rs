@@ -131,6 +131,15 @@ pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Axis tick labels with four significant digits.
+fn tick(v: &f64) -> String {
+    if *v == 0.0 || (1e-2..1e4).contains(&v.abs()) {
+        format!("{v:.4}").trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// A data range with a margin (and some width if all values are equal).
 fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
@@ -163,7 +172,7 @@ pub fn draw_sweep(path: &Path, parameter: &Parameter, points: &[SweepPoint]) -> 
             .x_label_area_size(40)
             .y_label_area_size(80)
             .build_cartesian_2d(x_range.clone(), range(points.iter().map(pick)))?;
-        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).draw()?;
+        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).y_label_formatter(&tick).draw()?;
         chart.draw_series(LineSeries::new(points.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
         chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
 
@@ -174,7 +183,7 @@ pub fn draw_sweep(path: &Path, parameter: &Parameter, points: &[SweepPoint]) -> 
             .x_label_area_size(40)
             .y_label_area_size(80)
             .build_cartesian_2d(x_range.clone(), range(all))?;
-        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(rate_label.as_str()).draw()?;
+        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(rate_label.as_str()).y_label_formatter(&tick).draw()?;
         chart
             .draw_series(LineSeries::new(points.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?
             .label("hand-derived")
