@@ -4,10 +4,10 @@
 //! the eigenpair by Nelson's method (section 3.4.2, [`super::nelson`]), of the nodal mode
 //! (eq. 17: `dv^(x) = dDF v + DF dv`), of the phase difference (eq. 20) and of `z` (eq. 19).
 
-use super::nelson::EigenDerivative;
+use super::nelson::{EigenDerivative, Functionals};
 use super::parameter::Parameter;
 use super::shape_rates::ShapeRate;
-use super::system_rates::{Operator, SystemRate};
+use super::system_rates::SystemRate;
 use crate::analysis::{Analysis, DriveState};
 use crate::tube::Tube;
 use nalgebra::{Complex, DVector, SVector};
@@ -18,6 +18,8 @@ pub struct HandSensitivity<'a> {
     analysis: &'a Analysis,
     state: &'a DriveState,
     eigen: EigenDerivative,
+    /// The sensors' motions `d . (DF dv)_node` as functionals of the eigenvector rate.
+    sensors: Functionals,
     sign: f64,
 }
 
@@ -30,7 +32,20 @@ impl<'a> HandSensitivity<'a> {
     pub fn new(tube: &'a Tube<f64>, analysis: &'a Analysis, state: &'a DriveState, sign: f64) -> Self {
         let m = &state.system.matrices;
         let eigen = EigenDerivative::new(&m.mass, &state.damping, &state.stiffness, &state.pair);
-        HandSensitivity { tube, analysis, state, eigen, sign }
+        // Row of the sensor motion d . (DF q)_node: the adjoint sweep of d at the node.
+        let transfer = &state.system.transfer;
+        let rows: Vec<DVector<Complex<f64>>> = tube
+            .sensors
+            .nodes
+            .iter()
+            .map(|&node| {
+                let mut y = vec![SVector::<f64, 7>::zeros(); analysis.mesh.nodes.len()];
+                y[node].fixed_rows_mut::<3>(0).copy_from(&tube.sensors.direction);
+                transfer.adjoint(&y).map(|x| Complex::new(x, 0.0))
+            })
+            .collect();
+        let sensors = eigen.functionals(&rows);
+        HandSensitivity { tube, analysis, state, eigen, sensors, sign }
     }
 
     /// `(d omega/dp, d z/dp)` in SI units (per m, or per rad).
@@ -40,25 +55,24 @@ impl<'a> HandSensitivity<'a> {
         let rate = SystemRate::new(tube, mesh, &self.state.system, &shape);
         let (s, v) = (self.state.pair.eigenvalue, &self.state.pair.vector);
         let (a, b) = (v.map(|c| c.re), v.map(|c| c.im));
-        let product = |op: Operator| combine(rate.product(op, &a), rate.product(op, &b));
-        let dm_v = product(Operator::Mass);
-        let da_v =
-            &dm_v * (s * s) + product(Operator::Coriolis) * (s * tube.fluid.mass_flow) + product(Operator::Stiffness);
-        let (ds, dv) = self.eigen.derivative(&dm_v, &da_v);
-        // Eq. (17) differentiated: the sensors' motion changes with the mode and with DF.
+        let ([dm_a, dc_a, dk_a], [dm_b, dc_b, dk_b]) = (rate.products(&a), rate.products(&b));
+        let dm_v = combine(dm_a, dm_b);
+        let da_v = &dm_v * (s * s) + combine(dc_a, dc_b) * (s * tube.fluid.mass_flow) + combine(dk_a, dk_b);
+        let (ds, sensor_rates) = self.eigen.functional_rates(&self.sensors, &dm_v, &da_v);
+        // Eq. (17) differentiated: the sensors' motion changes with the mode (DF dv, through the
+        // functionals) and with DF itself (dDF v); then eq. (20).
         let ((u_re, du_re), (u_im, du_im)) = (rate.forward(&a), rate.forward(&b));
-        let (dv_re, dv_im) = (rate.forward(&dv.map(|c| c.re)).0, rate.forward(&dv.map(|c| c.im)).0);
         let d = &tube.sensors.direction;
         let along = |x: &SVector<f64, 7>| x[0] * d[0] + x[1] * d[1] + x[2] * d[2];
         let d_theta: f64 = tube
             .sensors
             .nodes
             .iter()
+            .zip(&sensor_rates)
             .zip([1.0, -1.0])
-            .map(|(&node, sign)| {
+            .map(|((&node, mode_rate), sign)| {
                 let motion = Complex::new(along(&u_re[node]), along(&u_im[node]));
-                let d_motion =
-                    Complex::new(along(&du_re[node]) + along(&dv_re[node]), along(&du_im[node]) + along(&dv_im[node]));
+                let d_motion = Complex::new(along(&du_re[node]), along(&du_im[node])) + mode_rate;
                 sign * phase_derivative(motion, d_motion)
             })
             .sum();

@@ -59,22 +59,82 @@ impl EigenDerivative {
         }
     }
 
+    /// `ds` and the right-hand side `f = -(dA + ds (2 s M + C)) v` of `A(s) dv = f`.
+    fn eigenvalue_rate(&self, da_v: &DVector<C64>) -> (C64, DVector<C64>) {
+        let v = &self.pair.vector;
+        let ds = -v.iter().zip(da_v.iter()).map(|(a, b)| a.conj() * b).sum::<C64>() / self.denominator;
+        (ds, -(da_v + &self.tangent * ds))
+    }
+
+    /// The index map of the system without row and column `pivot`.
+    fn skip(&self, i: usize) -> usize {
+        if i < self.pivot {
+            i
+        } else {
+            i + 1
+        }
+    }
+
     /// `(ds, dv)` of one parameter from the products of the matrix rates with `v`:
     /// `dm_v = dM v` and `da_v = dA v = s^2 dM v + s dC v + dK v`.
     pub fn derivative(&self, dm_v: &DVector<C64>, da_v: &DVector<C64>) -> (C64, DVector<C64>) {
         let v = &self.pair.vector;
         let n = v.len();
-        let ds = -v.iter().zip(da_v.iter()).map(|(a, b)| a.conj() * b).sum::<C64>() / self.denominator;
-        let rhs_full = -(da_v + &self.tangent * ds);
-        let skip = |i: usize| if i < self.pivot { i } else { i + 1 };
-        let rhs = Mat::<C64>::from_fn(n - 1, 1, |i, _| rhs_full[skip(i)]);
+        let (ds, f) = self.eigenvalue_rate(da_v);
+        let rhs = Mat::<C64>::from_fn(n - 1, 1, |i, _| f[self.skip(i)]);
         let solution = self.reduced.solve(&rhs);
         let mut x = DVector::<C64>::zeros(n);
         for i in 0..n - 1 {
-            x[skip(i)] = solution[(i, 0)];
+            x[self.skip(i)] = solution[(i, 0)];
         }
         let m_x = complex_product(&self.mass, &x);
         let c = -(v.dot(dm_v) * 0.5 + v.dot(&m_x));
         (ds, x + v * c)
     }
+
+    /// Prepare the linear functionals `r_i^T dv` of the eigenvector rate for the rows `r_i`, so
+    /// that each parameter needs no solve (the adjoint form of Nelson's method): with
+    /// `dv = x + c v`, `x = A_r^-1 f_r` and `c = -(v^T dM v / 2 + (M v)^T x)`,
+    /// `r^T dv = y_r^T f_r + c r^T v` where `A_r^T y_r = r_r`, and `(M v)^T x = y_Mv^T f_r`.
+    pub fn functionals(&self, rows: &[DVector<C64>]) -> Functionals {
+        let v = &self.pair.vector;
+        let n = v.len();
+        let m_v = complex_product(&self.mass, v);
+        let all: Vec<&DVector<C64>> = rows.iter().chain(std::iter::once(&m_v)).collect();
+        let mut rhs = Mat::<C64>::from_fn(n - 1, all.len(), |i, j| all[j][self.skip(i)]);
+        self.reduced.solve_transpose_in_place(&mut rhs);
+        let adjoint: Vec<DVector<C64>> = (0..all.len())
+            .map(|j| {
+                let mut y = DVector::<C64>::zeros(n);
+                for i in 0..n - 1 {
+                    y[self.skip(i)] = rhs[(i, j)];
+                }
+                y
+            })
+            .collect();
+        Functionals { along_mode: rows.iter().map(|r| r.dot(v)).collect(), adjoint }
+    }
+
+    /// `(ds, [r_i^T dv])` of one parameter for prepared `functionals`.
+    pub fn functional_rates(
+        &self,
+        functionals: &Functionals,
+        dm_v: &DVector<C64>,
+        da_v: &DVector<C64>,
+    ) -> (C64, Vec<C64>) {
+        let v = &self.pair.vector;
+        let (ds, f) = self.eigenvalue_rate(da_v);
+        let (rows, m_v) = functionals.adjoint.split_at(functionals.adjoint.len() - 1);
+        let c = -(v.dot(dm_v) * 0.5 + m_v[0].dot(&f));
+        let rates = rows.iter().zip(&functionals.along_mode).map(|(y, r_v)| y.dot(&f) + r_v * c).collect();
+        (ds, rates)
+    }
+}
+
+/// Linear functionals of the eigenvector rate prepared by [`EigenDerivative::functionals`].
+pub struct Functionals {
+    /// `r_i^T v`.
+    along_mode: Vec<C64>,
+    /// `y_i` with `A_r^T y_i = r_i` (zero at the pivot), then `y_Mv` last.
+    adjoint: Vec<DVector<C64>>,
 }

@@ -21,13 +21,25 @@ type Vector7 = SVector<f64, 7>;
 type Matrix7 = SMatrix<f64, 7, 7>;
 type Matrix14 = SMatrix<f64, 14, 14>;
 
+/// The rates of one element's matrices.
+struct ElementRate {
+    /// `dM_e`.
+    mass: Matrix14,
+    /// `dG_e` (Coriolis per unit flow).
+    coriolis: Matrix14,
+    /// `dK_e`.
+    stiffness: Matrix6<f64>,
+    /// `d(dD/du)`.
+    jacobian: SMatrix<f64, 6, 14>,
+}
+
 /// The element and transfer-function rates of one parameter.
 pub struct SystemRate<'a> {
     system: &'a ReducedSystem<f64>,
-    /// `dM_e`, `dG_e` (Coriolis per flow) and `dK_e` per element (`None`: unchanged).
-    elements: Vec<Option<(Matrix14, Matrix14, Matrix6<f64>)>>,
-    /// `dT_k`, `dB_k` per propagator.
-    propagators: Vec<(Matrix7, SMatrix<f64, 7, 5>)>,
+    /// Per element, its rates (`None`: unchanged; most elements, for a node parameter).
+    elements: Vec<Option<Box<ElementRate>>>,
+    /// `dT_k`, `dB_k` per propagator (`None`: unchanged).
+    propagators: Vec<Option<(Matrix7, SMatrix<f64, 7, 5>)>>,
     /// `d D_p` of the last element (its rate of `d eps_last / d u^{n-1}`).
     last_closure: SMatrix<f64, 6, 7>,
 }
@@ -47,14 +59,12 @@ impl<'a> SystemRate<'a> {
     /// The rates of `system` (built from `mesh`) along the shape rate `rate`.
     pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, system: &'a ReducedSystem<f64>, rate: &ShapeRate) -> Self {
         let n = system.elements.len();
-        let mut elements = Vec::with_capacity(n);
-        let mut jacobian_rates = Vec::with_capacity(n);
+        let mut elements: Vec<Option<Box<ElementRate>>> = Vec::with_capacity(n);
         let still = |node: &Node<f64>| node.position.norm() == 0.0 && node.euler.norm() == 0.0;
         for e in 0..n {
             let (p, q, dp, dq) = (&mesh.nodes[e], &mesh.nodes[e + 1], &rate.nodes[e], &rate.nodes[e + 1]);
             if still(dp) && still(dq) && rate.sections[e].is_none() {
                 elements.push(None);
-                jacobian_rates.push(SMatrix::<f64, 6, 14>::zeros());
                 continue;
             }
             let element = &system.elements[e];
@@ -84,23 +94,29 @@ impl<'a> SystemRate<'a> {
                 l0,
                 dl0,
             );
-            elements.push(Some((mass, coriolis, stiff)));
-            jacobian_rates.push(deformation::deformation_jacobian_derivative(p, q, l0, dp, dq, dl0));
+            let jacobian = deformation::deformation_jacobian_derivative(p, q, l0, dp, dq, dl0);
+            elements.push(Some(Box::new(ElementRate { mass, coriolis, stiffness: stiff, jacobian })));
         }
         let props = &system.transfer.propagators;
         let propagators = props
             .iter()
             .enumerate()
             .map(|(k, prop)| {
+                let turned = rate.nodes[k + 1].euler.norm() != 0.0;
+                if elements[k].is_none() && !turned {
+                    return None;
+                }
+                let jacobian = elements[k].as_ref().map_or(SMatrix::<f64, 6, 14>::zeros(), |r| r.jacobian);
                 let mut da = Matrix7::zeros();
-                da.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian_rates[k].fixed_columns::<7>(7));
+                da.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian.fixed_columns::<7>(7));
                 da.fixed_view_mut::<1, 4>(6, 3).copy_from(&rate.nodes[k + 1].euler.transpose());
                 let mut dp = Matrix7::zeros();
-                dp.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian_rates[k].fixed_columns::<7>(0));
-                (-prop.inverse * (da * prop.upstream + dp), -prop.inverse * da * prop.dofs)
+                dp.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian.fixed_columns::<7>(0));
+                Some((-prop.inverse * (da * prop.upstream + dp), -prop.inverse * da * prop.dofs))
             })
             .collect();
-        let last_closure = jacobian_rates[n - 1].fixed_columns::<7>(0).into_owned();
+        let last_closure =
+            elements[n - 1].as_ref().map_or(SMatrix::zeros(), |r| r.jacobian.fixed_columns::<7>(0).into_owned());
         SystemRate { system, elements, propagators, last_closure }
     }
 
@@ -108,9 +124,13 @@ impl<'a> SystemRate<'a> {
     pub fn forward(&self, x: &DVector<f64>) -> (Vec<Vector7>, Vec<Vector7>) {
         let props = &self.system.transfer.propagators;
         let (mut u, mut du) = (vec![Vector7::zeros()], vec![Vector7::zeros()]);
-        for (k, (p, (dt, db))) in props.iter().zip(&self.propagators).enumerate() {
+        for (k, (p, rates)) in props.iter().zip(&self.propagators).enumerate() {
             let xk = x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
-            du.push(dt * u[k] + p.upstream * du[k] + db * xk);
+            let mut next = p.upstream * du[k];
+            if let Some((dt, db)) = rates {
+                next += dt * u[k] + db * xk;
+            }
+            du.push(next);
             u.push(p.upstream * u[k] + p.dofs * xk);
         }
         u.push(Vector7::zeros());
@@ -125,11 +145,18 @@ impl<'a> SystemRate<'a> {
         let mut out = DVector::<f64>::zeros(ELEMENT_DOFS * free);
         let (mut w, mut dw) = (y[free], dy[free]);
         for k in (0..free).rev() {
-            let (db, dt) = (&self.propagators[k].1, &self.propagators[k].0);
-            let block = db.transpose() * w + props[k].dofs.transpose() * dw;
+            let rates = &self.propagators[k];
+            let mut block = props[k].dofs.transpose() * dw;
+            if let Some((_, db)) = rates {
+                block += db.transpose() * w;
+            }
             out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k).copy_from(&block);
             if k > 0 {
-                dw = dy[k] + dt.transpose() * w + props[k].upstream.transpose() * dw;
+                let mut next = dy[k] + props[k].upstream.transpose() * dw;
+                if let Some((dt, _)) = rates {
+                    next += dt.transpose() * w;
+                }
+                dw = next;
                 w = y[k] + props[k].upstream.transpose() * w;
             }
         }
@@ -138,47 +165,55 @@ impl<'a> SystemRate<'a> {
 
     /// `d(X^(q) x)` for the real DOF vector `x` (`X = M`, `C/Q` or `K`).
     pub fn product(&self, operator: Operator, x: &DVector<f64>) -> DVector<f64> {
+        let [mass, coriolis, stiffness] = self.products(x);
+        match operator {
+            Operator::Mass => mass,
+            Operator::Coriolis => coriolis,
+            Operator::Stiffness => stiffness,
+        }
+    }
+
+    /// `[dM^(q) x, d(C^(q)/Q) x, dK^(q) x]` for the real DOF vector `x`, sharing one forward sweep.
+    pub fn products(&self, x: &DVector<f64>) -> [DVector<f64>; 3] {
         let (u, du) = self.forward(x);
         let n = self.system.elements.len();
-        let mut y = vec![Vector7::zeros(); n + 1];
-        let mut dy = vec![Vector7::zeros(); n + 1];
-        let mut out = DVector::<f64>::zeros(x.len());
-        if operator == Operator::Stiffness {
-            // Block-diagonal part: d(K_e[2..6, 2..6]) x_e; the last element through the loop.
-            for (e, rates) in self.elements[..n - 1].iter().enumerate() {
-                if let Some((_, _, dk)) = rates {
-                    let block = dk.fixed_view::<5, 5>(1, 1) * x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * e);
-                    out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * e).copy_from(&block);
-                }
+        let zeros = || vec![Vector7::zeros(); n + 1];
+        let (mut y_m, mut dy_m, mut y_c, mut dy_c) = (zeros(), zeros(), zeros(), zeros());
+        for (e, element) in self.system.elements.iter().enumerate() {
+            let mut ue = SVector::<f64, 14>::zeros();
+            let mut due = SVector::<f64, 14>::zeros();
+            ue.fixed_rows_mut::<7>(0).copy_from(&u[e]);
+            ue.fixed_rows_mut::<7>(7).copy_from(&u[e + 1]);
+            due.fixed_rows_mut::<7>(0).copy_from(&du[e]);
+            due.fixed_rows_mut::<7>(7).copy_from(&du[e + 1]);
+            let (mut dye_m, mut dye_c) = (element.mass * due, element.coriolis_per_flow * due);
+            if let Some(r) = &self.elements[e] {
+                dye_m += r.mass * ue;
+                dye_c += r.coriolis * ue;
             }
-            let last = &self.system.elements[n - 1];
-            let p = last.jacobian.fixed_columns::<7>(0).into_owned();
-            let dk = self.elements[n - 1].map_or(Matrix6::zeros(), |r| r.2);
-            let dp = &self.last_closure;
-            let k = &last.stiffness;
-            y[n - 1] = p.transpose() * k * p * u[n - 1];
-            dy[n - 1] = (dp.transpose() * k * p + p.transpose() * dk * p + p.transpose() * k * dp) * u[n - 1]
-                + p.transpose() * k * p * du[n - 1];
-        } else {
-            for (e, element) in self.system.elements.iter().enumerate() {
-                let x_e = if operator == Operator::Mass { &element.mass } else { &element.coriolis_per_flow };
-                let mut ue = SVector::<f64, 14>::zeros();
-                let mut due = SVector::<f64, 14>::zeros();
-                ue.fixed_rows_mut::<7>(0).copy_from(&u[e]);
-                ue.fixed_rows_mut::<7>(7).copy_from(&u[e + 1]);
-                due.fixed_rows_mut::<7>(0).copy_from(&du[e]);
-                due.fixed_rows_mut::<7>(7).copy_from(&du[e + 1]);
-                let mut dye = x_e * due;
-                if let Some((dm, dg, _)) = &self.elements[e] {
-                    dye += if operator == Operator::Mass { dm } else { dg } * ue;
-                }
-                let ye = x_e * ue;
-                y[e] += ye.fixed_rows::<7>(0);
-                y[e + 1] += ye.fixed_rows::<7>(7);
-                dy[e] += dye.fixed_rows::<7>(0);
-                dy[e + 1] += dye.fixed_rows::<7>(7);
+            let (ye_m, ye_c) = (element.mass * ue, element.coriolis_per_flow * ue);
+            for (nodal, local) in [(&mut y_m, ye_m), (&mut dy_m, dye_m), (&mut y_c, ye_c), (&mut dy_c, dye_c)] {
+                nodal[e] += local.fixed_rows::<7>(0);
+                nodal[e + 1] += local.fixed_rows::<7>(7);
             }
         }
-        out + self.adjoint_rate(&y, &dy)
+        // K: block-diagonal part d(K_e[2..6, 2..6]) x_e, and the last element through the loop.
+        let mut stiffness = DVector::<f64>::zeros(x.len());
+        for (e, rates) in self.elements[..n - 1].iter().enumerate() {
+            if let Some(r) = rates {
+                let block = r.stiffness.fixed_view::<5, 5>(1, 1) * x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * e);
+                stiffness.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * e).copy_from(&block);
+            }
+        }
+        let last = &self.system.elements[n - 1];
+        let p = last.jacobian.fixed_columns::<7>(0).into_owned();
+        let dk = self.elements[n - 1].as_ref().map_or(Matrix6::zeros(), |r| r.stiffness);
+        let (dp, k) = (&self.last_closure, &last.stiffness);
+        let (mut y_k, mut dy_k) = (zeros(), zeros());
+        y_k[n - 1] = p.transpose() * k * p * u[n - 1];
+        dy_k[n - 1] = (dp.transpose() * k * p + p.transpose() * dk * p + p.transpose() * k * dp) * u[n - 1]
+            + p.transpose() * k * p * du[n - 1];
+        stiffness += self.adjoint_rate(&y_k, &dy_k);
+        [self.adjoint_rate(&y_m, &dy_m), self.adjoint_rate(&y_c, &dy_c), stiffness]
     }
 }
