@@ -4,28 +4,10 @@
 
 mod common;
 use coriolis::analysis::{reduced_system, ReducedSystem};
-use coriolis::geometry::{Path, Segment, SegmentShape};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::DMatrix;
 
 fn spatial_tube_mesh() -> coriolis::geometry::Mesh<f64> {
-    let (_, _, section) = common::steel_and_water();
-    let arc = |radius: f64, angle: f64, roll: f64| Segment {
-        shape: SegmentShape::Arc { radius, angle: angle.to_radians(), roll: roll.to_radians() },
-        elements: 5,
-        section,
-    };
-    Path {
-        start: Vector3::new(0.1, -0.2, 0.3),
-        direction: Vector3::new(0.0, 1.0, 0.2),
-        normal: Vector3::new(1.0, 0.0, 0.0),
-        segments: vec![
-            Segment { shape: SegmentShape::Straight { length: 0.2 }, elements: 3, section },
-            arc(0.1, 120.0, 30.0),
-            arc(0.15, 90.0, -60.0),
-            Segment { shape: SegmentShape::Straight { length: 0.1 }, elements: 2, section },
-        ],
-    }
-    .mesh()
+    common::spatial_tube().path.mesh()
 }
 
 fn check(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) {
