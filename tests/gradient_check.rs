@@ -17,14 +17,13 @@ fn every_parameter_of_the_utube_passes() {
     for row in &check.rows {
         assert!(
             row.pass,
-            "{} {}: hand {:?} dual {} fd {}",
+            "{} {}: hand {} dual {} fd {}",
             row.parameter,
             row.quantity.label(),
             row.hand,
             row.dual,
             row.fd
         );
-        assert!(row.hand.is_some());
     }
 }
 

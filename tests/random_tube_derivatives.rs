@@ -73,7 +73,7 @@ proptest! {
         for row in &check.rows {
             prop_assert!(
                 row.pass,
-                "{} {}: hand {:?} dual {:e} fd {:e} (rel hand/dual {:?}, dual/fd {:e}; values {:?}, rounding {:?}) on {:?}",
+                "{} {}: hand {:e} dual {:e} fd {:e} (rel hand/dual {:e}, dual/fd {:e}; values {:?}, rounding {:?}) on {:?}",
                 row.parameter, row.quantity.label(), row.hand, row.dual, row.fd, row.rel_hand_dual, row.rel_dual_fd,
                 check.nominal, check.rounding, tube
             );

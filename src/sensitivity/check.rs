@@ -91,19 +91,19 @@ pub struct CheckRow {
     pub unit: &'static str,
     /// omega or z.
     pub quantity: Quantity,
-    /// Hand-derived derivative, if the hand path covers the parameter.
-    pub hand: Option<f64>,
+    /// Hand-derived derivative.
+    pub hand: f64,
     /// Dual-number derivative.
     pub dual: f64,
     /// Central difference.
     pub fd: f64,
     /// Its step (parameter units).
     pub fd_step: f64,
-    /// `|hand - dual| / scale`.
-    pub rel_hand_dual: Option<f64>,
-    /// `|hand - fd| / scale`.
-    pub rel_hand_fd: Option<f64>,
-    /// `|dual - fd| / scale`.
+    /// `|hand - dual| / max(|dual|, floor)`.
+    pub rel_hand_dual: f64,
+    /// `|hand - fd| / max(|fd|, floor)`.
+    pub rel_hand_fd: f64,
+    /// `|dual - fd| / max(|fd|, floor)`.
     pub rel_dual_fd: f64,
     /// All available comparisons within tolerance.
     pub pass: bool,
@@ -155,18 +155,18 @@ pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<Grad
         let h = step(parameter, tube);
         let fd = central_difference(tube, parameter, h)?;
         let dual = dual_derivative(tube, &state, parameter, sign)?;
-        let exact = Some(hand.derivative(parameter));
+        let exact = hand.derivative(parameter);
         for quantity in [Quantity::Omega, Quantity::Z] {
             let pick = |pair: (f64, f64)| if quantity == Quantity::Omega { pair.0 } else { pair.1 };
-            let (d, f, hd) = (pick(dual), pick(fd), exact.map(pick));
+            let (d, f, hd) = (pick(dual), pick(fd), pick(exact));
             let delta = if quantity == Quantity::Omega { rounding.0 } else { rounding.1 };
             let (exact_floor, difference_floor) = floors(delta, scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
-            let rel_hand_dual = hd.map(|x| rel(x, d, exact_floor));
-            let rel_hand_fd = hd.map(|x| rel(x, f, difference_floor));
+            let rel_hand_dual = rel(hd, d, exact_floor);
+            let rel_hand_fd = rel(hd, f, difference_floor);
             let rel_dual_fd = rel(d, f, difference_floor);
-            let pass = rel_hand_dual.is_none_or(|r| r <= EXACT_TOLERANCE)
-                && rel_hand_fd.is_none_or(|r| r <= DIFFERENCE_TOLERANCE)
+            let pass = rel_hand_dual <= EXACT_TOLERANCE
+                && rel_hand_fd <= DIFFERENCE_TOLERANCE
                 && rel_dual_fd <= DIFFERENCE_TOLERANCE;
             rows.push(CheckRow {
                 parameter: parameter.name(),

@@ -195,10 +195,6 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis) -> Value {
     })
 }
 
-fn optional(x: Option<f64>) -> String {
-    x.map_or_else(|| "n/a".to_string(), |v| format!("{v:.6e}"))
-}
-
 /// The readable gradient-check table.
 pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     let mut out = String::new();
@@ -225,32 +221,22 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     for r in &check.rows {
         let _ = writeln!(
             out,
-            "{:<32} {:>5} {:>14} {:>14.6e} {:>14.6e} {:>10.2e} {:>9} {:>9} {:>9.1e}  {}",
+            "{:<32} {:>5} {:>14.6e} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>9.1e} {:>9.1e}  {}",
             format!("{} ({})", r.parameter, r.unit),
             r.quantity.label(),
-            optional(r.hand),
+            r.hand,
             r.dual,
             r.fd,
             r.fd_step,
-            r.rel_hand_dual.map_or("n/a".to_string(), |x| format!("{x:.1e}")),
-            r.rel_hand_fd.map_or("n/a".to_string(), |x| format!("{x:.1e}")),
+            r.rel_hand_dual,
+            r.rel_hand_fd,
             r.rel_dual_fd,
             if r.pass { "PASS" } else { "FAIL" }
         );
     }
     let failed = check.rows.iter().filter(|r| !r.pass).count();
-    let without_hand = check.rows.iter().filter(|r| r.hand.is_none()).count();
-    let _ = writeln!(
-        out,
-        "{} checks: {} passed, {failed} failed{}",
-        check.rows.len(),
-        check.rows.len() - failed,
-        if without_hand > 0 {
-            format!(" ({without_hand} without a hand-derived value: dual vs fd only)")
-        } else {
-            String::new()
-        }
-    );
+    // The last line in the form "word: N passed, N failed" that test reports close with.
+    let _ = writeln!(out, "gradcheck: {} passed, {failed} failed", check.rows.len() - failed);
     out
 }
 
