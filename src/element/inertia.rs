@@ -120,50 +120,59 @@ pub fn coriolis_matrix_per_flow<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Mat
     block_quadratic_form(&interpolation_jacobian(p, q, l0), &PHI_PRIME) * T::c(2.0)
 }
 
-/// Rate of the mass matrix of eq. (6) (section 3.2.2) along the coordinate rates `dp`, `dq`,
-/// `dl0` and the rates `d_mass_per_length`, `d_polar_inertia_per_length` of the section:
-/// product rule over `m l^0 D^T Phi D + 2 rho I_p l^0 L^T L` with [`interpolation_jacobian_derivative`]
-/// and `dL = L(d lambda)` (`L` is linear in `lambda`).
-#[allow(clippy::too_many_arguments)]
-pub fn mass_matrix_derivative<T: Real>(
-    p: &Node<T>,
-    q: &Node<T>,
+/// The kinematic inputs of the inertia rates along one direction: `l^0`, `d mu/d u` and `L`
+/// (eqs. 9-10), and their rates; shared by [`mass_matrix_derivative`] and
+/// [`coriolis_matrix_per_flow_derivative`].
+pub struct InertiaKinematics<T> {
     l0: T,
+    dl0: T,
+    interpolation: Matrix12x14<T>,
+    d_interpolation: Matrix12x14<T>,
+    polar: SMatrix<T, 2, 14>,
+    d_polar: SMatrix<T, 2, 14>,
+}
+
+impl<T: Real> InertiaKinematics<T> {
+    /// At nodes `p`, `q` with coordinate rates `dp`, `dq`, initial length `l0` with rate `dl0`;
+    /// `dL = L(d lambda)` since `L` is linear in `lambda`.
+    pub fn new(p: &Node<T>, q: &Node<T>, l0: T, dp: &Node<T>, dq: &Node<T>, dl0: T) -> Self {
+        InertiaKinematics {
+            l0,
+            dl0,
+            interpolation: interpolation_jacobian(p, q, l0),
+            d_interpolation: interpolation_jacobian_derivative(p, q, l0, dp, dq, dl0),
+            polar: polar_selector(p, q),
+            d_polar: polar_selector(dp, dq),
+        }
+    }
+}
+
+/// Rate of the mass matrix of eq. (6) (section 3.2.2) along `k` and the rates
+/// `d_mass_per_length`, `d_polar_inertia_per_length` of the section: the product rule over
+/// `m l^0 D^T Phi D + 2 rho I_p l^0 L^T L`.
+pub fn mass_matrix_derivative<T: Real>(
+    k: &InertiaKinematics<T>,
     mass_per_length: T,
     polar_inertia_per_length: T,
-    dp: &Node<T>,
-    dq: &Node<T>,
-    dl0: T,
     d_mass_per_length: T,
     d_polar_inertia_per_length: T,
 ) -> Matrix14<T> {
-    let d = interpolation_jacobian(p, q, l0);
-    let dd = interpolation_jacobian_derivative(p, q, l0, dp, dq, dl0);
-    let l = polar_selector(p, q);
-    let dl = polar_selector(dp, dq);
-    let translational = block_quadratic_form(&d, &PHI);
-    let d_translational = block_bilinear_form(&dd, &d, &PHI) + block_bilinear_form(&d, &dd, &PHI);
+    let (d, dd, l, dl) = (&k.interpolation, &k.d_interpolation, &k.polar, &k.d_polar);
+    let translational = block_quadratic_form(d, &PHI);
+    let d_translational = block_bilinear_form(dd, d, &PHI) + block_bilinear_form(d, dd, &PHI);
     let polar = l.transpose() * l;
     let d_polar = dl.transpose() * l + l.transpose() * dl;
     let two = T::c(2.0);
-    translational * (d_mass_per_length * l0 + mass_per_length * dl0)
-        + d_translational * (mass_per_length * l0)
-        + polar * ((d_polar_inertia_per_length * l0 + polar_inertia_per_length * dl0) * two)
-        + d_polar * (polar_inertia_per_length * l0 * two)
+    translational * (d_mass_per_length * k.l0 + mass_per_length * k.dl0)
+        + d_translational * (mass_per_length * k.l0)
+        + polar * ((d_polar_inertia_per_length * k.l0 + polar_inertia_per_length * k.dl0) * two)
+        + d_polar * (polar_inertia_per_length * k.l0 * two)
 }
 
-/// Rate of [`coriolis_matrix_per_flow`] along `dp`, `dq`, `dl0`: `2 (dD^T Phi' D + D^T Phi' dD)`.
-pub fn coriolis_matrix_per_flow_derivative<T: Real>(
-    p: &Node<T>,
-    q: &Node<T>,
-    l0: T,
-    dp: &Node<T>,
-    dq: &Node<T>,
-    dl0: T,
-) -> Matrix14<T> {
-    let d = interpolation_jacobian(p, q, l0);
-    let dd = interpolation_jacobian_derivative(p, q, l0, dp, dq, dl0);
-    (block_bilinear_form(&dd, &d, &PHI_PRIME) + block_bilinear_form(&d, &dd, &PHI_PRIME)) * T::c(2.0)
+/// Rate of [`coriolis_matrix_per_flow`] along `k`: `2 (dD^T Phi' D + D^T Phi' dD)`.
+pub fn coriolis_matrix_per_flow_derivative<T: Real>(k: &InertiaKinematics<T>) -> Matrix14<T> {
+    let (d, dd) = (&k.interpolation, &k.d_interpolation);
+    (block_bilinear_form(dd, d, &PHI_PRIME) + block_bilinear_form(d, dd, &PHI_PRIME)) * T::c(2.0)
 }
 
 /// The Hermite shape functions `N1..N4` and their derivatives at `xi` (used to check Phi, Phi').
@@ -234,9 +243,10 @@ mod tests {
         };
         let (pd, qd) = (lift(&p, &dp), lift(&q, &dq));
         let dual_mass = mass_matrix(&pd, &qd, Dual64::new(l0, dl0), Dual64::new(m, dm), Dual64::new(j, dj));
-        let hand_mass = mass_matrix_derivative(&p, &q, l0, m, j, &dp, &dq, dl0, dm, dj);
+        let kinematics = InertiaKinematics::new(&p, &q, l0, &dp, &dq, dl0);
+        let hand_mass = mass_matrix_derivative(&kinematics, m, j, dm, dj);
         let dual_coriolis = coriolis_matrix_per_flow(&pd, &qd, Dual64::new(l0, dl0));
-        let hand_coriolis = coriolis_matrix_per_flow_derivative(&p, &q, l0, &dp, &dq, dl0);
+        let hand_coriolis = coriolis_matrix_per_flow_derivative(&kinematics);
         for (h, d) in hand_mass.iter().zip(dual_mass.iter()).chain(hand_coriolis.iter().zip(dual_coriolis.iter())) {
             assert_relative_eq!(*h, d.eps, epsilon = 1e-14, max_relative = 1e-12);
         }

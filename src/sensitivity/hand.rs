@@ -55,13 +55,14 @@ impl<'a> HandSensitivity<'a> {
         let rate = SystemRate::new(tube, mesh, &self.state.system, &shape);
         let (s, v) = (self.state.pair.eigenvalue, &self.state.pair.vector);
         let (a, b) = (v.map(|c| c.re), v.map(|c| c.im));
-        let ([dm_a, dc_a, dk_a], [dm_b, dc_b, dk_b]) = (rate.products(&a), rate.products(&b));
+        let ((u_re, du_re), (u_im, du_im)) = (rate.forward(&a), rate.forward(&b));
+        let [dm_a, dc_a, dk_a] = rate.products(&a, &u_re, &du_re);
+        let [dm_b, dc_b, dk_b] = rate.products(&b, &u_im, &du_im);
         let dm_v = combine(dm_a, dm_b);
         let da_v = &dm_v * (s * s) + combine(dc_a, dc_b) * (s * tube.fluid.mass_flow) + combine(dk_a, dk_b);
         let (ds, sensor_rates) = self.eigen.functional_rates(&self.sensors, &dm_v, &da_v);
         // Eq. (17) differentiated: the sensors' motion changes with the mode (DF dv, through the
         // functionals) and with DF itself (dDF v); then eq. (20).
-        let ((u_re, du_re), (u_im, du_im)) = (rate.forward(&a), rate.forward(&b));
         let d = &tube.sensors.direction;
         let along = |x: &SVector<f64, 7>| x[0] * d[0] + x[1] * d[1] + x[2] * d[2];
         let d_theta: f64 = tube

@@ -73,19 +73,15 @@ impl<'a> SystemRate<'a> {
             let props = mesh.sections[e].properties();
             let d_props = rate.sections[e].unwrap_or_else(SectionProperties::zero);
             let (rho, rho_f) = (tube.material.density, tube.fluid.density);
+            let kinematics = inertia::InertiaKinematics::new(p, q, l0, dp, dq, dl0);
             let mass = inertia::mass_matrix_derivative(
-                p,
-                q,
-                l0,
+                &kinematics,
                 props.area * rho + props.fluid_area * rho_f,
                 props.polar_inertia * rho,
-                dp,
-                dq,
-                dl0,
                 d_props.area * rho + d_props.fluid_area * rho_f,
                 d_props.polar_inertia * rho,
             );
-            let coriolis = inertia::coriolis_matrix_per_flow_derivative(p, q, l0, dp, dq, dl0);
+            let coriolis = inertia::coriolis_matrix_per_flow_derivative(&kinematics);
             let stiff = stiffness::stiffness_derivative(
                 &props,
                 &d_props,
@@ -165,7 +161,8 @@ impl<'a> SystemRate<'a> {
 
     /// `d(X^(q) x)` for the real DOF vector `x` (`X = M`, `C/Q` or `K`).
     pub fn product(&self, operator: Operator, x: &DVector<f64>) -> DVector<f64> {
-        let [mass, coriolis, stiffness] = self.products(x);
+        let (u, du) = self.forward(x);
+        let [mass, coriolis, stiffness] = self.products(x, &u, &du);
         match operator {
             Operator::Mass => mass,
             Operator::Coriolis => coriolis,
@@ -173,9 +170,9 @@ impl<'a> SystemRate<'a> {
         }
     }
 
-    /// `[dM^(q) x, d(C^(q)/Q) x, dK^(q) x]` for the real DOF vector `x`, sharing one forward sweep.
-    pub fn products(&self, x: &DVector<f64>) -> [DVector<f64>; 3] {
-        let (u, du) = self.forward(x);
+    /// `[dM^(q) x, d(C^(q)/Q) x, dK^(q) x]` for the real DOF vector `x` and its forward sweep
+    /// `(u, du)` from [`SystemRate::forward`] (shared by the three products and by the caller).
+    pub fn products(&self, x: &DVector<f64>, u: &[Vector7], du: &[Vector7]) -> [DVector<f64>; 3] {
         let n = self.system.elements.len();
         let zeros = || vec![Vector7::zeros(); n + 1];
         let (mut y_m, mut dy_m, mut y_c, mut dy_c) = (zeros(), zeros(), zeros(), zeros());
