@@ -63,6 +63,13 @@ fn gradient(c: &mut Criterion) {
             parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
         })
     });
+    group.bench_function("hand_given_the_analysis", |b| {
+        let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");
+        b.iter(|| {
+            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
+            parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
+        })
+    });
     group.bench_function("dual", |b| {
         b.iter(|| {
             let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");

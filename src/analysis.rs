@@ -241,6 +241,8 @@ pub struct DriveState {
     pub stiffness: DMatrix<f64>,
     /// The drive eigenpair `(s, v^(q))`, `s = i omega`, `v^T M v = 1`.
     pub pair: Eigenpair<f64>,
+    /// The undamped modes behind the mode list (at least as many as listed).
+    pub undamped: UndampedModes,
 }
 
 /// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
@@ -314,5 +316,5 @@ pub fn analyze_mesh(
         planar,
     };
     let system = ReducedSystem { elements, transfer, matrices };
-    Ok((analysis, DriveState { system, damping, stiffness, pair }))
+    Ok((analysis, DriveState { system, damping, stiffness, pair, undamped: modes }))
 }

@@ -9,6 +9,7 @@
 
 pub mod analysis;
 pub mod assembly;
+pub mod design;
 pub mod element;
 pub mod geometry;
 pub mod input;

@@ -51,3 +51,32 @@ fn the_upstream_and_downstream_sensors_swap_roles_with_their_order() {
     assert!((a.phase_difference + b.phase_difference).abs() <= 1e-12 * a.phase_difference.abs());
     assert!(common::relative(a.sensitivity, b.sensitivity) < 1e-12);
 }
+
+#[test]
+fn analyze_command_reports_json_and_draws_svg() {
+    let svg = std::env::temp_dir().join(format!("coriolis-utube-{}.svg", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", common::FIXTURE, "--json", "--svg"])
+        .arg(&svg)
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let omega = json["omega_rad_s"].as_f64().expect("omega_rad_s");
+    assert!((519.5..=520.5).contains(&omega));
+    let hz = json["frequency_hz"].as_f64().expect("frequency_hz");
+    assert!(common::relative(hz * 2.0 * std::f64::consts::PI, omega) < 1e-12);
+    let z = json["sensitivity_rad_s_per_kg"].as_f64().expect("z");
+    assert!(common::relative(json["time_lag_s2_per_kg"].as_f64().expect("lag"), z / omega) < 1e-12);
+    let modes = json["modes"].as_array().expect("modes");
+    assert_eq!(modes.len(), 6);
+    assert_eq!(modes[0]["kind"], "out-of-plane");
+    assert!(modes.iter().all(|m| m["omega_rad_s"].is_f64()));
+    assert_eq!(json["nodes"].as_array().map(Vec::len), Some(17));
+    assert_eq!(json["elements"].as_array().map(Vec::len), Some(16));
+    assert_eq!(json["dofs"], 75);
+    assert_eq!(json["criteria"]["coriolis_mode"], 3);
+    let drawing = std::fs::read_to_string(&svg).expect("svg written");
+    assert!(drawing.contains("<svg") && drawing.contains("node 14"));
+    std::fs::remove_file(&svg).ok();
+}

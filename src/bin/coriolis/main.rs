@@ -86,12 +86,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Analyze { tube: file, json, svg: svg_file, modes } => {
             let tube = coriolis::load_tube(&file)?;
             let options = coriolis::Options { mode_count: modes as usize };
-            let analysis =
-                coriolis::analyze(&tube, &options).with_context(|| format!("{}: analysis failed", file.display()))?;
+            let (analysis, state) = coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options)
+                .with_context(|| format!("{}: analysis failed", file.display()))?;
+            let criteria = coriolis::design::criteria(&analysis, &state);
             if json {
-                println!("{}", serde_json::to_string_pretty(&report::json(&file, &tube, &analysis))?);
+                println!("{}", serde_json::to_string_pretty(&report::json(&file, &tube, &analysis, &criteria))?);
             } else {
-                print!("{}", report::text(&file, &tube, &analysis));
+                print!("{}", report::text(&file, &tube, &analysis, &criteria));
             }
             if let Some(path) = svg_file {
                 svg::draw(&path, &tube, &analysis)

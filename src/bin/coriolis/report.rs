@@ -1,5 +1,6 @@
 //! Readable and JSON reports of an analysis.
 
+use coriolis::design::Criteria;
 use coriolis::geometry::SegmentShape;
 use coriolis::sensitivity::check::{
     GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_TOLERANCE,
@@ -49,7 +50,7 @@ fn centreline_length(analysis: &Analysis) -> f64 {
 }
 
 /// The readable report.
-pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis) -> String {
+pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) -> String {
     let mut out = String::new();
     let m = &tube.material;
     let _ = writeln!(out, "Tube {}", file.display());
@@ -128,11 +129,58 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis) -> String {
         let f = mode.omega / (2.0 * std::f64::consts::PI);
         let _ = writeln!(out, "  {:>3} {:>14.4} {:>12.4}  {}{marker}", i + 1, mode.omega, f, mode.kind.label());
     }
+    let c = criteria;
+    let (lo, hi, extent) = (c.envelope_min, c.envelope_max, c.envelope_extent());
+    let _ = writeln!(out, "\nDesign criteria");
+    let _ = writeln!(out, "  centreline length        {:.6} m", c.centreline_length);
+    let _ = writeln!(
+        out,
+        "  envelope                 x {:.4}..{:.4}, y {:.4}..{:.4}, z {:.4}..{:.4} m (extent {:.4} x {:.4} x {:.4} m)",
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], extent[0], extent[1], extent[2]
+    );
+    let _ = writeln!(out, "  smallest bend radius     {:.6} m", c.smallest_bend_radius);
+    let _ = writeln!(
+        out,
+        "  smallest clearance       {:.6} m (between parts of the tube far apart along it)",
+        c.smallest_clearance
+    );
+    if let (Some((mode, omega)), Some(ratio)) = (c.coriolis_mode, c.frequency_ratio) {
+        let _ =
+            writeln!(out, "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency");
+    }
+    if let Some(distance) = c.nearest_mode_distance {
+        let _ = writeln!(out, "  nearest other mode       {:.2} % from the drive frequency", 100.0 * distance);
+    }
     out
 }
 
+/// Infinite values (no bend, no clearance) as JSON null.
+fn finite(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+fn criteria_json(c: &Criteria) -> Value {
+    let v = |x: nalgebra::Vector3<f64>| json!([x[0], x[1], x[2]]);
+    json!({
+        "centreline_length_m": c.centreline_length,
+        "envelope_min_m": v(c.envelope_min),
+        "envelope_max_m": v(c.envelope_max),
+        "envelope_extent_m": v(c.envelope_extent()),
+        "smallest_bend_radius_m": finite(c.smallest_bend_radius),
+        "smallest_clearance_m": finite(c.smallest_clearance),
+        "coriolis_mode": c.coriolis_mode.map(|(mode, _)| mode),
+        "coriolis_mode_omega_rad_s": c.coriolis_mode.map(|(_, omega)| omega),
+        "frequency_ratio": c.frequency_ratio,
+        "nearest_mode_relative_distance": c.nearest_mode_distance,
+    })
+}
+
 /// The JSON report (SI units; key suffixes name them).
-pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis) -> Value {
+pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) -> Value {
     let nodes: Vec<Value> = a
         .mesh
         .nodes
@@ -189,6 +237,7 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis) -> Value {
         "planar": a.planar,
         "centreline_length_m": centreline_length(a),
         "modes": modes,
+        "criteria": criteria_json(criteria),
         "nodes": nodes,
         "elements": elements,
         "dofs": a.dofs,

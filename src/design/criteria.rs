@@ -1,0 +1,130 @@
+//! Geometric and modal design criteria of an analysed tube.
+//!
+//! The centreline is the one of the model: the cubic Hermite curve of eq. (9),
+//! `x(xi) = N1 x^p + N2 l^0 e_1^p + N3 x^q + N4 l^0 e_1^q`, sampled along every element.
+
+use crate::analysis::{Analysis, DriveState};
+use crate::element::inertia::hermite;
+use crate::geometry::euler::rotation_matrix;
+use nalgebra::Vector3;
+
+/// Samples of the centreline per element (for the envelope and the clearance).
+pub const SAMPLES_PER_ELEMENT: usize = 8;
+
+/// The design criteria of a tube (SI units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Criteria {
+    /// Centreline length, the sum of the element lengths `l^0` (m).
+    pub centreline_length: f64,
+    /// Lower corner of the centreline's bounding box (m).
+    pub envelope_min: Vector3<f64>,
+    /// Upper corner of the centreline's bounding box (m).
+    pub envelope_max: Vector3<f64>,
+    /// Smallest bend radius along the tube, `l^0 / angle(e_1^p, e_1^q)` over the elements (m;
+    /// infinite for a straight tube).
+    pub smallest_bend_radius: f64,
+    /// Smallest distance between parts of the centreline that are far apart along it: the least
+    /// `|x(s) - x(t)|` over sample pairs with `|x(s) - x(t)| < |s - t| / 2`, i.e. where the tube
+    /// comes back towards itself (no bend of a circle qualifies; m; infinite if none).
+    pub smallest_clearance: f64,
+    /// The mode the Coriolis forces excite: among the listed modes other than the drive, the
+    /// one with the largest share of the flow-induced (imaginary) part of the drive mode,
+    /// 1-based, with its circular frequency (rad/s).
+    pub coriolis_mode: Option<(usize, f64)>,
+    /// `omega_coriolis / omega_drive`.
+    pub frequency_ratio: Option<f64>,
+    /// Relative distance of the nearest other listed mode to the drive frequency,
+    /// `min |omega_j - omega| / omega`.
+    pub nearest_mode_distance: Option<f64>,
+}
+
+impl Criteria {
+    /// Extent of the envelope along each axis (m).
+    pub fn envelope_extent(&self) -> Vector3<f64> {
+        self.envelope_max - self.envelope_min
+    }
+}
+
+/// Sampled centreline points with their arc-length coordinate (m).
+fn centreline(analysis: &Analysis) -> Vec<(f64, Vector3<f64>)> {
+    let nodes = &analysis.mesh.nodes;
+    let mut points = vec![(0.0, nodes[0].position)];
+    let mut start = 0.0;
+    for (e, l0) in analysis.element_lengths.iter().enumerate() {
+        let (p, q) = (&nodes[e], &nodes[e + 1]);
+        let (tp, tq) =
+            (rotation_matrix(&p.euler).column(0).into_owned(), rotation_matrix(&q.euler).column(0).into_owned());
+        for k in 1..=SAMPLES_PER_ELEMENT {
+            let xi = k as f64 / SAMPLES_PER_ELEMENT as f64;
+            let (n, _) = hermite(xi);
+            let x = p.position * n[0] + tp * (l0 * n[1]) + q.position * n[2] + tq * (l0 * n[3]);
+            points.push((start + xi * l0, x));
+        }
+        start += l0;
+    }
+    points
+}
+
+/// The design criteria of an analysed tube.
+pub fn criteria(analysis: &Analysis, state: &DriveState) -> Criteria {
+    let points = centreline(analysis);
+    let (mut lo, mut hi) = (points[0].1, points[0].1);
+    for (_, x) in &points {
+        lo = lo.inf(x);
+        hi = hi.sup(x);
+    }
+    let nodes = &analysis.mesh.nodes;
+    let smallest_bend_radius = analysis
+        .element_lengths
+        .iter()
+        .enumerate()
+        .map(|(e, l0)| {
+            let t = |i: usize| rotation_matrix(&nodes[i].euler).column(0).into_owned();
+            let angle = t(e).dot(&t(e + 1)).clamp(-1.0, 1.0).acos();
+            if angle > 1e-12 {
+                l0 / angle
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min);
+    let mut smallest_clearance = f64::INFINITY;
+    for (i, (s, x)) in points.iter().enumerate() {
+        for (t, y) in &points[i + 1..] {
+            let gap = (x - y).norm();
+            if gap < 0.5 * (t - s) {
+                smallest_clearance = smallest_clearance.min(gap);
+            }
+        }
+    }
+    let (coriolis_mode, frequency_ratio, nearest_mode_distance) = modal_separation(analysis, state);
+    Criteria {
+        centreline_length: analysis.element_lengths.iter().sum(),
+        envelope_min: lo,
+        envelope_max: hi,
+        smallest_bend_radius,
+        smallest_clearance,
+        coriolis_mode,
+        frequency_ratio,
+        nearest_mode_distance,
+    }
+}
+
+/// The Coriolis mode, the frequency ratio and the nearest-mode distance, from the listed modes.
+fn modal_separation(analysis: &Analysis, state: &DriveState) -> (Option<(usize, f64)>, Option<f64>, Option<f64>) {
+    let drive = analysis.drive_mode - 1;
+    let others: Vec<usize> = (0..analysis.modes.len()).filter(|&j| j != drive).collect();
+    let nearest = others
+        .iter()
+        .map(|&j| (analysis.modes[j].omega - analysis.omega).abs() / analysis.omega)
+        .fold(None, |best: Option<f64>, d| Some(best.map_or(d, |b| b.min(d))));
+    // Share of mode j in the flow-induced part: |phi_j^T M Im(v)| with M-orthonormal phi_j.
+    let imaginary = state.pair.vector.map(|c| c.im);
+    let m_imaginary = &state.system.matrices.mass * imaginary;
+    let coriolis = others
+        .iter()
+        .map(|&j| (j, state.undamped.shapes.column(j).dot(&m_imaginary).abs()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(j, _)| (j + 1, analysis.modes[j].omega));
+    (coriolis, coriolis.map(|(_, omega)| omega / analysis.omega), nearest)
+}

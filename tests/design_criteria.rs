@@ -1,0 +1,40 @@
+//! Design criteria on tubes whose geometry gives them in closed form: the U-tube (legs 0.45 m,
+//! bend radius 0.15 m, 0.3 m apart) and a straight tube.
+
+mod common;
+use coriolis::analysis::{analyze_mesh, Options};
+use coriolis::design::criteria;
+use nalgebra::Vector3;
+
+#[test]
+fn utube_size_bend_clearance_and_mode_separation() {
+    let tube = common::fixture();
+    let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let c = criteria(&a, &state);
+    let (a_radius, b_leg) = (0.15, 0.45);
+    assert!(common::relative(c.centreline_length, 2.0 * b_leg + std::f64::consts::PI * a_radius) < 1e-4);
+    // The Hermite centreline of the pre-curved elements stays on the circle to well below a mm.
+    assert!((c.envelope_min - Vector3::new(-a_radius, 0.0, 0.0)).amax() < 1e-4, "{:?}", c.envelope_min);
+    assert!((c.envelope_max - Vector3::new(a_radius, b_leg + a_radius, 0.0)).amax() < 1e-4, "{:?}", c.envelope_max);
+    assert!(common::relative(c.smallest_bend_radius, a_radius) < 1e-3);
+    // The two legs face each other 2a apart; nothing on the bend counts as a clearance.
+    assert!(common::relative(c.smallest_clearance, 2.0 * a_radius) < 1e-6, "clearance {}", c.smallest_clearance);
+    // The flow excites the out-of-plane twist mode, the third, near 1530 rad/s.
+    let (mode, omega) = c.coriolis_mode.expect("a Coriolis mode");
+    assert_eq!(mode, 3);
+    assert!((1500.0..1560.0).contains(&omega));
+    assert!(common::relative(c.frequency_ratio.expect("ratio"), omega / a.omega) < 1e-12);
+    let nearest = c.nearest_mode_distance.expect("distance");
+    assert!(common::relative(nearest, (a.modes[1].omega - a.omega) / a.omega) < 1e-12);
+}
+
+#[test]
+fn straight_tube_has_no_bend_and_no_clearance() {
+    let tube = common::straight_tube(1.0, 8, Vector3::z());
+    let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let c = criteria(&a, &state);
+    assert!(c.smallest_bend_radius.is_infinite());
+    assert!(c.smallest_clearance.is_infinite());
+    assert!(common::relative(c.envelope_extent()[0], 1.0) < 1e-12);
+    assert!(common::relative(c.centreline_length, 1.0) < 1e-12);
+}
