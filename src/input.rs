@@ -10,6 +10,8 @@ use std::path::Path as FsPath;
 
 /// Default mass flow for the phase computation (kg/s): small enough that z does not depend on it.
 pub const DEFAULT_MASS_FLOW: f64 = 1e-3;
+/// Default dynamic viscosity (Pa s): water at 20 degC.
+pub const DEFAULT_VISCOSITY: f64 = 1.0e-3;
 
 /// A problem with a tube file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,6 +70,7 @@ struct FluidFile {
     density: f64,
     profile_factor: Option<f64>,
     mass_flow: Option<f64>,
+    viscosity: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -246,6 +249,7 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         density: check.positive("fluid.density", raw.fluid.density)?,
         profile_factor: check.positive("fluid.profile_factor", raw.fluid.profile_factor.unwrap_or(1.0))?,
         mass_flow: check.positive("fluid.mass_flow", raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW))?,
+        viscosity: check.positive("fluid.viscosity", raw.fluid.viscosity.unwrap_or(DEFAULT_VISCOSITY))?,
     };
     let section = check.section("section", raw.section.outer_diameter, raw.section.inner_diameter)?;
     let direction = check.unit("path.direction", raw.path.direction)?;

@@ -22,8 +22,11 @@ pub struct Fluid {
     /// Velocity profile factor `k~` of eq. (8) (1 uniform, 4/3 laminar). It only multiplies the
     /// centripetal `v^2` term, which the linearization at small flow drops (section 3.3.1).
     pub profile_factor: f64,
-    /// Mass flow `Q = rho~ A~ v` (kg/s) used for the phase computation (eq. 19).
+    /// Mass flow `Q = rho~ A~ v` (kg/s) used for the phase computation (eq. 19) and for the
+    /// pressure drop.
     pub mass_flow: f64,
+    /// Dynamic viscosity (Pa s), for the pressure drop.
+    pub viscosity: f64,
 }
 
 /// The two sensors whose phase difference measures the flow (eq. 18).

@@ -54,6 +54,11 @@ fn negative_modulus() {
 }
 
 #[test]
+fn negative_viscosity() {
+    assert_mentions(&error_of("viscosity = 1.0e-3", "viscosity = -1.0e-3"), &["fluid.viscosity", "positive"]);
+}
+
+#[test]
 fn inner_not_smaller_than_outer() {
     assert_mentions(
         &error_of("inner_diameter = 0.0472", "inner_diameter = 0.0508"),

@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 fn utube_size_bend_clearance_and_mode_separation() {
     let tube = common::fixture();
     let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&a, &state);
+    let c = criteria(&tube, &a, &state);
     let (a_radius, b_leg) = (0.15, 0.45);
     assert!(common::relative(c.centreline_length, 2.0 * b_leg + std::f64::consts::PI * a_radius) < 1e-4);
     // The Hermite centreline of the pre-curved elements stays on the circle to well below a mm.
@@ -32,9 +32,44 @@ fn utube_size_bend_clearance_and_mode_separation() {
 fn straight_tube_has_no_bend_and_no_clearance() {
     let tube = common::straight_tube(1.0, 8, Vector3::z());
     let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&a, &state);
+    let c = criteria(&tube, &a, &state);
     assert!(c.smallest_bend_radius.is_infinite());
     assert!(c.smallest_clearance.is_infinite());
     assert!(common::relative(c.envelope_extent()[0], 1.0) < 1e-12);
     assert!(common::relative(c.centreline_length, 1.0) < 1e-12);
+}
+
+#[test]
+fn laminar_pressure_drop_is_hagen_poiseuille() {
+    use coriolis::design::pressure::{pressure_drop, FlowRegime};
+    let tube = common::fixture();
+    let (a, _) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (flow, mu, rho, d) = (1e-3, tube.fluid.viscosity, tube.fluid.density, 0.0472_f64);
+    let length: f64 = a.element_lengths.iter().sum();
+    let dp = pressure_drop(&a.mesh, &a.element_lengths, &tube.fluid, flow);
+    let poiseuille = 128.0 * mu * length * flow / (std::f64::consts::PI * rho * d.powi(4));
+    assert!(common::relative(dp.pascal, poiseuille) < 1e-12, "{} vs {poiseuille}", dp.pascal);
+    assert_eq!(dp.regime, FlowRegime::Laminar);
+    assert!(common::relative(dp.reynolds, 4.0 * flow / (std::f64::consts::PI * d * mu)) < 1e-12);
+    // Water at 1 kg/s through the 47.2 mm bore: Re ~ 27000, turbulent.
+    let turbulent = pressure_drop(&a.mesh, &a.element_lengths, &tube.fluid, 1.0);
+    assert_eq!(turbulent.regime, FlowRegime::Turbulent);
+    assert!(turbulent.pascal > 1000.0 * poiseuille);
+}
+
+#[test]
+fn turbulent_friction_agrees_with_colebrook_and_is_continuous() {
+    use coriolis::design::pressure::{friction_factor, LAMINAR_LIMIT, TURBULENT_LIMIT};
+    for re in [5e3, 2e4, 1e5, 1e6] {
+        // Colebrook for a smooth pipe, 1/sqrt(f) = -2 log10(2.51 / (Re sqrt(f))), by iteration.
+        let mut f: f64 = 0.02;
+        for _ in 0..100 {
+            f = (-2.0 * (2.51 / (re * f.sqrt())).log10()).powi(-2);
+        }
+        assert!(common::relative(friction_factor(re), f) < 0.02, "Re {re}: {} vs Colebrook {f}", friction_factor(re));
+    }
+    for limit in [LAMINAR_LIMIT, TURBULENT_LIMIT] {
+        let (below, above) = (friction_factor(limit * (1.0 - 1e-9)), friction_factor(limit * (1.0 + 1e-9)));
+        assert!(common::relative(below, above) < 1e-6, "jump at Re = {limit}");
+    }
 }

@@ -3,9 +3,11 @@
 //! The centreline is the one of the model: the cubic Hermite curve of eq. (9),
 //! `x(xi) = N1 x^p + N2 l^0 e_1^p + N3 x^q + N4 l^0 e_1^q`, sampled along every element.
 
+use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::{Analysis, DriveState};
 use crate::element::inertia::hermite;
 use crate::geometry::euler::rotation_matrix;
+use crate::tube::Tube;
 use nalgebra::Vector3;
 
 /// Samples of the centreline per element (for the envelope and the clearance).
@@ -36,6 +38,8 @@ pub struct Criteria {
     /// Relative distance of the nearest other listed mode to the drive frequency,
     /// `min |omega_j - omega| / omega`.
     pub nearest_mode_distance: Option<f64>,
+    /// Pressure drop at the tube's mass flow.
+    pub pressure_drop: PressureDrop,
 }
 
 impl Criteria {
@@ -65,8 +69,8 @@ fn centreline(analysis: &Analysis) -> Vec<(f64, Vector3<f64>)> {
     points
 }
 
-/// The design criteria of an analysed tube.
-pub fn criteria(analysis: &Analysis, state: &DriveState) -> Criteria {
+/// The design criteria of an analysed `tube`.
+pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState) -> Criteria {
     let points = centreline(analysis);
     let (mut lo, mut hi) = (points[0].1, points[0].1);
     for (_, x) in &points {
@@ -107,6 +111,7 @@ pub fn criteria(analysis: &Analysis, state: &DriveState) -> Criteria {
         coriolis_mode,
         frequency_ratio,
         nearest_mode_distance,
+        pressure_drop: pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, tube.fluid.mass_flow),
     }
 }
 

@@ -1,6 +1,7 @@
 //! Design criteria of a meter tube beyond omega and z (section 2 of the paper): size, shape
-//! limits for manufacture, and the separation of the eigenfrequencies.
+//! limits for manufacture, the separation of the eigenfrequencies, and the pressure drop.
 
 pub mod criteria;
+pub mod pressure;
 
 pub use criteria::{criteria, Criteria};

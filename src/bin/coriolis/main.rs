@@ -88,7 +88,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let options = coriolis::Options { mode_count: modes as usize };
             let (analysis, state) = coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options)
                 .with_context(|| format!("{}: analysis failed", file.display()))?;
-            let criteria = coriolis::design::criteria(&analysis, &state);
+            let criteria = coriolis::design::criteria(&tube, &analysis, &state);
             if json {
                 println!("{}", serde_json::to_string_pretty(&report::json(&file, &tube, &analysis, &criteria))?);
             } else {

@@ -148,6 +148,16 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         let _ =
             writeln!(out, "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency");
     }
+    let dp = &c.pressure_drop;
+    let _ = writeln!(
+        out,
+        "  pressure drop            {:.6e} Pa at Q = {:e} kg/s, viscosity {:e} Pa s ({}, Re = {:.1})",
+        dp.pascal,
+        dp.mass_flow,
+        tube.fluid.viscosity,
+        dp.regime.label(),
+        dp.reynolds
+    );
     if let Some(distance) = c.nearest_mode_distance {
         let _ = writeln!(out, "  nearest other mode       {:.2} % from the drive frequency", 100.0 * distance);
     }
@@ -176,6 +186,10 @@ fn criteria_json(c: &Criteria) -> Value {
         "coriolis_mode_omega_rad_s": c.coriolis_mode.map(|(_, omega)| omega),
         "frequency_ratio": c.frequency_ratio,
         "nearest_mode_relative_distance": c.nearest_mode_distance,
+        "pressure_drop_pa": c.pressure_drop.pascal,
+        "pressure_drop_mass_flow_kg_s": c.pressure_drop.mass_flow,
+        "reynolds_number": c.pressure_drop.reynolds,
+        "flow_regime": c.pressure_drop.regime.label(),
     })
 }
 

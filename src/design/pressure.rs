@@ -1,0 +1,84 @@
+//! Pressure drop of the flow along the tube (section 2 of the paper): Hagen-Poiseuille for
+//! laminar flow, and a turbulent friction factor where the Reynolds number leaves the laminar
+//! range, with the regime reported. Straight-pipe friction along the centreline; the extra loss
+//! of the bends is not included.
+
+use crate::geometry::path::Mesh;
+use crate::tube::Fluid;
+
+/// Upper Reynolds number of laminar pipe flow.
+pub const LAMINAR_LIMIT: f64 = 2300.0;
+/// Lower Reynolds number of fully turbulent pipe flow.
+pub const TURBULENT_LIMIT: f64 = 4000.0;
+
+/// The flow regime of the pressure drop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlowRegime {
+    /// `Re <= 2300` everywhere: Hagen-Poiseuille.
+    Laminar,
+    /// Some element between 2300 and 4000 (friction interpolated), none above.
+    Transitional,
+    /// Some element above `Re = 4000`: Haaland's smooth-pipe friction factor.
+    Turbulent,
+}
+
+impl FlowRegime {
+    /// Label used in reports and JSON.
+    pub fn label(&self) -> &'static str {
+        match self {
+            FlowRegime::Laminar => "laminar",
+            FlowRegime::Transitional => "transitional",
+            FlowRegime::Turbulent => "turbulent",
+        }
+    }
+}
+
+/// The pressure drop at one mass flow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureDrop {
+    /// Pressure drop from inlet to outlet (Pa).
+    pub pascal: f64,
+    /// Largest Reynolds number along the tube, `Re = 4 Q / (pi d mu)`.
+    pub reynolds: f64,
+    /// The regime (the most turbulent along the tube).
+    pub regime: FlowRegime,
+    /// The mass flow it was computed at (kg/s).
+    pub mass_flow: f64,
+}
+
+/// Darcy friction factor of a smooth pipe: `64 / Re` (laminar); Haaland's
+/// `1/sqrt(f) = -1.8 log10(6.9 / Re)` (turbulent, within 2 % of Colebrook); linear in `Re` between.
+pub fn friction_factor(reynolds: f64) -> f64 {
+    let turbulent = |re: f64| (-1.8 * (6.9 / re).log10()).powi(-2);
+    if reynolds <= LAMINAR_LIMIT {
+        64.0 / reynolds
+    } else if reynolds >= TURBULENT_LIMIT {
+        turbulent(reynolds)
+    } else {
+        let t = (reynolds - LAMINAR_LIMIT) / (TURBULENT_LIMIT - LAMINAR_LIMIT);
+        (1.0 - t) * 64.0 / LAMINAR_LIMIT + t * turbulent(TURBULENT_LIMIT)
+    }
+}
+
+/// The pressure drop of `mass_flow` (kg/s) through the mesh with element lengths `lengths`:
+/// `sum_e f(Re_e) (l_e / d_e) rho v_e^2 / 2`, `v_e = Q / (rho pi d_e^2 / 4)`. For laminar flow
+/// this is Hagen-Poiseuille, `128 mu l Q / (pi rho d^4)`.
+pub fn pressure_drop(mesh: &Mesh<f64>, lengths: &[f64], fluid: &Fluid, mass_flow: f64) -> PressureDrop {
+    let (mut pascal, mut reynolds) = (0.0, 0.0_f64);
+    for (section, length) in mesh.sections.iter().zip(lengths) {
+        let d = section.inner_diameter;
+        let area = std::f64::consts::PI * d * d / 4.0;
+        let velocity = mass_flow / (fluid.density * area);
+        let re = fluid.density * velocity * d / fluid.viscosity;
+        pascal += friction_factor(re) * length / d * fluid.density * velocity * velocity / 2.0;
+        reynolds = reynolds.max(re);
+    }
+    let regime = if reynolds <= LAMINAR_LIMIT {
+        FlowRegime::Laminar
+    } else if reynolds < TURBULENT_LIMIT {
+        FlowRegime::Transitional
+    } else {
+        FlowRegime::Turbulent
+    };
+    PressureDrop { pascal, reynolds, regime, mass_flow }
+}
