@@ -12,6 +12,8 @@ use std::path::Path as FsPath;
 pub const DEFAULT_MASS_FLOW: f64 = 1e-3;
 /// Default dynamic viscosity (Pa s): water at 20 degC.
 pub const DEFAULT_VISCOSITY: f64 = 1.0e-3;
+/// Largest number of elements of a tube: the reduced matrices are dense, `(5 n)^2` entries.
+pub const MAX_ELEMENTS: usize = 2000;
 
 /// A problem with a tube file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -189,6 +191,9 @@ impl Check<'_> {
         if s.elements <= 0 {
             return self.fail(&field("elements"), format!("must be a positive number of elements, got {}", s.elements));
         }
+        if s.elements > MAX_ELEMENTS as i64 {
+            return self.fail(&field("elements"), format!("at most {MAX_ELEMENTS} elements, got {}", s.elements));
+        }
         let section = match (s.outer_diameter, s.inner_diameter) {
             (None, None) => *default,
             (outer, inner) => {
@@ -271,6 +276,12 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
     let element_count: usize = path.segments.iter().map(|s| s.elements).sum();
     if element_count < 2 {
         return check.fail("path.segment", "the tube needs at least 2 elements in all");
+    }
+    if element_count > MAX_ELEMENTS {
+        return check.fail(
+            "path.segment",
+            format!("{element_count} elements in all: at most {MAX_ELEMENTS} (the reduced matrices are dense)"),
+        );
     }
     let last_node = element_count as i64;
     for node in raw.sensors.nodes {

@@ -3,7 +3,9 @@
 //!
 //! The modules follow the paper's pipeline:
 //! [`geometry`] (path, nodes, sections) -> [`element`] (eqs. 1-10) -> [`assembly`] (eqs. 11-14)
-//! -> [`modal`] (eqs. 15-19) -> [`analysis`] (the whole chain). [`input`] reads tube files.
+//! -> [`modal`] (eqs. 15-19) -> [`analysis`] (the whole chain) -> [`sensitivity`] (sections
+//! 3.1.2-3.5.2: hand-derived, dual-number and finite-difference derivatives) -> [`design`]
+//! (criteria of section 2). [`input`] reads tube files.
 //! The numerics are generic over [`scalar::Real`], so they run on `f64` and on dual numbers.
 #![warn(missing_docs)]
 

@@ -46,6 +46,15 @@ fn zero_elements() {
 }
 
 #[test]
+fn too_many_elements() {
+    assert_mentions(&error_of("elements = 12", "elements = 1999"), &["path.segment", "at most 2000"]);
+    assert_mentions(
+        &error_of("elements = 12", "elements = 9223372036854775807"),
+        &["path.segment[1].elements", "at most"],
+    );
+}
+
+#[test]
 fn negative_modulus() {
     assert_mentions(
         &error_of("shear_modulus = 80e9", "shear_modulus = -80e9"),
