@@ -49,8 +49,9 @@ impl Criteria {
     }
 }
 
-/// Sampled centreline points with their arc-length coordinate (m).
-fn centreline(analysis: &Analysis) -> Vec<(f64, Vector3<f64>)> {
+/// Sampled centreline points with their arc-length coordinate (m): the inlet, then
+/// `SAMPLES_PER_ELEMENT` points per element.
+pub fn centreline(analysis: &Analysis) -> Vec<(f64, Vector3<f64>)> {
     let nodes = &analysis.mesh.nodes;
     let mut points = vec![(0.0, nodes[0].position)];
     let mut start = 0.0;

@@ -3,5 +3,6 @@
 
 pub mod criteria;
 pub mod pressure;
+pub mod rates;
 
 pub use criteria::{criteria, Criteria};

@@ -82,3 +82,41 @@ pub fn pressure_drop(mesh: &Mesh<f64>, lengths: &[f64], fluid: &Fluid, mass_flow
     };
     PressureDrop { pascal, reynolds, regime, mass_flow }
 }
+
+/// `df/dRe` of [`friction_factor`]: `-64 / Re^2` (laminar); `-3.6 / (g^3 Re ln 10)` with
+/// `g = -1.8 log10(6.9 / Re)` (turbulent); the interpolation's slope in between.
+pub fn friction_factor_derivative(reynolds: f64) -> f64 {
+    if reynolds <= LAMINAR_LIMIT {
+        -64.0 / (reynolds * reynolds)
+    } else if reynolds >= TURBULENT_LIMIT {
+        let g = -1.8 * (6.9 / reynolds).log10();
+        -3.6 / (g.powi(3) * reynolds * std::f64::consts::LN_10)
+    } else {
+        (friction_factor(TURBULENT_LIMIT) - 64.0 / LAMINAR_LIMIT) / (TURBULENT_LIMIT - LAMINAR_LIMIT)
+    }
+}
+
+/// Rate of [`pressure_drop`] for element length rates `d_lengths` and inner-diameter rates
+/// `d_diameters`: with `dp_e = f(Re) l 8 Q^2 / (rho pi^2 d^5)` and `Re = 4 Q / (pi d mu)`,
+/// `d dp_e = dp_e dl / l - (5 dp_e + f'(Re) Re l 8 Q^2 / (rho pi^2 d^5)) dd / d`.
+pub fn pressure_drop_derivative(
+    mesh: &Mesh<f64>,
+    lengths: &[f64],
+    d_lengths: &[f64],
+    d_diameters: &[f64],
+    fluid: &Fluid,
+    mass_flow: f64,
+) -> f64 {
+    let pi = std::f64::consts::PI;
+    mesh.sections
+        .iter()
+        .zip(lengths.iter().zip(d_lengths.iter().zip(d_diameters)))
+        .map(|(section, (&l, (&dl, &dd)))| {
+            let d = section.inner_diameter;
+            let re = 4.0 * mass_flow / (pi * d * fluid.viscosity);
+            let scale = l * 8.0 * mass_flow * mass_flow / (fluid.density * pi * pi * d.powi(5));
+            let drop = friction_factor(re) * scale;
+            drop * dl / l - (5.0 * drop + friction_factor_derivative(re) * re * scale) * dd / d
+        })
+        .sum()
+}

@@ -1,0 +1,75 @@
+//! Hand-derived rates of the smooth design criteria against central differences of the
+//! criteria themselves, on the U-tube (laminar and turbulent pressure drop) and a spatial tube.
+
+mod common;
+use coriolis::analysis::{analyze_mesh, Options};
+use coriolis::design::criteria::{centreline, criteria};
+use coriolis::design::rates::criteria_rate;
+use coriolis::sensitivity::finite_difference::step;
+use coriolis::sensitivity::Parameter;
+use coriolis::Tube;
+use nalgebra::Vector3;
+
+/// The quantities whose rates are checked, flattened: length, pressure drop, mode frequencies,
+/// outlet position, centreline samples.
+fn quantities(tube: &Tube<f64>, parameter: &Parameter, delta: f64) -> Vec<f64> {
+    let shaped = parameter.shaped_tube(tube, delta);
+    let (a, state) = analyze_mesh(&shaped, parameter.shaped_mesh(tube, delta), &Options::default()).expect("analysis");
+    let c = criteria(&shaped, &a, &state);
+    let mut q = vec![c.centreline_length, c.pressure_drop.pascal];
+    q.extend(a.modes.iter().map(|m| m.omega));
+    q.extend(a.mesh.nodes[a.mesh.nodes.len() - 1].position.iter());
+    q.extend(centreline(&a).iter().flat_map(|(_, x)| x.iter().copied().collect::<Vec<_>>()));
+    q
+}
+
+fn check(tube: &Tube<f64>, names: &[&str]) {
+    let (a, state) = analyze_mesh(tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let flat = |v: &[Vector3<f64>]| v.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>();
+    for name in names {
+        let parameter = Parameter::parse(name, tube).expect("name");
+        let r = criteria_rate(tube, &a, &state, &parameter);
+        let mut hand = vec![r.centreline_length, r.pressure_drop];
+        hand.extend(&r.mode_frequencies);
+        hand.extend(r.outlet.iter());
+        hand.extend(flat(&r.samples));
+        let h = step(&parameter, tube);
+        let (plus, minus, nominal) =
+            (quantities(tube, &parameter, h), quantities(tube, &parameter, -h), quantities(tube, &parameter, 0.0));
+        assert_eq!(hand.len(), nominal.len(), "{name}: quantity count");
+        let scale = h / coriolis::sensitivity::finite_difference::RELATIVE_STEP;
+        for (i, (((p, m), q), d)) in plus.iter().zip(&minus).zip(&nominal).zip(&hand).enumerate() {
+            let fd = (p - m) / (2.0 * h);
+            // Relative 1e-5, plus 1e-8 of the quantity (positions: of 1 m) per unit scale: twenty
+            // times the rounding of a difference of values accurate to ~1e-13 (`delta / 2h`).
+            let size = if i < 2 + a.modes.len() { q.abs() } else { 1.0 };
+            let tolerance = 1e-5 * fd.abs() + 1e-8 * size / scale;
+            assert!((d - fd).abs() <= tolerance, "{name}: quantity {i}: hand {d:e} vs fd {fd:e}");
+        }
+    }
+}
+
+#[test]
+fn utube_rates_match_differences_laminar_and_turbulent() {
+    let names = [
+        "segment.0.length",
+        "segment.1.radius",
+        "segment.1.angle",
+        "inner_diameter",
+        "outer_diameter",
+        "node.8.y",
+        "node.5.rot_z",
+    ];
+    let mut tube = common::fixture();
+    check(&tube, &names);
+    tube.fluid.mass_flow = 1.0; // Re ~ 27000: the turbulent friction factor
+    check(&tube, &["inner_diameter", "segment.1.radius"]);
+}
+
+#[test]
+fn spatial_tube_rates_match_differences() {
+    check(
+        &common::spatial_tube(),
+        &["segment.1.roll", "segment.2.angle", "node.6.x", "node.9.rot_y", "segment.3.length"],
+    );
+}
