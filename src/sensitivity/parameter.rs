@@ -200,7 +200,8 @@ impl Parameter {
         list
     }
 
-    /// The parameter's value in the tube (SI; node rotations are 0 by definition).
+    /// The parameter's value in the tube (SI; node rotations are 0 by definition; a whole-tube
+    /// diameter, which changes every segment's by the same amount, reports the first segment's).
     pub fn nominal(&self, tube: &Tube<f64>) -> f64 {
         let segment_section = |k: Option<usize>| tube.path.segments[k.unwrap_or(0)].section;
         match *self {
