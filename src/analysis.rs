@@ -173,8 +173,8 @@ fn nodal_displacements(transfer: &Transfer<f64>, shape: &DVector<f64>) -> Vec<Ve
     transfer.nodal_motion(shape).iter().map(|u| u.fixed_rows::<3>(0).into_owned()).collect()
 }
 
-/// Label a mode by the share of its motion along `axis`.
-fn classify(displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -> ModeSummary {
+/// Summarize a mode of frequency `omega` by the share of its motion along `axis`.
+fn classify(omega: f64, displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -> ModeSummary {
     let total: f64 = displacements.iter().map(|u| u.norm_squared()).sum();
     let along: f64 = displacements.iter().map(|u| u.dot(axis).powi(2)).sum();
     let share = along / total;
@@ -184,7 +184,7 @@ fn classify(displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -
         (false, true) => ModeKind::AlongSensor,
         (false, false) => ModeKind::AcrossSensor,
     };
-    ModeSummary { omega: 0.0, kind, axis_share: share }
+    ModeSummary { omega, kind, axis_share: share }
 }
 
 /// The drive mode at zero flow: the requested undamped mode, or, when its frequency is repeated,
@@ -270,9 +270,9 @@ pub fn analyze_mesh(
         _ => (false, tube.sensors.direction),
     };
     let summaries = (0..options.mode_count.min(modes.omegas.len()))
-        .map(|j| ModeSummary {
-            omega: modes.omegas[j],
-            ..classify(&nodal_displacements(&transfer, &modes.shapes.column(j).into_owned()), &reference_axis, planar)
+        .map(|j| {
+            let displacements = nodal_displacements(&transfer, &modes.shapes.column(j).into_owned());
+            classify(modes.omegas[j], &displacements, &reference_axis, planar)
         })
         .collect();
 
