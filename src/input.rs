@@ -329,3 +329,52 @@ pub fn load_tube(path: &FsPath) -> Result<Tube<f64>, InputError> {
         std::fs::read_to_string(path).map_err(|e| InputError::Read { file: file.clone(), message: e.to_string() })?;
     parse_tube(&text, &file)
 }
+
+/// A tube file that [`parse_tube`] reads back to the same tube (full precision, SI units,
+/// angles in degrees; every segment states its diameters).
+pub fn tube_file_text(tube: &Tube<f64>) -> String {
+    let v = |x: &Vector3<f64>| format!("[{:?}, {:?}, {:?}]", x[0], x[1], x[2]);
+    let (m, f, first) = (&tube.material, &tube.fluid, tube.path.segments[0].section);
+    let mut out = format!(
+        "[material]\nyoungs_modulus = {:?}\nshear_modulus = {:?}\ndensity = {:?}\n\n\
+         [fluid]\ndensity = {:?}\nprofile_factor = {:?}\nmass_flow = {:?}\nviscosity = {:?}\n\n\
+         [section]\nouter_diameter = {:?}\ninner_diameter = {:?}\n\n\
+         [path]\nstart = {}\ndirection = {}\nnormal = {}\n",
+        m.youngs_modulus,
+        m.shear_modulus,
+        m.density,
+        f.density,
+        f.profile_factor,
+        f.mass_flow,
+        f.viscosity,
+        first.outer_diameter,
+        first.inner_diameter,
+        v(&tube.path.start),
+        v(&tube.path.direction),
+        v(&tube.path.normal)
+    );
+    for s in &tube.path.segments {
+        out += "\n[[path.segment]]\n";
+        match s.shape {
+            SegmentShape::Straight { length } => out += &format!("kind = \"straight\"\nlength = {length:?}\n"),
+            SegmentShape::Arc { radius, angle, roll } => {
+                out += &format!(
+                    "kind = \"arc\"\nradius = {radius:?}\nangle = {:?}\nroll = {:?}\n",
+                    angle.to_degrees(),
+                    roll.to_degrees()
+                )
+            }
+        }
+        out += &format!(
+            "elements = {}\nouter_diameter = {:?}\ninner_diameter = {:?}\n",
+            s.elements, s.section.outer_diameter, s.section.inner_diameter
+        );
+    }
+    out + &format!(
+        "\n[sensors]\nnodes = [{}, {}]\ndirection = {}\n\n[drive]\nmode = {}\n",
+        tube.sensors.nodes[0],
+        tube.sensors.nodes[1],
+        v(&tube.sensors.direction),
+        tube.drive_mode
+    )
+}

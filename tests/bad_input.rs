@@ -156,3 +156,20 @@ fn command_line_reports_errors_without_panicking() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn written_tube_files_read_back_to_the_same_tube() {
+    for tube in [common::fixture(), common::spatial_tube()] {
+        let text = coriolis::input::tube_file_text(&tube);
+        let back = parse_tube(&text, "written.toml").expect("reads back");
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        assert_eq!(back.path.segments.len(), tube.path.segments.len());
+        for (a, b) in back.path.segments.iter().zip(&tube.path.segments) {
+            assert_eq!(a.elements, b.elements);
+            assert!(close(a.section.outer_diameter, b.section.outer_diameter));
+        }
+        let (a, b) =
+            (analyze(&back, &Options::default()).expect("back"), analyze(&tube, &Options::default()).expect("tube"));
+        assert!(close(a.omega, b.omega) && close(a.sensitivity, b.sensitivity));
+    }
+}

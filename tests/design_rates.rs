@@ -28,7 +28,7 @@ fn check(tube: &Tube<f64>, names: &[&str]) {
     let flat = |v: &[Vector3<f64>]| v.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>();
     for name in names {
         let parameter = Parameter::parse(name, tube).expect("name");
-        let r = criteria_rate(tube, &a, &state, &parameter);
+        let r = criteria_rate(tube, &a, &state, &parameter, tube.fluid.mass_flow);
         let mut hand = vec![r.centreline_length, r.pressure_drop];
         hand.extend(&r.mode_frequencies);
         hand.extend(r.outlet.iter());

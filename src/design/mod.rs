@@ -2,7 +2,9 @@
 //! limits for manufacture, the separation of the eigenfrequencies, and the pressure drop.
 
 pub mod criteria;
+pub mod optimize;
 pub mod pressure;
+pub mod problem;
 pub mod rates;
 
 pub use criteria::{criteria, Criteria};

@@ -20,7 +20,7 @@ use nalgebra::{DVector, Vector3};
 pub struct CriteriaRate {
     /// `d(centreline length)/dp`.
     pub centreline_length: f64,
-    /// `d(pressure drop)/dp` at the tube's mass flow.
+    /// `d(pressure drop)/dp` at the requested mass flow.
     pub pressure_drop: f64,
     /// `d omega_j/dp` of the listed undamped modes:
     /// `phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` with `phi_j^T M phi_j = 1`.
@@ -32,8 +32,15 @@ pub struct CriteriaRate {
     pub samples: Vec<Vector3<f64>>,
 }
 
-/// The rates of the smooth criteria of an analysed tube along `parameter`.
-pub fn criteria_rate(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState, parameter: &Parameter) -> CriteriaRate {
+/// The rates of the smooth criteria of an analysed tube along `parameter`, the pressure drop at
+/// `pressure_mass_flow` (kg/s).
+pub fn criteria_rate(
+    tube: &Tube<f64>,
+    analysis: &Analysis,
+    state: &DriveState,
+    parameter: &Parameter,
+    pressure_mass_flow: f64,
+) -> CriteriaRate {
     let mesh = &analysis.mesh;
     let shape = ShapeRate::new(tube, mesh, parameter);
     let nodes = &mesh.nodes;
@@ -53,7 +60,7 @@ pub fn criteria_rate(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState, 
         &d_lengths,
         &d_diameters,
         &tube.fluid,
-        tube.fluid.mass_flow,
+        pressure_mass_flow,
     );
     let rate = SystemRate::new(tube, mesh, &state.system, &shape);
     let mode_frequencies = (0..analysis.modes.len())

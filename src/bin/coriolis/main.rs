@@ -79,6 +79,22 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Optimize a tube's shape (SLSQP with the hand-derived gradients) as a problem file states:
+    /// the starting tube, design variables (path dimensions and diameters, SI bounds), the
+    /// objective ("maximize z", "maximize time_lag", "minimize pressure_drop") and constraints.
+    Optimize {
+        /// Problem file (TOML); its `tube` is found relative to it.
+        problem: PathBuf,
+        /// Write the optimized tube to this tube file (which `analyze` reads).
+        #[arg(long, value_name = "FILE")]
+        output: Option<PathBuf>,
+        /// No progress lines on standard error.
+        #[arg(long)]
+        quiet: bool,
+        /// Print the report as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -145,6 +161,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if let Some(path) = svg_file {
                 svg::draw_sweep(&path, &parameter, &points)
                     .with_context(|| format!("{}: cannot write the drawing", path.display()))?;
+            }
+            Ok(())
+        }
+        Command::Optimize { problem: file, output, quiet, json } => {
+            let problem = coriolis::design::problem::load_problem(&file)?;
+            let started = std::time::Instant::now();
+            let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
+                if !quiet {
+                    eprintln!(
+                        "evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
+                        e.objective,
+                        e.worst_violation(),
+                        e.z,
+                        e.omega
+                    );
+                }
+            };
+            let result = coriolis::design::optimize::optimize(&problem, &observe)
+                .with_context(|| format!("{}: optimization", file.display()))?;
+            let seconds = started.elapsed().as_secs_f64();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report::optimize_json(&problem, &result, seconds))?);
+            } else {
+                print!("{}", report::optimize_text(&file, &problem, &result, seconds));
+            }
+            if let Some(path) = output {
+                std::fs::write(&path, coriolis::input::tube_file_text(&result.tube))
+                    .with_context(|| format!("{}: cannot write the tube file", path.display()))?;
             }
             Ok(())
         }

@@ -1,5 +1,7 @@
 //! Readable and JSON reports of an analysis.
 
+use coriolis::design::optimize::{Evaluation, OptimizationResult, FEASIBILITY_TOLERANCE};
+use coriolis::design::problem::Problem;
 use coriolis::design::Criteria;
 use coriolis::geometry::SegmentShape;
 use coriolis::sensitivity::check::{
@@ -417,4 +419,77 @@ pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
         })
         .collect();
     json!({ "parameter": parameter.name(), "unit": parameter.unit(), "points": rows })
+}
+
+fn summary(e: &Evaluation) -> Value {
+    json!({
+        "omega_rad_s": e.omega,
+        "sensitivity_rad_s_per_kg": e.z,
+        "time_lag_s2_per_kg": e.z / e.omega,
+        "pressure_drop_pa": e.pressure_drop,
+        "worst_constraint": e.worst_violation(),
+    })
+}
+
+/// Constraints within the feasibility tolerance of their bound at the final design.
+fn active(e: &Evaluation) -> Vec<String> {
+    e.constraints.iter().filter(|c| c.value > -1e3 * FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect()
+}
+
+/// The optimization report as JSON.
+pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) -> Value {
+    let variables: Vec<Value> = problem
+        .variables
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            json!({
+                "name": v.parameter.name(),
+                "unit": v.parameter.unit(),
+                "lower": v.lower,
+                "upper": v.upper,
+                "initial": r.initial.x[i],
+                "final": r.last.x[i],
+            })
+        })
+        .collect();
+    json!({
+        "status": r.status,
+        "evaluations": r.evaluations,
+        "wall_time_s": seconds,
+        "initial": summary(&r.initial),
+        "final": summary(&r.last),
+        "variables": variables,
+        "active_constraints": active(&r.last),
+    })
+}
+
+/// The readable optimization report.
+pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, seconds: f64) -> String {
+    let mut out = format!(
+        "Optimization of {}: SLSQP status {}, {} analyses, {seconds:.2} s\n",
+        file.display(),
+        r.status,
+        r.evaluations
+    );
+    let _ = writeln!(out, "{:>28} {:>16} {:>16}", "", "initial", "final");
+    for (name, pick) in [
+        ("omega (rad/s)", (|e: &Evaluation| e.omega) as fn(&Evaluation) -> f64),
+        ("z (rad s/kg)", |e| e.z),
+        ("time lag (s^2/kg)", |e| e.z / e.omega),
+        ("pressure drop (Pa)", |e| e.pressure_drop),
+        ("worst constraint (scaled)", |e| e.worst_violation()),
+    ] {
+        let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial), pick(&r.last));
+    }
+    for (i, v) in problem.variables.iter().enumerate() {
+        let label = format!("{} ({})", v.parameter.name(), v.parameter.unit());
+        let _ = writeln!(
+            out,
+            "{label:>28} {:>16.6e} {:>16.6e}   bounds {}..{}",
+            r.initial.x[i], r.last.x[i], v.lower, v.upper
+        );
+    }
+    let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
+    out
 }

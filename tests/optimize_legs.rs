@@ -1,0 +1,85 @@
+//! Gradient-based optimization on a problem whose optimum is known in closed form: the U-tube's
+//! legs lengthened for the time lag z/omega, outlet fixed, apex held below y = 0.9 m: both legs
+//! end at 0.75 m.
+
+use coriolis::design::optimize::optimize;
+use coriolis::design::problem::load_problem;
+use coriolis::geometry::SegmentShape;
+
+const PROBLEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_legs.toml");
+
+#[test]
+fn legs_grow_until_the_apex_meets_the_box() {
+    let problem = load_problem(std::path::Path::new(PROBLEM)).expect("problem");
+    let result = optimize(&problem, &|_, _| {}).expect("optimization runs");
+    let lengths: Vec<f64> = result
+        .tube
+        .path
+        .segments
+        .iter()
+        .filter_map(|s| if let SegmentShape::Straight { length } = s.shape { Some(length) } else { None })
+        .collect();
+    assert_eq!(lengths.len(), 2);
+    for length in &lengths {
+        assert!((length - 0.75).abs() < 1e-5, "legs {lengths:?}, status {}", result.status);
+    }
+    assert!(result.last.worst_violation() <= 1e-6, "violation {}", result.last.worst_violation());
+    let lag = |e: &coriolis::design::optimize::Evaluation| e.z / e.omega;
+    assert!(
+        lag(&result.last) > 1.2 * lag(&result.initial),
+        "time lag {} -> {}",
+        lag(&result.initial),
+        lag(&result.last)
+    );
+}
+
+#[test]
+fn optimized_tube_file_reanalysed_in_a_fresh_process_matches_the_report() {
+    let dir = std::env::temp_dir().join(format!("coriolis-optimize-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let output = dir.join("optimized.toml");
+    let run = |args: &[&std::ffi::OsStr]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
+        assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("JSON")
+    };
+    let report = run(&[
+        "optimize".as_ref(),
+        PROBLEM.as_ref(),
+        "--quiet".as_ref(),
+        "--json".as_ref(),
+        "--output".as_ref(),
+        output.as_os_str(),
+    ]);
+    let analysis = run(&["analyze".as_ref(), output.as_os_str(), "--json".as_ref()]);
+    for (key, reported) in [
+        ("omega_rad_s", &report["final"]["omega_rad_s"]),
+        ("sensitivity_rad_s_per_kg", &report["final"]["sensitivity_rad_s_per_kg"]),
+    ] {
+        let (a, b) = (analysis[key].as_f64().expect("value"), reported.as_f64().expect("reported"));
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "{key}: analyze {a} vs report {b}");
+    }
+    assert!(report["active_constraints"].as_array().expect("list").iter().any(|c| c == "box_max.y"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_problem_files_are_refused_with_the_key() {
+    let dir = std::env::temp_dir().join(format!("coriolis-problems-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+    let body = |variable: &str| format!("tube = \"{tube}\"\n[[variable]]\n{variable}\n");
+    for (variable, expected) in [
+        ("name = \"segment.9.length\"\nlower = 0.3\nupper = 1.0", "segment 9 does not exist"),
+        ("name = \"segment.0.length\"\nlower = 1.0\nupper = 0.3", "lower < upper"),
+        ("name = \"segment.0.length\"\nlower = 0.6\nupper = 1.0", "infeasible start"),
+        ("name = \"node.8.y\"\nlower = 0.5\nupper = 0.7", "node parameters"),
+        ("name = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\nstep = 1", "step"),
+    ] {
+        let file = dir.join("problem.toml");
+        std::fs::write(&file, body(variable)).expect("write");
+        let error = load_problem(&file).expect_err(expected).to_string();
+        assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
