@@ -83,3 +83,15 @@ fn bad_problem_files_are_refused_with_the_key() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn benchmark_problem_improves_z_within_its_constraints() {
+    // fixtures/optimize_utube.toml: the benchmark constraints (clamp positions fixed).
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
+    let problem = load_problem(std::path::Path::new(path)).expect("problem");
+    let result = optimize(&problem, &|_, _| {}).expect("optimization runs");
+    assert!(result.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE, "{:?}", result.last.constraints);
+    assert!(result.last.z > 2.0 * result.initial.z, "z {} -> {}", result.initial.z, result.last.z);
+    assert!(result.last.omega >= 150.0 * (1.0 - 1e-6));
+    assert_eq!(result.failed, 0);
+}

@@ -70,6 +70,22 @@ pub fn centreline(analysis: &Analysis) -> Vec<(f64, Vector3<f64>)> {
     points
 }
 
+/// The sample pair `(i, j, gap)` of the smallest clearance: the least `|x_i - x_j|` over pairs
+/// closer than half their distance along the centreline (none for a tube that never comes back
+/// towards itself).
+pub fn clearance_pair(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f64)> {
+    let mut best: Option<(usize, usize, f64)> = None;
+    for (i, (s, x)) in points.iter().enumerate() {
+        for (j, (t, y)) in points.iter().enumerate().skip(i + 1) {
+            let gap = (x - y).norm();
+            if gap < 0.5 * (t - s) && best.is_none_or(|b| gap < b.2) {
+                best = Some((i, j, gap));
+            }
+        }
+    }
+    best
+}
+
 /// The design criteria of an analysed `tube`.
 pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState) -> Criteria {
     let points = centreline(analysis);
@@ -93,15 +109,7 @@ pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState) -> Cr
             }
         })
         .fold(f64::INFINITY, f64::min);
-    let mut smallest_clearance = f64::INFINITY;
-    for (i, (s, x)) in points.iter().enumerate() {
-        for (t, y) in &points[i + 1..] {
-            let gap = (x - y).norm();
-            if gap < 0.5 * (t - s) {
-                smallest_clearance = smallest_clearance.min(gap);
-            }
-        }
-    }
+    let smallest_clearance = clearance_pair(&points).map_or(f64::INFINITY, |(_, _, gap)| gap);
     let (coriolis_mode, frequency_ratio, nearest_mode_distance) = modal_separation(analysis, state);
     Criteria {
         centreline_length: analysis.element_lengths.iter().sum(),

@@ -5,12 +5,14 @@
 //! Variables are scaled to `[0, 1]` over their bounds; the objective to `1` at the start;
 //! every constraint is written `g(x) <= 0` and scaled to order one.
 
-use super::criteria::centreline;
+use super::criteria::{centreline, clearance_pair};
 use super::pressure::pressure_drop;
 use super::problem::{Objective, Problem};
 use super::rates::criteria_rate;
 use crate::analysis::{analyze_mesh, AnalysisError, Options};
+use crate::geometry::SegmentShape;
 use crate::sensitivity::hand::HandSensitivity;
+use crate::sensitivity::{Diameter, Dimension, Parameter};
 use crate::tube::Tube;
 use nalgebra::Vector3;
 use std::cell::RefCell;
@@ -143,6 +145,49 @@ fn evaluate_scaled(problem: &Problem, x: &[f64], scales: &Scales) -> Result<Eval
             push(format!("{label}.{}", ["x", "y", "z"][axis]), value, grad);
         }
     }
+    // d(D_k)/dx and d(R_k)/dx of each segment, straight from the variables.
+    let section_rate = |segment: usize, v: &Parameter| match *v {
+        Parameter::Section { diameter: Diameter::Outer, segment: only } => {
+            only.is_none_or(|k| k == segment) as u8 as f64
+        }
+        _ => 0.0,
+    };
+    if let Some(m) = c.min_bend_radius_diameters {
+        for (k, s) in tube.path.segments.iter().enumerate() {
+            if let SegmentShape::Arc { radius, .. } = s.shape {
+                let d = s.section.outer_diameter;
+                let grad = problem
+                    .variables
+                    .iter()
+                    .map(|v| {
+                        let d_radius = (v.parameter == Parameter::Segment { segment: k, dimension: Dimension::Radius })
+                            as u8 as f64;
+                        -d_radius / (m * d) + radius * section_rate(k, &v.parameter) / (m * d * d)
+                    })
+                    .collect();
+                push(format!("bend_radius.{k}"), 1.0 - radius / (m * d), grad);
+            }
+        }
+    }
+    if let Some(m) = c.min_clearance_diameters {
+        if let Some((i, j, gap)) = clearance_pair(&samples) {
+            let d = tube.path.segments[0].section.outer_diameter;
+            let unit = (samples[i].1 - samples[j].1) / gap;
+            let grad = problem
+                .variables
+                .iter()
+                .zip(&rates)
+                .map(|(v, r)| {
+                    -unit.dot(&(r.samples[i] - r.samples[j])) / (m * d)
+                        + gap * section_rate(0, &v.parameter) / (m * d * d)
+                })
+                .collect();
+            push("clearance".into(), 1.0 - gap / (m * d), grad);
+        } else {
+            // No part of the tube comes back towards itself: satisfied (the count stays fixed).
+            push("clearance".into(), -1.0, vec![0.0; n]);
+        }
+    }
     if c.fix_outlet {
         let outlet = analysis.mesh.nodes[analysis.mesh.nodes.len() - 1].position;
         for axis in 0..3 {
@@ -169,6 +214,8 @@ pub struct OptimizationResult {
     pub tube: Tube<f64>,
     /// Analyses (objective and constraint evaluations share one per design).
     pub evaluations: usize,
+    /// Trial designs the model could not analyse (treated as infeasible).
+    pub failed: usize,
 }
 
 /// Why an optimization could not run.
@@ -178,12 +225,12 @@ pub enum OptimizationError {
     #[error("the starting tube: {0}")]
     Start(AnalysisError),
     /// A design visited by the optimizer could not be analysed.
-    #[error("at design {x:?}: {source}")]
+    #[error("at design {x:?}: {cause}")]
     Design {
         /// The design.
         x: Vec<f64>,
         /// The failure.
-        source: AnalysisError,
+        cause: AnalysisError,
     },
 }
 
@@ -209,36 +256,46 @@ pub fn optimize(
         problem.variables.iter().zip(y).map(|(v, &t)| v.lower + t * (v.upper - v.lower)).collect()
     };
     let cache: RefCell<Option<Evaluation>> = RefCell::new(Some(initial.clone()));
-    let failure: RefCell<Option<OptimizationError>> = RefCell::new(None);
     let count = RefCell::new(1usize);
     // The best feasible design seen: SLSQP may stop with `RoundoffLimited` at a correct optimum
     // and then hands back its start.
     let feasible = |e: &Evaluation| e.worst_violation() <= FEASIBILITY_TOLERANCE;
     let best: RefCell<Option<Evaluation>> = RefCell::new(feasible(&initial).then(|| initial.clone()));
     observe(1, &initial);
-    let evaluate = |y: &[f64]| -> Option<Evaluation> {
+    let failed = RefCell::new(0usize);
+    let evaluate = |y: &[f64]| -> Evaluation {
         let x = to_si(y);
         if let Some(e) = cache.borrow().as_ref().filter(|e| e.x == x) {
-            return Some(e.clone());
+            return e.clone();
         }
-        match evaluate_scaled(problem, &x, &scales) {
-            Ok(e) => {
-                *count.borrow_mut() += 1;
-                observe(*count.borrow(), &e);
-                if feasible(&e) && best.borrow().as_ref().is_none_or(|b| e.objective < b.objective) {
-                    *best.borrow_mut() = Some(e.clone());
+        let e = match evaluate_scaled(problem, &x, &scales) {
+            Ok(e) => e,
+            Err(_) => {
+                // A design the model cannot analyse (e.g. a tube turned into a mechanism by a
+                // long trial step): worse than the start and violating everything, so that the
+                // line search steps back.
+                *failed.borrow_mut() += 1;
+                let mut bad = initial.clone();
+                bad.x = x.clone();
+                bad.objective = initial.objective.abs() * 1e3 + 1.0;
+                bad.gradient.iter_mut().for_each(|g| *g = 0.0);
+                for c in &mut bad.constraints {
+                    c.value = 1.0;
+                    c.gradient.iter_mut().for_each(|g| *g = 0.0);
                 }
-                *cache.borrow_mut() = Some(e.clone());
-                Some(e)
+                bad
             }
-            Err(source) => {
-                failure.borrow_mut().get_or_insert(OptimizationError::Design { x, source });
-                None
-            }
+        };
+        *count.borrow_mut() += 1;
+        observe(*count.borrow(), &e);
+        if feasible(&e) && best.borrow().as_ref().is_none_or(|b| e.objective < b.objective) {
+            *best.borrow_mut() = Some(e.clone());
         }
+        *cache.borrow_mut() = Some(e.clone());
+        e
     };
     let objective = |y: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-        let Some(e) = evaluate(y) else { return f64::NAN };
+        let e = evaluate(y);
         if let Some(g) = grad {
             for (i, gi) in g.iter_mut().enumerate() {
                 *gi = e.gradient[i] * span[i];
@@ -249,7 +306,7 @@ pub fn optimize(
     let constraint = |k: usize| {
         let (evaluate, span) = (&evaluate, &span);
         move |y: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-            let Some(e) = evaluate(y) else { return f64::NAN };
+            let e = evaluate(y);
             if let Some(g) = grad {
                 for (i, gi) in g.iter_mut().enumerate() {
                     *gi = e.constraints[k].gradient[i] * span[i];
@@ -264,20 +321,24 @@ pub fn optimize(
     let bounds = vec![(0.0, 1.0); y0.len()];
     let tolerances = slsqp::StopTols { ftol_rel: 1e-10, xtol_rel: 1e-10, ..slsqp::StopTols::default() };
     let outcome = slsqp::minimize(objective, &y0, &bounds, &cons, (), problem.max_evaluations, Some(tolerances));
-    if let Some(error) = failure.into_inner() {
-        return Err(error);
-    }
     let (status, y) = match outcome {
         Ok((status, y, _)) => (format!("{status:?}"), y),
         Err((status, y, _)) => (format!("{status:?}"), y),
     };
     let returned = to_si(&y);
     let returned = evaluate_scaled(problem, &returned, &scales)
-        .map_err(|source| OptimizationError::Design { x: returned, source })?;
+        .map_err(|cause| OptimizationError::Design { x: returned, cause })?;
     let last = match best.into_inner() {
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,
         _ => returned,
     };
     let evaluations = count.into_inner();
-    Ok(OptimizationResult { status, tube: tube_at(problem, &last.x), initial, last, evaluations })
+    Ok(OptimizationResult {
+        status,
+        tube: tube_at(problem, &last.x),
+        initial,
+        last,
+        evaluations,
+        failed: failed.into_inner(),
+    })
 }

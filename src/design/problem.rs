@@ -37,7 +37,8 @@ pub struct Constraints {
     pub min_omega: Option<f64>,
     /// Every other listed mode at least this relative distance from the drive frequency.
     pub min_mode_separation: Option<f64>,
-    /// Largest pressure drop (Pa) at `pressure_mass_flow`.
+    /// Largest pressure drop (Pa) at `pressure_mass_flow` (the file may give it as a factor of
+    /// the starting tube's, `max_pressure_drop_factor`).
     pub max_pressure_drop: Option<f64>,
     /// Mass flow of the pressure-drop constraint (kg/s).
     pub pressure_mass_flow: f64,
@@ -47,6 +48,10 @@ pub struct Constraints {
     pub box_max: Option<Vector3<f64>>,
     /// Keep the outlet clamp where it is.
     pub fix_outlet: bool,
+    /// Every arc's radius at least this many outer diameters.
+    pub min_bend_radius_diameters: Option<f64>,
+    /// The smallest clearance at least this many outer diameters (of the first segment).
+    pub min_clearance_diameters: Option<f64>,
 }
 
 /// A complete optimization problem.
@@ -125,11 +130,14 @@ struct ConstraintsFile {
     min_omega: Option<f64>,
     min_mode_separation: Option<f64>,
     max_pressure_drop: Option<f64>,
+    max_pressure_drop_factor: Option<f64>,
     pressure_mass_flow: Option<f64>,
     box_min: Option<[f64; 3]>,
     box_max: Option<[f64; 3]>,
     #[serde(default)]
     fix_outlet: bool,
+    min_bend_radius_diameters: Option<f64>,
+    min_clearance_diameters: Option<f64>,
 }
 
 /// Read and validate a problem file; the tube file is found relative to it.
@@ -182,12 +190,22 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
                 format!("infeasible start: `{}` = {nominal} is outside {}..{}", v.name, v.lower, v.upper),
             ));
         }
+        if let Parameter::Section { diameter: crate::sensitivity::Diameter::Outer, segment } = parameter {
+            let inner = tube.path.segments[segment.unwrap_or(0)].section.inner_diameter;
+            if v.lower <= inner {
+                return Err(invalid(
+                    &key,
+                    format!("the outer diameter's lower bound {} must exceed the inner diameter {inner} m", v.lower),
+                ));
+            }
+        }
         variables.push(Variable { parameter, lower: v.lower, upper: v.upper });
     }
     let c = raw.constraints;
     for (key, value) in [
         ("constraints.min_omega", c.min_omega),
         ("constraints.max_pressure_drop", c.max_pressure_drop),
+        ("constraints.max_pressure_drop_factor", c.max_pressure_drop_factor),
         ("constraints.pressure_mass_flow", c.pressure_mass_flow),
     ] {
         if value.is_some_and(|x| !(x.is_finite() && x > 0.0)) {
@@ -206,14 +224,34 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             ));
         }
     }
+    if c.max_pressure_drop.is_some() && c.max_pressure_drop_factor.is_some() {
+        return Err(invalid(
+            "constraints.max_pressure_drop_factor",
+            "give max_pressure_drop or the factor, not both".to_string(),
+        ));
+    }
+    let pressure_mass_flow = c.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow);
+    // A factor is relative to the starting tube's pressure drop at the same flow.
+    let max_pressure_drop = c.max_pressure_drop.or_else(|| {
+        c.max_pressure_drop_factor.map(|factor| {
+            let mesh = tube.path.mesh();
+            let lengths: Vec<f64> = crate::analysis::elements(&mesh, &tube.material, &tube.fluid)
+                .iter()
+                .map(|e| e.initial_length)
+                .collect();
+            factor * super::pressure::pressure_drop(&mesh, &lengths, &tube.fluid, pressure_mass_flow).pascal
+        })
+    });
     let constraints = Constraints {
         min_omega: c.min_omega,
         min_mode_separation: c.min_mode_separation,
-        max_pressure_drop: c.max_pressure_drop,
-        pressure_mass_flow: c.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow),
+        max_pressure_drop,
+        pressure_mass_flow,
         box_min,
         box_max,
         fix_outlet: c.fix_outlet,
+        min_bend_radius_diameters: c.min_bend_radius_diameters,
+        min_clearance_diameters: c.min_clearance_diameters,
     };
     Ok(Problem { tube, objective, variables, constraints, max_evaluations: raw.max_evaluations })
 }

@@ -31,7 +31,7 @@ pub struct SweepPoint {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
     /// The analysis failed at one point.
-    #[error("at {parameter} = {value} (factor {factor}): {source}")]
+    #[error("at {parameter} = {value} (factor {factor}): {cause}")]
     Analysis {
         /// Parameter name.
         parameter: String,
@@ -40,7 +40,7 @@ pub enum SweepError {
         /// The factor.
         factor: f64,
         /// The failure.
-        source: AnalysisError,
+        cause: AnalysisError,
     },
     /// The parameter's nominal value is zero, so factors of it are meaningless.
     #[error("{0}: its nominal value is 0, so it cannot be swept by factors of it")]
@@ -87,7 +87,7 @@ pub fn sweep(
     for k in 0..steps {
         let factor = from + (to - from) * k as f64 / (steps - 1) as f64;
         let (value, delta) = (nominal * factor, nominal * (factor - 1.0));
-        let fail = |source| SweepError::Analysis { parameter: parameter.name(), value, factor, source };
+        let fail = |cause| SweepError::Analysis { parameter: parameter.name(), value, factor, cause };
         let shaped = parameter.shaped_tube(tube, delta);
         let (analysis, state) = analyze_mesh(&shaped, parameter.shaped_mesh(tube, delta), &options).map_err(fail)?;
         if analysis.drive_repeated {

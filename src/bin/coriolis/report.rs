@@ -456,6 +456,7 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
     json!({
         "status": r.status,
         "evaluations": r.evaluations,
+        "failed_evaluations": r.failed,
         "wall_time_s": seconds,
         "initial": summary(&r.initial),
         "final": summary(&r.last),
@@ -467,10 +468,11 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
 /// The readable optimization report.
 pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, seconds: f64) -> String {
     let mut out = format!(
-        "Optimization of {}: SLSQP status {}, {} analyses, {seconds:.2} s\n",
+        "Optimization of {}: SLSQP status {}, {} analyses ({} not analysable), {seconds:.2} s\n",
         file.display(),
         r.status,
-        r.evaluations
+        r.evaluations,
+        r.failed
     );
     let _ = writeln!(out, "{:>28} {:>16} {:>16}", "", "initial", "final");
     for (name, pick) in [
