@@ -2,7 +2,7 @@
 //! legs lengthened for the time lag z/omega, outlet fixed, apex held below y = 0.9 m: both legs
 //! end at 0.75 m.
 
-use coriolis::design::optimize::optimize;
+use coriolis::design::optimize::{optimize, Method};
 use coriolis::design::problem::load_problem;
 use coriolis::geometry::SegmentShape;
 
@@ -11,7 +11,7 @@ const PROBLEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_le
 #[test]
 fn legs_grow_until_the_apex_meets_the_box() {
     let problem = load_problem(std::path::Path::new(PROBLEM)).expect("problem");
-    let result = optimize(&problem, &|_, _| {}).expect("optimization runs");
+    let result = optimize(&problem, Method::Slsqp, &|_, _| {}).expect("optimization runs");
     let lengths: Vec<f64> = result
         .tube
         .path
@@ -89,8 +89,12 @@ fn benchmark_problem_improves_z_within_its_constraints() {
     // fixtures/optimize_utube.toml: the issue's benchmark constraints (clamp positions fixed).
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
     let problem = load_problem(std::path::Path::new(path)).expect("problem");
-    let result = optimize(&problem, &|_, _| {}).expect("optimization runs");
-    assert!(result.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE, "{:?}", result.last.constraints);
+    let result = optimize(&problem, Method::Slsqp, &|_, _| {}).expect("optimization runs");
+    assert!(
+        result.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE,
+        "{:?}",
+        result.last.constraints
+    );
     assert!(result.last.z > 2.0 * result.initial.z, "z {} -> {}", result.initial.z, result.last.z);
     assert!(result.last.omega >= 150.0 * (1.0 - 1e-6));
     assert_eq!(result.failed, 0);

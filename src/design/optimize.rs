@@ -5,10 +5,11 @@
 //! Variables are scaled to `[0, 1]` over their bounds; the objective to `1` at the start;
 //! every constraint is written `g(x) <= 0` and scaled to order one.
 
+use super::criteria::SAMPLES_PER_ELEMENT;
 use super::criteria::{centreline, clearance_pair};
 use super::pressure::pressure_drop;
 use super::problem::{Objective, Problem};
-use super::rates::criteria_rate;
+use super::rates::{criteria_rate, CriteriaRate};
 use crate::analysis::{analyze_mesh, AnalysisError, Options};
 use crate::geometry::SegmentShape;
 use crate::sensitivity::hand::HandSensitivity;
@@ -74,18 +75,36 @@ struct Scales {
     size: f64,
 }
 
-fn evaluate_scaled(problem: &Problem, x: &[f64], scales: &Scales) -> Result<Evaluation, AnalysisError> {
+/// Evaluate the objective and constraints at `x`, with their gradients when `gradients` (a
+/// derivative-free method asks for values only; its gradients are then zero).
+fn evaluate_scaled(
+    problem: &Problem,
+    x: &[f64],
+    scales: &Scales,
+    gradients: bool,
+) -> Result<Evaluation, AnalysisError> {
     let tube = tube_at(problem, x);
     let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default())?;
-    let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
     let flow = problem.constraints.pressure_mass_flow;
     let n = x.len();
     let (mut d_omega, mut d_z, mut rates) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-    for v in &problem.variables {
-        let (w, z) = hand.derivative(&v.parameter);
-        d_omega.push(w);
-        d_z.push(z);
-        rates.push(criteria_rate(&tube, &analysis, &state, &v.parameter, flow));
+    if gradients {
+        let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
+        for v in &problem.variables {
+            let (w, z) = hand.derivative(&v.parameter);
+            d_omega.push(w);
+            d_z.push(z);
+            rates.push(criteria_rate(&tube, &analysis, &state, &v.parameter, flow));
+        }
+    } else {
+        let zero = CriteriaRate {
+            centreline_length: 0.0,
+            pressure_drop: 0.0,
+            mode_frequencies: vec![0.0; analysis.modes.len()],
+            outlet: Vector3::zeros(),
+            samples: vec![Vector3::zeros(); 1 + SAMPLES_PER_ELEMENT * analysis.element_lengths.len()],
+        };
+        (d_omega, d_z, rates) = (vec![0.0; n], vec![0.0; n], vec![zero; n]);
     }
     let (omega, z) = (analysis.omega, analysis.sensitivity);
     let drop = pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, flow).pascal;
@@ -234,23 +253,34 @@ pub enum OptimizationError {
     },
 }
 
-/// Solve `problem` with SLSQP from its starting tube; `observe` sees every new evaluation.
+/// The optimization method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// SLSQP (gradient-based) with the hand-derived gradients.
+    Slsqp,
+    /// COBYLA (derivative-free), for comparison.
+    Cobyla,
+}
+
+/// Solve `problem` from its starting tube; `observe` sees every new evaluation.
 pub fn optimize(
     problem: &Problem,
+    method: Method,
     observe: &dyn Fn(usize, &Evaluation),
 ) -> Result<OptimizationResult, OptimizationError> {
+    let gradients = method == Method::Slsqp;
     let x0: Vec<f64> = problem.variables.iter().map(|v| v.parameter.nominal(&problem.tube)).collect();
     let start_nodes = problem.tube.path.mesh().nodes;
     let size = start_nodes.iter().map(|n| (n.position - start_nodes[0].position).norm()).fold(0.0, f64::max);
     let unit = Scales { objective: 1.0, outlet: start_nodes[start_nodes.len() - 1].position, size };
-    let raw = evaluate_scaled(problem, &x0, &unit).map_err(OptimizationError::Start)?;
+    let raw = evaluate_scaled(problem, &x0, &unit, gradients).map_err(OptimizationError::Start)?;
     let reference = match problem.objective {
         Objective::MaximizeSensitivity => raw.z,
         Objective::MaximizeTimeLag => raw.z / raw.omega,
         Objective::MinimizePressureDrop => raw.pressure_drop,
     };
     let scales = Scales { objective: reference.abs().max(f64::MIN_POSITIVE), ..unit };
-    let initial = evaluate_scaled(problem, &x0, &scales).map_err(OptimizationError::Start)?;
+    let initial = evaluate_scaled(problem, &x0, &scales, gradients).map_err(OptimizationError::Start)?;
     let span: Vec<f64> = problem.variables.iter().map(|v| v.upper - v.lower).collect();
     let to_si = |y: &[f64]| -> Vec<f64> {
         problem.variables.iter().zip(y).map(|(v, &t)| v.lower + t * (v.upper - v.lower)).collect()
@@ -268,7 +298,7 @@ pub fn optimize(
         if let Some(e) = cache.borrow().as_ref().filter(|e| e.x == x) {
             return e.clone();
         }
-        let e = match evaluate_scaled(problem, &x, &scales) {
+        let e = match evaluate_scaled(problem, &x, &scales, gradients) {
             Ok(e) => e,
             Err(_) => {
                 // A design the model cannot analyse (e.g. a tube turned into a mechanism by a
@@ -315,18 +345,39 @@ pub fn optimize(
             e.constraints[k].value
         }
     };
-    let closures: Vec<_> = (0..initial.constraints.len()).map(constraint).collect();
-    let cons: Vec<&dyn slsqp::Func<()>> = closures.iter().map(|c| c as &dyn slsqp::Func<()>).collect();
     let y0: Vec<f64> = problem.variables.iter().zip(&x0).map(|(v, x)| (x - v.lower) / (v.upper - v.lower)).collect();
     let bounds = vec![(0.0, 1.0); y0.len()];
-    let tolerances = slsqp::StopTols { ftol_rel: 1e-10, xtol_rel: 1e-10, ..slsqp::StopTols::default() };
-    let outcome = slsqp::minimize(objective, &y0, &bounds, &cons, (), problem.max_evaluations, Some(tolerances));
+    let m = initial.constraints.len();
+    let outcome = match method {
+        Method::Slsqp => {
+            let closures: Vec<_> = (0..m).map(constraint).collect();
+            let cons: Vec<&dyn slsqp::Func<()>> = closures.iter().map(|c| c as &dyn slsqp::Func<()>).collect();
+            let tolerances = slsqp::StopTols { ftol_rel: 1e-10, xtol_rel: 1e-10, ..slsqp::StopTols::default() };
+            slsqp::minimize(objective, &y0, &bounds, &cons, (), problem.max_evaluations, Some(tolerances))
+                .map(|(status, y, _)| (format!("{status:?}"), y))
+                .map_err(|(status, y, _)| (format!("{status:?}"), y))
+        }
+        Method::Cobyla => {
+            // COBYLA wants c(x) >= 0.
+            let value = |k: usize| {
+                let evaluate = &evaluate;
+                move |y: &[f64], _: &mut ()| -> f64 { -evaluate(y).constraints[k].value }
+            };
+            let closures: Vec<_> = (0..m).map(value).collect();
+            let cons: Vec<&dyn cobyla::Func<()>> = closures.iter().map(|c| c as &dyn cobyla::Func<()>).collect();
+            let tolerances = cobyla::StopTols { ftol_rel: 1e-10, xtol_rel: 1e-10, ..cobyla::StopTols::default() };
+            let f = |y: &[f64], _: &mut ()| evaluate(y).objective;
+            let start = cobyla::RhoBeg::All(0.05);
+            cobyla::minimize(f, &y0, &bounds, &cons, (), problem.max_evaluations, start, Some(tolerances))
+                .map(|(status, y, _)| (format!("{status:?}"), y))
+                .map_err(|(status, y, _)| (format!("{status:?}"), y))
+        }
+    };
     let (status, y) = match outcome {
-        Ok((status, y, _)) => (format!("{status:?}"), y),
-        Err((status, y, _)) => (format!("{status:?}"), y),
+        Ok(pair) | Err(pair) => pair,
     };
     let returned = to_si(&y);
-    let returned = evaluate_scaled(problem, &returned, &scales)
+    let returned = evaluate_scaled(problem, &returned, &scales, gradients)
         .map_err(|cause| OptimizationError::Design { x: returned, cause })?;
     let last = match best.into_inner() {
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,

@@ -94,7 +94,31 @@ enum Command {
         /// Print the report as JSON instead of text.
         #[arg(long)]
         json: bool,
+        /// The method: slsqp (gradient-based, hand-derived gradients) or cobyla (derivative-free).
+        #[arg(long, value_enum, default_value_t = MethodArg::Slsqp)]
+        method: MethodArg,
+        /// Run both methods from the same start and print them side by side.
+        #[arg(long)]
+        compare: bool,
     },
+}
+
+/// Optimization method on the command line.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum MethodArg {
+    /// SLSQP with the hand-derived gradients.
+    Slsqp,
+    /// COBYLA, derivative-free.
+    Cobyla,
+}
+
+impl MethodArg {
+    fn method(self) -> coriolis::design::optimize::Method {
+        match self {
+            MethodArg::Slsqp => coriolis::design::optimize::Method::Slsqp,
+            MethodArg::Cobyla => coriolis::design::optimize::Method::Cobyla,
+        }
+    }
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -164,9 +188,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Optimize { problem: file, output, quiet, json } => {
+        Command::Optimize { problem: file, output, quiet, json, method, compare } => {
             let problem = coriolis::design::problem::load_problem(&file)?;
-            let started = std::time::Instant::now();
             let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
                 if !quiet {
                     eprintln!(
@@ -178,16 +201,34 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     );
                 }
             };
-            let result = coriolis::design::optimize::optimize(&problem, &observe)
-                .with_context(|| format!("{}: optimization", file.display()))?;
-            let seconds = started.elapsed().as_secs_f64();
+            let methods = if compare { vec![MethodArg::Slsqp, MethodArg::Cobyla] } else { vec![method] };
+            let mut runs = Vec::new();
+            for m in methods {
+                let started = std::time::Instant::now();
+                let result = coriolis::design::optimize::optimize(&problem, m.method(), &observe)
+                    .with_context(|| format!("{}: optimization", file.display()))?;
+                runs.push((m, result, started.elapsed().as_secs_f64()));
+            }
+            let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
             if json {
-                println!("{}", serde_json::to_string_pretty(&report::optimize_json(&problem, &result, seconds))?);
+                let reports: serde_json::Map<String, serde_json::Value> = runs
+                    .iter()
+                    .map(|(m, r, t)| (label(*m).to_string(), report::optimize_json(&problem, r, *t)))
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&reports)?);
             } else {
-                print!("{}", report::optimize_text(&file, &problem, &result, seconds));
+                for (m, r, t) in &runs {
+                    print!("{}: {}", label(*m), report::optimize_text(&file, &problem, r, *t));
+                }
+                if compare {
+                    print!(
+                        "{}",
+                        report::comparison_text(&runs.iter().map(|(m, r, t)| (label(*m), r, *t)).collect::<Vec<_>>())
+                    );
+                }
             }
             if let Some(path) = output {
-                std::fs::write(&path, coriolis::input::tube_file_text(&result.tube))
+                std::fs::write(&path, coriolis::input::tube_file_text(&runs[0].1.tube))
                     .with_context(|| format!("{}: cannot write the tube file", path.display()))?;
             }
             Ok(())

@@ -495,3 +495,22 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
     let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
     out
 }
+
+/// The side-by-side comparison of methods on one problem.
+pub fn comparison_text(runs: &[(&str, &OptimizationResult, f64)]) -> String {
+    let mut out = format!(
+        "\n{:<8} {:>14} {:>18} {:>10} {:>10}\n",
+        "method", "final z / z0", "worst constraint", "analyses", "time (s)"
+    );
+    for (name, r, seconds) in runs {
+        let _ = writeln!(
+            out,
+            "{name:<8} {:>14.4} {:>18.2e} {:>10} {:>10.3}",
+            r.last.z / r.initial.z,
+            r.last.worst_violation(),
+            r.evaluations,
+            seconds
+        );
+    }
+    out
+}
