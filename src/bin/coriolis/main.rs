@@ -210,7 +210,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 runs.push((m, result, started.elapsed().as_secs_f64()));
             }
             let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
-            if json {
+            if json && !compare {
+                let (_, r, t) = &runs[0];
+                println!("{}", serde_json::to_string_pretty(&report::optimize_json(&problem, r, *t))?);
+            } else if json {
                 let reports: serde_json::Map<String, serde_json::Value> = runs
                     .iter()
                     .map(|(m, r, t)| (label(*m).to_string(), report::optimize_json(&problem, r, *t)))
