@@ -11,6 +11,7 @@ use super::pressure::pressure_drop;
 use super::problem::{Objective, Problem};
 use super::rates::{criteria_rate, CriteriaRate};
 use crate::analysis::{analyze_mesh, AnalysisError, Options};
+use crate::geometry::euler::rotation_matrix;
 use crate::geometry::SegmentShape;
 use crate::sensitivity::hand::HandSensitivity;
 use crate::sensitivity::{Diameter, Dimension, Parameter};
@@ -72,6 +73,7 @@ pub fn tube_at(problem: &Problem, x: &[f64]) -> Tube<f64> {
 struct Scales {
     objective: f64,
     outlet: Vector3<f64>,
+    outlet_tangent: Vector3<f64>,
     size: f64,
 }
 
@@ -102,6 +104,7 @@ fn evaluate_scaled(
             pressure_drop: 0.0,
             mode_frequencies: vec![0.0; analysis.modes.len()],
             outlet: Vector3::zeros(),
+            outlet_tangent: Vector3::zeros(),
             samples: vec![Vector3::zeros(); 1 + SAMPLES_PER_ELEMENT * analysis.element_lengths.len()],
         };
         (d_omega, d_z, rates) = (vec![0.0; n], vec![0.0; n], vec![zero; n]);
@@ -208,12 +211,18 @@ fn evaluate_scaled(
         }
     }
     if c.fix_outlet {
-        let outlet = analysis.mesh.nodes[analysis.mesh.nodes.len() - 1].position;
+        // The outlet clamp keeps its position and its direction (tangent e_1).
+        let last = &analysis.mesh.nodes[analysis.mesh.nodes.len() - 1];
+        let tangent = rotation_matrix(&last.euler).column(0).into_owned();
         for axis in 0..3 {
             for sign in [1.0, -1.0] {
-                let value = sign * (outlet[axis] - scales.outlet[axis]) / scales.size - OUTLET_TOLERANCE;
+                let suffix = format!("{}{}", ["x", "y", "z"][axis], if sign > 0.0 { "+" } else { "-" });
+                let value = sign * (last.position[axis] - scales.outlet[axis]) / scales.size - OUTLET_TOLERANCE;
                 let grad = rates.iter().map(|r| sign * r.outlet[axis] / scales.size).collect();
-                push(format!("outlet.{}{}", ["x", "y", "z"][axis], if sign > 0.0 { "+" } else { "-" }), value, grad);
+                push(format!("outlet.{suffix}"), value, grad);
+                let value = sign * (tangent[axis] - scales.outlet_tangent[axis]) - OUTLET_TOLERANCE;
+                let grad = rates.iter().map(|r| sign * r.outlet_tangent[axis]).collect();
+                push(format!("outlet_direction.{suffix}"), value, grad);
             }
         }
     }
@@ -272,7 +281,13 @@ pub fn optimize(
     let x0: Vec<f64> = problem.variables.iter().map(|v| v.parameter.nominal(&problem.tube)).collect();
     let start_nodes = problem.tube.path.mesh().nodes;
     let size = start_nodes.iter().map(|n| (n.position - start_nodes[0].position).norm()).fold(0.0, f64::max);
-    let unit = Scales { objective: 1.0, outlet: start_nodes[start_nodes.len() - 1].position, size };
+    let outlet = &start_nodes[start_nodes.len() - 1];
+    let unit = Scales {
+        objective: 1.0,
+        outlet: outlet.position,
+        outlet_tangent: rotation_matrix(&outlet.euler).column(0).into_owned(),
+        size,
+    };
     let raw = evaluate_scaled(problem, &x0, &unit, gradients).map_err(OptimizationError::Start)?;
     let reference = match problem.objective {
         Objective::MaximizeSensitivity => raw.z,

@@ -27,6 +27,8 @@ pub struct CriteriaRate {
     pub mode_frequencies: Vec<f64>,
     /// Rate of the outlet clamp's position (zero unless a path parameter moves it).
     pub outlet: Vector3<f64>,
+    /// Rate of the outlet clamp's tangent `e_1`.
+    pub outlet_tangent: Vector3<f64>,
     /// Rates of the centreline samples of [`super::criteria`] (inlet first, then
     /// `SAMPLES_PER_ELEMENT` per element).
     pub samples: Vec<Vector3<f64>>,
@@ -90,6 +92,8 @@ pub fn criteria_rate(
         pressure_drop,
         mode_frequencies,
         outlet: shape.nodes[nodes.len() - 1].position,
+        outlet_tangent: rotated_vector_jacobian(&nodes[nodes.len() - 1].euler, &Vector3::x())
+            * shape.nodes[nodes.len() - 1].euler,
         samples,
     }
 }

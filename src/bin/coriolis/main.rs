@@ -100,6 +100,9 @@ enum Command {
         /// Run both methods from the same start and print them side by side.
         #[arg(long)]
         compare: bool,
+        /// Draw the initial and the optimized tube side by side to this SVG file.
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
     },
 }
 
@@ -188,7 +191,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Optimize { problem: file, output, quiet, json, method, compare } => {
+        Command::Optimize { problem: file, output, quiet, json, method, compare, svg: svg_file } => {
             let problem = coriolis::design::problem::load_problem(&file)?;
             let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
                 if !quiet {
@@ -229,6 +232,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                         report::comparison_text(&runs.iter().map(|(m, r, t)| (label(*m), r, *t)).collect::<Vec<_>>())
                     );
                 }
+            }
+            if let Some(path) = svg_file {
+                let (m, r, _) = &runs[0];
+                let after = format!(
+                    "optimized ({}): z = {:.4e} rad s/kg, {:.2} x",
+                    label(*m),
+                    r.last.z,
+                    r.last.z / r.initial.z
+                );
+                let before = format!("initial: z = {:.4e} rad s/kg", r.initial.z);
+                svg::draw_shapes(&path, [&before, &after], [&problem.tube, &r.tube])
+                    .with_context(|| format!("{}: cannot write the drawing", path.display()))?;
             }
             if let Some(path) = output {
                 std::fs::write(&path, coriolis::input::tube_file_text(&runs[0].1.tube))

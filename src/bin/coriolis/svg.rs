@@ -199,3 +199,52 @@ pub fn draw_sweep(path: &Path, parameter: &Parameter, points: &[SweepPoint]) -> 
     root.present()?;
     Ok(())
 }
+
+/// The paper's Figure 3: the initial and the optimized tube side by side (plan views in the
+/// first tube's plane, on one scale), clamps and sensors marked.
+pub fn draw_shapes(path: &Path, titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> anyhow::Result<()> {
+    let meshes = tubes.map(|t| t.path.mesh());
+    let normal = match meshes[0].planarity() {
+        coriolis::geometry::path::Planarity::Planar(n) => n,
+        _ => tubes[0].sensors.direction,
+    };
+    let u1 = {
+        let chord = meshes[0].nodes[meshes[0].nodes.len() - 1].position - meshes[0].nodes[0].position;
+        let c = chord - normal * normal.dot(&chord);
+        if c.norm() > 1e-9 {
+            c.normalize()
+        } else {
+            (Vector3::x() - normal * normal.x).normalize()
+        }
+    };
+    let mut u2 = normal.cross(&u1);
+    let origin = meshes[0].nodes[0].position;
+    if meshes[0].nodes.iter().map(|n| (n.position - origin).dot(&u2)).sum::<f64>() < 0.0 {
+        u2 = -u2;
+    }
+    let flat: Vec<Vec<(f64, f64)>> =
+        meshes.iter().map(|m| m.nodes.iter().map(|n| (n.position.dot(&u1), n.position.dot(&u2))).collect()).collect();
+    let all: Vec<(f64, f64)> = flat.iter().flatten().copied().collect();
+    let ((x0, x1), (y0, y1)) = window(&all);
+    let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, 2));
+    for (k, panel) in panels.iter().enumerate() {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(titles[k], ("sans-serif", 18))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart.configure_mesh().x_desc("u1 (m)").y_desc("u2 (m)").draw()?;
+        chart.draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?;
+        let points = &flat[k];
+        let clamps = [points[0], points[points.len() - 1]];
+        chart.draw_series(
+            clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
+        )?;
+        chart.draw_series(tubes[k].sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?;
+    }
+    root.present()?;
+    Ok(())
+}
