@@ -24,6 +24,13 @@ fn legs_grow_until_the_apex_meets_the_box() {
         assert!((length - 0.75).abs() < 1e-5, "legs {lengths:?}, status {}", result.status);
     }
     assert!(result.last.worst_violation() <= 1e-6, "violation {}", result.last.worst_violation());
+    // A verified local optimum: the objective's gradient lies in the span of the active ones.
+    let kkt = coriolis::design::optimize::kkt_residual(&problem, &result.last);
+    assert!(kkt < 1e-4, "KKT residual {kkt:e}");
+    // ... which it does not at the start, where only the outlet is held and z/omega still grows
+    // with both legs.
+    let start = coriolis::design::optimize::kkt_residual(&problem, &result.initial);
+    assert!(start > 0.1, "KKT residual at the start {start:e}");
     let lag = |e: &coriolis::design::optimize::Evaluation| e.z / e.omega;
     assert!(
         lag(&result.last) > 1.2 * lag(&result.initial),

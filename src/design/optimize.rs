@@ -408,3 +408,41 @@ pub fn optimize(
         failed: failed.into_inner(),
     })
 }
+
+/// KKT residual of a design: `min |grad f + sum_i mu_i grad g_i| / |grad f|` over multipliers
+/// `mu_i >= 0` of the active constraints (`g > -1e-6`; an equality is a pair of them) and of the
+/// bounds the design sits on (with the sign that pushes back into the box), in the scaled
+/// variables: near 0 at a local optimum, 1 with nothing active. The non-negative least squares is
+/// solved by projected gradient iterations (the problems are small). Needs the gradients, i.e.
+/// an SLSQP evaluation.
+pub fn kkt_residual(problem: &Problem, e: &Evaluation) -> f64 {
+    let n = e.x.len();
+    let span: Vec<f64> = problem.variables.iter().map(|v| v.upper - v.lower).collect();
+    let mut columns: Vec<Vec<f64>> = e
+        .constraints
+        .iter()
+        .filter(|c| c.value > -FEASIBILITY_TOLERANCE)
+        .map(|c| (0..n).map(|i| c.gradient[i] * span[i]).collect())
+        .collect();
+    for (i, v) in problem.variables.iter().enumerate() {
+        let unit = |sign: f64| (0..n).map(|k| if k == i { sign } else { 0.0 }).collect::<Vec<f64>>();
+        if (e.x[i] - v.lower).abs() <= 1e-9 * span[i] {
+            columns.push(unit(-1.0)); // x >= lower, i.e. lower - x <= 0
+        }
+        if (e.x[i] - v.upper).abs() <= 1e-9 * span[i] {
+            columns.push(unit(1.0));
+        }
+    }
+    let g = nalgebra::DVector::from_fn(n, |i, _| e.gradient[i] * span[i]);
+    if columns.is_empty() {
+        return 1.0;
+    }
+    let a = nalgebra::DMatrix::from_fn(n, columns.len(), |i, j| columns[j][i]);
+    let step = 1.0 / (a.transpose() * &a).norm().max(f64::MIN_POSITIVE);
+    let mut mu = nalgebra::DVector::<f64>::zeros(columns.len());
+    for _ in 0..20_000 {
+        let residual = &g + &a * &mu;
+        mu = (&mu - a.transpose() * residual * step).map(|m| m.max(0.0));
+    }
+    (&g + a * mu).norm() / g.norm().max(f64::MIN_POSITIVE)
+}

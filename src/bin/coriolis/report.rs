@@ -462,6 +462,7 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
         "final": summary(&r.last),
         "variables": variables,
         "active_constraints": active(&r.last),
+        "kkt_residual": coriolis::design::optimize::kkt_residual(problem, &r.last),
     })
 }
 
@@ -493,6 +494,11 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
         );
     }
     let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
+    let _ = writeln!(
+        out,
+        "KKT residual (projected gradient with the active constraints): {:.2e}",
+        coriolis::design::optimize::kkt_residual(problem, &r.last)
+    );
     out
 }
 
