@@ -106,3 +106,27 @@ fn benchmark_problem_improves_z_within_its_constraints() {
     assert!(result.last.omega >= 150.0 * (1.0 - 1e-6));
     assert_eq!(result.failed, 0);
 }
+
+#[test]
+fn an_infeasible_start_is_reported_and_left() {
+    let dir = std::env::temp_dir().join(format!("coriolis-infeasible-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let benchmark =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml")).expect("read");
+    let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+    let text = benchmark
+        .replace("min_omega = 150.0", "min_omega = 600.0") // the U has 520 rad/s
+        .replace("tube = \"sultan_hemp_utube.toml\"", &format!("tube = \"{tube}\""));
+    let file = dir.join("infeasible.toml");
+    std::fs::write(&file, text).expect("write");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize".as_ref(), file.as_os_str(), "--quiet".as_ref(), "--json".as_ref()])
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(report["initially_violated"], serde_json::json!(["min_omega"]));
+    assert_eq!(report["feasible"], true);
+    assert!(report["final"]["omega_rad_s"].as_f64().expect("omega") >= 600.0 * (1.0 - 1e-6));
+    std::fs::remove_dir_all(&dir).ok();
+}

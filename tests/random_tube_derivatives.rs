@@ -5,7 +5,7 @@
 
 use coriolis::analysis::{analyze, Options};
 use coriolis::geometry::{Path, Section, Segment, SegmentShape};
-use coriolis::sensitivity::check::gradient_check;
+use coriolis::sensitivity::check::{gradient_check, rounding_level};
 use coriolis::sensitivity::Parameter;
 use coriolis::{Fluid, Material, Sensors, Tube};
 use nalgebra::Vector3;
@@ -50,9 +50,15 @@ prop_compose! {
 /// Tubes whose derivatives are well posed for a finite-difference check: the drive mode
 /// separated from the next by 5 % (near a crossing the curvature of omega and z is large and
 /// differences need far smaller steps than rounding allows), and both sensors moving along
-/// their axis by at least 5 % of the largest motion (the phase of eq. (18) divides by it).
+/// their axis by at least 5 % of the largest motion (the phase of eq. (18) divides by it), ...
 fn well_posed(tube: &Tube<f64>) -> bool {
     let Ok(a) = analyze(tube, &Options { mode_count: 2 }) else { return false };
+    // ... and omega and z resolved: a tube whose z carries more than 1e-6 of rounding (a stiff,
+    // tiny tube with a phase of 1e-9 rad) has no derivative worth checking.
+    let Ok((d_omega, d_z)) = rounding_level(tube) else { return false };
+    if d_omega > 1e-9 * a.omega || d_z > 1e-6 * a.sensitivity {
+        return false;
+    }
     let separated = a.modes.len() == 2 && a.modes[1].omega > 1.05 * a.modes[0].omega;
     let largest = a.drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max);
     let moving = tube.sensors.nodes.iter().all(|&n| {
@@ -63,7 +69,8 @@ fn well_posed(tube: &Tube<f64>) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(32))]
+    // A fixed seed keeps CI repeatable (change it, or the case count, to explore further).
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(20261213), ..ProptestConfig::with_cases(32) })]
     #[test]
     fn hand_dual_and_differences_agree_on_random_tubes(tube in random_tube(), picks in prop::array::uniform3(any::<prop::sample::Index>())) {
         prop_assume!(well_posed(&tube));

@@ -462,6 +462,8 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
         "final": summary(&r.last),
         "variables": variables,
         "active_constraints": active(&r.last),
+        "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
+        "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
         "kkt_residual": coriolis::design::optimize::kkt_residual(problem, &r.last),
     })
 }
@@ -492,6 +494,15 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
             "{label:>28} {:>16.6e} {:>16.6e}   bounds {}..{}",
             r.initial.x[i], r.last.x[i], v.lower, v.upper
         );
+    }
+    let violated = |e: &Evaluation| -> Vec<String> {
+        e.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect()
+    };
+    if !violated(&r.initial).is_empty() {
+        let _ = writeln!(out, "the start is infeasible: {}", violated(&r.initial).join(", "));
+    }
+    if !violated(&r.last).is_empty() {
+        let _ = writeln!(out, "NO FEASIBLE DESIGN FOUND; still violated: {}", violated(&r.last).join(", "));
     }
     let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
     let _ = writeln!(
