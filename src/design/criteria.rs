@@ -7,6 +7,8 @@ use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::{Analysis, DriveState};
 use crate::element::inertia::hermite;
 use crate::geometry::euler::rotation_matrix;
+use crate::geometry::path::Mesh;
+use crate::scalar::Real;
 use crate::tube::Tube;
 use nalgebra::Vector3;
 
@@ -49,21 +51,22 @@ impl Criteria {
     }
 }
 
-/// Sampled centreline points with their arc-length coordinate (m): the inlet, then
-/// `SAMPLES_PER_ELEMENT` points per element.
-pub fn centreline(analysis: &Analysis) -> Vec<(f64, Vector3<f64>)> {
-    let nodes = &analysis.mesh.nodes;
-    let mut points = vec![(0.0, nodes[0].position)];
-    let mut start = 0.0;
-    for (e, l0) in analysis.element_lengths.iter().enumerate() {
+/// Sampled centreline points of a mesh with element lengths `lengths`, with their arc-length
+/// coordinate (m): the inlet, then `SAMPLES_PER_ELEMENT` points per element. Generic, so that
+/// dual numbers give the samples' rates.
+pub fn centreline<T: Real>(mesh: &Mesh<T>, lengths: &[T]) -> Vec<(T, Vector3<T>)> {
+    let nodes = &mesh.nodes;
+    let mut points = vec![(T::zero(), nodes[0].position)];
+    let mut start = T::zero();
+    for (e, &l0) in lengths.iter().enumerate() {
         let (p, q) = (&nodes[e], &nodes[e + 1]);
         let (tp, tq) =
             (rotation_matrix(&p.euler).column(0).into_owned(), rotation_matrix(&q.euler).column(0).into_owned());
         for k in 1..=SAMPLES_PER_ELEMENT {
             let xi = k as f64 / SAMPLES_PER_ELEMENT as f64;
             let (n, _) = hermite(xi);
-            let x = p.position * n[0] + tp * (l0 * n[1]) + q.position * n[2] + tq * (l0 * n[3]);
-            points.push((start + xi * l0, x));
+            let x = p.position * T::c(n[0]) + tp * (l0 * T::c(n[1])) + q.position * T::c(n[2]) + tq * (l0 * T::c(n[3]));
+            points.push((start + l0 * T::c(xi), x));
         }
         start += l0;
     }
@@ -88,7 +91,7 @@ pub fn clearance_pair(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f
 
 /// The design criteria of an analysed `tube`.
 pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState) -> Criteria {
-    let points = centreline(analysis);
+    let points = centreline(&analysis.mesh, &analysis.element_lengths);
     let (mut lo, mut hi) = (points[0].1, points[0].1);
     for (_, x) in &points {
         lo = lo.inf(x);

@@ -152,7 +152,7 @@ fn evaluate_scaled(
     if let Some(max) = c.max_pressure_drop {
         push("max_pressure_drop".into(), drop / max - 1.0, rates.iter().map(|r| r.pressure_drop / max).collect());
     }
-    let samples = centreline(&analysis);
+    let samples = centreline(&analysis.mesh, &analysis.element_lengths);
     for (bound, sign, label) in [(c.box_max, 1.0, "box_max"), (c.box_min, -1.0, "box_min")] {
         let Some(bound) = bound else { continue };
         for axis in 0..3 {

@@ -4,6 +4,7 @@
 //! of the bends is not included.
 
 use crate::geometry::path::Mesh;
+use crate::scalar::Real;
 use crate::tube::Fluid;
 
 /// Upper Reynolds number of laminar pipe flow.
@@ -48,31 +49,44 @@ pub struct PressureDrop {
 
 /// Darcy friction factor of a smooth pipe: `64 / Re` (laminar); Haaland's
 /// `1/sqrt(f) = -1.8 log10(6.9 / Re)` (turbulent, within 2 % of Colebrook); linear in `Re` between.
-pub fn friction_factor(reynolds: f64) -> f64 {
-    let turbulent = |re: f64| (-1.8 * (6.9 / re).log10()).powi(-2);
-    if reynolds <= LAMINAR_LIMIT {
-        64.0 / reynolds
-    } else if reynolds >= TURBULENT_LIMIT {
+pub fn friction_factor<T: Real>(reynolds: T) -> T {
+    let turbulent = |re: T| {
+        let g = (T::c(6.9) / re).log10() * T::c(-1.8);
+        T::one() / (g * g)
+    };
+    let re = reynolds.re();
+    if re <= LAMINAR_LIMIT {
+        T::c(64.0) / reynolds
+    } else if re >= TURBULENT_LIMIT {
         turbulent(reynolds)
     } else {
-        let t = (reynolds - LAMINAR_LIMIT) / (TURBULENT_LIMIT - LAMINAR_LIMIT);
-        (1.0 - t) * 64.0 / LAMINAR_LIMIT + t * turbulent(TURBULENT_LIMIT)
+        let t = (reynolds - T::c(LAMINAR_LIMIT)) / T::c(TURBULENT_LIMIT - LAMINAR_LIMIT);
+        (T::one() - t) * T::c(64.0 / LAMINAR_LIMIT) + t * turbulent(T::c(TURBULENT_LIMIT))
     }
 }
 
-/// The pressure drop of `mass_flow` (kg/s) through the mesh with element lengths `lengths`:
-/// `sum_e f(Re_e) (l_e / d_e) rho v_e^2 / 2`, `v_e = Q / (rho pi d_e^2 / 4)`. For laminar flow
-/// this is Hagen-Poiseuille, `128 mu l Q / (pi rho d^4)`.
-pub fn pressure_drop(mesh: &Mesh<f64>, lengths: &[f64], fluid: &Fluid, mass_flow: f64) -> PressureDrop {
-    let (mut pascal, mut reynolds) = (0.0, 0.0_f64);
-    for (section, length) in mesh.sections.iter().zip(lengths) {
+/// The pressure drop (Pa) of `mass_flow` (kg/s) through a mesh with element lengths `lengths`:
+/// `sum_e f(Re_e) (l_e / d_e) rho v_e^2 / 2`, `v_e = Q / (rho pi d_e^2 / 4)`,
+/// `Re_e = 4 Q / (pi d_e mu)`. For laminar flow this is Hagen-Poiseuille,
+/// `128 mu l Q / (pi rho d^4)`. Generic, so that dual numbers give its rates.
+pub fn pressure_drop_pascal<T: Real>(mesh: &Mesh<T>, lengths: &[T], fluid: &Fluid, mass_flow: f64) -> T {
+    let (rho, q) = (T::c(fluid.density), T::c(mass_flow));
+    mesh.sections.iter().zip(lengths).fold(T::zero(), |total, (section, &length)| {
         let d = section.inner_diameter;
-        let area = std::f64::consts::PI * d * d / 4.0;
-        let velocity = mass_flow / (fluid.density * area);
-        let re = fluid.density * velocity * d / fluid.viscosity;
-        pascal += friction_factor(re) * length / d * fluid.density * velocity * velocity / 2.0;
-        reynolds = reynolds.max(re);
-    }
+        let area = T::pi() * d * d / T::c(4.0);
+        let velocity = q / (rho * area);
+        let re = rho * velocity * d / T::c(fluid.viscosity);
+        total + friction_factor(re) * length / d * rho * velocity * velocity / T::c(2.0)
+    })
+}
+
+/// The pressure drop with its Reynolds number and regime, see [`pressure_drop_pascal`].
+pub fn pressure_drop(mesh: &Mesh<f64>, lengths: &[f64], fluid: &Fluid, mass_flow: f64) -> PressureDrop {
+    let reynolds = mesh
+        .sections
+        .iter()
+        .map(|s| 4.0 * mass_flow / (std::f64::consts::PI * s.inner_diameter * fluid.viscosity))
+        .fold(0.0, f64::max);
     let regime = if reynolds <= LAMINAR_LIMIT {
         FlowRegime::Laminar
     } else if reynolds < TURBULENT_LIMIT {
@@ -80,7 +94,7 @@ pub fn pressure_drop(mesh: &Mesh<f64>, lengths: &[f64], fluid: &Fluid, mass_flow
     } else {
         FlowRegime::Turbulent
     };
-    PressureDrop { pascal, reynolds, regime, mass_flow }
+    PressureDrop { pascal: pressure_drop_pascal(mesh, lengths, fluid, mass_flow), reynolds, regime, mass_flow }
 }
 
 /// `df/dRe` of [`friction_factor`]: `-64 / Re^2` (laminar); `-3.6 / (g^3 Re ln 10)` with
