@@ -76,12 +76,12 @@ pub enum ProblemError {
     #[error(transparent)]
     Tube(#[from] InputError),
     /// A variable name is bad.
-    #[error("{file}: {source}")]
+    #[error("{file}: {cause}")]
     Parameter {
         /// Problem file.
         file: String,
         /// The parameter error.
-        source: ParameterError,
+        cause: ParameterError,
     },
     /// Anything else, with the key.
     #[error("{file}: {key}: {message}")]
@@ -166,8 +166,8 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let mut variables = Vec::new();
     for (i, v) in raw.variable.iter().enumerate() {
         let key = format!("variable[{i}]");
-        let parameter = Parameter::parse(&v.name, &tube)
-            .map_err(|source| ProblemError::Parameter { file: file.clone(), source })?;
+        let parameter =
+            Parameter::parse(&v.name, &tube).map_err(|cause| ProblemError::Parameter { file: file.clone(), cause })?;
         if let Parameter::NodePosition { .. } | Parameter::NodeRotation { .. } = parameter {
             return Err(invalid(
                 &key,
