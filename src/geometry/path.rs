@@ -71,16 +71,40 @@ pub struct Mesh<T> {
     pub segment_of_element: Vec<usize>,
 }
 
+/// The bend normal of an arc: the path normal turned by `roll` right-handedly about the tangent.
+pub fn bend_normal<T: Real>(tangent: &Vector3<T>, normal: &Vector3<T>, roll: T) -> Vector3<T> {
+    normal * roll.cos() + tangent.cross(normal) * roll.sin()
+}
+
 impl<T: Real> Path<T> {
+    /// The path frame (unit tangent, unit normal) at the start of every segment. After an arc of
+    /// `angle` about the bend axis `t x n'` (`n'` the bend normal) the tangent is
+    /// `t cos(angle) + n' sin(angle)` and the normal `n' cos(angle) - t sin(angle)`, pointing to
+    /// the arc's centre; a straight leaves the frame as it is.
+    pub fn segment_frames(&self) -> Vec<(Vector3<T>, Vector3<T>)> {
+        let mut tangent = self.direction.normalize();
+        let mut normal = (self.normal - tangent * tangent.dot(&self.normal)).normalize();
+        let mut frames = Vec::with_capacity(self.segments.len());
+        for segment in &self.segments {
+            frames.push((tangent, normal));
+            if let SegmentShape::Arc { angle, roll, .. } = segment.shape {
+                let bend = bend_normal(&tangent, &normal, roll);
+                (tangent, normal) =
+                    (tangent * angle.cos() + bend * angle.sin(), bend * angle.cos() - tangent * angle.sin());
+            }
+        }
+        frames
+    }
+
     /// Discretize the path into nodes. Along an arc the node triads turn about the bend axis
     /// (no twist), and at its end the path normal points to the arc's centre.
     pub fn mesh(&self) -> Mesh<T> {
-        let mut tangent = self.direction.normalize();
-        let mut normal = (self.normal - tangent * tangent.dot(&self.normal)).normalize();
+        let frames = self.segment_frames();
+        let (tangent, normal) = frames[0];
         let frame = Matrix3::from_columns(&[tangent, normal, tangent.cross(&normal)]);
         let mut node = Node { position: self.start, euler: euler::from_rotation_matrix(&frame) };
         let mut mesh = Mesh { nodes: vec![node], sections: Vec::new(), segment_of_element: Vec::new() };
-        for (index, segment) in self.segments.iter().enumerate() {
+        for (index, (segment, (tangent, normal))) in self.segments.iter().zip(frames).enumerate() {
             let m = T::c(segment.elements as f64);
             let start = node;
             for k in 1..=segment.elements {
@@ -90,25 +114,16 @@ impl<T: Real> Path<T> {
                         Node { position: start.position + tangent * (length * fraction), euler: start.euler }
                     }
                     SegmentShape::Arc { radius, angle, roll } => {
-                        let bend_normal = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
+                        let bend = bend_normal(&tangent, &normal, roll);
                         let phi = angle * fraction;
-                        let offset = (tangent * phi.sin() + bend_normal * (T::one() - phi.cos())) * radius;
-                        let turn = euler::from_axis_angle(&tangent.cross(&bend_normal), phi);
+                        let offset = (tangent * phi.sin() + bend * (T::one() - phi.cos())) * radius;
+                        let turn = euler::from_axis_angle(&tangent.cross(&bend), phi);
                         Node { position: start.position + offset, euler: euler::multiply(&turn, &start.euler) }
                     }
                 };
                 mesh.nodes.push(node);
                 mesh.sections.push(segment.section);
                 mesh.segment_of_element.push(index);
-            }
-            match segment.shape {
-                SegmentShape::Straight { .. } => {}
-                SegmentShape::Arc { radius: _, angle, roll } => {
-                    let bend_normal = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
-                    let new_tangent = tangent * angle.cos() + bend_normal * angle.sin();
-                    normal = bend_normal * angle.cos() - tangent * angle.sin();
-                    tangent = new_tangent;
-                }
             }
         }
         mesh

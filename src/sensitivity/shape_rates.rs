@@ -9,7 +9,7 @@
 
 use super::parameter::{Diameter, Dimension, Parameter};
 use crate::geometry::euler;
-use crate::geometry::path::{Mesh, Node, SegmentShape};
+use crate::geometry::path::{bend_normal, Mesh, Node, SegmentShape};
 use crate::geometry::section::SectionProperties;
 use crate::tube::Tube;
 use nalgebra::{Vector3, Vector4};
@@ -29,24 +29,6 @@ fn spun(w: &Vector3<f64>, lambda: &Vector4<f64>) -> Vector4<f64> {
 
 fn still() -> Node<f64> {
     Node { position: Vector3::zeros(), euler: Vector4::zeros() }
-}
-
-/// The path frame (tangent, normal) at the start of every segment, as [`crate::geometry::Path::mesh`] carries it.
-fn segment_frames(tube: &Tube<f64>) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-    let path = &tube.path;
-    let mut tangent = path.direction.normalize();
-    let mut normal = (path.normal - tangent * tangent.dot(&path.normal)).normalize();
-    let mut frames = Vec::new();
-    for segment in &path.segments {
-        frames.push((tangent, normal));
-        if let SegmentShape::Arc { angle, roll, .. } = segment.shape {
-            let bend = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
-            let new_tangent = tangent * angle.cos() + bend * angle.sin();
-            normal = bend * angle.cos() - tangent * angle.sin();
-            tangent = new_tangent;
-        }
-    }
-    frames
 }
 
 impl ShapeRate {
@@ -75,7 +57,7 @@ impl ShapeRate {
             Parameter::Segment { segment, dimension } => {
                 let first = tube.path.segments[..segment].iter().map(|s| s.elements).sum::<usize>();
                 let m = tube.path.segments[segment].elements;
-                let (tangent, normal) = segment_frames(tube)[segment];
+                let (tangent, normal) = tube.path.segment_frames()[segment];
                 let start = mesh.nodes[first].position;
                 let end = mesh.nodes[first + m].position;
                 for (j, rate) in nodes.iter_mut().enumerate().skip(first + 1) {
@@ -87,7 +69,7 @@ impl ShapeRate {
                             Node { position: tangent * fraction, euler: Vector4::zeros() }
                         }
                         (SegmentShape::Arc { radius, angle, roll }, Dimension::Radius | Dimension::Angle) => {
-                            let bend = normal * roll.cos() + tangent.cross(&normal) * roll.sin();
+                            let bend = bend_normal(&tangent, &normal, roll);
                             let phi = angle * fraction;
                             if dimension == Dimension::Radius {
                                 let offset = tangent * phi.sin() + bend * (1.0 - phi.cos());
