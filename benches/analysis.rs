@@ -78,7 +78,13 @@ fn gradient(c: &mut Criterion) {
         })
     });
     group.bench_function("central_differences", |b| {
-        b.iter(|| parameters.iter().map(|p| central_difference(&tube, p, 1e-6).expect("fd")).collect::<Vec<_>>())
+        let values = |a: &coriolis::Analysis| vec![a.omega, a.sensitivity];
+        b.iter(|| {
+            parameters
+                .iter()
+                .map(|p| central_difference(&tube, p, 1e-6, &options, &values).expect("fd"))
+                .collect::<Vec<_>>()
+        })
     });
     group.finish();
 }

@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 fn utube_size_bend_clearance_and_mode_separation() {
     let tube = common::fixture();
     let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&tube, &a, &state);
+    let c = criteria(&tube, &a, &state, tube.fluid.mass_flow);
     let (a_radius, b_leg) = (0.15, 0.45);
     assert!(common::relative(c.centreline_length, 2.0 * b_leg + std::f64::consts::PI * a_radius) < 1e-4);
     // The Hermite centreline of the pre-curved elements stays on the circle to well below a mm.
@@ -32,7 +32,7 @@ fn utube_size_bend_clearance_and_mode_separation() {
 fn straight_tube_has_no_bend_and_no_clearance() {
     let tube = common::straight_tube(1.0, 8, Vector3::z());
     let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&tube, &a, &state);
+    let c = criteria(&tube, &a, &state, tube.fluid.mass_flow);
     assert!(c.smallest_bend_radius.is_infinite());
     assert!(c.smallest_clearance.is_infinite());
     assert!(common::relative(c.envelope_extent()[0], 1.0) < 1e-12);

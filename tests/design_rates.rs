@@ -1,132 +1,94 @@
-//! Hand-derived rates of the smooth design criteria against central differences of the
-//! criteria themselves, on the U-tube (laminar and turbulent pressure drop) and a spatial tube.
+//! Rates of the design criteria: every member of every criterion (each element's bend radius,
+//! each centreline sample, each mode's distance), hand-derived against dual numbers; and the
+//! three-way gradient check of the criteria on a turbulent U-tube and a spatial tube.
 
 mod common;
 use coriolis::analysis::{analyze_mesh, Options};
-use coriolis::design::criteria::{centreline, criteria};
-use coriolis::design::rates::criteria_rate;
-use coriolis::sensitivity::finite_difference::step;
+use coriolis::design::rates::{dual_measures, hand_measures};
+use coriolis::design::{Criterion, Measures, Selection};
+use coriolis::sensitivity::check::{gradient_check, listed_modes};
+use coriolis::sensitivity::finite_difference::{step, RELATIVE_STEP};
+use coriolis::sensitivity::hand::HandSensitivity;
 use coriolis::sensitivity::Parameter;
 use coriolis::Tube;
-use nalgebra::Vector3;
 
-/// The quantities whose rates are checked, flattened: length, pressure drop, mode frequencies,
-/// outlet position, centreline samples.
-fn quantities(tube: &Tube<f64>, parameter: &Parameter, delta: f64) -> Vec<f64> {
-    let shaped = parameter.shaped_tube(tube, delta);
-    let (a, state) = analyze_mesh(&shaped, parameter.shaped_mesh(tube, delta), &Options::default()).expect("analysis");
-    let c = criteria(&shaped, &a, &state);
-    let mut q = vec![c.centreline_length, c.pressure_drop.pascal];
-    q.extend(a.modes.iter().map(|m| m.omega));
-    q.extend(a.mesh.nodes[a.mesh.nodes.len() - 1].position.iter());
-    q.extend(centreline(&a.mesh, &a.element_lengths).iter().flat_map(|(_, x)| x.iter().copied().collect::<Vec<_>>()));
-    q
-}
-
-fn check(tube: &Tube<f64>, names: &[&str]) {
+fn members_agree(tube: &Tube<f64>, names: &[&str]) {
     let (a, state) = analyze_mesh(tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let flat = |v: &[Vector3<f64>]| v.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>();
+    let selection = Selection::of(&a, &state);
+    let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum());
+    let flow = 1.0;
     for name in names {
         let parameter = Parameter::parse(name, tube).expect("name");
-        let r = criteria_rate(tube, &a, &state, &parameter, tube.fluid.mass_flow);
-        let mut hand = vec![r.centreline_length, r.pressure_drop];
-        hand.extend(&r.mode_frequencies);
-        hand.extend(r.outlet.iter());
-        hand.extend(flat(&r.samples));
-        let h = step(&parameter, tube);
-        let (plus, minus, nominal) =
-            (quantities(tube, &parameter, h), quantities(tube, &parameter, -h), quantities(tube, &parameter, 0.0));
-        assert_eq!(hand.len(), nominal.len(), "{name}: quantity count");
-        let scale = h / coriolis::sensitivity::finite_difference::RELATIVE_STEP;
-        for (i, (((p, m), q), d)) in plus.iter().zip(&minus).zip(&nominal).zip(&hand).enumerate() {
-            let fd = (p - m) / (2.0 * h);
-            // Relative 1e-5, plus 1e-8 of the quantity (positions: of 1 m) per unit scale: twenty
-            // times the rounding of a difference of values accurate to ~1e-13 (`delta / 2h`).
-            let size = if i < 2 + a.modes.len() { q.abs() } else { 1.0 };
-            let tolerance = 1e-5 * fd.abs() + 1e-8 * size / scale;
-            assert!((d - fd).abs() <= tolerance, "{name}: quantity {i}: hand {d:e} vs fd {fd:e}");
+        let by_hand = hand_measures(tube, &a, &state, &hand, &parameter, flow);
+        let by_dual = dual_measures(tube, &a, &state, &parameter, flow).expect("dual");
+        let scale = step(&parameter, tube) / RELATIVE_STEP;
+        for criterion in Criterion::all(a.modes.len()) {
+            let (h, d) = (criterion.members(&by_hand, &selection), criterion.members(&by_dual, &selection));
+            assert_eq!(h.len(), d.len());
+            // Relative 1e-8, or 1e-12 of the largest member rate, or 1e-10 of the value over the
+            // parameter's scale: an exact zero rate carries rounding of that size (a rigid turn
+            // of the tube, which leaves the frequencies unchanged, sums large cancelling rates).
+            let largest = d.iter().filter(|x| x.re.is_finite()).fold(0.0_f64, |m, x| m.max(x.eps.abs()));
+            for (k, (h, d)) in h.iter().zip(&d).enumerate().filter(|(_, (h, _))| h.re.is_finite()) {
+                assert!(
+                    (h.eps - d.eps).abs() <= 1e-8 * d.eps.abs() + (1e-12 * largest + 1e-10 * d.re.abs() / scale),
+                    "{name}: {} member {k}: hand {:e} vs dual {:e}",
+                    criterion.name(),
+                    h.eps,
+                    d.eps
+                );
+            }
         }
     }
 }
 
 #[test]
-fn utube_rates_match_differences_laminar_and_turbulent() {
-    let names = [
-        "segment.0.length",
-        "segment.1.radius",
-        "segment.1.angle",
-        "inner_diameter",
-        "outer_diameter",
-        "node.8.y",
-        "node.5.rot_z",
-    ];
-    let mut tube = common::fixture();
-    check(&tube, &names);
-    tube.fluid.mass_flow = 1.0; // Re ~ 27000: the turbulent friction factor
-    check(&tube, &["inner_diameter", "segment.1.radius"]);
+fn every_member_rate_matches_dual_numbers() {
+    members_agree(
+        &common::fixture(),
+        &["segment.1.radius", "inner_diameter", "outer_diameter", "node.8.y", "node.5.rot_z"],
+    );
+    members_agree(&common::spatial_tube(), &["segment.2.angle", "segment.1.roll", "node.6.x", "segment.3.length"]);
+}
+
+/// The three-way check of every criterion the tube has, for `names`.
+fn check_passes(tube: &Tube<f64>, names: &[&str]) {
+    let parameters: Vec<Parameter> = names.iter().map(|n| Parameter::parse(n, tube).expect("name")).collect();
+    let check = gradient_check(tube, &parameters, &Criterion::all(listed_modes(tube))).expect("check");
+    for row in &check.rows {
+        assert!(
+            row.pass,
+            "{} {}: hand {:e} dual {:e} fd {:e}",
+            row.parameter, row.quantity, row.hand, row.dual, row.fd
+        );
+    }
 }
 
 #[test]
-fn spatial_tube_rates_match_differences() {
-    check(
+fn criteria_pass_the_gradient_check_in_turbulent_flow() {
+    let mut tube = common::fixture();
+    tube.fluid.mass_flow = 1.0; // Re ~ 27000: the turbulent friction factor
+    check_passes(&tube, &["inner_diameter", "segment.1.radius", "segment.0.length"]);
+}
+
+#[test]
+fn criteria_pass_the_gradient_check_on_a_spatial_tube() {
+    check_passes(
         &common::spatial_tube(),
         &["segment.1.roll", "segment.2.angle", "node.6.x", "node.9.rot_y", "segment.3.length"],
     );
 }
 
-/// The same rates by dual numbers through the generic code: element lengths, pressure drop,
-/// centreline and outlet from the dual mesh, and each listed frequency by Newton iterations on
-/// the undamped eigenproblem in dual arithmetic (no Nelson step).
-fn dual_rates(tube: &Tube<f64>, parameter: &Parameter, flow: f64) -> Vec<f64> {
-    use coriolis::analysis::reduced_system;
-    use coriolis::design::pressure::pressure_drop_pascal;
-    use coriolis::modal::gyroscopic::{refine, Eigenpair};
-    use nalgebra::{Complex, DMatrix};
-    use num_dual::Dual64;
-    let (a, state) = analyze_mesh(tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
-    let system = reduced_system(&mesh, &tube.material, &tube.fluid).expect("dual system");
-    let lengths: Vec<Dual64> = system.elements.iter().map(|e| e.initial_length).collect();
-    let mut rates =
-        vec![lengths.iter().map(|l| l.eps).sum(), pressure_drop_pascal(&mesh, &lengths, &tube.fluid, flow).eps];
-    let m = &system.matrices;
-    let no_flow = DMatrix::<Dual64>::zeros(m.mass.nrows(), m.mass.ncols());
-    for j in 0..a.modes.len() {
-        let lift = |x: f64| Complex::new(Dual64::from(x), Dual64::from(0.0));
-        let guess = Eigenpair {
-            eigenvalue: Complex::new(Dual64::from(0.0), Dual64::from(state.undamped.omegas[j])),
-            vector: state.undamped.shapes.column(j).map(lift),
-        };
-        rates.push(refine(&m.mass, &no_flow, &m.stiffness, guess).expect("dual mode").eigenvalue.im.eps);
-    }
-    rates.extend(mesh.nodes[mesh.nodes.len() - 1].position.iter().map(|x| x.eps));
-    rates.extend(centreline(&mesh, &lengths).iter().flat_map(|(_, x)| x.iter().map(|c| c.eps).collect::<Vec<_>>()));
-    rates
-}
-
 #[test]
-fn rates_match_dual_numbers() {
-    for (tube, names) in [
-        (common::fixture(), vec!["segment.1.radius", "inner_diameter", "node.8.y", "node.5.rot_z"]),
-        (common::spatial_tube(), vec!["segment.2.angle", "node.6.x", "segment.3.length"]),
-    ] {
-        let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-        for name in names {
-            let parameter = Parameter::parse(name, &tube).expect("name");
-            let r = criteria_rate(&tube, &a, &state, &parameter, 1.0);
-            let mut hand = vec![r.centreline_length, r.pressure_drop];
-            hand.extend(&r.mode_frequencies);
-            hand.extend(r.outlet.iter());
-            hand.extend(r.samples.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()));
-            let dual = dual_rates(&tube, &parameter, 1.0);
-            assert_eq!(hand.len(), dual.len());
-            let largest = dual.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-            for (i, (h, d)) in hand.iter().zip(&dual).enumerate() {
-                assert!(
-                    (h - d).abs() <= 1e-8 * d.abs() + 1e-12 * largest,
-                    "{name}: quantity {i}: hand {h:e} vs dual {d:e}"
-                );
-            }
-        }
-    }
+fn the_members_make_the_reported_criteria() {
+    // The report's envelope and bend radius are the least and largest members.
+    let tube = common::fixture();
+    let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (m, s) = (Measures::of(&a, &tube.fluid, 1.0), Selection::of(&a, &state));
+    let c = coriolis::design::criteria(&tube, &a, &state, tube.fluid.mass_flow);
+    assert_eq!(Criterion::EnvelopeMax(1).value(&m, &s), c.envelope_max.y);
+    assert!((c.envelope_max.y - 0.6).abs() < 1e-12, "apex at a + b");
+    let radii = Criterion::BendRadius.members(&m, &s);
+    assert_eq!(radii.iter().filter(|r| r.is_finite()).count(), 12, "the 12 arc elements are curved");
+    assert_eq!(radii.iter().copied().fold(f64::INFINITY, f64::min), c.smallest_bend_radius);
 }

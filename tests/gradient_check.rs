@@ -2,7 +2,8 @@
 //! paper's U-tube: every parameter passes, through the library and through `coriolis gradcheck`.
 
 mod common;
-use coriolis::sensitivity::check::{gradient_check, CheckError, Quantity};
+use coriolis::design::Criterion;
+use coriolis::sensitivity::check::{gradient_check, listed_modes, CheckError};
 use coriolis::sensitivity::Parameter;
 use nalgebra::Vector3;
 use std::process::Command;
@@ -12,18 +13,13 @@ fn every_parameter_of_the_utube_passes() {
     let tube = common::fixture();
     let parameters = Parameter::all(&tube);
     assert_eq!(parameters.len(), 2 + 3 * 2 + 1 + 3 + 1 + 15 * 6, "the fixture's parameter list");
-    let check = gradient_check(&tube, &parameters).expect("check runs");
-    assert_eq!(check.rows.len(), 2 * parameters.len());
+    let criteria = Criterion::all(listed_modes(&tube));
+    let check = gradient_check(&tube, &parameters, &criteria).expect("check runs");
+    // The U has every criterion: it is curved and its legs come back towards each other.
+    assert!(check.skipped.is_empty(), "skipped {:?}", check.skipped);
+    assert_eq!(check.rows.len(), criteria.len() * parameters.len());
     for row in &check.rows {
-        assert!(
-            row.pass,
-            "{} {}: hand {} dual {} fd {}",
-            row.parameter,
-            row.quantity.label(),
-            row.hand,
-            row.dual,
-            row.fd
-        );
+        assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
     }
 }
 
@@ -33,18 +29,18 @@ fn section_4_2_derivatives_have_the_expected_signs() {
     // moved up (node 8 along y) lengthens the U and lowers omega.
     let tube = common::fixture();
     let names = ["outer_diameter", "node.8.y"].map(|n| Parameter::parse(n, &tube).expect("name"));
-    let check = gradient_check(&tube, &names).expect("check");
-    let value = |p: &str, q: Quantity| check.rows.iter().find(|r| r.parameter == p && r.quantity == q).map(|r| r.dual);
-    assert!(value("outer_diameter", Quantity::Omega).is_some_and(|d| d > 0.0));
-    assert!(value("outer_diameter", Quantity::Z).is_some_and(|d| d < 0.0));
-    assert!(value("node.8.y", Quantity::Omega).is_some_and(|d| d < 0.0));
+    let check = gradient_check(&tube, &names, &[Criterion::Omega, Criterion::Sensitivity]).expect("check");
+    let value = |p: &str, q: &str| check.rows.iter().find(|r| r.parameter == p && r.quantity == q).map(|r| r.dual);
+    assert!(value("outer_diameter", "omega").is_some_and(|d| d > 0.0));
+    assert!(value("outer_diameter", "z").is_some_and(|d| d < 0.0));
+    assert!(value("node.8.y", "omega").is_some_and(|d| d < 0.0));
 }
 
 #[test]
 fn repeated_drive_frequency_is_reported_not_differentiated() {
     let tube = common::straight_tube(1.2, 16, Vector3::z());
     let parameters = [Parameter::parse("outer_diameter", &tube).expect("name")];
-    assert!(matches!(gradient_check(&tube, &parameters), Err(CheckError::RepeatedDriveFrequency)));
+    assert!(matches!(gradient_check(&tube, &parameters, &[Criterion::Omega]), Err(CheckError::RepeatedDriveFrequency)));
 }
 
 #[test]
@@ -67,14 +63,22 @@ fn unknown_parameters_are_named_in_the_error() {
 #[test]
 fn gradcheck_command_reports_json_and_exit_status() {
     let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
-        .args(["gradcheck", common::FIXTURE, "--params", "outer_diameter,node.8.y,segment.1.angle", "--json"])
+        .args([
+            "gradcheck",
+            common::FIXTURE,
+            "--params",
+            "outer_diameter,node.8.y,segment.1.angle",
+            "--criteria",
+            "omega,z,pressure_drop",
+            "--json",
+        ])
         .output()
         .expect("runs");
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(json["all_pass"], true);
     let rows = json["rows"].as_array().expect("rows");
-    assert_eq!(rows.len(), 6);
+    assert_eq!(rows.len(), 9);
     for key in ["parameter", "quantity", "hand", "dual", "fd", "fd_step", "rel_hand_dual", "rel_hand_fd", "pass"] {
         assert!(rows.iter().all(|r| r.get(key).is_some()), "key {key}");
     }

@@ -66,7 +66,8 @@ fn optimized_tube_file_reanalysed_in_a_fresh_process_matches_the_report() {
         let (a, b) = (analysis[key].as_f64().expect("value"), reported.as_f64().expect("reported"));
         assert!((a - b).abs() <= 1e-9 * b.abs(), "{key}: analyze {a} vs report {b}");
     }
-    assert!(report["active_constraints"].as_array().expect("list").iter().any(|c| c == "box_max.y"));
+    let active = report["active_constraints"].as_array().expect("list");
+    assert!(active.iter().any(|c| c.as_str().is_some_and(|c| c.starts_with("envelope.max.y <= 0.9"))), "{active:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -85,6 +86,23 @@ fn bad_problem_files_are_refused_with_the_key() {
     ] {
         let file = dir.join("problem.toml");
         std::fs::write(&file, body(variable)).expect("write");
+        let error = load_problem(&file).expect_err(expected).to_string();
+        assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
+    }
+    let variable = "[[variable]]\nname = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\n";
+    for (head, expected) in [
+        ("constraints = [\"omega >= 150\", \"omega <= 100\"]", "contradicts `omega >= 150`"),
+        ("constraints = [\"mode.9.omega >= 150\"]", "mode number must be 1..=6"),
+        ("constraints = [\"stiffness >= 1\"]", "unknown criterion `stiffness`"),
+        ("constraints = [\"omega > 150\"]", "write \"CRITERION <= BOUND\""),
+        ("constraints = [\"omega >= twice start\"]", "not a finite number"),
+        ("constraints = [\"outlet == start\", \"outlet.x <= 0.1\"]", "contradicts `outlet.x == start`"),
+        ("objective = \"maximize stiffness\"", "unknown criterion"),
+        ("objective = \"z\"", "maximize CRITERION"),
+        ("pressure_mass_flow = -1.0", "pressure_mass_flow"),
+    ] {
+        let file = dir.join("problem.toml");
+        std::fs::write(&file, format!("tube = \"{tube}\"\n{head}\n{variable}")).expect("write");
         let error = load_problem(&file).expect_err(expected).to_string();
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }
@@ -115,7 +133,7 @@ fn an_infeasible_start_is_reported_and_left() {
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml")).expect("read");
     let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
     let text = benchmark
-        .replace("min_omega = 150.0", "min_omega = 600.0") // the U has 520 rad/s
+        .replace("\"omega >= 150\"", "\"omega >= 600\"") // the U has 520 rad/s
         .replace("tube = \"sultan_hemp_utube.toml\"", &format!("tube = \"{tube}\""));
     let file = dir.join("infeasible.toml");
     std::fs::write(&file, text).expect("write");
@@ -125,8 +143,52 @@ fn an_infeasible_start_is_reported_and_left() {
         .expect("runs");
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    assert_eq!(report["initially_violated"], serde_json::json!(["min_omega"]));
+    assert_eq!(report["initially_violated"], serde_json::json!(["omega >= 600"]));
     assert_eq!(report["feasible"], true);
     assert!(report["final"]["omega_rad_s"].as_f64().expect("omega") >= 600.0 * (1.0 - 1e-6));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn benchmark_optimum_reanalysed_in_a_fresh_process_meets_every_constraint() {
+    use coriolis::design::problem::Relation;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
+    let dir = std::env::temp_dir().join(format!("coriolis-benchmark-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let output = dir.join("optimized.toml");
+    let run = |args: &[&std::ffi::OsStr]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
+        assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("JSON")
+    };
+    let report = run(&[
+        "optimize".as_ref(),
+        path.as_ref(),
+        "--quiet".as_ref(),
+        "--json".as_ref(),
+        "--output".as_ref(),
+        output.as_os_str(),
+    ]);
+    let problem = load_problem(std::path::Path::new(path)).expect("problem");
+    let flow = problem.pressure_mass_flow.to_string();
+    let analysis =
+        run(&["analyze".as_ref(), output.as_os_str(), "--json".as_ref(), "--pressure-flow".as_ref(), flow.as_ref()]);
+    let named = &analysis["criteria"]["by_name"];
+    for c in &problem.constraints {
+        let value = named[c.criterion.name()].as_f64().expect("criterion reported");
+        let slack = 1e-6 * c.scale;
+        let holds = match c.relation {
+            Relation::AtMost => value <= c.bound + slack,
+            Relation::AtLeast => value >= c.bound - slack,
+            Relation::Equal => (value - c.bound).abs() <= slack,
+        };
+        assert!(holds, "{}: {value} vs bound {}", c.label, c.bound);
+    }
+    let (z, reported) = (
+        analysis["sensitivity_rad_s_per_kg"].as_f64().expect("z"),
+        report["final"]["sensitivity_rad_s_per_kg"].as_f64().expect("reported z"),
+    );
+    assert!((z - reported).abs() <= 1e-9 * reported, "z: analyze {z} vs report {reported}");
+    assert!(z > 2.0 * report["initial"]["sensitivity_rad_s_per_kg"].as_f64().expect("initial z"));
     std::fs::remove_dir_all(&dir).ok();
 }

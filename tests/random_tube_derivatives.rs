@@ -4,8 +4,9 @@
 //! 1e-4 (relative, with the near-zero floor of `sensitivity::check`).
 
 use coriolis::analysis::{analyze, Options};
+use coriolis::design::Criterion;
 use coriolis::geometry::{Path, Section, Segment, SegmentShape};
-use coriolis::sensitivity::check::{gradient_check, rounding_level};
+use coriolis::sensitivity::check::{gradient_check, listed_modes, rounding_level};
 use coriolis::sensitivity::Parameter;
 use coriolis::{Fluid, Material, Sensors, Tube};
 use nalgebra::Vector3;
@@ -76,13 +77,14 @@ proptest! {
         prop_assume!(well_posed(&tube));
         let all = Parameter::all(&tube);
         let parameters: Vec<Parameter> = picks.iter().map(|i| *i.get(&all)).collect();
-        let check = gradient_check(&tube, &parameters).expect("check runs on a well-posed tube");
+        let criteria = Criterion::all(listed_modes(&tube));
+        let check = gradient_check(&tube, &parameters, &criteria).expect("check runs on a well-posed tube");
         for row in &check.rows {
             prop_assert!(
                 row.pass,
-                "{} {}: hand {:e} dual {:e} fd {:e} (rel hand/dual {:e}, dual/fd {:e}; values {:?}, rounding {:?}) on {:?}",
-                row.parameter, row.quantity.label(), row.hand, row.dual, row.fd, row.rel_hand_dual, row.rel_dual_fd,
-                check.nominal, check.rounding, tube
+                "{} {}: hand {:e} dual {:e} fd {:e} (rel hand/dual {:e}, dual/fd {:e}; nominal {:?}) on {:?}",
+                row.parameter, row.quantity, row.hand, row.dual, row.fd, row.rel_hand_dual, row.rel_dual_fd,
+                check.nominal, tube
             );
         }
     }

@@ -3,6 +3,8 @@
 //! The centreline is the one of the model: the cubic Hermite curve of eq. (9),
 //! `x(xi) = N1 x^p + N2 l^0 e_1^p + N3 x^q + N4 l^0 e_1^q`, sampled along every element.
 
+use super::criterion::Criterion;
+use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::{Analysis, DriveState};
 use crate::element::inertia::hermite;
@@ -40,8 +42,11 @@ pub struct Criteria {
     /// Relative distance of the nearest other listed mode to the drive frequency,
     /// `min |omega_j - omega| / omega`.
     pub nearest_mode_distance: Option<f64>,
-    /// Pressure drop at the tube's mass flow.
+    /// Pressure drop at the stated mass flow.
     pub pressure_drop: PressureDrop,
+    /// Every named criterion ([`Criterion::all`]) with its value (`+infinity` where the tube
+    /// has none), the names that problem files and `gradcheck` use.
+    pub named: Vec<(Criterion, f64)>,
 }
 
 impl Criteria {
@@ -89,59 +94,22 @@ pub fn clearance_pair(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f
     best
 }
 
-/// The design criteria of an analysed `tube`.
-pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState) -> Criteria {
-    let points = centreline(&analysis.mesh, &analysis.element_lengths);
-    let (mut lo, mut hi) = (points[0].1, points[0].1);
-    for (_, x) in &points {
-        lo = lo.inf(x);
-        hi = hi.sup(x);
-    }
-    let nodes = &analysis.mesh.nodes;
-    let smallest_bend_radius = analysis
-        .element_lengths
-        .iter()
-        .enumerate()
-        .map(|(e, l0)| {
-            let t = |i: usize| rotation_matrix(&nodes[i].euler).column(0).into_owned();
-            let angle = t(e).dot(&t(e + 1)).clamp(-1.0, 1.0).acos();
-            if angle > 1e-12 {
-                l0 / angle
-            } else {
-                f64::INFINITY
-            }
-        })
-        .fold(f64::INFINITY, f64::min);
-    let smallest_clearance = clearance_pair(&points).map_or(f64::INFINITY, |(_, _, gap)| gap);
-    let (coriolis_mode, frequency_ratio, nearest_mode_distance) = modal_separation(analysis, state);
+/// The design criteria of an analysed `tube`, the pressure drop at `mass_flow` (kg/s).
+pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState, mass_flow: f64) -> Criteria {
+    let measures = Measures::of(analysis, &tube.fluid, mass_flow);
+    let selection = Selection::of(analysis, state);
+    let value = |c: Criterion| c.value(&measures, &selection);
+    let finite = |x: f64| x.is_finite().then_some(x);
     Criteria {
-        centreline_length: analysis.element_lengths.iter().sum(),
-        envelope_min: lo,
-        envelope_max: hi,
-        smallest_bend_radius,
-        smallest_clearance,
-        coriolis_mode,
-        frequency_ratio,
-        nearest_mode_distance,
-        pressure_drop: pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, tube.fluid.mass_flow),
+        centreline_length: value(Criterion::Length),
+        envelope_min: Vector3::from_fn(|a, _| value(Criterion::EnvelopeMin(a))),
+        envelope_max: Vector3::from_fn(|a, _| value(Criterion::EnvelopeMax(a))),
+        smallest_bend_radius: value(Criterion::BendRadius),
+        smallest_clearance: value(Criterion::Clearance),
+        coriolis_mode: selection.coriolis.map(|j| (j + 1, analysis.modes[j].omega)),
+        frequency_ratio: finite(value(Criterion::FrequencyRatio)),
+        nearest_mode_distance: finite(value(Criterion::ModeSeparation)),
+        pressure_drop: pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, mass_flow),
+        named: Criterion::all(analysis.modes.len()).into_iter().map(|c| (c, value(c))).collect(),
     }
-}
-
-/// The Coriolis mode, the frequency ratio and the nearest-mode distance, from the listed modes.
-fn modal_separation(analysis: &Analysis, state: &DriveState) -> (Option<(usize, f64)>, Option<f64>, Option<f64>) {
-    let drive = analysis.drive_mode - 1;
-    let others: Vec<usize> = (0..analysis.modes.len()).filter(|&j| j != drive).collect();
-    let nearest = others
-        .iter()
-        .map(|&j| (analysis.modes[j].omega - analysis.omega).abs() / analysis.omega)
-        .fold(None, |best: Option<f64>, d| Some(best.map_or(d, |b| b.min(d))));
-    // Share of mode j in the flow-induced part: |phi_j^T M Im(v)| with M-orthonormal phi_j.
-    let imaginary = state.pair.vector.map(|c| c.im);
-    let m_imaginary = &state.system.matrices.mass * imaginary;
-    let coriolis = others
-        .iter()
-        .map(|&j| (j, state.undamped.shapes.column(j).dot(&m_imaginary).abs()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(j, _)| (j + 1, analysis.modes[j].omega));
-    (coriolis, coriolis.map(|(_, omega)| omega / analysis.omega), nearest)
 }

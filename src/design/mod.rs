@@ -2,9 +2,13 @@
 //! limits for manufacture, the separation of the eigenfrequencies, and the pressure drop.
 
 pub mod criteria;
+pub mod criterion;
+pub mod measures;
 pub mod optimize;
 pub mod pressure;
 pub mod problem;
 pub mod rates;
 
 pub use criteria::{criteria, Criteria};
+pub use criterion::Criterion;
+pub use measures::{Measures, Selection};

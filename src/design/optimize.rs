@@ -1,33 +1,33 @@
 //! Gradient-based shape optimization (SLSQP, from the `slsqp` crate) with the hand-derived
-//! derivatives of z and omega and the rates of the design criteria. The core evaluates and
-//! solves; progress output is left to an observer passed in by the caller.
+//! rates of the criteria ([`super::rates::hand_measures`]). The core evaluates and solves;
+//! progress output is left to an observer passed in by the caller.
 //!
 //! Variables are scaled to `[0, 1]` over their bounds; the objective to `1` at the start;
-//! every constraint is written `g(x) <= 0` and scaled to order one.
+//! every constraint is written `g(x) <= 0` and scaled by its bound. A constraint that keeps a
+//! least value from below (or a largest from above) holds for every member, one smooth
+//! inequality each (every curved element's bend radius, every centreline sample); otherwise it
+//! applies to the active member.
 
-use super::criteria::SAMPLES_PER_ELEMENT;
-use super::criteria::{centreline, clearance_pair};
-use super::pressure::pressure_drop;
-use super::problem::{Objective, Problem};
-use super::rates::{criteria_rate, CriteriaRate};
+use super::criterion::{Aggregate, Criterion};
+use super::measures::{Measures, Selection};
+use super::problem::{Constraint, Problem, Relation};
+use super::rates::hand_measures;
 use crate::analysis::{analyze_mesh, AnalysisError, Options};
-use crate::geometry::euler::rotation_matrix;
-use crate::geometry::SegmentShape;
 use crate::sensitivity::hand::HandSensitivity;
-use crate::sensitivity::{Diameter, Dimension, Parameter};
 use crate::tube::Tube;
-use nalgebra::Vector3;
+use num_dual::Dual64;
 use std::cell::RefCell;
+use std::rc::Rc;
 
-/// Relative tolerance of the outlet-position constraint (a pair of inequalities).
-pub const OUTLET_TOLERANCE: f64 = 1e-7;
+/// Half-width of an equality constraint, relative to its scale (a pair of inequalities).
+pub const EQUALITY_TOLERANCE: f64 = 1e-7;
 /// Largest scaled constraint value of a design counted as feasible.
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
 
 /// One constraint `g <= 0` at a design.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstraintValue {
-    /// What it constrains, e.g. `min_omega`, `box_max.y`.
+    /// What it constrains, e.g. `omega >= 150`, `envelope.max.y <= 0.9 [sample 64]`.
     pub name: String,
     /// `g` (scaled; feasible when `<= 0`).
     pub value: f64,
@@ -46,6 +46,8 @@ pub struct Evaluation {
     pub gradient: Vec<f64>,
     /// The constraints.
     pub constraints: Vec<ConstraintValue>,
+    /// The values of the objective's and the constraints' criteria (SI).
+    pub criteria: Vec<(Criterion, f64)>,
     /// Drive frequency (rad/s).
     pub omega: f64,
     /// Measurement sensitivity (rad s/kg).
@@ -69,164 +71,129 @@ pub fn tube_at(problem: &Problem, x: &[f64]) -> Tube<f64> {
     })
 }
 
-/// Reference values of the start, for scaling.
-struct Scales {
-    objective: f64,
-    outlet: Vector3<f64>,
-    outlet_tangent: Vector3<f64>,
-    size: f64,
+/// A criterion's members at a design, with their gradients over the variables (zero without
+/// gradients).
+struct Members {
+    values: Vec<f64>,
+    gradients: Vec<Vec<f64>>,
 }
 
-/// Evaluate the objective and constraints at `x`, with their gradients when `gradients` (a
-/// derivative-free method asks for values only; its gradients are then zero).
+impl Members {
+    fn of(criterion: &Criterion, measures: &Measures<f64>, rates: &[Measures<Dual64>], s: &Selection) -> Self {
+        let values = criterion.members(measures, s);
+        let rate_members: Vec<Vec<Dual64>> = rates.iter().map(|r| criterion.members(r, s)).collect();
+        let gradients = (0..values.len())
+            .map(|k| {
+                if rate_members.is_empty() {
+                    return vec![0.0; rates.len().max(1)];
+                }
+                rate_members.iter().map(|m| m[k].eps).collect()
+            })
+            .collect();
+        Members { values, gradients }
+    }
+}
+
+/// The inequalities `g <= 0` of one constraint at a design.
+fn inequalities(
+    c: &Constraint,
+    members: &Members,
+    selection: &Selection,
+    n: usize,
+    push: &mut dyn FnMut(String, f64, Vec<f64>),
+) {
+    let criterion = c.criterion;
+    let every = matches!(
+        (criterion.aggregate(), c.relation),
+        (Aggregate::Min, Relation::AtLeast) | (Aggregate::Max, Relation::AtMost)
+    );
+    let indices: Vec<usize> =
+        if every { (0..members.values.len()).collect() } else { vec![criterion.active(&members.values)] };
+    for k in indices {
+        let name =
+            if every { format!("{} [{}]", c.label, criterion.member_name(k, selection)) } else { c.label.clone() };
+        let Some(&value) = members.values.get(k).filter(|v| v.is_finite()) else {
+            // A member this design does not have (a straight element's bend radius): satisfied.
+            push(name, -1.0, vec![0.0; n]);
+            continue;
+        };
+        let scaled = |sign: f64| {
+            (
+                sign * (value - c.bound) / c.scale,
+                members.gradients[k].iter().map(|d| sign * d / c.scale).collect::<Vec<_>>(),
+            )
+        };
+        match c.relation {
+            Relation::AtMost => {
+                let (g, grad) = scaled(1.0);
+                push(name, g, grad);
+            }
+            Relation::AtLeast => {
+                let (g, grad) = scaled(-1.0);
+                push(name, g, grad);
+            }
+            Relation::Equal => {
+                for (sign, side) in [(1.0, "upper"), (-1.0, "lower")] {
+                    let (g, grad) = scaled(sign);
+                    push(format!("{name} ({side})"), g - EQUALITY_TOLERANCE, grad);
+                }
+            }
+        }
+    }
+}
+
+/// Evaluate the objective (divided by `objective_scale`) and the constraints at `x`, with
+/// their gradients when `gradients` (a derivative-free method asks for values only; its
+/// gradients are then zero).
 fn evaluate_scaled(
     problem: &Problem,
     x: &[f64],
-    scales: &Scales,
+    objective_scale: f64,
     gradients: bool,
 ) -> Result<Evaluation, AnalysisError> {
     let tube = tube_at(problem, x);
     let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default())?;
-    let flow = problem.constraints.pressure_mass_flow;
+    let flow = problem.pressure_mass_flow;
     let n = x.len();
-    let (mut d_omega, mut d_z, mut rates) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-    if gradients {
+    let measures = Measures::of(&analysis, &tube.fluid, flow);
+    let selection = Selection::of(&analysis, &state);
+    let rates: Vec<Measures<Dual64>> = if gradients {
         let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
-        for v in &problem.variables {
-            let (w, z) = hand.derivative(&v.parameter);
-            d_omega.push(w);
-            d_z.push(z);
-            rates.push(criteria_rate(&tube, &analysis, &state, &v.parameter, flow));
-        }
+        problem.variables.iter().map(|v| hand_measures(&tube, &analysis, &state, &hand, &v.parameter, flow)).collect()
     } else {
-        let zero = CriteriaRate {
-            centreline_length: 0.0,
-            pressure_drop: 0.0,
-            mode_frequencies: vec![0.0; analysis.modes.len()],
-            outlet: Vector3::zeros(),
-            outlet_tangent: Vector3::zeros(),
-            samples: vec![Vector3::zeros(); 1 + SAMPLES_PER_ELEMENT * analysis.element_lengths.len()],
-        };
-        (d_omega, d_z, rates) = (vec![0.0; n], vec![0.0; n], vec![zero; n]);
-    }
-    let (omega, z) = (analysis.omega, analysis.sensitivity);
-    let drop = pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, flow).pascal;
-    let (objective, gradient): (f64, Vec<f64>) = match problem.objective {
-        Objective::MaximizeSensitivity => (-z / scales.objective, d_z.iter().map(|d| -d / scales.objective).collect()),
-        Objective::MaximizeTimeLag => (
-            -z / omega / scales.objective,
-            (0..n).map(|i| -(d_z[i] * omega - z * d_omega[i]) / (omega * omega) / scales.objective).collect(),
-        ),
-        Objective::MinimizePressureDrop => {
-            (drop / scales.objective, rates.iter().map(|r| r.pressure_drop / scales.objective).collect())
-        }
+        Vec::new()
     };
-    let c = &problem.constraints;
+    let members = |c: &Criterion| {
+        let mut m = Members::of(c, &measures, &rates, &selection);
+        m.gradients.iter_mut().for_each(|g| g.resize(n, 0.0));
+        m
+    };
+    let goal = &problem.objective;
+    let sense = if goal.maximize { -1.0 } else { 1.0 };
+    let objective_members = members(&goal.criterion);
+    let active = goal.criterion.active(&objective_members.values);
+    let objective = sense * objective_members.values[active] / objective_scale;
+    let gradient = objective_members.gradients[active].iter().map(|d| sense * d / objective_scale).collect();
     let mut constraints = Vec::new();
     let mut push =
         |name: String, value: f64, gradient: Vec<f64>| constraints.push(ConstraintValue { name, value, gradient });
-    if let Some(min) = c.min_omega {
-        push("min_omega".into(), 1.0 - omega / min, d_omega.iter().map(|d| -d / min).collect());
-    }
-    if let Some(separation) = c.min_mode_separation {
-        let drive = analysis.drive_mode - 1;
-        let w = &state.undamped.omegas;
-        for j in (0..analysis.modes.len()).filter(|&j| j != drive) {
-            // r = omega_j / omega_d kept outside [1 - s, 1 + s] on the side it starts on.
-            let ratio = w[j] / w[drive];
-            let d_ratio: Vec<f64> = rates
-                .iter()
-                .map(|r| (r.mode_frequencies[j] * w[drive] - w[j] * r.mode_frequencies[drive]) / (w[drive] * w[drive]))
-                .collect();
-            if j > drive {
-                push(
-                    format!("mode_separation.{}", j + 1),
-                    1.0 + separation - ratio,
-                    d_ratio.iter().map(|d| -d).collect(),
-                );
-            } else {
-                push(format!("mode_separation.{}", j + 1), ratio - (1.0 - separation), d_ratio);
-            }
+    let mut criteria = vec![(goal.criterion, goal.criterion.value(&measures, &selection))];
+    for c in &problem.constraints {
+        inequalities(c, &members(&c.criterion), &selection, n, &mut push);
+        if criteria.iter().all(|(criterion, _)| *criterion != c.criterion) {
+            criteria.push((c.criterion, c.criterion.value(&measures, &selection)));
         }
     }
-    if let Some(max) = c.max_pressure_drop {
-        push("max_pressure_drop".into(), drop / max - 1.0, rates.iter().map(|r| r.pressure_drop / max).collect());
-    }
-    let samples = centreline(&analysis.mesh, &analysis.element_lengths);
-    for (bound, sign, label) in [(c.box_max, 1.0, "box_max"), (c.box_min, -1.0, "box_min")] {
-        let Some(bound) = bound else { continue };
-        for axis in 0..3 {
-            // The extreme sample along the axis, and its rate.
-            let (index, _) = samples
-                .iter()
-                .enumerate()
-                .map(|(i, (_, p))| (i, sign * p[axis]))
-                .fold((0, f64::NEG_INFINITY), |best, item| if item.1 > best.1 { item } else { best });
-            let value = sign * (samples[index].1[axis] - bound[axis]) / scales.size;
-            let grad = rates.iter().map(|r| sign * r.samples[index][axis] / scales.size).collect();
-            push(format!("{label}.{}", ["x", "y", "z"][axis]), value, grad);
-        }
-    }
-    // d(D_k)/dx and d(R_k)/dx of each segment, straight from the variables.
-    let section_rate = |segment: usize, v: &Parameter| match *v {
-        Parameter::Section { diameter: Diameter::Outer, segment: only } => {
-            only.is_none_or(|k| k == segment) as u8 as f64
-        }
-        _ => 0.0,
-    };
-    if let Some(m) = c.min_bend_radius_diameters {
-        for (k, s) in tube.path.segments.iter().enumerate() {
-            if let SegmentShape::Arc { radius, .. } = s.shape {
-                let d = s.section.outer_diameter;
-                let grad = problem
-                    .variables
-                    .iter()
-                    .map(|v| {
-                        let d_radius = (v.parameter == Parameter::Segment { segment: k, dimension: Dimension::Radius })
-                            as u8 as f64;
-                        -d_radius / (m * d) + radius * section_rate(k, &v.parameter) / (m * d * d)
-                    })
-                    .collect();
-                push(format!("bend_radius.{k}"), 1.0 - radius / (m * d), grad);
-            }
-        }
-    }
-    if let Some(m) = c.min_clearance_diameters {
-        if let Some((i, j, gap)) = clearance_pair(&samples) {
-            let d = tube.path.segments[0].section.outer_diameter;
-            let unit = (samples[i].1 - samples[j].1) / gap;
-            let grad = problem
-                .variables
-                .iter()
-                .zip(&rates)
-                .map(|(v, r)| {
-                    -unit.dot(&(r.samples[i] - r.samples[j])) / (m * d)
-                        + gap * section_rate(0, &v.parameter) / (m * d * d)
-                })
-                .collect();
-            push("clearance".into(), 1.0 - gap / (m * d), grad);
-        } else {
-            // No part of the tube comes back towards itself: satisfied (the count stays fixed).
-            push("clearance".into(), -1.0, vec![0.0; n]);
-        }
-    }
-    if c.fix_outlet {
-        // The outlet clamp keeps its position and its direction (tangent e_1).
-        let last = &analysis.mesh.nodes[analysis.mesh.nodes.len() - 1];
-        let tangent = rotation_matrix(&last.euler).column(0).into_owned();
-        for axis in 0..3 {
-            for sign in [1.0, -1.0] {
-                let suffix = format!("{}{}", ["x", "y", "z"][axis], if sign > 0.0 { "+" } else { "-" });
-                let value = sign * (last.position[axis] - scales.outlet[axis]) / scales.size - OUTLET_TOLERANCE;
-                let grad = rates.iter().map(|r| sign * r.outlet[axis] / scales.size).collect();
-                push(format!("outlet.{suffix}"), value, grad);
-                let value = sign * (tangent[axis] - scales.outlet_tangent[axis]) - OUTLET_TOLERANCE;
-                let grad = rates.iter().map(|r| sign * r.outlet_tangent[axis]).collect();
-                push(format!("outlet_direction.{suffix}"), value, grad);
-            }
-        }
-    }
-    Ok(Evaluation { x: x.to_vec(), objective, gradient, constraints, omega, z, pressure_drop: drop })
+    Ok(Evaluation {
+        x: x.to_vec(),
+        objective,
+        gradient,
+        constraints,
+        criteria,
+        omega: analysis.omega,
+        z: analysis.sensitivity,
+        pressure_drop: measures.pressure_drop,
+    })
 }
 
 /// The outcome of an optimization.
@@ -279,28 +246,15 @@ pub fn optimize(
 ) -> Result<OptimizationResult, OptimizationError> {
     let gradients = method == Method::Slsqp;
     let x0: Vec<f64> = problem.variables.iter().map(|v| v.parameter.nominal(&problem.tube)).collect();
-    let start_nodes = problem.tube.path.mesh().nodes;
-    let size = start_nodes.iter().map(|n| (n.position - start_nodes[0].position).norm()).fold(0.0, f64::max);
-    let outlet = &start_nodes[start_nodes.len() - 1];
-    let unit = Scales {
-        objective: 1.0,
-        outlet: outlet.position,
-        outlet_tangent: rotation_matrix(&outlet.euler).column(0).into_owned(),
-        size,
-    };
-    let raw = evaluate_scaled(problem, &x0, &unit, gradients).map_err(OptimizationError::Start)?;
-    let reference = match problem.objective {
-        Objective::MaximizeSensitivity => raw.z,
-        Objective::MaximizeTimeLag => raw.z / raw.omega,
-        Objective::MinimizePressureDrop => raw.pressure_drop,
-    };
-    let scales = Scales { objective: reference.abs().max(f64::MIN_POSITIVE), ..unit };
-    let initial = evaluate_scaled(problem, &x0, &scales, gradients).map_err(OptimizationError::Start)?;
+    let raw = evaluate_scaled(problem, &x0, 1.0, gradients).map_err(OptimizationError::Start)?;
+    let scale = raw.objective.abs().max(f64::MIN_POSITIVE);
+    let initial = evaluate_scaled(problem, &x0, scale, gradients).map_err(OptimizationError::Start)?;
     let span: Vec<f64> = problem.variables.iter().map(|v| v.upper - v.lower).collect();
     let to_si = |y: &[f64]| -> Vec<f64> {
         problem.variables.iter().zip(y).map(|(v, &t)| v.lower + t * (v.upper - v.lower)).collect()
     };
-    let cache: RefCell<Option<Evaluation>> = RefCell::new(Some(initial.clone()));
+    // The last evaluation, shared (each constraint's closure asks for it at the same design).
+    let cache: RefCell<Option<Rc<Evaluation>>> = RefCell::new(Some(Rc::new(initial.clone())));
     let count = RefCell::new(1usize);
     // The best feasible design seen: SLSQP may stop with `RoundoffLimited` at a correct optimum
     // and then hands back its start.
@@ -308,12 +262,12 @@ pub fn optimize(
     let best: RefCell<Option<Evaluation>> = RefCell::new(feasible(&initial).then(|| initial.clone()));
     observe(1, &initial);
     let failed = RefCell::new(0usize);
-    let evaluate = |y: &[f64]| -> Evaluation {
+    let evaluate = |y: &[f64]| -> Rc<Evaluation> {
         let x = to_si(y);
         if let Some(e) = cache.borrow().as_ref().filter(|e| e.x == x) {
-            return e.clone();
+            return Rc::clone(e);
         }
-        let e = match evaluate_scaled(problem, &x, &scales, gradients) {
+        let e = match evaluate_scaled(problem, &x, scale, gradients) {
             Ok(e) => e,
             Err(_) => {
                 // A design the model cannot analyse (e.g. a tube turned into a mechanism by a
@@ -336,7 +290,8 @@ pub fn optimize(
         if feasible(&e) && best.borrow().as_ref().is_none_or(|b| e.objective < b.objective) {
             *best.borrow_mut() = Some(e.clone());
         }
-        *cache.borrow_mut() = Some(e.clone());
+        let e = Rc::new(e);
+        *cache.borrow_mut() = Some(Rc::clone(&e));
         e
     };
     let objective = |y: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
@@ -392,7 +347,7 @@ pub fn optimize(
         Ok(pair) | Err(pair) => pair,
     };
     let returned = to_si(&y);
-    let returned = evaluate_scaled(problem, &returned, &scales, gradients)
+    let returned = evaluate_scaled(problem, &returned, scale, gradients)
         .map_err(|cause| OptimizationError::Design { x: returned, cause })?;
     let last = match best.into_inner() {
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,

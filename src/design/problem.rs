@@ -1,22 +1,37 @@
 //! The optimization problem file (TOML): the starting tube, the design variables with bounds,
 //! the objective and the constraints on the design criteria. SI units.
+//!
+//! ```toml
+//! tube = "sultan_hemp_utube.toml"   # relative to this file
+//! objective = "maximize z"          # or "minimize CRITERION"; any criterion name
+//! pressure_mass_flow = 1.0          # kg/s at which pressure_drop is evaluated
+//! constraints = ["omega >= 150", "pressure_drop <= 3 * start", "outlet == start"]
+//! [[variable]]
+//! name = "segment.0.length"
+//! lower = 0.1
+//! upper = 0.9
+//! ```
+//!
+//! A constraint is `CRITERION <= BOUND`, `>=` or `==`; the bound is a number, `start` (the
+//! criterion's value on the starting tube) or `N * start`; a vector name (`outlet`,
+//! `outlet_direction`, `envelope.min`, `envelope.max`, `extent`) stands for its three axes.
 
+use super::criterion::Criterion;
+use super::measures::{Measures, Selection};
+use crate::analysis::{analyze_mesh, Options};
 use crate::input::{load_tube, InputError};
 use crate::sensitivity::{Parameter, ParameterError};
 use crate::tube::Tube;
-use nalgebra::Vector3;
 use serde::Deserialize;
 use std::path::Path;
 
-/// What to optimize.
+/// The objective: a criterion to maximize or minimize.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Objective {
-    /// Maximize the measurement sensitivity z.
-    MaximizeSensitivity,
-    /// Maximize the time lag z / omega.
-    MaximizeTimeLag,
-    /// Minimize the pressure drop at the problem's pressure mass flow.
-    MinimizePressureDrop,
+pub struct Objective {
+    /// The criterion (its active member if it is a least or largest value).
+    pub criterion: Criterion,
+    /// Maximize (`true`) or minimize.
+    pub maximize: bool,
 }
 
 /// A design variable: a section or path parameter with bounds (SI).
@@ -30,28 +45,43 @@ pub struct Variable {
     pub upper: f64,
 }
 
-/// Constraints on the criteria; absent ones do not apply.
+/// How a constraint relates a criterion to its bound.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Relation {
+    /// `criterion <= bound`.
+    AtMost,
+    /// `criterion >= bound`.
+    AtLeast,
+    /// `criterion == bound` (within [`super::optimize::EQUALITY_TOLERANCE`] of `scale`).
+    Equal,
+}
+
+impl Relation {
+    /// `<=`, `>=` or `==`.
+    pub fn symbol(&self) -> &'static str {
+        match self {
+            Relation::AtMost => "<=",
+            Relation::AtLeast => ">=",
+            Relation::Equal => "==",
+        }
+    }
+}
+
+/// A constraint on a criterion, with the bound resolved to SI.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Constraints {
-    /// Lowest drive frequency (rad/s).
-    pub min_omega: Option<f64>,
-    /// Every other listed mode at least this relative distance from the drive frequency.
-    pub min_mode_separation: Option<f64>,
-    /// Largest pressure drop (Pa) at `pressure_mass_flow` (the file may give it as a factor of
-    /// the starting tube's, `max_pressure_drop_factor`).
-    pub max_pressure_drop: Option<f64>,
-    /// Mass flow of the pressure-drop constraint (kg/s).
-    pub pressure_mass_flow: f64,
-    /// The centreline inside this box (m): lower corner.
-    pub box_min: Option<Vector3<f64>>,
-    /// Upper corner (m).
-    pub box_max: Option<Vector3<f64>>,
-    /// Keep the outlet clamp where it is.
-    pub fix_outlet: bool,
-    /// Every arc's radius at least this many outer diameters.
-    pub min_bend_radius_diameters: Option<f64>,
-    /// The smallest clearance at least this many outer diameters (of the first segment).
-    pub min_clearance_diameters: Option<f64>,
+pub struct Constraint {
+    /// The constrained criterion.
+    pub criterion: Criterion,
+    /// Its relation to the bound.
+    pub relation: Relation,
+    /// The bound (SI units of the criterion).
+    pub bound: f64,
+    /// Scale of the constraint's violation: the larger of `|bound|` and a natural size of the
+    /// criterion (the tube's size for a position or length, 1 for a ratio, else its value on
+    /// the starting tube).
+    pub scale: f64,
+    /// The constraint as written, with the criterion's name, e.g. `outlet.x == start`.
+    pub label: String,
 }
 
 /// A complete optimization problem.
@@ -64,8 +94,10 @@ pub struct Problem {
     /// Design variables.
     pub variables: Vec<Variable>,
     /// Constraints.
-    pub constraints: Constraints,
-    /// Largest number of SLSQP function evaluations.
+    pub constraints: Vec<Constraint>,
+    /// Mass flow at which the pressure drop is evaluated (kg/s).
+    pub pressure_mass_flow: f64,
+    /// Largest number of function evaluations.
     pub max_evaluations: usize,
 }
 
@@ -103,9 +135,10 @@ struct ProblemFile {
     objective: String,
     #[serde(default = "default_evaluations")]
     max_evaluations: usize,
+    pressure_mass_flow: Option<f64>,
     variable: Vec<VariableFile>,
     #[serde(default)]
-    constraints: ConstraintsFile,
+    constraints: Vec<String>,
 }
 
 fn default_objective() -> String {
@@ -124,20 +157,34 @@ struct VariableFile {
     upper: f64,
 }
 
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct ConstraintsFile {
-    min_omega: Option<f64>,
-    min_mode_separation: Option<f64>,
-    max_pressure_drop: Option<f64>,
-    max_pressure_drop_factor: Option<f64>,
-    pressure_mass_flow: Option<f64>,
-    box_min: Option<[f64; 3]>,
-    box_max: Option<[f64; 3]>,
-    #[serde(default)]
-    fix_outlet: bool,
-    min_bend_radius_diameters: Option<f64>,
-    min_clearance_diameters: Option<f64>,
+/// Number of modes listed for the criteria of a problem.
+const LISTED_MODES: usize = 6;
+
+/// The criteria a name stands for: the criterion itself, or the three axes of a vector name
+/// (`outlet`, `outlet_direction`, `envelope.min`, `envelope.max`, `extent`).
+fn criteria_named(name: &str) -> Result<Vec<Criterion>, String> {
+    Criterion::parse(name, LISTED_MODES).map(|c| vec![c]).or_else(|error| {
+        ["x", "y", "z"]
+            .iter()
+            .map(|axis| Criterion::parse(&format!("{name}.{axis}"), LISTED_MODES))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| error)
+    })
+}
+
+/// The bound of a constraint's right-hand side: `NUMBER`, `start` or `NUMBER * start`, where
+/// `start` is the criterion's value on the starting tube.
+fn bound(text: &str, start: f64) -> Result<f64, String> {
+    let number = |t: &str| t.trim().parse::<f64>().ok().filter(|x| x.is_finite());
+    let parts: Vec<&str> = text.split('*').map(str::trim).collect();
+    match parts.as_slice() {
+        ["start"] => Ok(start),
+        [factor, "start"] => {
+            number(factor).map(|f| f * start).ok_or_else(|| format!("`{factor}` is not a finite number"))
+        }
+        [value] => number(value).ok_or_else(|| format!("`{value}` is not a finite number, `start` or `N * start`")),
+        _ => Err(format!("`{text}`: the bound is a number, `start` or `N * start`")),
+    }
 }
 
 /// Read and validate a problem file; the tube file is found relative to it.
@@ -149,14 +196,18 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let raw: ProblemFile =
         toml::from_str(&text).map_err(|e| invalid("(syntax)", e.to_string().trim_end().to_string()))?;
     let tube = load_tube(&path.parent().unwrap_or(Path::new(".")).join(&raw.tube))?;
-    let objective = match raw.objective.as_str() {
-        "maximize z" => Objective::MaximizeSensitivity,
-        "maximize time_lag" => Objective::MaximizeTimeLag,
-        "minimize pressure_drop" => Objective::MinimizePressureDrop,
-        other => {
+    let objective = match raw.objective.split_once(' ') {
+        Some((sense @ ("maximize" | "minimize"), name)) => match Criterion::parse(name.trim(), LISTED_MODES) {
+            Ok(criterion) => Objective { criterion, maximize: sense == "maximize" },
+            Err(message) => return Err(invalid("objective", message)),
+        },
+        _ => {
             return Err(invalid(
                 "objective",
-                format!("`{other}`: use \"maximize z\", \"maximize time_lag\" or \"minimize pressure_drop\""),
+                format!(
+                    "`{}`: write \"maximize CRITERION\" or \"minimize CRITERION\", e.g. \"maximize z\"",
+                    raw.objective
+                ),
             ))
         }
     };
@@ -201,57 +252,59 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         }
         variables.push(Variable { parameter, lower: v.lower, upper: v.upper });
     }
-    let c = raw.constraints;
-    for (key, value) in [
-        ("constraints.min_omega", c.min_omega),
-        ("constraints.max_pressure_drop", c.max_pressure_drop),
-        ("constraints.max_pressure_drop_factor", c.max_pressure_drop_factor),
-        ("constraints.pressure_mass_flow", c.pressure_mass_flow),
-    ] {
-        if value.is_some_and(|x| !(x.is_finite() && x > 0.0)) {
-            return Err(invalid(key, "must be a positive number".to_string()));
+    let pressure_mass_flow = raw.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow);
+    if !(pressure_mass_flow.is_finite() && pressure_mass_flow > 0.0) {
+        return Err(invalid("pressure_mass_flow", "must be a positive number (kg/s)".to_string()));
+    }
+    let (start, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default())
+        .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
+    let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
+    let selection = Selection::of(&start, &state);
+    let nodes = &start.mesh.nodes;
+    let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
+    let mut constraints: Vec<Constraint> = Vec::new();
+    for (i, line) in raw.constraints.iter().enumerate() {
+        let key = format!("constraints[{i}]");
+        let found =
+            ["<=", ">=", "=="].iter().find_map(|op| line.split_once(op).map(|(l, r)| (*op, l.trim(), r.trim())));
+        let Some((op, name, rhs)) = found else {
+            return Err(invalid(&key, format!("`{line}`: write \"CRITERION <= BOUND\" (or >=, ==)")));
+        };
+        let relation = match op {
+            "<=" => Relation::AtMost,
+            ">=" => Relation::AtLeast,
+            _ => Relation::Equal,
+        };
+        for criterion in criteria_named(name).map_err(|m| invalid(&key, m))? {
+            let value = criterion.value(&measures, &selection);
+            if !value.is_finite() {
+                return Err(invalid(&key, format!("the starting tube has no {} to constrain", criterion.name())));
+            }
+            let bound = bound(rhs, value).map_err(|m| invalid(&key, m))?;
+            let natural = match criterion.unit() {
+                "m" => size,
+                "1" => 1.0,
+                _ => value.abs(),
+            };
+            let scale = bound.abs().max(natural).max(f64::MIN_POSITIVE);
+            let label = format!("{} {op} {rhs}", criterion.name());
+            let new = Constraint { criterion, relation, bound, scale, label };
+            if let Some(other) = constraints.iter().find(|c| c.criterion == criterion && contradict(c, &new)) {
+                return Err(invalid(&key, format!("`{}` contradicts `{}`", new.label, other.label)));
+            }
+            constraints.push(new);
         }
     }
-    if c.min_mode_separation.is_some_and(|x| !(x.is_finite() && (0.0..1.0).contains(&x))) {
-        return Err(invalid("constraints.min_mode_separation", "must be a fraction in [0, 1)".to_string()));
-    }
-    let (box_min, box_max) = (c.box_min.map(Vector3::from), c.box_max.map(Vector3::from));
-    if let (Some(lo), Some(hi)) = (box_min, box_max) {
-        if (0..3).any(|k| lo[k] >= hi[k]) {
-            return Err(invalid(
-                "constraints.box_min",
-                format!("must lie below box_max on every axis ({lo:?} vs {hi:?})"),
-            ));
-        }
-    }
-    if c.max_pressure_drop.is_some() && c.max_pressure_drop_factor.is_some() {
-        return Err(invalid(
-            "constraints.max_pressure_drop_factor",
-            "give max_pressure_drop or the factor, not both".to_string(),
-        ));
-    }
-    let pressure_mass_flow = c.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow);
-    // A factor is relative to the starting tube's pressure drop at the same flow.
-    let max_pressure_drop = c.max_pressure_drop.or_else(|| {
-        c.max_pressure_drop_factor.map(|factor| {
-            let mesh = tube.path.mesh();
-            let lengths: Vec<f64> = crate::analysis::elements(&mesh, &tube.material, &tube.fluid)
-                .iter()
-                .map(|e| e.initial_length)
-                .collect();
-            factor * super::pressure::pressure_drop(&mesh, &lengths, &tube.fluid, pressure_mass_flow).pascal
-        })
-    });
-    let constraints = Constraints {
-        min_omega: c.min_omega,
-        min_mode_separation: c.min_mode_separation,
-        max_pressure_drop,
-        pressure_mass_flow,
-        box_min,
-        box_max,
-        fix_outlet: c.fix_outlet,
-        min_bend_radius_diameters: c.min_bend_radius_diameters,
-        min_clearance_diameters: c.min_clearance_diameters,
+    Ok(Problem { tube, objective, variables, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations })
+}
+
+/// Whether two constraints on the same criterion leave no value that satisfies both.
+fn contradict(a: &Constraint, b: &Constraint) -> bool {
+    let range = |c: &Constraint| match c.relation {
+        Relation::AtMost => (f64::NEG_INFINITY, c.bound),
+        Relation::AtLeast => (c.bound, f64::INFINITY),
+        Relation::Equal => (c.bound, c.bound),
     };
-    Ok(Problem { tube, objective, variables, constraints, max_evaluations: raw.max_evaluations })
+    let ((lo_a, hi_a), (lo_b, hi_b)) = (range(a), range(b));
+    lo_a.max(lo_b) > hi_a.min(hi_b)
 }

@@ -1,99 +1,129 @@
-//! Hand-derived rates of the smooth design criteria along one shape parameter, for constraints
-//! of an optimizer: the centreline length, the pressure drop, the listed undamped frequencies,
-//! the outlet clamp's position and every centreline sample (an envelope is a set of
-//! per-sample bounds, each smooth).
+//! Rates of the [`Measures`] along one shape parameter, two independent ways, each as measures
+//! on dual numbers (value and rate) so that every criterion's rate follows from the same
+//! [`super::criterion`] code:
+//!
+//! - [`hand_measures`]: the hand-derived rates: the shape rates of the nodes and sections,
+//!   `dl^0` (section 3.1.2), `d omega` and `d z` ([`HandSensitivity`]), the listed frequencies'
+//!   `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` (`phi_j^T M phi_j = 1`) and
+//!   the pressure drop's rate; the centreline and tangents then carry them by the chain rule.
+//! - [`dual_measures`]: the generic pipeline on dual numbers seeded on the parameter, each
+//!   listed frequency refined by Newton iterations in dual arithmetic (no Nelson step).
 
-use super::criteria::SAMPLES_PER_ELEMENT;
-use super::pressure::pressure_drop_derivative;
-use crate::analysis::{Analysis, DriveState};
+use super::measures::Measures;
+use super::pressure::{pressure_drop_derivative, pressure_drop_pascal};
+use crate::analysis::{reduced_system, Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
-use crate::element::inertia::hermite;
-use crate::geometry::euler::{rotated_vector_jacobian, rotation_matrix};
+use crate::geometry::path::{Mesh, Node};
+use crate::geometry::section::Section;
+use crate::modal::gyroscopic::{refine, Eigenpair};
+use crate::scalar::Real;
+use crate::sensitivity::dual::drive_quantities;
+use crate::sensitivity::hand::HandSensitivity;
 use crate::sensitivity::shape_rates::ShapeRate;
 use crate::sensitivity::system_rates::SystemRate;
-use crate::sensitivity::Parameter;
+use crate::sensitivity::{Diameter, Parameter};
 use crate::tube::Tube;
-use nalgebra::{DVector, Vector3};
+use nalgebra::{Complex, DMatrix, DVector};
+use num_dual::Dual64;
 
-/// Rates of the criteria along one parameter (SI units per SI unit of the parameter).
-#[derive(Clone, Debug, PartialEq)]
-pub struct CriteriaRate {
-    /// `d(centreline length)/dp`.
-    pub centreline_length: f64,
-    /// `d(pressure drop)/dp` at the requested mass flow.
-    pub pressure_drop: f64,
-    /// `d omega_j/dp` of the listed undamped modes:
-    /// `phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` with `phi_j^T M phi_j = 1`.
-    pub mode_frequencies: Vec<f64>,
-    /// Rate of the outlet clamp's position (zero unless a path parameter moves it).
-    pub outlet: Vector3<f64>,
-    /// Rate of the outlet clamp's tangent `e_1`.
-    pub outlet_tangent: Vector3<f64>,
-    /// Rates of the centreline samples of [`super::criteria`] (inlet first, then
-    /// `SAMPLES_PER_ELEMENT` per element).
-    pub samples: Vec<Vector3<f64>>,
+/// `d(outer, inner diameter)/dp` of every element.
+fn diameter_rates(mesh: &Mesh<f64>, parameter: &Parameter) -> Vec<(f64, f64)> {
+    mesh.segment_of_element
+        .iter()
+        .map(|&k| match *parameter {
+            Parameter::Section { diameter, segment } if segment.is_none_or(|s| s == k) => match diameter {
+                Diameter::Outer => (1.0, 0.0),
+                Diameter::Inner => (0.0, 1.0),
+            },
+            _ => (0.0, 0.0),
+        })
+        .collect()
 }
 
-/// The rates of the smooth criteria of an analysed tube along `parameter`, the pressure drop at
-/// `pressure_mass_flow` (kg/s).
-pub fn criteria_rate(
+/// The hand-derived rates of the measures of an analysed tube along `parameter`, the pressure
+/// drop at `mass_flow` (kg/s).
+pub fn hand_measures(
     tube: &Tube<f64>,
     analysis: &Analysis,
     state: &DriveState,
+    hand: &HandSensitivity,
     parameter: &Parameter,
-    pressure_mass_flow: f64,
-) -> CriteriaRate {
+    mass_flow: f64,
+) -> Measures<Dual64> {
     let mesh = &analysis.mesh;
     let shape = ShapeRate::new(tube, mesh, parameter);
+    let lift = |x: f64, dx: f64| Dual64::new(x, dx);
     let nodes = &mesh.nodes;
     let d_lengths: Vec<f64> = (0..analysis.element_lengths.len())
         .map(|e| initial_length_derivative(&nodes[e], &nodes[e + 1], &shape.nodes[e], &shape.nodes[e + 1]))
         .collect();
-    // Inner-diameter rates from the fluid-area rates, dA~ = pi d dd / 2.
-    let d_diameters: Vec<f64> = mesh
-        .sections
-        .iter()
-        .zip(&shape.sections)
-        .map(|(s, rate)| rate.map_or(0.0, |r| 2.0 * r.fluid_area / (std::f64::consts::PI * s.inner_diameter)))
-        .collect();
-    let pressure_drop = pressure_drop_derivative(
-        mesh,
-        &analysis.element_lengths,
-        &d_lengths,
-        &d_diameters,
-        &tube.fluid,
-        pressure_mass_flow,
-    );
+    let d_diameters = diameter_rates(mesh, parameter);
+    let moving = Mesh {
+        nodes: nodes
+            .iter()
+            .zip(&shape.nodes)
+            .map(|(n, r)| Node {
+                position: n.position.zip_map(&r.position, lift),
+                euler: n.euler.zip_map(&r.euler, lift),
+            })
+            .collect(),
+        sections: mesh
+            .sections
+            .iter()
+            .zip(&d_diameters)
+            .map(|(s, &(d_outer, d_inner))| Section {
+                outer_diameter: lift(s.outer_diameter, d_outer),
+                inner_diameter: lift(s.inner_diameter, d_inner),
+            })
+            .collect(),
+        segment_of_element: mesh.segment_of_element.clone(),
+    };
+    let lengths = analysis.element_lengths.iter().zip(&d_lengths).map(|(&l, &dl)| lift(l, dl)).collect();
     let rate = SystemRate::new(tube, mesh, &state.system, &shape);
-    let mode_frequencies = (0..analysis.modes.len())
+    let (d_omega, d_z) = hand.derivative_along(&rate);
+    let modes = (0..analysis.modes.len())
         .map(|j| {
             let phi: DVector<f64> = state.undamped.shapes.column(j).into_owned();
             let (u, du) = rate.forward(&phi);
             let [dm, _, dk] = rate.products(&phi, &u, &du);
             let omega = state.undamped.omegas[j];
-            (phi.dot(&dk) - omega * omega * phi.dot(&dm)) / (2.0 * omega)
+            lift(omega, (phi.dot(&dk) - omega * omega * phi.dot(&dm)) / (2.0 * omega))
         })
         .collect();
-    let mut samples = vec![shape.nodes[0].position];
-    for (e, (l0, dl0)) in analysis.element_lengths.iter().zip(&d_lengths).enumerate() {
-        let ends = [(&nodes[e], &shape.nodes[e]), (&nodes[e + 1], &shape.nodes[e + 1])];
-        // d(l^0 e_1) = dl^0 e_1 + l^0 d(R x)/d lambda d lambda at each end.
-        let tangent = ends.map(|(node, rate)| {
-            rotation_matrix(&node.euler).column(0) * *dl0
-                + rotated_vector_jacobian(&node.euler, &Vector3::x()) * rate.euler * *l0
-        });
-        for k in 1..=SAMPLES_PER_ELEMENT {
-            let (n, _) = hermite(k as f64 / SAMPLES_PER_ELEMENT as f64);
-            samples.push(ends[0].1.position * n[0] + tangent[0] * n[1] + ends[1].1.position * n[2] + tangent[1] * n[3]);
-        }
-    }
-    CriteriaRate {
-        centreline_length: d_lengths.iter().sum(),
-        pressure_drop,
-        mode_frequencies,
-        outlet: shape.nodes[nodes.len() - 1].position,
-        outlet_tangent: rotated_vector_jacobian(&nodes[nodes.len() - 1].euler, &Vector3::x())
-            * shape.nodes[nodes.len() - 1].euler,
-        samples,
-    }
+    let inner_rates: Vec<f64> = d_diameters.iter().map(|d| d.1).collect();
+    let lengths_f64 = &analysis.element_lengths;
+    let pressure = lift(
+        pressure_drop_pascal(mesh, lengths_f64, &tube.fluid, mass_flow),
+        pressure_drop_derivative(mesh, lengths_f64, &d_lengths, &inner_rates, &tube.fluid, mass_flow),
+    );
+    Measures::new(&moving, lengths, lift(analysis.omega, d_omega), lift(analysis.sensitivity, d_z), modes, pressure)
+}
+
+/// The rates of the measures of an analysed tube by dual numbers seeded on `parameter`, from
+/// the converged `f64` drive pair and listed modes of `state`, the pressure drop at `mass_flow`.
+pub fn dual_measures(
+    tube: &Tube<f64>,
+    analysis: &Analysis,
+    state: &DriveState,
+    parameter: &Parameter,
+    mass_flow: f64,
+) -> Result<Measures<Dual64>, AnalysisError> {
+    let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
+    let system = reduced_system(&mesh, &tube.material, &tube.fluid)?;
+    let (omega, z) = drive_quantities(tube, &system, &state.pair, analysis.phase_difference.signum())?;
+    let lengths: Vec<Dual64> = system.elements.iter().map(|e| e.initial_length).collect();
+    let m = &system.matrices;
+    let no_flow = DMatrix::<Dual64>::zeros(m.mass.nrows(), m.mass.ncols());
+    let lift = |x: f64| Complex::new(Dual64::c(0.0), Dual64::c(x));
+    let modes = (0..analysis.modes.len())
+        .map(|j| {
+            let guess = Eigenpair {
+                eigenvalue: lift(state.undamped.omegas[j]),
+                vector: state.undamped.shapes.column(j).map(|x| Complex::new(Dual64::c(x), Dual64::c(0.0))),
+            };
+            refine(&m.mass, &no_flow, &m.stiffness, guess).map(|pair| pair.eigenvalue.im)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let pressure = pressure_drop_pascal(&mesh, &lengths, &tube.fluid, mass_flow);
+    Ok(Measures::new(&mesh, lengths, omega, z, modes, pressure))
 }

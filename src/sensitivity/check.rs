@@ -1,11 +1,13 @@
-//! The gradient check: for each parameter and each of omega and z, the hand-derived, the dual
-//! and the central-difference derivative, their relative disagreements and a verdict.
+//! The gradient check: for each parameter and each criterion (omega, z and the design criteria
+//! of [`crate::design::criterion`]), the hand-derived, the dual and the central-difference
+//! derivative, their relative disagreements and a verdict.
 
-use super::dual::dual_derivative;
 use super::finite_difference::{central_difference, step};
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
-use crate::analysis::{analyze_mesh, AnalysisError, Options};
+use crate::analysis::{analyze_mesh, Analysis, AnalysisError, Options};
+use crate::design::rates::{dual_measures, hand_measures};
+use crate::design::{Criterion, Measures, Selection};
 use crate::tube::Tube;
 
 /// Largest relative disagreement of the two exact derivatives (hand and dual): both are exact,
@@ -45,41 +47,66 @@ fn floors(delta: f64, scale: f64, h: f64) -> (f64, f64) {
     )
 }
 
-/// Rounding level `(delta_omega, delta_z)` of the analysis of `tube`: the largest change of
-/// omega and z when the outer diameter moves by a few units of its last digit (far below any
-/// physical effect), at least 4 machine epsilons of the value.
-pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
-    let options = Options { mode_count: tube.drive_mode };
+/// A criterion's active member at the nominal design, held fixed through the check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Probe {
+    criterion: Criterion,
+    member: usize,
+}
+
+/// The probed members' values of an analysed (shaped) tube.
+fn probe_values(probes: &[Probe], analysis: &Analysis, selection: &Selection, tube: &Tube<f64>) -> Vec<f64> {
+    let measures = Measures::of(analysis, &tube.fluid, tube.fluid.mass_flow);
+    probes.iter().map(|p| p.criterion.members(&measures, selection)[p.member]).collect()
+}
+
+/// The analysis options of a check: the default mode list (and at least the drive mode).
+fn check_options(tube: &Tube<f64>) -> Options {
+    Options { mode_count: Options::default().mode_count.max(tube.drive_mode) }
+}
+
+/// Rounding level of each probed value: the largest change when the outer diameter moves by a
+/// few units of its last digit (far below any physical effect), at least 4 machine epsilons of
+/// the value's size (the tube's size for a position or length, 1 for a ratio).
+fn rounding_of(
+    tube: &Tube<f64>,
+    probes: &[Probe],
+    selection: &Selection,
+    size: f64,
+) -> Result<Vec<f64>, AnalysisError> {
+    let options = check_options(tube);
     let parameter = Parameter::Section { diameter: super::parameter::Diameter::Outer, segment: None };
     let diameter = parameter.nominal(tube);
     let (base, _) = analyze_mesh(tube, tube.path.mesh(), &options)?;
-    let (mut d_omega, mut d_z) = (4.0 * f64::EPSILON * base.omega, 4.0 * f64::EPSILON * base.sensitivity);
+    let base = probe_values(probes, &base, selection, tube);
+    let mut delta: Vec<f64> = probes
+        .iter()
+        .zip(&base)
+        .map(|(p, v)| {
+            let natural = match p.criterion.unit() {
+                "m" => size,
+                "1" => 1.0,
+                _ => 0.0,
+            };
+            4.0 * f64::EPSILON * v.abs().max(natural)
+        })
+        .collect();
     for k in 1..=8 {
-        let (a, _) =
-            analyze_mesh(tube, parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * diameter), &options)?;
-        d_omega = d_omega.max((a.omega - base.omega).abs());
-        d_z = d_z.max((a.sensitivity - base.sensitivity).abs());
-    }
-    Ok((d_omega, d_z))
-}
-
-/// Which of the two results a row is about.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Quantity {
-    /// Drive frequency (rad/s).
-    Omega,
-    /// Measurement sensitivity (rad s/kg).
-    Z,
-}
-
-impl Quantity {
-    /// `omega` or `z`.
-    pub fn label(&self) -> &'static str {
-        match self {
-            Quantity::Omega => "omega",
-            Quantity::Z => "z",
+        let shaped = parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * diameter);
+        let (a, _) = analyze_mesh(tube, shaped, &options)?;
+        for (d, (v, b)) in delta.iter_mut().zip(probe_values(probes, &a, selection, tube).iter().zip(&base)) {
+            *d = d.max((v - b).abs());
         }
     }
+    Ok(delta)
+}
+
+/// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see [`rounding_of`]).
+pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
+    let (analysis, state) = analyze_mesh(tube, tube.path.mesh(), &check_options(tube))?;
+    let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
+    let delta = rounding_of(tube, &probes, &Selection::of(&analysis, &state), 1.0)?;
+    Ok((delta[0], delta[1]))
 }
 
 /// One line of the gradient check.
@@ -89,8 +116,10 @@ pub struct CheckRow {
     pub parameter: String,
     /// Parameter unit (m or rad).
     pub unit: &'static str,
-    /// omega or z.
-    pub quantity: Quantity,
+    /// Criterion name, e.g. `omega`, `z`, `pressure_drop`.
+    pub quantity: String,
+    /// Its unit.
+    pub quantity_unit: &'static str,
     /// Hand-derived derivative.
     pub hand: f64,
     /// Dual-number derivative.
@@ -109,14 +138,28 @@ pub struct CheckRow {
     pub pass: bool,
 }
 
+/// A checked criterion at the nominal design.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Nominal {
+    /// Criterion name.
+    pub quantity: String,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// Its measured rounding level (same unit).
+    pub rounding: f64,
+}
+
 /// The whole check.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GradientCheck {
-    /// Nominal omega (rad/s) and z (rad s/kg).
-    pub nominal: (f64, f64),
-    /// Their measured rounding levels (same units), see [`rounding_level`].
-    pub rounding: (f64, f64),
-    /// One row per parameter and quantity.
+    /// The checked criteria: values and rounding levels.
+    pub nominal: Vec<Nominal>,
+    /// Criteria left out because the tube does not have them (e.g. the clearance of a tube that
+    /// never comes back towards itself, the bend radius of a straight tube).
+    pub skipped: Vec<String>,
+    /// One row per parameter and criterion.
     pub rows: Vec<CheckRow>,
 }
 
@@ -140,27 +183,64 @@ fn scale(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     }
 }
 
-/// Run the three-way check for `parameters`.
-pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<GradientCheck, CheckError> {
-    let (analysis, state) = analyze_mesh(tube, tube.path.mesh(), &Options { mode_count: tube.drive_mode })?;
+/// The number of modes a check lists, for parsing `mode.J.omega`.
+pub fn listed_modes(tube: &Tube<f64>) -> usize {
+    check_options(tube).mode_count
+}
+
+/// Run the three-way check of `criteria` for `parameters`. A criterion that is the least or
+/// largest of several members is checked through its active member at the nominal design.
+pub fn gradient_check(
+    tube: &Tube<f64>,
+    parameters: &[Parameter],
+    criteria: &[Criterion],
+) -> Result<GradientCheck, CheckError> {
+    let options = check_options(tube);
+    let (analysis, state) = analyze_mesh(tube, tube.path.mesh(), &options)?;
     if analysis.drive_repeated {
         return Err(CheckError::RepeatedDriveFrequency);
     }
-    let sign = analysis.phase_difference.signum();
-    let hand = HandSensitivity::new(tube, &analysis, &state, sign);
-    let nominal = (analysis.omega, analysis.sensitivity);
-    let rounding = rounding_level(tube)?;
+    let selection = Selection::of(&analysis, &state);
+    let flow = tube.fluid.mass_flow;
+    let measures = Measures::of(&analysis, &tube.fluid, flow);
+    let (mut probes, mut skipped) = (Vec::new(), Vec::new());
+    for &criterion in criteria {
+        let members = criterion.members(&measures, &selection);
+        let member = criterion.active(&members);
+        match members.get(member) {
+            Some(v) if v.is_finite() => probes.push(Probe { criterion, member }),
+            _ => skipped.push(criterion.name()),
+        }
+    }
+    let nodes = &analysis.mesh.nodes;
+    let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
+    let rounding = rounding_of(tube, &probes, &selection, size)?;
+    let values = probe_values(&probes, &analysis, &selection, tube);
+    let nominal = probes
+        .iter()
+        .zip(values.iter().zip(&rounding))
+        .map(|(p, (&value, &rounding))| Nominal {
+            quantity: p.criterion.name(),
+            unit: p.criterion.unit(),
+            value,
+            rounding,
+        })
+        .collect();
+    let hand = HandSensitivity::new(tube, &analysis, &state, analysis.phase_difference.signum());
+    let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
+        probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
+    };
     let mut rows = Vec::new();
     for parameter in parameters {
         let h = step(parameter, tube);
-        let fd = central_difference(tube, parameter, h)?;
-        let dual = dual_derivative(tube, &state, parameter, sign)?;
-        let exact = hand.derivative(parameter);
-        for quantity in [Quantity::Omega, Quantity::Z] {
-            let pick = |pair: (f64, f64)| if quantity == Quantity::Omega { pair.0 } else { pair.1 };
-            let (d, f, hd) = (pick(dual), pick(fd), pick(exact));
-            let delta = if quantity == Quantity::Omega { rounding.0 } else { rounding.1 };
-            let (exact_floor, difference_floor) = floors(delta, scale(parameter, tube), h);
+        let fd = central_difference(tube, parameter, h, &options, &|a: &Analysis| {
+            probe_values(&probes, a, &selection, tube)
+        })?;
+        let dual = rate_of(&dual_measures(tube, &analysis, &state, parameter, flow)?);
+        let exact = rate_of(&hand_measures(tube, &analysis, &state, &hand, parameter, flow));
+        for (i, probe) in probes.iter().enumerate() {
+            let (d, f, hd) = (dual[i], fd[i], exact[i]);
+            let (exact_floor, difference_floor) = floors(rounding[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
             let rel_hand_fd = rel(hd, f, difference_floor);
@@ -171,7 +251,8 @@ pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<Grad
             rows.push(CheckRow {
                 parameter: parameter.name(),
                 unit: parameter.unit(),
-                quantity,
+                quantity: probe.criterion.name(),
+                quantity_unit: probe.criterion.unit(),
                 hand: hd,
                 dual: d,
                 fd: f,
@@ -183,5 +264,5 @@ pub fn gradient_check(tube: &Tube<f64>, parameters: &[Parameter]) -> Result<Grad
             });
         }
     }
-    Ok(GradientCheck { nominal, rounding, rows })
+    Ok(GradientCheck { nominal, skipped, rows })
 }

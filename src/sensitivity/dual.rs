@@ -3,8 +3,7 @@
 //! the bordered eigen equations in dual arithmetic from the converged f64 pair. The dual parts
 //! are exact derivatives and share no formula with the hand-derived path (no Nelson step).
 
-use crate::analysis::{reduced_system, AnalysisError, DriveState};
-use crate::geometry::path::Mesh;
+use crate::analysis::{reduced_system, AnalysisError, DriveState, ReducedSystem};
 use crate::modal::gyroscopic::{refine, Eigenpair};
 use crate::modal::measurement::{along, nodal_mode, phase_difference};
 use crate::scalar::Real;
@@ -14,14 +13,14 @@ use nalgebra::Complex;
 use num_dual::Dual64;
 
 /// Drive frequency `omega` (rad/s) and measurement sensitivity `z` (rad s/kg, with the sign that
-/// makes the nominal value positive) of a mesh, by the generic pipeline from the f64 eigenpair.
+/// makes the nominal value positive) of a reduced system, by the generic pipeline from the f64
+/// eigenpair.
 pub fn drive_quantities<T: Real>(
     tube: &Tube<f64>,
-    mesh: &Mesh<T>,
+    system: &ReducedSystem<T>,
     start: &Eigenpair<f64>,
     sign: f64,
 ) -> Result<(T, T), AnalysisError> {
-    let system = reduced_system(mesh, &tube.material, &tube.fluid)?;
     let m = &system.matrices;
     let damping = &m.coriolis_per_flow * T::c(tube.fluid.mass_flow);
     let guess = Eigenpair {
@@ -43,6 +42,7 @@ pub fn dual_derivative(
     sign: f64,
 ) -> Result<(f64, f64), AnalysisError> {
     let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
-    let (omega, z) = drive_quantities(tube, &mesh, &state.pair, sign)?;
+    let system = reduced_system(&mesh, &tube.material, &tube.fluid)?;
+    let (omega, z) = drive_quantities(tube, &system, &state.pair, sign)?;
     Ok((omega.eps, z.eps))
 }

@@ -1,6 +1,6 @@
 //! Central finite differences of the production f64 analysis, the third, formula-free check.
 
-use crate::analysis::{analyze_mesh, AnalysisError, Options};
+use crate::analysis::{analyze_mesh, Analysis, AnalysisError, Options};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 
@@ -26,22 +26,32 @@ pub fn step(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     }
 }
 
-/// Central difference `(f(p + h) - f(p - h)) / 2h` of `(omega, z)`.
-fn central(tube: &Tube<f64>, parameter: &Parameter, h: f64) -> Result<(f64, f64), AnalysisError> {
-    let options = Options { mode_count: tube.drive_mode };
-    let mut values = [(0.0, 0.0); 2];
-    for (slot, delta) in values.iter_mut().zip([h, -h]) {
-        let (analysis, _) = analyze_mesh(tube, parameter.shaped_mesh(tube, delta), &options)?;
-        *slot = (analysis.omega, analysis.sensitivity);
-    }
-    Ok(((values[0].0 - values[1].0) / (2.0 * h), (values[0].1 - values[1].1) / (2.0 * h)))
+/// Central difference `(f(p + h) - f(p - h)) / 2h` of the quantities `values` of the analysis.
+fn central(
+    tube: &Tube<f64>,
+    parameter: &Parameter,
+    h: f64,
+    options: &Options,
+    values: &dyn Fn(&Analysis) -> Vec<f64>,
+) -> Result<Vec<f64>, AnalysisError> {
+    let side = |delta: f64| analyze_mesh(tube, parameter.shaped_mesh(tube, delta), options).map(|(a, _)| values(&a));
+    let (plus, minus) = (side(h)?, side(-h)?);
+    Ok(plus.iter().zip(&minus).map(|(p, m)| (p - m) / (2.0 * h)).collect())
 }
 
-/// `(d omega/dp, d z/dp)` by central differences with steps `h` and `h/2`, Richardson-extrapolated
-/// (`(4 D(h/2) - D(h)) / 3`): the truncation error drops from `O(h^2)` to `O(h^4)`, which matters
-/// near mode crossings, where the curvature is large; the rounding grows to about three times
-/// that of one difference, `3 delta / (2 h)`.
-pub fn central_difference(tube: &Tube<f64>, parameter: &Parameter, h: f64) -> Result<(f64, f64), AnalysisError> {
-    let (coarse, fine) = (central(tube, parameter, h)?, central(tube, parameter, 0.5 * h)?);
-    Ok(((4.0 * fine.0 - coarse.0) / 3.0, (4.0 * fine.1 - coarse.1) / 3.0))
+/// Derivatives of the quantities `values` of the analysis (with `options`) by central
+/// differences with steps `h` and `h/2`, Richardson-extrapolated (`(4 D(h/2) - D(h)) / 3`): the
+/// truncation error drops from `O(h^2)` to `O(h^4)`, which matters near mode crossings, where
+/// the curvature is large; the rounding grows to about three times that of one difference,
+/// `3 delta / (2 h)`.
+pub fn central_difference(
+    tube: &Tube<f64>,
+    parameter: &Parameter,
+    h: f64,
+    options: &Options,
+    values: &dyn Fn(&Analysis) -> Vec<f64>,
+) -> Result<Vec<f64>, AnalysisError> {
+    let (coarse, fine) =
+        (central(tube, parameter, h, options, values)?, central(tube, parameter, 0.5 * h, options, values)?);
+    Ok(coarse.iter().zip(&fine).map(|(c, f)| (4.0 * f - c) / 3.0).collect())
 }

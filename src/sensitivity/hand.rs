@@ -52,7 +52,12 @@ impl<'a> HandSensitivity<'a> {
     pub fn derivative(&self, parameter: &Parameter) -> (f64, f64) {
         let (tube, mesh) = (self.tube, &self.analysis.mesh);
         let shape = ShapeRate::new(tube, mesh, parameter);
-        let rate = SystemRate::new(tube, mesh, &self.state.system, &shape);
+        self.derivative_along(&SystemRate::new(tube, mesh, &self.state.system, &shape))
+    }
+
+    /// `(d omega/dp, d z/dp)` from the rates of the reduced system along the parameter.
+    pub fn derivative_along(&self, rate: &SystemRate) -> (f64, f64) {
+        let tube = self.tube;
         let (s, v) = (self.state.pair.eigenvalue, &self.state.pair.vector);
         let (a, b) = (v.map(|c| c.re), v.map(|c| c.im));
         let ((u_re, du_re), (u_im, du_im)) = (rate.forward(&a), rate.forward(&b));

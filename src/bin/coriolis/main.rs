@@ -35,9 +35,14 @@ enum Command {
         /// Number of lowest modes to list (at zero flow).
         #[arg(long, value_name = "N", default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..))]
         modes: u32,
+        /// Mass flow (kg/s) at which to report the pressure drop [default: the tube file's
+        /// `fluid.mass_flow`].
+        #[arg(long, value_name = "KG_PER_S")]
+        pressure_flow: Option<f64>,
     },
-    /// Check the derivatives of omega and z to shape parameters three ways: hand-derived
-    /// (Nelson's method), dual numbers, and central finite differences of the analysis. Exits
+    /// Check the derivatives of omega, z and the design criteria to shape parameters three ways:
+    /// hand-derived (Nelson's method), dual numbers, and central finite differences of the
+    /// analysis. Exits
     /// with status 1 when any check fails. Derivatives are in SI units of the quantity per SI
     /// unit of the parameter (m, or rad for angles and rotations).
     Gradcheck {
@@ -48,6 +53,13 @@ enum Command {
         /// node.N.{x, y, z, rot_x, rot_y, rot_z}.
         #[arg(long, value_name = "LIST", default_value = "all")]
         params: String,
+        /// Comma-separated criteria, or `all`: omega (rad/s), z (rad s/kg), time_lag (s^2/kg),
+        /// length (m), pressure_drop (Pa, at the tube's mass flow), mode.J.omega (rad/s, J = 1..6),
+        /// frequency_ratio, mode_separation, envelope.{min,max}.{x,y,z} (m), extent.{x,y,z} (m),
+        /// bend_radius (m), bend_radius_per_diameter, clearance (m), clearance_per_diameter,
+        /// outlet.{x,y,z} (m), outlet_direction.{x,y,z}.
+        #[arg(long, value_name = "LIST", default_value = "all")]
+        criteria: String,
         /// Print the rows as JSON instead of the table.
         #[arg(long)]
         json: bool,
@@ -81,7 +93,9 @@ enum Command {
     },
     /// Optimize a tube's shape (SLSQP with the hand-derived gradients) as a problem file states:
     /// the starting tube, design variables (path dimensions and diameters, SI bounds), the
-    /// objective ("maximize z", "maximize time_lag", "minimize pressure_drop") and constraints.
+    /// objective ("maximize CRITERION" or "minimize CRITERION") and constraints ("CRITERION <=
+    /// BOUND", ">=", "=="; BOUND a number in SI units, `start` or `N * start`); criteria names as
+    /// in `gradcheck --help`.
     Optimize {
         /// Problem file (TOML); its `tube` is found relative to it.
         problem: PathBuf,
@@ -126,12 +140,16 @@ impl MethodArg {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Analyze { tube: file, json, svg: svg_file, modes } => {
+        Command::Analyze { tube: file, json, svg: svg_file, modes, pressure_flow } => {
             let tube = coriolis::load_tube(&file)?;
+            let flow = pressure_flow.unwrap_or(tube.fluid.mass_flow);
+            if !(flow.is_finite() && flow > 0.0) {
+                anyhow::bail!("--pressure-flow: the mass flow must be a positive number of kg/s, got {flow}");
+            }
             let options = coriolis::Options { mode_count: modes as usize };
             let (analysis, state) = coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options)
                 .with_context(|| format!("{}: analysis failed", file.display()))?;
-            let criteria = coriolis::design::criteria(&tube, &analysis, &state);
+            let criteria = coriolis::design::criteria(&tube, &analysis, &state, flow);
             if json {
                 println!("{}", serde_json::to_string_pretty(&report::json(&file, &tube, &analysis, &criteria))?);
             } else {
@@ -146,7 +164,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Gradcheck { tube: file, params, json } => {
+        Command::Gradcheck { tube: file, params, criteria, json } => {
             let tube = coriolis::load_tube(&file)?;
             let parameters = if params.trim() == "all" {
                 coriolis::sensitivity::Parameter::all(&tube)
@@ -157,7 +175,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .collect::<Result<Vec<_>, _>>()
                     .with_context(|| format!("{}: --params", file.display()))?
             };
-            let check = coriolis::sensitivity::check::gradient_check(&tube, &parameters)
+            let modes = coriolis::sensitivity::check::listed_modes(&tube);
+            let criteria = if criteria.trim() == "all" {
+                coriolis::design::Criterion::all(modes)
+            } else {
+                criteria
+                    .split(',')
+                    .map(|name| coriolis::design::Criterion::parse(name.trim(), modes))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
+            };
+            let check = coriolis::sensitivity::check::gradient_check(&tube, &parameters, &criteria)
                 .with_context(|| format!("{}: gradient check", file.display()))?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report::gradcheck_json(&check))?);

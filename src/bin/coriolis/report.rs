@@ -192,6 +192,7 @@ fn criteria_json(c: &Criteria) -> Value {
         "pressure_drop_mass_flow_kg_s": c.pressure_drop.mass_flow,
         "reynolds_number": c.pressure_drop.reynolds,
         "flow_regime": c.pressure_drop.regime.label(),
+        "by_name": c.named.iter().map(|(k, v)| (k.name(), finite(*v))).collect::<serde_json::Map<_, _>>(),
     })
 }
 
@@ -262,33 +263,32 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
 
 /// The readable gradient-check table.
 pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "Gradient check of {}: omega = {:.6} rad/s, z = {:.6e} rad s/kg",
-        file.display(),
-        check.nominal.0,
-        check.nominal.1
-    );
+    let mut out = format!("Gradient check of {}\n", file.display());
+    let _ = writeln!(out, "{:<26} {:>14} {:>10}  unit", "criterion", "value", "rounding");
+    for n in &check.nominal {
+        let _ = writeln!(out, "{:<26} {:>14.6e} {:>10.1e}  {}", n.quantity, n.value, n.rounding, n.unit);
+    }
+    if !check.skipped.is_empty() {
+        let _ = writeln!(out, "not checked (this tube has none): {}", check.skipped.join(", "));
+    }
     let _ = writeln!(
         out,
         "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e} relative (or {EXACT_NOISE_MARGIN} x the rounding of an exact \
          derivative), |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e} relative (or {DIFFERENCE_NOISE_MARGIN} x the rounding \
-         of the difference); measured rounding: omega {:.1e} rad/s, z {:.1e} rad s/kg; derivatives per SI unit of the parameter",
-        check.rounding.0,
-        check.rounding.1
+         of the difference); derivatives in the criterion's unit per SI unit of the parameter; a least or largest \
+         value is differentiated through its active member"
     );
     let _ = writeln!(
         out,
-        "{:<32} {:>5} {:>14} {:>14} {:>14} {:>10} {:>9} {:>9} {:>9}  verdict",
-        "parameter", "q", "hand", "dual", "fd", "fd step", "hand/dual", "hand/fd", "dual/fd"
+        "{:<32} {:<26} {:>14} {:>14} {:>14} {:>10} {:>9} {:>9} {:>9}  verdict",
+        "parameter", "criterion", "hand", "dual", "fd", "fd step", "hand/dual", "hand/fd", "dual/fd"
     );
     for r in &check.rows {
         let _ = writeln!(
             out,
-            "{:<32} {:>5} {:>14.6e} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>9.1e} {:>9.1e}  {}",
+            "{:<32} {:<26} {:>14.6e} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>9.1e} {:>9.1e}  {}",
             format!("{} ({})", r.parameter, r.unit),
-            r.quantity.label(),
+            r.quantity,
             r.hand,
             r.dual,
             r.fd,
@@ -305,7 +305,7 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     out
 }
 
-/// The gradient check as JSON: `{"rows": [...], "all_pass"}`.
+/// The gradient check as JSON: `{"criteria": [...], "skipped", "rows": [...], "all_pass"}`.
 pub fn gradcheck_json(check: &GradientCheck) -> Value {
     let rows: Vec<Value> = check
         .rows
@@ -314,7 +314,8 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
             json!({
                 "parameter": r.parameter,
                 "unit": r.unit,
-                "quantity": r.quantity.label(),
+                "quantity": r.quantity,
+                "quantity_unit": r.quantity_unit,
                 "hand": r.hand,
                 "dual": r.dual,
                 "fd": r.fd,
@@ -326,11 +327,14 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
             })
         })
         .collect();
+    let criteria: Vec<Value> = check
+        .nominal
+        .iter()
+        .map(|n| json!({ "quantity": n.quantity, "unit": n.unit, "value": n.value, "rounding": n.rounding }))
+        .collect();
     json!({
-        "omega_rad_s": check.nominal.0,
-        "sensitivity_rad_s_per_kg": check.nominal.1,
-        "rounding_omega_rad_s": check.rounding.0,
-        "rounding_sensitivity_rad_s_per_kg": check.rounding.1,
+        "criteria": criteria,
+        "skipped": check.skipped,
         "rows": rows,
         "all_pass": check.rows.iter().all(|r| r.pass),
     })
@@ -428,6 +432,7 @@ fn summary(e: &Evaluation) -> Value {
         "time_lag_s2_per_kg": e.z / e.omega,
         "pressure_drop_pa": e.pressure_drop,
         "worst_constraint": e.worst_violation(),
+        "criteria": e.criteria.iter().map(|(c, value)| (c.name(), json!(value))).collect::<serde_json::Map<_, _>>(),
     })
 }
 
@@ -486,6 +491,10 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
         ("worst constraint (scaled)", |e| e.worst_violation()),
     ] {
         let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial), pick(&r.last));
+    }
+    for ((criterion, initial), (_, last)) in r.initial.criteria.iter().zip(&r.last.criteria) {
+        let label = format!("{} ({})", criterion.name(), criterion.unit());
+        let _ = writeln!(out, "{label:>28} {initial:>16.6e} {last:>16.6e}");
     }
     for (i, v) in problem.variables.iter().enumerate() {
         let label = format!("{} ({})", v.parameter.name(), v.parameter.unit());

@@ -1,0 +1,251 @@
+//! Named scalar criteria (section 2 of the paper), the quantities an optimization objective or
+//! constraint and a gradient-check row refer to, computed from [`Measures`] over any scalar.
+//!
+//! A criterion is the smallest or largest of a set of smooth members (the bend radius of every
+//! curved element, every centreline sample's coordinate, the distance of every other mode), or
+//! a single smooth quantity. Its rate is the rate of its active member.
+
+use super::measures::{Measures, Selection};
+use crate::scalar::Real;
+
+/// How a criterion is formed from its members.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aggregate {
+    /// One member.
+    Single,
+    /// The smallest member.
+    Min,
+    /// The largest member.
+    Max,
+}
+
+/// A scalar design criterion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Criterion {
+    /// `omega`: drive frequency, rad/s (eq. 15).
+    Omega,
+    /// `z`: measurement sensitivity, rad s/kg (eq. 19).
+    Sensitivity,
+    /// `time_lag`: `z / omega`, s^2/kg.
+    TimeLag,
+    /// `length`: centreline length, the sum of the element lengths `l^0`, m.
+    Length,
+    /// `pressure_drop`: inlet-to-outlet pressure drop at the stated mass flow, Pa.
+    PressureDrop,
+    /// `mode.J.omega`: undamped circular frequency of listed mode J (1-based), rad/s.
+    ModeOmega(usize),
+    /// `frequency_ratio`: the Coriolis mode's frequency over the drive frequency.
+    FrequencyRatio,
+    /// `mode_separation`: `min |omega_j / omega - 1|` over the other listed modes.
+    ModeSeparation,
+    /// `envelope.min.X`: least centreline coordinate along axis X, m.
+    EnvelopeMin(usize),
+    /// `envelope.max.X`: largest centreline coordinate along axis X, m.
+    EnvelopeMax(usize),
+    /// `extent.X`: extent of the centreline's bounding box along axis X, m.
+    Extent(usize),
+    /// `bend_radius`: smallest element bend radius `l^0 / angle(e_1^p, e_1^q)`, m.
+    BendRadius,
+    /// `bend_radius_per_diameter`: smallest element bend radius over its outer diameter.
+    BendRadiusPerDiameter,
+    /// `clearance`: smallest distance between parts of the centreline that come back towards
+    /// each other (see [`super::criteria::clearance_pair`]), m.
+    Clearance,
+    /// `clearance_per_diameter`: that distance over the mean outer diameter of the two parts.
+    ClearancePerDiameter,
+    /// `outlet.X`: the outlet clamp's position along axis X, m.
+    Outlet(usize),
+    /// `outlet_direction.X`: component X of the outlet clamp's tangent.
+    OutletDirection(usize),
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+fn axis_of(name: &str) -> Option<usize> {
+    AXES.iter().position(|a| *a == name)
+}
+
+impl Criterion {
+    /// Every criterion of a tube with `modes` listed modes, in report order.
+    pub fn all(modes: usize) -> Vec<Criterion> {
+        use Criterion::*;
+        let mut list = vec![Omega, Sensitivity, TimeLag, Length, PressureDrop];
+        list.extend((0..modes).map(ModeOmega));
+        list.extend([FrequencyRatio, ModeSeparation]);
+        for make in [EnvelopeMin, EnvelopeMax, Extent] {
+            list.extend((0..3).map(make));
+        }
+        list.extend([BendRadius, BendRadiusPerDiameter, Clearance, ClearancePerDiameter]);
+        list.extend((0..3).map(Outlet));
+        list.extend((0..3).map(OutletDirection));
+        list
+    }
+
+    /// The criterion's name, as in problem files and reports.
+    pub fn name(&self) -> String {
+        use Criterion::*;
+        match *self {
+            Omega => "omega".into(),
+            Sensitivity => "z".into(),
+            TimeLag => "time_lag".into(),
+            Length => "length".into(),
+            PressureDrop => "pressure_drop".into(),
+            ModeOmega(j) => format!("mode.{}.omega", j + 1),
+            FrequencyRatio => "frequency_ratio".into(),
+            ModeSeparation => "mode_separation".into(),
+            EnvelopeMin(a) => format!("envelope.min.{}", AXES[a]),
+            EnvelopeMax(a) => format!("envelope.max.{}", AXES[a]),
+            Extent(a) => format!("extent.{}", AXES[a]),
+            BendRadius => "bend_radius".into(),
+            BendRadiusPerDiameter => "bend_radius_per_diameter".into(),
+            Clearance => "clearance".into(),
+            ClearancePerDiameter => "clearance_per_diameter".into(),
+            Outlet(a) => format!("outlet.{}", AXES[a]),
+            OutletDirection(a) => format!("outlet_direction.{}", AXES[a]),
+        }
+    }
+
+    /// Parse a name of [`Criterion::name`]; `modes` is the number of listed modes.
+    pub fn parse(name: &str, modes: usize) -> Result<Criterion, String> {
+        use Criterion::*;
+        let parts: Vec<&str> = name.split('.').collect();
+        let axis = |part: &str| axis_of(part).ok_or_else(|| format!("`{name}`: the axis must be x, y or z"));
+        let found = match parts.as_slice() {
+            ["omega"] => Omega,
+            ["z"] => Sensitivity,
+            ["time_lag"] => TimeLag,
+            ["length"] => Length,
+            ["pressure_drop"] => PressureDrop,
+            ["mode", j, "omega"] => match j.parse::<usize>() {
+                Ok(j) if (1..=modes).contains(&j) => ModeOmega(j - 1),
+                _ => return Err(format!("`{name}`: the mode number must be 1..={modes} (the listed modes)")),
+            },
+            ["frequency_ratio"] => FrequencyRatio,
+            ["mode_separation"] => ModeSeparation,
+            ["envelope", "min", a] => EnvelopeMin(axis(a)?),
+            ["envelope", "max", a] => EnvelopeMax(axis(a)?),
+            ["extent", a] => Extent(axis(a)?),
+            ["bend_radius"] => BendRadius,
+            ["bend_radius_per_diameter"] => BendRadiusPerDiameter,
+            ["clearance"] => Clearance,
+            ["clearance_per_diameter"] => ClearancePerDiameter,
+            ["outlet", a] => Outlet(axis(a)?),
+            ["outlet_direction", a] => OutletDirection(axis(a)?),
+            _ => {
+                let known: Vec<String> = Criterion::all(1).iter().map(|c| c.name()).collect();
+                return Err(format!(
+                    "unknown criterion `{name}`; known: {} (mode.J.omega for any listed J)",
+                    known.join(", ")
+                ));
+            }
+        };
+        Ok(found)
+    }
+
+    /// SI unit of the criterion (`1` for a ratio).
+    pub fn unit(&self) -> &'static str {
+        use Criterion::*;
+        match self {
+            Omega | ModeOmega(_) => "rad/s",
+            Sensitivity => "rad s/kg",
+            TimeLag => "s^2/kg",
+            PressureDrop => "Pa",
+            Length | EnvelopeMin(_) | EnvelopeMax(_) | Extent(_) | BendRadius | Clearance | Outlet(_) => "m",
+            FrequencyRatio | ModeSeparation | BendRadiusPerDiameter | ClearancePerDiameter | OutletDirection(_) => "1",
+        }
+    }
+
+    /// How the members form the criterion.
+    pub fn aggregate(&self) -> Aggregate {
+        use Criterion::*;
+        match self {
+            ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => Aggregate::Min,
+            EnvelopeMax(_) => Aggregate::Max,
+            _ => Aggregate::Single,
+        }
+    }
+
+    /// The members of the criterion; a member that does not exist on this design (the bend
+    /// radius of a straight element, the clearance of a tube that never comes back towards
+    /// itself, the ratio without a second mode) is `+infinity`.
+    pub fn members<T: Real>(&self, m: &Measures<T>, s: &Selection) -> Vec<T> {
+        use Criterion::*;
+        let infinite = || T::c(f64::INFINITY);
+        let others = || (0..m.modes.len()).filter(move |&j| j != s.drive);
+        match *self {
+            Omega => vec![m.omega],
+            Sensitivity => vec![m.z],
+            TimeLag => vec![m.z / m.omega],
+            Length => vec![m.lengths.iter().fold(T::zero(), |a, &l| a + l)],
+            PressureDrop => vec![m.pressure_drop],
+            ModeOmega(j) => vec![m.modes.get(j).copied().unwrap_or_else(infinite)],
+            FrequencyRatio => vec![s.coriolis.map_or_else(infinite, |j| m.modes[j] / m.omega)],
+            ModeSeparation => others().map(|j| (m.modes[j] / m.omega - T::one()).abs()).collect(),
+            EnvelopeMin(a) | EnvelopeMax(a) => m.samples.iter().map(|x| x[a]).collect(),
+            Extent(a) => {
+                let (least, largest) = s.extremes[a];
+                vec![m.samples[largest][a] - m.samples[least][a]]
+            }
+            BendRadius | BendRadiusPerDiameter => (0..m.lengths.len())
+                .map(|e| {
+                    let (p, q) = (&m.tangents[e], &m.tangents[e + 1]);
+                    let angle = p.cross(q).norm().atan2(p.dot(q));
+                    if angle.re() <= 1e-12 {
+                        return infinite();
+                    }
+                    let radius = m.lengths[e] / angle;
+                    if *self == BendRadius {
+                        radius
+                    } else {
+                        radius / m.diameters[e]
+                    }
+                })
+                .collect(),
+            Clearance | ClearancePerDiameter => vec![s.clearance.map_or_else(infinite, |(i, j)| {
+                let gap = (m.samples[i] - m.samples[j]).norm();
+                if *self == Clearance {
+                    gap
+                } else {
+                    gap * T::c(2.0) / (m.diameters[element_of(i)] + m.diameters[element_of(j)])
+                }
+            })],
+            Outlet(a) => vec![m.samples[m.samples.len() - 1][a]],
+            OutletDirection(a) => vec![m.tangents[m.tangents.len() - 1][a]],
+        }
+    }
+
+    /// What member `k` is, for reports: `sample 12`, `element 3`, `mode 2` (1-based modes).
+    pub fn member_name(&self, k: usize, s: &Selection) -> String {
+        use Criterion::*;
+        match self {
+            EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
+            BendRadius | BendRadiusPerDiameter => format!("element {k}"),
+            ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
+            _ => String::new(),
+        }
+    }
+
+    /// The index of the active member among `members` (values): the smallest or the largest
+    /// (the first of ties), or the only one.
+    pub fn active(&self, members: &[f64]) -> usize {
+        let pick = |better: fn(f64, f64) -> bool| {
+            (0..members.len()).fold(0, |best, i| if better(members[i], members[best]) { i } else { best })
+        };
+        match self.aggregate() {
+            Aggregate::Single => 0,
+            Aggregate::Min => pick(|a, b| a < b),
+            Aggregate::Max => pick(|a, b| a > b),
+        }
+    }
+
+    /// The criterion's value: its active member (`+infinity` if it has none).
+    pub fn value(&self, m: &Measures<f64>, s: &Selection) -> f64 {
+        let members = self.members(m, s);
+        members.get(self.active(&members)).copied().unwrap_or(f64::INFINITY)
+    }
+}
+
+/// The element a centreline sample lies on (the inlet sample on the first).
+fn element_of(sample: usize) -> usize {
+    sample.saturating_sub(1) / super::criteria::SAMPLES_PER_ELEMENT
+}

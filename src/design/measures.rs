@@ -1,0 +1,103 @@
+//! The primitive quantities every design criterion is computed from, over one scalar type: the
+//! drive frequency and sensitivity, the listed undamped frequencies, the element lengths, the
+//! nodes' tangents, the centreline samples, the elements' outer diameters and the pressure drop.
+//!
+//! On `f64` they are the criteria's values; on dual numbers they carry rates, either from the
+//! generic pipeline seeded on a parameter or from the hand-derived rates
+//! ([`super::rates`]); the criteria ([`super::criterion`]) are then the same code on all three.
+
+use super::criteria::centreline;
+use super::pressure::pressure_drop_pascal;
+use crate::analysis::{Analysis, DriveState};
+use crate::geometry::euler::rotation_matrix;
+use crate::geometry::path::Mesh;
+use crate::scalar::Real;
+use crate::tube::Fluid;
+use nalgebra::Vector3;
+
+/// The quantities of one tube (SI units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measures<T> {
+    /// Drive frequency (rad/s).
+    pub omega: T,
+    /// Measurement sensitivity (rad s/kg).
+    pub z: T,
+    /// Listed undamped circular frequencies, lowest first (rad/s).
+    pub modes: Vec<T>,
+    /// Element lengths `l^0` (m).
+    pub lengths: Vec<T>,
+    /// Each node's tangent `e_1`.
+    pub tangents: Vec<Vector3<T>>,
+    /// Centreline samples (m): the inlet, then `SAMPLES_PER_ELEMENT` per element.
+    pub samples: Vec<Vector3<T>>,
+    /// Each element's outer diameter (m).
+    pub diameters: Vec<T>,
+    /// Pressure drop at the stated mass flow (Pa).
+    pub pressure_drop: T,
+}
+
+impl<T: Real> Measures<T> {
+    /// Gather the geometric quantities of `mesh` with element lengths `lengths`; the modal ones
+    /// and the pressure drop are given.
+    pub fn new(mesh: &Mesh<T>, lengths: Vec<T>, omega: T, z: T, modes: Vec<T>, pressure_drop: T) -> Self {
+        let tangents = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler).column(0).into_owned()).collect();
+        let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| x).collect();
+        let diameters = mesh.sections.iter().map(|s| s.outer_diameter).collect();
+        Measures { omega, z, modes, lengths, tangents, samples, diameters, pressure_drop }
+    }
+}
+
+impl Measures<f64> {
+    /// The values of an analysed tube, the pressure drop at `mass_flow` (kg/s).
+    pub fn of(analysis: &Analysis, fluid: &Fluid, mass_flow: f64) -> Self {
+        let (mesh, lengths) = (&analysis.mesh, &analysis.element_lengths);
+        Measures::new(
+            mesh,
+            lengths.clone(),
+            analysis.omega,
+            analysis.sensitivity,
+            analysis.modes.iter().map(|m| m.omega).collect(),
+            pressure_drop_pascal(mesh, lengths, fluid, mass_flow),
+        )
+    }
+}
+
+/// The discrete choices behind some criteria, made once on the `f64` values of a design and
+/// held fixed while its rates are taken: the drive mode, the mode the Coriolis forces excite,
+/// the sample pair of the smallest clearance and the extreme samples along each axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Selection {
+    /// 0-based index of the drive mode in the listed modes.
+    pub drive: usize,
+    /// 0-based index of the Coriolis mode, if another mode is listed.
+    pub coriolis: Option<usize>,
+    /// Sample pair of the smallest clearance, if the tube comes back towards itself.
+    pub clearance: Option<(usize, usize)>,
+    /// Per axis, the samples of the least and the largest coordinate (the first of ties).
+    pub extremes: [(usize, usize); 3],
+}
+
+impl Selection {
+    /// The choices of an analysed tube. The Coriolis mode is, among the listed modes other
+    /// than the drive, the one with the largest share `|phi_j^T M Im(v)|` (M-orthonormal
+    /// `phi_j`) of the flow-induced part of the drive mode `v`.
+    pub fn of(analysis: &Analysis, state: &DriveState) -> Self {
+        let drive = analysis.drive_mode - 1;
+        let imaginary = state.pair.vector.map(|c| c.im);
+        let m_imaginary = &state.system.matrices.mass * imaginary;
+        let coriolis = (0..analysis.modes.len())
+            .filter(|&j| j != drive)
+            .map(|j| (j, state.undamped.shapes.column(j).dot(&m_imaginary).abs()))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(j, _)| j);
+        let points = centreline(&analysis.mesh, &analysis.element_lengths);
+        let clearance = super::criteria::clearance_pair(&points).map(|(i, j, _)| (i, j));
+        let extremes = [0, 1, 2].map(|axis| {
+            let coordinate = |i: &usize| points[*i].1[axis];
+            let least = (0..points.len()).min_by(|a, b| coordinate(a).total_cmp(&coordinate(b))).unwrap_or(0);
+            let largest = (0..points.len()).rev().max_by(|a, b| coordinate(a).total_cmp(&coordinate(b))).unwrap_or(0);
+            (least, largest)
+        });
+        Selection { drive, coriolis, clearance, extremes }
+    }
+}
