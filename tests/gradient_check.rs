@@ -89,3 +89,38 @@ fn gradcheck_command_reports_json_and_exit_status() {
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("node.99.x"));
 }
+
+/// `analyze --gradients --json` reports, for every parameter, the hand-derived derivative of
+/// every criterion; each must agree with the independent dual-number value of `gradcheck`
+/// (this checks that the table is wired to the right parameter and criterion).
+#[test]
+fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
+    let params = "outer_diameter,node.8.y,segment.1.angle,node.14.x";
+    let analyze = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", common::FIXTURE, "--gradients", "--json"])
+        .output()
+        .expect("runs");
+    assert!(analyze.status.success(), "stderr: {}", String::from_utf8_lossy(&analyze.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&analyze.stdout).expect("JSON");
+    let gradients = report["gradients"].as_array().expect("gradients");
+    let parameter_count = coriolis::sensitivity::Parameter::all(&common::fixture()).len();
+    assert_eq!(gradients.len(), parameter_count);
+    let check = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["gradcheck", common::FIXTURE, "--params", params, "--json"])
+        .output()
+        .expect("runs");
+    let check: serde_json::Value = serde_json::from_slice(&check.stdout).expect("JSON");
+    let rows = check["rows"].as_array().expect("rows");
+    assert!(rows.len() > 4 * 20, "every criterion of four parameters, got {}", rows.len());
+    for row in rows {
+        let (parameter, quantity) = (row["parameter"].as_str().expect("name"), row["quantity"].as_str().expect("name"));
+        let dual = row["dual"].as_f64().expect("dual");
+        let entry = gradients.iter().find(|g| g["parameter"] == parameter).expect("parameter listed");
+        let hand = entry["derivatives"][quantity].as_f64().unwrap_or_else(|| panic!("{parameter}: {quantity} missing"));
+        // Relative 1e-5, with an absolute floor for derivatives that vanish by symmetry (~1e-34).
+        assert!(
+            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-20,
+            "{parameter} {quantity}: analyze {hand}, dual {dual}"
+        );
+    }
+}

@@ -238,6 +238,17 @@ impl Criterion {
         }
     }
 
+    /// The criterion's rate along a parameter: the rate (dual part of `rates`) of its active
+    /// member at the design of `values`; zero if it has none.
+    pub fn rate(&self, values: &Measures<f64>, rates: &Measures<num_dual::Dual64>, s: &Selection) -> f64 {
+        let members = self.members(values, s);
+        let active = self.active(&members);
+        match members.get(active) {
+            Some(v) if v.is_finite() => self.members(rates, s)[active].eps,
+            _ => 0.0,
+        }
+    }
+
     /// The criterion's value: its active member (`+infinity` if it has none).
     pub fn value(&self, m: &Measures<f64>, s: &Selection) -> f64 {
         let members = self.members(m, s);

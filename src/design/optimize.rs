@@ -11,9 +11,8 @@
 use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
 use super::problem::{Constraint, Problem, Relation};
-use super::rates::hand_measures;
+use super::rates::hand_rates;
 use crate::analysis::{analyze_mesh, AnalysisError, Options};
-use crate::sensitivity::hand::HandSensitivity;
 use crate::tube::Tube;
 use num_dual::Dual64;
 use std::cell::RefCell;
@@ -158,8 +157,8 @@ fn evaluate_scaled(
     let measures = Measures::of(&analysis, &tube.fluid, flow);
     let selection = Selection::of(&analysis, &state);
     let rates: Vec<Measures<Dual64>> = if gradients {
-        let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
-        problem.variables.iter().map(|v| hand_measures(&tube, &analysis, &state, &hand, &v.parameter, flow)).collect()
+        let parameters: Vec<_> = problem.variables.iter().map(|v| v.parameter).collect();
+        hand_rates(&tube, &analysis, &state, &parameters, flow)
     } else {
         Vec::new()
     };

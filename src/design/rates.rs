@@ -9,7 +9,8 @@
 //! - [`dual_measures`]: the generic pipeline on dual numbers seeded on the parameter, each
 //!   listed frequency refined by Newton iterations in dual arithmetic (no Nelson step).
 
-use super::measures::Measures;
+use super::criterion::Criterion;
+use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop_derivative, pressure_drop_pascal};
 use crate::analysis::{reduced_system, Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
@@ -97,6 +98,37 @@ pub fn hand_measures(
         pressure_drop_derivative(mesh, lengths_f64, &d_lengths, &inner_rates, &tube.fluid, mass_flow),
     );
     Measures::new(&moving, lengths, lift(analysis.omega, d_omega), lift(analysis.sensitivity, d_z), modes, pressure)
+}
+
+/// The hand-derived rates of the measures along each of `parameters` (the eigen factorizations
+/// shared), the pressure drop at `mass_flow` (kg/s).
+pub fn hand_rates(
+    tube: &Tube<f64>,
+    analysis: &Analysis,
+    state: &DriveState,
+    parameters: &[Parameter],
+    mass_flow: f64,
+) -> Vec<Measures<Dual64>> {
+    let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum());
+    parameters.iter().map(|p| hand_measures(tube, analysis, state, &hand, p, mass_flow)).collect()
+}
+
+/// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
+/// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`.
+pub fn criteria_gradients(
+    tube: &Tube<f64>,
+    analysis: &Analysis,
+    state: &DriveState,
+    parameters: &[Parameter],
+    criteria: &[Criterion],
+    mass_flow: f64,
+) -> Vec<Vec<f64>> {
+    let values = Measures::of(analysis, &tube.fluid, mass_flow);
+    let selection = Selection::of(analysis, state);
+    hand_rates(tube, analysis, state, parameters, mass_flow)
+        .iter()
+        .map(|rates| criteria.iter().map(|c| c.rate(&values, rates, &selection)).collect())
+        .collect()
 }
 
 /// The rates of the measures of an analysed tube by dual numbers seeded on `parameter`, from

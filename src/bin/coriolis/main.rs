@@ -39,6 +39,11 @@ enum Command {
         /// `fluid.mass_flow`].
         #[arg(long, value_name = "KG_PER_S")]
         pressure_flow: Option<f64>,
+        /// Also report the hand-derived gradient of every criterion to every shape parameter
+        /// (per SI unit of the parameter: m, or rad); the readable report shows omega, z, time
+        /// lag, pressure drop and length, `--json` all criteria under `gradients`.
+        #[arg(long)]
+        gradients: bool,
     },
     /// Check the derivatives of omega, z and the design criteria to shape parameters three ways:
     /// hand-derived (Nelson's method), dual numbers, and central finite differences of the
@@ -140,7 +145,7 @@ impl MethodArg {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Analyze { tube: file, json, svg: svg_file, modes, pressure_flow } => {
+        Command::Analyze { tube: file, json, svg: svg_file, modes, pressure_flow, gradients } => {
             let tube = coriolis::load_tube(&file)?;
             let flow = pressure_flow.unwrap_or(tube.fluid.mass_flow);
             if !(flow.is_finite() && flow > 0.0) {
@@ -150,10 +155,24 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let (analysis, state) = coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options)
                 .with_context(|| format!("{}: analysis failed", file.display()))?;
             let criteria = coriolis::design::criteria(&tube, &analysis, &state, flow);
+            let gradient = gradients.then(|| {
+                let parameters = coriolis::sensitivity::Parameter::all(&tube);
+                let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
+                let table =
+                    coriolis::design::rates::criteria_gradients(&tube, &analysis, &state, &parameters, &names, flow);
+                report::Gradients { parameters, criteria: names, table }
+            });
             if json {
-                println!("{}", serde_json::to_string_pretty(&report::json(&file, &tube, &analysis, &criteria))?);
+                let mut value = report::json(&file, &tube, &analysis, &criteria);
+                if let Some(g) = &gradient {
+                    value["gradients"] = report::gradients_json(g);
+                }
+                println!("{}", serde_json::to_string_pretty(&value)?);
             } else {
                 print!("{}", report::text(&file, &tube, &analysis, &criteria));
+                if let Some(g) = &gradient {
+                    print!("{}", report::gradients_text(g));
+                }
             }
             if let Some(path) = svg_file {
                 svg::draw(&path, &tube, &analysis)

@@ -2,7 +2,7 @@
 
 use coriolis::design::optimize::{Evaluation, OptimizationResult, FEASIBILITY_TOLERANCE};
 use coriolis::design::problem::Problem;
-use coriolis::design::Criteria;
+use coriolis::design::{Criteria, Criterion};
 use coriolis::geometry::SegmentShape;
 use coriolis::sensitivity::check::{
     GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_TOLERANCE,
@@ -303,6 +303,57 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     // The last line in the form "word: N passed, N failed" that test reports close with.
     let _ = writeln!(out, "gradcheck: {} passed, {failed} failed", check.rows.len() - failed);
     out
+}
+
+/// Hand-derived gradients of the criteria over the shape parameters.
+pub struct Gradients {
+    /// The parameters (rows).
+    pub parameters: Vec<Parameter>,
+    /// The criteria (columns).
+    pub criteria: Vec<Criterion>,
+    /// `table[parameter][criterion]`, SI per SI unit of the parameter.
+    pub table: Vec<Vec<f64>>,
+}
+
+/// The criteria the readable gradient table shows.
+const GRADIENT_COLUMNS: [Criterion; 5] =
+    [Criterion::Omega, Criterion::Sensitivity, Criterion::TimeLag, Criterion::PressureDrop, Criterion::Length];
+
+/// The readable gradient table: one row per parameter, the columns of [`GRADIENT_COLUMNS`].
+pub fn gradients_text(g: &Gradients) -> String {
+    let columns: Vec<usize> = GRADIENT_COLUMNS.iter().filter_map(|c| g.criteria.iter().position(|k| k == c)).collect();
+    let mut out = String::from(
+        "\nGradients (hand-derived; per m, or per rad for angles and rotations; --json has every criterion)\n",
+    );
+    let _ = write!(out, "{:<32}", "parameter");
+    for &j in &columns {
+        let c = g.criteria[j];
+        let _ = write!(out, " {:>22}", format!("d {} ({})", c.name(), c.unit()));
+    }
+    out.push('\n');
+    for (p, row) in g.parameters.iter().zip(&g.table) {
+        let _ = write!(out, "{:<32}", format!("{} ({})", p.name(), p.unit()));
+        for &j in &columns {
+            let _ = write!(out, " {:>22.6e}", row[j]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The gradients as JSON: a list of `{parameter, unit, derivatives: {criterion: value}}`.
+pub fn gradients_json(g: &Gradients) -> Value {
+    let rows: Vec<Value> = g
+        .parameters
+        .iter()
+        .zip(&g.table)
+        .map(|(p, row)| {
+            let derivatives: serde_json::Map<String, Value> =
+                g.criteria.iter().zip(row).map(|(c, d)| (c.name(), json!(d))).collect();
+            json!({ "parameter": p.name(), "unit": p.unit(), "derivatives": derivatives })
+        })
+        .collect();
+    json!(rows)
 }
 
 /// The gradient check as JSON: `{"criteria": [...], "skipped", "rows": [...], "all_pass"}`.
