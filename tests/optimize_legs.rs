@@ -8,6 +8,30 @@ use coriolis::geometry::SegmentShape;
 
 const PROBLEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_legs.toml");
 
+/// Run `coriolis ARGS` in a fresh process; it must succeed and print JSON.
+fn coriolis_json(args: &[&std::ffi::OsStr]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+/// `coriolis optimize PROBLEM --quiet --json --output DIR/optimized.toml` in a fresh temporary
+/// directory named after `tag`: the report, the directory and the optimized tube file.
+fn optimize_to_file(problem: &str, tag: &str) -> (serde_json::Value, std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("coriolis-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let output = dir.join("optimized.toml");
+    let report = coriolis_json(&[
+        "optimize".as_ref(),
+        problem.as_ref(),
+        "--quiet".as_ref(),
+        "--json".as_ref(),
+        "--output".as_ref(),
+        output.as_os_str(),
+    ]);
+    (report, dir, output)
+}
+
 #[test]
 fn legs_grow_until_the_apex_meets_the_box() {
     let problem = load_problem(std::path::Path::new(PROBLEM)).expect("problem");
@@ -42,23 +66,8 @@ fn legs_grow_until_the_apex_meets_the_box() {
 
 #[test]
 fn optimized_tube_file_reanalysed_in_a_fresh_process_matches_the_report() {
-    let dir = std::env::temp_dir().join(format!("coriolis-optimize-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let output = dir.join("optimized.toml");
-    let run = |args: &[&std::ffi::OsStr]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
-        assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("JSON")
-    };
-    let report = run(&[
-        "optimize".as_ref(),
-        PROBLEM.as_ref(),
-        "--quiet".as_ref(),
-        "--json".as_ref(),
-        "--output".as_ref(),
-        output.as_os_str(),
-    ]);
-    let analysis = run(&["analyze".as_ref(), output.as_os_str(), "--json".as_ref()]);
+    let (report, dir, output) = optimize_to_file(PROBLEM, "optimize");
+    let analysis = coriolis_json(&["analyze".as_ref(), output.as_os_str(), "--json".as_ref()]);
     for (key, reported) in [
         ("omega_rad_s", &report["final"]["omega_rad_s"]),
         ("sensitivity_rad_s_per_kg", &report["final"]["sensitivity_rad_s_per_kg"]),
@@ -137,12 +146,7 @@ fn an_infeasible_start_is_reported_and_left() {
         .replace("tube = \"sultan_hemp_utube.toml\"", &format!("tube = \"{tube}\""));
     let file = dir.join("infeasible.toml");
     std::fs::write(&file, text).expect("write");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
-        .args(["optimize".as_ref(), file.as_os_str(), "--quiet".as_ref(), "--json".as_ref()])
-        .output()
-        .expect("runs");
-    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let report = coriolis_json(&["optimize".as_ref(), file.as_os_str(), "--quiet".as_ref(), "--json".as_ref()]);
     assert_eq!(report["initially_violated"], serde_json::json!(["omega >= 600"]));
     assert_eq!(report["feasible"], true);
     assert!(report["final"]["omega_rad_s"].as_f64().expect("omega") >= 600.0 * (1.0 - 1e-6));
@@ -153,26 +157,16 @@ fn an_infeasible_start_is_reported_and_left() {
 fn benchmark_optimum_reanalysed_in_a_fresh_process_meets_every_constraint() {
     use coriolis::design::problem::Relation;
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
-    let dir = std::env::temp_dir().join(format!("coriolis-benchmark-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let output = dir.join("optimized.toml");
-    let run = |args: &[&std::ffi::OsStr]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
-        assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("JSON")
-    };
-    let report = run(&[
-        "optimize".as_ref(),
-        path.as_ref(),
-        "--quiet".as_ref(),
-        "--json".as_ref(),
-        "--output".as_ref(),
-        output.as_os_str(),
-    ]);
+    let (report, dir, output) = optimize_to_file(path, "benchmark");
     let problem = load_problem(std::path::Path::new(path)).expect("problem");
     let flow = problem.pressure_mass_flow.to_string();
-    let analysis =
-        run(&["analyze".as_ref(), output.as_os_str(), "--json".as_ref(), "--pressure-flow".as_ref(), flow.as_ref()]);
+    let analysis = coriolis_json(&[
+        "analyze".as_ref(),
+        output.as_os_str(),
+        "--json".as_ref(),
+        "--pressure-flow".as_ref(),
+        flow.as_ref(),
+    ]);
     let named = &analysis["criteria"]["by_name"];
     for c in &problem.constraints {
         let value = named[c.criterion.name()].as_f64().expect("criterion reported");
