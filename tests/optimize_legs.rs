@@ -64,6 +64,27 @@ fn legs_grow_until_the_apex_meets_the_box() {
     );
 }
 
+/// The derivative-free comparison method reaches the same closed-form optimum, and its final
+/// design (re-evaluated with gradients for the check) is a verified KKT point too.
+#[test]
+fn cobyla_reaches_the_same_legs_without_gradients() {
+    let problem = load_problem(std::path::Path::new(PROBLEM)).expect("problem");
+    let result = optimize(&problem, Method::Cobyla, &|_, _| {}).expect("optimization runs");
+    assert_eq!(result.method, Method::Cobyla);
+    for (name, length) in problem.variables.iter().zip(&result.last.x) {
+        assert!((length - 0.75).abs() < 1e-5, "{}: {length}, status {}", name.parameter.name(), result.status);
+    }
+    assert!(result.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE);
+    assert!(result.initial.gradient.iter().all(|g| *g == 0.0), "COBYLA runs without gradients");
+    assert!(
+        result.last.gradient.iter().all(|g| g.abs() > 0.1),
+        "the final design has them: {:?}",
+        result.last.gradient
+    );
+    let kkt = coriolis::design::optimize::kkt_residual(&problem, &result.last);
+    assert!(kkt < 1e-4, "KKT residual {kkt:e}");
+}
+
 #[test]
 fn optimized_tube_file_reanalysed_in_a_fresh_process_matches_the_report() {
     let (report, dir, output) = optimize_to_file(PROBLEM, "optimize");

@@ -32,6 +32,8 @@ pub struct ConstraintValue {
     pub value: f64,
     /// `dg/dx` over the problem's (unscaled, SI) variables.
     pub gradient: Vec<f64>,
+    /// Whether it is one side of an equality (then active wherever the design is feasible).
+    pub equality: bool,
 }
 
 /// Objective, constraints and their gradients at one design.
@@ -99,8 +101,11 @@ fn inequalities(
     members: &Members,
     selection: &Selection,
     n: usize,
-    push: &mut dyn FnMut(String, f64, Vec<f64>),
+    push: &mut dyn FnMut(ConstraintValue),
 ) {
+    let equality = c.relation == Relation::Equal;
+    let mut push =
+        |name: String, value: f64, gradient: Vec<f64>| push(ConstraintValue { name, value, gradient, equality });
     let criterion = c.criterion;
     let every = matches!(
         (criterion.aggregate(), c.relation),
@@ -174,8 +179,7 @@ fn evaluate_scaled(
     let objective = sense * objective_members.values[active] / objective_scale;
     let gradient = objective_members.gradients[active].iter().map(|d| sense * d / objective_scale).collect();
     let mut constraints = Vec::new();
-    let mut push =
-        |name: String, value: f64, gradient: Vec<f64>| constraints.push(ConstraintValue { name, value, gradient });
+    let mut push = |c: ConstraintValue| constraints.push(c);
     let mut criteria = vec![(goal.criterion, goal.criterion.value(&measures, &selection))];
     for c in &problem.constraints {
         inequalities(c, &members(&c.criterion), &selection, n, &mut push);
@@ -198,7 +202,9 @@ fn evaluate_scaled(
 /// The outcome of an optimization.
 #[derive(Clone, Debug)]
 pub struct OptimizationResult {
-    /// SLSQP's verdict, e.g. `FtolReached`, `RoundoffLimited`.
+    /// The method that ran.
+    pub method: Method,
+    /// The method's verdict, e.g. `FtolReached`, `RoundoffLimited`, `MaxEvalReached`.
     pub status: String,
     /// The start.
     pub initial: Evaluation,
@@ -235,6 +241,16 @@ pub enum Method {
     Slsqp,
     /// COBYLA (derivative-free), for comparison.
     Cobyla,
+}
+
+impl Method {
+    /// The method's name in reports: `SLSQP`, `COBYLA`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Slsqp => "SLSQP",
+            Method::Cobyla => "COBYLA",
+        }
+    }
 }
 
 /// Solve `problem` from its starting tube; `observe` sees every new evaluation.
@@ -352,8 +368,17 @@ pub fn optimize(
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,
         _ => returned,
     };
+    // A derivative-free run has no gradients: one more (uncounted) evaluation with them, so
+    // that the final design's KKT residual can be checked like that of a gradient-based run.
+    let last = if gradients {
+        last
+    } else {
+        evaluate_scaled(problem, &last.x, scale, true)
+            .map_err(|cause| OptimizationError::Design { x: last.x.clone(), cause })?
+    };
     let evaluations = count.into_inner();
     Ok(OptimizationResult {
+        method,
         status,
         tube: tube_at(problem, &last.x),
         initial,
@@ -364,26 +389,26 @@ pub fn optimize(
 }
 
 /// KKT residual of a design: `min |grad f + sum_i mu_i grad g_i| / |grad f|` over multipliers
-/// `mu_i >= 0` of the active constraints (`g > -1e-6`; an equality is a pair of them) and of the
-/// bounds the design sits on (with the sign that pushes back into the box), in the scaled
-/// variables: near 0 at a local optimum, 1 with nothing active. The non-negative least squares is
-/// solved by projected gradient iterations (the problems are small). Needs the gradients, i.e.
-/// an SLSQP evaluation.
+/// `mu_i >= 0` of the active constraints (`g > -1e-6`, and both sides of every equality) and of the
+/// bounds the design sits on (within `1e-6` of the bound's span, the same tolerance in the
+/// scaled variables; with the sign that pushes back into the box): near 0 at a local optimum, 1
+/// with nothing active. The non-negative least squares is solved by projected gradient
+/// iterations (the problems are small). Needs the gradients (every final design has them).
 pub fn kkt_residual(problem: &Problem, e: &Evaluation) -> f64 {
     let n = e.x.len();
     let span: Vec<f64> = problem.variables.iter().map(|v| v.upper - v.lower).collect();
     let mut columns: Vec<Vec<f64>> = e
         .constraints
         .iter()
-        .filter(|c| c.value > -FEASIBILITY_TOLERANCE)
+        .filter(|c| c.equality || c.value > -FEASIBILITY_TOLERANCE)
         .map(|c| (0..n).map(|i| c.gradient[i] * span[i]).collect())
         .collect();
     for (i, v) in problem.variables.iter().enumerate() {
         let unit = |sign: f64| (0..n).map(|k| if k == i { sign } else { 0.0 }).collect::<Vec<f64>>();
-        if (e.x[i] - v.lower).abs() <= 1e-9 * span[i] {
+        if (e.x[i] - v.lower).abs() <= FEASIBILITY_TOLERANCE * span[i] {
             columns.push(unit(-1.0)); // x >= lower, i.e. lower - x <= 0
         }
-        if (e.x[i] - v.upper).abs() <= 1e-9 * span[i] {
+        if (e.x[i] - v.upper).abs() <= FEASIBILITY_TOLERANCE * span[i] {
             columns.push(unit(1.0));
         }
     }

@@ -270,8 +270,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .collect();
                 println!("{}", serde_json::to_string_pretty(&reports)?);
             } else {
-                for (m, r, t) in &runs {
-                    print!("{}: {}", label(*m), report::optimize_text(&file, &problem, r, *t));
+                for (_, r, t) in &runs {
+                    print!("{}", report::optimize_text(&file, &problem, r, *t));
                 }
                 if compare {
                     print!(

@@ -487,9 +487,17 @@ fn summary(e: &Evaluation) -> Value {
     })
 }
 
-/// Constraints within the feasibility tolerance of their bound at the final design.
+/// Constraints within the feasibility tolerance of their bound at the final design (an
+/// equality, two inequalities inside the optimizer, once).
 fn active(e: &Evaluation) -> Vec<String> {
-    e.constraints.iter().filter(|c| c.value > -1e3 * FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect()
+    let mut names: Vec<String> = e
+        .constraints
+        .iter()
+        .filter(|c| c.value > -1e3 * FEASIBILITY_TOLERANCE)
+        .map(|c| c.name.trim_end_matches(" (upper)").trim_end_matches(" (lower)").to_string())
+        .collect();
+    names.dedup();
+    names
 }
 
 /// The optimization report as JSON.
@@ -510,6 +518,7 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
         })
         .collect();
     json!({
+        "method": r.method.name(),
         "status": r.status,
         "evaluations": r.evaluations,
         "failed_evaluations": r.failed,
@@ -527,8 +536,9 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
 /// The readable optimization report.
 pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, seconds: f64) -> String {
     let mut out = format!(
-        "Optimization of {}: SLSQP status {}, {} analyses ({} not analysable), {seconds:.2} s\n",
+        "Optimization of {}: {} status {}, {} analyses ({} not analysable), {seconds:.2} s\n",
         file.display(),
+        r.method.name(),
         r.status,
         r.evaluations,
         r.failed
@@ -543,7 +553,10 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
     ] {
         let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial), pick(&r.last));
     }
-    for ((criterion, initial), (_, last)) in r.initial.criteria.iter().zip(&r.last.criteria) {
+    let shown_above = [Criterion::Omega, Criterion::Sensitivity, Criterion::TimeLag, Criterion::PressureDrop];
+    for ((criterion, initial), (_, last)) in
+        r.initial.criteria.iter().zip(&r.last.criteria).filter(|((c, _), _)| !shown_above.contains(c))
+    {
         let label = format!("{} ({})", criterion.name(), criterion.unit());
         let _ = writeln!(out, "{label:>28} {initial:>16.6e} {last:>16.6e}");
     }
