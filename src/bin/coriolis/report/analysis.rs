@@ -1,0 +1,255 @@
+//! The `analyze` report: tube summary, node table, drive mode, mode list and design criteria.
+
+use coriolis::design::Criteria;
+use coriolis::geometry::SegmentShape;
+use coriolis::{Analysis, Tube};
+use serde_json::{json, Value};
+use std::fmt::Write;
+use std::path::Path;
+
+/// Round rounding noise of unit vectors to zero for printing (avoids `-0.0000`).
+pub fn tidy(x: f64) -> f64 {
+    if x.abs() < 1e-12 {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// Role of a node for the node table.
+fn node_note(tube: &Tube<f64>, analysis: &Analysis, node: usize) -> &'static str {
+    let last = analysis.mesh.nodes.len() - 1;
+    if node == 0 {
+        "inlet clamp"
+    } else if node == last {
+        "outlet clamp"
+    } else if tube.sensors.nodes.contains(&node) {
+        "sensor"
+    } else {
+        ""
+    }
+}
+
+fn segment_label(tube: &Tube<f64>, index: usize) -> String {
+    match tube.path.segments[index].shape {
+        SegmentShape::Straight { length } => format!("straight, length {length} m"),
+        SegmentShape::Arc { radius, angle, roll } => {
+            format!("arc, radius {radius} m, angle {:.4} deg, roll {:.4} deg", angle.to_degrees(), roll.to_degrees())
+        }
+    }
+}
+
+/// Centreline length: the sum of the element initial lengths (m).
+fn centreline_length(analysis: &Analysis) -> f64 {
+    analysis.element_lengths.iter().sum()
+}
+
+/// The readable report.
+pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) -> String {
+    let mut out = String::new();
+    let m = &tube.material;
+    let _ = writeln!(out, "Tube {}", file.display());
+    let _ = writeln!(
+        out,
+        "  material: E = {:.4e} Pa, G = {:.4e} Pa, rho = {} kg/m^3",
+        m.youngs_modulus, m.shear_modulus, m.density
+    );
+    let _ = writeln!(
+        out,
+        "  fluid: rho = {} kg/m^3, mass flow for the phase computation Q = {:e} kg/s",
+        tube.fluid.density, tube.fluid.mass_flow
+    );
+    let plane = if a.planar {
+        format!(
+            "planar, normal [{:.4}, {:.4}, {:.4}]",
+            tidy(a.reference_axis[0]),
+            tidy(a.reference_axis[1]),
+            tidy(a.reference_axis[2])
+        )
+    } else {
+        "not planar".to_string()
+    };
+    let _ = writeln!(
+        out,
+        "  {} segments, {} elements, {} nodes, {} DOFs, centreline length {:.6} m, {plane}",
+        tube.path.segments.len(),
+        a.element_lengths.len(),
+        a.mesh.nodes.len(),
+        a.dofs,
+        centreline_length(a)
+    );
+    for (i, s) in tube.path.segments.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  segment {i}: {}, {} elements, D = {:.6} mm, d = {:.6} mm",
+            segment_label(tube, i),
+            s.elements,
+            s.section.outer_diameter * 1e3,
+            s.section.inner_diameter * 1e3
+        );
+    }
+    let _ = writeln!(out, "\nNodes (positions in m)");
+    let _ = writeln!(out, "  {:>5} {:>11} {:>11} {:>11}  note", "node", "x", "y", "z");
+    for (i, node) in a.mesh.nodes.iter().enumerate() {
+        let p = node.position;
+        let _ = writeln!(out, "  {i:>5} {:>11.6} {:>11.6} {:>11.6}  {}", p[0], p[1], p[2], node_note(tube, a, i));
+    }
+    let d = tube.sensors.direction;
+    let _ = writeln!(
+        out,
+        "\nDrive mode {} ({}){}",
+        a.drive_mode,
+        a.modes.get(a.drive_mode - 1).map_or("", |s| s.kind.label()),
+        if a.drive_repeated { ", a repeated frequency: the mode moving the sensors along their axis" } else { "" }
+    );
+    let _ = writeln!(out, "  omega             {:.6} rad/s  ({:.6} Hz)", a.omega, a.frequency_hz());
+    let _ = writeln!(out, "  sensitivity z     {:.6e} rad s/kg  (phase difference per unit mass flow)", a.sensitivity);
+    let _ = writeln!(out, "  time lag z/omega  {:.6e} s^2/kg  (sensor time lag per kg/s of flow)", a.time_lag());
+    let _ = writeln!(
+        out,
+        "  sensors: nodes {} and {} along [{:.4}, {:.4}, {:.4}]; node {} leads; theta = {:.6e} rad at Q = {:e} kg/s",
+        tube.sensors.nodes[0],
+        tube.sensors.nodes[1],
+        tidy(d[0]),
+        d[1] + 0.0,
+        d[2] + 0.0,
+        a.leading_sensor,
+        a.phase_difference,
+        tube.fluid.mass_flow
+    );
+    let _ = writeln!(out, "\nLowest modes (zero flow)");
+    let _ = writeln!(out, "  {:>3} {:>14} {:>12}  kind", "#", "omega (rad/s)", "f (Hz)");
+    for (i, mode) in a.modes.iter().enumerate() {
+        let marker = if i + 1 == a.drive_mode { "  <- drive" } else { "" };
+        let f = mode.omega / (2.0 * std::f64::consts::PI);
+        let _ = writeln!(out, "  {:>3} {:>14.4} {:>12.4}  {}{marker}", i + 1, mode.omega, f, mode.kind.label());
+    }
+    let c = criteria;
+    let (lo, hi, extent) = (c.envelope_min, c.envelope_max, c.envelope_extent());
+    let _ = writeln!(out, "\nDesign criteria");
+    let _ = writeln!(out, "  centreline length        {:.6} m", c.centreline_length);
+    let _ = writeln!(
+        out,
+        "  envelope                 x {:.4}..{:.4}, y {:.4}..{:.4}, z {:.4}..{:.4} m (extent {:.4} x {:.4} x {:.4} m)",
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], extent[0], extent[1], extent[2]
+    );
+    let _ = writeln!(out, "  smallest bend radius     {:.6} m", c.smallest_bend_radius);
+    let _ = writeln!(
+        out,
+        "  smallest clearance       {:.6} m (between parts of the tube far apart along it)",
+        c.smallest_clearance
+    );
+    if let (Some((mode, omega)), Some(ratio)) = (c.coriolis_mode, c.frequency_ratio) {
+        let _ =
+            writeln!(out, "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency");
+    }
+    let dp = &c.pressure_drop;
+    let _ = writeln!(
+        out,
+        "  pressure drop            {:.6e} Pa at Q = {:e} kg/s, viscosity {:e} Pa s ({}, Re = {:.1})",
+        dp.pascal,
+        dp.mass_flow,
+        tube.fluid.viscosity,
+        dp.regime.label(),
+        dp.reynolds
+    );
+    if let Some(distance) = c.nearest_mode_distance {
+        let _ = writeln!(out, "  nearest other mode       {:.2} % from the drive frequency", 100.0 * distance);
+    }
+    out
+}
+
+/// Infinite values (no bend, no clearance) as JSON null.
+fn finite(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+fn criteria_json(c: &Criteria) -> Value {
+    let v = |x: nalgebra::Vector3<f64>| json!([x[0], x[1], x[2]]);
+    json!({
+        "centreline_length_m": c.centreline_length,
+        "envelope_min_m": v(c.envelope_min),
+        "envelope_max_m": v(c.envelope_max),
+        "envelope_extent_m": v(c.envelope_extent()),
+        "smallest_bend_radius_m": finite(c.smallest_bend_radius),
+        "smallest_clearance_m": finite(c.smallest_clearance),
+        "coriolis_mode": c.coriolis_mode.map(|(mode, _)| mode),
+        "coriolis_mode_omega_rad_s": c.coriolis_mode.map(|(_, omega)| omega),
+        "frequency_ratio": c.frequency_ratio,
+        "nearest_mode_relative_distance": c.nearest_mode_distance,
+        "pressure_drop_pa": c.pressure_drop.pascal,
+        "pressure_drop_mass_flow_kg_s": c.pressure_drop.mass_flow,
+        "reynolds_number": c.pressure_drop.reynolds,
+        "flow_regime": c.pressure_drop.regime.label(),
+        "by_name": c.named.iter().map(|(k, v)| (k.name(), finite(*v))).collect::<serde_json::Map<_, _>>(),
+    })
+}
+
+/// The JSON report (SI units; key suffixes name them).
+pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) -> Value {
+    let nodes: Vec<Value> = a
+        .mesh
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            json!({
+                "index": i,
+                "position_m": [n.position[0], n.position[1], n.position[2]],
+                "role": node_note(tube, a, i),
+            })
+        })
+        .collect();
+    let elements: Vec<Value> = a
+        .element_lengths
+        .iter()
+        .enumerate()
+        .map(|(i, l0)| {
+            let section = a.mesh.sections[i];
+            json!({
+                "index": i,
+                "nodes": [i, i + 1],
+                "segment": a.mesh.segment_of_element[i],
+                "initial_length_m": l0,
+                "outer_diameter_m": section.outer_diameter,
+                "inner_diameter_m": section.inner_diameter,
+            })
+        })
+        .collect();
+    let modes: Vec<Value> = a
+        .modes
+        .iter()
+        .map(|m| {
+            json!({
+                "omega_rad_s": m.omega,
+                "frequency_hz": m.omega / (2.0 * std::f64::consts::PI),
+                "kind": m.kind.label(),
+                "axis_share": m.axis_share,
+            })
+        })
+        .collect();
+    json!({
+        "file": file.display().to_string(),
+        "omega_rad_s": a.omega,
+        "frequency_hz": a.frequency_hz(),
+        "sensitivity_rad_s_per_kg": a.sensitivity,
+        "time_lag_s2_per_kg": a.time_lag(),
+        "phase_difference_rad": a.phase_difference,
+        "mass_flow_kg_s": tube.fluid.mass_flow,
+        "leading_sensor": a.leading_sensor,
+        "sensors": { "nodes": tube.sensors.nodes, "direction": [tube.sensors.direction[0], tube.sensors.direction[1], tube.sensors.direction[2]] },
+        "drive_mode": a.drive_mode,
+        "drive_repeated": a.drive_repeated,
+        "planar": a.planar,
+        "centreline_length_m": centreline_length(a),
+        "modes": modes,
+        "criteria": criteria_json(criteria),
+        "nodes": nodes,
+        "elements": elements,
+        "dofs": a.dofs,
+    })
+}

@@ -1,0 +1,141 @@
+//! Gradient reports: the hand-derived gradient table of `analyze --gradients` and the three-way
+//! table of `gradcheck`.
+
+use coriolis::design::Criterion;
+use coriolis::sensitivity::check::{
+    GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_TOLERANCE,
+};
+use coriolis::sensitivity::Parameter;
+use serde_json::{json, Value};
+use std::fmt::Write;
+use std::path::Path;
+
+/// The readable gradient-check table.
+pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
+    let mut out = format!("Gradient check of {}\n", file.display());
+    let _ = writeln!(out, "{:<26} {:>14} {:>10}  unit", "criterion", "value", "rounding");
+    for n in &check.nominal {
+        let _ = writeln!(out, "{:<26} {:>14.6e} {:>10.1e}  {}", n.quantity, n.value, n.rounding, n.unit);
+    }
+    if !check.skipped.is_empty() {
+        let _ = writeln!(out, "not checked (this tube has none): {}", check.skipped.join(", "));
+    }
+    let _ = writeln!(
+        out,
+        "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e} relative (or {EXACT_NOISE_MARGIN} x the rounding of an exact \
+         derivative), |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e} relative (or {DIFFERENCE_NOISE_MARGIN} x the rounding \
+         of the difference); derivatives in the criterion's unit per SI unit of the parameter; a least or largest \
+         value is differentiated through its active member"
+    );
+    let _ = writeln!(
+        out,
+        "{:<32} {:<26} {:>14} {:>14} {:>14} {:>10} {:>9} {:>9} {:>9}  verdict",
+        "parameter", "criterion", "hand", "dual", "fd", "fd step", "hand/dual", "hand/fd", "dual/fd"
+    );
+    for r in &check.rows {
+        let _ = writeln!(
+            out,
+            "{:<32} {:<26} {:>14.6e} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>9.1e} {:>9.1e}  {}",
+            format!("{} ({})", r.parameter, r.unit),
+            r.quantity,
+            r.hand,
+            r.dual,
+            r.fd,
+            r.fd_step,
+            r.rel_hand_dual,
+            r.rel_hand_fd,
+            r.rel_dual_fd,
+            if r.pass { "PASS" } else { "FAIL" }
+        );
+    }
+    let failed = check.rows.iter().filter(|r| !r.pass).count();
+    // The last line in the form "word: N passed, N failed" that test reports close with.
+    let _ = writeln!(out, "gradcheck: {} passed, {failed} failed", check.rows.len() - failed);
+    out
+}
+
+/// Hand-derived gradients of the criteria over the shape parameters.
+pub struct Gradients {
+    /// The parameters (rows).
+    pub parameters: Vec<Parameter>,
+    /// The criteria (columns).
+    pub criteria: Vec<Criterion>,
+    /// `table[parameter][criterion]`, SI per SI unit of the parameter.
+    pub table: Vec<Vec<f64>>,
+}
+
+/// The criteria the readable gradient table shows.
+const GRADIENT_COLUMNS: [Criterion; 5] =
+    [Criterion::Omega, Criterion::Sensitivity, Criterion::TimeLag, Criterion::PressureDrop, Criterion::Length];
+
+/// The readable gradient table: one row per parameter, the columns of [`GRADIENT_COLUMNS`].
+pub fn gradients_text(g: &Gradients) -> String {
+    let columns: Vec<usize> = GRADIENT_COLUMNS.iter().filter_map(|c| g.criteria.iter().position(|k| k == c)).collect();
+    let mut out = String::from(
+        "\nGradients (hand-derived; per m, or per rad for angles and rotations; --json has every criterion)\n",
+    );
+    let _ = write!(out, "{:<32}", "parameter");
+    for &j in &columns {
+        let c = g.criteria[j];
+        let _ = write!(out, " {:>22}", format!("d {} ({})", c.name(), c.unit()));
+    }
+    out.push('\n');
+    for (p, row) in g.parameters.iter().zip(&g.table) {
+        let _ = write!(out, "{:<32}", format!("{} ({})", p.name(), p.unit()));
+        for &j in &columns {
+            let _ = write!(out, " {:>22.6e}", row[j]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The gradients as JSON: a list of `{parameter, unit, derivatives: {criterion: value}}`.
+pub fn gradients_json(g: &Gradients) -> Value {
+    let rows: Vec<Value> = g
+        .parameters
+        .iter()
+        .zip(&g.table)
+        .map(|(p, row)| {
+            let derivatives: serde_json::Map<String, Value> =
+                g.criteria.iter().zip(row).map(|(c, d)| (c.name(), json!(d))).collect();
+            json!({ "parameter": p.name(), "unit": p.unit(), "derivatives": derivatives })
+        })
+        .collect();
+    json!(rows)
+}
+
+/// The gradient check as JSON: `{"criteria": [...], "skipped", "rows": [...], "all_pass"}`.
+pub fn gradcheck_json(check: &GradientCheck) -> Value {
+    let rows: Vec<Value> = check
+        .rows
+        .iter()
+        .map(|r| {
+            json!({
+                "parameter": r.parameter,
+                "unit": r.unit,
+                "quantity": r.quantity,
+                "quantity_unit": r.quantity_unit,
+                "hand": r.hand,
+                "dual": r.dual,
+                "fd": r.fd,
+                "fd_step": r.fd_step,
+                "rel_hand_dual": r.rel_hand_dual,
+                "rel_hand_fd": r.rel_hand_fd,
+                "rel_dual_fd": r.rel_dual_fd,
+                "pass": r.pass,
+            })
+        })
+        .collect();
+    let criteria: Vec<Value> = check
+        .nominal
+        .iter()
+        .map(|n| json!({ "quantity": n.quantity, "unit": n.unit, "value": n.value, "rounding": n.rounding }))
+        .collect();
+    json!({
+        "criteria": criteria,
+        "skipped": check.skipped,
+        "rows": rows,
+        "all_pass": check.rows.iter().all(|r| r.pass),
+    })
+}

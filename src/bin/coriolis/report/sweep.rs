@@ -1,0 +1,92 @@
+//! The `sweep` report: omega, z and their slopes along one parameter (table, CSV, JSON).
+
+use coriolis::sensitivity::sweep::SweepPoint;
+use coriolis::sensitivity::Parameter;
+use serde_json::{json, Value};
+use std::fmt::Write;
+use std::path::Path;
+
+fn slope(x: Option<f64>) -> String {
+    x.map_or_else(String::new, |v| format!("{v:e}"))
+}
+
+/// The sweep as CSV (SI units; the slopes are empty at the ends).
+pub fn sweep_csv(parameter: &Parameter, points: &[SweepPoint]) -> String {
+    let unit = parameter.unit();
+    let mut out = format!(
+        "factor,value_{unit},omega_rad_s,d_omega_per_{unit},d_omega_difference_per_{unit},z_rad_s_per_kg,dz_per_{unit},dz_difference_per_{unit}\n"
+    );
+    for p in points {
+        let _ = writeln!(
+            out,
+            "{},{:e},{:e},{:e},{},{:e},{:e},{}",
+            p.factor,
+            p.value,
+            p.omega,
+            p.d_omega,
+            slope(p.d_omega_difference),
+            p.z,
+            p.d_z,
+            slope(p.d_z_difference)
+        );
+    }
+    out
+}
+
+/// The readable sweep table.
+pub fn sweep_text(file: &Path, parameter: &Parameter, points: &[SweepPoint]) -> String {
+    let unit = parameter.unit();
+    let mut out = format!("Sweep of {} ({unit}) on {}\n", parameter.name(), file.display());
+    let _ = writeln!(
+        out,
+        "{:>7} {:>13} {:>12} {:>14} {:>14} {:>13} {:>14} {:>14}",
+        "factor", "value", "omega", "domega/dp", "difference", "z", "dz/dp", "difference"
+    );
+    let _ = writeln!(
+        out,
+        "{:>7} {:>13} {:>12} {:>14} {:>14} {:>13} {:>14} {:>14}",
+        "",
+        unit,
+        "rad/s",
+        format!("rad/s/{unit}"),
+        format!("rad/s/{unit}"),
+        "rad s/kg",
+        format!("rad s/kg/{unit}"),
+        format!("rad s/kg/{unit}")
+    );
+    for p in points {
+        let _ = writeln!(
+            out,
+            "{:>7.4} {:>13.6e} {:>12.4} {:>14.6e} {:>14} {:>13.6e} {:>14.6e} {:>14}",
+            p.factor,
+            p.value,
+            p.omega,
+            p.d_omega,
+            p.d_omega_difference.map_or("-".to_string(), |v| format!("{v:.6e}")),
+            p.z,
+            p.d_z,
+            p.d_z_difference.map_or("-".to_string(), |v| format!("{v:.6e}"))
+        );
+    }
+    out
+}
+
+/// The sweep as JSON.
+pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
+    let rows: Vec<Value> = points
+        .iter()
+        .map(|p| {
+            json!({
+                "factor": p.factor,
+                "value": p.value,
+                "omega_rad_s": p.omega,
+                "d_omega": p.d_omega,
+                "d_omega_difference": p.d_omega_difference,
+                "sensitivity_rad_s_per_kg": p.z,
+                "d_sensitivity": p.d_z,
+                "d_sensitivity_difference": p.d_z_difference,
+            })
+        })
+        .collect();
+    json!({ "parameter": parameter.name(), "unit": parameter.unit(), "points": rows })
+}
