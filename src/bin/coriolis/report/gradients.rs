@@ -71,8 +71,12 @@ const GRADIENT_COLUMNS: [Criterion; 5] =
 /// The readable gradient table: one row per parameter, the columns of [`GRADIENT_COLUMNS`].
 pub fn gradients_text(g: &Gradients) -> String {
     let columns: Vec<usize> = GRADIENT_COLUMNS.iter().filter_map(|c| g.criteria.iter().position(|k| k == c)).collect();
+    // Rounding noise (a planar tube's out-of-plane rates, ~1e-34) prints as 0; the JSON keeps it.
+    let noise: Vec<f64> =
+        columns.iter().map(|&j| 1e-12 * g.table.iter().map(|row| row[j].abs()).fold(0.0, f64::max)).collect();
     let mut out = String::from(
-        "\nGradients (hand-derived; per m, or per rad for angles and rotations; --json has every criterion)\n",
+        "\nGradients (hand-derived; per m, or per rad for angles and rotations; below 1e-12 of the column's \
+         largest shown as 0; --json has every criterion, unrounded)\n",
     );
     let _ = write!(out, "{:<32}", "parameter");
     for &j in &columns {
@@ -82,8 +86,9 @@ pub fn gradients_text(g: &Gradients) -> String {
     out.push('\n');
     for (p, row) in g.parameters.iter().zip(&g.table) {
         let _ = write!(out, "{:<32}", format!("{} ({})", p.name(), p.unit()));
-        for &j in &columns {
-            let _ = write!(out, " {:>22.6e}", row[j]);
+        for (&j, &floor) in columns.iter().zip(&noise) {
+            let value = if row[j].abs() <= floor { 0.0 } else { row[j] };
+            let _ = write!(out, " {value:>22.6e}");
         }
         out.push('\n');
     }
