@@ -73,3 +73,21 @@ fn turbulent_friction_agrees_with_colebrook_and_is_continuous() {
         assert!(common::relative(below, above) < 1e-6, "jump at Re = {limit}");
     }
 }
+
+/// A U whose tube is thicker than its legs are apart (D = 0.32 m, legs 0.3 m apart, bend radius
+/// 0.15 m < D/2) is analysed, but both impossibilities are named; the paper's U has none.
+#[test]
+fn overlapping_walls_and_too_tight_bends_are_warned_about() {
+    let tube = common::fixture();
+    let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    assert!(criteria(&tube, &a, &state, tube.fluid.mass_flow).warnings().is_empty());
+    let text = common::fixture_text()
+        .replace("outer_diameter = 0.0508", "outer_diameter = 0.32")
+        .replace("inner_diameter = 0.0472", "inner_diameter = 0.30");
+    let fat = coriolis::input::parse_tube(&text, "fat.toml").expect("parses");
+    let (a, state) = analyze_mesh(&fat, fat.path.mesh(), &Options::default()).expect("analysis");
+    let warnings = criteria(&fat, &a, &state, fat.fluid.mass_flow).warnings();
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    assert!(warnings[0].contains("runs through itself") && warnings[0].contains("0.938"), "{}", warnings[0]);
+    assert!(warnings[1].contains("0.469 outer diameters"), "{}", warnings[1]);
+}

@@ -54,6 +54,30 @@ impl Criteria {
     pub fn envelope_extent(&self) -> Vector3<f64> {
         self.envelope_max - self.envelope_min
     }
+
+    /// The value of a named criterion (`+infinity` if the tube has none or it is not listed).
+    pub fn value(&self, criterion: Criterion) -> f64 {
+        self.named.iter().find(|(c, _)| *c == criterion).map_or(f64::INFINITY, |(_, v)| *v)
+    }
+
+    /// Geometry that the model analyses but no tube can have: walls that overlap (a clearance
+    /// below one outer diameter) or a bend whose radius is below the tube's outer radius.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let clearance = self.value(Criterion::ClearancePerDiameter);
+        if clearance < 1.0 {
+            out.push(format!(
+                "the tube runs through itself: its smallest clearance is {clearance:.3} outer diameters (the walls overlap below 1)"
+            ));
+        }
+        let bend = self.value(Criterion::BendRadiusPerDiameter);
+        if bend < 0.5 {
+            out.push(format!(
+                "a bend radius of {bend:.3} outer diameters is below the tube's outer radius (0.5 diameters)"
+            ));
+        }
+        out
+    }
 }
 
 /// Sampled centreline points of a mesh with element lengths `lengths`, with their arc-length

@@ -139,6 +139,9 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "  smallest clearance       {:.6} m (between parts of the tube far apart along it)",
         c.smallest_clearance
     );
+    for warning in c.warnings() {
+        let _ = writeln!(out, "  WARNING: {warning}");
+    }
     if let (Some((mode, omega)), Some(ratio)) = (c.coriolis_mode, c.frequency_ratio) {
         let _ =
             writeln!(out, "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency");
@@ -185,6 +188,7 @@ fn criteria_json(c: &Criteria) -> Value {
         "pressure_drop_mass_flow_kg_s": c.pressure_drop.mass_flow,
         "reynolds_number": c.pressure_drop.reynolds,
         "flow_regime": c.pressure_drop.regime.label(),
+        "warnings": c.warnings(),
         "by_name": c.named.iter().map(|(k, v)| (k.name(), finite(*v))).collect::<serde_json::Map<_, _>>(),
     })
 }
