@@ -26,7 +26,11 @@ fn active(e: &Evaluation) -> Vec<String> {
         .constraints
         .iter()
         .filter(|c| c.value > -1e3 * FEASIBILITY_TOLERANCE)
-        .map(|c| c.name.trim_end_matches(" (upper)").trim_end_matches(" (lower)").to_string())
+        .map(|c| match c.name.rsplit_once(" (") {
+            // An equality's two sides, `NAME (upper)` and `NAME (lower)`, are one constraint.
+            Some((name, _)) if c.equality => name.to_string(),
+            _ => c.name.clone(),
+        })
         .collect();
     names.dedup();
     names
