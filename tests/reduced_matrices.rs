@@ -117,3 +117,41 @@ fn adjoint_sweep_is_the_transpose_of_the_forward_sweep() {
     let reference = df.transpose() * stacked;
     assert!((transfer.adjoint(&y) - &reference).amax() <= 1e-12 * reference.amax());
 }
+
+/// The chain operators (products by sweeps, the O(n) shifted solve and its Sturm count) against
+/// the dense matrices of eq. (14), on the U-tube and on a 3D tube.
+#[test]
+fn chain_operators_match_the_dense_matrices() {
+    use coriolis::assembly::ChainSystem;
+    let (material, fluid, _) = common::steel_and_water();
+    let utube = common::fixture();
+    for mesh in [utube.path.mesh(), spatial_tube_mesh()] {
+        let ReducedSystem { elements, transfer, matrices: s } =
+            reduced_system(&mesh, &material, &fluid).expect("reduction");
+        let chain = ChainSystem { elements: &elements, transfer: &transfer };
+        let n = s.mass.nrows();
+        let q = nalgebra::DVector::from_fn(n, |i, _| ((i * 13 % 17) as f64 - 8.0) * 0.1);
+        let close = |a: &nalgebra::DVector<f64>, b: &nalgebra::DVector<f64>| (a - b).amax() <= 1e-12 * b.amax();
+        assert!(close(&chain.mass_times(&q), &(&s.mass * &q)), "M q");
+        assert!(close(&chain.coriolis_per_flow_times(&q), &(&s.coriolis_per_flow * &q)), "C q");
+        assert!(close(&chain.stiffness_times(&q), &(&s.stiffness * &q)), "K q");
+        // Independent reference for the spectrum: nalgebra on L^-1 K L^-T with M = L L^T.
+        let l_inv = s.mass.clone().cholesky().expect("M positive definite").l().try_inverse().expect("invertible");
+        let mut lambdas: Vec<f64> =
+            (&l_inv * &s.stiffness * l_inv.transpose()).symmetric_eigenvalues().iter().copied().collect();
+        lambdas.sort_by(f64::total_cmp);
+        for (below, sigma) in [
+            (0, 0.0),
+            (0, 0.5 * lambdas[0]),
+            (1, 0.5 * (lambdas[0] + lambdas[1])),
+            (5, 0.5 * (lambdas[4] + lambdas[5])),
+        ] {
+            let solver = chain.shifted(sigma).expect("sigma is not an eigenvalue");
+            assert_eq!(solver.eigenvalues_below(), below, "Sturm count at sigma = {sigma}");
+            let x = solver.solve(&q);
+            let a = &s.stiffness - &s.mass * sigma;
+            let residual = &a * &x - &q;
+            assert!(residual.amax() <= 1e-9 * q.amax(), "solve at sigma = {sigma}: residual {:e}", residual.amax());
+        }
+    }
+}
