@@ -43,7 +43,7 @@ fn full_analysis(c: &mut Criterion) {
 /// The derivatives of omega and z to every shape parameter of the fixture (103 parameters),
 /// three ways, against one analysis measured in the same group.
 fn gradient(c: &mut Criterion) {
-    use coriolis::analysis::analyze_mesh;
+    use coriolis::analysis::analyze_with_state;
     use coriolis::sensitivity::dual::dual_derivative;
     use coriolis::sensitivity::finite_difference::central_difference;
     use coriolis::sensitivity::hand::HandSensitivity;
@@ -54,17 +54,17 @@ fn gradient(c: &mut Criterion) {
     let mut group = c.benchmark_group("gradient_103_parameters");
     group.sample_size(10);
     group.bench_function("one_analysis", |b| {
-        b.iter(|| analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis"))
+        b.iter(|| analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis"))
     });
     group.bench_function("hand", |b| {
         b.iter(|| {
-            let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");
+            let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
             let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
             parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
         })
     });
     group.bench_function("hand_given_the_analysis", |b| {
-        let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");
+        let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
         b.iter(|| {
             let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
             parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
@@ -72,7 +72,7 @@ fn gradient(c: &mut Criterion) {
     });
     group.bench_function("dual", |b| {
         b.iter(|| {
-            let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &options).expect("analysis");
+            let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
             let sign = analysis.phase_difference.signum();
             parameters.iter().map(|p| dual_derivative(&tube, &state, p, sign).expect("dual")).collect::<Vec<_>>()
         })

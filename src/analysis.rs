@@ -1,10 +1,11 @@
 //! The analysis pipeline of the paper, from a tube to its drive frequency and measurement
 //! sensitivity: mesh -> elements -> reduced system (eq. 14) -> modes (eqs. 15-17) -> z (eqs. 18-19).
 
-use crate::assembly::{self, SystemMatrices, Transfer, TransferError};
+use crate::assembly::{self, ChainSystem, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
-use crate::modal::gyroscopic::{self, Eigenpair};
+use crate::modal::gyroscopic::{self, ChainOperators, DenseOperators, Eigenpair, DRIVE_SHIFT};
+use crate::modal::lanczos::{lanczos_modes, lowest_confirmed};
 use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
@@ -108,6 +109,8 @@ pub struct Analysis {
     /// Whether the driven frequency is repeated (then the mode moving the sensors along the
     /// sensor direction was taken).
     pub drive_repeated: bool,
+    /// The eigen solver that produced the result.
+    pub solver: Solver,
     /// The lowest modes at zero flow.
     pub modes: Vec<ModeSummary>,
     /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
@@ -245,26 +248,182 @@ pub struct DriveState {
     pub undamped: UndampedModes,
 }
 
-/// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
-pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
-    analyze_mesh(tube, tube.path.mesh(), options).map(|(analysis, _)| analysis)
+/// The eigen solution of a mesh: undamped modes and the drive eigenpair.
+struct Solution {
+    modes: UndampedModes,
+    pair: Eigenpair<f64>,
+    /// The other members of a repeated drive frequency (M-orthonormal), if any.
+    partners: Vec<DVector<f64>>,
+    /// The dense reduced matrices, if the solution needed them.
+    matrices: Option<SystemMatrices<f64>>,
 }
 
-/// Analyse a given mesh of the tube (for example one with moved nodes), returning the solved
-/// drive problem too.
-pub fn analyze_mesh(
+/// The fast path: modes by Lanczos on the chain operators and the drive eigenpair by the O(n)
+/// shifted solve, no dense matrix formed. `None` when a Sturm count does not confirm the modes
+/// (a missed or repeated frequency), or Lanczos does not converge: then use [`dense_solution`].
+fn chain_solution(
+    tube: &Tube<f64>,
+    chain: &ChainSystem<'_, f64>,
+    wanted: usize,
+) -> Result<Option<Solution>, ModalError> {
+    let Some((modes, next)) = lanczos_modes(chain, wanted)? else {
+        return Ok(None);
+    };
+    if wanted > tube.drive_mode && !lowest_confirmed(chain, &modes, next) {
+        return Ok(None);
+    }
+    let index = tube.drive_mode - 1;
+    let omega0 = modes.omegas[index];
+    // Exactly `drive_mode` eigenvalues below the shift: the modes up to the drive are all found
+    // and the drive frequency is not repeated.
+    let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
+    let Some(solver) = chain.shifted(sigma).filter(|s| s.eigenvalues_below() == tube.drive_mode) else {
+        return Ok(None);
+    };
+    let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow };
+    let pair = gyroscopic::drive_eigenpair(
+        &operators,
+        |f| solver.solve(f),
+        omega0,
+        &at_rest(omega0, &modes.shapes.column(index).into_owned()),
+    )?;
+    Ok(Some(Solution { modes, pair, partners: Vec::new(), matrices: None }))
+}
+
+/// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
+fn at_rest(omega0: f64, phi: &DVector<f64>) -> Eigenpair<f64> {
+    Eigenpair { eigenvalue: Complex::new(0.0, omega0), vector: phi.map(|x| Complex::new(x, 0.0)) }
+}
+
+/// `K^(q)` with the repeated partners `w` of the drive mode moved away, `K + 3 omega0^2 M w w^T M`:
+/// exact when the flow does not couple them with the drive mode, as for a straight tube.
+fn moved_partners(matrices: &SystemMatrices<f64>, partners: &[DVector<f64>], omega0: f64) -> DMatrix<f64> {
+    let mut stiffness = matrices.stiffness.clone();
+    for w in partners {
+        let mw = &matrices.mass * w;
+        stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
+    }
+    stiffness
+}
+
+/// The dense path: dense reduced matrices, their full EVD, and the drive eigenpair with a
+/// repeated drive frequency resolved along the sensor direction.
+fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize) -> Result<Solution, ModalError> {
+    use faer::linalg::solvers::Solve;
+    let matrices = assembly::system_matrices(chain.elements, chain.transfer);
+    // One more than needed, so that a repeated drive frequency is seen whole.
+    let modes = undamped_modes(&matrices.mass, &matrices.stiffness, wanted + 1)?;
+    let index = tube.drive_mode - 1;
+    let (rest_shape, partners) = drive_shape_at_rest(tube, &modes, chain.transfer, index);
+    let omega0 = modes.omegas[index];
+    let stiffness = moved_partners(&matrices, &partners, omega0);
+    let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
+    let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
+    let n = rest_shape.len();
+    let lu = faer::Mat::<f64>::from_fn(n, n, |i, j| stiffness[(i, j)] - sigma * matrices.mass[(i, j)]).partial_piv_lu();
+    let solve = |f: &DVector<f64>| {
+        let y = lu.solve(faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]));
+        DVector::from_fn(n, |i, _| y[(i, 0)])
+    };
+    let operators = DenseOperators { mass: &matrices.mass, damping: &damping, stiffness: &stiffness };
+    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
+    Ok(Solution { modes, pair, partners, matrices: Some(matrices) })
+}
+
+/// What the sensors see of a drive eigenpair (eqs. 17-19).
+struct Measurement {
+    omega: f64,
+    phase_difference: f64,
+    sensitivity: f64,
+    leading_sensor: usize,
+    drive_shape: Vec<Vector3<Complex<f64>>>,
+}
+
+impl Measurement {
+    fn of(tube: &Tube<f64>, transfer: &Transfer<f64>, pair: &Eigenpair<f64>) -> Result<Self, AnalysisError> {
+        let drive_shape = nodal_mode(transfer, &pair.vector);
+        let motion = tube.sensors.nodes.map(|node| along(&drive_shape[node], &tube.sensors.direction));
+        let largest = drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max);
+        for (s, m) in motion.iter().enumerate() {
+            if m.re.abs() <= 1e-8 * largest {
+                return Err(AnalysisError::SensorAtRest { node: tube.sensors.nodes[s], mode: tube.drive_mode });
+            }
+        }
+        let theta = phase_difference(motion[0], motion[1]);
+        Ok(Measurement {
+            omega: pair.eigenvalue.im.abs(),
+            phase_difference: theta,
+            sensitivity: sensitivity(theta, tube.fluid.mass_flow).abs(),
+            leading_sensor: if theta >= 0.0 { tube.sensors.nodes[0] } else { tube.sensors.nodes[1] },
+            drive_shape,
+        })
+    }
+}
+
+/// An analysis with the pieces it was computed from.
+struct Solved {
+    analysis: Analysis,
+    elements: Vec<Element<f64>>,
+    transfer: Transfer<f64>,
+    solution: Solution,
+}
+
+/// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
+pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
+    analyze_mesh(tube, tube.path.mesh(), options)
+}
+
+/// Analyse a given mesh of the tube (for example one with moved nodes).
+pub fn analyze_mesh(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
+    solve(tube, mesh, options, Solver::Chain).map(|solved| solved.analysis)
+}
+
+/// Analyse a given mesh of the tube and keep the solved drive problem for the sensitivity
+/// analysis. The sensitivities need the dense reduced matrices, and they differentiate the
+/// eigenpairs of exactly those matrices, so this takes the dense path throughout.
+pub fn analyze_with_state(
     tube: &Tube<f64>,
     mesh: Mesh<f64>,
     options: &Options,
 ) -> Result<(Analysis, DriveState), AnalysisError> {
-    let ReducedSystem { elements, transfer, matrices } = reduced_system(&mesh, &tube.material, &tube.fluid)?;
+    let Solved { analysis, elements, transfer, solution } = solve(tube, mesh, options, Solver::Dense)?;
+    let matrices = solution.matrices.unwrap_or_else(|| assembly::system_matrices(&elements, &transfer));
+    let omega0 = solution.modes.omegas[tube.drive_mode - 1];
+    let stiffness = moved_partners(&matrices, &solution.partners, omega0);
+    let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
+    let system = ReducedSystem { elements, transfer, matrices };
+    Ok((analysis, DriveState { system, damping, stiffness, pair: solution.pair, undamped: solution.modes }))
+}
+
+/// Which eigen solver produced an analysis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solver {
+    /// Lanczos and the O(n) shifted solve on the chain operators, no dense matrix formed
+    /// ([`crate::modal::lanczos`], [`crate::assembly::chain`]).
+    Chain,
+    /// The dense reduced matrices and their full EVD ([`crate::modal::undamped`]): taken by
+    /// [`analyze_with_state`], and by [`analyze`] when a Sturm count does not confirm the chain
+    /// solver's modes (a repeated frequency, as on a straight tube).
+    Dense,
+}
+
+/// The pipeline: elements, transfer functions, eigen solution, then the measurement of
+/// eqs. (17)-(19) and the mode list.
+fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> Result<Solved, AnalysisError> {
+    let elements = elements(&mesh, &tube.material, &tube.fluid);
+    let transfer = assembly::transfer(&mesh.nodes, &elements)?;
     let available = transfer.dofs();
     if tube.drive_mode == 0 || tube.drive_mode > available {
         return Err(AnalysisError::NoSuchMode { requested: tube.drive_mode, available });
     }
-    // One more than needed, so that a repeated drive frequency is seen whole.
-    let modes = undamped_modes(&matrices.mass, &matrices.stiffness, options.mode_count.max(tube.drive_mode) + 1)?;
-    let index = tube.drive_mode - 1;
+    let chain = ChainSystem { elements: &elements, transfer: &transfer };
+    let wanted = options.mode_count.max(tube.drive_mode);
+    let fast = if path == Solver::Chain { chain_solution(tube, &chain, wanted)? } else { None };
+    let (solver, solution) = match fast {
+        Some(solution) => (Solver::Chain, solution),
+        None => (Solver::Dense, dense_solution(tube, &chain, wanted)?),
+    };
+    let modes = &solution.modes;
     let (planar, reference_axis) = match mesh.planarity() {
         Planarity::Planar(normal) => (true, normal),
         _ => (false, tube.sensors.direction),
@@ -276,45 +435,22 @@ pub fn analyze_mesh(
         })
         .collect();
 
-    let (rest_shape, others) = drive_shape_at_rest(tube, &modes, &transfer, index);
-    // Repeated partners of the drive mode are moved away (K + sigma M w w^T M); exact when the
-    // flow does not couple them with the drive mode, as for a straight tube.
-    let mut stiffness = matrices.stiffness.clone();
-    let omega0 = modes.omegas[index];
-    for w in &others {
-        let mw = &matrices.mass * w;
-        stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
-    }
-    let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
-    let pair = gyroscopic::drive_eigenpair(&matrices.mass, &damping, &stiffness, omega0, &rest_shape)?;
-
-    let drive_shape = nodal_mode(&transfer, &pair.vector);
-    let motion = tube.sensors.nodes.map(|node| along(&drive_shape[node], &tube.sensors.direction));
-    let largest = drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max);
-    for (s, m) in motion.iter().enumerate() {
-        if m.re.abs() <= 1e-8 * largest {
-            return Err(AnalysisError::SensorAtRest { node: tube.sensors.nodes[s], mode: tube.drive_mode });
-        }
-    }
-    let theta = phase_difference(motion[0], motion[1]);
-    let leading_sensor = if theta >= 0.0 { tube.sensors.nodes[0] } else { tube.sensors.nodes[1] };
-    let element_lengths = elements.iter().map(|e| e.initial_length).collect();
-    let dofs = transfer.dofs();
+    let measured = Measurement::of(tube, &transfer, &solution.pair)?;
     let analysis = Analysis {
-        omega: pair.eigenvalue.im.abs(),
-        phase_difference: theta,
-        sensitivity: sensitivity(theta, tube.fluid.mass_flow).abs(),
-        leading_sensor,
+        omega: measured.omega,
+        phase_difference: measured.phase_difference,
+        sensitivity: measured.sensitivity,
+        leading_sensor: measured.leading_sensor,
         drive_mode: tube.drive_mode,
-        drive_repeated: !others.is_empty(),
+        drive_repeated: !solution.partners.is_empty(),
+        solver,
         modes: summaries,
-        drive_shape,
-        element_lengths,
-        dofs,
+        drive_shape: measured.drive_shape,
+        element_lengths: elements.iter().map(|e| e.initial_length).collect(),
+        dofs: transfer.dofs(),
         mesh,
         reference_axis,
         planar,
     };
-    let system = ReducedSystem { elements, transfer, matrices };
-    Ok((analysis, DriveState { system, damping, stiffness, pair, undamped: modes }))
+    Ok(Solved { analysis, elements, transfer, solution })
 }

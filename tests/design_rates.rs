@@ -3,7 +3,7 @@
 //! three-way gradient check of the criteria on a turbulent U-tube and a spatial tube.
 
 mod common;
-use coriolis::analysis::{analyze_mesh, Options};
+use coriolis::analysis::{analyze_with_state, Options};
 use coriolis::design::rates::{dual_measures, hand_measures};
 use coriolis::design::{Criterion, Measures, Selection};
 use coriolis::sensitivity::check::{gradient_check, listed_modes};
@@ -13,7 +13,7 @@ use coriolis::sensitivity::Parameter;
 use coriolis::Tube;
 
 fn members_agree(tube: &Tube<f64>, names: &[&str]) {
-    let (a, state) = analyze_mesh(tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let selection = Selection::of(&a, &state);
     let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum());
     let flow = 1.0;
@@ -83,7 +83,7 @@ fn criteria_pass_the_gradient_check_on_a_spatial_tube() {
 fn the_members_make_the_reported_criteria() {
     // The report's envelope and bend radius are the least and largest members.
     let tube = common::fixture();
-    let (a, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (a, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let (m, s) = (Measures::of(&a, &tube.fluid, 1.0), Selection::of(&a, &state));
     let c = coriolis::design::criteria(&tube, &a, &state, tube.fluid.mass_flow);
     assert_eq!(Criterion::EnvelopeMax(1).value(&m, &s), c.envelope_max.y);

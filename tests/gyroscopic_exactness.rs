@@ -5,7 +5,8 @@
 
 mod common;
 use coriolis::analysis::{reduced_system, ReducedSystem};
-use coriolis::modal::gyroscopic::{drive_eigenpair, refine, Eigenpair};
+use coriolis::assembly::ChainSystem;
+use coriolis::modal::gyroscopic::{drive_eigenpair, refine, ChainOperators, DenseOperators, Eigenpair, DRIVE_SHIFT};
 use coriolis::modal::undamped::undamped_modes;
 use faer::{c64, Mat, Side};
 use nalgebra::{Complex, DMatrix};
@@ -37,13 +38,27 @@ fn hermitian_frequencies(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -
 #[test]
 fn all_three_solvers_agree_at_a_large_flow() {
     let tube = common::fixture();
-    let ReducedSystem { matrices: s, .. } =
+    let ReducedSystem { elements, transfer, matrices: s } =
         reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
     let flow = 400.0; // kg/s: far beyond a meter's range, enough to shift omega visibly
     let c = &s.coriolis_per_flow * flow;
     let modes = undamped_modes(&s.mass, &s.stiffness, 2).expect("modes");
-    let fast = drive_eigenpair(&s.mass, &c, &s.stiffness, modes.omegas[0], &modes.shapes.column(0).into_owned())
+    let omega0 = modes.omegas[0];
+    let start = Eigenpair {
+        eigenvalue: Complex::new(0.0, omega0),
+        vector: modes.shapes.column(0).map(|x| Complex::new(x, 0.0)),
+    };
+    let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
+    // Simplified Newton twice: on the dense matrices with a dense LU, and on the chain operators
+    // with the O(n) shifted solve.
+    let dense_lu = (&s.stiffness - &s.mass * sigma).lu();
+    let dense_operators = DenseOperators { mass: &s.mass, damping: &c, stiffness: &s.stiffness };
+    let fast = drive_eigenpair(&dense_operators, |f| dense_lu.solve(f).expect("regular"), omega0, &start)
         .expect("simplified Newton");
+    let chain = ChainSystem { elements: &elements, transfer: &transfer };
+    let solver = chain.shifted(sigma).expect("regular");
+    let on_chain = drive_eigenpair(&ChainOperators { chain, mass_flow: flow }, |f| solver.solve(f), omega0, &start)
+        .expect("simplified Newton on the chain");
     let guess = Eigenpair {
         eigenvalue: Complex::new(0.0, modes.omegas[0]),
         vector: modes.shapes.column(0).map(|x| Complex::new(x, 0.0)),
@@ -55,6 +70,13 @@ fn all_three_solvers_agree_at_a_large_flow() {
     assert!(common::relative(fast.eigenvalue.im, dense) < 1e-10, "fast {} vs dense {dense}", fast.eigenvalue.im);
     assert!(common::relative(full.eigenvalue.im, dense) < 1e-10, "full {} vs dense {dense}", full.eigenvalue.im);
     assert!(fast.eigenvalue.re.abs() < 1e-9 * dense, "a conservative system has s = i omega");
-    let gap = (&fast.vector - &full.vector).camax();
-    assert!(gap < 1e-8 * fast.vector.camax(), "eigenvectors differ by {gap:e}");
+    assert!(
+        common::relative(on_chain.eigenvalue.im, dense) < 1e-10,
+        "chain {} vs dense {dense}",
+        on_chain.eigenvalue.im
+    );
+    for (name, pair) in [("dense", &fast), ("chain", &on_chain)] {
+        let gap = (&pair.vector - &full.vector).camax();
+        assert!(gap < 1e-8 * pair.vector.camax(), "{name}: eigenvectors differ by {gap:e}");
+    }
 }

@@ -3,7 +3,7 @@
 //! with a vector, and the eigenvalue and eigenvector by Nelson's method (section 3.4.2).
 
 mod common;
-use coriolis::analysis::{analyze_mesh, reduced_system, Options};
+use coriolis::analysis::{analyze_with_state, reduced_system, Options};
 use coriolis::modal::gyroscopic::{refine, Eigenpair};
 use coriolis::sensitivity::nelson::EigenDerivative;
 use coriolis::sensitivity::shape_rates::ShapeRate;
@@ -23,7 +23,7 @@ fn close(hand: &DVector<f64>, dual: &DVector<f64>, what: &str) {
 #[test]
 fn transfer_and_matrix_rates_match_dual_numbers() {
     let tube = common::spatial_tube();
-    let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let x = DVector::from_fn(state.system.transfer.dofs(), |i, _| ((i * 7 % 11) as f64 - 5.0) / 5.0);
     for name in PARAMETERS {
         let parameter = Parameter::parse(name, &tube).expect("name");
@@ -57,7 +57,7 @@ fn transfer_and_matrix_rates_match_dual_numbers() {
 #[test]
 fn nelson_eigenpair_rates_match_dual_newton() {
     let tube = common::spatial_tube();
-    let (_, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (_, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let flow = tube.fluid.mass_flow;
     let f64_matrices = &state.system.matrices;
     let nelson = EigenDerivative::new(&f64_matrices.mass, &state.damping, &state.stiffness, &state.pair);

@@ -12,7 +12,7 @@ use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
 use super::problem::{Constraint, Problem, Relation};
 use super::rates::hand_rates;
-use crate::analysis::{analyze_mesh, AnalysisError, Options};
+use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::Tube;
 use num_dual::Dual64;
 use std::cell::RefCell;
@@ -156,7 +156,7 @@ fn evaluate_scaled(
     gradients: bool,
 ) -> Result<Evaluation, AnalysisError> {
     let tube = tube_at(problem, x);
-    let (analysis, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default())?;
+    let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())?;
     let flow = problem.pressure_mass_flow;
     let n = x.len();
     let measures = Measures::of(&analysis, &tube.fluid, flow);

@@ -18,7 +18,7 @@
 
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
-use crate::analysis::{analyze_mesh, Options};
+use crate::analysis::{analyze_with_state, Options};
 use crate::input::{load_tube, InputError};
 use crate::sensitivity::{Parameter, ParameterError};
 use crate::tube::Tube;
@@ -256,7 +256,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     if !(pressure_mass_flow.is_finite() && pressure_mass_flow > 0.0) {
         return Err(invalid("pressure_mass_flow", "must be a positive number (kg/s)".to_string()));
     }
-    let (start, state) = analyze_mesh(&tube, tube.path.mesh(), &Options::default())
+    let (start, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())
         .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
     let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
     let selection = Selection::of(&start, &state);

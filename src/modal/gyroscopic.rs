@@ -8,6 +8,7 @@
 //! of the result are the exact derivatives of the eigenpair.
 
 use super::ModalError;
+use crate::assembly::{system_matrices, ChainSystem};
 use crate::scalar::Real;
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -86,67 +87,134 @@ pub fn refine<T: Real>(
 /// Largest number of simplified-Newton iterations of [`drive_eigenpair`].
 const SIMPLIFIED_ITERATIONS: usize = 60;
 
-/// The f64 production path: the drive eigenpair near the undamped mode `(omega0, shape)` by
-/// simplified Newton iterations on the same bordered equations, with the Jacobian frozen at the
-/// undamped start and `C` left out of it: `J0 = [K - omega0^2 M, -2 omega0 M phi; 2 (M phi)^T, 0]`
-/// is real, so one real LU (faer) serves every iteration, while the residual keeps the full
-/// complex `(s^2 M + s C + K) v` with `s = i w`. The fixed point is the exact eigenpair; the
-/// convergence rate is of the order of the flow coupling, so small flows converge in a few steps.
-/// Should it stall (a large flow), full Newton ([`refine`]) takes over from the last iterate.
+/// Relative offset `delta` of the frozen Jacobian's shift `sigma = omega0^2 (1 + delta)` from the
+/// undamped eigenvalue: it keeps `K - sigma M` regular, and the simplified Newton iteration
+/// still contracts by about `delta omega0^2 / (omega_2^2 - omega0^2)` per step.
+pub const DRIVE_SHIFT: f64 = 1e-4;
+
+/// The products with the reduced matrices that the drive iteration needs (at the tube's flow).
+pub trait ReducedOperators {
+    /// `M^(q) x`.
+    fn mass(&self, x: &DVector<f64>) -> DVector<f64>;
+    /// `C^(q) x` at the mass flow.
+    fn damping(&self, x: &DVector<f64>) -> DVector<f64>;
+    /// `K^(q) x`.
+    fn stiffness(&self, x: &DVector<f64>) -> DVector<f64>;
+    /// The dense `M^(q)`, `C^(q)`, `K^(q)`, for the full-Newton fallback of [`drive_eigenpair`].
+    fn dense(&self) -> [DMatrix<f64>; 3];
+}
+
+/// Dense reduced matrices as [`ReducedOperators`].
+#[derive(Clone, Copy, Debug)]
+pub struct DenseOperators<'a> {
+    /// `M^(q)`.
+    pub mass: &'a DMatrix<f64>,
+    /// `C^(q)` at the mass flow.
+    pub damping: &'a DMatrix<f64>,
+    /// `K^(q)`.
+    pub stiffness: &'a DMatrix<f64>,
+}
+
+impl ReducedOperators for DenseOperators<'_> {
+    fn mass(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.mass * x
+    }
+    fn damping(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.damping * x
+    }
+    fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.stiffness * x
+    }
+    fn dense(&self) -> [DMatrix<f64>; 3] {
+        [self.mass.clone(), self.damping.clone(), self.stiffness.clone()]
+    }
+}
+
+/// The f64 production path: the drive eigenpair from `start` (the undamped mode `(i omega0, phi)`,
+/// or a pair to polish) by simplified Newton iterations on the same bordered equations as
+/// [`refine`], with the Jacobian frozen at the undamped start, shifted by [`DRIVE_SHIFT`] and
+/// with `C` left out of it: `J0 = [K - sigma M, -2 omega0 M phi; 2 (M phi)^T, 0]`,
+/// `sigma = omega0^2 (1 + delta)`, `phi = Re(v_start)`, is real, and `shifted_solve`, the
+/// solution of `(K - sigma M) y = f`, serves every iteration, the border taken by projection.
+/// The residual keeps the full complex `(s^2 M + s C + K) v` with `s = i w`, so the fixed point is
+/// the exact eigenpair of `operators`; the convergence rate is of the order of the flow coupling
+/// and `delta`, so small flows converge in a few steps. Should it stall (a large flow), full
+/// Newton ([`refine`]) takes over from the last iterate.
 pub fn drive_eigenpair(
-    mass: &DMatrix<f64>,
-    damping: &DMatrix<f64>,
-    stiffness: &DMatrix<f64>,
+    operators: &impl ReducedOperators,
+    shifted_solve: impl Fn(&DVector<f64>) -> DVector<f64>,
     omega0: f64,
-    shape: &DVector<f64>,
+    start: &Eigenpair<f64>,
 ) -> Result<Eigenpair<f64>, ModalError> {
-    use faer::linalg::solvers::Solve;
-    let n = mass.nrows();
-    let m_phi = mass * shape;
-    let jacobian = faer::Mat::<f64>::from_fn(n + 1, n + 1, |i, j| match (i < n, j < n) {
-        (true, true) => stiffness[(i, j)] - omega0 * omega0 * mass[(i, j)],
-        (true, false) => -2.0 * omega0 * m_phi[i],
-        (false, true) => 2.0 * m_phi[j],
-        (false, false) => 0.0,
-    });
-    let lu = jacobian.partial_piv_lu();
-    let (mut a, mut b) = (shape.clone(), DVector::<f64>::zeros(n));
-    let mut w = Complex::new(omega0, 0.0_f64);
+    let (mut a, mut b) = (start.vector.map(|c| c.re), start.vector.map(|c| c.im));
+    let shape = &a.clone();
+    let m_phi = operators.mass(shape);
+    let (c, phi_m_phi) = (&m_phi * (-2.0 * omega0), shape.dot(&m_phi));
+    let phi_c = shape.dot(&c);
+    // J0 [x; dw] = [f; g]: phi^T A0 = 0 gives dw = phi^T f / phi^T c; then A0 x = f - c dw on
+    // the complement of phi, solved with A = K - sigma M and the phi part set by the border
+    // row 2 (M phi)^T x = g. Projecting phi out (rather than eliminating the border through
+    // A^-1 c, which is of size 1 / delta along phi) keeps the step free of cancellation.
+    let bordered = |f: DVector<f64>, g: f64| {
+        let dw = shape.dot(&f) / phi_c;
+        let y = shifted_solve(&(f - &c * dw));
+        let x = &y - shape * ((m_phi.dot(&y) - 0.5 * g) / phi_m_phi);
+        (x, dw)
+    };
+    let mut w = start.eigenvalue.im;
     let mut previous_step = f64::INFINITY;
     for _ in 0..SIMPLIFIED_ITERATIONS {
-        let (ma, mb, ca, cb) = (mass * &a, mass * &b, damping * &a, damping * &b);
-        let (ka, kb) = (stiffness * &a, stiffness * &b);
-        let w2 = w * w;
-        // F = (-w^2 M + i w C + K)(a + i b), i w = -w.im + i w.re.
-        let f_re = -(&ma * w2.re - &mb * w2.im) - (&ca * w.im + &cb * w.re) + ka;
-        let f_im = -(&mb * w2.re + &ma * w2.im) + (&ca * w.re - &cb * w.im) + kb;
-        let rhs = faer::Mat::<f64>::from_fn(n + 1, 2, |i, j| match (i < n, j) {
-            (true, 0) => -f_re[i],
-            (true, _) => -f_im[i],
-            (false, 0) => -(a.dot(&ma) - b.dot(&mb) - 1.0),
-            (false, _) => -2.0 * a.dot(&mb),
-        });
-        let step = lu.solve(&rhs);
-        for i in 0..n {
-            a[i] += step[(i, 0)];
-            b[i] += step[(i, 1)];
-        }
+        let (ma, mb, ca, cb) = (operators.mass(&a), operators.mass(&b), operators.damping(&a), operators.damping(&b));
+        let (ka, kb) = (operators.stiffness(&a), operators.stiffness(&b));
+        // F = (-w^2 M + i w C + K)(a + i b) with w real.
+        let f_re = ka - ma.scale(w * w) - cb.scale(w);
+        let f_im = kb - mb.scale(w * w) + ca.scale(w);
+        let (da, dw) = bordered(-f_re, -(a.dot(&ma) - b.dot(&mb) - 1.0));
         // The system is conservative (M, K symmetric positive definite, C skew), so s = i w
-        // with w real: keeping w real stops rounding in Im(w) from leaking into the small,
-        // flow-induced imaginary part of v, which carries the phase of eq. (18).
-        let dw = Complex::new(step[(n, 0)], 0.0);
+        // with w real: the imaginary column's eigenvalue step is dropped, which stops rounding
+        // in Im(w) from leaking into the small, flow-induced imaginary part of v, which
+        // carries the phase of eq. (18).
+        let (db, _) = bordered(-f_im, -2.0 * a.dot(&mb));
+        a += &da;
+        b += &db;
         w += dw;
         let size = a.amax().max(b.amax());
-        let vector_step = (0..n).map(|i| step[(i, 0)].hypot(step[(i, 1)])).fold(0.0, f64::max) / size;
-        if settled(dw.norm() / w.norm(), vector_step, previous_step) {
-            let vector = DVector::from_fn(n, |i, _| Complex::new(a[i], b[i]));
-            return Ok(Eigenpair { eigenvalue: Complex::new(-w.im, w.re), vector });
+        let vector_step = da.zip_map(&db, f64::hypot).amax() / size;
+        if settled(dw.abs() / w.abs(), vector_step, previous_step) {
+            let vector = a.zip_map(&b, Complex::new);
+            return Ok(Eigenpair { eigenvalue: Complex::new(0.0, w), vector });
         }
         if vector_step > 0.5 * previous_step {
             break;
         }
         previous_step = vector_step;
     }
-    let vector = DVector::from_fn(n, |i, _| Complex::new(a[i], b[i]));
-    refine(mass, damping, stiffness, Eigenpair { eigenvalue: Complex::new(-w.im, w.re), vector })
+    let [mass, damping, stiffness] = operators.dense();
+    let vector = a.zip_map(&b, Complex::new);
+    refine(&mass, &damping, &stiffness, Eigenpair { eigenvalue: Complex::new(0.0, w), vector })
+}
+
+/// The chain operators of [`crate::assembly::chain`] at a mass flow, as [`ReducedOperators`].
+#[derive(Clone, Copy, Debug)]
+pub struct ChainOperators<'a> {
+    /// Elements and transfer functions.
+    pub chain: ChainSystem<'a, f64>,
+    /// The mass flow `Q` (kg/s).
+    pub mass_flow: f64,
+}
+
+impl ReducedOperators for ChainOperators<'_> {
+    fn mass(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.chain.mass_times(x)
+    }
+    fn damping(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.chain.coriolis_per_flow_times(x) * self.mass_flow
+    }
+    fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.chain.stiffness_times(x)
+    }
+    fn dense(&self) -> [DMatrix<f64>; 3] {
+        let m = system_matrices(self.chain.elements, self.chain.transfer);
+        [m.mass, m.coriolis_per_flow * self.mass_flow, m.stiffness]
+    }
 }

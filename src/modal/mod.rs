@@ -2,6 +2,7 @@
 //! measurement sensitivity (section 3.5).
 
 pub mod gyroscopic;
+pub mod lanczos;
 pub mod measurement;
 pub mod undamped;
 

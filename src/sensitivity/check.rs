@@ -5,7 +5,7 @@
 use super::finite_difference::{central_difference, step};
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
-use crate::analysis::{analyze_mesh, Analysis, AnalysisError, Options};
+use crate::analysis::{analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::rates::{dual_measures, hand_measures};
 use crate::design::{Criterion, Measures, Selection};
 use crate::tube::Tube;
@@ -77,7 +77,7 @@ fn rounding_of(
     let options = check_options(tube);
     let parameter = Parameter::Section { diameter: super::parameter::Diameter::Outer, segment: None };
     let diameter = parameter.nominal(tube);
-    let (base, _) = analyze_mesh(tube, tube.path.mesh(), &options)?;
+    let (base, _) = analyze_with_state(tube, tube.path.mesh(), &options)?;
     let base = probe_values(probes, &base, selection, tube);
     let mut delta: Vec<f64> = probes
         .iter()
@@ -93,7 +93,7 @@ fn rounding_of(
         .collect();
     for k in 1..=8 {
         let shaped = parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * diameter);
-        let (a, _) = analyze_mesh(tube, shaped, &options)?;
+        let (a, _) = analyze_with_state(tube, shaped, &options)?;
         for (d, (v, b)) in delta.iter_mut().zip(probe_values(probes, &a, selection, tube).iter().zip(&base)) {
             *d = d.max((v - b).abs());
         }
@@ -103,7 +103,7 @@ fn rounding_of(
 
 /// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see [`rounding_of`]).
 pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
-    let (analysis, state) = analyze_mesh(tube, tube.path.mesh(), &check_options(tube))?;
+    let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &check_options(tube))?;
     let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
     let delta = rounding_of(tube, &probes, &Selection::of(&analysis, &state), 1.0)?;
     Ok((delta[0], delta[1]))
@@ -196,7 +196,7 @@ pub fn gradient_check(
     criteria: &[Criterion],
 ) -> Result<GradientCheck, CheckError> {
     let options = check_options(tube);
-    let (analysis, state) = analyze_mesh(tube, tube.path.mesh(), &options)?;
+    let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options)?;
     if analysis.drive_repeated {
         return Err(CheckError::RepeatedDriveFrequency);
     }

@@ -3,7 +3,7 @@
 
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
-use crate::analysis::{analyze_mesh, AnalysisError, Options};
+use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::Tube;
 
 /// One point of a sweep (SI units).
@@ -89,7 +89,8 @@ pub fn sweep(
         let (value, delta) = (nominal * factor, nominal * (factor - 1.0));
         let fail = |cause| SweepError::Analysis { parameter: parameter.name(), value, factor, cause };
         let shaped = parameter.shaped_tube(tube, delta);
-        let (analysis, state) = analyze_mesh(&shaped, parameter.shaped_mesh(tube, delta), &options).map_err(fail)?;
+        let (analysis, state) =
+            analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).map_err(fail)?;
         if analysis.drive_repeated {
             return Err(SweepError::Repeated { parameter: parameter.name(), value });
         }

@@ -152,7 +152,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 anyhow::bail!("--pressure-flow: the mass flow must be a positive number of kg/s, got {flow}");
             }
             let options = coriolis::Options { mode_count: modes as usize };
-            let (analysis, state) = coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options)
+            let (analysis, state) = coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options)
                 .with_context(|| format!("{}: analysis failed", file.display()))?;
             let criteria = coriolis::design::criteria(&tube, &analysis, &state, flow);
             let gradient = gradients.then(|| {

@@ -1,0 +1,141 @@
+//! The lowest undamped modes `K phi = omega^2 M phi` (eq. 15 without flow) from the chain
+//! operators, without dense matrices: Lanczos on `K^-1 M`, self-adjoint in the
+//! `M`-inner product, with full reorthogonalization and Rayleigh-Ritz.
+//!
+//! Each step applies `K^-1 M` to one basis vector (an O(n) sweep product with `M` and the O(n)
+//! solve of [`crate::assembly::chain`]) and orthogonalizes the image against the whole basis
+//! (classical Gram-Schmidt, twice) in the `M`-inner product; the coefficients are the projected
+//! matrix `X^T M K^-1 M X`, whose eigenvalues `theta = omega^-2` converge from the largest, the
+//! lowest modes, first. From one start vector it finds one member of a repeated frequency (a
+//! straight tube bends alike in two planes); the Sturm count then sees the other. Converged modes are then confirmed by a Sturm
+//! count: exactly `count` eigenvalues lie below a shift between the last wanted mode and the next
+//! Ritz value, so none was missed; if that fails, or the iteration does not converge, the caller
+//! falls back to the dense solver of [`super::undamped`].
+
+use super::undamped::UndampedModes;
+use super::ModalError;
+use crate::assembly::ChainSystem;
+use nalgebra::{DMatrix, DVector};
+
+/// Relative residual `|K^-1 M phi - theta phi|_M / theta_1` at which a Ritz pair has converged.
+const RESIDUAL_TOLERANCE: f64 = 1e-14;
+/// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
+const DEFLATION_TOLERANCE: f64 = 1e-10;
+/// Basis size beyond the wanted count at which the first Rayleigh-Ritz step is taken.
+const FIRST_CHECK: usize = 8;
+
+/// The `M`-orthonormal Krylov basis, `y_i = M x_i`, and the columns of the projected matrix.
+struct Krylov<'a> {
+    system: &'a ChainSystem<'a, f64>,
+    x: Vec<DVector<f64>>,
+    y: Vec<DVector<f64>>,
+    /// Column `j`: the coefficients of `K^-1 M x_j` on the basis (the projected matrix).
+    columns: Vec<Vec<f64>>,
+}
+
+impl Krylov<'_> {
+    /// Orthogonalize `w` against the basis (twice) and append it unless it vanishes; the
+    /// coefficients and, if appended, its norm.
+    fn extend(&mut self, mut w: DVector<f64>) -> Vec<f64> {
+        let size = w.norm();
+        let mut coefficients = vec![0.0; self.x.len()];
+        for _ in 0..2 {
+            for (i, (x, y)) in self.x.iter().zip(&self.y).enumerate() {
+                let c = y.dot(&w);
+                w.axpy(-c, x, 1.0);
+                coefficients[i] += c;
+            }
+        }
+        if w.norm() > DEFLATION_TOLERANCE * size {
+            let mw = self.system.mass_times(&w);
+            let norm = w.dot(&mw).sqrt();
+            self.x.push(w / norm);
+            self.y.push(mw / norm);
+            coefficients.push(norm);
+        }
+        coefficients
+    }
+
+    /// Eigenpairs of the projected matrix of the first `m` basis vectors, largest first, with
+    /// the `M`-norm of each Ritz pair's residual.
+    fn rayleigh_ritz(&self, m: usize) -> (Vec<f64>, DMatrix<f64>, Vec<f64>) {
+        let entry = |r: usize, c: usize| self.columns[c].get(r).copied().unwrap_or(0.0);
+        let t = DMatrix::from_fn(m, m, |r, c| 0.5 * (entry(r, c) + entry(c, r)));
+        let eigen = t.symmetric_eigen();
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+        let theta = order.iter().map(|&i| eigen.eigenvalues[i]).collect();
+        let s = DMatrix::from_fn(m, m, |r, c| eigen.eigenvectors[(r, order[c])]);
+        // K^-1 M X_m s - theta X_m s lies on the basis vectors beyond m.
+        let residuals = (0..m)
+            .map(|c| {
+                (m..self.x.len())
+                    .map(|r| (0..m).map(|j| entry(r, j) * s[(j, c)]).sum::<f64>().powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        (theta, s, residuals)
+    }
+}
+
+/// Converged Ritz modes for the `count` lowest frequencies and the next Ritz eigenvalue
+/// `omega^2` (infinite when the Krylov space is the whole space), or `None` if the iteration
+/// does not converge. The modes are not yet confirmed to be the lowest: see [`lowest_confirmed`].
+pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Option<(UndampedModes, f64)>, ModalError> {
+    let n = system.dofs();
+    let count = count.min(n);
+    let stiffness = system.shifted(0.0).ok_or(ModalError::StiffnessNotPositiveDefinite)?;
+    if stiffness.eigenvalues_below() > 0 {
+        return Err(ModalError::StiffnessNotPositiveDefinite);
+    }
+    let mut krylov = Krylov { system, x: Vec::new(), y: Vec::new(), columns: Vec::new() };
+    // A fixed, well-spread start (a linear congruential sequence), so that results repeat.
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    krylov.extend(DVector::from_fn(n, |_, _| {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }));
+    let mut m = 0;
+    while m < krylov.x.len() {
+        let image = stiffness.solve(&krylov.y[m]);
+        let column = krylov.extend(image);
+        krylov.columns.push(column);
+        m += 1;
+        let exhausted = m == krylov.x.len();
+        if m < count || (m < count + FIRST_CHECK && !exhausted) {
+            continue;
+        }
+        let (theta, s, residuals) = krylov.rayleigh_ritz(m);
+        if theta[..count].iter().any(|&t| t <= 0.0 || !t.is_finite()) {
+            return Err(ModalError::MassNotPositiveDefinite);
+        }
+        if residuals[..count].iter().all(|&r| r <= RESIDUAL_TOLERANCE * theta[0]) {
+            let omegas = theta[..count].iter().map(|t| t.sqrt().recip()).collect();
+            // The basis is M-orthonormal and s orthonormal, so phi^T M phi = 1 (eq. 16).
+            let shapes = DMatrix::from_fn(n, count, |i, c| (0..m).map(|j| krylov.x[j][i] * s[(j, c)]).sum());
+            let next = match theta.get(count) {
+                _ if m == n => f64::INFINITY,
+                Some(&t) if t > 0.0 => t.recip(),
+                _ => return Ok(None),
+            };
+            return Ok(Some((UndampedModes { omegas, shapes }, next)));
+        }
+    }
+    Ok(None)
+}
+
+/// Whether the modes are the lowest ones: a Sturm count finds exactly as many eigenvalues below
+/// a shift between the last mode and `next`, the next Ritz eigenvalue `omega^2`.
+pub fn lowest_confirmed(system: &ChainSystem<'_, f64>, modes: &UndampedModes, next: f64) -> bool {
+    let count = modes.omegas.len();
+    let last = modes.omegas[count - 1].powi(2);
+    if next == f64::INFINITY {
+        return true;
+    }
+    if next - last <= 1e-8 * last {
+        return false;
+    }
+    let shift = last + 0.25 * (next - last);
+    system.shifted(shift).is_some_and(|solver| solver.eigenvalues_below() == count)
+}
