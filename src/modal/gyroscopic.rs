@@ -90,7 +90,7 @@ const SIMPLIFIED_ITERATIONS: usize = 60;
 /// Relative offset `delta` of the frozen Jacobian's shift `sigma = omega0^2 (1 + delta)` from the
 /// undamped eigenvalue: it keeps `K - sigma M` regular, and the simplified Newton iteration
 /// still contracts by about `delta omega0^2 / (omega_2^2 - omega0^2)` per step.
-pub const DRIVE_SHIFT: f64 = 1e-4;
+pub const DRIVE_SHIFT: f64 = 1e-6;
 
 /// The products with the reduced matrices that the drive iteration needs (at the tube's flow).
 pub trait ReducedOperators {

@@ -17,12 +17,17 @@ use super::ModalError;
 use crate::assembly::ChainSystem;
 use nalgebra::{DMatrix, DVector};
 
-/// Relative residual `|K^-1 M phi - theta phi|_M / theta_1` at which a Ritz pair has converged.
-const RESIDUAL_TOLERANCE: f64 = 1e-14;
+/// Relative residual `|K^-1 M phi - theta phi|_M / theta_1` at which a Ritz pair has converged:
+/// the frequencies, quadratic in it, are then exact to rounding; the shapes, linear in it, are
+/// good to about 1e-10, enough for the mode labels and as the start of the drive iteration, which
+/// refines its own shape to full accuracy.
+const RESIDUAL_TOLERANCE: f64 = 1e-10;
 /// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
 const DEFLATION_TOLERANCE: f64 = 1e-10;
-/// Basis size beyond the wanted count at which the first Rayleigh-Ritz step is taken.
-const FIRST_CHECK: usize = 8;
+/// Steps between Rayleigh-Ritz checks of convergence, after the first at `2 count + 5`: about
+/// where the lowest `count` modes of the U-tube converge (7 steps for 1 mode, 17 for 6), since a
+/// Rayleigh-Ritz step costs about three Lanczos steps.
+const CHECK_EVERY: usize = 1;
 
 /// The `M`-orthonormal Krylov basis, `y_i = M x_i`, and the columns of the projected matrix.
 struct Krylov<'a> {
@@ -103,7 +108,8 @@ pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Opti
         krylov.columns.push(column);
         m += 1;
         let exhausted = m == krylov.x.len();
-        if m < count || (m < count + FIRST_CHECK && !exhausted) {
+        let first = 2 * count + 5;
+        if !exhausted && (m < first || (m - first) % CHECK_EVERY != 0) {
             continue;
         }
         let (theta, s, residuals) = krylov.rayleigh_ritz(m);
