@@ -24,10 +24,10 @@ use nalgebra::{DMatrix, DVector};
 const RESIDUAL_TOLERANCE: f64 = 1e-10;
 /// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
 const DEFLATION_TOLERANCE: f64 = 1e-10;
-/// Steps between Rayleigh-Ritz checks of convergence, after the first at `2 count + 5`: about
-/// where the lowest `count` modes of the U-tube converge (7 steps for 1 mode, 17 for 6), since a
-/// Rayleigh-Ritz step costs about three Lanczos steps.
-const CHECK_EVERY: usize = 1;
+/// The first Rayleigh-Ritz check of convergence comes after `2 count + FIRST_CHECK` steps, then
+/// one after every step: about where the lowest `count` modes of the U-tube converge (7 steps for
+/// 1 mode, 17 for 6), since a Rayleigh-Ritz step costs about three Lanczos steps.
+const FIRST_CHECK: usize = 5;
 
 /// The `M`-orthonormal Krylov basis, `y_i = M x_i`, and the columns of the projected matrix.
 struct Krylov<'a> {
@@ -108,8 +108,7 @@ pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Opti
         krylov.columns.push(column);
         m += 1;
         let exhausted = m == krylov.x.len();
-        let first = 2 * count + 5;
-        if !exhausted && (m < first || (m - first) % CHECK_EVERY != 0) {
+        if !exhausted && m < 2 * count + FIRST_CHECK {
             continue;
         }
         let (theta, s, residuals) = krylov.rayleigh_ritz(m);
