@@ -81,6 +81,33 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         self.nodal_product(q, |e| &e.coriolis_per_flow)
     }
 
+    /// The residual `(-w^2 M^(q) + i w Q C1 + K^(q))(a + i b)` of eq. (15) at `s = i w` (real and
+    /// imaginary parts) and `a^T M^(q) a`, `b^T M^(q) b`, `a^T M^(q) b`, in one sweep: the nodal
+    /// loads of both parts go through one adjoint each, and the quadratic forms are summed over
+    /// the elements in nodal coordinates (`q^T M^(q) q = u^T M^(x) u`).
+    pub fn gyroscopic_residual(&self, a: &DVector<T>, b: &DVector<T>, w: T, mass_flow: T) -> ([DVector<T>; 2], [T; 3]) {
+        let (ua, ub) = (self.transfer.nodal_motion(a), self.transfer.nodal_motion(b));
+        let mut loads = [vec![SVector::<T, 7>::zeros(); ua.len()], vec![SVector::<T, 7>::zeros(); ua.len()]];
+        let mut forms = [T::zero(); 3];
+        let (w2, wq) = (w * w, w * mass_flow);
+        for (e, element) in self.elements.iter().enumerate() {
+            let (pa, pb) = (element_motion(&ua, e), element_motion(&ub, e));
+            let (ma, mb) = (element.mass * pa, element.mass * pb);
+            let (ca, cb) = (element.coriolis_per_flow * pa, element.coriolis_per_flow * pb);
+            forms[0] += pa.dot(&ma);
+            forms[1] += pb.dot(&mb);
+            forms[2] += pa.dot(&mb);
+            let re = -(ma * w2 + cb * wq);
+            let im = ca * wq - mb * w2;
+            for (load, f) in loads.iter_mut().zip([re, im]) {
+                load[e] += f.fixed_rows::<7>(0);
+                load[e + 1] += f.fixed_rows::<7>(7);
+            }
+        }
+        let [re, im] = loads.map(|load| self.transfer.adjoint(&load));
+        ([re + self.stiffness_times(a), im + self.stiffness_times(b)], forms)
+    }
+
     /// `K^(q) q` (eq. 14): each element's own stiffness on its DOFs, plus the last element's
     /// `dF^(eps)T K dF^(eps) q`.
     pub fn stiffness_times(&self, q: &DVector<T>) -> DVector<T> {
@@ -99,14 +126,16 @@ impl<'a, T: Real> ChainSystem<'a, T> {
     pub fn shifted(&self, sigma: T) -> Option<ShiftedSolver<'a, T>> {
         let n = self.elements.len();
         let props = &self.transfer.propagators;
+        // The node blocks of -sigma M^(x) (none at sigma = 0, the stiffness alone).
+        let inertia = sigma != T::zero();
         let mass_block = |e: usize, r: usize, c: usize| -> Matrix7<T> {
             self.elements[e].mass.fixed_view::<7, 7>(7 * r, 7 * c) * (-sigma)
         };
+        let node_mass =
+            |k: usize| if inertia { mass_block(k - 1, 1, 1) + mass_block(k, 0, 0) } else { Matrix7::zeros() };
         let outlet = self.elements[n - 1].jacobian.fixed_columns::<7>(0);
         // P at node n - 1: its mass from both elements and the last element's stiffness.
-        let mut p = mass_block(n - 2, 1, 1)
-            + mass_block(n - 1, 0, 0)
-            + outlet.transpose() * self.elements[n - 1].stiffness * outlet;
+        let mut p = node_mass(n - 1) + outlet.transpose() * self.elements[n - 1].stiffness * outlet;
         let mut pivots_inverse = vec![Matrix5::<T>::zeros(); n - 1];
         let mut feedback = vec![SMatrix::<T, 5, 7>::zeros(); n - 1];
         let mut negative = 0;
@@ -118,20 +147,33 @@ impl<'a, T: Real> ChainSystem<'a, T> {
             negative += negative_eigenvalues(&h);
             let h_inverse = h.try_inverse()?;
             if k > 0 {
-                // Node k is free: couple it to node k + 1 and pass the value upstream.
-                let (down, up) = (mass_block(k, 1, 0), mass_block(k, 0, 1));
-                let g = pb.transpose() * t + b.transpose() * down;
+                // Node k is free: couple it to node k + 1 (N_{k+1,k} = N_{k,k+1}^T, M^(x) being
+                // symmetric) and pass the value upstream.
+                let mut g = pb.transpose() * t;
+                let mut next = t.transpose() * (p * t);
+                if inertia {
+                    let up = mass_block(k, 0, 1);
+                    g += (up * b).transpose();
+                    let coupling = up * t;
+                    next += node_mass(k) + coupling + coupling.transpose();
+                }
                 let f = h_inverse * g;
-                let pt = p * t;
-                p = mass_block(k - 1, 1, 1) + mass_block(k, 0, 0) + up * t + t.transpose() * down + t.transpose() * pt
-                    - g.transpose() * f;
-                p = (p + p.transpose()) * T::c(0.5);
+                next -= g.transpose() * f;
+                p = (next + next.transpose()) * T::c(0.5);
                 feedback[k] = f;
             }
             pivots_inverse[k] = h_inverse;
         }
         Some(ShiftedSolver { transfer: self.transfer, pivots_inverse, feedback, negative })
     }
+}
+
+/// The coordinates of element `e` (its two nodes) from the nodal motion.
+fn element_motion<T: Real>(motion: &[SVector<T, 7>], e: usize) -> SVector<T, ELEMENT_COORDINATES> {
+    let mut pair = SVector::<T, ELEMENT_COORDINATES>::zeros();
+    pair.fixed_rows_mut::<7>(0).copy_from(&motion[e]);
+    pair.fixed_rows_mut::<7>(7).copy_from(&motion[e + 1]);
+    pair
 }
 
 /// Number of negative eigenvalues of a symmetric 5 x 5 matrix (by its value parts).

@@ -102,6 +102,15 @@ pub trait ReducedOperators {
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64>;
     /// The dense `M^(q)`, `C^(q)`, `K^(q)`, for the full-Newton fallback of [`drive_eigenpair`].
     fn dense(&self) -> [DMatrix<f64>; 3];
+
+    /// The residual `F = (-w^2 M + i w C + K)(a + i b)` of eq. (15) at `s = i w`, `w` real, as its
+    /// real and imaginary parts, and the products `a^T M a`, `b^T M b`, `a^T M b` of eq. (16).
+    fn residual(&self, a: &DVector<f64>, b: &DVector<f64>, w: f64) -> ([DVector<f64>; 2], [f64; 3]) {
+        let (ma, mb, ca, cb) = (self.mass(a), self.mass(b), self.damping(a), self.damping(b));
+        let f_re = self.stiffness(a) - ma.scale(w * w) - cb.scale(w);
+        let f_im = self.stiffness(b) - mb.scale(w * w) + ca.scale(w);
+        ([f_re, f_im], [a.dot(&ma), b.dot(&mb), a.dot(&mb)])
+    }
 }
 
 /// Dense reduced matrices as [`ReducedOperators`].
@@ -164,17 +173,13 @@ pub fn drive_eigenpair(
     let mut w = start.eigenvalue.im;
     let mut previous_step = f64::INFINITY;
     for _ in 0..SIMPLIFIED_ITERATIONS {
-        let (ma, mb, ca, cb) = (operators.mass(&a), operators.mass(&b), operators.damping(&a), operators.damping(&b));
-        let (ka, kb) = (operators.stiffness(&a), operators.stiffness(&b));
-        // F = (-w^2 M + i w C + K)(a + i b) with w real.
-        let f_re = ka - ma.scale(w * w) - cb.scale(w);
-        let f_im = kb - mb.scale(w * w) + ca.scale(w);
-        let (da, dw) = bordered(-f_re, -(a.dot(&ma) - b.dot(&mb) - 1.0));
+        let ([f_re, f_im], [ama, bmb, amb]) = operators.residual(&a, &b, w);
+        let (da, dw) = bordered(-f_re, -(ama - bmb - 1.0));
         // The system is conservative (M, K symmetric positive definite, C skew), so s = i w
         // with w real: the imaginary column's eigenvalue step is dropped, which stops rounding
         // in Im(w) from leaking into the small, flow-induced imaginary part of v, which
         // carries the phase of eq. (18).
-        let (db, _) = bordered(-f_im, -2.0 * a.dot(&mb));
+        let (db, _) = bordered(-f_im, -2.0 * amb);
         a += &da;
         b += &db;
         w += dw;
@@ -216,5 +221,8 @@ impl ReducedOperators for ChainOperators<'_> {
     fn dense(&self) -> [DMatrix<f64>; 3] {
         let m = system_matrices(self.chain.elements, self.chain.transfer);
         [m.mass, m.coriolis_per_flow * self.mass_flow, m.stiffness]
+    }
+    fn residual(&self, a: &DVector<f64>, b: &DVector<f64>, w: f64) -> ([DVector<f64>; 2], [f64; 3]) {
+        self.chain.gyroscopic_residual(a, b, w, self.mass_flow)
     }
 }
