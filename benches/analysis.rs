@@ -1,6 +1,7 @@
 //! Full analysis (parsed tube -> omega and z) of the U-tube fixture and of finer meshes of it,
 //! with a baseline measured in the same run: one dense symmetric EVD (faer) of the fixture's
-//! size (75 x 75), so that figures can be read as ratios independent of the machine.
+//! size (75 x 75), so that figures can be read as ratios independent of the machine. Run the
+//! analysis groups alone with `cargo bench --bench analysis -- "baseline|analyze"`.
 
 use coriolis::{analyze, load_tube, Options, Tube};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -27,15 +28,26 @@ fn baseline(c: &mut Criterion) {
     });
 }
 
+/// `analyze` (the chain solver) to omega and z alone (`mode_count = 1`, the drive mode) and with
+/// the default list of 6 modes, and the stateful dense analysis that the sensitivities start from.
 fn full_analysis(c: &mut Criterion) {
+    use coriolis::analysis::analyze_with_state;
     let mut group = c.benchmark_group("analyze");
-    group.sample_size(10);
+    group.sample_size(20);
     for factor in [1, 4, 16] {
         let tube = utube(factor);
         let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
-        group.bench_with_input(BenchmarkId::new("elements", elements), &tube, |b, tube| {
-            b.iter(|| analyze(black_box(tube), &Options::default()).expect("analysis"))
-        });
+        for (name, modes) in [("omega_and_z", 1), ("with_6_modes", 6)] {
+            let options = Options { mode_count: modes };
+            group.bench_with_input(BenchmarkId::new(name, elements), &tube, |b, tube| {
+                b.iter(|| analyze(black_box(tube), &options).expect("analysis"))
+            });
+        }
+        if factor < 16 {
+            group.bench_with_input(BenchmarkId::new("dense_with_state", elements), &tube, |b, tube| {
+                b.iter(|| analyze_with_state(black_box(tube), tube.path.mesh(), &Options::default()).expect("analysis"))
+            });
+        }
     }
     group.finish();
 }

@@ -189,21 +189,22 @@ impl<T: Real> ShiftedSolver<'_, T> {
     /// The solution `q` of `(K^(q) - sigma M^(q)) q = b`.
     pub fn solve(&self, b: &DVector<T>) -> DVector<T> {
         let props = &self.transfer.propagators;
-        let free = props.len();
-        let mut h = vec![SVector::<T, 5>::zeros(); free];
+        // Backward sweep: h_k, kept in the DOF slots of q until the forward sweep replaces it.
+        let mut q = b.clone();
         let mut p = SVector::<T, 7>::zeros();
-        for k in (0..free).rev() {
-            h[k] = b.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * k) + props[k].dofs.transpose() * p;
+        for k in (0..props.len()).rev() {
+            let mut h = q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
+            h += props[k].dofs.transpose() * p;
             if k > 0 {
-                p = props[k].upstream.transpose() * p - self.feedback[k].transpose() * h[k];
+                p = props[k].upstream.transpose() * p - self.feedback[k].transpose() * h;
             }
         }
-        let mut q = DVector::<T>::zeros(ELEMENT_DOFS * free);
         let mut u = SVector::<T, 7>::zeros();
-        for k in 0..free {
-            let dq = self.pivots_inverse[k] * h[k] - self.feedback[k] * u;
-            u = props[k].upstream * u + props[k].dofs * dq;
-            q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k).copy_from(&dq);
+        for (k, prop) in props.iter().enumerate() {
+            let mut slot = q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
+            let dq = self.pivots_inverse[k] * &slot - self.feedback[k] * u;
+            u = prop.upstream * u + prop.dofs * dq;
+            slot.copy_from(&dq);
         }
         q
     }

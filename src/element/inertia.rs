@@ -99,25 +99,25 @@ pub fn polar_selector<T: Real>(p: &Node<T>, q: &Node<T>) -> SMatrix<T, 2, 14> {
     l
 }
 
-/// Element mass matrix of eq. (6): `(rho A + rho~ A~) l^0 D^T Phi D + 2 rho I_p l^0 L^T L`,
+/// Element mass matrix of eq. (6): `(rho A + rho~ A~) l^0 D^T Phi D + 2 rho I_p l^0 L^T L`, from
+/// `D = d mu/d u` ([`interpolation_jacobian`]) and `L` ([`polar_selector`]),
 /// `mass_per_length = rho A + rho~ A~` (kg/m), `polar_inertia_per_length = rho I_p` (kg m).
 pub fn mass_matrix<T: Real>(
-    p: &Node<T>,
-    q: &Node<T>,
+    interpolation: &Matrix12x14<T>,
+    polar: &SMatrix<T, 2, 14>,
     l0: T,
     mass_per_length: T,
     polar_inertia_per_length: T,
 ) -> Matrix14<T> {
-    let d = interpolation_jacobian(p, q, l0);
-    let l = polar_selector(p, q);
-    block_quadratic_form(&d, &PHI) * (mass_per_length * l0)
-        + l.transpose() * l * (polar_inertia_per_length * l0 * T::c(2.0))
+    block_quadratic_form(interpolation, &PHI) * (mass_per_length * l0)
+        + polar.transpose() * polar * (polar_inertia_per_length * l0 * T::c(2.0))
 }
 
 /// Coriolis matrix of the flow per unit mass flow, from the third term of eq. (7)-(8):
-/// `G = 2 D^T Phi' D`, so that `f = -Q G u_dot` with the mass flow `Q = rho~ A~ v` (kg/s).
-pub fn coriolis_matrix_per_flow<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matrix14<T> {
-    block_quadratic_form(&interpolation_jacobian(p, q, l0), &PHI_PRIME) * T::c(2.0)
+/// `G = 2 D^T Phi' D` with `D = d mu/d u` ([`interpolation_jacobian`]), so that `f = -Q G u_dot`
+/// with the mass flow `Q = rho~ A~ v` (kg/s).
+pub fn coriolis_matrix_per_flow<T: Real>(interpolation: &Matrix12x14<T>) -> Matrix14<T> {
+    block_quadratic_form(interpolation, &PHI_PRIME) * T::c(2.0)
 }
 
 /// The kinematic inputs of the inertia rates along one direction: `l^0`, `d mu/d u` and `L`
@@ -242,10 +242,12 @@ mod tests {
             euler: Vector4::from_fn(|i, _| Dual64::new(n.euler[i], r.euler[i])),
         };
         let (pd, qd) = (lift(&p, &dp), lift(&q, &dq));
-        let dual_mass = mass_matrix(&pd, &qd, Dual64::new(l0, dl0), Dual64::new(m, dm), Dual64::new(j, dj));
+        let l0d = Dual64::new(l0, dl0);
+        let dual_d = interpolation_jacobian(&pd, &qd, l0d);
+        let dual_mass = mass_matrix(&dual_d, &polar_selector(&pd, &qd), l0d, Dual64::new(m, dm), Dual64::new(j, dj));
         let kinematics = InertiaKinematics::new(&p, &q, l0, &dp, &dq, dl0);
         let hand_mass = mass_matrix_derivative(&kinematics, m, j, dm, dj);
-        let dual_coriolis = coriolis_matrix_per_flow(&pd, &qd, Dual64::new(l0, dl0));
+        let dual_coriolis = coriolis_matrix_per_flow(&dual_d);
         let hand_coriolis = coriolis_matrix_per_flow_derivative(&kinematics);
         for (h, d) in hand_mass.iter().zip(dual_mass.iter()).chain(hand_coriolis.iter().zip(dual_coriolis.iter())) {
             assert_relative_eq!(*h, d.eps, epsilon = 1e-14, max_relative = 1e-12);
@@ -256,7 +258,7 @@ mod tests {
     fn straight_element_mass_moves_rigidly_with_total_mass() {
         let p = Node { position: Vector3::zeros(), euler: Vector4::new(1.0, 0.0, 0.0, 0.0) };
         let q = Node { position: Vector3::new(0.5, 0.0, 0.0), euler: p.euler };
-        let m = mass_matrix(&p, &q, 0.5, 3.0, 0.0);
+        let m = mass_matrix(&interpolation_jacobian(&p, &q, 0.5), &polar_selector(&p, &q), 0.5, 3.0, 0.0);
         // A rigid translation along y: kinetic energy 1/2 (m l) v^2.
         let mut u = SMatrix::<f64, 14, 1>::zeros();
         u[1] = 1.0;

@@ -38,13 +38,20 @@ impl<T: Real> Element<T> {
         let l0 = deformation::initial_length(p, q);
         let mass_per_length = props.area * T::c(material.density) + props.fluid_area * T::c(fluid.density);
         let polar_per_length = props.polar_inertia * T::c(material.density);
+        let interpolation = inertia::interpolation_jacobian(p, q, l0);
         Element {
             initial_length: l0,
             stress_free: deformation::deformations(p, q, l0),
             jacobian: deformation::deformation_jacobian(p, q, l0),
             stiffness: stiffness::stiffness(&props, material.youngs_modulus, material.shear_modulus, l0),
-            mass: inertia::mass_matrix(p, q, l0, mass_per_length, polar_per_length),
-            coriolis_per_flow: inertia::coriolis_matrix_per_flow(p, q, l0),
+            mass: inertia::mass_matrix(
+                &interpolation,
+                &inertia::polar_selector(p, q),
+                l0,
+                mass_per_length,
+                polar_per_length,
+            ),
+            coriolis_per_flow: inertia::coriolis_matrix_per_flow(&interpolation),
         }
     }
 }
