@@ -89,3 +89,27 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(20261215), ..ProptestConfig::with_cases(64) })]
+    /// The chain solver of `analyze` (or its dense fallback) and the dense solver of the stateful
+    /// analysis give the same drive frequency, sensitivity and mode list on random 3D tubes.
+    #[test]
+    fn chain_and_dense_solvers_agree_on_random_tubes(tube in random_tube()) {
+        use coriolis::analysis::{analyze_with_state, Solver};
+        let options = Options::default();
+        let (Ok(fast), Ok((dense, _))) = (analyze(&tube, &options), analyze_with_state(&tube, tube.path.mesh(), &options)) else {
+            return Ok(());
+        };
+        prop_assume!(fast.solver == Solver::Chain);
+        let relative = |a: f64, b: f64| (a - b).abs() / b.abs();
+        prop_assert!(relative(fast.omega, dense.omega) < 1e-11, "omega {} vs {}", fast.omega, dense.omega);
+        for (a, b) in fast.modes.iter().zip(&dense.modes) {
+            prop_assert!(relative(a.omega, b.omega) < 1e-11, "mode {} vs {} on {:?} modes {:?}", a.omega, b.omega, tube, dense.modes);
+        }
+        // z carries the rounding of the small flow-induced phase (up to 1e-6 on slender tubes).
+        let (_, z_rounding) = rounding_level(&tube).expect("rounding");
+        let tolerance = 1e-10 * dense.sensitivity + 10.0 * z_rounding;
+        prop_assert!((fast.sensitivity - dense.sensitivity).abs() <= tolerance, "z {} vs {}", fast.sensitivity, dense.sensitivity);
+    }
+}

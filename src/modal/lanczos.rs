@@ -116,9 +116,18 @@ pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Opti
             return Err(ModalError::MassNotPositiveDefinite);
         }
         if residuals[..count].iter().all(|&r| r <= RESIDUAL_TOLERANCE * theta[0]) {
-            let omegas = theta[..count].iter().map(|t| t.sqrt().recip()).collect();
             // The basis is M-orthonormal and s orthonormal, so phi^T M phi = 1 (eq. 16).
             let shapes = DMatrix::from_fn(n, count, |i, c| (0..m).map(|j| krylov.x[j][i] * s[(j, c)]).sum());
+            // The frequencies from the Rayleigh quotients phi^T K phi / phi^T M phi (with
+            // M phi = Y s), exact to rounding: theta itself carries the rounding of the K^-1
+            // solves, up to 1e-10 on small stiff tubes.
+            let omegas = (0..count)
+                .map(|c| {
+                    let phi = shapes.column(c).into_owned();
+                    let m_phi = DVector::from_fn(n, |i, _| (0..m).map(|j| krylov.y[j][i] * s[(j, c)]).sum());
+                    (phi.dot(&system.stiffness_times(&phi)) / phi.dot(&m_phi)).sqrt()
+                })
+                .collect();
             let next = match theta.get(count) {
                 _ if m == n => f64::INFINITY,
                 Some(&t) if t > 0.0 => t.recip(),
