@@ -47,17 +47,34 @@ const BLOCK_COLUMNS: [(usize, usize); 4] = [(0, 3), (3, 4), (7, 3), (10, 4)];
 fn block_bilinear_form<T: Real>(d1: &Matrix12x14<T>, d2: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
     let mut out = Matrix14::zeros();
     for (a, row) in phi.iter().enumerate() {
-        let (ca, wa) = BLOCK_COLUMNS[a];
-        let da = d1.view((3 * a, ca), (3, wa));
         for (b, &value) in row.iter().enumerate() {
             if value != 0.0 {
-                let (cb, wb) = BLOCK_COLUMNS[b];
-                let db = d2.view((3 * b, cb), (3, wb));
-                out.view_mut((ca, cb), (wa, wb)).gemm_tr(T::c(value), &da, &db, T::one());
+                // Position blocks (even a) have 3 columns, Euler-parameter blocks 4.
+                match (a % 2, b % 2) {
+                    (0, 0) => add_block::<T, 3, 3>(&mut out, d1, d2, a, b, value),
+                    (0, _) => add_block::<T, 3, 4>(&mut out, d1, d2, a, b, value),
+                    (_, 0) => add_block::<T, 4, 3>(&mut out, d1, d2, a, b, value),
+                    _ => add_block::<T, 4, 4>(&mut out, d1, d2, a, b, value),
+                }
             }
         }
     }
     out
+}
+
+/// `out[a, b] += value D1_a^T D2_b` for the blocks `a` (`WA` columns) and `b` (`WB` columns).
+fn add_block<T: Real, const WA: usize, const WB: usize>(
+    out: &mut Matrix14<T>,
+    d1: &Matrix12x14<T>,
+    d2: &Matrix12x14<T>,
+    a: usize,
+    b: usize,
+    value: f64,
+) {
+    let (ca, cb) = (BLOCK_COLUMNS[a].0, BLOCK_COLUMNS[b].0);
+    let product = d1.fixed_view::<3, WA>(3 * a, ca).tr_mul(&d2.fixed_view::<3, WB>(3 * b, cb));
+    let mut block = out.fixed_view_mut::<WA, WB>(ca, cb);
+    block += product * T::c(value);
 }
 
 /// `D^T (Phi (x) I_3) D`.
