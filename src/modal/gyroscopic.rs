@@ -171,6 +171,12 @@ pub fn drive_eigenpair(
         (x, dw)
     };
     let mut w = start.eigenvalue.im;
+    if b.iter().all(|&x| x == 0.0) {
+        // From the undamped mode the real residual is the mode's own (rounding level), and
+        // the imaginary one is F_im = w C a: a first step on the imaginary column alone gives the
+        // flow-induced part of v to first order at the cost of one product and one solve.
+        b = bordered(-operators.damping(&a) * w, 0.0).0;
+    }
     let mut previous_step = f64::INFINITY;
     for _ in 0..SIMPLIFIED_ITERATIONS {
         let ([f_re, f_im], [ama, bmb, amb]) = operators.residual(&a, &b, w);
