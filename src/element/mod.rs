@@ -10,7 +10,7 @@ use crate::geometry::path::Node;
 use crate::geometry::section::Section;
 use crate::scalar::Real;
 use crate::tube::{Fluid, Material};
-use nalgebra::{Matrix6, SMatrix, Vector6};
+use nalgebra::{Matrix6, SMatrix};
 
 pub use deformation::ELEMENT_COORDINATES;
 
@@ -19,8 +19,6 @@ pub use deformation::ELEMENT_COORDINATES;
 pub struct Element<T> {
     /// Initial length `l^0` (m), from `eps_1 = 0` (section 3.1.1).
     pub initial_length: T,
-    /// Stress-free deformations `eps^0 = D(u^0)` of eq. (4): the pre-curvature of the element.
-    pub stress_free: Vector6<T>,
     /// `dD/du` at the initial coordinates (6 x 14).
     pub jacobian: SMatrix<T, 6, ELEMENT_COORDINATES>,
     /// Stiffness `K` of eq. (5) (6 x 6).
@@ -41,7 +39,6 @@ impl<T: Real> Element<T> {
         let interpolation = inertia::interpolation_jacobian(p, q, l0);
         Element {
             initial_length: l0,
-            stress_free: deformation::deformations(p, q, l0),
             jacobian: deformation::deformation_jacobian(p, q, l0),
             stiffness: stiffness::stiffness(&props, material.youngs_modulus, material.shear_modulus, l0),
             mass: inertia::mass_matrix(

@@ -140,11 +140,12 @@ impl ReducedOperators for DenseOperators<'_> {
 }
 
 /// The f64 production path: the drive eigenpair from `start` (the undamped mode `(i omega0, phi)`,
-/// or a pair to polish) by simplified Newton iterations on the same bordered equations as
+/// or any pair near the drive eigenpair) by simplified Newton iterations on the same bordered equations as
 /// [`refine`], with the Jacobian frozen at the undamped start, shifted by [`DRIVE_SHIFT`] and
 /// with `C` left out of it: `J0 = [K - sigma M, -2 omega0 M phi; 2 (M phi)^T, 0]`,
 /// `sigma = omega0^2 (1 + delta)`, `phi = Re(v_start)`, is real, and `shifted_solve`, the
 /// solution of `(K - sigma M) y = f`, serves every iteration, the border taken by projection.
+/// From a real start, a first step on the imaginary column alone gives the flow-induced part.
 /// The residual keeps the full complex `(s^2 M + s C + K) v` with `s = i w`, so the fixed point is
 /// the exact eigenpair of `operators`; the convergence rate is of the order of the flow coupling
 /// and `delta`, so small flows converge in a few steps. Should it stall (a large flow), full
@@ -190,7 +191,7 @@ pub fn drive_eigenpair(
         b += &db;
         w += dw;
         let size = a.amax().max(b.amax());
-        let vector_step = da.zip_map(&db, f64::hypot).amax() / size;
+        let vector_step = da.zip_map(&db, |x, y| (x * x + y * y).sqrt()).amax() / size;
         if settled(dw.abs() / w.abs(), vector_step, previous_step) {
             let vector = a.zip_map(&b, Complex::new);
             return Ok(Eigenpair { eigenvalue: Complex::new(0.0, w), vector });
