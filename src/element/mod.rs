@@ -1,6 +1,8 @@
 //! The two-node flexible tube element (sections 3.1-3.2): deformations (eq. 1), stiffness
 //! (eqs. 4-5) and inertia of tube plus fluid (eqs. 6-10), evaluated at the initial,
-//! stress-free configuration.
+//! stress-free configuration. A pre-curved element is stress-free at its initial deformations
+//! `eps^0 = D(u^0)` (eq. 4, `sigma = K (eps - eps^0)`), so the linearization there has no
+//! geometric stiffness and needs only `dD/du`, not `eps^0` itself.
 
 pub mod deformation;
 pub mod inertia;
