@@ -42,39 +42,55 @@ pub fn interpolation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Matri
 /// `x^p`, `lambda^p`, `x^q`, `lambda^q`.
 const BLOCK_COLUMNS: [(usize, usize); 4] = [(0, 3), (3, 4), (7, 3), (10, 4)];
 
-/// `D1^T (Phi (x) I_3) D2` for a 4 x 4 block pattern `phi` and `D1`, `D2` shaped like
-/// `d mu/d u` (or its rate), using that block `a` is non-zero only in the columns `BLOCK_COLUMNS[a]`.
-fn block_bilinear_form<T: Real>(d1: &Matrix12x14<T>, d2: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
-    let mut out = Matrix14::zeros();
-    for (a, row) in phi.iter().enumerate() {
-        for (b, &value) in row.iter().enumerate() {
-            if value != 0.0 {
+/// `D1^T (Phi_k (x) I_3) D2` for `N` block patterns `Phi_k` (4 x 4) at once, `D1`, `D2` shaped
+/// like `d mu/d u` (or its rate), using that block `a` is non-zero only in the columns
+/// `BLOCK_COLUMNS[a]`: each block product `D1_a^T D2_b` is formed once for all patterns.
+fn block_bilinear_forms<T: Real, const N: usize>(
+    d1: &Matrix12x14<T>,
+    d2: &Matrix12x14<T>,
+    phis: [&[[f64; 4]; 4]; N],
+) -> [Matrix14<T>; N] {
+    let mut outs = [Matrix14::zeros(); N];
+    for a in 0..4 {
+        for b in 0..4 {
+            let values = phis.map(|phi| phi[a][b]);
+            if values.iter().any(|&v| v != 0.0) {
                 // Position blocks (even a) have 3 columns, Euler-parameter blocks 4.
                 match (a % 2, b % 2) {
-                    (0, 0) => add_block::<T, 3, 3>(&mut out, d1, d2, a, b, value),
-                    (0, _) => add_block::<T, 3, 4>(&mut out, d1, d2, a, b, value),
-                    (_, 0) => add_block::<T, 4, 3>(&mut out, d1, d2, a, b, value),
-                    _ => add_block::<T, 4, 4>(&mut out, d1, d2, a, b, value),
+                    (0, 0) => add_block::<T, 3, 3, N>(&mut outs, d1, d2, a, b, values),
+                    (0, _) => add_block::<T, 3, 4, N>(&mut outs, d1, d2, a, b, values),
+                    (_, 0) => add_block::<T, 4, 3, N>(&mut outs, d1, d2, a, b, values),
+                    _ => add_block::<T, 4, 4, N>(&mut outs, d1, d2, a, b, values),
                 }
             }
         }
     }
-    out
+    outs
 }
 
-/// `out[a, b] += value D1_a^T D2_b` for the blocks `a` (`WA` columns) and `b` (`WB` columns).
-fn add_block<T: Real, const WA: usize, const WB: usize>(
-    out: &mut Matrix14<T>,
+/// `outs[k][a, b] += values[k] D1_a^T D2_b` for the blocks `a` (`WA` columns) and `b` (`WB`).
+fn add_block<T: Real, const WA: usize, const WB: usize, const N: usize>(
+    outs: &mut [Matrix14<T>; N],
     d1: &Matrix12x14<T>,
     d2: &Matrix12x14<T>,
     a: usize,
     b: usize,
-    value: f64,
+    values: [f64; N],
 ) {
     let (ca, cb) = (BLOCK_COLUMNS[a].0, BLOCK_COLUMNS[b].0);
     let product = d1.fixed_view::<3, WA>(3 * a, ca).tr_mul(&d2.fixed_view::<3, WB>(3 * b, cb));
-    let mut block = out.fixed_view_mut::<WA, WB>(ca, cb);
-    block += product * T::c(value);
+    for (out, value) in outs.iter_mut().zip(values) {
+        if value != 0.0 {
+            let mut block = out.fixed_view_mut::<WA, WB>(ca, cb);
+            block += product * T::c(value);
+        }
+    }
+}
+
+/// `D1^T (Phi (x) I_3) D2` for one block pattern.
+fn block_bilinear_form<T: Real>(d1: &Matrix12x14<T>, d2: &Matrix12x14<T>, phi: &[[f64; 4]; 4]) -> Matrix14<T> {
+    let [out] = block_bilinear_forms(d1, d2, [phi]);
+    out
 }
 
 /// `D^T (Phi (x) I_3) D`.
@@ -116,25 +132,23 @@ pub fn polar_selector<T: Real>(p: &Node<T>, q: &Node<T>) -> SMatrix<T, 2, 14> {
     l
 }
 
-/// Element mass matrix of eq. (6): `(rho A + rho~ A~) l^0 D^T Phi D + 2 rho I_p l^0 L^T L`, from
-/// `D = d mu/d u` ([`interpolation_jacobian`]) and `L` ([`polar_selector`]),
-/// `mass_per_length = rho A + rho~ A~` (kg/m), `polar_inertia_per_length = rho I_p` (kg m).
-pub fn mass_matrix<T: Real>(
+/// The element mass matrix of eq. (6), `(rho A + rho~ A~) l^0 D^T Phi D + 2 rho I_p l^0 L^T L`,
+/// and the Coriolis matrix of the flow per unit mass flow from the third term of eqs. (7)-(8),
+/// `G = 2 D^T Phi' D` (so that `f = -Q G u_dot` with the mass flow `Q = rho~ A~ v`, kg/s), from
+/// `D = d mu/d u` ([`interpolation_jacobian`]) and `L` ([`polar_selector`]), sharing the block
+/// products of `D`; `mass_per_length = rho A + rho~ A~` (kg/m), `polar_inertia_per_length = rho I_p`
+/// (kg m). Returns `(M, G)`.
+pub fn inertia_matrices<T: Real>(
     interpolation: &Matrix12x14<T>,
     polar: &SMatrix<T, 2, 14>,
     l0: T,
     mass_per_length: T,
     polar_inertia_per_length: T,
-) -> Matrix14<T> {
-    block_quadratic_form(interpolation, &PHI) * (mass_per_length * l0)
-        + polar.transpose() * polar * (polar_inertia_per_length * l0 * T::c(2.0))
-}
-
-/// Coriolis matrix of the flow per unit mass flow, from the third term of eq. (7)-(8):
-/// `G = 2 D^T Phi' D` with `D = d mu/d u` ([`interpolation_jacobian`]), so that `f = -Q G u_dot`
-/// with the mass flow `Q = rho~ A~ v` (kg/s).
-pub fn coriolis_matrix_per_flow<T: Real>(interpolation: &Matrix12x14<T>) -> Matrix14<T> {
-    block_quadratic_form(interpolation, &PHI_PRIME) * T::c(2.0)
+) -> (Matrix14<T>, Matrix14<T>) {
+    let [translational, coriolis] = block_bilinear_forms(interpolation, interpolation, [&PHI, &PHI_PRIME]);
+    let mass = translational * (mass_per_length * l0)
+        + polar.transpose() * polar * (polar_inertia_per_length * l0 * T::c(2.0));
+    (mass, coriolis * T::c(2.0))
 }
 
 /// The kinematic inputs of the inertia rates along one direction: `l^0`, `d mu/d u` and `L`
@@ -186,7 +200,7 @@ pub fn mass_matrix_derivative<T: Real>(
         + d_polar * (polar_inertia_per_length * k.l0 * two)
 }
 
-/// Rate of [`coriolis_matrix_per_flow`] along `k`: `2 (dD^T Phi' D + D^T Phi' dD)`.
+/// Rate of the Coriolis matrix of [`inertia_matrices`] along `k`: `2 (dD^T Phi' D + D^T Phi' dD)`.
 pub fn coriolis_matrix_per_flow_derivative<T: Real>(k: &InertiaKinematics<T>) -> Matrix14<T> {
     let (d, dd) = (&k.interpolation, &k.d_interpolation);
     (block_bilinear_form(dd, d, &PHI_PRIME) + block_bilinear_form(d, dd, &PHI_PRIME)) * T::c(2.0)
@@ -261,10 +275,10 @@ mod tests {
         let (pd, qd) = (lift(&p, &dp), lift(&q, &dq));
         let l0d = Dual64::new(l0, dl0);
         let dual_d = interpolation_jacobian(&pd, &qd, l0d);
-        let dual_mass = mass_matrix(&dual_d, &polar_selector(&pd, &qd), l0d, Dual64::new(m, dm), Dual64::new(j, dj));
+        let (dual_mass, dual_coriolis) =
+            inertia_matrices(&dual_d, &polar_selector(&pd, &qd), l0d, Dual64::new(m, dm), Dual64::new(j, dj));
         let kinematics = InertiaKinematics::new(&p, &q, l0, &dp, &dq, dl0);
         let hand_mass = mass_matrix_derivative(&kinematics, m, j, dm, dj);
-        let dual_coriolis = coriolis_matrix_per_flow(&dual_d);
         let hand_coriolis = coriolis_matrix_per_flow_derivative(&kinematics);
         for (h, d) in hand_mass.iter().zip(dual_mass.iter()).chain(hand_coriolis.iter().zip(dual_coriolis.iter())) {
             assert_relative_eq!(*h, d.eps, epsilon = 1e-14, max_relative = 1e-12);
@@ -275,7 +289,7 @@ mod tests {
     fn straight_element_mass_moves_rigidly_with_total_mass() {
         let p = Node { position: Vector3::zeros(), euler: Vector4::new(1.0, 0.0, 0.0, 0.0) };
         let q = Node { position: Vector3::new(0.5, 0.0, 0.0), euler: p.euler };
-        let m = mass_matrix(&interpolation_jacobian(&p, &q, 0.5), &polar_selector(&p, &q), 0.5, 3.0, 0.0);
+        let (m, _) = inertia_matrices(&interpolation_jacobian(&p, &q, 0.5), &polar_selector(&p, &q), 0.5, 3.0, 0.0);
         // A rigid translation along y: kinetic energy 1/2 (m l) v^2.
         let mut u = SMatrix::<f64, 14, 1>::zeros();
         u[1] = 1.0;

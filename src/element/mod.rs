@@ -39,18 +39,19 @@ impl<T: Real> Element<T> {
         let mass_per_length = props.area * T::c(material.density) + props.fluid_area * T::c(fluid.density);
         let polar_per_length = props.polar_inertia * T::c(material.density);
         let interpolation = inertia::interpolation_jacobian(p, q, l0);
+        let (mass, coriolis_per_flow) = inertia::inertia_matrices(
+            &interpolation,
+            &inertia::polar_selector(p, q),
+            l0,
+            mass_per_length,
+            polar_per_length,
+        );
         Element {
             initial_length: l0,
             jacobian: deformation::deformation_jacobian(p, q, l0),
             stiffness: stiffness::stiffness(&props, material.youngs_modulus, material.shear_modulus, l0),
-            mass: inertia::mass_matrix(
-                &interpolation,
-                &inertia::polar_selector(p, q),
-                l0,
-                mass_per_length,
-                polar_per_length,
-            ),
-            coriolis_per_flow: inertia::coriolis_matrix_per_flow(&interpolation),
+            mass,
+            coriolis_per_flow,
         }
     }
 }
