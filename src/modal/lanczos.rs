@@ -6,11 +6,15 @@
 //! solve of [`crate::assembly::chain`]) and orthogonalizes the image against the whole basis
 //! (classical Gram-Schmidt, twice) in the `M`-inner product; the coefficients are the projected
 //! matrix `X^T M K^-1 M X`, whose eigenvalues `theta = omega^-2` converge from the largest, the
-//! lowest modes, first. From one start vector it finds one member of a repeated frequency (a
-//! straight tube bends alike in two planes); the Sturm count then sees the other. Converged modes are then confirmed by a Sturm
-//! count: exactly `count` eigenvalues lie below a shift between the last wanted mode and the next
-//! Ritz value, so none was missed; if that fails, or the iteration does not converge, the caller
-//! falls back to the dense solver of [`super::undamped`].
+//! lowest modes, first. The frequencies are then taken from the Rayleigh quotients
+//! `phi^T K phi / phi^T M phi` of the Ritz vectors.
+//!
+//! From one start vector Lanczos finds one member of a repeated frequency (a straight tube bends
+//! alike in two planes), and in general nothing proves that no mode was missed, so the caller
+//! confirms the modes by Sturm counts ([`lowest_confirmed`], and the count of the drive shift in
+//! [`crate::analysis`]): exactly as many eigenvalues must lie below a shift as modes were found.
+//! If a count disagrees, or the iteration does not converge, the caller falls back to the dense
+//! solver of [`super::undamped`].
 
 use super::undamped::UndampedModes;
 use super::ModalError;
@@ -18,9 +22,9 @@ use crate::assembly::ChainSystem;
 use nalgebra::{DMatrix, DVector};
 
 /// Relative residual `|K^-1 M phi - theta phi|_M / theta_1` at which a Ritz pair has converged:
-/// the frequencies, quadratic in it, are then exact to rounding; the shapes, linear in it, are
-/// good to about 1e-10, enough for the mode labels and as the start of the drive iteration, which
-/// refines its own shape to full accuracy.
+/// the Rayleigh quotients, quadratic in it, are then exact to rounding; the shapes, linear in it,
+/// are good to about 1e-10, enough for the mode labels and as the start of the drive iteration,
+/// which refines its own shape to full accuracy.
 const RESIDUAL_TOLERANCE: f64 = 1e-10;
 /// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
 const DEFLATION_TOLERANCE: f64 = 1e-10;

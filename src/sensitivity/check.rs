@@ -101,7 +101,7 @@ fn rounding_of(
     Ok(delta)
 }
 
-/// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see [`rounding_of`]).
+/// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see `rounding_of`).
 pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
     let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &check_options(tube))?;
     let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
