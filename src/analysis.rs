@@ -113,6 +113,9 @@ pub struct Analysis {
     pub solver: Solver,
     /// The lowest modes at zero flow.
     pub modes: Vec<ModeSummary>,
+    /// Per listed mode `j`, its share `|phi_j^T M Im(v)|` (M-orthonormal `phi_j`) of the
+    /// flow-induced part of the drive mode `v`: the modes the Coriolis forces excite.
+    pub coriolis_shares: Vec<f64>,
     /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
     pub drive_shape: Vec<Vector3<Complex<f64>>>,
     /// The mesh that was analysed.
@@ -436,6 +439,10 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
         .collect();
 
     let measured = Measurement::of(tube, &transfer, &solution.pair)?;
+    let m_imaginary = chain.mass_times(&solution.pair.vector.map(|c| c.im));
+    let coriolis_shares = (0..options.mode_count.min(modes.omegas.len()))
+        .map(|j| modes.shapes.column(j).dot(&m_imaginary).abs())
+        .collect();
     let analysis = Analysis {
         omega: measured.omega,
         phase_difference: measured.phase_difference,
@@ -445,6 +452,7 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
         drive_repeated: !solution.partners.is_empty(),
         solver,
         modes: summaries,
+        coriolis_shares,
         drive_shape: measured.drive_shape,
         element_lengths: elements.iter().map(|e| e.initial_length).collect(),
         dofs: transfer.dofs(),

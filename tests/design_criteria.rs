@@ -2,15 +2,15 @@
 //! bend radius 0.15 m, 0.3 m apart) and a straight tube.
 
 mod common;
-use coriolis::analysis::{analyze_with_state, Options};
+use coriolis::analysis::{analyze_mesh, Options};
 use coriolis::design::criteria;
 use nalgebra::Vector3;
 
 #[test]
 fn utube_size_bend_clearance_and_mode_separation() {
     let tube = common::fixture();
-    let (a, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&tube, &a, &state, tube.fluid.mass_flow);
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let c = criteria(&tube, &a, tube.fluid.mass_flow);
     let (a_radius, b_leg) = (0.15, 0.45);
     assert!(common::relative(c.centreline_length, 2.0 * b_leg + std::f64::consts::PI * a_radius) < 1e-4);
     // The Hermite centreline of the pre-curved elements stays on the circle to well below a mm.
@@ -31,8 +31,8 @@ fn utube_size_bend_clearance_and_mode_separation() {
 #[test]
 fn straight_tube_has_no_bend_and_no_clearance() {
     let tube = common::straight_tube(1.0, 8, Vector3::z());
-    let (a, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&tube, &a, &state, tube.fluid.mass_flow);
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let c = criteria(&tube, &a, tube.fluid.mass_flow);
     assert!(c.smallest_bend_radius.is_infinite());
     assert!(c.smallest_clearance.is_infinite());
     assert!(common::relative(c.envelope_extent()[0], 1.0) < 1e-12);
@@ -43,7 +43,7 @@ fn straight_tube_has_no_bend_and_no_clearance() {
 fn laminar_pressure_drop_is_hagen_poiseuille() {
     use coriolis::design::pressure::{pressure_drop, FlowRegime};
     let tube = common::fixture();
-    let (a, _) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let (flow, mu, rho, d) = (1e-3, tube.fluid.viscosity, tube.fluid.density, 0.0472_f64);
     let length: f64 = a.element_lengths.iter().sum();
     let dp = pressure_drop(&a.mesh, &a.element_lengths, &tube.fluid, flow);
@@ -79,14 +79,14 @@ fn turbulent_friction_agrees_with_colebrook_and_is_continuous() {
 #[test]
 fn overlapping_walls_and_too_tight_bends_are_warned_about() {
     let tube = common::fixture();
-    let (a, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    assert!(criteria(&tube, &a, &state, tube.fluid.mass_flow).warnings().is_empty());
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    assert!(criteria(&tube, &a, tube.fluid.mass_flow).warnings().is_empty());
     let text = common::fixture_text()
         .replace("outer_diameter = 0.0508", "outer_diameter = 0.32")
         .replace("inner_diameter = 0.0472", "inner_diameter = 0.30");
     let fat = coriolis::input::parse_tube(&text, "fat.toml").expect("parses");
-    let (a, state) = analyze_with_state(&fat, fat.path.mesh(), &Options::default()).expect("analysis");
-    let warnings = criteria(&fat, &a, &state, fat.fluid.mass_flow).warnings();
+    let a = analyze_mesh(&fat, fat.path.mesh(), &Options::default()).expect("analysis");
+    let warnings = criteria(&fat, &a, fat.fluid.mass_flow).warnings();
     assert_eq!(warnings.len(), 2, "{warnings:?}");
     assert!(warnings[0].contains("runs through itself") && warnings[0].contains("0.938"), "{}", warnings[0]);
     assert!(warnings[1].contains("0.469 outer diameters"), "{}", warnings[1]);

@@ -14,7 +14,7 @@ use coriolis::Tube;
 
 fn members_agree(tube: &Tube<f64>, names: &[&str]) {
     let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let selection = Selection::of(&a, &state);
+    let selection = Selection::of(&a);
     let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum());
     let flow = 1.0;
     for name in names {
@@ -83,9 +83,9 @@ fn criteria_pass_the_gradient_check_on_a_spatial_tube() {
 fn the_members_make_the_reported_criteria() {
     // The report's envelope and bend radius are the least and largest members.
     let tube = common::fixture();
-    let (a, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let (m, s) = (Measures::of(&a, &tube.fluid, 1.0), Selection::of(&a, &state));
-    let c = coriolis::design::criteria(&tube, &a, &state, tube.fluid.mass_flow);
+    let (a, _) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (m, s) = (Measures::of(&a, &tube.fluid, 1.0), Selection::of(&a));
+    let c = coriolis::design::criteria(&tube, &a, tube.fluid.mass_flow);
     assert_eq!(Criterion::EnvelopeMax(1).value(&m, &s), c.envelope_max.y);
     assert!((c.envelope_max.y - 0.6).abs() < 1e-12, "apex at a + b");
     let radii = Criterion::BendRadius.members(&m, &s);

@@ -6,7 +6,7 @@
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
-use crate::analysis::{Analysis, DriveState};
+use crate::analysis::Analysis;
 use crate::element::inertia::hermite;
 use crate::geometry::euler::rotation_matrix;
 use crate::geometry::path::Mesh;
@@ -119,9 +119,9 @@ pub fn clearance_pair(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f
 }
 
 /// The design criteria of an analysed `tube`, the pressure drop at `mass_flow` (kg/s).
-pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, state: &DriveState, mass_flow: f64) -> Criteria {
+pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, mass_flow: f64) -> Criteria {
     let measures = Measures::of(analysis, &tube.fluid, mass_flow);
-    let selection = Selection::of(analysis, state);
+    let selection = Selection::of(analysis);
     let value = |c: Criterion| c.value(&measures, &selection);
     let finite = |x: f64| x.is_finite().then_some(x);
     Criteria {

@@ -8,7 +8,7 @@
 
 use super::criteria::centreline;
 use super::pressure::pressure_drop_pascal;
-use crate::analysis::{Analysis, DriveState};
+use crate::analysis::Analysis;
 use crate::geometry::euler::rotation_matrix;
 use crate::geometry::path::Mesh;
 use crate::scalar::Real;
@@ -80,15 +80,12 @@ pub struct Selection {
 impl Selection {
     /// The choices of an analysed tube. The Coriolis mode is, among the listed modes other
     /// than the drive, the one with the largest share `|phi_j^T M Im(v)|` (M-orthonormal
-    /// `phi_j`) of the flow-induced part of the drive mode `v`.
-    pub fn of(analysis: &Analysis, state: &DriveState) -> Self {
+    /// `phi_j`) of the flow-induced part of the drive mode `v` ([`Analysis::coriolis_shares`]).
+    pub fn of(analysis: &Analysis) -> Self {
         let drive = analysis.drive_mode - 1;
-        let imaginary = state.pair.vector.map(|c| c.im);
-        let m_imaginary = &state.system.matrices.mass * imaginary;
-        let coriolis = (0..analysis.modes.len())
-            .filter(|&j| j != drive)
-            .map(|j| (j, state.undamped.shapes.column(j).dot(&m_imaginary).abs()))
-            .max_by(|a, b| a.1.total_cmp(&b.1))
+        let coriolis = (analysis.coriolis_shares.iter().enumerate())
+            .filter(|&(j, _)| j != drive)
+            .max_by(|a, b| a.1.total_cmp(b.1))
             .map(|(j, _)| j);
         let points = centreline(&analysis.mesh, &analysis.element_lengths);
         let clearance = super::criteria::clearance_pair(&points).map(|(i, j, _)| (i, j));

@@ -160,7 +160,7 @@ fn evaluate_scaled(
     let flow = problem.pressure_mass_flow;
     let n = x.len();
     let measures = Measures::of(&analysis, &tube.fluid, flow);
-    let selection = Selection::of(&analysis, &state);
+    let selection = Selection::of(&analysis);
     let rates: Vec<Measures<Dual64>> = if gradients {
         let parameters: Vec<_> = problem.variables.iter().map(|v| v.parameter).collect();
         hand_rates(&tube, &analysis, &state, &parameters, flow)

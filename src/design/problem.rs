@@ -256,10 +256,10 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     if !(pressure_mass_flow.is_finite() && pressure_mass_flow > 0.0) {
         return Err(invalid("pressure_mass_flow", "must be a positive number (kg/s)".to_string()));
     }
-    let (start, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())
+    let (start, _) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())
         .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
     let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
-    let selection = Selection::of(&start, &state);
+    let selection = Selection::of(&start);
     let nodes = &start.mesh.nodes;
     let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
     let mut constraints: Vec<Constraint> = Vec::new();

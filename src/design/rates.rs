@@ -124,7 +124,7 @@ pub fn criteria_gradients(
     mass_flow: f64,
 ) -> Vec<Vec<f64>> {
     let values = Measures::of(analysis, &tube.fluid, mass_flow);
-    let selection = Selection::of(analysis, state);
+    let selection = Selection::of(analysis);
     hand_rates(tube, analysis, state, parameters, mass_flow)
         .iter()
         .map(|rates| criteria.iter().map(|c| c.rate(&values, rates, &selection)).collect())

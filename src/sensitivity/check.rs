@@ -103,9 +103,9 @@ fn rounding_of(
 
 /// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see `rounding_of`).
 pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
-    let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &check_options(tube))?;
+    let (analysis, _) = analyze_with_state(tube, tube.path.mesh(), &check_options(tube))?;
     let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
-    let delta = rounding_of(tube, &probes, &Selection::of(&analysis, &state), 1.0)?;
+    let delta = rounding_of(tube, &probes, &Selection::of(&analysis), 1.0)?;
     Ok((delta[0], delta[1]))
 }
 
@@ -200,7 +200,7 @@ pub fn gradient_check(
     if analysis.drive_repeated {
         return Err(CheckError::RepeatedDriveFrequency);
     }
-    let selection = Selection::of(&analysis, &state);
+    let selection = Selection::of(&analysis);
     let flow = tube.fluid.mass_flow;
     let measures = Measures::of(&analysis, &tube.fluid, flow);
     let (mut probes, mut skipped) = (Vec::new(), Vec::new());

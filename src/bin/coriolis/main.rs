@@ -152,10 +152,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 anyhow::bail!("--pressure-flow: the mass flow must be a positive number of kg/s, got {flow}");
             }
             let options = coriolis::Options { mode_count: modes as usize };
-            let (analysis, state) = coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options)
-                .with_context(|| format!("{}: analysis failed", file.display()))?;
-            let criteria = coriolis::design::criteria(&tube, &analysis, &state, flow);
-            let gradient = gradients.then(|| {
+            let failed = || format!("{}: analysis failed", file.display());
+            // The gradients need the dense solver's state; the report alone takes the chain solver.
+            let (analysis, state) = if gradients {
+                let (analysis, state) =
+                    coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options).with_context(failed)?;
+                (analysis, Some(state))
+            } else {
+                (coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options).with_context(failed)?, None)
+            };
+            let criteria = coriolis::design::criteria(&tube, &analysis, flow);
+            let gradient = state.map(|state| {
                 let parameters = coriolis::sensitivity::Parameter::all(&tube);
                 let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
                 let table =

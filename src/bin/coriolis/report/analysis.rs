@@ -249,6 +249,10 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "drive_mode": a.drive_mode,
         "drive_repeated": a.drive_repeated,
         "planar": a.planar,
+        "eigen_solver": match a.solver {
+            coriolis::analysis::Solver::Chain => "chain",
+            coriolis::analysis::Solver::Dense => "dense",
+        },
         "centreline_length_m": centreline_length(a),
         "modes": modes,
         "criteria": criteria_json(criteria),
