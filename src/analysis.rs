@@ -113,9 +113,10 @@ pub struct Analysis {
     pub solver: Solver,
     /// The lowest modes at zero flow.
     pub modes: Vec<ModeSummary>,
-    /// Per listed mode `j`, its share `|phi_j^T M Im(v)|` (M-orthonormal `phi_j`) of the
-    /// flow-induced part of the drive mode `v`: the modes the Coriolis forces excite.
-    pub coriolis_shares: Vec<f64>,
+    /// The mode the Coriolis forces excite (0-based in the mode list): among the listed modes
+    /// other than the drive, the one with the largest share `|phi_j^T M Im(v)|` (M-orthonormal
+    /// `phi_j`) of the flow-induced part of the drive mode `v`; `None` if no other is listed.
+    pub coriolis_mode: Option<usize>,
     /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
     pub drive_shape: Vec<Vector3<Complex<f64>>>,
     /// The mesh that was analysed.
@@ -439,10 +440,13 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
         .collect();
 
     let measured = Measurement::of(tube, &transfer, &solution.pair)?;
-    let m_imaginary = chain.mass_times(&solution.pair.vector.map(|c| c.im));
-    let coriolis_shares = (0..options.mode_count.min(modes.omegas.len()))
-        .map(|j| modes.shapes.column(j).dot(&m_imaginary).abs())
-        .collect();
+    let others: Vec<usize> =
+        (0..options.mode_count.min(modes.omegas.len())).filter(|&j| j != tube.drive_mode - 1).collect();
+    let coriolis_mode =
+        (!others.is_empty()).then(|| chain.mass_times(&solution.pair.vector.map(|c| c.im))).and_then(|m_imaginary| {
+            let share = |j: &usize| modes.shapes.column(*j).dot(&m_imaginary).abs();
+            others.iter().max_by(|a, b| share(a).total_cmp(&share(b))).copied()
+        });
     let analysis = Analysis {
         omega: measured.omega,
         phase_difference: measured.phase_difference,
@@ -452,7 +456,7 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
         drive_repeated: !solution.partners.is_empty(),
         solver,
         modes: summaries,
-        coriolis_shares,
+        coriolis_mode,
         drive_shape: measured.drive_shape,
         element_lengths: elements.iter().map(|e| e.initial_length).collect(),
         dofs: transfer.dofs(),

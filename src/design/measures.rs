@@ -78,15 +78,11 @@ pub struct Selection {
 }
 
 impl Selection {
-    /// The choices of an analysed tube. The Coriolis mode is, among the listed modes other
-    /// than the drive, the one with the largest share `|phi_j^T M Im(v)|` (M-orthonormal
-    /// `phi_j`) of the flow-induced part of the drive mode `v` ([`Analysis::coriolis_shares`]).
+    /// The choices of an analysed tube; the Coriolis mode is the analysis's
+    /// ([`Analysis::coriolis_mode`]).
     pub fn of(analysis: &Analysis) -> Self {
         let drive = analysis.drive_mode - 1;
-        let coriolis = (analysis.coriolis_shares.iter().enumerate())
-            .filter(|&(j, _)| j != drive)
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(j, _)| j);
+        let coriolis = analysis.coriolis_mode;
         let points = centreline(&analysis.mesh, &analysis.element_lengths);
         let clearance = super::criteria::clearance_pair(&points).map(|(i, j, _)| (i, j));
         let extremes = [0, 1, 2].map(|axis| {
