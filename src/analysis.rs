@@ -258,8 +258,31 @@ struct Solution {
     pair: Eigenpair<f64>,
     /// The other members of a repeated drive frequency (M-orthonormal), if any.
     partners: Vec<DVector<f64>>,
-    /// The dense reduced matrices, if the solution needed them.
-    matrices: Option<SystemMatrices<f64>>,
+    /// The dense reduced system, if the solution needed it.
+    dense: Option<DenseSystem>,
+}
+
+/// The dense reduced matrices as the drive iteration and the sensitivities use them.
+struct DenseSystem {
+    matrices: SystemMatrices<f64>,
+    /// `C^(q)` at the tube's mass flow.
+    damping: DMatrix<f64>,
+    /// `K^(q)` with the repeated partners `w` of the drive mode moved away,
+    /// `K + 3 omega0^2 M w w^T M`: exact when the flow does not couple them with the drive mode,
+    /// as for a straight tube.
+    stiffness: DMatrix<f64>,
+}
+
+impl DenseSystem {
+    fn new(matrices: SystemMatrices<f64>, partners: &[DVector<f64>], omega0: f64, mass_flow: f64) -> Self {
+        let mut stiffness = matrices.stiffness.clone();
+        for w in partners {
+            let mw = &matrices.mass * w;
+            stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
+        }
+        let damping = &matrices.coriolis_per_flow * mass_flow;
+        DenseSystem { matrices, damping, stiffness }
+    }
 }
 
 /// The fast path: modes by Lanczos on the chain operators and the drive eigenpair by the O(n)
@@ -291,23 +314,12 @@ fn chain_solution(
         omega0,
         &at_rest(omega0, &modes.shapes.column(index).into_owned()),
     )?;
-    Ok(Some(Solution { modes, pair, partners: Vec::new(), matrices: None }))
+    Ok(Some(Solution { modes, pair, partners: Vec::new(), dense: None }))
 }
 
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
 fn at_rest(omega0: f64, phi: &DVector<f64>) -> Eigenpair<f64> {
     Eigenpair { eigenvalue: Complex::new(0.0, omega0), vector: phi.map(|x| Complex::new(x, 0.0)) }
-}
-
-/// `K^(q)` with the repeated partners `w` of the drive mode moved away, `K + 3 omega0^2 M w w^T M`:
-/// exact when the flow does not couple them with the drive mode, as for a straight tube.
-fn moved_partners(matrices: &SystemMatrices<f64>, partners: &[DVector<f64>], omega0: f64) -> DMatrix<f64> {
-    let mut stiffness = matrices.stiffness.clone();
-    for w in partners {
-        let mw = &matrices.mass * w;
-        stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
-    }
-    stiffness
 }
 
 /// The dense path: dense reduced matrices, their full EVD, and the drive eigenpair with a
@@ -320,18 +332,18 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     let index = tube.drive_mode - 1;
     let (rest_shape, partners) = drive_shape_at_rest(tube, &modes, chain.transfer, index);
     let omega0 = modes.omegas[index];
-    let stiffness = moved_partners(&matrices, &partners, omega0);
-    let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
+    let dense = DenseSystem::new(matrices, &partners, omega0, tube.fluid.mass_flow);
     let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
     let n = rest_shape.len();
-    let lu = faer::Mat::<f64>::from_fn(n, n, |i, j| stiffness[(i, j)] - sigma * matrices.mass[(i, j)]).partial_piv_lu();
+    let (mass, stiffness) = (&dense.matrices.mass, &dense.stiffness);
+    let lu = faer::Mat::<f64>::from_fn(n, n, |i, j| stiffness[(i, j)] - sigma * mass[(i, j)]).partial_piv_lu();
     let solve = |f: &DVector<f64>| {
         let y = lu.solve(faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]));
         DVector::from_fn(n, |i, _| y[(i, 0)])
     };
-    let operators = DenseOperators { mass: &matrices.mass, damping: &damping, stiffness: &stiffness };
+    let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
-    Ok(Solution { modes, pair, partners, matrices: Some(matrices) })
+    Ok(Solution { modes, pair, partners, dense: Some(dense) })
 }
 
 /// What the sensors see of a drive eigenpair (eqs. 17-19).
@@ -391,10 +403,14 @@ pub fn analyze_with_state(
     options: &Options,
 ) -> Result<(Analysis, DriveState), AnalysisError> {
     let Solved { analysis, elements, transfer, solution } = solve(tube, mesh, options, Solver::Dense)?;
-    let matrices = solution.matrices.unwrap_or_else(|| assembly::system_matrices(&elements, &transfer));
-    let omega0 = solution.modes.omegas[tube.drive_mode - 1];
-    let stiffness = moved_partners(&matrices, &solution.partners, omega0);
-    let damping = &matrices.coriolis_per_flow * tube.fluid.mass_flow;
+    let DenseSystem { matrices, damping, stiffness } = match solution.dense {
+        Some(dense) => dense,
+        None => {
+            let omega0 = solution.modes.omegas[tube.drive_mode - 1];
+            let matrices = assembly::system_matrices(&elements, &transfer);
+            DenseSystem::new(matrices, &solution.partners, omega0, tube.fluid.mass_flow)
+        }
+    };
     let system = ReducedSystem { elements, transfer, matrices };
     Ok((analysis, DriveState { system, damping, stiffness, pair: solution.pair, undamped: solution.modes }))
 }
