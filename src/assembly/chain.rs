@@ -62,11 +62,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         let motion = self.transfer.nodal_motion(q);
         let mut load = vec![SVector::<T, 7>::zeros(); motion.len()];
         for (e, element) in self.elements.iter().enumerate() {
-            let pair =
-                SVector::<T, ELEMENT_COORDINATES>::from_iterator(motion[e].iter().chain(&motion[e + 1]).copied());
-            let f = x(element) * pair;
-            load[e] += f.fixed_rows::<7>(0);
-            load[e + 1] += f.fixed_rows::<7>(7);
+            add_element_load(&mut load, e, &(x(element) * element_motion(&motion, e)));
         }
         self.transfer.adjoint(&load)
     }
@@ -100,8 +96,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
             let re = -(ma * w2 + cb * wq);
             let im = ca * wq - mb * w2;
             for (load, f) in loads.iter_mut().zip([re, im]) {
-                load[e] += f.fixed_rows::<7>(0);
-                load[e + 1] += f.fixed_rows::<7>(7);
+                add_element_load(load, e, &f);
             }
         }
         let [re, im] = loads.map(|load| self.transfer.adjoint(&load));
@@ -174,6 +169,12 @@ fn element_motion<T: Real>(motion: &[SVector<T, 7>], e: usize) -> SVector<T, ELE
     pair.fixed_rows_mut::<7>(0).copy_from(&motion[e]);
     pair.fixed_rows_mut::<7>(7).copy_from(&motion[e + 1]);
     pair
+}
+
+/// Add the load `f` on the coordinates of element `e` to its two nodes.
+fn add_element_load<T: Real>(load: &mut [SVector<T, 7>], e: usize, f: &SVector<T, ELEMENT_COORDINATES>) {
+    load[e] += f.fixed_rows::<7>(0);
+    load[e + 1] += f.fixed_rows::<7>(7);
 }
 
 /// Number of negative eigenvalues of a symmetric 5 x 5 matrix (by its value parts).
