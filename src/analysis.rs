@@ -4,7 +4,7 @@
 use crate::assembly::{self, ChainSystem, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
-use crate::modal::gyroscopic::{self, ChainOperators, DenseOperators, Eigenpair, DRIVE_SHIFT};
+use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
 use crate::modal::lanczos::{lanczos_modes, lowest_confirmed};
 use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
@@ -303,7 +303,7 @@ fn chain_solution(
     let omega0 = modes.omegas[index];
     // Exactly `drive_mode` eigenvalues below the shift: the modes up to the drive are all found
     // and the drive frequency is not repeated.
-    let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
+    let sigma = drive_shift(omega0);
     let Some(solver) = chain.shifted(sigma).filter(|s| s.eigenvalues_below() == tube.drive_mode) else {
         return Ok(None);
     };
@@ -333,7 +333,7 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     let (rest_shape, partners) = drive_shape_at_rest(tube, &modes, chain.transfer, index);
     let omega0 = modes.omegas[index];
     let dense = DenseSystem::new(matrices, &partners, omega0, tube.fluid.mass_flow);
-    let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
+    let sigma = drive_shift(omega0);
     let n = rest_shape.len();
     let (mass, stiffness) = (&dense.matrices.mass, &dense.stiffness);
     let lu = faer::Mat::<f64>::from_fn(n, n, |i, j| stiffness[(i, j)] - sigma * mass[(i, j)]).partial_piv_lu();

@@ -6,7 +6,7 @@
 mod common;
 use coriolis::analysis::{reduced_system, ReducedSystem};
 use coriolis::assembly::ChainSystem;
-use coriolis::modal::gyroscopic::{drive_eigenpair, refine, ChainOperators, DenseOperators, Eigenpair, DRIVE_SHIFT};
+use coriolis::modal::gyroscopic::{drive_eigenpair, drive_shift, refine, ChainOperators, DenseOperators, Eigenpair};
 use coriolis::modal::undamped::undamped_modes;
 use faer::{c64, Mat, Side};
 use nalgebra::{Complex, DMatrix};
@@ -48,7 +48,7 @@ fn all_three_solvers_agree_at_a_large_flow() {
         eigenvalue: Complex::new(0.0, omega0),
         vector: modes.shapes.column(0).map(|x| Complex::new(x, 0.0)),
     };
-    let sigma = omega0 * omega0 * (1.0 + DRIVE_SHIFT);
+    let sigma = drive_shift(omega0);
     // Simplified Newton twice: on the dense matrices with a dense LU, and on the chain operators
     // with the O(n) shifted solve.
     let dense_lu = (&s.stiffness - &s.mass * sigma).lu();

@@ -92,6 +92,12 @@ const SIMPLIFIED_ITERATIONS: usize = 60;
 /// still contracts by about `delta omega0^2 / (omega_2^2 - omega0^2)` per step.
 pub const DRIVE_SHIFT: f64 = 1e-6;
 
+/// The shift `sigma = omega0^2 (1 + DRIVE_SHIFT)` at which [`drive_eigenpair`] wants
+/// `K - sigma M` solved, for the undamped drive frequency `omega0`.
+pub fn drive_shift(omega0: f64) -> f64 {
+    omega0 * omega0 * (1.0 + DRIVE_SHIFT)
+}
+
 /// The products with the reduced matrices that the drive iteration needs (at the tube's flow).
 pub trait ReducedOperators {
     /// `M^(q) x`.
@@ -141,7 +147,7 @@ impl ReducedOperators for DenseOperators<'_> {
 
 /// The f64 production path: the drive eigenpair from `start` (the undamped mode `(i omega0, phi)`,
 /// or any pair near the drive eigenpair) by simplified Newton iterations on the same bordered equations as
-/// [`refine`], with the Jacobian frozen at the undamped start, shifted by [`DRIVE_SHIFT`] and
+/// [`refine`], with the Jacobian frozen at the undamped start, shifted by [`DRIVE_SHIFT`] ([`drive_shift`]) and
 /// with `C` left out of it: `J0 = [K - sigma M, -2 omega0 M phi; 2 (M phi)^T, 0]`,
 /// `sigma = omega0^2 (1 + delta)`, `phi = Re(v_start)`, is real, and `shifted_solve`, the
 /// solution of `(K - sigma M) y = f`, serves every iteration, the border taken by projection.
