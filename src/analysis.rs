@@ -10,21 +10,49 @@ use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
 use crate::scalar::Real;
-use crate::tube::{Fluid, Material, Tube};
+use crate::tube::{Fluid, Invalid, Material, Tube};
 use nalgebra::{Complex, DMatrix, DVector, Vector3};
 
 /// Relative gap below which two frequencies count as one repeated frequency.
 pub const REPEATED_FREQUENCY_TOLERANCE: f64 = 1e-6;
 
+/// Largest number of elements of the dense solver: its matrices take `O(n^2)` memory (0.9 GB at
+/// 384 elements) and its eigen solve `O(n^3)` time (5 s for a gradient at 384 elements).
+pub const DENSE_ELEMENT_LIMIT: usize = 400;
+
 /// Why an analysis could not be completed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AnalysisError {
+    /// A value of the tube is outside its valid range ([`crate::tube::LIMITS`]).
+    #[error("the tube is invalid: {0}")]
+    Invalid(#[from] Invalid),
+    /// The analysis produced a number that is not finite: the tube lies outside what the
+    /// numerics can resolve.
+    #[error(
+        "the analysis gave a non-finite {quantity} ({value}): the tube's magnitudes are beyond what the model resolves"
+    )]
+    NonFinite {
+        /// Which result.
+        quantity: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The kinematic reduction failed.
     #[error(transparent)]
     Transfer(#[from] TransferError),
     /// The eigen analysis failed.
     #[error(transparent)]
     Modal(#[from] ModalError),
+    /// The dense solver was needed for a mesh larger than [`DENSE_ELEMENT_LIMIT`].
+    #[error("{elements} elements: {why} takes the dense solver, which is limited to {limit} elements (its memory grows as n^2); use a coarser mesh")]
+    TooLargeForDense {
+        /// Elements of the mesh.
+        elements: usize,
+        /// The limit.
+        limit: usize,
+        /// Why the dense solver was needed.
+        why: &'static str,
+    },
     /// The requested drive mode does not exist.
     #[error("[drive] mode = {requested}: the tube has only {available} modes")]
     NoSuchMode {
@@ -366,8 +394,14 @@ impl Measurement {
             }
         }
         let theta = phase_difference(motion[0], motion[1]);
+        let omega = pair.eigenvalue.im.abs();
+        for (quantity, value) in [("drive frequency omega", omega), ("phase difference", theta)] {
+            if !value.is_finite() {
+                return Err(AnalysisError::NonFinite { quantity, value });
+            }
+        }
         Ok(Measurement {
-            omega: pair.eigenvalue.im.abs(),
+            omega,
             phase_difference: theta,
             sensitivity: sensitivity(theta, tube.fluid.mass_flow).abs(),
             leading_sensor: if theta >= 0.0 { tube.sensors.nodes[0] } else { tube.sensors.nodes[1] },
@@ -430,6 +464,7 @@ pub enum Solver {
 /// The pipeline: elements, transfer functions, eigen solution, then the measurement of
 /// eqs. (17)-(19) and the mode list.
 fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> Result<Solved, AnalysisError> {
+    tube.validate()?;
     let elements = elements(&mesh, &tube.material, &tube.fluid);
     let transfer = assembly::transfer(&mesh.nodes, &elements)?;
     let available = transfer.dofs();
@@ -441,6 +476,13 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
     let fast = if path == Solver::Chain { chain_solution(tube, &chain, wanted)? } else { None };
     let (solver, solution) = match fast {
         Some(solution) => (Solver::Chain, solution),
+        None if elements.len() > DENSE_ELEMENT_LIMIT => {
+            let why = match path {
+                Solver::Dense => "a derivative (gradients, gradcheck, sweep, optimize)",
+                Solver::Chain => "a repeated or close frequency the chain solver could not confirm",
+            };
+            return Err(AnalysisError::TooLargeForDense { elements: elements.len(), limit: DENSE_ELEMENT_LIMIT, why });
+        }
         None => (Solver::Dense, dense_solution(tube, &chain, wanted)?),
     };
     let modes = &solution.modes;

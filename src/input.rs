@@ -3,7 +3,7 @@
 
 use crate::geometry::path::{Path, Planarity, Segment, SegmentShape};
 use crate::geometry::section::Section;
-use crate::tube::{Fluid, Material, Sensors, Tube};
+use crate::tube::{Fluid, Invalid, Material, Sensors, Tube};
 use nalgebra::Vector3;
 use serde::Deserialize;
 use std::path::Path as FsPath;
@@ -12,7 +12,7 @@ use std::path::Path as FsPath;
 pub const DEFAULT_MASS_FLOW: f64 = 1e-3;
 /// Default dynamic viscosity (Pa s): water at 20 degC.
 pub const DEFAULT_VISCOSITY: f64 = 1.0e-3;
-/// Largest number of elements of a tube: the reduced matrices are dense, `(5 n)^2` entries.
+/// Largest number of elements of a tube.
 pub const MAX_ELEMENTS: usize = 2000;
 
 /// A problem with a tube file.
@@ -85,9 +85,9 @@ struct SectionFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PathFile {
-    start: [f64; 3],
-    direction: [f64; 3],
-    normal: [f64; 3],
+    start: Vec<f64>,
+    direction: Vec<f64>,
+    normal: Vec<f64>,
     segment: Vec<SegmentFile>,
 }
 
@@ -114,8 +114,8 @@ struct SegmentFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SensorsFile {
-    nodes: [i64; 2],
-    direction: Option<[f64; 3]>,
+    nodes: Vec<i64>,
+    direction: Option<Vec<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -140,65 +140,52 @@ impl Check<'_> {
         Err(InputError::Invalid { file: self.file.to_string(), key: key.to_string(), message: message.into() })
     }
 
-    fn positive(&self, key: &str, value: f64) -> Result<f64, InputError> {
-        if !value.is_finite() {
-            return self.fail(key, format!("must be a finite number, got {value}"));
-        }
-        if value <= 0.0 {
-            return self.fail(key, format!("must be positive, got {value}"));
-        }
-        Ok(value)
+    /// A value range error of the validation layer, with this file's name.
+    fn invalid(&self, e: Invalid) -> InputError {
+        InputError::Invalid { file: self.file.to_string(), key: e.key, message: e.message }
     }
 
-    fn finite(&self, key: &str, value: f64) -> Result<f64, InputError> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            self.fail(key, format!("must be a finite number, got {value}"))
-        }
+    /// An array of exactly `N` entries (TOML would otherwise drop extra ones silently).
+    fn array<X: Copy, const N: usize>(&self, key: &str, v: &[X]) -> Result<[X; N], InputError> {
+        <[X; N]>::try_from(v).or_else(|_| self.fail(key, format!("must have exactly {N} entries, got {}", v.len())))
     }
 
-    fn vector(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, InputError> {
-        for x in v {
-            self.finite(key, x)?;
+    fn vector(&self, key: &str, v: &[f64]) -> Result<Vector3<f64>, InputError> {
+        let v = Vector3::from(self.array::<f64, 3>(key, v)?);
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return self.fail(key, format!("must have finite entries, got {x}"));
         }
-        Ok(Vector3::from(v))
+        Ok(v)
     }
 
-    fn unit(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, InputError> {
+    /// A direction: any finite non-zero vector, normalized without overflow or underflow (it is
+    /// first divided by its largest entry).
+    fn unit(&self, key: &str, v: &[f64]) -> Result<Vector3<f64>, InputError> {
         let v = self.vector(key, v)?;
-        if v.norm() == 0.0 {
+        let largest = v.amax();
+        if largest == 0.0 {
             return self.fail(key, "must be a non-zero vector");
         }
-        Ok(v.normalize())
+        Ok((v / largest).normalize())
     }
 
-    fn section(&self, key: &str, outer: f64, inner: f64) -> Result<Section<f64>, InputError> {
-        let outer = self.positive(&format!("{key}.outer_diameter"), outer)?;
-        let inner = self.positive(&format!("{key}.inner_diameter"), inner)?;
-        if inner >= outer {
-            return self.fail(
-                &format!("{key}.inner_diameter"),
-                format!("must be smaller than outer_diameter ({inner} >= {outer} m)"),
-            );
+    fn count(&self, key: &str, value: i64, what: &str) -> Result<usize, InputError> {
+        if value <= 0 {
+            return self.fail(key, format!("must be a positive number of {what}, got {value}"));
         }
-        Ok(Section { outer_diameter: outer, inner_diameter: inner })
+        if value > MAX_ELEMENTS as i64 {
+            return self.fail(key, format!("at most {MAX_ELEMENTS} {what}, got {value}"));
+        }
+        Ok(value as usize)
     }
 
     fn segment(&self, index: usize, s: &SegmentFile, default: &Section<f64>) -> Result<Segment<f64>, InputError> {
         let key = format!("path.segment[{index}]");
         let field = |name: &str| format!("{key}.{name}");
-        if s.elements <= 0 {
-            return self.fail(&field("elements"), format!("must be a positive number of elements, got {}", s.elements));
-        }
-        if s.elements > MAX_ELEMENTS as i64 {
-            return self.fail(&field("elements"), format!("at most {MAX_ELEMENTS} elements, got {}", s.elements));
-        }
-        let section = match (s.outer_diameter, s.inner_diameter) {
-            (None, None) => *default,
-            (outer, inner) => {
-                self.section(&key, outer.unwrap_or(default.outer_diameter), inner.unwrap_or(default.inner_diameter))?
-            }
+        let elements = self.count(&field("elements"), s.elements, "elements")?;
+        let section = Section {
+            outer_diameter: s.outer_diameter.unwrap_or(default.outer_diameter),
+            inner_diameter: s.inner_diameter.unwrap_or(default.inner_diameter),
         };
         let shape = match s.kind {
             SegmentKind::Straight => {
@@ -214,7 +201,7 @@ impl Check<'_> {
                     || self.fail(&field("length"), "missing: a straight segment needs its length (m)"),
                     Ok,
                 )?;
-                SegmentShape::Straight { length: self.positive(&field("length"), length)? }
+                SegmentShape::Straight { length }
             }
             SegmentKind::Arc => {
                 if s.length.is_some() {
@@ -225,40 +212,34 @@ impl Check<'_> {
                 let angle = s
                     .angle
                     .map_or_else(|| self.fail(&field("angle"), "missing: an arc needs its angle (degrees)"), Ok)?;
-                let angle = self.positive(&field("angle"), angle)?;
-                if angle > 360.0 {
-                    return self.fail(&field("angle"), format!("must be at most 360 degrees, got {angle}"));
-                }
-                SegmentShape::Arc {
-                    radius: self.positive(&field("radius"), radius)?,
-                    angle: angle.to_radians(),
-                    roll: self.finite(&field("roll"), s.roll.unwrap_or(0.0))?.to_radians(),
-                }
+                SegmentShape::Arc { radius, angle: angle.to_radians(), roll: s.roll.unwrap_or(0.0).to_radians() }
             }
         };
-        Ok(Segment { shape, elements: s.elements as usize, section })
+        Ok(Segment { shape, elements, section })
     }
 }
 
-/// Parse and validate a tube file's text; `file` names it in error messages.
+/// Parse and validate a tube file's text; `file` names it in error messages. Every value is
+/// checked against the ranges of [`crate::tube::LIMITS`].
 pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
     let raw: TubeFile = toml::from_str(text)
         .map_err(|e| InputError::Syntax { file: file.to_string(), message: e.to_string().trim_end().to_string() })?;
     let check = Check { file };
     let material = Material {
-        youngs_modulus: check.positive("material.youngs_modulus", raw.material.youngs_modulus)?,
-        shear_modulus: check.positive("material.shear_modulus", raw.material.shear_modulus)?,
-        density: check.positive("material.density", raw.material.density)?,
+        youngs_modulus: raw.material.youngs_modulus,
+        shear_modulus: raw.material.shear_modulus,
+        density: raw.material.density,
     };
     let fluid = Fluid {
-        density: check.positive("fluid.density", raw.fluid.density)?,
-        profile_factor: check.positive("fluid.profile_factor", raw.fluid.profile_factor.unwrap_or(1.0))?,
-        mass_flow: check.positive("fluid.mass_flow", raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW))?,
-        viscosity: check.positive("fluid.viscosity", raw.fluid.viscosity.unwrap_or(DEFAULT_VISCOSITY))?,
+        density: raw.fluid.density,
+        profile_factor: raw.fluid.profile_factor.unwrap_or(1.0),
+        mass_flow: raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW),
+        viscosity: raw.fluid.viscosity.unwrap_or(DEFAULT_VISCOSITY),
     };
-    let section = check.section("section", raw.section.outer_diameter, raw.section.inner_diameter)?;
-    let direction = check.unit("path.direction", raw.path.direction)?;
-    let normal = check.unit("path.normal", raw.path.normal)?;
+    let section = Section { outer_diameter: raw.section.outer_diameter, inner_diameter: raw.section.inner_diameter };
+    section.validate("section").map_err(|e| check.invalid(e))?;
+    let direction = check.unit("path.direction", &raw.path.direction)?;
+    let normal = check.unit("path.normal", &raw.path.normal)?;
     if (normal - direction * direction.dot(&normal)).norm() < 1e-9 {
         return check.fail("path.normal", "must not be parallel to path.direction");
     }
@@ -272,19 +253,17 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         .enumerate()
         .map(|(i, s)| check.segment(i, s, &section))
         .collect::<Result<Vec<_>, _>>()?;
-    let path = Path { start: check.vector("path.start", raw.path.start)?, direction, normal, segments };
+    let path = Path { start: check.vector("path.start", &raw.path.start)?, direction, normal, segments };
     let element_count: usize = path.segments.iter().map(|s| s.elements).sum();
     if element_count < 2 {
         return check.fail("path.segment", "the tube needs at least 2 elements in all");
     }
     if element_count > MAX_ELEMENTS {
-        return check.fail(
-            "path.segment",
-            format!("{element_count} elements in all: at most {MAX_ELEMENTS} (the reduced matrices are dense)"),
-        );
+        return check.fail("path.segment", format!("{element_count} elements in all: at most {MAX_ELEMENTS}"));
     }
+    let nodes = check.array::<i64, 2>("sensors.nodes", &raw.sensors.nodes)?;
     let last_node = element_count as i64;
-    for node in raw.sensors.nodes {
+    for node in nodes {
         if node < 0 || node > last_node {
             return check
                 .fail("sensors.nodes", format!("node {node} does not exist: nodes are numbered 0..={last_node}"));
@@ -296,15 +275,24 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
             );
         }
     }
-    if raw.sensors.nodes[0] == raw.sensors.nodes[1] {
-        return check.fail(
-            "sensors.nodes",
-            format!("the two sensors must be different nodes, both are {}", raw.sensors.nodes[0]),
-        );
+    if nodes[0] == nodes[1] {
+        return check.fail("sensors.nodes", format!("the two sensors must be different nodes, both are {}", nodes[0]));
     }
-    let direction = match raw.sensors.direction {
+    if raw.drive.mode < 1 {
+        return check.fail("drive.mode", format!("must be 1 (the lowest mode) or higher, got {}", raw.drive.mode));
+    }
+    let nodes = nodes.map(|n| n as usize);
+    let mut tube = Tube {
+        material,
+        fluid,
+        path,
+        sensors: Sensors { nodes, direction: Vector3::zeros() },
+        drive_mode: raw.drive.mode as usize,
+    };
+    tube.validate().map_err(|e| check.invalid(e))?;
+    tube.sensors.direction = match &raw.sensors.direction {
         Some(d) => check.unit("sensors.direction", d)?,
-        None => match path.mesh().planarity() {
+        None => match tube.path.mesh().planarity() {
             Planarity::Planar(normal) => normal,
             Planarity::Straight => {
                 return check
@@ -315,11 +303,7 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
             }
         },
     };
-    if raw.drive.mode < 1 {
-        return check.fail("drive.mode", format!("must be 1 (the lowest mode) or higher, got {}", raw.drive.mode));
-    }
-    let sensors = Sensors { nodes: raw.sensors.nodes.map(|n| n as usize), direction };
-    Ok(Tube { material, fluid, path, sensors, drive_mode: raw.drive.mode as usize })
+    Ok(tube)
 }
 
 /// Read, parse and validate a tube file.

@@ -41,7 +41,7 @@ impl<T: Real> Measures<T> {
     /// and the pressure drop are given.
     pub fn new(mesh: &Mesh<T>, lengths: Vec<T>, omega: T, z: T, modes: Vec<T>, pressure_drop: T) -> Self {
         let tangents = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler).column(0).into_owned()).collect();
-        let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| x).collect();
+        let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
         let diameters = mesh.sections.iter().map(|s| s.outer_diameter).collect();
         Measures { omega, z, modes, lengths, tangents, samples, diameters, pressure_drop }
     }

@@ -20,8 +20,9 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use crate::analysis::{analyze_with_state, Options};
 use crate::input::{load_tube, InputError};
+
 use crate::sensitivity::{Parameter, ParameterError};
-use crate::tube::Tube;
+use crate::tube::{Tube, LIMITS};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -104,9 +105,14 @@ pub struct Problem {
 /// A problem with a problem file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProblemError {
-    /// The tube file it names is bad.
-    #[error(transparent)]
-    Tube(#[from] InputError),
+    /// The tube file it names is missing or bad.
+    #[error("{file}: tube: {cause}")]
+    Tube {
+        /// Problem file.
+        file: String,
+        /// What is wrong with the tube file.
+        cause: InputError,
+    },
     /// A variable name is bad.
     #[error("{file}: {cause}")]
     Parameter {
@@ -157,6 +163,9 @@ struct VariableFile {
     upper: f64,
 }
 
+/// Largest `max_evaluations` of a problem file.
+pub const MAX_EVALUATIONS: usize = 10_000;
+
 /// Number of modes listed for the criteria of a problem.
 const LISTED_MODES: usize = 6;
 
@@ -195,7 +204,11 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let text = std::fs::read_to_string(path).map_err(|e| invalid("(file)", format!("cannot read: {e}")))?;
     let raw: ProblemFile =
         toml::from_str(&text).map_err(|e| invalid("(syntax)", e.to_string().trim_end().to_string()))?;
-    let tube = load_tube(&path.parent().unwrap_or(Path::new(".")).join(&raw.tube))?;
+    if raw.tube.trim().is_empty() {
+        return Err(invalid("tube", "is empty: give the tube file's path, relative to this problem file".to_string()));
+    }
+    let tube =
+        load_tube(&tube_path(path, &raw.tube)).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
     let objective = match raw.objective.split_once(' ') {
         Some((sense @ ("maximize" | "minimize"), name)) => match Criterion::parse(name.trim(), LISTED_MODES) {
             Ok(criterion) => Objective { criterion, maximize: sense == "maximize" },
@@ -241,20 +254,27 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
                 format!("infeasible start: `{}` = {nominal} is outside {}..{}", v.name, v.lower, v.upper),
             ));
         }
-        if let Parameter::Section { diameter: crate::sensitivity::Diameter::Outer, segment } = parameter {
-            let inner = tube.path.segments[segment.unwrap_or(0)].section.inner_diameter;
-            if v.lower <= inner {
+        // The variable alone must not leave the valid range of a tube (every limit is an
+        // interval in one variable, so its two bounds decide).
+        for (side, bound) in [("lower", v.lower), ("upper", v.upper)] {
+            if let Err(e) = parameter.shaped_tube(&tube, bound - nominal).validate() {
                 return Err(invalid(
-                    &key,
-                    format!("the outer diameter's lower bound {} must exceed the inner diameter {inner} m", v.lower),
+                    &format!("{key}.{side}"),
+                    format!("`{}` = {bound} would make an invalid tube: {e}", v.name),
                 ));
             }
         }
         variables.push(Variable { parameter, lower: v.lower, upper: v.upper });
     }
-    let pressure_mass_flow = raw.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow);
-    if !(pressure_mass_flow.is_finite() && pressure_mass_flow > 0.0) {
-        return Err(invalid("pressure_mass_flow", "must be a positive number (kg/s)".to_string()));
+    let pressure_mass_flow = LIMITS
+        .mass_flow
+        .check("pressure_mass_flow", raw.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow))
+        .map_err(|e| invalid(&e.key, e.message))?;
+    if !(1..=MAX_EVALUATIONS).contains(&raw.max_evaluations) {
+        return Err(invalid(
+            "max_evaluations",
+            format!("must be 1 ..= {MAX_EVALUATIONS} analyses, got {}", raw.max_evaluations),
+        ));
     }
     let (start, _) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())
         .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
@@ -296,6 +316,11 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         }
     }
     Ok(Problem { tube, objective, variables, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations })
+}
+
+/// The tube file named by a problem file, relative to the problem file's folder.
+pub fn tube_path(problem: &Path, tube: &str) -> std::path::PathBuf {
+    problem.parent().unwrap_or(Path::new(".")).join(tube)
 }
 
 /// Whether two constraints on the same criterion leave no value that satisfies both.

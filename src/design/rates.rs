@@ -60,6 +60,7 @@ pub fn hand_measures(
         .collect();
     let d_diameters = diameter_rates(mesh, parameter);
     let moving = Mesh {
+        origin: mesh.origin.map(Dual64::from),
         nodes: nodes
             .iter()
             .zip(&shape.nodes)

@@ -63,7 +63,11 @@ pub struct Node<T> {
 /// and `k + 1`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh<T> {
-    /// Nodes in flow order; the first and the last are clamped.
+    /// The inlet point (m): node positions are stored relative to it, so that the numerics,
+    /// which only see differences of positions (eq. 1), keep their precision at any offset.
+    pub origin: Vector3<T>,
+    /// Nodes in flow order, positions relative to [`Mesh::origin`]; the first and the last are
+    /// clamped.
     pub nodes: Vec<Node<T>>,
     /// Cross-section of each element.
     pub sections: Vec<Section<T>>,
@@ -102,8 +106,9 @@ impl<T: Real> Path<T> {
         let frames = self.segment_frames();
         let (tangent, normal) = frames[0];
         let frame = Matrix3::from_columns(&[tangent, normal, tangent.cross(&normal)]);
-        let mut node = Node { position: self.start, euler: euler::from_rotation_matrix(&frame) };
-        let mut mesh = Mesh { nodes: vec![node], sections: Vec::new(), segment_of_element: Vec::new() };
+        let mut node = Node { position: Vector3::zeros(), euler: euler::from_rotation_matrix(&frame) };
+        let mut mesh =
+            Mesh { origin: self.start, nodes: vec![node], sections: Vec::new(), segment_of_element: Vec::new() };
         for (index, (segment, (tangent, normal))) in self.segments.iter().zip(frames).enumerate() {
             let m = T::c(segment.elements as f64);
             let start = node;
@@ -134,6 +139,11 @@ impl<T: Real> Mesh<T> {
     /// Number of elements.
     pub fn element_count(&self) -> usize {
         self.sections.len()
+    }
+
+    /// The absolute position of node `i` (m): the origin plus its stored relative position.
+    pub fn position(&self, i: usize) -> Vector3<T> {
+        self.origin + self.nodes[i].position
     }
 }
 

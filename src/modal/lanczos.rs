@@ -116,6 +116,11 @@ pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Opti
             continue;
         }
         let (theta, s, residuals) = krylov.rayleigh_ritz(m);
+        if theta.len() < count {
+            // The Krylov space closed before it held `count` modes (the start vector lies in a
+            // smaller invariant subspace, or the operators lost all precision): not converged.
+            return Ok(None);
+        }
         if theta[..count].iter().any(|&t| t <= 0.0 || !t.is_finite()) {
             return Err(ModalError::MassNotPositiveDefinite);
         }

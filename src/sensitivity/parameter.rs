@@ -207,7 +207,7 @@ impl Parameter {
         match *self {
             Parameter::Section { diameter: Diameter::Outer, segment } => segment_section(segment).outer_diameter,
             Parameter::Section { diameter: Diameter::Inner, segment } => segment_section(segment).inner_diameter,
-            Parameter::NodePosition { node, axis } => tube.path.mesh().nodes[node].position[axis],
+            Parameter::NodePosition { node, axis } => tube.path.mesh().position(node)[axis],
             Parameter::NodeRotation { .. } => 0.0,
             Parameter::Segment { segment, dimension } => match (tube.path.segments[segment].shape, dimension) {
                 (SegmentShape::Straight { length }, _) => length,

@@ -51,7 +51,7 @@ fn window(points: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
 /// Draw plan and side views with the drive mode (real part) overlaid, to `path`.
 pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
     let axes = view_axes(a);
-    let positions: Vec<Vector3<f64>> = a.mesh.nodes.iter().map(|n| n.position).collect();
+    let positions: Vec<Vector3<f64>> = (0..a.mesh.nodes.len()).map(|i| a.mesh.position(i)).collect();
     let size = positions.iter().map(|p| (p - positions[0]).norm()).fold(0.0, f64::max).max(1e-6);
     let largest = a.drive_shape.iter().map(|u| u.map(|c| c.re).norm()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
     let scale = 0.15 * size / largest;
@@ -222,8 +222,10 @@ pub fn draw_shapes(path: &Path, titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> an
     if meshes[0].nodes.iter().map(|n| (n.position - origin).dot(&u2)).sum::<f64>() < 0.0 {
         u2 = -u2;
     }
-    let flat: Vec<Vec<(f64, f64)>> =
-        meshes.iter().map(|m| m.nodes.iter().map(|n| (n.position.dot(&u1), n.position.dot(&u2))).collect()).collect();
+    let flat: Vec<Vec<(f64, f64)>> = meshes
+        .iter()
+        .map(|m| (0..m.nodes.len()).map(|i| (m.position(i).dot(&u1), m.position(i).dot(&u2))).collect())
+        .collect();
     let all: Vec<(f64, f64)> = flat.iter().flatten().copied().collect();
     let ((x0, x1), (y0, y1)) = window(&all);
     let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();

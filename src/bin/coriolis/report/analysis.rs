@@ -90,8 +90,8 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     }
     let _ = writeln!(out, "\nNodes (positions in m)");
     let _ = writeln!(out, "  {:>5} {:>11} {:>11} {:>11}  note", "node", "x", "y", "z");
-    for (i, node) in a.mesh.nodes.iter().enumerate() {
-        let p = node.position;
+    for i in 0..a.mesh.nodes.len() {
+        let p = a.mesh.position(i);
         let _ = writeln!(out, "  {i:>5} {:>11.6} {:>11.6} {:>11.6}  {}", p[0], p[1], p[2], node_note(tube, a, i));
     }
     let d = tube.sensors.direction;
@@ -162,48 +162,52 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     out
 }
 
-/// Infinite values (no bend, no clearance) as JSON null.
-fn finite(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
-}
-
+/// The criteria as JSON. A quantity the tube does not have (no bend, no clearance, no other
+/// listed mode) is left out, never written as `null`: a `null` in a report is a non-finite
+/// number, which [`crate::output::check_finite`] refuses.
 fn criteria_json(c: &Criteria) -> Value {
     let v = |x: nalgebra::Vector3<f64>| json!([x[0], x[1], x[2]]);
-    json!({
+    let mut out = json!({
         "centreline_length_m": c.centreline_length,
         "envelope_min_m": v(c.envelope_min),
         "envelope_max_m": v(c.envelope_max),
         "envelope_extent_m": v(c.envelope_extent()),
-        "smallest_bend_radius_m": finite(c.smallest_bend_radius),
-        "smallest_clearance_m": finite(c.smallest_clearance),
-        "coriolis_mode": c.coriolis_mode.map(|(mode, _)| mode),
-        "coriolis_mode_omega_rad_s": c.coriolis_mode.map(|(_, omega)| omega),
-        "frequency_ratio": c.frequency_ratio,
-        "nearest_mode_relative_distance": c.nearest_mode_distance,
         "pressure_drop_pa": c.pressure_drop.pascal,
         "pressure_drop_mass_flow_kg_s": c.pressure_drop.mass_flow,
         "reynolds_number": c.pressure_drop.reynolds,
         "flow_regime": c.pressure_drop.regime.label(),
         "warnings": c.warnings(),
-        "by_name": c.named.iter().map(|(k, v)| (k.name(), finite(*v))).collect::<serde_json::Map<_, _>>(),
-    })
+        "by_name": c
+            .named
+            .iter()
+            .filter(|(_, v)| v.is_finite() || v.is_nan())
+            .map(|(k, v)| (k.name(), json!(v)))
+            .collect::<serde_json::Map<_, _>>(),
+    });
+    let optional = [
+        ("smallest_bend_radius_m", Some(c.smallest_bend_radius).filter(|r| *r != f64::INFINITY).map(|r| json!(r))),
+        ("smallest_clearance_m", Some(c.smallest_clearance).filter(|r| *r != f64::INFINITY).map(|r| json!(r))),
+        ("coriolis_mode", c.coriolis_mode.map(|(mode, _)| json!(mode))),
+        ("coriolis_mode_omega_rad_s", c.coriolis_mode.map(|(_, omega)| json!(omega))),
+        ("frequency_ratio", c.frequency_ratio.map(|r| json!(r))),
+        ("nearest_mode_relative_distance", c.nearest_mode_distance.map(|d| json!(d))),
+    ];
+    for (key, value) in optional {
+        if let Some(x) = value {
+            out[key] = x;
+        }
+    }
+    out
 }
 
 /// The JSON report (SI units; key suffixes name them).
 pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) -> Value {
-    let nodes: Vec<Value> = a
-        .mesh
-        .nodes
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
+    let nodes: Vec<Value> = (0..a.mesh.nodes.len())
+        .map(|i| {
+            let p = a.mesh.position(i);
             json!({
                 "index": i,
-                "position_m": [n.position[0], n.position[1], n.position[2]],
+                "position_m": [p[0], p[1], p[2]],
                 "role": node_note(tube, a, i),
             })
         })

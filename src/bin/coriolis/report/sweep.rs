@@ -76,16 +76,20 @@ pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
     let rows: Vec<Value> = points
         .iter()
         .map(|p| {
-            json!({
+            let mut row = json!({
                 "factor": p.factor,
                 "value": p.value,
                 "omega_rad_s": p.omega,
                 "d_omega": p.d_omega,
-                "d_omega_difference": p.d_omega_difference,
                 "sensitivity_rad_s_per_kg": p.z,
                 "d_sensitivity": p.d_z,
-                "d_sensitivity_difference": p.d_z_difference,
-            })
+            });
+            // The difference slopes exist between neighbours only: left out at the ends.
+            if let (Some(d_omega), Some(d_z)) = (p.d_omega_difference, p.d_z_difference) {
+                row["d_omega_difference"] = json!(d_omega);
+                row["d_sensitivity_difference"] = json!(d_z);
+            }
+            row
         })
         .collect();
     json!({ "parameter": parameter.name(), "unit": parameter.unit(), "points": rows })

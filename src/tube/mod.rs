@@ -52,3 +52,6 @@ pub struct Tube<T> {
     /// Driven mode, 1-based (1 = the lowest).
     pub drive_mode: usize,
 }
+
+mod limits;
+pub use limits::{Invalid, Range, LIMITS};

@@ -1,0 +1,195 @@
+//! The one validation layer: the ranges every value of a tube must lie in before it reaches the
+//! numerics, whether it comes from a tube file, a `sweep` or an `optimize` step.
+//!
+//! Two kinds of range are enforced. Physical ones: positive, finite sizes, Poisson's ratio
+//! `nu = E / (2 G) - 1` in (-1, 0.5], arcs of at most 360 degrees, walls thinner than the tube.
+//! Representable ones: every magnitude is kept to a band, many decades wide around any real
+//! meter, inside which the analysis stays finite and exact to rounding (`tests/fuzz_inputs.rs`
+//! and `tests/bad_input.rs` probe its edges); a value outside it is refused with the limit named.
+
+use super::Tube;
+use crate::geometry::path::SegmentShape;
+use crate::geometry::section::Section;
+
+/// A value outside its valid range: the tube-file key it comes from and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct Invalid {
+    /// The tube-file key, e.g. `path.segment[2].radius` or `material.shear_modulus`.
+    pub key: String,
+    /// What is wrong, with the value and the limit.
+    pub message: String,
+}
+
+/// A closed range of valid magnitudes, with its unit for messages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Smallest accepted value.
+    pub min: f64,
+    /// Largest accepted value.
+    pub max: f64,
+    /// SI unit, for messages.
+    pub unit: &'static str,
+}
+
+impl Range {
+    /// `value` if it is finite and inside the range, else why not.
+    pub fn check(&self, key: &str, value: f64) -> Result<f64, Invalid> {
+        let fail = |message: String| Err(Invalid { key: key.to_string(), message });
+        if !value.is_finite() {
+            return fail(format!("must be a finite number, got {value}"));
+        }
+        if self.min > 0.0 && value <= 0.0 {
+            return fail(format!("must be positive, got {value}"));
+        }
+        if value < self.min || value > self.max {
+            return fail(format!(
+                "{value} {unit} is outside the accepted range {} ..= {} {unit}",
+                self.min,
+                self.max,
+                unit = self.unit
+            ));
+        }
+        Ok(value)
+    }
+}
+
+/// The accepted ranges, one per kind of value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Segment lengths and bend radii (m).
+    pub length: Range,
+    /// Outer and inner diameters (m).
+    pub diameter: Range,
+    /// Young's and shear moduli (Pa).
+    pub modulus: Range,
+    /// Wall density (kg/m^3).
+    pub wall_density: Range,
+    /// Fluid density (kg/m^3): gases at low pressure to the heaviest liquids.
+    pub fluid_density: Range,
+    /// Dynamic viscosity (Pa s).
+    pub viscosity: Range,
+    /// Mass flow (kg/s): z is exact to rounding down to the smallest (the phase is linear in
+    /// the flow), while subnormal flows lose it.
+    pub mass_flow: Range,
+    /// The velocity profile factor `k~` of eq. (8): 1 (uniform) to 2 (laminar, on the
+    /// momentum-flux definition).
+    pub profile_factor: Range,
+    /// Each coordinate of the inlet point (m); the numerics work relative to it, so only the
+    /// printed positions carry the offset.
+    pub coordinate: Range,
+    /// Bend angle of an arc (degrees).
+    pub angle: Range,
+    /// Roll of an arc (degrees, either sign).
+    pub roll: Range,
+    /// Smallest wall thickness relative to the outer diameter: `(D - d) / D`.
+    pub relative_wall: f64,
+}
+
+/// The ranges in force.
+pub const LIMITS: Limits = Limits {
+    length: Range { min: 1e-6, max: 1e3, unit: "m" },
+    diameter: Range { min: 1e-7, max: 10.0, unit: "m" },
+    modulus: Range { min: 1e3, max: 1e13, unit: "Pa" },
+    wall_density: Range { min: 1e-1, max: 1e5, unit: "kg/m^3" },
+    fluid_density: Range { min: 1e-4, max: 1e5, unit: "kg/m^3" },
+    viscosity: Range { min: 1e-7, max: 1e9, unit: "Pa s" },
+    mass_flow: Range { min: 1e-30, max: 1e6, unit: "kg/s" },
+    profile_factor: Range { min: 1.0, max: 2.0, unit: "" },
+    coordinate: Range { min: -1e12, max: 1e12, unit: "m" },
+    angle: Range { min: 1e-6, max: 360.0, unit: "degrees" },
+    roll: Range { min: -360.0, max: 360.0, unit: "degrees" },
+    relative_wall: 1e-4,
+};
+
+impl Section<f64> {
+    /// Check both diameters (keys `{key}.outer_diameter`, `{key}.inner_diameter`).
+    pub fn validate(&self, key: &str) -> Result<(), Invalid> {
+        let outer = LIMITS.diameter.check(&format!("{key}.outer_diameter"), self.outer_diameter)?;
+        let inner = LIMITS.diameter.check(&format!("{key}.inner_diameter"), self.inner_diameter)?;
+        let fail = |message: String| Err(Invalid { key: format!("{key}.inner_diameter"), message });
+        if inner >= outer {
+            return fail(format!("must be smaller than outer_diameter ({inner} >= {outer} m)"));
+        }
+        if (outer - inner) < LIMITS.relative_wall * outer {
+            return fail(format!(
+                "the wall ({:e} m) is thinner than {} of the outer diameter {outer} m",
+                outer - inner,
+                LIMITS.relative_wall
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Tube<f64> {
+    /// Check every value against [`LIMITS`] and the physical ranges; the error names the
+    /// tube-file key. Segment sections are named `path.segment[K]`.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let (m, f) = (&self.material, &self.fluid);
+        LIMITS.modulus.check("material.youngs_modulus", m.youngs_modulus)?;
+        LIMITS.modulus.check("material.shear_modulus", m.shear_modulus)?;
+        let poisson = self.poisson_ratio();
+        if !(poisson > -1.0 && poisson <= 0.5) {
+            return Err(Invalid {
+                key: "material.shear_modulus".to_string(),
+                message: format!(
+                    "Poisson's ratio E / (2 G) - 1 = {poisson:.4} is outside (-1, 0.5]: no isotropic material has \
+                     E = {} Pa with G = {} Pa",
+                    m.youngs_modulus, m.shear_modulus
+                ),
+            });
+        }
+        LIMITS.wall_density.check("material.density", m.density)?;
+        LIMITS.fluid_density.check("fluid.density", f.density)?;
+        LIMITS.profile_factor.check("fluid.profile_factor", f.profile_factor)?;
+        LIMITS.mass_flow.check("fluid.mass_flow", f.mass_flow)?;
+        LIMITS.viscosity.check("fluid.viscosity", f.viscosity)?;
+        for (axis, x) in ["x", "y", "z"].iter().zip(self.path.start.iter()) {
+            LIMITS.coordinate.check(&format!("path.start.{axis}"), *x)?;
+        }
+        for (i, s) in self.path.segments.iter().enumerate() {
+            let key = format!("path.segment[{i}]");
+            s.section.validate(&key)?;
+            match s.shape {
+                SegmentShape::Straight { length } => {
+                    LIMITS.length.check(&format!("{key}.length"), length)?;
+                }
+                SegmentShape::Arc { radius, angle, roll } => {
+                    LIMITS.length.check(&format!("{key}.radius"), radius)?;
+                    LIMITS.angle.check(&format!("{key}.angle"), degrees(angle))?;
+                    LIMITS.roll.check(&format!("{key}.roll"), degrees(roll))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Poisson's ratio `E / (2 G) - 1` of the wall material (isotropic).
+    pub fn poisson_ratio(&self) -> f64 {
+        self.material.youngs_modulus / (2.0 * self.material.shear_modulus) - 1.0
+    }
+
+    /// Warnings about values that are valid but unusual: a Poisson's ratio outside (0, 0.5).
+    pub fn warnings(&self) -> Vec<String> {
+        let poisson = self.poisson_ratio();
+        if poisson > 0.0 && poisson < 0.5 {
+            return Vec::new();
+        }
+        vec![format!(
+            "material: Poisson's ratio E / (2 G) - 1 = {poisson:.4} is outside (0, 0.5): auxetic or incompressible \
+             walls are rare; check shear_modulus"
+        )]
+    }
+}
+
+/// An angle in degrees, with the rounding of a full turn's round trip through radians removed
+/// (`360_f64.to_radians().to_degrees()` is not exactly 360).
+fn degrees(radians: f64) -> f64 {
+    let d = radians.to_degrees();
+    if (d.abs() - 360.0).abs() < 1e-9 {
+        360.0 * d.signum()
+    } else {
+        d
+    }
+}
