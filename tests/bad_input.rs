@@ -173,3 +173,133 @@ fn written_tube_files_read_back_to_the_same_tube() {
         assert!(close(a.omega, b.omega) && close(a.sensitivity, b.sensitivity));
     }
 }
+
+#[test]
+fn unphysical_poisson_ratio() {
+    // E = 208e9 with G = 1e3 is a Poisson's ratio of 1e8.
+    assert_mentions(
+        &error_of("shear_modulus = 80e9", "shear_modulus = 1e3"),
+        &["bad.toml", "material.shear_modulus", "Poisson"],
+    );
+    // nu = 0.6 is past incompressible.
+    assert_mentions(&error_of("shear_modulus = 80e9", "shear_modulus = 65e9"), &["material.shear_modulus", "0.5"]);
+    // nu = -0.2 is auxetic: accepted, with a warning.
+    let text = common::fixture_text().replacen("shear_modulus = 80e9", "shear_modulus = 130e9", 1);
+    let tube = parse_tube(&text, "auxetic.toml").expect("nu = -0.2 is accepted");
+    assert!(tube.warnings().iter().any(|w| w.contains("Poisson")), "{:?}", tube.warnings());
+    assert!(common::fixture().warnings().is_empty());
+}
+
+#[test]
+fn extra_array_entries() {
+    assert_mentions(
+        &error_of("direction = [0.0, 1.0, 0.0]", "direction = [0.0, 1.0, 0.0, 5.0]"),
+        &["bad.toml", "path.direction", "3"],
+    );
+    assert_mentions(&error_of("nodes = [2, 14]", "nodes = [2, 14, 99]"), &["sensors.nodes", "2"]);
+    assert_mentions(&error_of("start = [-0.15, 0.0, 0.0]", "start = [-0.15, 0.0]"), &["path.start", "3"]);
+}
+
+#[test]
+fn arcs_past_a_full_turn() {
+    assert_mentions(&error_of("angle = 180.0", "angle = 361.0"), &["path.segment[1].angle", "360"]);
+}
+
+#[test]
+fn magnitudes_outside_the_representable_range() {
+    assert_mentions(&error_of("density = 1000.0", "density = 1e308"), &["fluid.density", "range"]);
+    assert_mentions(&error_of("length = 0.45", "length = 1e15"), &["path.segment[0].length", "range"]);
+    assert_mentions(&error_of("mass_flow = 1e-3", "mass_flow = 5e-324"), &["fluid.mass_flow", "range"]);
+    assert_mentions(&error_of("outer_diameter = 0.0508", "outer_diameter = 1e6"), &["section.outer_diameter"]);
+}
+
+/// The analysis of the fixture after `from` -> `to`, and of the fixture itself.
+fn analyses_of(from: &str, to: &str) -> (coriolis::Analysis, coriolis::Analysis) {
+    let text = common::fixture_text().replacen(from, to, 1);
+    let tube = parse_tube(&text, "moved.toml").expect("accepted");
+    (
+        analyze(&tube, &Options::default()).expect("moved"),
+        analyze(&common::fixture(), &Options::default()).expect("fixture"),
+    )
+}
+
+#[test]
+fn huge_direction_vectors_are_normalized_without_overflow() {
+    // |[0, 1e155, 0]| overflows when squared; the direction is still +y.
+    let (moved, fixture) = analyses_of("direction = [0.0, 1.0, 0.0]", "direction = [0.0, 1e155, 0.0]");
+    assert_eq!(moved.omega, fixture.omega);
+    let (moved, fixture) = analyses_of("normal = [1.0, 0.0, 0.0]", "normal = [1e155, 0.0, 0.0]");
+    assert_eq!(moved.sensitivity, fixture.sensitivity);
+}
+
+#[test]
+fn translation_invariance_far_from_the_origin() {
+    // The numerics work relative to the inlet: a tube a million km away vibrates the same.
+    let (moved, fixture) = analyses_of("start = [-0.15, 0.0, 0.0]", "start = [1e12, -3e11, 7e10]");
+    assert!((moved.omega - fixture.omega).abs() <= 1e-13 * fixture.omega, "{} vs {}", moved.omega, fixture.omega);
+    let dz = (moved.sensitivity - fixture.sensitivity).abs();
+    assert!(dz <= 1e-12 * fixture.sensitivity, "{} vs {}", moved.sensitivity, fixture.sensitivity);
+    // Printed positions keep the offset.
+    assert_eq!(moved.mesh.position(0).x, 1e12);
+}
+
+#[test]
+fn problem_file_with_an_empty_tube_names_the_file_and_key() {
+    let dir = std::env::temp_dir().join(format!("coriolis-empty-tube-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let problem = dir.join("problem.toml");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml"))
+        .expect("problem fixture");
+    let tube_line = text.lines().find(|l| l.starts_with("tube")).expect("tube key").to_string();
+    std::fs::write(&problem, text.replacen(&tube_line, "tube = \"\"", 1)).expect("write");
+    let error = coriolis::design::problem::load_problem(&problem).expect_err("empty tube refused").to_string();
+    assert_mentions(&error, &["problem.toml", "tube", "empty"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_sweep_that_leaves_the_valid_range_is_refused_before_any_analysis() {
+    use coriolis::sensitivity::sweep::{sweep, valid_edge, SweepError};
+    let tube = common::fixture();
+    let outer = coriolis::sensitivity::Parameter::parse("outer_diameter", &tube).expect("parameter");
+    // 0.9 x 50.8 mm is below the 47.2 mm inner diameter.
+    let error = sweep(&tube, &outer, 0.9, 1.1, 5).expect_err("crosses the inner diameter");
+    let SweepError::Invalid { factor, cause, edge, .. } = &error else { panic!("{error}") };
+    assert_eq!(*factor, 0.9);
+    assert!(cause.key.ends_with("inner_diameter"), "{error}");
+    let touching = 0.0472 / 0.0508;
+    assert!(*edge > touching && *edge < touching * 1.001, "{error}");
+    assert_eq!(*edge, valid_edge(&tube, &outer, 0.9));
+    assert!(sweep(&tube, &outer, *edge, 1.1, 3).is_ok(), "the edge itself is valid");
+    // An angle past a full turn, a negative length.
+    let angle = coriolis::sensitivity::Parameter::parse("segment.1.angle", &tube).expect("parameter");
+    let error = sweep(&tube, &angle, 1.0, 2.5, 3).expect_err("450 degrees").to_string();
+    assert_mentions(&error, &["segment[1].angle", "360"]);
+    let length = coriolis::sensitivity::Parameter::parse("segment.0.length", &tube).expect("parameter");
+    assert_mentions(&sweep(&tube, &length, -1.0, 1.0, 3).expect_err("negative").to_string(), &["length", "positive"]);
+    // Too many points are refused up front, not allocated.
+    let error = sweep(&tube, &length, 0.9, 1.1, usize::MAX).expect_err("too many");
+    assert!(matches!(error, SweepError::BadRange { .. }), "{error}");
+}
+
+#[test]
+fn the_sweep_command_clips_its_default_range_and_says_so() {
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["sweep", common::FIXTURE, "--param", "outer_diameter", "--steps", "3", "--json"])
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.starts_with("note: --from 0.9") && stderr.contains("valid range"), "{stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let first = json["points"][0]["factor"].as_f64().expect("factor");
+    assert!(first > 0.0472 / 0.0508 && first < 0.93, "{first}");
+    // A range the user gives is kept, and refused when it leaves the valid range.
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["sweep", common::FIXTURE, "--param", "outer_diameter", "--from", "0.5", "--to", "1.1"])
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid from factor 1 to"]);
+}

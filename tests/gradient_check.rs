@@ -23,6 +23,31 @@ fn every_parameter_of_the_utube_passes() {
     }
 }
 
+/// A plain spatial tube whose first arc's roll turns the rest of the tube rigidly about the
+/// inlet leg: every exact derivative along it is zero, and the hand-derived rate of the sixth
+/// mode once carried the shape error of a subspace iteration converged only relative to the
+/// lowest mode (a false FAIL, hand -4.7e-7 rad/s against dual -2.2e-10). Each mode's shape now
+/// converges relative to its own eigenvalue.
+#[test]
+fn every_segment_parameter_of_a_spatial_tube_passes() {
+    let tube = coriolis::load_tube(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/stainless_spatial.toml"
+    )))
+    .expect("fixture loads");
+    let parameters: Vec<Parameter> =
+        Parameter::all(&tube).into_iter().filter(|p| !p.name().starts_with("node.")).collect();
+    assert!(parameters.iter().any(|p| p.name() == "segment.1.roll"));
+    let criteria = Criterion::all(listed_modes(&tube));
+    let check = gradient_check(&tube, &parameters, &criteria).expect("check runs");
+    assert_eq!(check.rows.len() + check.skipped.len() * parameters.len(), criteria.len() * parameters.len());
+    for row in &check.rows {
+        assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
+    }
+    let rigid = check.rows.iter().find(|r| r.parameter == "segment.1.roll" && r.quantity == "mode.6.omega");
+    assert!(rigid.is_some_and(|r| r.hand.abs() < 1e-7), "{rigid:?}");
+}
+
 #[test]
 fn section_4_2_derivatives_have_the_expected_signs() {
     // A thicker wall (outer diameter up, inner fixed) stiffens more than it adds mass; the apex

@@ -90,6 +90,8 @@ pub struct Constraint {
 pub struct Problem {
     /// The starting tube.
     pub tube: Tube<f64>,
+    /// The starting tube's file, as named by the problem file (relative to its folder).
+    pub tube_file: std::path::PathBuf,
     /// What to optimize.
     pub objective: Objective,
     /// Design variables.
@@ -207,8 +209,8 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     if raw.tube.trim().is_empty() {
         return Err(invalid("tube", "is empty: give the tube file's path, relative to this problem file".to_string()));
     }
-    let tube =
-        load_tube(&tube_path(path, &raw.tube)).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
+    let tube_file = tube_path(path, &raw.tube);
+    let tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
     let objective = match raw.objective.split_once(' ') {
         Some((sense @ ("maximize" | "minimize"), name)) => match Criterion::parse(name.trim(), LISTED_MODES) {
             Ok(criterion) => Objective { criterion, maximize: sense == "maximize" },
@@ -315,11 +317,19 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             constraints.push(new);
         }
     }
-    Ok(Problem { tube, objective, variables, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations })
+    Ok(Problem {
+        tube,
+        tube_file,
+        objective,
+        variables,
+        constraints,
+        pressure_mass_flow,
+        max_evaluations: raw.max_evaluations,
+    })
 }
 
 /// The tube file named by a problem file, relative to the problem file's folder.
-pub fn tube_path(problem: &Path, tube: &str) -> std::path::PathBuf {
+fn tube_path(problem: &Path, tube: &str) -> std::path::PathBuf {
     problem.parent().unwrap_or(Path::new(".")).join(tube)
 }
 

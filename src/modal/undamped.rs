@@ -26,7 +26,11 @@ pub struct UndampedModes {
 
 /// Largest number of subspace iterations before the dense EVD takes over.
 const MAX_SUBSPACE_ITERATIONS: usize = 300;
-/// Relative Ritz residual `|S x - mu x| / mu_1` at which a wanted mode has converged.
+/// Relative Ritz residual `|S x_j - mu_j x_j| / max(mu_j, 1e-3 mu_1)` at which a wanted mode has
+/// converged. Relative to the mode's own `mu_j`, not to the largest: a higher mode's shape error
+/// (residual over gap) enters its frequency's derivative `phi^T (dK - omega^2 dM) phi / (2 omega)`
+/// to first order, and measured against `mu_1` the sixth mode of a spatial tube kept 1e-10 of it.
+/// Below `1e-3 mu_1` the residual's rounding floor, a few `eps mu_1`, takes over.
 const RESIDUAL_TOLERANCE: f64 = 1e-12;
 
 fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
@@ -76,7 +80,7 @@ fn subspace_iteration(
         let (x, sx) = (&q * &z, &w * &z);
         let converged = (0..count).all(|j| {
             let residual = (0..n).map(|i| (sx[(i, j)] - mu[j] * x[(i, j)]).powi(2)).sum::<f64>().sqrt();
-            residual <= RESIDUAL_TOLERANCE * mu[0]
+            residual <= RESIDUAL_TOLERANCE * mu[j].max(1e-3 * mu[0])
         });
         if converged {
             return Ok(Some((mu, x)));

@@ -4,7 +4,10 @@
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
-use crate::tube::Tube;
+use crate::tube::{Invalid, Tube};
+
+/// Most points of one sweep (each is a full analysis with derivatives).
+pub const MAX_STEPS: usize = 10_000;
 
 /// One point of a sweep (SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,9 +48,23 @@ pub enum SweepError {
     /// The parameter's nominal value is zero, so factors of it are meaningless.
     #[error("{0}: its nominal value is 0, so it cannot be swept by factors of it")]
     ZeroNominal(String),
-    /// Fewer than 3 points, or an empty or non-finite range.
+    /// A point of the range makes the tube invalid (checked for every point before any analysis).
+    #[error("at factor {factor} ({parameter} = {value}) {cause}; the tube stays valid from factor 1 to {edge}")]
+    Invalid {
+        /// Parameter name.
+        parameter: String,
+        /// The first invalid factor.
+        factor: f64,
+        /// The parameter value there.
+        value: f64,
+        /// What the validation said.
+        cause: Invalid,
+        /// The factor between 1 and `factor` nearest `factor` at which the tube is still valid.
+        edge: f64,
+    },
+    /// Fewer than 3 or more than [`MAX_STEPS`] points, or an empty or non-finite range.
     #[error(
-        "a sweep needs at least 3 steps and finite factors with from < to (got {steps} steps from {from} to {to})"
+        "a sweep needs 3 ..= {MAX_STEPS} steps and finite factors with from < to (got {steps} steps from {from} to {to})"
     )]
     BadRange {
         /// Requested first factor.
@@ -67,7 +84,39 @@ pub enum SweepError {
     },
 }
 
-/// Sweep `parameter` over `steps` values from `from` to `to` times its nominal value.
+/// The tube with `parameter` at `factor` times its nominal value, validated.
+fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
+    let shaped = parameter.shaped_tube(tube, parameter.nominal(tube) * (factor - 1.0));
+    shaped.validate()?;
+    Ok(shaped)
+}
+
+/// The factor between 1 (the nominal tube, assumed valid) and `factor` nearest `factor` at which
+/// the shaped tube is still valid (bisection to rounding; `factor` itself if it is valid). The
+/// validity of one dimension is an interval around its nominal value (sizes positive, walls
+/// thinner than the tube, arcs up to 360 degrees), so this is the edge of the valid range.
+pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
+    let valid = |f: f64| shaped_at(tube, parameter, f).is_ok();
+    if valid(factor) {
+        return factor;
+    }
+    let (mut good, mut bad) = (1.0, factor);
+    for _ in 0..200 {
+        let mid = 0.5 * (good + bad);
+        if mid == good || mid == bad {
+            break;
+        }
+        if valid(mid) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    good
+}
+
+/// Sweep `parameter` over `steps` values from `from` to `to` times its nominal value. Every point
+/// is validated before the first analysis; an invalid one is refused with the valid edge named.
 pub fn sweep(
     tube: &Tube<f64>,
     parameter: &Parameter,
@@ -75,20 +124,31 @@ pub fn sweep(
     to: f64,
     steps: usize,
 ) -> Result<Vec<SweepPoint>, SweepError> {
-    if steps < 3 || !from.is_finite() || !to.is_finite() || from >= to {
+    if !(3..=MAX_STEPS).contains(&steps) || !from.is_finite() || !to.is_finite() || from >= to {
         return Err(SweepError::BadRange { from, to, steps });
     }
     let nominal = parameter.nominal(tube);
     if nominal == 0.0 {
         return Err(SweepError::ZeroNominal(parameter.name()));
     }
+    let factors: Vec<f64> = (0..steps).map(|k| from + (to - from) * k as f64 / (steps - 1) as f64).collect();
+    let shaped = factors
+        .iter()
+        .map(|&factor| {
+            shaped_at(tube, parameter, factor).map_err(|cause| SweepError::Invalid {
+                parameter: parameter.name(),
+                factor,
+                value: nominal * factor,
+                cause,
+                edge: valid_edge(tube, parameter, factor),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let options = Options { mode_count: tube.drive_mode };
     let mut points = Vec::with_capacity(steps);
-    for k in 0..steps {
-        let factor = from + (to - from) * k as f64 / (steps - 1) as f64;
+    for (&factor, shaped) in factors.iter().zip(shaped) {
         let (value, delta) = (nominal * factor, nominal * (factor - 1.0));
         let fail = |cause| SweepError::Analysis { parameter: parameter.name(), value, factor, cause };
-        let shaped = parameter.shaped_tube(tube, delta);
         let (analysis, state) =
             analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).map_err(fail)?;
         if analysis.drive_repeated {

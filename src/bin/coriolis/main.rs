@@ -1,19 +1,32 @@
 //! `coriolis`: command-line front end. Parsing, reporting and drawing live here; the numerics
 //! live in the library.
 
+mod output;
 mod report;
 mod svg;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use output::{check_outputs, finite_json, note, print, Output};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Exit status of `gradcheck` when some derivative check failed.
+const CHECKS_FAILED: u8 = 3;
+/// Exit status of `optimize` when no feasible design was found.
+const INFEASIBLE: u8 = 4;
 
 /// Model the vibrating tube of a Coriolis mass-flow meter: drive frequency, measurement
 /// sensitivity and mode list, after Hakvoort et al., "Modeling a Coriolis Mass Flow Meter for
 /// Shape Optimization". All quantities in SI units.
 #[derive(Parser)]
-#[command(name = "coriolis", version)]
+#[command(
+    name = "coriolis",
+    version,
+    after_help = "Exit status: 0 done; 1 bad input or failed analysis (the message names the file and key); \
+                  2 bad arguments; 3 gradcheck found a failed derivative check; \
+                  4 optimize found no feasible design."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -37,7 +50,7 @@ enum Command {
         modes: u32,
         /// Mass flow (kg/s) at which to report the pressure drop [default: the tube file's
         /// `fluid.mass_flow`].
-        #[arg(long, value_name = "KG_PER_S")]
+        #[arg(long, value_name = "KG_PER_S", allow_hyphen_values = true)]
         pressure_flow: Option<f64>,
         /// Also report the hand-derived gradient of every criterion to every shape parameter
         /// (per SI unit of the parameter: m, or rad); the readable report shows omega, z, time
@@ -48,7 +61,7 @@ enum Command {
     /// Check the derivatives of omega, z and the design criteria to shape parameters three ways:
     /// hand-derived (Nelson's method), dual numbers, and central finite differences of the
     /// analysis. Exits
-    /// with status 1 when any check fails. Derivatives are in SI units of the quantity per SI
+    /// with status 3 when any check fails. Derivatives are in SI units of the quantity per SI
     /// unit of the parameter (m, or rad for angles and rotations).
     Gradcheck {
         /// Tube definition file (TOML).
@@ -77,15 +90,18 @@ enum Command {
         /// Parameter name, e.g. outer_diameter, node.8.y, segment.1.radius (see `gradcheck --help`).
         #[arg(long, value_name = "NAME")]
         param: String,
-        /// First value, as a factor of the nominal value.
-        #[arg(long, value_name = "FACTOR", default_value_t = 0.9, allow_negative_numbers = true)]
-        from: f64,
-        /// Last value, as a factor of the nominal value.
-        #[arg(long, value_name = "FACTOR", default_value_t = 1.1, allow_negative_numbers = true)]
-        to: f64,
-        /// Number of values (at least 3).
-        #[arg(long, value_name = "N", default_value_t = 9)]
-        steps: usize,
+        /// First value, as a factor of the nominal value [default: 0.9, or the edge of the valid
+        /// range if that is nearer, e.g. where an outer diameter meets the inner one]. A given
+        /// factor is never changed: one that makes the tube invalid is refused.
+        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true)]
+        from: Option<f64>,
+        /// Last value, as a factor of the nominal value [default: 1.1, or the edge of the valid range].
+        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true)]
+        to: Option<f64>,
+        /// Number of values (3 to 10000).
+        #[arg(long, value_name = "N", default_value_t = 9,
+              value_parser = clap::value_parser!(u32).range(3..=coriolis::sensitivity::sweep::MAX_STEPS as i64))]
+        steps: u32,
         /// Write the table as CSV to this file.
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
@@ -104,9 +120,13 @@ enum Command {
     Optimize {
         /// Problem file (TOML); its `tube` is found relative to it.
         problem: PathBuf,
-        /// Write the optimized tube to this tube file (which `analyze` reads).
+        /// Write the optimized tube to this tube file (which `analyze` reads); not written when no
+        /// feasible design was found, unless `--write-infeasible` is given.
         #[arg(long, value_name = "FILE")]
         output: Option<PathBuf>,
+        /// Write `--output` even when no feasible design was found (the exit status is still 4).
+        #[arg(long, requires = "output")]
+        write_infeasible: bool,
         /// No progress lines on standard error.
         #[arg(long)]
         quiet: bool,
@@ -143,176 +163,278 @@ impl MethodArg {
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+/// `file: ` before a message, so that every error names the input it is about.
+fn about(file: &Path) -> impl Fn() -> String + '_ {
+    move || file.display().to_string()
+}
+
+/// The tube of `file`, its warnings (e.g. an unusual Poisson's ratio) noted on standard error.
+fn load_tube(file: &Path) -> anyhow::Result<coriolis::Tube<f64>> {
+    let tube = coriolis::load_tube(file)?;
+    warn(file, &tube);
+    Ok(tube)
+}
+
+fn warn(file: &Path, tube: &coriolis::Tube<f64>) {
+    for warning in tube.warnings() {
+        note(&format!("warning: {}: {warning}", file.display()));
+    }
+}
+
+fn analyze(
+    file: &Path,
+    json: bool,
+    svg_file: Option<&Path>,
+    modes: u32,
+    pressure_flow: Option<f64>,
+    gradients: bool,
+) -> anyhow::Result<ExitCode> {
+    let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
+    check_outputs(&[file], svg_out.as_slice()).with_context(about(file))?;
+    let tube = load_tube(file)?;
+    let flow = match pressure_flow {
+        Some(flow) => coriolis::tube::LIMITS.mass_flow.check("--pressure-flow", flow).with_context(about(file))?,
+        None => tube.fluid.mass_flow,
+    };
+    let options = coriolis::Options { mode_count: modes as usize };
+    let failed = || format!("{}: analysis failed", file.display());
+    // The gradients need the dense solver's state; the report alone takes the chain solver.
+    let (analysis, state) = if gradients {
+        let (analysis, state) =
+            coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options).with_context(failed)?;
+        (analysis, Some(state))
+    } else {
+        (coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options).with_context(failed)?, None)
+    };
+    let criteria = coriolis::design::criteria(&tube, &analysis, flow);
+    let gradient = state.map(|state| {
+        let parameters = coriolis::sensitivity::Parameter::all(&tube);
+        let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
+        let table = coriolis::design::rates::criteria_gradients(&tube, &analysis, &state, &parameters, &names, flow);
+        report::Gradients { parameters, criteria: names, table }
+    });
+    let mut value = report::json(file, &tube, &analysis, &criteria);
+    if let Some(g) = &gradient {
+        value["gradients"] = report::gradients_json(g);
+    }
+    let json_text = finite_json(&value).with_context(failed)?;
+    let drawing = svg_out.as_ref().map(|_| svg::draw(&tube, &analysis)).transpose().with_context(failed)?;
+    if json {
+        print(&format!("{json_text}\n"))?;
+    } else {
+        let mut text = report::text(file, &tube, &analysis, &criteria);
+        if let Some(g) = &gradient {
+            text += &report::gradients_text(g);
+        }
+        print(&text)?;
+    }
+    if let (Some(out), Some(drawing)) = (&svg_out, drawing) {
+        output::write(out, &drawing).with_context(about(file))?;
+        if !json {
+            print(&format!("Drawing written to {}\n", out.path.display()))?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool) -> anyhow::Result<ExitCode> {
+    let tube = load_tube(file)?;
+    let parameters = if params.trim() == "all" {
+        coriolis::sensitivity::Parameter::all(&tube)
+    } else {
+        params
+            .split(',')
+            .map(|name| coriolis::sensitivity::Parameter::parse(name.trim(), &tube))
+            .collect::<Result<Vec<_>, _>>()
+            .with_context(|| format!("{}: --params", file.display()))?
+    };
+    let modes = coriolis::sensitivity::check::listed_modes(&tube);
+    let criteria = if criteria.trim() == "all" {
+        coriolis::design::Criterion::all(modes)
+    } else {
+        criteria
+            .split(',')
+            .map(|name| coriolis::design::Criterion::parse(name.trim(), modes))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
+    };
+    let failed = || format!("{}: gradient check", file.display());
+    let check = coriolis::sensitivity::check::gradient_check(&tube, &parameters, &criteria).with_context(failed)?;
+    let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
+    print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
+    if check.rows.iter().all(|r| r.pass) {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        note(&format!("error: {}: some derivative checks failed", file.display()));
+        Ok(ExitCode::from(CHECKS_FAILED))
+    }
+}
+
+/// The sweep's default range, clipped to where the tube is valid.
+const DEFAULT_FACTORS: (f64, f64) = (0.9, 1.1);
+
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    file: &Path,
+    param: &str,
+    from: Option<f64>,
+    to: Option<f64>,
+    steps: u32,
+    csv: Option<&Path>,
+    svg_file: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<ExitCode> {
+    let csv_out = csv.map(|path| Output { flag: "--csv", path });
+    let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
+    let outputs: Vec<Output> = csv_out.into_iter().chain(svg_out).collect();
+    check_outputs(&[file], &outputs).with_context(about(file))?;
+    let tube = load_tube(file)?;
+    let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
+        .with_context(|| format!("{}: --param", file.display()))?;
+    // A default end is moved in to the edge of the valid range; a given one is kept.
+    let end = |given: Option<f64>, default: f64, flag: &str| {
+        given.unwrap_or_else(|| {
+            let edge = coriolis::sensitivity::sweep::valid_edge(&tube, &parameter, default);
+            if edge != default {
+                note(&format!(
+                    "note: {flag} {default} would make the tube invalid; the sweep of {} ends at factor {edge}, \
+                     the edge of the valid range",
+                    parameter.name()
+                ));
+            }
+            edge
+        })
+    };
+    let (from, to) = (end(from, DEFAULT_FACTORS.0, "--from"), end(to, DEFAULT_FACTORS.1, "--to"));
+    let failed = || format!("{}: sweep --param {} --from {from} --to {to}", file.display(), parameter.name());
+    let points =
+        coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize).with_context(failed)?;
+    let json_text = finite_json(&report::sweep_json(&parameter, &points)).with_context(failed)?;
+    let drawing = outputs
+        .iter()
+        .map(|out| match out.flag {
+            "--csv" => Ok(report::sweep_csv(&parameter, &points)),
+            _ => svg::draw_sweep(&parameter, &points),
+        })
+        .collect::<anyhow::Result<Vec<_>>>()
+        .with_context(failed)?;
+    print(&if json { format!("{json_text}\n") } else { report::sweep_text(file, &parameter, &points) })?;
+    for (out, contents) in outputs.iter().zip(drawing) {
+        output::write(out, &contents).with_context(about(file))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn optimize(
+    file: &Path,
+    output_file: Option<&Path>,
+    write_infeasible: bool,
+    quiet: bool,
+    json: bool,
+    methods: &[MethodArg],
+    svg_file: Option<&Path>,
+) -> anyhow::Result<ExitCode> {
+    let tube_out = output_file.map(|path| Output { flag: "--output", path });
+    let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
+    let outputs: Vec<Output> = tube_out.into_iter().chain(svg_out).collect();
+    check_outputs(&[file], &outputs).with_context(about(file))?;
+    let problem = coriolis::design::problem::load_problem(file)?;
+    warn(&problem.tube_file, &problem.tube);
+    check_outputs(&[file, &problem.tube_file], &outputs).with_context(about(file))?;
+    let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
+        if !quiet {
+            note(&format!(
+                "evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
+                e.objective,
+                e.worst_violation(),
+                e.z,
+                e.omega
+            ));
+        }
+    };
+    let mut runs = Vec::new();
+    for &m in methods {
+        let started = std::time::Instant::now();
+        let result = coriolis::design::optimize::optimize(&problem, m.method(), &observe)
+            .with_context(|| format!("{}: optimization", file.display()))?;
+        runs.push((m, result, started.elapsed().as_secs_f64()));
+    }
+    let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
+    let reports: serde_json::Map<String, serde_json::Value> =
+        runs.iter().map(|(m, r, t)| (label(*m).to_string(), report::optimize_json(&problem, r, *t))).collect();
+    let value = match &reports.values().collect::<Vec<_>>()[..] {
+        [single] => (*single).clone(),
+        _ => serde_json::Value::Object(reports.clone()),
+    };
+    let failed = || format!("{}: optimization", file.display());
+    let json_text = finite_json(&value).with_context(failed)?;
+    let (m, best, _) = &runs[0];
+    let drawing = svg_out
+        .as_ref()
+        .map(|_| {
+            let after = format!(
+                "optimized ({}): z = {:.4e} rad s/kg, {:.2} x",
+                label(*m),
+                best.last.z,
+                best.last.z / best.initial.z
+            );
+            let before = format!("initial: z = {:.4e} rad s/kg", best.initial.z);
+            svg::draw_shapes([&before, &after], [&problem.tube, &best.tube])
+        })
+        .transpose()
+        .with_context(failed)?;
+    if json {
+        print(&format!("{json_text}\n"))?;
+    } else {
+        let mut text: String = runs.iter().map(|(_, r, t)| report::optimize_text(file, &problem, r, *t)).collect();
+        if runs.len() > 1 {
+            text += &report::comparison_text(&runs.iter().map(|(m, r, t)| (label(*m), r, *t)).collect::<Vec<_>>());
+        }
+        print(&text)?;
+    }
+    let feasible = best.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE;
+    if let (Some(out), Some(drawing)) = (&svg_out, drawing) {
+        output::write(out, &drawing).with_context(about(file))?;
+    }
+    if let Some(out) = &tube_out {
+        if feasible || write_infeasible {
+            output::write(out, &coriolis::input::tube_file_text(&best.tube)).with_context(about(file))?;
+        }
+    }
+    if feasible {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let kept = match (&tube_out, write_infeasible) {
+        (Some(out), false) => {
+            format!("; {} {} not written (--write-infeasible writes it)", out.flag, out.path.display())
+        }
+        _ => String::new(),
+    };
+    note(&format!("error: {}: no feasible design found{kept}", file.display()));
+    Ok(ExitCode::from(INFEASIBLE))
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Analyze { tube: file, json, svg: svg_file, modes, pressure_flow, gradients } => {
-            let tube = coriolis::load_tube(&file)?;
-            let flow = pressure_flow.unwrap_or(tube.fluid.mass_flow);
-            if !(flow.is_finite() && flow > 0.0) {
-                anyhow::bail!("--pressure-flow: the mass flow must be a positive number of kg/s, got {flow}");
-            }
-            let options = coriolis::Options { mode_count: modes as usize };
-            let failed = || format!("{}: analysis failed", file.display());
-            // The gradients need the dense solver's state; the report alone takes the chain solver.
-            let (analysis, state) = if gradients {
-                let (analysis, state) =
-                    coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options).with_context(failed)?;
-                (analysis, Some(state))
-            } else {
-                (coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options).with_context(failed)?, None)
-            };
-            let criteria = coriolis::design::criteria(&tube, &analysis, flow);
-            let gradient = state.map(|state| {
-                let parameters = coriolis::sensitivity::Parameter::all(&tube);
-                let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-                let table =
-                    coriolis::design::rates::criteria_gradients(&tube, &analysis, &state, &parameters, &names, flow);
-                report::Gradients { parameters, criteria: names, table }
-            });
-            if json {
-                let mut value = report::json(&file, &tube, &analysis, &criteria);
-                if let Some(g) = &gradient {
-                    value["gradients"] = report::gradients_json(g);
-                }
-                println!("{}", serde_json::to_string_pretty(&value)?);
-            } else {
-                print!("{}", report::text(&file, &tube, &analysis, &criteria));
-                if let Some(g) = &gradient {
-                    print!("{}", report::gradients_text(g));
-                }
-            }
-            if let Some(path) = svg_file {
-                svg::draw(&path, &tube, &analysis)
-                    .with_context(|| format!("{}: cannot write the drawing", path.display()))?;
-                if !json {
-                    println!("Drawing written to {}", path.display());
-                }
-            }
-            Ok(())
+        Command::Analyze { tube, json, svg, modes, pressure_flow, gradients } => {
+            analyze(&tube, json, svg.as_deref(), modes, pressure_flow, gradients)
         }
-        Command::Gradcheck { tube: file, params, criteria, json } => {
-            let tube = coriolis::load_tube(&file)?;
-            let parameters = if params.trim() == "all" {
-                coriolis::sensitivity::Parameter::all(&tube)
-            } else {
-                params
-                    .split(',')
-                    .map(|name| coriolis::sensitivity::Parameter::parse(name.trim(), &tube))
-                    .collect::<Result<Vec<_>, _>>()
-                    .with_context(|| format!("{}: --params", file.display()))?
-            };
-            let modes = coriolis::sensitivity::check::listed_modes(&tube);
-            let criteria = if criteria.trim() == "all" {
-                coriolis::design::Criterion::all(modes)
-            } else {
-                criteria
-                    .split(',')
-                    .map(|name| coriolis::design::Criterion::parse(name.trim(), modes))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
-            };
-            let check = coriolis::sensitivity::check::gradient_check(&tube, &parameters, &criteria)
-                .with_context(|| format!("{}: gradient check", file.display()))?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report::gradcheck_json(&check))?);
-            } else {
-                print!("{}", report::gradcheck_text(&file, &check));
-            }
-            if check.rows.iter().all(|r| r.pass) {
-                Ok(())
-            } else {
-                Err(anyhow::anyhow!("{}: some derivative checks failed", file.display()))
-            }
+        Command::Gradcheck { tube, params, criteria, json } => gradcheck(&tube, &params, &criteria, json),
+        Command::Sweep { tube, param, from, to, steps, csv, svg, json } => {
+            sweep(&tube, &param, from, to, steps, csv.as_deref(), svg.as_deref(), json)
         }
-        Command::Sweep { tube: file, param, from, to, steps, csv, svg: svg_file, json } => {
-            let tube = coriolis::load_tube(&file)?;
-            let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
-                .with_context(|| format!("{}: --param", file.display()))?;
-            let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps)
-                .with_context(|| format!("{}: sweep of {}", file.display(), parameter.name()))?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report::sweep_json(&parameter, &points))?);
-            } else {
-                print!("{}", report::sweep_text(&file, &parameter, &points));
-            }
-            if let Some(path) = csv {
-                std::fs::write(&path, report::sweep_csv(&parameter, &points))
-                    .with_context(|| format!("{}: cannot write the table", path.display()))?;
-            }
-            if let Some(path) = svg_file {
-                svg::draw_sweep(&path, &parameter, &points)
-                    .with_context(|| format!("{}: cannot write the drawing", path.display()))?;
-            }
-            Ok(())
-        }
-        Command::Optimize { problem: file, output, quiet, json, method, compare, svg: svg_file } => {
-            let problem = coriolis::design::problem::load_problem(&file)?;
-            let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
-                if !quiet {
-                    eprintln!(
-                        "evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
-                        e.objective,
-                        e.worst_violation(),
-                        e.z,
-                        e.omega
-                    );
-                }
-            };
+        Command::Optimize { problem, output, write_infeasible, quiet, json, method, compare, svg } => {
             let methods = if compare { vec![MethodArg::Slsqp, MethodArg::Cobyla] } else { vec![method] };
-            let mut runs = Vec::new();
-            for m in methods {
-                let started = std::time::Instant::now();
-                let result = coriolis::design::optimize::optimize(&problem, m.method(), &observe)
-                    .with_context(|| format!("{}: optimization", file.display()))?;
-                runs.push((m, result, started.elapsed().as_secs_f64()));
-            }
-            let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
-            if json && !compare {
-                let (_, r, t) = &runs[0];
-                println!("{}", serde_json::to_string_pretty(&report::optimize_json(&problem, r, *t))?);
-            } else if json {
-                let reports: serde_json::Map<String, serde_json::Value> = runs
-                    .iter()
-                    .map(|(m, r, t)| (label(*m).to_string(), report::optimize_json(&problem, r, *t)))
-                    .collect();
-                println!("{}", serde_json::to_string_pretty(&reports)?);
-            } else {
-                for (_, r, t) in &runs {
-                    print!("{}", report::optimize_text(&file, &problem, r, *t));
-                }
-                if compare {
-                    print!(
-                        "{}",
-                        report::comparison_text(&runs.iter().map(|(m, r, t)| (label(*m), r, *t)).collect::<Vec<_>>())
-                    );
-                }
-            }
-            if let Some(path) = svg_file {
-                let (m, r, _) = &runs[0];
-                let after = format!(
-                    "optimized ({}): z = {:.4e} rad s/kg, {:.2} x",
-                    label(*m),
-                    r.last.z,
-                    r.last.z / r.initial.z
-                );
-                let before = format!("initial: z = {:.4e} rad s/kg", r.initial.z);
-                svg::draw_shapes(&path, [&before, &after], [&problem.tube, &r.tube])
-                    .with_context(|| format!("{}: cannot write the drawing", path.display()))?;
-            }
-            if let Some(path) = output {
-                std::fs::write(&path, coriolis::input::tube_file_text(&runs[0].1.tube))
-                    .with_context(|| format!("{}: cannot write the tube file", path.display()))?;
-            }
-            Ok(())
+            optimize(&problem, output.as_deref(), write_infeasible, quiet, json, &methods, svg.as_deref())
         }
     }
 }
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            note(&format!("error: {error:#}"));
             ExitCode::FAILURE
         }
     }

@@ -5,8 +5,8 @@ use coriolis::sensitivity::sweep::SweepPoint;
 use coriolis::sensitivity::Parameter;
 use coriolis::{Analysis, Tube};
 use nalgebra::Vector3;
+use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::Path;
 
 /// Orthonormal view axes: `u1`, `u2` span the plan view, `u3` is the reference axis
 /// (the plane normal of a planar tube, else the sensor direction).
@@ -48,8 +48,24 @@ fn window(points: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
     ((cx - half, cx + half), (cy - half, cy + half))
 }
 
-/// Draw plan and side views with the drive mode (real part) overlaid, to `path`.
-pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
+/// Paint onto an SVG canvas of `size` pixels with `paint`; the SVG text (written by the caller,
+/// so that a failed drawing leaves no file behind).
+fn render(
+    size: (u32, u32),
+    paint: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> anyhow::Result<()>,
+) -> anyhow::Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        paint(&root)?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// Plan and side views with the drive mode (real part) overlaid, as SVG text.
+pub fn draw(tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<String> {
     let axes = view_axes(a);
     let positions: Vec<Vector3<f64>> = (0..a.mesh.nodes.len()).map(|i| a.mesh.position(i)).collect();
     let size = positions.iter().map(|p| (p - positions[0]).norm()).fold(0.0, f64::max).max(1e-6);
@@ -58,77 +74,75 @@ pub fn draw(path: &Path, tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<()> {
     let deformed: Vec<Vector3<f64>> =
         positions.iter().zip(&a.drive_shape).map(|(p, u)| p + u.map(|c| c.re) * scale).collect();
 
-    let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let title = format!(
-        "Drive mode {} ({}): omega = {:.2} rad/s ({:.2} Hz), z = {:.4e} rad s/kg",
-        a.drive_mode,
-        a.modes.get(a.drive_mode - 1).map_or("", |m| m.kind.label()),
-        a.omega,
-        a.frequency_hz(),
-        a.sensitivity
-    );
-    let root = root.titled(&title, ("sans-serif", 22))?;
-    let panels = root.split_evenly((1, 2));
-    let views = [("Plan view", 0, 1, "u1 (m)", "u2 (m)"), ("Side view", 0, 2, "u1 (m)", "u3 (m)")];
-    for (panel, (name, h, v, xl, yl)) in panels.iter().zip(views) {
-        let flat = |p: &Vector3<f64>| (p.dot(&axes[h]), p.dot(&axes[v]));
-        let rest: Vec<(f64, f64)> = positions.iter().map(flat).collect();
-        let moved: Vec<(f64, f64)> = deformed.iter().map(flat).collect();
-        let all: Vec<(f64, f64)> = rest.iter().chain(&moved).copied().collect();
-        let ((x0, x1), (y0, y1)) = window(&all);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(name, ("sans-serif", 18))
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart.configure_mesh().x_desc(xl).y_desc(yl).draw()?;
-        chart
-            .draw_series(LineSeries::new(rest.clone(), BLACK.stroke_width(2)))?
-            .label("tube at rest")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        chart
-            .draw_series(LineSeries::new(moved.clone(), BLUE.stroke_width(2)))?
-            .label("drive mode shape (real part, scaled)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart.draw_series(rest.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
-        let clamps = [rest[0], rest[rest.len() - 1]];
-        chart
-            .draw_series(
-                clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
-            )?
-            .label("clamp")
-            .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
-        chart
-            .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(rest[i], 7, RED.filled())))?
-            .label("sensor")
-            .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
-        chart.draw_series(
-            tube.sensors
-                .nodes
-                .iter()
-                .map(|&i| EmptyElement::at(rest[i]) + Text::new(format!("node {i}"), (10, -20), ("sans-serif", 14))),
-        )?;
-        if v == 2 {
+    render((1200, 640), |root| {
+        let title = format!(
+            "Drive mode {} ({}): omega = {:.2} rad/s ({:.2} Hz), z = {:.4e} rad s/kg",
+            a.drive_mode,
+            a.modes.get(a.drive_mode - 1).map_or("", |m| m.kind.label()),
+            a.omega,
+            a.frequency_hz(),
+            a.sensitivity
+        );
+        let root = root.titled(&title, ("sans-serif", 22))?;
+        let panels = root.split_evenly((1, 2));
+        let views = [("Plan view", 0, 1, "u1 (m)", "u2 (m)"), ("Side view", 0, 2, "u1 (m)", "u3 (m)")];
+        for (panel, (name, h, v, xl, yl)) in panels.iter().zip(views) {
+            let flat = |p: &Vector3<f64>| (p.dot(&axes[h]), p.dot(&axes[v]));
+            let rest: Vec<(f64, f64)> = positions.iter().map(flat).collect();
+            let moved: Vec<(f64, f64)> = deformed.iter().map(flat).collect();
+            let all: Vec<(f64, f64)> = rest.iter().chain(&moved).copied().collect();
+            let ((x0, x1), (y0, y1)) = window(&all);
+            let mut chart = ChartBuilder::on(panel)
+                .caption(name, ("sans-serif", 18))
+                .margin(15)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, y0..y1)?;
+            chart.configure_mesh().x_desc(xl).y_desc(yl).draw()?;
             chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
+                .draw_series(LineSeries::new(rest.clone(), BLACK.stroke_width(2)))?
+                .label("tube at rest")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+            chart
+                .draw_series(LineSeries::new(moved.clone(), BLUE.stroke_width(2)))?
+                .label("drive mode shape (real part, scaled)")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+            chart.draw_series(rest.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
+            let clamps = [rest[0], rest[rest.len() - 1]];
+            chart
+                .draw_series(
+                    clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
+                )?
+                .label("clamp")
+                .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
+            chart
+                .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(rest[i], 7, RED.filled())))?
+                .label("sensor")
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            chart.draw_series(
+                tube.sensors.nodes.iter().map(|&i| {
+                    EmptyElement::at(rest[i]) + Text::new(format!("node {i}"), (10, -20), ("sans-serif", 14))
+                }),
+            )?;
+            if v == 2 {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::LowerRight)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()?;
+            }
         }
-    }
-    let note = format!(
-        "u3 = [{:.3}, {:.3}, {:.3}] ({}); u1, u2 in the plan",
-        tidy(axes[2][0]),
-        tidy(axes[2][1]),
-        tidy(axes[2][2]),
-        if a.planar { "tube plane normal" } else { "sensor direction" }
-    );
-    root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;
-    root.present()?;
-    Ok(())
+        let note = format!(
+            "u3 = [{:.3}, {:.3}, {:.3}] ({}); u1, u2 in the plan",
+            tidy(axes[2][0]),
+            tidy(axes[2][1]),
+            tidy(axes[2][2]),
+            if a.planar { "tube plane normal" } else { "sensor direction" }
+        );
+        root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;
+        Ok(())
+    })
 }
 
 /// Axis tick labels with four significant digits.
@@ -148,61 +162,68 @@ fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
 }
 
 /// The paper's Figure 2 for one parameter: value panels of omega and z, and derivative panels
-/// with the hand-derived derivative as a line and the central-difference slopes as crosses.
-pub fn draw_sweep(path: &Path, parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Result<()> {
-    let root = SVGBackend::new(path, (1100, 820)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let root = root.titled(&format!("Sweep of {} ({})", parameter.name(), parameter.unit()), ("sans-serif", 22))?;
-    let panels = root.split_evenly((2, 2));
-    let unit = parameter.unit();
-    let x_label = format!("{} ({unit})", parameter.name());
-    type Pick = fn(&SweepPoint) -> f64;
-    type Slope = fn(&SweepPoint) -> Option<f64>;
-    let values: [(&str, String, Pick); 2] =
-        [("omega", "omega (rad/s)".to_string(), |p| p.omega), ("z", "z (rad s/kg)".to_string(), |p| p.z)];
-    let rates: [(&str, String, Pick, Slope); 2] = [
-        ("d omega/dp", format!("d omega/dp (rad/s/{unit})"), |p| p.d_omega, |p| p.d_omega_difference),
-        ("dz/dp", format!("dz/dp (rad s/kg/{unit})"), |p| p.d_z, |p| p.d_z_difference),
-    ];
-    let x_range = range(points.iter().map(|p| p.value));
-    for (column, ((name, label, pick), (rate_name, rate_label, rate, slope))) in values.iter().zip(rates).enumerate() {
-        let mut chart = ChartBuilder::on(&panels[column])
-            .caption(*name, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x_range.clone(), range(points.iter().map(pick)))?;
-        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).y_label_formatter(&tick).draw()?;
-        chart.draw_series(LineSeries::new(points.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
-        chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
+/// with the hand-derived derivative as a line and the central-difference slopes as crosses; SVG
+/// text.
+pub fn draw_sweep(parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Result<String> {
+    render((1100, 820), |root| {
+        let root = root.titled(&format!("Sweep of {} ({})", parameter.name(), parameter.unit()), ("sans-serif", 22))?;
+        let panels = root.split_evenly((2, 2));
+        let unit = parameter.unit();
+        let x_label = format!("{} ({unit})", parameter.name());
+        type Pick = fn(&SweepPoint) -> f64;
+        type Slope = fn(&SweepPoint) -> Option<f64>;
+        let values: [(&str, String, Pick); 2] =
+            [("omega", "omega (rad/s)".to_string(), |p| p.omega), ("z", "z (rad s/kg)".to_string(), |p| p.z)];
+        let rates: [(&str, String, Pick, Slope); 2] = [
+            ("d omega/dp", format!("d omega/dp (rad/s/{unit})"), |p| p.d_omega, |p| p.d_omega_difference),
+            ("dz/dp", format!("dz/dp (rad s/kg/{unit})"), |p| p.d_z, |p| p.d_z_difference),
+        ];
+        let x_range = range(points.iter().map(|p| p.value));
+        for (column, ((name, label, pick), (rate_name, rate_label, rate, slope))) in
+            values.iter().zip(rates).enumerate()
+        {
+            let mut chart = ChartBuilder::on(&panels[column])
+                .caption(*name, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(80)
+                .build_cartesian_2d(x_range.clone(), range(points.iter().map(pick)))?;
+            chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).y_label_formatter(&tick).draw()?;
+            chart.draw_series(LineSeries::new(points.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
+            chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
 
-        let all = points.iter().map(rate).chain(points.iter().filter_map(slope));
-        let mut chart = ChartBuilder::on(&panels[2 + column])
-            .caption(rate_name, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x_range.clone(), range(all))?;
-        chart.configure_mesh().x_desc(x_label.as_str()).y_desc(rate_label.as_str()).y_label_formatter(&tick).draw()?;
-        chart
-            .draw_series(LineSeries::new(points.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?
-            .label("hand-derived")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart
-            .draw_series(
-                points.iter().filter_map(|p| slope(p).map(|s| Cross::new((p.value, s), 6, RED.stroke_width(2)))),
-            )?
-            .label("difference of neighbours")
-            .legend(|(x, y)| Cross::new((x + 10, y), 5, RED.stroke_width(2)));
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
-    }
-    root.present()?;
-    Ok(())
+            let all = points.iter().map(rate).chain(points.iter().filter_map(slope));
+            let mut chart = ChartBuilder::on(&panels[2 + column])
+                .caption(rate_name, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(80)
+                .build_cartesian_2d(x_range.clone(), range(all))?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label.as_str())
+                .y_desc(rate_label.as_str())
+                .y_label_formatter(&tick)
+                .draw()?;
+            chart
+                .draw_series(LineSeries::new(points.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?
+                .label("hand-derived")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+            chart
+                .draw_series(
+                    points.iter().filter_map(|p| slope(p).map(|s| Cross::new((p.value, s), 6, RED.stroke_width(2)))),
+                )?
+                .label("difference of neighbours")
+                .legend(|(x, y)| Cross::new((x + 10, y), 5, RED.stroke_width(2)));
+            chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+        }
+        Ok(())
+    })
 }
 
 /// The paper's Figure 3: the initial and the optimized tube side by side (plan views in the
-/// first tube's plane, on one scale), clamps and sensors marked.
-pub fn draw_shapes(path: &Path, titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> anyhow::Result<()> {
+/// first tube's plane, on one scale), clamps and sensors marked; SVG text.
+pub fn draw_shapes(titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> anyhow::Result<String> {
     let meshes = tubes.map(|t| t.path.mesh());
     let normal = match meshes[0].planarity() {
         coriolis::geometry::path::Planarity::Planar(n) => n,
@@ -228,25 +249,24 @@ pub fn draw_shapes(path: &Path, titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> an
         .collect();
     let all: Vec<(f64, f64)> = flat.iter().flatten().copied().collect();
     let ((x0, x1), (y0, y1)) = window(&all);
-    let root = SVGBackend::new(path, (1200, 640)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, 2));
-    for (k, panel) in panels.iter().enumerate() {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(titles[k], ("sans-serif", 18))
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart.configure_mesh().x_desc("u1 (m)").y_desc("u2 (m)").draw()?;
-        chart.draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?;
-        let points = &flat[k];
-        let clamps = [points[0], points[points.len() - 1]];
-        chart.draw_series(
-            clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
-        )?;
-        chart.draw_series(tubes[k].sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?;
-    }
-    root.present()?;
-    Ok(())
+    render((1200, 640), |root| {
+        let panels = root.split_evenly((1, 2));
+        for (k, panel) in panels.iter().enumerate() {
+            let mut chart = ChartBuilder::on(panel)
+                .caption(titles[k], ("sans-serif", 18))
+                .margin(15)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, y0..y1)?;
+            chart.configure_mesh().x_desc("u1 (m)").y_desc("u2 (m)").draw()?;
+            chart.draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?;
+            let points = &flat[k];
+            let clamps = [points[0], points[points.len() - 1]];
+            chart.draw_series(
+                clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
+            )?;
+            chart.draw_series(tubes[k].sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?;
+        }
+        Ok(())
+    })
 }

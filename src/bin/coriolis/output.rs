@@ -1,0 +1,132 @@
+//! Where the commands' results go: standard output, where a closed pipe (`| head`) ends the
+//! output quietly; standard error for progress and notes; and files, which are checked against
+//! the inputs before any work is done and written through a temporary file and a rename, so that
+//! neither a refused path nor an interrupted run leaves a half-written or overwritten file.
+
+use anyhow::{bail, Context};
+use std::io::{ErrorKind, Write};
+use std::path::{Path, PathBuf};
+
+/// Print `text` on standard output. A closed pipe is not an error: the rest is dropped.
+pub fn print(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != ErrorKind::BrokenPipe => Err(e).context("cannot write to standard output"),
+        _ => Ok(()),
+    }
+}
+
+/// One line on standard error (progress, notes, the final error); a closed stderr is ignored.
+pub fn note(line: &str) {
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
+/// `value` as pretty JSON, or an error naming the first non-finite number (which serde_json
+/// would write as `null`) by its JSON pointer. Every report goes through here, in text mode too,
+/// so that no command prints NaN or inf with exit status 0.
+pub fn finite_json(value: &serde_json::Value) -> anyhow::Result<String> {
+    if let Some(at) = first_null(value, "") {
+        bail!("the result holds a non-finite number at {at}: the model cannot represent this tube");
+    }
+    Ok(serde_json::to_string_pretty(value)?)
+}
+
+/// The JSON pointer of the first `null` in `value`.
+fn first_null(value: &serde_json::Value, at: &str) -> Option<String> {
+    match value {
+        serde_json::Value::Null => Some(if at.is_empty() { "/".to_string() } else { at.to_string() }),
+        serde_json::Value::Array(items) => {
+            items.iter().enumerate().find_map(|(i, v)| first_null(v, &format!("{at}/{i}")))
+        }
+        serde_json::Value::Object(map) => map.iter().find_map(|(k, v)| first_null(v, &format!("{at}/{k}"))),
+        _ => None,
+    }
+}
+
+/// Which file a path names: its device and inode where it exists (so that hard links and
+/// symbolic links are seen through), else its absolute path.
+#[derive(PartialEq)]
+enum Identity {
+    #[cfg(unix)]
+    Inode(u64, u64),
+    Path(PathBuf),
+}
+
+fn identity(path: &Path) -> Identity {
+    #[cfg(unix)]
+    if let Ok(metadata) = std::fs::metadata(path) {
+        use std::os::unix::fs::MetadataExt;
+        return Identity::Inode(metadata.dev(), metadata.ino());
+    }
+    if let Ok(absolute) = std::fs::canonicalize(path) {
+        return Identity::Path(absolute);
+    }
+    let absolute = std::fs::canonicalize(directory(path)).ok().zip(path.file_name()).map(|(dir, name)| dir.join(name));
+    Identity::Path(absolute.unwrap_or_else(|| path.to_path_buf()))
+}
+
+/// The directory a file `path` is in (`.` for a bare file name).
+fn directory(path: &Path) -> &Path {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir,
+        _ => Path::new("."),
+    }
+}
+
+/// A file a command will write, named by the option that gives it.
+#[derive(Clone, Copy)]
+pub struct Output<'a> {
+    /// The option that names it, e.g. `--output`.
+    pub flag: &'static str,
+    /// Where it goes.
+    pub path: &'a Path,
+}
+
+/// Refuse, before any work, an output that is one of the `inputs` or another output, or that
+/// cannot be created (a directory, a missing directory).
+pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()> {
+    for (k, out) in outputs.iter().enumerate() {
+        let id = identity(out.path);
+        if let Some(input) = inputs.iter().find(|i| identity(i) == id) {
+            bail!("{} {}: refusing to overwrite the input file {}", out.flag, out.path.display(), input.display());
+        }
+        if let Some(other) = outputs[..k].iter().find(|o| identity(o.path) == id) {
+            bail!("{} {}: the same file as {} {}", out.flag, out.path.display(), other.flag, other.path.display());
+        }
+        if out.path.is_dir() {
+            bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
+        }
+        if !directory(out.path).is_dir() {
+            bail!(
+                "{} {}: the directory {} does not exist",
+                out.flag,
+                out.path.display(),
+                directory(out.path).display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Write `contents` to `out` through a temporary file in the same directory and a rename: the
+/// file is either the old one or complete. A new file gets mode 0644, a replaced one keeps its
+/// permissions.
+pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
+    let failed = || format!("{} {}: cannot write the file", out.flag, out.path.display());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".coriolis-").suffix(".partial");
+    let permissions = match std::fs::metadata(out.path) {
+        Ok(metadata) => Some(metadata.permissions()),
+        #[cfg(unix)]
+        Err(_) => Some(std::os::unix::fs::PermissionsExt::from_mode(0o644)),
+        #[cfg(not(unix))]
+        Err(_) => None,
+    };
+    if let Some(permissions) = permissions {
+        builder.permissions(permissions);
+    }
+    let mut file = builder.tempfile_in(directory(out.path)).with_context(failed)?;
+    file.write_all(contents.as_bytes()).and_then(|()| file.as_file().sync_all()).with_context(failed)?;
+    file.persist(out.path).map_err(|e| e.error).with_context(failed)?;
+    Ok(())
+}

@@ -1,0 +1,140 @@
+//! The command line's files and streams: outputs are refused when they would replace an input
+//! (checked before any work), written whole or not at all, an infeasible optimization has its
+//! own exit status and keeps `--output` unwritten, and a closed standard output ends quietly.
+
+mod common;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+/// A scratch folder holding the U-tube fixture (`tube.toml`) and its optimization problem
+/// (`problem.toml`, 3 evaluations, with `extra` constraints).
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str, extra: &str) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("coriolis-outputs-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        std::fs::write(dir.join("sultan_hemp_utube.toml"), common::fixture_text()).expect("tube");
+        let problem = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml"))
+            .expect("problem fixture")
+            .replacen("max_evaluations = 200", "max_evaluations = 3", 1)
+            .replacen("constraints = [", &format!("constraints = [{extra}"), 1);
+        std::fs::write(dir.join("problem.toml"), problem).expect("problem");
+        Scratch(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    fn run(&self, args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).current_dir(&self.0).output().expect("runs")
+    }
+
+    /// Every file name in the folder.
+    fn files(&self) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(&self.0)
+            .expect("list")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// `args` fail with exit 1 naming `flag` and "input", and `input` keeps its bytes.
+fn refused(scratch: &Scratch, args: &[&str], flag: &str, input: &Path) {
+    let before = std::fs::read(input).expect("input");
+    let out = scratch.run(args);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
+    let message = stderr(&out);
+    assert!(message.starts_with("error:") && message.contains(flag) && message.contains("input"), "{message}");
+    assert_eq!(std::fs::read(input).expect("input"), before, "{args:?} changed {}", input.display());
+}
+
+#[test]
+fn an_output_onto_an_input_is_refused() {
+    let s = Scratch::new("onto", "");
+    let tube = s.path("sultan_hemp_utube.toml");
+    let problem = s.path("problem.toml");
+    refused(&s, &["analyze", "sultan_hemp_utube.toml", "--svg", "sultan_hemp_utube.toml"], "--svg", &tube);
+    std::fs::create_dir_all(s.path("sub")).expect("sub folder");
+    refused(&s, &["analyze", "sultan_hemp_utube.toml", "--svg", "./sub/../sultan_hemp_utube.toml"], "--svg", &tube);
+    let args = ["sweep", "sultan_hemp_utube.toml", "--param", "node.8.y", "--steps", "3"];
+    refused(&s, &[&args[..], &["--csv", "sultan_hemp_utube.toml"]].concat(), "--csv", &tube);
+    refused(&s, &["optimize", "problem.toml", "--quiet", "--output", "problem.toml"], "--output", &problem);
+    refused(&s, &["optimize", "problem.toml", "--quiet", "--svg", "problem.toml"], "--svg", &problem);
+    // The problem's start tube is an input too.
+    refused(&s, &["optimize", "problem.toml", "--quiet", "--output", "sultan_hemp_utube.toml"], "--output", &tube);
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(&tube, s.path("link.toml")).expect("symlink");
+        std::fs::hard_link(&tube, s.path("hard.toml")).expect("hard link");
+        refused(&s, &["analyze", "sultan_hemp_utube.toml", "--svg", "link.toml"], "--svg", &tube);
+        refused(&s, &["analyze", "sultan_hemp_utube.toml", "--svg", "hard.toml"], "--svg", &tube);
+    }
+    // Two outputs onto one file.
+    let out = s.run(&[&args[..], &["--csv", "same.out", "--svg", "same.out"]].concat());
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("same file"), "{}", stderr(&out));
+}
+
+#[test]
+fn outputs_are_written_whole_and_nothing_else_is_left() {
+    let s = Scratch::new("whole", "");
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "u.svg", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let svg = std::fs::read_to_string(s.path("u.svg")).expect("drawing");
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{}", &svg[..svg.len().min(80)]);
+    assert_eq!(s.files(), ["problem.toml", "sultan_hemp_utube.toml", "u.svg"]);
+    // A failed analysis writes nothing.
+    std::fs::write(s.path("bad.toml"), common::fixture_text().replacen("radius = 0.15", "radius = -1", 1))
+        .expect("bad tube");
+    let out = s.run(&["analyze", "bad.toml", "--svg", "bad.svg"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!s.path("bad.svg").exists());
+}
+
+#[test]
+fn an_infeasible_optimization_exits_4_and_keeps_output_unwritten() {
+    let s = Scratch::new("infeasible", "\"omega >= 1e9\", ");
+    let out = s.run(&["optimize", "problem.toml", "--quiet", "--output", "best.toml"]);
+    assert_eq!(out.status.code(), Some(4), "{}", stderr(&out));
+    assert!(stderr(&out).contains("no feasible design") && stderr(&out).contains("--write-infeasible"));
+    assert!(!s.path("best.toml").exists());
+    let out = s.run(&["optimize", "problem.toml", "--quiet", "--output", "best.toml", "--write-infeasible"]);
+    assert_eq!(out.status.code(), Some(4), "{}", stderr(&out));
+    let written = coriolis::load_tube(&s.path("best.toml")).expect("the written tube reads back");
+    assert!(written.path.segments.len() == 3);
+    // The feasible problem exits 0 and writes the tube.
+    let s = Scratch::new("feasible", "");
+    let out = s.run(&["optimize", "problem.toml", "--quiet", "--output", "best.toml"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(s.path("best.toml").exists());
+}
+
+#[test]
+fn a_closed_standard_output_ends_quietly() {
+    for args in [&["analyze", common::FIXTURE, "--json"][..], &["gradcheck", common::FIXTURE, "--params", "node.8.y"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawns");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("ends");
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).is_empty(), "{args:?}: {}", stderr(&out));
+    }
+}
