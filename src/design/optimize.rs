@@ -58,9 +58,10 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    /// The largest constraint value (feasible when `<= 0`).
+    /// The largest constraint value (feasible when `<= 0`); 0 for a problem without constraints,
+    /// where nothing is violated.
     pub fn worst_violation(&self) -> f64 {
-        self.constraints.iter().map(|c| c.value).fold(f64::NEG_INFINITY, f64::max)
+        self.constraints.iter().map(|c| c.value).reduce(f64::max).unwrap_or(0.0)
     }
 }
 
