@@ -53,6 +53,14 @@ pub enum AnalysisError {
         /// Why the dense solver was needed.
         why: &'static str,
     },
+    /// More modes were asked for than [`MAX_MODES`].
+    #[error("{requested} modes asked for (listed or driven): at most {limit}")]
+    TooManyModes {
+        /// The number asked for.
+        requested: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// The requested drive mode does not exist.
     #[error("[drive] mode = {requested}: the tube has only {available} modes")]
     NoSuchMode {
@@ -71,10 +79,16 @@ pub enum AnalysisError {
     },
 }
 
+/// Most modes a run lists or drives: each one costs Lanczos steps and a larger Rayleigh-Ritz
+/// step, and beyond about a hundred the chain solver's basis turns an analysis of milliseconds
+/// into minutes (2000 modes of a 2000-element tube took 10 minutes).
+pub const MAX_MODES: usize = 100;
+
 /// Options of [`analyze`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
-    /// How many of the lowest modes to list (the drive mode is computed regardless).
+    /// How many of the lowest modes to list (the drive mode is computed regardless); at most
+    /// [`MAX_MODES`].
     pub mode_count: usize,
 }
 
@@ -473,6 +487,9 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
     }
     let chain = ChainSystem { elements: &elements, transfer: &transfer };
     let wanted = options.mode_count.max(tube.drive_mode);
+    if wanted > MAX_MODES {
+        return Err(AnalysisError::TooManyModes { requested: wanted, limit: MAX_MODES });
+    }
     let fast = if path == Solver::Chain { chain_solution(tube, &chain, wanted)? } else { None };
     let (solver, solution) = match fast {
         Some(solution) => (Solver::Chain, solution),

@@ -278,8 +278,11 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
     if nodes[0] == nodes[1] {
         return check.fail("sensors.nodes", format!("the two sensors must be different nodes, both are {}", nodes[0]));
     }
-    if raw.drive.mode < 1 {
-        return check.fail("drive.mode", format!("must be 1 (the lowest mode) or higher, got {}", raw.drive.mode));
+    if raw.drive.mode < 1 || raw.drive.mode > crate::analysis::MAX_MODES as i64 {
+        return check.fail(
+            "drive.mode",
+            format!("must be 1 (the lowest mode) to {}, got {}", crate::analysis::MAX_MODES, raw.drive.mode),
+        );
     }
     let nodes = nodes.map(|n| n as usize);
     let mut tube = Tube {

@@ -121,9 +121,12 @@ fn sensor_direction_needed_off_the_plane() {
 #[test]
 fn invalid_drive_mode() {
     assert_mentions(&error_of("mode = 1 ", "mode = 0 "), &["drive.mode"]);
-    let tube = parse_tube(&common::fixture_text().replacen("mode = 1 ", "mode = 900 ", 1), "bad.toml").expect("parses");
-    let error = analyze(&tube, &Options::default()).expect_err("no mode 900");
-    assert!(matches!(error, AnalysisError::NoSuchMode { requested: 900, available: 75 }), "{error}");
+    assert_mentions(&error_of("mode = 1 ", "mode = 900 "), &["drive.mode", "100"]);
+    let tube = parse_tube(&common::fixture_text().replacen("mode = 1 ", "mode = 80 ", 1), "bad.toml").expect("parses");
+    let error = analyze(&tube, &Options::default()).expect_err("no mode 80");
+    assert!(matches!(error, AnalysisError::NoSuchMode { requested: 80, available: 75 }), "{error}");
+    let error = analyze(&common::fixture(), &Options { mode_count: 101 }).expect_err("too many modes");
+    assert!(matches!(error, AnalysisError::TooManyModes { requested: 101, limit: 100 }), "{error}");
 }
 
 #[test]

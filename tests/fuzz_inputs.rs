@@ -516,7 +516,7 @@ fn arg(args: &str, keys: &[&'static str]) -> ArgCase {
 
 fn argument_cases() -> Vec<ArgCase> {
     let mut out = Vec::new();
-    for m in ["0", "1000000", "4294967295", "4294967296"] {
+    for m in ["0", "100", "101", "1000000", "4294967295", "4294967296"] {
         out.push(arg(&format!("analyze TUBE --modes {m}"), &["modes"]));
     }
     for q in ["0", "-1", "1e300", "5e-324", "1e-300", "NaN", "inf"] {

@@ -45,8 +45,9 @@ enum Command {
         /// Also draw the tube (plan and side views, clamps, sensors, drive mode shape) to this SVG file.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
-        /// Number of lowest modes to list (at zero flow).
-        #[arg(long, value_name = "N", default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..))]
+        /// Number of lowest modes to list (at zero flow), 1 to 100.
+        #[arg(long, value_name = "N", default_value_t = 6,
+              value_parser = clap::value_parser!(u32).range(1..=coriolis::analysis::MAX_MODES as i64))]
         modes: u32,
         /// Mass flow (kg/s) at which to report the pressure drop [default: the tube file's
         /// `fluid.mass_flow`].
