@@ -71,14 +71,16 @@ fn gradient(c: &mut Criterion) {
     group.bench_function("hand", |b| {
         b.iter(|| {
             let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
-            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
+            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum())
+                .expect("derivatives");
             parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
         })
     });
     group.bench_function("hand_given_the_analysis", |b| {
         let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
         b.iter(|| {
-            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum());
+            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum())
+                .expect("derivatives");
             parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
         })
     });

@@ -5,7 +5,7 @@ use crate::assembly::{self, ChainSystem, SystemMatrices, Transfer, TransferError
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
-use crate::modal::lanczos::{lanczos_modes, lowest_confirmed};
+use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed};
 use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
@@ -53,6 +53,12 @@ pub enum AnalysisError {
         /// Why the dense solver was needed.
         why: &'static str,
     },
+    /// The drive frequency is repeated: the drive mode, and hence z, has no derivatives.
+    #[error("the drive frequency is repeated (e.g. a straight tube): the drive mode, and hence z, has no derivatives; choose a tube whose drive mode is separated")]
+    RepeatedDriveFrequency,
+    /// The system of the eigenpair derivatives is singular (see [`crate::sensitivity::nelson`]).
+    #[error("the eigenpair derivatives cannot be solved: a part of the chain resonates at the drive frequency")]
+    SingularDerivativeSystem,
     /// More modes were asked for than [`MAX_MODES`].
     #[error("{requested} modes asked for (listed or driven): at most {limit}")]
     TooManyModes {
@@ -279,19 +285,25 @@ fn drive_shape_at_rest(
     (combine(&basis[0]), basis[1..].iter().map(combine).collect())
 }
 
-/// The solved drive problem behind an [`Analysis`], kept for the sensitivity analysis.
+/// The solved drive problem behind an [`Analysis`], kept for the sensitivity analysis: O(n),
+/// no dense matrix (the sensitivities apply the chain operators, [`crate::assembly::chain`]).
 #[derive(Clone, Debug)]
 pub struct DriveState {
-    /// Elements, transfer functions and reduced matrices.
-    pub system: ReducedSystem<f64>,
-    /// `C^(q)` at the tube's mass flow.
-    pub damping: DMatrix<f64>,
-    /// `K^(q)`, with repeated partners of the drive mode moved away (equal to `K^(q)` otherwise).
-    pub stiffness: DMatrix<f64>,
+    /// The elements, in flow order.
+    pub elements: Vec<Element<f64>>,
+    /// Their transfer functions (eq. 11).
+    pub transfer: Transfer<f64>,
     /// The drive eigenpair `(s, v^(q))`, `s = i omega`, `v^T M v = 1`.
     pub pair: Eigenpair<f64>,
     /// The undamped modes behind the mode list (at least as many as listed).
     pub undamped: UndampedModes,
+}
+
+impl DriveState {
+    /// The reduced system as chain operators.
+    pub fn chain(&self) -> ChainSystem<'_, f64> {
+        ChainSystem { elements: &self.elements, transfer: &self.transfer }
+    }
 }
 
 /// The eigen solution of a mesh: undamped modes and the drive eigenpair.
@@ -300,8 +312,6 @@ struct Solution {
     pair: Eigenpair<f64>,
     /// The other members of a repeated drive frequency (M-orthonormal), if any.
     partners: Vec<DVector<f64>>,
-    /// The dense reduced system, if the solution needed it.
-    dense: Option<DenseSystem>,
 }
 
 /// The dense reduced matrices as the drive iteration and the sensitivities use them.
@@ -356,7 +366,7 @@ fn chain_solution(
         omega0,
         &at_rest(omega0, &modes.shapes.column(index).into_owned()),
     )?;
-    Ok(Some(Solution { modes, pair, partners: Vec::new(), dense: None }))
+    Ok(Some(Solution { modes, pair, partners: Vec::new() }))
 }
 
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
@@ -385,7 +395,7 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     };
     let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
-    Ok(Solution { modes, pair, partners, dense: Some(dense) })
+    Ok(Solution { modes, pair, partners })
 }
 
 /// What the sensors see of a drive eigenpair (eqs. 17-19).
@@ -443,24 +453,25 @@ pub fn analyze_mesh(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Res
 }
 
 /// Analyse a given mesh of the tube and keep the solved drive problem for the sensitivity
-/// analysis. The sensitivities need the dense reduced matrices, and they differentiate the
-/// eigenpairs of exactly those matrices, so this takes the dense path throughout.
+/// analysis, on the chain solver where it confirms its modes (else the dense fallback). A
+/// repeated drive frequency has no derivatives, so it is an error here, for every command.
 pub fn analyze_with_state(
     tube: &Tube<f64>,
     mesh: Mesh<f64>,
     options: &Options,
 ) -> Result<(Analysis, DriveState), AnalysisError> {
-    let Solved { analysis, elements, transfer, solution } = solve(tube, mesh, options, Solver::Dense)?;
-    let DenseSystem { matrices, damping, stiffness } = match solution.dense {
-        Some(dense) => dense,
-        None => {
-            let omega0 = solution.modes.omegas[tube.drive_mode - 1];
-            let matrices = assembly::system_matrices(&elements, &transfer);
-            DenseSystem::new(matrices, &solution.partners, omega0, tube.fluid.mass_flow)
-        }
-    };
-    let system = ReducedSystem { elements, transfer, matrices };
-    Ok((analysis, DriveState { system, damping, stiffness, pair: solution.pair, undamped: solution.modes }))
+    let Solved { analysis, elements, transfer, solution } = solve(tube, mesh, options, Solver::Chain)?;
+    if analysis.drive_repeated {
+        return Err(AnalysisError::RepeatedDriveFrequency);
+    }
+    let undamped = lanczos::sharpened(&ChainSystem { elements: &elements, transfer: &transfer }, &solution.modes);
+    Ok((analysis, DriveState { elements, transfer, pair: solution.pair, undamped }))
+}
+
+/// Analyse a given mesh on the dense solver throughout (dense reduced matrices and their EVD):
+/// the oracle the chain solver is tested against, limited to [`DENSE_ELEMENT_LIMIT`] elements.
+pub fn analyze_dense(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
+    solve(tube, mesh, options, Solver::Dense).map(|solved| solved.analysis)
 }
 
 /// Which eigen solver produced an analysis.
@@ -495,7 +506,7 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
         Some(solution) => (Solver::Chain, solution),
         None if elements.len() > DENSE_ELEMENT_LIMIT => {
             let why = match path {
-                Solver::Dense => "a derivative (gradients, gradcheck, sweep, optimize)",
+                Solver::Dense => "the dense solver",
                 Solver::Chain => "a repeated or close frequency the chain solver could not confirm",
             };
             return Err(AnalysisError::TooLargeForDense { elements: elements.len(), limit: DENSE_ELEMENT_LIMIT, why });

@@ -3,15 +3,15 @@
 //! list, and the dense fallback where the chain solver cannot confirm its modes.
 
 mod common;
-use coriolis::analysis::{analyze_mesh, analyze_with_state, Options, Solver};
+use coriolis::analysis::{analyze_dense, analyze_mesh, Options, Solver};
 use coriolis::Tube;
 
 fn compare(name: &str, tube: &Tube<f64>, expected: Solver) {
     let options = Options::default();
     let fast = analyze_mesh(tube, tube.path.mesh(), &options).expect("chain analysis");
-    let (dense, _) = analyze_with_state(tube, tube.path.mesh(), &options).expect("dense analysis");
+    let dense = analyze_dense(tube, tube.path.mesh(), &options).expect("dense analysis");
     assert_eq!(fast.solver, expected, "{name}: solver");
-    assert_eq!(dense.solver, Solver::Dense, "{name}: the stateful analysis is dense");
+    assert_eq!(dense.solver, Solver::Dense, "{name}: the oracle is dense");
     assert!(common::relative(fast.omega, dense.omega) < 1e-12, "{name}: omega {} vs {}", fast.omega, dense.omega);
     let dz = common::relative(fast.sensitivity, dense.sensitivity);
     assert!(dz < 1e-9, "{name}: z {} vs {} ({dz:e})", fast.sensitivity, dense.sensitivity);

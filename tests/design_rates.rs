@@ -15,7 +15,7 @@ use coriolis::Tube;
 fn members_agree(tube: &Tube<f64>, names: &[&str]) {
     let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let selection = Selection::of(&a);
-    let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum());
+    let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum()).expect("derivatives");
     let flow = 1.0;
     for name in names {
         let parameter = Parameter::parse(name, tube).expect("name");

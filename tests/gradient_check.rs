@@ -65,7 +65,10 @@ fn section_4_2_derivatives_have_the_expected_signs() {
 fn repeated_drive_frequency_is_reported_not_differentiated() {
     let tube = common::straight_tube(1.2, 16, Vector3::z());
     let parameters = [Parameter::parse("outer_diameter", &tube).expect("name")];
-    assert!(matches!(gradient_check(&tube, &parameters, &[Criterion::Omega]), Err(CheckError::RepeatedDriveFrequency)));
+    assert!(matches!(
+        gradient_check(&tube, &parameters, &[Criterion::Omega]),
+        Err(CheckError::Analysis(coriolis::AnalysisError::RepeatedDriveFrequency))
+    ));
 }
 
 #[test]

@@ -24,11 +24,11 @@ fn close(hand: &DVector<f64>, dual: &DVector<f64>, what: &str) {
 fn transfer_and_matrix_rates_match_dual_numbers() {
     let tube = common::spatial_tube();
     let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let x = DVector::from_fn(state.system.transfer.dofs(), |i, _| ((i * 7 % 11) as f64 - 5.0) / 5.0);
+    let x = DVector::from_fn(state.transfer.dofs(), |i, _| ((i * 7 % 11) as f64 - 5.0) / 5.0);
     for name in PARAMETERS {
         let parameter = Parameter::parse(name, &tube).expect("name");
         let shape = ShapeRate::new(&tube, &analysis.mesh, &parameter);
-        let rate = SystemRate::new(&tube, &analysis.mesh, &state.system, &shape);
+        let rate = SystemRate::new(&tube, &analysis.mesh, state.chain(), &shape);
         let dual = reduced_system(&parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)), &tube.material, &tube.fluid)
             .expect("dual reduction");
         let eps = |m: &DMatrix<Dual64>| m.map(|d| d.eps);
@@ -59,8 +59,8 @@ fn nelson_eigenpair_rates_match_dual_newton() {
     let tube = common::spatial_tube();
     let (_, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let flow = tube.fluid.mass_flow;
-    let f64_matrices = &state.system.matrices;
-    let nelson = EigenDerivative::new(&f64_matrices.mass, &state.damping, &state.stiffness, &state.pair);
+    // Nelson's method on the chain operators; the dual numbers run on the dense matrices.
+    let nelson = EigenDerivative::new(state.chain(), flow, &state.pair).expect("regular");
     for name in PARAMETERS {
         let parameter = Parameter::parse(name, &tube).expect("name");
         let dual = reduced_system(&parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)), &tube.material, &tube.fluid)

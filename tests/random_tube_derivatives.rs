@@ -96,9 +96,9 @@ proptest! {
     /// analysis give the same drive frequency, sensitivity and mode list on random 3D tubes.
     #[test]
     fn chain_and_dense_solvers_agree_on_random_tubes(tube in random_tube()) {
-        use coriolis::analysis::{analyze_with_state, Solver};
+        use coriolis::analysis::{analyze_dense, Solver};
         let options = Options::default();
-        let (Ok(fast), Ok((dense, _))) = (analyze(&tube, &options), analyze_with_state(&tube, tube.path.mesh(), &options)) else {
+        let (Ok(fast), Ok((dense, _))) = (analyze(&tube, &options), analyze_dense(&tube, tube.path.mesh(), &options).map(|a| (a, ()))) else {
             return Ok(());
         };
         prop_assume!(fast.solver == Solver::Chain);
@@ -107,9 +107,18 @@ proptest! {
         for (a, b) in fast.modes.iter().zip(&dense.modes) {
             prop_assert!(relative(a.omega, b.omega) < 1e-11, "mode {} vs {} on {:?} modes {:?}", a.omega, b.omega, tube, dense.modes);
         }
-        // z carries the rounding of the small flow-induced phase (up to 1e-6 on slender tubes).
+        // z carries the rounding of the small flow-induced phase (up to 1e-6 on slender tubes), on
+        // each solver its own: the chain's from `rounding_level`, the dense one's measured the
+        // same way (the outer diameter moved by a few units of its last digit).
         let (_, z_rounding) = rounding_level(&tube).expect("rounding");
-        let tolerance = 1e-10 * dense.sensitivity + 10.0 * z_rounding;
+        let outer = Parameter::parse("outer_diameter", &tube).expect("parameter");
+        let dense_rounding = (1..=8)
+            .map(|k| {
+                let mesh = outer.shaped_mesh(&tube, k as f64 * 2.0 * f64::EPSILON * outer.nominal(&tube));
+                analyze_dense(&tube, mesh, &options).map_or(0.0, |a| (a.sensitivity - dense.sensitivity).abs())
+            })
+            .fold(0.0, f64::max);
+        let tolerance = 1e-10 * dense.sensitivity + 10.0 * z_rounding.max(dense_rounding);
         prop_assert!((fast.sensitivity - dense.sensitivity).abs() <= tolerance, "z {} vs {}", fast.sensitivity, dense.sensitivity);
     }
 }

@@ -24,7 +24,7 @@
 use super::transfer::{Transfer, ELEMENT_DOFS};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
-use nalgebra::{DVector, SMatrix, SVector};
+use nalgebra::{Complex, ComplexField, DVector, SMatrix, SVector};
 
 type Matrix5<T> = SMatrix<T, 5, 5>;
 type Matrix7<T> = SMatrix<T, 7, 7>;
@@ -39,14 +39,26 @@ pub struct ChainSystem<'a, T> {
     pub transfer: &'a Transfer<T>,
 }
 
-/// `(K^(q) - sigma M^(q))^-1` by the sweeps of the module documentation.
+/// `A^-1` for a Hermitian chain operator `A = K^(q) + DF^(x)H X DF^(x)` by the sweeps of the
+/// module documentation, over the scalar `N` of `A`: `T` for `K^(q) - sigma M^(q)`
+/// ([`ChainSystem::shifted`]), `Complex<f64>` for the gyroscopic `A(i omega)`
+/// ([`ChainSystem::gyroscopic`]). Transposes are conjugate transposes, and the real
+/// propagators are lifted into `N` as the sweeps go.
 #[derive(Clone, Debug)]
-pub struct ShiftedSolver<'a, T> {
-    transfer: &'a Transfer<T>,
-    /// `H_k^-1` per element but the last.
-    pivots_inverse: Vec<Matrix5<T>>,
+pub struct ChainFactor<N> {
+    /// `(T_k, B_k)` of eq. (11) lifted into `N`, once, for the sweeps of every solve.
+    propagators: Vec<(Matrix7<N>, SMatrix<N, 7, 5>)>,
+    /// `H_k^-1` per element but the last (for the first element, with the pivot DOF removed
+    /// if one was asked for).
+    pivots_inverse: Vec<Matrix5<N>>,
     /// `F_k = H_k^-1 G_k` (zero for the first element, whose upstream node is clamped).
-    feedback: Vec<SMatrix<T, 5, 7>>,
+    feedback: Vec<SMatrix<N, 5, 7>>,
+}
+
+/// `(K^(q) - sigma M^(q))^-1` with its Sturm count.
+#[derive(Clone, Debug)]
+pub struct ShiftedSolver<T> {
+    factor: ChainFactor<T>,
     /// Number of negative eigenvalues of the pivots `H_k`.
     negative: usize,
 }
@@ -118,49 +130,107 @@ impl<'a, T: Real> ChainSystem<'a, T> {
 
     /// Factor `K^(q) - sigma M^(q)` by the backward sweep; `None` if a pivot `H_k` is singular
     /// (`sigma` at an eigenvalue of a part of the chain).
-    pub fn shifted(&self, sigma: T) -> Option<ShiftedSolver<'a, T>> {
+    pub fn shifted(&self, sigma: T) -> Option<ShiftedSolver<T>> {
+        // The nodal matrix of -sigma M^(x) (none at sigma = 0, the stiffness alone).
+        let inertia = sigma != T::zero();
+        let mut negative = 0;
+        let factor = self.eliminate(
+            |e: &Element<T>| inertia.then(|| e.mass * (-sigma)),
+            None,
+            |h: &Matrix5<T>| negative += negative_eigenvalues(h),
+        )?;
+        Some(ShiftedSolver { factor, negative })
+    }
+
+    /// Factor the gyroscopic operator `A(i omega) = K^(q) - omega^2 M^(q) + i omega Q C1^(q)` of
+    /// eq. (15) (Hermitian: `C1` is skew) for Nelson's method at its eigenvalue: the DOF `pivot`
+    /// of the first element is removed, so that the factor solves the regular system of `A`
+    /// without row and column `pivot`, and its solution is zero there. At an eigenvalue only
+    /// the last pivot of the elimination, the first element's `H_0`, is singular (it is the
+    /// Schur complement of all the others), so this is the same system as Nelson's with its
+    /// pivot in `H_0`. `None` if a pivot is singular all the same.
+    pub fn gyroscopic(&self, omega: T, mass_flow: T, pivot: usize) -> Option<ChainFactor<Complex<T>>> {
+        let (w2, wq) = (omega * omega, omega * mass_flow);
+        self.eliminate(
+            |e: &Element<T>| {
+                Some(Matrix14::<Complex<T>>::from_fn(|i, j| {
+                    Complex::new(-w2 * e.mass[(i, j)], wq * e.coriolis_per_flow[(i, j)])
+                }))
+            },
+            Some(pivot),
+            |_| (),
+        )
+    }
+
+    /// The backward sweep of the module documentation for `A = K^(q) + DF^(x)H X DF^(x)`, with
+    /// the element matrices `X_e = nodal(e)` (Hermitian; `None`: zero). `pivot` removes one DOF
+    /// of the first element; `inspect` sees each pivot `H_k`.
+    fn eliminate<N: ComplexField + Copy + From<T>>(
+        &self,
+        nodal: impl Fn(&Element<T>) -> Option<Matrix14<N>>,
+        pivot: Option<usize>,
+        mut inspect: impl FnMut(&Matrix5<N>),
+    ) -> Option<ChainFactor<N>> {
         let n = self.elements.len();
         let props = &self.transfer.propagators;
-        // The node blocks of -sigma M^(x) (none at sigma = 0, the stiffness alone).
-        let inertia = sigma != T::zero();
-        let mass_block = |e: usize, r: usize, c: usize| -> Matrix7<T> {
-            self.elements[e].mass.fixed_view::<7, 7>(7 * r, 7 * c) * (-sigma)
+        let lift = |x: &T| N::from(*x);
+        let zero = Matrix7::<N>::zeros;
+        let block = |x: &Option<Matrix14<N>>, r: usize, c: usize| -> Matrix7<N> {
+            x.as_ref().map_or_else(zero, |x| x.fixed_view::<7, 7>(7 * r, 7 * c).into_owned())
         };
-        let node_mass =
-            |k: usize| if inertia { mass_block(k - 1, 1, 1) + mass_block(k, 0, 0) } else { Matrix7::zeros() };
+        // The nodal matrices of the element downstream (k) and upstream (k - 1) of node k.
+        let mut down = nodal(&self.elements[n - 1]);
+        let mut up = if n > 1 { nodal(&self.elements[n - 2]) } else { None };
         let outlet = self.elements[n - 1].jacobian.fixed_columns::<7>(0);
-        // P at node n - 1: its mass from both elements and the last element's stiffness.
-        let mut p = node_mass(n - 1) + outlet.transpose() * self.elements[n - 1].stiffness * outlet;
-        let mut pivots_inverse = vec![Matrix5::<T>::zeros(); n - 1];
-        let mut feedback = vec![SMatrix::<T, 5, 7>::zeros(); n - 1];
-        let mut negative = 0;
+        // P at node n - 1: its share of both elements' X and the last element's stiffness.
+        let outlet_stiffness = (outlet.transpose() * self.elements[n - 1].stiffness * outlet).map(|x| lift(&x));
+        let mut p = block(&up, 1, 1) + block(&down, 0, 0) + outlet_stiffness;
+        let mut pivots_inverse = vec![Matrix5::<N>::zeros(); n - 1];
+        let mut feedback = vec![SMatrix::<N, 5, 7>::zeros(); n - 1];
+        let propagators: Vec<_> =
+            props.iter().map(|p| (p.upstream.map(|x| lift(&x)), p.dofs.map(|x| lift(&x)))).collect();
         for k in (0..n - 1).rev() {
-            let (t, b) = (&props[k].upstream, &props[k].dofs);
+            down = up;
+            up = if k > 0 { nodal(&self.elements[k - 1]) } else { None };
+            let (t, b) = propagators[k];
             let pb = p * b;
-            let h = self.elements[k].stiffness.fixed_view::<5, 5>(1, 1) + b.transpose() * pb;
-            let h = (h + h.transpose()) * T::c(0.5);
-            negative += negative_eigenvalues(&h);
-            let h_inverse = h.try_inverse()?;
+            let own = self.elements[k].stiffness.fixed_view::<5, 5>(1, 1).map(|x| lift(&x));
+            let h = own + b.transpose() * pb;
+            let h = (h + h.adjoint()) * N::from(T::c(0.5));
+            inspect(&h);
+            pivots_inverse[k] = match pivot.filter(|_| k == 0) {
+                Some(removed) => inverse_without(&h, removed)?,
+                None => h.try_inverse()?,
+            };
             if k > 0 {
-                // Node k is free: couple it to node k + 1 (N_{k+1,k} = N_{k,k+1}^T, M^(x) being
-                // symmetric) and pass the value upstream.
-                let mut g = pb.transpose() * t;
-                let mut next = t.transpose() * (p * t);
-                if inertia {
-                    let up = mass_block(k, 0, 1);
-                    g += (up * b).transpose();
-                    let coupling = up * t;
-                    next += node_mass(k) + coupling + coupling.transpose();
-                }
-                let f = h_inverse * g;
-                next -= g.transpose() * f;
-                p = (next + next.transpose()) * T::c(0.5);
+                // Node k is free: couple it to node k + 1 (N_{k+1,k} = N_{k,k+1}^H, X being
+                // Hermitian) and pass the value upstream.
+                let coupling = block(&down, 0, 1);
+                let g = pb.adjoint() * t + (coupling * b).adjoint();
+                let carried = coupling * t;
+                let mut next = t.transpose() * (p * t) + block(&up, 1, 1) + block(&down, 0, 0);
+                next += carried + carried.adjoint();
+                let f = pivots_inverse[k] * g;
+                next -= g.adjoint() * f;
+                p = (next + next.adjoint()) * N::from(T::c(0.5));
                 feedback[k] = f;
             }
-            pivots_inverse[k] = h_inverse;
         }
-        Some(ShiftedSolver { transfer: self.transfer, pivots_inverse, feedback, negative })
+        Some(ChainFactor { propagators, pivots_inverse, feedback })
     }
+}
+
+/// The inverse of the 5 x 5 `h` without row and column `removed`, with zeros there.
+fn inverse_without<N: ComplexField + Copy>(h: &Matrix5<N>, removed: usize) -> Option<Matrix5<N>> {
+    let keep: Vec<usize> = (0..5).filter(|&i| i != removed).collect();
+    let inverse = SMatrix::<N, 4, 4>::from_fn(|i, j| h[(keep[i], keep[j])]).try_inverse()?;
+    let mut out = Matrix5::<N>::zeros();
+    for (i, &r) in keep.iter().enumerate() {
+        for (j, &c) in keep.iter().enumerate() {
+            out[(r, c)] = inverse[(i, j)];
+        }
+    }
+    Some(out)
 }
 
 /// The coordinates of element `e` (its two nodes) from the nodal motion.
@@ -186,28 +256,36 @@ fn negative_eigenvalues<T: Real>(h: &Matrix5<T>) -> usize {
     h.symmetric_eigenvalues().iter().filter(|&&x| x < 0.0).count()
 }
 
-impl<T: Real> ShiftedSolver<'_, T> {
-    /// The solution `q` of `(K^(q) - sigma M^(q)) q = b`.
-    pub fn solve(&self, b: &DVector<T>) -> DVector<T> {
-        let props = &self.transfer.propagators;
+impl<N: ComplexField + Copy> ChainFactor<N> {
+    /// The solution `q` of `A q = b` (with `q = 0` at a removed pivot, whose equation is dropped).
+    pub fn solve(&self, b: &DVector<N>) -> DVector<N> {
+        let props = &self.propagators;
         // Backward sweep: h_k, kept in the DOF slots of q until the forward sweep replaces it.
         let mut q = b.clone();
-        let mut p = SVector::<T, 7>::zeros();
+        let mut p = SVector::<N, 7>::zeros();
         for k in (0..props.len()).rev() {
+            let (upstream, dofs) = &props[k];
             let mut h = q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
-            h += props[k].dofs.transpose() * p;
+            h += dofs.transpose() * p;
             if k > 0 {
-                p = props[k].upstream.transpose() * p - self.feedback[k].transpose() * h;
+                p = upstream.transpose() * p - self.feedback[k].adjoint() * h;
             }
         }
-        let mut u = SVector::<T, 7>::zeros();
-        for (k, prop) in props.iter().enumerate() {
+        let mut u = SVector::<N, 7>::zeros();
+        for (k, (upstream, dofs)) in props.iter().enumerate() {
             let mut slot = q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
             let dq = self.pivots_inverse[k] * &slot - self.feedback[k] * u;
-            u = prop.upstream * u + prop.dofs * dq;
+            u = upstream * u + dofs * dq;
             slot.copy_from(&dq);
         }
         q
+    }
+}
+
+impl<T: Real> ShiftedSolver<T> {
+    /// The solution `q` of `(K^(q) - sigma M^(q)) q = b`.
+    pub fn solve(&self, b: &DVector<T>) -> DVector<T> {
+        self.factor.solve(b)
     }
 
     /// Number of eigenvalues `omega^2` of `K phi = omega^2 M phi` below `sigma` (Sylvester).

@@ -5,6 +5,6 @@ pub mod chain;
 pub mod matrices;
 pub mod transfer;
 
-pub use chain::{ChainSystem, ShiftedSolver};
+pub use chain::{ChainFactor, ChainSystem, ShiftedSolver};
 pub use matrices::{system_matrices, SystemMatrices};
 pub use transfer::{dof_count, transfer, Transfer, TransferError};

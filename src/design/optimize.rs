@@ -164,7 +164,7 @@ fn evaluate_scaled(
     let selection = Selection::of(&analysis);
     let rates: Vec<Measures<Dual64>> = if gradients {
         let parameters: Vec<_> = problem.variables.iter().map(|v| v.parameter).collect();
-        hand_rates(&tube, &analysis, &state, &parameters, flow)
+        hand_rates(&tube, &analysis, &state, &parameters, flow)?
     } else {
         Vec::new()
     };

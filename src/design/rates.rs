@@ -6,25 +6,23 @@
 //!   `dl^0` (section 3.1.2), `d omega` and `d z` ([`HandSensitivity`]), the listed frequencies'
 //!   `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` (`phi_j^T M phi_j = 1`) and
 //!   the pressure drop's rate; the centreline and tangents then carry them by the chain rule.
-//! - [`dual_measures`]: the generic pipeline on dual numbers seeded on the parameter, each
-//!   listed frequency refined by Newton iterations in dual arithmetic (no Nelson step).
+//! - [`dual_measures`]: the generic element and transfer code on dual numbers seeded on the
+//!   parameter, with the chain operators in dual arithmetic ([`dual_drive`]).
 
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop_derivative, pressure_drop_pascal};
-use crate::analysis::{reduced_system, Analysis, AnalysisError, DriveState};
+use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
 use crate::geometry::path::{Mesh, Node};
 use crate::geometry::section::Section;
-use crate::modal::gyroscopic::{refine, Eigenpair};
-use crate::scalar::Real;
-use crate::sensitivity::dual::drive_quantities;
+use crate::sensitivity::dual::{dual_drive, DualDrive};
 use crate::sensitivity::hand::HandSensitivity;
 use crate::sensitivity::shape_rates::ShapeRate;
 use crate::sensitivity::system_rates::SystemRate;
 use crate::sensitivity::{Diameter, Parameter};
 use crate::tube::Tube;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::DVector;
 use num_dual::Dual64;
 
 /// `d(outer, inner diameter)/dp` of every element.
@@ -81,7 +79,7 @@ pub fn hand_measures(
         segment_of_element: mesh.segment_of_element.clone(),
     };
     let lengths = analysis.element_lengths.iter().zip(&d_lengths).map(|(&l, &dl)| lift(l, dl)).collect();
-    let rate = SystemRate::new(tube, mesh, &state.system, &shape);
+    let rate = SystemRate::new(tube, mesh, state.chain(), &shape);
     let (d_omega, d_z) = hand.derivative_along(&rate);
     let modes = (0..analysis.modes.len())
         .map(|j| {
@@ -109,9 +107,9 @@ pub fn hand_rates(
     state: &DriveState,
     parameters: &[Parameter],
     mass_flow: f64,
-) -> Vec<Measures<Dual64>> {
-    let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum());
-    parameters.iter().map(|p| hand_measures(tube, analysis, state, &hand, p, mass_flow)).collect()
+) -> Result<Vec<Measures<Dual64>>, AnalysisError> {
+    let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum())?;
+    Ok(parameters.iter().map(|p| hand_measures(tube, analysis, state, &hand, p, mass_flow)).collect())
 }
 
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
@@ -123,17 +121,18 @@ pub fn criteria_gradients(
     parameters: &[Parameter],
     criteria: &[Criterion],
     mass_flow: f64,
-) -> Vec<Vec<f64>> {
+) -> Result<Vec<Vec<f64>>, AnalysisError> {
     let values = Measures::of(analysis, &tube.fluid, mass_flow);
     let selection = Selection::of(analysis);
-    hand_rates(tube, analysis, state, parameters, mass_flow)
+    Ok(hand_rates(tube, analysis, state, parameters, mass_flow)?
         .iter()
         .map(|rates| criteria.iter().map(|c| c.rate(&values, rates, &selection)).collect())
-        .collect()
+        .collect())
 }
 
 /// The rates of the measures of an analysed tube by dual numbers seeded on `parameter`, from
-/// the converged `f64` drive pair and listed modes of `state`, the pressure drop at `mass_flow`.
+/// the converged `f64` drive pair and listed modes of `state` ([`dual_drive`]), the pressure
+/// drop at `mass_flow`.
 pub fn dual_measures(
     tube: &Tube<f64>,
     analysis: &Analysis,
@@ -141,22 +140,10 @@ pub fn dual_measures(
     parameter: &Parameter,
     mass_flow: f64,
 ) -> Result<Measures<Dual64>, AnalysisError> {
-    let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
-    let system = reduced_system(&mesh, &tube.material, &tube.fluid)?;
-    let (omega, z) = drive_quantities(tube, &system, &state.pair, analysis.phase_difference.signum())?;
-    let lengths: Vec<Dual64> = system.elements.iter().map(|e| e.initial_length).collect();
-    let m = &system.matrices;
-    let no_flow = DMatrix::<Dual64>::zeros(m.mass.nrows(), m.mass.ncols());
-    let lift = |x: f64| Complex::new(Dual64::c(0.0), Dual64::c(x));
-    let modes = (0..analysis.modes.len())
-        .map(|j| {
-            let guess = Eigenpair {
-                eigenvalue: lift(state.undamped.omegas[j]),
-                vector: state.undamped.shapes.column(j).map(|x| Complex::new(Dual64::c(x), Dual64::c(0.0))),
-            };
-            refine(&m.mass, &no_flow, &m.stiffness, guess).map(|pair| pair.eigenvalue.im)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let DualDrive { mesh, elements, omega, z, mut modes } =
+        dual_drive(tube, state, parameter, analysis.phase_difference.signum())?;
+    modes.truncate(analysis.modes.len());
+    let lengths: Vec<Dual64> = elements.iter().map(|e| e.initial_length).collect();
     let pressure = pressure_drop_pascal(&mesh, &lengths, &tube.fluid, mass_flow);
     Ok(Measures::new(&mesh, lengths, omega, z, modes, pressure))
 }

@@ -162,3 +162,31 @@ pub fn lowest_confirmed(system: &ChainSystem<'_, f64>, modes: &UndampedModes, ne
     let shift = last + 0.25 * (next - last);
     system.shifted(shift).is_some_and(|solver| solver.eigenvalues_below() == count)
 }
+
+/// The modes with their shapes sharpened to full precision by two steps of inverse iteration,
+/// `x <- (K - sigma M)^-1 M x` at `sigma = omega_j^2 (1 - 1e-9)` (O(n) each, on the chain),
+/// and their frequencies from the Rayleigh quotients. Lanczos stops at a residual relative to
+/// the lowest mode, which leaves a higher mode's shape wrong by about `1e-10 (omega_j /
+/// omega_1)^2` over its gap; the rate of `omega_j`, `phi^T (dK - omega^2 dM) phi / (2 omega)`,
+/// carries that error to first order. Two steps reduce it by `(1e-9 / gap)^2`. A mode whose
+/// shift meets a singular pivot keeps its Lanczos shape.
+pub fn sharpened(system: &ChainSystem<'_, f64>, modes: &UndampedModes) -> UndampedModes {
+    let mut out = modes.clone();
+    for (j, omega) in modes.omegas.iter().enumerate() {
+        let Some(solver) = system.shifted(omega * omega * (1.0 - 1e-9)) else {
+            continue;
+        };
+        let phi = modes.shapes.column(j).into_owned();
+        let mut x = phi.clone();
+        for _ in 0..2 {
+            x = solver.solve(&system.mass_times(&x));
+            x /= x.amax();
+        }
+        let m_x = system.mass_times(&x);
+        let norm = x.dot(&m_x).sqrt() * m_x.dot(&phi).signum();
+        x /= norm;
+        out.omegas[j] = (x.dot(&system.stiffness_times(&x)) / x.dot(&system.mass_times(&x))).sqrt();
+        out.shapes.set_column(j, &x);
+    }
+    out
+}

@@ -5,7 +5,7 @@
 use super::finite_difference::{central_difference, step};
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
-use crate::analysis::{analyze_with_state, Analysis, AnalysisError, Options};
+use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::rates::{dual_measures, hand_measures};
 use crate::design::{Criterion, Measures, Selection};
 use crate::tube::Tube;
@@ -22,6 +22,12 @@ pub const DIFFERENCE_TOLERANCE: f64 = 1e-4;
 /// cancelling rates of the stiff element matrices, and their hand-derived rates were seen to
 /// carry up to about 400 times `delta / scale` on random tubes.
 pub const EXACT_NOISE_MARGIN: f64 = 1000.0;
+/// Allowance for the measured scatter of the hand-derived derivative itself: its largest change
+/// when the outer diameter moves by a few units of its last digit (far below any physical
+/// effect, so only rounding changes it). Rates that sum large cancelling terms (a node's rotation
+/// by 1 rad turns its elements' stiff matrices strongly, yet leaves a mode separation almost
+/// unchanged) carry more rounding than the value's own, up to a few thousand times it.
+pub const EXACT_SCATTER_MARGIN: f64 = 10.0;
 /// Allowance for the rounding of central differences, in units of `delta / (2 h)`: the
 /// Richardson combination carries about `3 delta / (2 h)`, and `delta` sampled at a few points
 /// ([`rounding_level`]) was seen to fall short of the worst case by up to 4 times.
@@ -38,11 +44,12 @@ pub const DIFFERENCE_NOISE_MARGIN: f64 = 30.0;
 /// an exact derivative then carries about `delta / scale` (the scale being the parameter's
 /// value, the shorter element next to a node for node positions, or 1 rad) and a central
 /// difference of step `h` about `delta / (2 h)`:
-/// `exact floor = EXACT_NOISE_MARGIN delta / scale / EXACT_TOLERANCE`,
+/// `exact floor = max(EXACT_NOISE_MARGIN delta / scale, EXACT_SCATTER_MARGIN scatter) / EXACT_TOLERANCE`
+/// with the measured scatter of the hand-derived rate ([`EXACT_SCATTER_MARGIN`]),
 /// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`.
-fn floors(delta: f64, scale: f64, h: f64) -> (f64, f64) {
+fn floors(delta: f64, scatter: f64, scale: f64, h: f64) -> (f64, f64) {
     (
-        EXACT_NOISE_MARGIN * delta / scale / EXACT_TOLERANCE,
+        (EXACT_NOISE_MARGIN * delta / scale).max(EXACT_SCATTER_MARGIN * scatter) / EXACT_TOLERANCE,
         DIFFERENCE_NOISE_MARGIN * delta / (2.0 * h) / DIFFERENCE_TOLERANCE,
     )
 }
@@ -65,6 +72,13 @@ fn check_options(tube: &Tube<f64>) -> Options {
     Options { mode_count: Options::default().mode_count.max(tube.drive_mode) }
 }
 
+/// The outer diameter moved by `k` times two units of its last digit: the perturbation behind
+/// the rounding levels.
+fn ulp_mesh(tube: &Tube<f64>, k: usize) -> crate::geometry::path::Mesh<f64> {
+    let parameter = Parameter::Section { diameter: super::parameter::Diameter::Outer, segment: None };
+    parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * parameter.nominal(tube))
+}
+
 /// Rounding level of each probed value: the largest change when the outer diameter moves by a
 /// few units of its last digit (far below any physical effect), at least 4 machine epsilons of
 /// the value's size (the tube's size for a position or length, 1 for a ratio).
@@ -75,9 +89,7 @@ fn rounding_of(
     size: f64,
 ) -> Result<Vec<f64>, AnalysisError> {
     let options = check_options(tube);
-    let parameter = Parameter::Section { diameter: super::parameter::Diameter::Outer, segment: None };
-    let diameter = parameter.nominal(tube);
-    let (base, _) = analyze_with_state(tube, tube.path.mesh(), &options)?;
+    let base = analyze_mesh(tube, tube.path.mesh(), &options)?;
     let base = probe_values(probes, &base, selection, tube);
     let mut delta: Vec<f64> = probes
         .iter()
@@ -92,8 +104,7 @@ fn rounding_of(
         })
         .collect();
     for k in 1..=8 {
-        let shaped = parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * diameter);
-        let (a, _) = analyze_with_state(tube, shaped, &options)?;
+        let a = analyze_mesh(tube, ulp_mesh(tube, k), &options)?;
         for (d, (v, b)) in delta.iter_mut().zip(probe_values(probes, &a, selection, tube).iter().zip(&base)) {
             *d = d.max((v - b).abs());
         }
@@ -103,7 +114,7 @@ fn rounding_of(
 
 /// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see `rounding_of`).
 pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
-    let (analysis, _) = analyze_with_state(tube, tube.path.mesh(), &check_options(tube))?;
+    let analysis = analyze_mesh(tube, tube.path.mesh(), &check_options(tube))?;
     let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
     let delta = rounding_of(tube, &probes, &Selection::of(&analysis), 1.0)?;
     Ok((delta[0], delta[1]))
@@ -169,9 +180,6 @@ pub enum CheckError {
     /// The analysis failed.
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
-    /// The drive frequency is repeated: the eigenvector derivative is undefined.
-    #[error("the drive frequency is repeated (e.g. a straight tube): the eigenvector and hence z have no derivative; choose a tube whose drive mode is separated")]
-    RepeatedDriveFrequency,
 }
 
 /// The characteristic scale of a parameter used for the near-zero floors.
@@ -197,9 +205,6 @@ pub fn gradient_check(
 ) -> Result<GradientCheck, CheckError> {
     let options = check_options(tube);
     let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options)?;
-    if analysis.drive_repeated {
-        return Err(CheckError::RepeatedDriveFrequency);
-    }
     let selection = Selection::of(&analysis);
     let flow = tube.fluid.mass_flow;
     let measures = Measures::of(&analysis, &tube.fluid, flow);
@@ -226,7 +231,13 @@ pub fn gradient_check(
             rounding,
         })
         .collect();
-    let hand = HandSensitivity::new(tube, &analysis, &state, analysis.phase_difference.signum());
+    let sign = analysis.phase_difference.signum();
+    let hand = HandSensitivity::new(tube, &analysis, &state, sign)?;
+    // The same at 4 designs a few units of the last digit away, for the scatter of the rates.
+    let perturbed =
+        (1..=4).map(|k| analyze_with_state(tube, ulp_mesh(tube, k), &options)).collect::<Result<Vec<_>, _>>()?;
+    let perturbed_hands =
+        perturbed.iter().map(|(a, s)| HandSensitivity::new(tube, a, s, sign)).collect::<Result<Vec<_>, _>>()?;
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
@@ -238,9 +249,17 @@ pub fn gradient_check(
         })?;
         let dual = rate_of(&dual_measures(tube, &analysis, &state, parameter, flow)?);
         let exact = rate_of(&hand_measures(tube, &analysis, &state, &hand, parameter, flow));
+        let mut scatter = vec![0.0_f64; probes.len()];
+        for ((a, s), h) in perturbed.iter().zip(&perturbed_hands) {
+            for (d, (r, e)) in
+                scatter.iter_mut().zip(rate_of(&hand_measures(tube, a, s, h, parameter, flow)).iter().zip(&exact))
+            {
+                *d = d.max((r - e).abs());
+            }
+        }
         for (i, probe) in probes.iter().enumerate() {
             let (d, f, hd) = (dual[i], fd[i], exact[i]);
-            let (exact_floor, difference_floor) = floors(rounding[i], scale(parameter, tube), h);
+            let (exact_floor, difference_floor) = floors(rounding[i], scatter[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
             let rel_hand_fd = rel(hd, f, difference_floor);

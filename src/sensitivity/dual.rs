@@ -1,37 +1,80 @@
-//! The dual-number path: the generic element, assembly and transfer code run on num-dual's
-//! numbers seeded on one parameter, and the drive eigenpair refined by full Newton iterations on
-//! the bordered eigen equations in dual arithmetic from the converged f64 pair. The dual parts
-//! are exact derivatives and share no formula with the hand-derived path (no Nelson step).
+//! The dual-number path: the generic element and transfer code run on num-dual's numbers seeded
+//! on one parameter, and the chain operators of eq. (14) applied in dual arithmetic. The dual
+//! parts of the operators are exact rates and share no formula with the hand-derived ones
+//! ([`super::system_rates`]); from them the drive eigenpair's rate follows by one bordered solve
+//! with the f64 factor (the first-order Newton step from the converged pair, Nelson's system,
+//! [`super::nelson`]), and each undamped mode's frequency rate by the stationary Rayleigh
+//! quotient `omega_j^2 = phi^T K phi / phi^T M phi` at the f64 shape. Everything is O(n).
+//! (`tests/intermediate_derivatives.rs` checks the eigenpair step itself against full Newton
+//! iterations on the dense dual matrices.)
 
-use crate::analysis::{reduced_system, AnalysisError, DriveState, ReducedSystem};
-use crate::modal::gyroscopic::{refine, Eigenpair};
+use super::nelson::EigenDerivative;
+use crate::analysis::{elements, AnalysisError, DriveState};
+use crate::assembly::{transfer, ChainSystem, Transfer};
+use crate::element::Element;
+use crate::geometry::path::Mesh;
 use crate::modal::measurement::{along, nodal_mode, phase_difference};
-use crate::scalar::Real;
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
-use nalgebra::Complex;
+use nalgebra::{Complex, DVector};
 use num_dual::Dual64;
 
-/// Drive frequency `omega` (rad/s) and measurement sensitivity `z` (rad s/kg, with the sign that
-/// makes the nominal value positive) of a reduced system, by the generic pipeline from the f64
-/// eigenpair.
-pub fn drive_quantities<T: Real>(
+/// The tube's elements and transfer functions on dual numbers seeded on one parameter, with the
+/// drive frequency, `z` and the undamped frequencies as dual numbers.
+pub struct DualDrive {
+    /// The mesh, moving with the parameter.
+    pub mesh: Mesh<Dual64>,
+    /// Its elements.
+    pub elements: Vec<Element<Dual64>>,
+    /// Drive frequency `omega` (rad/s).
+    pub omega: Dual64,
+    /// Measurement sensitivity `z` (rad s/kg), with the sign that makes the nominal value positive.
+    pub z: Dual64,
+    /// The undamped frequencies of the state's modes (rad/s).
+    pub modes: Vec<Dual64>,
+}
+
+/// `X v` of a real-valued dual operator for a complex f64 vector, the dual parts only.
+fn rate_of(x: impl Fn(&DVector<Dual64>) -> DVector<Dual64>, v: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {
+    let (re, im) = (x(&v.map(|c| Dual64::from(c.re))), x(&v.map(|c| Dual64::from(c.im))));
+    DVector::from_fn(v.len(), |i, _| Complex::new(re[i].eps, im[i].eps))
+}
+
+/// The drive quantities and undamped frequencies of `tube` by dual numbers seeded on `parameter`,
+/// from the solved f64 `state`; `sign` makes the nominal `z` positive.
+pub fn dual_drive(
     tube: &Tube<f64>,
-    system: &ReducedSystem<T>,
-    start: &Eigenpair<f64>,
+    state: &DriveState,
+    parameter: &Parameter,
     sign: f64,
-) -> Result<(T, T), AnalysisError> {
-    let m = &system.matrices;
-    let damping = &m.coriolis_per_flow * T::c(tube.fluid.mass_flow);
-    let guess = Eigenpair {
-        eigenvalue: Complex::new(T::c(start.eigenvalue.re), T::c(start.eigenvalue.im)),
-        vector: start.vector.map(|c| Complex::new(T::c(c.re), T::c(c.im))),
-    };
-    let pair = refine(&m.mass, &damping, &m.stiffness, guess)?;
-    let shape = nodal_mode(&system.transfer, &pair.vector);
-    let [a, b] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
-    let z = phase_difference(a, b) * T::c(sign / tube.fluid.mass_flow);
-    Ok((pair.eigenvalue.im, z))
+) -> Result<DualDrive, AnalysisError> {
+    let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
+    let elements = elements(&mesh, &tube.material, &tube.fluid);
+    let transfer: Transfer<Dual64> = transfer(&mesh.nodes, &elements)?;
+    let chain = ChainSystem { elements: &elements, transfer: &transfer };
+    let flow = tube.fluid.mass_flow;
+    let (s, v) = (state.pair.eigenvalue, &state.pair.vector);
+    // dA v = d(K - omega^2 M + i omega Q C1) v at fixed (s, v): the dual part of the residual.
+    let lift = |x: DVector<f64>| x.map(Dual64::from);
+    let (a, b) = (lift(v.map(|c| c.re)), lift(v.map(|c| c.im)));
+    let ([re, im], _) = chain.gyroscopic_residual(&a, &b, Dual64::from(s.im), Dual64::from(flow));
+    let da_v = DVector::from_fn(v.len(), |i, _| Complex::new(re[i].eps, im[i].eps));
+    let dm_v = rate_of(|x| chain.mass_times(x), v);
+    let eigen =
+        EigenDerivative::new(state.chain(), flow, &state.pair).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
+    let (ds, dv) = eigen.derivative(&dm_v, &da_v);
+    let moving =
+        DVector::from_fn(v.len(), |i, _| Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im)));
+    let shape = nodal_mode(&transfer, &moving);
+    let [p, q] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
+    let z = phase_difference(p, q) * Dual64::from(sign / flow);
+    let modes = (0..state.undamped.omegas.len())
+        .map(|j| {
+            let phi = lift(state.undamped.shapes.column(j).into_owned());
+            nalgebra::ComplexField::sqrt(phi.dot(&chain.stiffness_times(&phi)) / phi.dot(&chain.mass_times(&phi)))
+        })
+        .collect();
+    Ok(DualDrive { mesh, elements, omega: Dual64::new(s.im, ds.im), z, modes })
 }
 
 /// `(d omega/dp, d z/dp)` by dual numbers seeded on `parameter`.
@@ -41,8 +84,6 @@ pub fn dual_derivative(
     parameter: &Parameter,
     sign: f64,
 ) -> Result<(f64, f64), AnalysisError> {
-    let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
-    let system = reduced_system(&mesh, &tube.material, &tube.fluid)?;
-    let (omega, z) = drive_quantities(tube, &system, &state.pair, sign)?;
-    Ok((omega.eps, z.eps))
+    let drive = dual_drive(tube, state, parameter, sign)?;
+    Ok((drive.omega.eps, drive.z.eps))
 }

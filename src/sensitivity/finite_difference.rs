@@ -1,6 +1,6 @@
 //! Central finite differences of the production f64 analysis, the third, formula-free check.
 
-use crate::analysis::{analyze_with_state, Analysis, AnalysisError, Options};
+use crate::analysis::{analyze_mesh, Analysis, AnalysisError, Options};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 
@@ -34,8 +34,7 @@ fn central(
     options: &Options,
     values: &dyn Fn(&Analysis) -> Vec<f64>,
 ) -> Result<Vec<f64>, AnalysisError> {
-    let side =
-        |delta: f64| analyze_with_state(tube, parameter.shaped_mesh(tube, delta), options).map(|(a, _)| values(&a));
+    let side = |delta: f64| analyze_mesh(tube, parameter.shaped_mesh(tube, delta), options).map(|a| values(&a));
     let (plus, minus) = (side(h)?, side(-h)?);
     Ok(plus.iter().zip(&minus).map(|(p, m)| (p - m) / (2.0 * h)).collect())
 }

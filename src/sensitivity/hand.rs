@@ -8,7 +8,7 @@ use super::nelson::{EigenDerivative, Functionals};
 use super::parameter::Parameter;
 use super::shape_rates::ShapeRate;
 use super::system_rates::SystemRate;
-use crate::analysis::{Analysis, DriveState};
+use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::tube::Tube;
 use nalgebra::{Complex, DVector, SVector};
 
@@ -17,7 +17,7 @@ pub struct HandSensitivity<'a> {
     tube: &'a Tube<f64>,
     analysis: &'a Analysis,
     state: &'a DriveState,
-    eigen: EigenDerivative,
+    eigen: EigenDerivative<'a>,
     /// The sensors' motions `d . (DF dv)_node` as functionals of the eigenvector rate.
     sensors: Functionals,
     sign: f64,
@@ -29,11 +29,16 @@ fn combine(re: DVector<f64>, im: DVector<f64>) -> DVector<Complex<f64>> {
 
 impl<'a> HandSensitivity<'a> {
     /// Prepare the derivatives of an analysed tube; `sign` makes the nominal `z` positive.
-    pub fn new(tube: &'a Tube<f64>, analysis: &'a Analysis, state: &'a DriveState, sign: f64) -> Self {
-        let m = &state.system.matrices;
-        let eigen = EigenDerivative::new(&m.mass, &state.damping, &state.stiffness, &state.pair);
+    pub fn new(
+        tube: &'a Tube<f64>,
+        analysis: &'a Analysis,
+        state: &'a DriveState,
+        sign: f64,
+    ) -> Result<Self, AnalysisError> {
+        let eigen = EigenDerivative::new(state.chain(), tube.fluid.mass_flow, &state.pair)
+            .map_err(|_| AnalysisError::SingularDerivativeSystem)?;
         // Row of the sensor motion d . (DF q)_node: the adjoint sweep of d at the node.
-        let transfer = &state.system.transfer;
+        let transfer = &state.transfer;
         let rows: Vec<DVector<Complex<f64>>> = tube
             .sensors
             .nodes
@@ -45,14 +50,14 @@ impl<'a> HandSensitivity<'a> {
             })
             .collect();
         let sensors = eigen.functionals(&rows);
-        HandSensitivity { tube, analysis, state, eigen, sensors, sign }
+        Ok(HandSensitivity { tube, analysis, state, eigen, sensors, sign })
     }
 
     /// `(d omega/dp, d z/dp)` in SI units (per m, or per rad).
     pub fn derivative(&self, parameter: &Parameter) -> (f64, f64) {
         let (tube, mesh) = (self.tube, &self.analysis.mesh);
         let shape = ShapeRate::new(tube, mesh, parameter);
-        self.derivative_along(&SystemRate::new(tube, mesh, &self.state.system, &shape))
+        self.derivative_along(&SystemRate::new(tube, mesh, self.state.chain(), &shape))
     }
 
     /// `(d omega/dp, d z/dp)` from the rates of the reduced system along the parameter.

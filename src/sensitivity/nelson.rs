@@ -8,55 +8,57 @@
 //! `A(s) dv = -(dA + ds (2 s M + C)) v`. Nelson's particular solution `x` has `x_k = 0` at the
 //! largest component `k` of `v` (the system with row and column `k` removed is regular), and
 //! `dv = x + c v` with `c = -(v^T dM v / 2 + v^T M x)` from `d(v^T M v) = 0`. The factorization
-//! of the reduced `A(s)` is computed once and reused for every parameter.
+//! of the reduced `A(s)` is computed once and reused for every parameter: on the chain, with the
+//! pivot among the first element's DOFs ([`ChainSystem::gyroscopic`]), so that a parameter costs
+//! O(n) and the memory is O(n).
 
+use crate::assembly::{ChainFactor, ChainSystem};
 use crate::modal::gyroscopic::Eigenpair;
-use faer::linalg::solvers::{PartialPivLu, Solve};
-use faer::Mat;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DVector};
 
 type C64 = Complex<f64>;
 
-/// The factorized data of one eigenpair, ready for any number of parameter derivatives.
-pub struct EigenDerivative {
-    mass: DMatrix<f64>,
+/// Why the eigenpair derivatives cannot be prepared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the eigenpair derivative system is singular beyond the drive mode (a repeated drive frequency, or a part of the chain resonating at it)")]
+pub struct SingularNelsonSystem;
+
+/// The factorized data of one eigenpair, ready for any number of parameter derivatives; every
+/// product and solve is an O(n) sweep along the chain ([`crate::assembly::chain`]).
+pub struct EigenDerivative<'a> {
+    chain: ChainSystem<'a, f64>,
     pair: Eigenpair<f64>,
     /// `(2 s M + C) v`.
     tangent: DVector<C64>,
     /// `u^T (2 s M + C) v` with `u = conj(v)`.
     denominator: C64,
-    /// Index of the largest component of `v`.
-    pivot: usize,
-    /// LU of `A(s)` without row and column `pivot`.
-    reduced: PartialPivLu<C64>,
+    /// `A(s)` without row and column `pivot`, the largest component of `v` among the first
+    /// element's DOFs, factored on the chain.
+    reduced: ChainFactor<C64>,
 }
 
-fn complex_product(m: &DMatrix<f64>, v: &DVector<C64>) -> DVector<C64> {
-    let (re, im) = (m * v.map(|c| c.re), m * v.map(|c| c.im));
+/// `X v` for a real chain operator `X` (`M^(q)` or `C^(q)/Q`) and a complex `v`.
+fn complex_product(x: impl Fn(&DVector<f64>) -> DVector<f64>, v: &DVector<C64>) -> DVector<C64> {
+    let (re, im) = (x(&v.map(|c| c.re)), x(&v.map(|c| c.im)));
     DVector::from_fn(v.len(), |i, _| Complex::new(re[i], im[i]))
 }
 
-impl EigenDerivative {
-    /// Prepare the derivatives of `pair`, an eigenpair of `(s^2 M + s C + K) v = 0`.
-    pub fn new(mass: &DMatrix<f64>, damping: &DMatrix<f64>, stiffness: &DMatrix<f64>, pair: &Eigenpair<f64>) -> Self {
+impl<'a> EigenDerivative<'a> {
+    /// Prepare the derivatives of `pair`, an eigenpair of `(s^2 M + s C + K) v = 0` with
+    /// `C = Q C1`, `Q = mass_flow`, on the chain operators of `chain`.
+    pub fn new(
+        chain: ChainSystem<'a, f64>,
+        mass_flow: f64,
+        pair: &Eigenpair<f64>,
+    ) -> Result<Self, SingularNelsonSystem> {
         let (s, v) = (pair.eigenvalue, &pair.vector);
-        let n = v.len();
-        let tangent = complex_product(mass, v) * (s * 2.0) + complex_product(damping, v);
+        let tangent = complex_product(|x| chain.mass_times(x), v) * (s * 2.0)
+            + complex_product(|x| chain.coriolis_per_flow_times(x), v) * Complex::new(mass_flow, 0.0);
         let denominator = v.iter().zip(tangent.iter()).map(|(a, b)| a.conj() * b).sum();
-        let pivot = v.iter().enumerate().fold(0, |best, (i, c)| if c.norm() > v[best].norm() { i } else { best });
-        let skip = |i: usize| if i < pivot { i } else { i + 1 };
-        let a = Mat::<C64>::from_fn(n - 1, n - 1, |i, j| {
-            let (i, j) = (skip(i), skip(j));
-            s * s * mass[(i, j)] + s * damping[(i, j)] + stiffness[(i, j)]
-        });
-        EigenDerivative {
-            mass: mass.clone(),
-            pair: pair.clone(),
-            tangent,
-            denominator,
-            pivot,
-            reduced: a.partial_piv_lu(),
-        }
+        let first = v.len().min(crate::assembly::transfer::ELEMENT_DOFS);
+        let pivot = (0..first).fold(0, |best, i| if v[i].norm() > v[best].norm() { i } else { best });
+        let reduced = chain.gyroscopic(s.im, mass_flow, pivot).ok_or(SingularNelsonSystem)?;
+        Ok(EigenDerivative { chain, pair: pair.clone(), tangent, denominator, reduced })
     }
 
     /// `ds` and the right-hand side `f = -(dA + ds (2 s M + C)) v` of `A(s) dv = f`.
@@ -66,28 +68,13 @@ impl EigenDerivative {
         (ds, -(da_v + &self.tangent * ds))
     }
 
-    /// The index map of the system without row and column `pivot`.
-    fn skip(&self, i: usize) -> usize {
-        if i < self.pivot {
-            i
-        } else {
-            i + 1
-        }
-    }
-
     /// `(ds, dv)` of one parameter from the products of the matrix rates with `v`:
     /// `dm_v = dM v` and `da_v = dA v = s^2 dM v + s dC v + dK v`.
     pub fn derivative(&self, dm_v: &DVector<C64>, da_v: &DVector<C64>) -> (C64, DVector<C64>) {
         let v = &self.pair.vector;
-        let n = v.len();
         let (ds, f) = self.eigenvalue_rate(da_v);
-        let rhs = Mat::<C64>::from_fn(n - 1, 1, |i, _| f[self.skip(i)]);
-        let solution = self.reduced.solve(&rhs);
-        let mut x = DVector::<C64>::zeros(n);
-        for i in 0..n - 1 {
-            x[self.skip(i)] = solution[(i, 0)];
-        }
-        let m_x = complex_product(&self.mass, &x);
+        let x = self.reduced.solve(&f);
+        let m_x = complex_product(|y| self.chain.mass_times(y), &x);
         let c = -(v.dot(dm_v) * 0.5 + v.dot(&m_x));
         (ds, x + v * c)
     }
@@ -96,25 +83,14 @@ impl EigenDerivative {
     /// that each parameter needs no solve (the adjoint form of Nelson's method): with
     /// `dv = x + c v`, `x = A_r^-1 f_r` and `c = -(v^T dM v / 2 + (M v)^T x)`,
     /// `r^T dv = y_r^T f_r + c r^T v` where `A_r^T y_r = r_r`, and `(M v)^T x = y_Mv^T f_r`.
+    /// `A` is Hermitian at `s = i omega`, so `A_r^T = conj(A_r)` and `y = conj(A_r^-1 conj(r))`.
     pub fn functionals(&self, rows: &[DVector<C64>]) -> Functionals {
         let v = &self.pair.vector;
-        let n = v.len();
-        let m_v = complex_product(&self.mass, v);
-        let all: Vec<&DVector<C64>> = rows.iter().chain(std::iter::once(&m_v)).collect();
-        let mut rhs = Mat::<C64>::from_fn(n - 1, all.len(), |i, j| all[j][self.skip(i)]);
-        self.reduced.solve_transpose_in_place(&mut rhs);
-        let adjoint: Vec<DVector<C64>> = (0..all.len())
-            .map(|j| {
-                let mut y = DVector::<C64>::zeros(n);
-                for i in 0..n - 1 {
-                    y[self.skip(i)] = rhs[(i, j)];
-                }
-                y
-            })
-            .collect();
+        let m_v = complex_product(|y| self.chain.mass_times(y), v);
+        let adjoint =
+            rows.iter().chain(std::iter::once(&m_v)).map(|r| self.reduced.solve(&r.conjugate()).conjugate()).collect();
         Functionals { along_mode: rows.iter().map(|r| r.dot(v)).collect(), adjoint }
     }
-
     /// `(ds, [r_i^T dv])` of one parameter for prepared `functionals`.
     pub fn functional_rates(
         &self,

@@ -74,14 +74,6 @@ pub enum SweepError {
         /// Requested number of points.
         steps: usize,
     },
-    /// The drive frequency is repeated at a point: derivatives are undefined.
-    #[error("at {parameter} = {value}: the drive frequency is repeated, its derivatives are undefined")]
-    Repeated {
-        /// Parameter name.
-        parameter: String,
-        /// Its value there.
-        value: f64,
-    },
 }
 
 /// The tube with `parameter` at `factor` times its nominal value, validated.
@@ -151,10 +143,8 @@ pub fn sweep(
         let fail = |cause| SweepError::Analysis { parameter: parameter.name(), value, factor, cause };
         let (analysis, state) =
             analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).map_err(fail)?;
-        if analysis.drive_repeated {
-            return Err(SweepError::Repeated { parameter: parameter.name(), value });
-        }
-        let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum());
+        let hand =
+            HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum()).map_err(fail)?;
         let (d_omega, d_z) = hand.derivative(parameter);
         points.push(SweepPoint {
             factor,

@@ -9,8 +9,8 @@
 //! Each product costs O(n), so a parameter costs O(n) plus one solve in Nelson's method.
 
 use super::shape_rates::ShapeRate;
-use crate::analysis::ReducedSystem;
 use crate::assembly::transfer::ELEMENT_DOFS;
+use crate::assembly::ChainSystem;
 use crate::element::{deformation, inertia, stiffness};
 use crate::geometry::path::{Mesh, Node};
 use crate::geometry::section::SectionProperties;
@@ -35,7 +35,7 @@ struct ElementRate {
 
 /// The element and transfer-function rates of one parameter.
 pub struct SystemRate<'a> {
-    system: &'a ReducedSystem<f64>,
+    system: ChainSystem<'a, f64>,
     /// Per element, its rates (`None`: unchanged; most elements, for a node parameter).
     elements: Vec<Option<Box<ElementRate>>>,
     /// `dT_k`, `dB_k` per propagator (`None`: unchanged).
@@ -57,7 +57,7 @@ pub enum Operator {
 
 impl<'a> SystemRate<'a> {
     /// The rates of `system` (built from `mesh`) along the shape rate `rate`.
-    pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, system: &'a ReducedSystem<f64>, rate: &ShapeRate) -> Self {
+    pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, system: ChainSystem<'a, f64>, rate: &ShapeRate) -> Self {
         let n = system.elements.len();
         let mut elements: Vec<Option<Box<ElementRate>>> = Vec::with_capacity(n);
         let still = |node: &Node<f64>| node.position.norm() == 0.0 && node.euler.norm() == 0.0;

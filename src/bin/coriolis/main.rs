@@ -199,7 +199,7 @@ fn analyze(
     };
     let options = coriolis::Options { mode_count: modes as usize };
     let failed = || format!("{}: analysis failed", file.display());
-    // The gradients need the dense solver's state; the report alone takes the chain solver.
+    // The gradients need the solved state (elements, transfer functions, eigenpairs).
     let (analysis, state) = if gradients {
         let (analysis, state) =
             coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options).with_context(failed)?;
@@ -208,12 +208,16 @@ fn analyze(
         (coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options).with_context(failed)?, None)
     };
     let criteria = coriolis::design::criteria(&tube, &analysis, flow);
-    let gradient = state.map(|state| {
-        let parameters = coriolis::sensitivity::Parameter::all(&tube);
-        let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-        let table = coriolis::design::rates::criteria_gradients(&tube, &analysis, &state, &parameters, &names, flow);
-        report::Gradients { parameters, criteria: names, table }
-    });
+    let gradient = state
+        .map(|state| {
+            let parameters = coriolis::sensitivity::Parameter::all(&tube);
+            let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
+            let table =
+                coriolis::design::rates::criteria_gradients(&tube, &analysis, &state, &parameters, &names, flow)?;
+            Ok::<_, coriolis::AnalysisError>(report::Gradients { parameters, criteria: names, table })
+        })
+        .transpose()
+        .with_context(failed)?;
     let mut value = report::json(file, &tube, &analysis, &criteria);
     if let Some(g) = &gradient {
         value["gradients"] = report::gradients_json(g);

@@ -3,7 +3,8 @@
 
 use coriolis::design::Criterion;
 use coriolis::sensitivity::check::{
-    GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_TOLERANCE,
+    GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_SCATTER_MARGIN,
+    EXACT_TOLERANCE,
 };
 use coriolis::sensitivity::Parameter;
 use serde_json::{json, Value};
@@ -23,7 +24,7 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     let _ = writeln!(
         out,
         "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e} relative (or {EXACT_NOISE_MARGIN} x the rounding of an exact \
-         derivative), |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e} relative (or {DIFFERENCE_NOISE_MARGIN} x the rounding \
+         derivative, or {EXACT_SCATTER_MARGIN} x the measured scatter of the hand-derived one), |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e} relative (or {DIFFERENCE_NOISE_MARGIN} x the rounding \
          of the difference); derivatives in the criterion's unit per SI unit of the parameter; a least or largest \
          value is differentiated through its active member"
     );
