@@ -29,7 +29,7 @@ fn baseline(c: &mut Criterion) {
 }
 
 /// `analyze` (the chain solver) to omega and z alone (`mode_count = 1`, the drive mode) and with
-/// the default list of 6 modes, and the stateful dense analysis that the sensitivities start from.
+/// the default list of 6 modes, and the stateful analysis that the sensitivities start from.
 fn full_analysis(c: &mut Criterion) {
     use coriolis::analysis::analyze_with_state;
     let mut group = c.benchmark_group("analyze");
@@ -43,11 +43,9 @@ fn full_analysis(c: &mut Criterion) {
                 b.iter(|| analyze(black_box(tube), &options).expect("analysis"))
             });
         }
-        if factor < 16 {
-            group.bench_with_input(BenchmarkId::new("dense_with_state", elements), &tube, |b, tube| {
-                b.iter(|| analyze_with_state(black_box(tube), tube.path.mesh(), &Options::default()).expect("analysis"))
-            });
-        }
+        group.bench_with_input(BenchmarkId::new("with_state", elements), &tube, |b, tube| {
+            b.iter(|| analyze_with_state(black_box(tube), tube.path.mesh(), &Options::default()).expect("analysis"))
+        });
     }
     group.finish();
 }
@@ -103,5 +101,34 @@ fn gradient(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, baseline, full_analysis, gradient);
+/// The gradient of every criterion to every parameter (`analyze --gradients`), analysis included,
+/// against the fast analysis to omega and z of the same mesh, at 1x and 16x the fixture's mesh.
+fn all_criteria(c: &mut Criterion) {
+    use coriolis::analysis::analyze_with_state;
+    use coriolis::design::rates::criteria_gradients;
+    use coriolis::sensitivity::Parameter;
+    let mut group = c.benchmark_group("gradient_all_criteria");
+    group.sample_size(10);
+    for factor in [1, 16] {
+        let tube = utube(factor);
+        let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
+        group.bench_with_input(BenchmarkId::new("analysis_omega_and_z", elements), &tube, |b, tube| {
+            b.iter(|| analyze(black_box(tube), &Options { mode_count: 1 }).expect("analysis"))
+        });
+        let parameters = Parameter::all(&tube);
+        group.bench_with_input(BenchmarkId::new("all_parameters", elements), &tube, |b, tube| {
+            b.iter(|| {
+                let options = Options::default();
+                let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options).expect("analysis");
+                let criteria = coriolis::design::criteria(tube, &analysis, tube.fluid.mass_flow);
+                let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
+                criteria_gradients(tube, &analysis, &state, &parameters, &names, tube.fluid.mass_flow)
+                    .expect("gradient")
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, baseline, full_analysis, gradient, all_criteria);
 criterion_main!(benches);

@@ -5,7 +5,8 @@
 //! [`geometry`] (path, nodes, sections) -> [`element`] (eqs. 1-10) -> [`assembly`] (eqs. 11-14)
 //! -> [`modal`] (eqs. 15-19) -> [`analysis`] (the whole chain) -> [`sensitivity`] (sections
 //! 3.1.2-3.5.2: hand-derived, dual-number and finite-difference derivatives) -> [`design`]
-//! (criteria of section 2). [`input`] reads tube files.
+//! (criteria of section 2, optimization) -> [`verification`] (the three-way gradient check).
+//! [`input`] reads tube files, [`tube`] holds and validates them.
 //! The numerics are generic over [`scalar::Real`], so they run on `f64` and on dual numbers.
 #![warn(missing_docs)]
 
@@ -19,6 +20,7 @@ pub mod modal;
 pub mod scalar;
 pub mod sensitivity;
 pub mod tube;
+pub mod verification;
 
 pub use analysis::{analyze, Analysis, AnalysisError, Options};
 pub use input::{load_tube, parse_tube, InputError};

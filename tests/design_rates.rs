@@ -6,10 +6,10 @@ mod common;
 use coriolis::analysis::{analyze_with_state, Options};
 use coriolis::design::rates::{dual_measures, hand_measures};
 use coriolis::design::{Criterion, Measures, Selection};
-use coriolis::sensitivity::check::{gradient_check, listed_modes};
 use coriolis::sensitivity::finite_difference::{step, RELATIVE_STEP};
 use coriolis::sensitivity::hand::HandSensitivity;
 use coriolis::sensitivity::Parameter;
+use coriolis::verification::check::{gradient_check, listed_modes};
 use coriolis::Tube;
 
 fn members_agree(tube: &Tube<f64>, names: &[&str]) {

@@ -3,8 +3,8 @@
 
 mod common;
 use coriolis::design::Criterion;
-use coriolis::sensitivity::check::{gradient_check, listed_modes, CheckError};
 use coriolis::sensitivity::Parameter;
+use coriolis::verification::check::{gradient_check, listed_modes, CheckError};
 use nalgebra::Vector3;
 use std::process::Command;
 

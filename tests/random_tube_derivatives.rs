@@ -1,13 +1,13 @@
 //! Property test over random tubes: random chains of 2-6 straight and rolled arc segments (3D
 //! shapes), diameters, materials and sensor pairs; for random shape parameters the hand-derived
 //! and dual derivatives of omega and z agree to 1e-7 and both agree with central differences to
-//! 1e-4 (relative, with the near-zero floor of `sensitivity::check`).
+//! 1e-4 (relative, with the near-zero floor of `verification::check`).
 
 use coriolis::analysis::{analyze, Options};
 use coriolis::design::Criterion;
 use coriolis::geometry::{Path, Section, Segment, SegmentShape};
-use coriolis::sensitivity::check::{gradient_check, listed_modes, rounding_level};
 use coriolis::sensitivity::Parameter;
+use coriolis::verification::check::{gradient_check, listed_modes, rounding_level};
 use coriolis::{Fluid, Material, Sensors, Tube};
 use nalgebra::Vector3;
 use proptest::prelude::*;

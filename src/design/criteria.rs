@@ -7,15 +7,8 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::Analysis;
-use crate::element::inertia::hermite;
-use crate::geometry::euler::rotation_matrix;
-use crate::geometry::path::Mesh;
-use crate::scalar::Real;
 use crate::tube::Tube;
 use nalgebra::Vector3;
-
-/// Samples of the centreline per element (for the envelope and the clearance).
-pub const SAMPLES_PER_ELEMENT: usize = 8;
 
 /// The design criteria of a tube (SI units).
 #[derive(Clone, Debug, PartialEq)]
@@ -78,28 +71,6 @@ impl Criteria {
         }
         out
     }
-}
-
-/// Sampled centreline points of a mesh with element lengths `lengths`, with their arc-length
-/// coordinate (m): the inlet, then `SAMPLES_PER_ELEMENT` points per element. Generic, so that
-/// dual numbers give the samples' rates.
-pub fn centreline<T: Real>(mesh: &Mesh<T>, lengths: &[T]) -> Vec<(T, Vector3<T>)> {
-    let nodes = &mesh.nodes;
-    let mut points = vec![(T::zero(), nodes[0].position)];
-    let mut start = T::zero();
-    for (e, &l0) in lengths.iter().enumerate() {
-        let (p, q) = (&nodes[e], &nodes[e + 1]);
-        let (tp, tq) =
-            (rotation_matrix(&p.euler).column(0).into_owned(), rotation_matrix(&q.euler).column(0).into_owned());
-        for k in 1..=SAMPLES_PER_ELEMENT {
-            let xi = k as f64 / SAMPLES_PER_ELEMENT as f64;
-            let (n, _) = hermite(xi);
-            let x = p.position * T::c(n[0]) + tp * (l0 * T::c(n[1])) + q.position * T::c(n[2]) + tq * (l0 * T::c(n[3]));
-            points.push((start + l0 * T::c(xi), x));
-        }
-        start += l0;
-    }
-    points
 }
 
 /// The sample pair `(i, j, gap)` of the smallest clearance: the least `|x_i - x_j|` over pairs

@@ -258,5 +258,5 @@ impl Criterion {
 
 /// The element a centreline sample lies on (the inlet sample on the first).
 fn element_of(sample: usize) -> usize {
-    sample.saturating_sub(1) / super::criteria::SAMPLES_PER_ELEMENT
+    sample.saturating_sub(1) / super::measures::SAMPLES_PER_ELEMENT
 }

@@ -124,9 +124,14 @@ pub fn criteria_gradients(
 ) -> Result<Vec<Vec<f64>>, AnalysisError> {
     let values = Measures::of(analysis, &tube.fluid, mass_flow);
     let selection = Selection::of(analysis);
-    Ok(hand_rates(tube, analysis, state, parameters, mass_flow)?
+    let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum())?;
+    // One parameter's measures at a time: each holds the whole moving mesh, O(n).
+    Ok(parameters
         .iter()
-        .map(|rates| criteria.iter().map(|c| c.rate(&values, rates, &selection)).collect())
+        .map(|p| {
+            let rates = hand_measures(tube, analysis, state, &hand, p, mass_flow);
+            criteria.iter().map(|c| c.rate(&values, &rates, &selection)).collect()
+        })
         .collect())
 }
 

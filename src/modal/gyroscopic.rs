@@ -81,8 +81,12 @@ pub fn refine<T: Real>(
         converged = settled(value_step, vector_step, previous_step);
         previous_step = vector_step;
     }
-    Err(ModalError::NewtonDidNotConverge)
+    Err(ModalError::NewtonDidNotConverge { iteration: "full Newton", iterations: MAX_ITERATIONS, step: previous_step })
 }
+
+/// Most DOFs for which the full-Newton fallback of [`drive_eigenpair`] forms the dense matrices
+/// (400 elements; its memory grows as n^2).
+pub const DENSE_NEWTON_DOFS: usize = 2000;
 
 /// Largest number of simplified-Newton iterations of [`drive_eigenpair`].
 const SIMPLIFIED_ITERATIONS: usize = 60;
@@ -106,8 +110,9 @@ pub trait ReducedOperators {
     fn damping(&self, x: &DVector<f64>) -> DVector<f64>;
     /// `K^(q) x`.
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64>;
-    /// The dense `M^(q)`, `C^(q)`, `K^(q)`, for the full-Newton fallback of [`drive_eigenpair`].
-    fn dense(&self) -> [DMatrix<f64>; 3];
+    /// The dense `M^(q)`, `C^(q)`, `K^(q)`, for the full-Newton fallback of [`drive_eigenpair`];
+    /// `None` above [`DENSE_NEWTON_DOFS`], where they would not fit.
+    fn dense(&self) -> Option<[DMatrix<f64>; 3]>;
 
     /// The residual `F = (-w^2 M + i w C + K)(a + i b)` of eq. (15) at `s = i w`, `w` real, as its
     /// real and imaginary parts, and the products `a^T M a`, `b^T M b`, `a^T M b` of eq. (16).
@@ -140,8 +145,8 @@ impl ReducedOperators for DenseOperators<'_> {
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
         self.stiffness * x
     }
-    fn dense(&self) -> [DMatrix<f64>; 3] {
-        [self.mass.clone(), self.damping.clone(), self.stiffness.clone()]
+    fn dense(&self) -> Option<[DMatrix<f64>; 3]> {
+        Some([self.mass.clone(), self.damping.clone(), self.stiffness.clone()])
     }
 }
 
@@ -184,8 +189,9 @@ pub fn drive_eigenpair(
         // flow-induced part of v to first order at the cost of one product and one solve.
         b = bordered(-operators.damping(&a) * w, 0.0).0;
     }
-    let mut previous_step = f64::INFINITY;
+    let (mut previous_step, mut iterations) = (f64::INFINITY, 0);
     for _ in 0..SIMPLIFIED_ITERATIONS {
+        iterations += 1;
         let ([f_re, f_im], [ama, bmb, amb]) = operators.residual(&a, &b, w);
         let (da, dw) = bordered(-f_re, -(ama - bmb - 1.0));
         // The system is conservative (M, K symmetric positive definite, C skew), so s = i w
@@ -207,7 +213,13 @@ pub fn drive_eigenpair(
         }
         previous_step = vector_step;
     }
-    let [mass, damping, stiffness] = operators.dense();
+    let Some([mass, damping, stiffness]) = operators.dense() else {
+        return Err(ModalError::NewtonDidNotConverge {
+            iteration: "the simplified Newton iteration",
+            iterations,
+            step: previous_step,
+        });
+    };
     let vector = a.zip_map(&b, Complex::new);
     refine(&mass, &damping, &stiffness, Eigenpair { eigenvalue: Complex::new(0.0, w), vector })
 }
@@ -231,9 +243,12 @@ impl ReducedOperators for ChainOperators<'_> {
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
         self.chain.stiffness_times(x)
     }
-    fn dense(&self) -> [DMatrix<f64>; 3] {
+    fn dense(&self) -> Option<[DMatrix<f64>; 3]> {
+        if self.chain.dofs() > DENSE_NEWTON_DOFS {
+            return None;
+        }
         let m = system_matrices(self.chain.elements, self.chain.transfer);
-        [m.mass, m.coriolis_per_flow * self.mass_flow, m.stiffness]
+        Some([m.mass, m.coriolis_per_flow * self.mass_flow, m.stiffness])
     }
     fn residual(&self, a: &DVector<f64>, b: &DVector<f64>, w: f64) -> ([DVector<f64>; 2], [f64; 3]) {
         self.chain.gyroscopic_residual(a, b, w, self.mass_flow)

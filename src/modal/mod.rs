@@ -21,7 +21,18 @@ pub enum ModalError {
     /// The bordered Newton system is singular (a repeated eigenvalue coupled by the flow).
     #[error("the drive eigenvalue is repeated and coupled by the flow: the drive mode is not unique")]
     SingularNewtonSystem,
-    /// Newton's method did not converge.
-    #[error("the drive eigenpair did not converge (the flow is too large for the mode to stay separated)")]
-    NewtonDidNotConverge,
+    /// The drive eigenpair iteration did not converge.
+    #[error(
+        "the drive eigenpair did not converge: {iteration} stopped after {iterations} iterations at a relative \
+         step of {step:.1e}; likely a frequency repeated or very close to the drive frequency, which the flow \
+         couples to it, or the rounding floor of a very fine mesh"
+    )]
+    NewtonDidNotConverge {
+        /// Which iteration: the simplified Newton iteration on the chain, or full Newton.
+        iteration: &'static str,
+        /// Iterations done.
+        iterations: usize,
+        /// The last relative step of the eigenvector.
+        step: f64,
+    },
 }

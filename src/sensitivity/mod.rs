@@ -1,9 +1,8 @@
 //! Sensitivities of the drive frequency and the measurement sensitivity to the shape
 //! (sections 3.1.2, 3.2.2, 3.3.2, 3.4.2, 3.5.2), three independent ways: hand-derived
 //! ([`hand`], with [`nelson`]), dual numbers ([`dual`]) and finite differences
-//! ([`finite_difference`]); [`check`] compares them.
+//! ([`finite_difference`]); [`crate::verification::check`] compares them.
 
-pub mod check;
 pub mod dual;
 pub mod finite_difference;
 pub mod hand;

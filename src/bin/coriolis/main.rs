@@ -253,7 +253,7 @@ fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool) -> anyhow::R
             .collect::<Result<Vec<_>, _>>()
             .with_context(|| format!("{}: --params", file.display()))?
     };
-    let modes = coriolis::sensitivity::check::listed_modes(&tube);
+    let modes = coriolis::verification::check::listed_modes(&tube);
     let criteria = if criteria.trim() == "all" {
         coriolis::design::Criterion::all(modes)
     } else {
@@ -264,7 +264,7 @@ fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool) -> anyhow::R
             .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
     };
     let failed = || format!("{}: gradient check", file.display());
-    let check = coriolis::sensitivity::check::gradient_check(&tube, &parameters, &criteria).with_context(failed)?;
+    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria).with_context(failed)?;
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
     print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
     if check.rows.iter().all(|r| r.pass) {

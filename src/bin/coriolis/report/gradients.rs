@@ -2,11 +2,11 @@
 //! table of `gradcheck`.
 
 use coriolis::design::Criterion;
-use coriolis::sensitivity::check::{
+use coriolis::sensitivity::Parameter;
+use coriolis::verification::check::{
     GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_SCATTER_MARGIN,
     EXACT_TOLERANCE,
 };
-use coriolis::sensitivity::Parameter;
 use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;

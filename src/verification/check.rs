@@ -2,12 +2,12 @@
 //! of [`crate::design::criterion`]), the hand-derived, the dual and the central-difference
 //! derivative, their relative disagreements and a verdict.
 
-use super::finite_difference::{central_difference, step};
-use super::hand::HandSensitivity;
-use super::parameter::Parameter;
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::rates::{dual_measures, hand_measures};
 use crate::design::{Criterion, Measures, Selection};
+use crate::sensitivity::finite_difference::{central_difference, step};
+use crate::sensitivity::hand::HandSensitivity;
+use crate::sensitivity::parameter::{Diameter, Parameter};
 use crate::tube::Tube;
 
 /// Largest relative disagreement of the two exact derivatives (hand and dual): both are exact,
@@ -75,7 +75,7 @@ fn check_options(tube: &Tube<f64>) -> Options {
 /// The outer diameter moved by `k` times two units of its last digit: the perturbation behind
 /// the rounding levels.
 fn ulp_mesh(tube: &Tube<f64>, k: usize) -> crate::geometry::path::Mesh<f64> {
-    let parameter = Parameter::Section { diameter: super::parameter::Diameter::Outer, segment: None };
+    let parameter = Parameter::Section { diameter: Diameter::Outer, segment: None };
     parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * parameter.nominal(tube))
 }
 
@@ -185,7 +185,7 @@ pub enum CheckError {
 /// The characteristic scale of a parameter used for the near-zero floors.
 fn scale(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     match parameter {
-        Parameter::NodePosition { .. } => step(parameter, tube) / super::finite_difference::RELATIVE_STEP,
+        Parameter::NodePosition { .. } => step(parameter, tube) / crate::sensitivity::finite_difference::RELATIVE_STEP,
         _ if parameter.unit() == "rad" => 1.0,
         _ => parameter.nominal(tube).abs(),
     }
