@@ -285,6 +285,28 @@ fn drive_shape_at_rest(
     (combine(&basis[0]), basis[1..].iter().map(combine).collect())
 }
 
+/// The undamped modes with a repeated drive frequency's set rewritten in the basis of
+/// [`drive_shape_at_rest`]: the drive combination at the drive mode's place, its partners at the
+/// others, so that the mode list labels the set the same way whichever solver found it.
+fn aligned(
+    mut modes: UndampedModes,
+    index: usize,
+    rest_shape: &DVector<f64>,
+    partners: &[DVector<f64>],
+) -> UndampedModes {
+    if partners.is_empty() {
+        return modes;
+    }
+    let omega = modes.omegas[index];
+    let others = (0..modes.omegas.len())
+        .filter(|&j| j != index && (modes.omegas[j] - omega).abs() <= REPEATED_FREQUENCY_TOLERANCE * omega);
+    modes.shapes.set_column(index, rest_shape);
+    for (j, w) in others.zip(partners) {
+        modes.shapes.set_column(j, w);
+    }
+    modes
+}
+
 /// The solved drive problem behind an [`Analysis`], kept for the sensitivity analysis: O(n),
 /// no dense matrix (the sensitivities apply the chain operators, [`crate::assembly::chain`]).
 #[derive(Clone, Debug)]
@@ -338,35 +360,69 @@ impl DenseSystem {
 }
 
 /// The fast path: modes by Lanczos on the chain operators and the drive eigenpair by the O(n)
-/// shifted solve, no dense matrix formed. `None` when a Sturm count does not confirm the modes
-/// (a missed or repeated frequency), or Lanczos does not converge: then use [`dense_solution`].
+/// shifted solve, no dense matrix formed. With one start vector (`starts = 1`, the usual case)
+/// the modes are confirmed by a Sturm count only when more than the drive mode is wanted. With
+/// two (block Lanczos, the retry when one start missed a repeated or close frequency) one mode
+/// more than wanted is found, so that a repeated drive frequency is seen whole, and always
+/// confirmed; a repeated drive frequency is then resolved along the sensor direction and its
+/// partners `w` moved away as on the dense path (`K + 3 omega0^2 M w w^T M`), the solve corrected
+/// by the Woodbury identity. `None` when a Sturm count does not confirm the modes or Lanczos
+/// does not converge: then use [`dense_solution`].
 fn chain_solution(
     tube: &Tube<f64>,
     chain: &ChainSystem<'_, f64>,
     wanted: usize,
+    starts: usize,
 ) -> Result<Option<Solution>, ModalError> {
-    let Some((modes, next)) = lanczos_modes(chain, wanted)? else {
-        return Ok(None);
+    let mut count = if starts > 1 { (wanted + 1).min(chain.dofs()) } else { wanted };
+    let (modes, next) = loop {
+        let Some((modes, next)) = lanczos_modes(chain, count, starts)? else {
+            return Ok(None);
+        };
+        // A block run that cuts a repeated pair takes one mode more, so that the Sturm count
+        // finds a gap between the last mode and the next.
+        let Some(last) = modes.omegas.last().map(|w| w * w) else {
+            return Ok(None);
+        };
+        let cut = next - last <= 2.0 * REPEATED_FREQUENCY_TOLERANCE * last;
+        if starts > 1 && cut && count < (wanted + 1 + starts).min(chain.dofs()) {
+            count += 1;
+            continue;
+        }
+        break (modes, next);
     };
-    if wanted > tube.drive_mode && !lowest_confirmed(chain, &modes, next) {
+    if (starts > 1 || wanted > tube.drive_mode) && !lowest_confirmed(chain, &modes, next) {
         return Ok(None);
     }
     let index = tube.drive_mode - 1;
     let omega0 = modes.omegas[index];
-    // Exactly `drive_mode` eigenvalues below the shift: the modes up to the drive are all found
-    // and the drive frequency is not repeated.
+    let (rest_shape, partners) = drive_shape_at_rest(tube, &modes, chain.transfer, index);
     let sigma = drive_shift(omega0);
-    let Some(solver) = chain.shifted(sigma).filter(|s| s.eigenvalues_below() == tube.drive_mode) else {
+    // Without partners, exactly `drive_mode` eigenvalues below the shift: the modes up to the
+    // drive are all found and the drive frequency is not repeated.
+    let Some(solver) =
+        chain.shifted(sigma).filter(|s| !partners.is_empty() || s.eigenvalues_below() == tube.drive_mode)
+    else {
         return Ok(None);
     };
-    let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow };
-    let pair = gyroscopic::drive_eigenpair(
-        &operators,
-        |f| solver.solve(f),
-        omega0,
-        &at_rest(omega0, &modes.shapes.column(index).into_owned()),
-    )?;
-    Ok(Some(Solution { modes, pair, partners: Vec::new() }))
+    let shift = 3.0 * omega0 * omega0;
+    let moved: Vec<DVector<f64>> = partners.iter().map(|w| chain.mass_times(w)).collect();
+    // (A + shift U U^T)^-1 f = y - Z (I / shift + U^T Z)^-1 U^T y, y = A^-1 f, Z = A^-1 U.
+    let z: Vec<DVector<f64>> = moved.iter().map(|u| solver.solve(u)).collect();
+    let p = moved.len();
+    let Some(capacitance) =
+        DMatrix::from_fn(p, p, |i, j| moved[i].dot(&z[j]) + if i == j { shift.recip() } else { 0.0 }).try_inverse()
+    else {
+        return Ok(None);
+    };
+    let solve = |f: &DVector<f64>| {
+        let y = solver.solve(f);
+        let c = &capacitance * DVector::from_fn(p, |i, _| moved[i].dot(&y));
+        z.iter().zip(c.iter()).fold(y, |y, (z, &c)| y - z * c)
+    };
+    let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow, moved: &moved, shift };
+    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
+    Ok(Some(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners }))
 }
 
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
@@ -395,7 +451,7 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     };
     let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
-    Ok(Solution { modes, pair, partners })
+    Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners })
 }
 
 /// What the sensors see of a drive eigenpair (eqs. 17-19).
@@ -501,7 +557,13 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
     if wanted > MAX_MODES {
         return Err(AnalysisError::TooManyModes { requested: wanted, limit: MAX_MODES });
     }
-    let fast = if path == Solver::Chain { chain_solution(tube, &chain, wanted)? } else { None };
+    let fast = match path {
+        Solver::Chain => match chain_solution(tube, &chain, wanted, 1)? {
+            Some(solution) => Some(solution),
+            None => chain_solution(tube, &chain, wanted, 2)?,
+        },
+        Solver::Dense => None,
+    };
     let (solver, solution) = match fast {
         Some(solution) => (Solver::Chain, solution),
         None if elements.len() > DENSE_ELEMENT_LIMIT => {

@@ -34,10 +34,32 @@ fn chain_and_dense_solvers_agree_on_a_spatial_tube() {
 }
 
 #[test]
-fn a_repeated_frequency_falls_back_to_the_dense_solver() {
-    // Two equal bending frequencies: one Lanczos start vector finds one of them, the Sturm count
-    // sees both, and the dense solver resolves the pair along the sensor axis.
-    let tube = common::straight_tube(1.0, 16, nalgebra::Vector3::z());
-    compare("straight tube", &tube, Solver::Dense);
-    assert!(analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis").drive_repeated);
+fn a_repeated_frequency_is_solved_on_the_chain() {
+    // Two equal bending frequencies: one Lanczos start vector finds one of them and the Sturm
+    // count sees both; block Lanczos from two starts then finds the pair, which is resolved
+    // along the sensor axis, as the dense solver does. The dense EVD splits each repeated pair
+    // by its rounding (up to 1e-13 relative here, against 1e-16 on the chain) and carries it
+    // into the drive frequency (2e-12 at 16 elements): the two agree to 1e-11.
+    use coriolis::analysis::ModeKind;
+    for elements in [16, 17, 40] {
+        let tube = common::straight_tube(1.0, elements, nalgebra::Vector3::z());
+        let fast = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("chain analysis");
+        let dense = analyze_dense(&tube, tube.path.mesh(), &Options::default()).expect("dense analysis");
+        assert_eq!(fast.solver, Solver::Chain, "{elements}: no dense fallback");
+        assert!(fast.drive_repeated && dense.drive_repeated, "{elements}: repeated");
+        assert!(
+            common::relative(fast.omega, dense.omega) < 1e-11,
+            "{elements}: omega {} vs {}",
+            fast.omega,
+            dense.omega
+        );
+        assert!(common::relative(fast.sensitivity, dense.sensitivity) < 1e-9, "{elements}: z");
+        for (a, b) in fast.modes.iter().zip(&dense.modes) {
+            assert!(common::relative(a.omega, b.omega) < 1e-11, "{elements}: mode {} vs {}", a.omega, b.omega);
+        }
+        // The drive pair is labelled the same way: the drive along the sensor axis, its partner across.
+        for a in [&fast, &dense] {
+            assert_eq!([a.modes[0].kind, a.modes[1].kind], [ModeKind::AlongSensor, ModeKind::AcrossSensor]);
+        }
+    }
 }

@@ -57,8 +57,13 @@ fn all_three_solvers_agree_at_a_large_flow() {
         .expect("simplified Newton");
     let chain = ChainSystem { elements: &elements, transfer: &transfer };
     let solver = chain.shifted(sigma).expect("regular");
-    let on_chain = drive_eigenpair(&ChainOperators { chain, mass_flow: flow }, |f| solver.solve(f), omega0, &start)
-        .expect("simplified Newton on the chain");
+    let on_chain = drive_eigenpair(
+        &ChainOperators { chain, mass_flow: flow, moved: &[], shift: 0.0 },
+        |f| solver.solve(f),
+        omega0,
+        &start,
+    )
+    .expect("simplified Newton on the chain");
     let guess = Eigenpair {
         eigenvalue: Complex::new(0.0, modes.omegas[0]),
         vector: modes.shapes.column(0).map(|x| Complex::new(x, 0.0)),

@@ -224,13 +224,26 @@ pub fn drive_eigenpair(
     refine(&mass, &damping, &stiffness, Eigenpair { eigenvalue: Complex::new(0.0, w), vector })
 }
 
-/// The chain operators of [`crate::assembly::chain`] at a mass flow, as [`ReducedOperators`].
+/// The chain operators of [`crate::assembly::chain`] at a mass flow, as [`ReducedOperators`],
+/// with the stiffness `K + shift sum_i u_i u_i^T` when `moved` holds the `u_i = M w_i` of the
+/// repeated partners `w_i` of the drive mode (moved away from the drive frequency).
 #[derive(Clone, Copy, Debug)]
 pub struct ChainOperators<'a> {
     /// Elements and transfer functions.
     pub chain: ChainSystem<'a, f64>,
     /// The mass flow `Q` (kg/s).
     pub mass_flow: f64,
+    /// `M w_i` of the partners moved away (empty: none).
+    pub moved: &'a [DVector<f64>],
+    /// How far they are moved (rad^2/s^2).
+    pub shift: f64,
+}
+
+impl ChainOperators<'_> {
+    /// `shift sum_i u_i (u_i^T x)`.
+    fn moved_times(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.moved.iter().fold(DVector::zeros(x.len()), |acc, u| acc + u * (self.shift * u.dot(x)))
+    }
 }
 
 impl ReducedOperators for ChainOperators<'_> {
@@ -241,16 +254,18 @@ impl ReducedOperators for ChainOperators<'_> {
         self.chain.coriolis_per_flow_times(x) * self.mass_flow
     }
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
-        self.chain.stiffness_times(x)
+        self.chain.stiffness_times(x) + self.moved_times(x)
     }
     fn dense(&self) -> Option<[DMatrix<f64>; 3]> {
         if self.chain.dofs() > DENSE_NEWTON_DOFS {
             return None;
         }
         let m = system_matrices(self.chain.elements, self.chain.transfer);
-        Some([m.mass, m.coriolis_per_flow * self.mass_flow, m.stiffness])
+        let moved = self.moved.iter().fold(m.stiffness, |k, u| k + u * u.transpose() * self.shift);
+        Some([m.mass, m.coriolis_per_flow * self.mass_flow, moved])
     }
     fn residual(&self, a: &DVector<f64>, b: &DVector<f64>, w: f64) -> ([DVector<f64>; 2], [f64; 3]) {
-        self.chain.gyroscopic_residual(a, b, w, self.mass_flow)
+        let ([re, im], forms) = self.chain.gyroscopic_residual(a, b, w, self.mass_flow);
+        ([re + self.moved_times(a), im + self.moved_times(b)], forms)
     }
 }

@@ -91,7 +91,16 @@ impl Krylov<'_> {
 /// Converged Ritz modes for the `count` lowest frequencies and the next Ritz eigenvalue
 /// `omega^2` (infinite when the Krylov space is the whole space), or `None` if the iteration
 /// does not converge. The modes are not yet confirmed to be the lowest: see [`lowest_confirmed`].
-pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Option<(UndampedModes, f64)>, ModalError> {
+///
+/// `starts` start vectors make it a block Lanczos iteration: one start vector sees only one
+/// member of each repeated frequency (the two bending planes of a straight tube), `starts` of
+/// them see up to `starts` members; the projected matrix is then banded instead of tridiagonal,
+/// which the Rayleigh-Ritz step takes as it is.
+pub fn lanczos_modes(
+    system: &ChainSystem<'_, f64>,
+    count: usize,
+    starts: usize,
+) -> Result<Option<(UndampedModes, f64)>, ModalError> {
     let n = system.dofs();
     let count = count.min(n);
     let stiffness = system.shifted(0.0).ok_or(ModalError::StiffnessNotPositiveDefinite)?;
@@ -99,12 +108,14 @@ pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Opti
         return Err(ModalError::StiffnessNotPositiveDefinite);
     }
     let mut krylov = Krylov { system, x: Vec::new(), y: Vec::new(), columns: Vec::new() };
-    // A fixed, well-spread start (a linear congruential sequence), so that results repeat.
+    // Fixed, well-spread starts (a linear congruential sequence), so that results repeat.
     let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-    krylov.extend(DVector::from_fn(n, |_, _| {
-        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }));
+    for _ in 0..starts.clamp(1, n) {
+        krylov.extend(DVector::from_fn(n, |_, _| {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }));
+    }
     let mut m = 0;
     while m < krylov.x.len() {
         let image = stiffness.solve(&krylov.y[m]);
@@ -112,7 +123,7 @@ pub fn lanczos_modes(system: &ChainSystem<'_, f64>, count: usize) -> Result<Opti
         krylov.columns.push(column);
         m += 1;
         let exhausted = m == krylov.x.len();
-        if !exhausted && m < 2 * count + FIRST_CHECK {
+        if !exhausted && m < (1 + starts) * count + FIRST_CHECK {
             continue;
         }
         let (theta, s, residuals) = krylov.rayleigh_ritz(m);
