@@ -122,7 +122,7 @@ fn all_criteria(c: &mut Criterion) {
                 let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options).expect("analysis");
                 let criteria = coriolis::design::criteria(tube, &analysis, tube.fluid.mass_flow);
                 let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-                criteria_gradients(tube, &analysis, &state, &parameters, &names, tube.fluid.mass_flow)
+                criteria_gradients(tube, &analysis, &state, &parameters, &names, tube.fluid.mass_flow, &mut |_| ())
                     .expect("gradient")
             })
         });

@@ -23,5 +23,10 @@ pub mod tube;
 pub mod verification;
 
 pub use analysis::{analyze, Analysis, AnalysisError, Options};
+
+/// An observer of a long computation, called with the number of steps done after each one (the
+/// parameters of a gradient or a check, the points of a sweep): the command line draws its
+/// progress bar with it, and the numerics stay free of output.
+pub type Progress<'a> = &'a mut dyn FnMut(usize);
 pub use input::{load_tube, parse_tube, InputError};
 pub use tube::{Fluid, Material, Sensors, Tube};

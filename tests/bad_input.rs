@@ -266,22 +266,25 @@ fn a_sweep_that_leaves_the_valid_range_is_refused_before_any_analysis() {
     let tube = common::fixture();
     let outer = coriolis::sensitivity::Parameter::parse("outer_diameter", &tube).expect("parameter");
     // 0.9 x 50.8 mm is below the 47.2 mm inner diameter.
-    let error = sweep(&tube, &outer, 0.9, 1.1, 5).expect_err("crosses the inner diameter");
+    let error = sweep(&tube, &outer, 0.9, 1.1, 5, &mut |_| ()).expect_err("crosses the inner diameter");
     let SweepError::Invalid { factor, cause, edge, .. } = &error else { panic!("{error}") };
     assert_eq!(*factor, 0.9);
     assert!(cause.key.ends_with("inner_diameter"), "{error}");
     let touching = 0.0472 / 0.0508;
     assert!(*edge > touching && *edge < touching * 1.001, "{error}");
     assert_eq!(*edge, valid_edge(&tube, &outer, 0.9));
-    assert!(sweep(&tube, &outer, *edge, 1.1, 3).is_ok(), "the edge itself is valid");
+    assert!(sweep(&tube, &outer, *edge, 1.1, 3, &mut |_| ()).is_ok(), "the edge itself is valid");
     // An angle past a full turn, a negative length.
     let angle = coriolis::sensitivity::Parameter::parse("segment.1.angle", &tube).expect("parameter");
-    let error = sweep(&tube, &angle, 1.0, 2.5, 3).expect_err("450 degrees").to_string();
+    let error = sweep(&tube, &angle, 1.0, 2.5, 3, &mut |_| ()).expect_err("450 degrees").to_string();
     assert_mentions(&error, &["segment[1].angle", "360"]);
     let length = coriolis::sensitivity::Parameter::parse("segment.0.length", &tube).expect("parameter");
-    assert_mentions(&sweep(&tube, &length, -1.0, 1.0, 3).expect_err("negative").to_string(), &["length", "positive"]);
+    assert_mentions(
+        &sweep(&tube, &length, -1.0, 1.0, 3, &mut |_| ()).expect_err("negative").to_string(),
+        &["length", "positive"],
+    );
     // Too many points are refused up front, not allocated.
-    let error = sweep(&tube, &length, 0.9, 1.1, usize::MAX).expect_err("too many");
+    let error = sweep(&tube, &length, 0.9, 1.1, usize::MAX, &mut |_| ()).expect_err("too many");
     assert!(matches!(error, SweepError::BadRange { .. }), "{error}");
 }
 

@@ -54,7 +54,7 @@ fn every_member_rate_matches_dual_numbers() {
 /// The three-way check of every criterion the tube has, for `names`.
 fn check_passes(tube: &Tube<f64>, names: &[&str]) {
     let parameters: Vec<Parameter> = names.iter().map(|n| Parameter::parse(n, tube).expect("name")).collect();
-    let check = gradient_check(tube, &parameters, &Criterion::all(listed_modes(tube))).expect("check");
+    let check = gradient_check(tube, &parameters, &Criterion::all(listed_modes(tube)), &mut |_| ()).expect("check");
     for row in &check.rows {
         assert!(
             row.pass,

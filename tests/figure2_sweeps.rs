@@ -12,7 +12,7 @@ use std::process::Command;
 fn largest_gap(name: &str, from: f64, to: f64, steps: usize) -> (f64, f64) {
     let tube = common::fixture();
     let parameter = Parameter::parse(name, &tube).expect("name");
-    let points = sweep(&tube, &parameter, from, to, steps).expect("sweep");
+    let points = sweep(&tube, &parameter, from, to, steps, &mut |_| ()).expect("sweep");
     assert_eq!(points.len(), steps);
     let scale_omega = points.iter().map(|p| p.d_omega.abs()).fold(0.0, f64::max);
     let scale_z = points.iter().map(|p| p.d_z.abs()).fold(0.0, f64::max);
@@ -41,10 +41,10 @@ fn derivatives_match_the_slopes_and_refining_the_grid_closes_the_gap() {
 fn bad_sweeps_are_refused_with_a_reason() {
     let tube = common::fixture();
     let rotation = Parameter::parse("node.8.rot_z", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9), Err(SweepError::ZeroNominal(_))));
+    assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
     let diameter = Parameter::parse("outer_diameter", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9), Err(SweepError::BadRange { .. })));
-    assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2), Err(SweepError::BadRange { .. })));
+    assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9, &mut |_| ()), Err(SweepError::BadRange { .. })));
+    assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2, &mut |_| ()), Err(SweepError::BadRange { .. })));
 }
 
 #[test]

@@ -14,7 +14,7 @@ fn every_parameter_of_the_utube_passes() {
     let parameters = Parameter::all(&tube);
     assert_eq!(parameters.len(), 2 + 3 * 2 + 1 + 3 + 1 + 15 * 6, "the fixture's parameter list");
     let criteria = Criterion::all(listed_modes(&tube));
-    let check = gradient_check(&tube, &parameters, &criteria).expect("check runs");
+    let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
     // The U has every criterion: it is curved and its legs come back towards each other.
     assert!(check.skipped.is_empty(), "skipped {:?}", check.skipped);
     assert_eq!(check.rows.len(), criteria.len() * parameters.len());
@@ -39,7 +39,7 @@ fn every_segment_parameter_of_a_spatial_tube_passes() {
         Parameter::all(&tube).into_iter().filter(|p| !p.name().starts_with("node.")).collect();
     assert!(parameters.iter().any(|p| p.name() == "segment.1.roll"));
     let criteria = Criterion::all(listed_modes(&tube));
-    let check = gradient_check(&tube, &parameters, &criteria).expect("check runs");
+    let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
     assert_eq!(check.rows.len() + check.skipped.len() * parameters.len(), criteria.len() * parameters.len());
     for row in &check.rows {
         assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
@@ -54,7 +54,7 @@ fn section_4_2_derivatives_have_the_expected_signs() {
     // moved up (node 8 along y) lengthens the U and lowers omega.
     let tube = common::fixture();
     let names = ["outer_diameter", "node.8.y"].map(|n| Parameter::parse(n, &tube).expect("name"));
-    let check = gradient_check(&tube, &names, &[Criterion::Omega, Criterion::Sensitivity]).expect("check");
+    let check = gradient_check(&tube, &names, &[Criterion::Omega, Criterion::Sensitivity], &mut |_| ()).expect("check");
     let value = |p: &str, q: &str| check.rows.iter().find(|r| r.parameter == p && r.quantity == q).map(|r| r.dual);
     assert!(value("outer_diameter", "omega").is_some_and(|d| d > 0.0));
     assert!(value("outer_diameter", "z").is_some_and(|d| d < 0.0));
@@ -66,7 +66,7 @@ fn repeated_drive_frequency_is_reported_not_differentiated() {
     let tube = common::straight_tube(1.2, 16, Vector3::z());
     let parameters = [Parameter::parse("outer_diameter", &tube).expect("name")];
     assert!(matches!(
-        gradient_check(&tube, &parameters, &[Criterion::Omega]),
+        gradient_check(&tube, &parameters, &[Criterion::Omega], &mut |_| ()),
         Err(CheckError::Analysis(coriolis::AnalysisError::RepeatedDriveFrequency))
     ));
 }
@@ -170,7 +170,7 @@ fn fine_meshes_pass_on_the_chain() {
         let names = [format!("node.{node}.y"), "segment.1.radius".to_string(), "outer_diameter".to_string()];
         let parameters: Vec<Parameter> = names.iter().map(|n| Parameter::parse(n, &tube).expect("name")).collect();
         let criteria = [Criterion::Omega, Criterion::Sensitivity, Criterion::ModeOmega(1)];
-        let check = gradient_check(&tube, &parameters, &criteria).expect("check runs");
+        let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
         assert_eq!(check.rows.len(), 9, "{elements} elements");
         for row in &check.rows {
             let what = format!(

@@ -78,7 +78,7 @@ proptest! {
         let all = Parameter::all(&tube);
         let parameters: Vec<Parameter> = picks.iter().map(|i| *i.get(&all)).collect();
         let criteria = Criterion::all(listed_modes(&tube));
-        let check = gradient_check(&tube, &parameters, &criteria).expect("check runs on a well-posed tube");
+        let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs on a well-posed tube");
         for row in &check.rows {
             prop_assert!(
                 row.pass,

@@ -113,7 +113,8 @@ pub fn hand_rates(
 }
 
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
-/// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`.
+/// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`;
+/// `progress` is told after each parameter.
 pub fn criteria_gradients(
     tube: &Tube<f64>,
     analysis: &Analysis,
@@ -121,6 +122,7 @@ pub fn criteria_gradients(
     parameters: &[Parameter],
     criteria: &[Criterion],
     mass_flow: f64,
+    progress: crate::Progress<'_>,
 ) -> Result<Vec<Vec<f64>>, AnalysisError> {
     let values = Measures::of(analysis, &tube.fluid, mass_flow);
     let selection = Selection::of(analysis);
@@ -128,8 +130,10 @@ pub fn criteria_gradients(
     // One parameter's measures at a time: each holds the whole moving mesh, O(n).
     Ok(parameters
         .iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(done, p)| {
             let rates = hand_measures(tube, analysis, state, &hand, p, mass_flow);
+            progress(done + 1);
             criteria.iter().map(|c| c.rate(&values, &rates, &selection)).collect()
         })
         .collect())

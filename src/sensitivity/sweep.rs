@@ -107,7 +107,8 @@ pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
     good
 }
 
-/// Sweep `parameter` over `steps` values from `from` to `to` times its nominal value. Every point
+/// Sweep `parameter` over `steps` values from `from` to `to` times its nominal value, `progress`
+/// told after each point. Every point
 /// is validated before the first analysis; an invalid one is refused with the valid edge named.
 pub fn sweep(
     tube: &Tube<f64>,
@@ -115,6 +116,7 @@ pub fn sweep(
     from: f64,
     to: f64,
     steps: usize,
+    progress: crate::Progress<'_>,
 ) -> Result<Vec<SweepPoint>, SweepError> {
     if !(3..=MAX_STEPS).contains(&steps) || !from.is_finite() || !to.is_finite() || from >= to {
         return Err(SweepError::BadRange { from, to, steps });
@@ -138,7 +140,7 @@ pub fn sweep(
         .collect::<Result<Vec<_>, _>>()?;
     let options = Options { mode_count: tube.drive_mode };
     let mut points = Vec::with_capacity(steps);
-    for (&factor, shaped) in factors.iter().zip(shaped) {
+    for (done, (&factor, shaped)) in factors.iter().zip(shaped).enumerate() {
         let (value, delta) = (nominal * factor, nominal * (factor - 1.0));
         let fail = |cause| SweepError::Analysis { parameter: parameter.name(), value, factor, cause };
         let (analysis, state) =
@@ -156,6 +158,7 @@ pub fn sweep(
             d_z,
             d_z_difference: None,
         });
+        progress(done + 1);
     }
     for k in 1..steps - 1 {
         let (before, after) = (points[k - 1], points[k + 1]);

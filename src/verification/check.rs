@@ -196,12 +196,13 @@ pub fn listed_modes(tube: &Tube<f64>) -> usize {
     check_options(tube).mode_count
 }
 
-/// Run the three-way check of `criteria` for `parameters`. A criterion that is the least or
+/// Run the three-way check of `criteria` for `parameters`, `progress` told after each parameter. A criterion that is the least or
 /// largest of several members is checked through its active member at the nominal design.
 pub fn gradient_check(
     tube: &Tube<f64>,
     parameters: &[Parameter],
     criteria: &[Criterion],
+    progress: crate::Progress<'_>,
 ) -> Result<GradientCheck, CheckError> {
     let options = check_options(tube);
     let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options)?;
@@ -242,7 +243,7 @@ pub fn gradient_check(
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
     let mut rows = Vec::new();
-    for parameter in parameters {
+    for (done, parameter) in parameters.iter().enumerate() {
         let h = step(parameter, tube);
         let fd = central_difference(tube, parameter, h, &options, &|a: &Analysis| {
             probe_values(&probes, a, &selection, tube)
@@ -282,6 +283,7 @@ pub fn gradient_check(
                 pass,
             });
         }
+        progress(done + 1);
     }
     Ok(GradientCheck { nominal, skipped, rows })
 }

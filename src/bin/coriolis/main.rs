@@ -53,6 +53,9 @@ enum Command {
         /// `fluid.mass_flow`].
         #[arg(long, value_name = "KG_PER_S", allow_hyphen_values = true)]
         pressure_flow: Option<f64>,
+        /// No progress bar on standard error (it is drawn only on a terminal).
+        #[arg(long)]
+        quiet: bool,
         /// Also report the hand-derived gradient of every criterion to every shape parameter
         /// (per SI unit of the parameter: m, or rad); the readable report shows omega, z, time
         /// lag, pressure drop and length, `--json` all criteria under `gradients`.
@@ -82,6 +85,9 @@ enum Command {
         /// Print the rows as JSON instead of the table.
         #[arg(long)]
         json: bool,
+        /// No progress bar on standard error (it is drawn only on a terminal).
+        #[arg(long)]
+        quiet: bool,
     },
     /// Sweep one shape parameter (the paper's Figure 2): omega and z with their hand-derived
     /// derivatives at each value, and the central-difference slopes between neighbouring values.
@@ -112,6 +118,9 @@ enum Command {
         /// Print the points as JSON instead of the table.
         #[arg(long)]
         json: bool,
+        /// No progress bar on standard error (it is drawn only on a terminal).
+        #[arg(long)]
+        quiet: bool,
     },
     /// Optimize a tube's shape (SLSQP with the hand-derived gradients) as a problem file states:
     /// the starting tube, design variables (path dimensions and diameters, SI bounds), the
@@ -189,6 +198,7 @@ fn analyze(
     modes: u32,
     pressure_flow: Option<f64>,
     gradients: bool,
+    quiet: bool,
 ) -> anyhow::Result<ExitCode> {
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     check_outputs(&[file], svg_out.as_slice()).with_context(about(file))?;
@@ -212,8 +222,17 @@ fn analyze(
         .map(|state| {
             let parameters = coriolis::sensitivity::Parameter::all(&tube);
             let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-            let table =
-                coriolis::design::rates::criteria_gradients(&tube, &analysis, &state, &parameters, &names, flow)?;
+            let bar = output::progress_bar(parameters.len(), "gradients", quiet);
+            let table = coriolis::design::rates::criteria_gradients(
+                &tube,
+                &analysis,
+                &state,
+                &parameters,
+                &names,
+                flow,
+                &mut |done| bar.set_position(done as u64),
+            )?;
+            bar.finish_and_clear();
             Ok::<_, coriolis::AnalysisError>(report::Gradients { parameters, criteria: names, table })
         })
         .transpose()
@@ -242,7 +261,7 @@ fn analyze(
     Ok(ExitCode::SUCCESS)
 }
 
-fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool) -> anyhow::Result<ExitCode> {
+fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool, quiet: bool) -> anyhow::Result<ExitCode> {
     let tube = load_tube(file)?;
     let parameters = if params.trim() == "all" {
         coriolis::sensitivity::Parameter::all(&tube)
@@ -264,7 +283,12 @@ fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool) -> anyhow::R
             .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
     };
     let failed = || format!("{}: gradient check", file.display());
-    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria).with_context(failed)?;
+    let bar = output::progress_bar(parameters.len(), "gradcheck", quiet);
+    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |done| {
+        bar.set_position(done as u64)
+    })
+    .with_context(failed)?;
+    bar.finish_and_clear();
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
     print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
     if check.rows.iter().all(|r| r.pass) {
@@ -288,6 +312,7 @@ fn sweep(
     csv: Option<&Path>,
     svg_file: Option<&Path>,
     json: bool,
+    quiet: bool,
 ) -> anyhow::Result<ExitCode> {
     let csv_out = csv.map(|path| Output { flag: "--csv", path });
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
@@ -312,8 +337,12 @@ fn sweep(
     };
     let (from, to) = (end(from, DEFAULT_FACTORS.0, "--from"), end(to, DEFAULT_FACTORS.1, "--to"));
     let failed = || format!("{}: sweep --param {} --from {from} --to {to}", file.display(), parameter.name());
-    let points =
-        coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize).with_context(failed)?;
+    let bar = output::progress_bar(steps as usize, "sweep", quiet);
+    let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
+        bar.set_position(done as u64)
+    })
+    .with_context(failed)?;
+    bar.finish_and_clear();
     let json_text = finite_json(&report::sweep_json(&parameter, &points)).with_context(failed)?;
     let drawing = outputs
         .iter()
@@ -421,12 +450,12 @@ fn optimize(
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Analyze { tube, json, svg, modes, pressure_flow, gradients } => {
-            analyze(&tube, json, svg.as_deref(), modes, pressure_flow, gradients)
+        Command::Analyze { tube, json, svg, modes, pressure_flow, quiet, gradients } => {
+            analyze(&tube, json, svg.as_deref(), modes, pressure_flow, gradients, quiet)
         }
-        Command::Gradcheck { tube, params, criteria, json } => gradcheck(&tube, &params, &criteria, json),
-        Command::Sweep { tube, param, from, to, steps, csv, svg, json } => {
-            sweep(&tube, &param, from, to, steps, csv.as_deref(), svg.as_deref(), json)
+        Command::Gradcheck { tube, params, criteria, json, quiet } => gradcheck(&tube, &params, &criteria, json, quiet),
+        Command::Sweep { tube, param, from, to, steps, csv, svg, json, quiet } => {
+            sweep(&tube, &param, from, to, steps, csv.as_deref(), svg.as_deref(), json, quiet)
         }
         Command::Optimize { problem, output, write_infeasible, quiet, json, method, compare, svg } => {
             let methods = if compare { vec![MethodArg::Slsqp, MethodArg::Cobyla] } else { vec![method] };

@@ -130,3 +130,17 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
     file.persist(out.path).map_err(|e| e.error).with_context(failed)?;
     Ok(())
 }
+
+/// A progress bar on standard error for `total` steps of `what`, hidden with `quiet` or when
+/// standard error is not a terminal (indicatif's default), cleared when dropped.
+pub fn progress_bar(total: usize, what: &str, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total as u64);
+    let style = indicatif::ProgressStyle::with_template("{msg} {wide_bar} {pos}/{len} ({eta} left)")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_message(what.to_string());
+    bar
+}
