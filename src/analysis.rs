@@ -16,8 +16,8 @@ use nalgebra::{Complex, DMatrix, DVector, Vector3};
 /// Relative gap below which two frequencies count as one repeated frequency.
 pub const REPEATED_FREQUENCY_TOLERANCE: f64 = 1e-6;
 
-/// Largest number of elements of the dense solver: its matrices take `O(n^2)` memory (0.9 GB at
-/// 384 elements) and its eigen solve `O(n^3)` time (5 s for a gradient at 384 elements).
+/// Largest number of elements of the dense solver (the fallback and the test oracle): its
+/// matrices take `O(n^2)` memory (0.9 GB at 384 elements) and its eigen solve `O(n^3)` time.
 pub const DENSE_ELEMENT_LIMIT: usize = 400;
 
 /// Why an analysis could not be completed.
@@ -336,7 +336,7 @@ struct Solution {
     partners: Vec<DVector<f64>>,
 }
 
-/// The dense reduced matrices as the drive iteration and the sensitivities use them.
+/// The dense reduced matrices as the dense drive iteration uses them.
 struct DenseSystem {
     matrices: SystemMatrices<f64>,
     /// `C^(q)` at the tube's mass flow.

@@ -1,6 +1,6 @@
 //! Undamped modes `K phi = omega^2 M phi` (eq. 15 without flow) from the dense reduced matrices:
-//! the dense solver, taken by the stateful analysis of the sensitivities and wherever the chain
-//! solver ([`super::lanczos`]) cannot confirm its modes. f64 only: dense LLT, QR and EVD from faer.
+//! the dense solver, taken wherever the chain solver ([`super::lanczos`]) cannot confirm its
+//! modes, and by the dense oracle of the tests. f64 only: dense LLT, QR and EVD from faer.
 //!
 //! The problem is solved in its inverted form `S y = omega^-2 y`, `S = L^-1 M L^-T`, `K = L L^T`:
 //! the lowest modes are then the largest eigenvalues and keep full relative accuracy, whereas
