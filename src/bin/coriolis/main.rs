@@ -1,20 +1,16 @@
 //! `coriolis`: command-line front end. Parsing, reporting and drawing live here; the numerics
 //! live in the library.
 
+mod commands;
 mod output;
 mod report;
 mod svg;
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
-use output::{check_outputs, finite_json, note, print, Output};
-use std::path::{Path, PathBuf};
+use commands::{analyze, gradcheck, optimize, sweep};
+use output::note;
+use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// Exit status of `gradcheck` when some derivative check failed.
-const CHECKS_FAILED: u8 = 3;
-/// Exit status of `optimize` when no feasible design was found.
-const INFEASIBLE: u8 = 4;
 
 /// Model the vibrating tube of a Coriolis mass-flow meter: drive frequency, measurement
 /// sensitivity and mode list, after Hakvoort et al., "Modeling a Coriolis Mass Flow Meter for
@@ -157,7 +153,7 @@ enum Command {
 
 /// Optimization method on the command line.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum MethodArg {
+pub enum MethodArg {
     /// SLSQP with the hand-derived gradients.
     Slsqp,
     /// COBYLA, derivative-free.
@@ -165,287 +161,13 @@ enum MethodArg {
 }
 
 impl MethodArg {
-    fn method(self) -> coriolis::design::optimize::Method {
+    /// The library's method.
+    pub fn method(self) -> coriolis::design::optimize::Method {
         match self {
             MethodArg::Slsqp => coriolis::design::optimize::Method::Slsqp,
             MethodArg::Cobyla => coriolis::design::optimize::Method::Cobyla,
         }
     }
-}
-
-/// `file: ` before a message, so that every error names the input it is about.
-fn about(file: &Path) -> impl Fn() -> String + '_ {
-    move || file.display().to_string()
-}
-
-/// The tube of `file`, its warnings (e.g. an unusual Poisson's ratio) noted on standard error.
-fn load_tube(file: &Path) -> anyhow::Result<coriolis::Tube<f64>> {
-    let tube = coriolis::load_tube(file)?;
-    warn(file, &tube);
-    Ok(tube)
-}
-
-fn warn(file: &Path, tube: &coriolis::Tube<f64>) {
-    for warning in tube.warnings() {
-        note(&format!("warning: {}: {warning}", file.display()));
-    }
-}
-
-fn analyze(
-    file: &Path,
-    json: bool,
-    svg_file: Option<&Path>,
-    modes: u32,
-    pressure_flow: Option<f64>,
-    gradients: bool,
-    quiet: bool,
-) -> anyhow::Result<ExitCode> {
-    let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
-    check_outputs(&[file], svg_out.as_slice()).with_context(about(file))?;
-    let tube = load_tube(file)?;
-    let flow = match pressure_flow {
-        Some(flow) => coriolis::tube::LIMITS.mass_flow.check("--pressure-flow", flow).with_context(about(file))?,
-        None => tube.fluid.mass_flow,
-    };
-    let options = coriolis::Options { mode_count: modes as usize };
-    let failed = || format!("{}: analysis failed", file.display());
-    // The gradients need the solved state (elements, transfer functions, eigenpairs).
-    let (analysis, state) = if gradients {
-        let (analysis, state) =
-            coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options).with_context(failed)?;
-        (analysis, Some(state))
-    } else {
-        (coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options).with_context(failed)?, None)
-    };
-    let criteria = coriolis::design::criteria(&tube, &analysis, flow);
-    let gradient = state
-        .map(|state| {
-            let parameters = coriolis::sensitivity::Parameter::all(&tube);
-            let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-            let bar = output::progress_bar(parameters.len(), "gradients", quiet);
-            let table = coriolis::design::rates::criteria_gradients(
-                &tube,
-                &analysis,
-                &state,
-                &parameters,
-                &names,
-                flow,
-                &mut |done| bar.set_position(done as u64),
-            )?;
-            bar.finish_and_clear();
-            Ok::<_, coriolis::AnalysisError>(report::Gradients { parameters, criteria: names, table })
-        })
-        .transpose()
-        .with_context(failed)?;
-    let mut value = report::json(file, &tube, &analysis, &criteria);
-    if let Some(g) = &gradient {
-        value["gradients"] = report::gradients_json(g);
-    }
-    let json_text = finite_json(&value).with_context(failed)?;
-    let drawing = svg_out.as_ref().map(|_| svg::draw(&tube, &analysis)).transpose().with_context(failed)?;
-    if json {
-        print(&format!("{json_text}\n"))?;
-    } else {
-        let mut text = report::text(file, &tube, &analysis, &criteria);
-        if let Some(g) = &gradient {
-            text += &report::gradients_text(g);
-        }
-        print(&text)?;
-    }
-    if let (Some(out), Some(drawing)) = (&svg_out, drawing) {
-        output::write(out, &drawing).with_context(about(file))?;
-        if !json {
-            print(&format!("Drawing written to {}\n", out.path.display()))?;
-        }
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool, quiet: bool) -> anyhow::Result<ExitCode> {
-    let tube = load_tube(file)?;
-    let parameters = if params.trim() == "all" {
-        coriolis::sensitivity::Parameter::all(&tube)
-    } else {
-        params
-            .split(',')
-            .map(|name| coriolis::sensitivity::Parameter::parse(name.trim(), &tube))
-            .collect::<Result<Vec<_>, _>>()
-            .with_context(|| format!("{}: --params", file.display()))?
-    };
-    let modes = coriolis::verification::check::listed_modes(&tube);
-    let criteria = if criteria.trim() == "all" {
-        coriolis::design::Criterion::all(modes)
-    } else {
-        criteria
-            .split(',')
-            .map(|name| coriolis::design::Criterion::parse(name.trim(), modes))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
-    };
-    let failed = || format!("{}: gradient check", file.display());
-    let bar = output::progress_bar(parameters.len(), "gradcheck", quiet);
-    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |done| {
-        bar.set_position(done as u64)
-    })
-    .with_context(failed)?;
-    bar.finish_and_clear();
-    let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
-    print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
-    if check.rows.iter().all(|r| r.pass) {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        note(&format!("error: {}: some derivative checks failed", file.display()));
-        Ok(ExitCode::from(CHECKS_FAILED))
-    }
-}
-
-/// The sweep's default range, clipped to where the tube is valid.
-const DEFAULT_FACTORS: (f64, f64) = (0.9, 1.1);
-
-#[allow(clippy::too_many_arguments)]
-fn sweep(
-    file: &Path,
-    param: &str,
-    from: Option<f64>,
-    to: Option<f64>,
-    steps: u32,
-    csv: Option<&Path>,
-    svg_file: Option<&Path>,
-    json: bool,
-    quiet: bool,
-) -> anyhow::Result<ExitCode> {
-    let csv_out = csv.map(|path| Output { flag: "--csv", path });
-    let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
-    let outputs: Vec<Output> = csv_out.into_iter().chain(svg_out).collect();
-    check_outputs(&[file], &outputs).with_context(about(file))?;
-    let tube = load_tube(file)?;
-    let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
-        .with_context(|| format!("{}: --param", file.display()))?;
-    // A default end is moved in to the edge of the valid range; a given one is kept.
-    let end = |given: Option<f64>, default: f64, flag: &str| {
-        given.unwrap_or_else(|| {
-            let edge = coriolis::sensitivity::sweep::valid_edge(&tube, &parameter, default);
-            if edge != default {
-                note(&format!(
-                    "note: {flag} {default} would make the tube invalid; the sweep of {} ends at factor {edge}, \
-                     the edge of the valid range",
-                    parameter.name()
-                ));
-            }
-            edge
-        })
-    };
-    let (from, to) = (end(from, DEFAULT_FACTORS.0, "--from"), end(to, DEFAULT_FACTORS.1, "--to"));
-    let failed = || format!("{}: sweep --param {} --from {from} --to {to}", file.display(), parameter.name());
-    let bar = output::progress_bar(steps as usize, "sweep", quiet);
-    let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
-        bar.set_position(done as u64)
-    })
-    .with_context(failed)?;
-    bar.finish_and_clear();
-    let json_text = finite_json(&report::sweep_json(&parameter, &points)).with_context(failed)?;
-    let drawing = outputs
-        .iter()
-        .map(|out| match out.flag {
-            "--csv" => Ok(report::sweep_csv(&parameter, &points)),
-            _ => svg::draw_sweep(&parameter, &points),
-        })
-        .collect::<anyhow::Result<Vec<_>>>()
-        .with_context(failed)?;
-    print(&if json { format!("{json_text}\n") } else { report::sweep_text(file, &parameter, &points) })?;
-    for (out, contents) in outputs.iter().zip(drawing) {
-        output::write(out, &contents).with_context(about(file))?;
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn optimize(
-    file: &Path,
-    output_file: Option<&Path>,
-    write_infeasible: bool,
-    quiet: bool,
-    json: bool,
-    methods: &[MethodArg],
-    svg_file: Option<&Path>,
-) -> anyhow::Result<ExitCode> {
-    let tube_out = output_file.map(|path| Output { flag: "--output", path });
-    let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
-    let outputs: Vec<Output> = tube_out.into_iter().chain(svg_out).collect();
-    check_outputs(&[file], &outputs).with_context(about(file))?;
-    let problem = coriolis::design::problem::load_problem(file)?;
-    warn(&problem.tube_file, &problem.tube);
-    check_outputs(&[file, &problem.tube_file], &outputs).with_context(about(file))?;
-    let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
-        if !quiet {
-            note(&format!(
-                "evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
-                e.objective,
-                e.worst_violation(),
-                e.z,
-                e.omega
-            ));
-        }
-    };
-    let mut runs = Vec::new();
-    for &m in methods {
-        let started = std::time::Instant::now();
-        let result = coriolis::design::optimize::optimize(&problem, m.method(), &observe)
-            .with_context(|| format!("{}: optimization", file.display()))?;
-        runs.push((m, result, started.elapsed().as_secs_f64()));
-    }
-    let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
-    let reports: serde_json::Map<String, serde_json::Value> =
-        runs.iter().map(|(m, r, t)| (label(*m).to_string(), report::optimize_json(&problem, r, *t))).collect();
-    let value = match &reports.values().collect::<Vec<_>>()[..] {
-        [single] => (*single).clone(),
-        _ => serde_json::Value::Object(reports.clone()),
-    };
-    let failed = || format!("{}: optimization", file.display());
-    let json_text = finite_json(&value).with_context(failed)?;
-    let (m, best, _) = &runs[0];
-    let drawing = svg_out
-        .as_ref()
-        .map(|_| {
-            let after = format!(
-                "optimized ({}): z = {:.4e} rad s/kg, {:.2} x",
-                label(*m),
-                best.last.z,
-                best.last.z / best.initial.z
-            );
-            let before = format!("initial: z = {:.4e} rad s/kg", best.initial.z);
-            svg::draw_shapes([&before, &after], [&problem.tube, &best.tube])
-        })
-        .transpose()
-        .with_context(failed)?;
-    if json {
-        print(&format!("{json_text}\n"))?;
-    } else {
-        let mut text: String = runs.iter().map(|(_, r, t)| report::optimize_text(file, &problem, r, *t)).collect();
-        if runs.len() > 1 {
-            text += &report::comparison_text(&runs.iter().map(|(m, r, t)| (label(*m), r, *t)).collect::<Vec<_>>());
-        }
-        print(&text)?;
-    }
-    let feasible = best.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE;
-    if let (Some(out), Some(drawing)) = (&svg_out, drawing) {
-        output::write(out, &drawing).with_context(about(file))?;
-    }
-    if let Some(out) = &tube_out {
-        if feasible || write_infeasible {
-            output::write(out, &coriolis::input::tube_file_text(&best.tube)).with_context(about(file))?;
-        }
-    }
-    if feasible {
-        return Ok(ExitCode::SUCCESS);
-    }
-    let kept = match (&tube_out, write_infeasible) {
-        (Some(out), false) => {
-            format!("; {} {} not written (--write-infeasible writes it)", out.flag, out.path.display())
-        }
-        _ => String::new(),
-    };
-    note(&format!("error: {}: no feasible design found{kept}", file.display()));
-    Ok(ExitCode::from(INFEASIBLE))
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
