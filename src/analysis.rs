@@ -336,6 +336,13 @@ struct Solution {
     partners: Vec<DVector<f64>>,
 }
 
+/// How far the repeated partners `w` of the drive mode are moved away from it, on both solvers:
+/// the stiffness becomes `K + shift M w w^T M`, `shift = 3 omega0^2`, which puts them at twice
+/// the drive frequency.
+fn partner_shift(omega0: f64) -> f64 {
+    3.0 * omega0 * omega0
+}
+
 /// The dense reduced matrices as the dense drive iteration uses them.
 struct DenseSystem {
     matrices: SystemMatrices<f64>,
@@ -352,7 +359,7 @@ impl DenseSystem {
         let mut stiffness = matrices.stiffness.clone();
         for w in partners {
             let mw = &matrices.mass * w;
-            stiffness += &mw * mw.transpose() * (3.0 * omega0 * omega0);
+            stiffness += &mw * mw.transpose() * partner_shift(omega0);
         }
         let damping = &matrices.coriolis_per_flow * mass_flow;
         DenseSystem { matrices, damping, stiffness }
@@ -405,7 +412,7 @@ fn chain_solution(
     else {
         return Ok(None);
     };
-    let shift = 3.0 * omega0 * omega0;
+    let shift = partner_shift(omega0);
     let moved: Vec<DVector<f64>> = partners.iter().map(|w| chain.mass_times(w)).collect();
     // (A + shift U U^T)^-1 f = y - Z (I / shift + U^T Z)^-1 U^T y, y = A^-1 f, Z = A^-1 U.
     let z: Vec<DVector<f64>> = moved.iter().map(|u| solver.solve(u)).collect();

@@ -4,7 +4,7 @@
 mod common;
 use coriolis::design::Criterion;
 use coriolis::sensitivity::Parameter;
-use coriolis::verification::check::{gradient_check, listed_modes, CheckError};
+use coriolis::verification::check::{gradient_check, listed_modes};
 use nalgebra::Vector3;
 use std::process::Command;
 
@@ -67,7 +67,7 @@ fn repeated_drive_frequency_is_reported_not_differentiated() {
     let parameters = [Parameter::parse("outer_diameter", &tube).expect("name")];
     assert!(matches!(
         gradient_check(&tube, &parameters, &[Criterion::Omega], &mut |_| ()),
-        Err(CheckError::Analysis(coriolis::AnalysisError::RepeatedDriveFrequency))
+        Err(coriolis::AnalysisError::RepeatedDriveFrequency)
     ));
 }
 

@@ -194,9 +194,9 @@ pub fn sharpened(system: &ChainSystem<'_, f64>, modes: &UndampedModes) -> Undamp
             x /= x.amax();
         }
         let m_x = system.mass_times(&x);
-        let norm = x.dot(&m_x).sqrt() * m_x.dot(&phi).signum();
-        x /= norm;
-        out.omegas[j] = (x.dot(&system.stiffness_times(&x)) / x.dot(&system.mass_times(&x))).sqrt();
+        let x_m_x = x.dot(&m_x);
+        out.omegas[j] = (x.dot(&system.stiffness_times(&x)) / x_m_x).sqrt();
+        x /= x_m_x.sqrt() * m_x.dot(&phi).signum();
         out.shapes.set_column(j, &x);
     }
     out

@@ -174,14 +174,6 @@ pub struct GradientCheck {
     pub rows: Vec<CheckRow>,
 }
 
-/// Why a gradient check could not run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum CheckError {
-    /// The analysis failed.
-    #[error(transparent)]
-    Analysis(#[from] AnalysisError),
-}
-
 /// The characteristic scale of a parameter used for the near-zero floors.
 fn scale(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     match parameter {
@@ -203,7 +195,7 @@ pub fn gradient_check(
     parameters: &[Parameter],
     criteria: &[Criterion],
     progress: crate::Progress<'_>,
-) -> Result<GradientCheck, CheckError> {
+) -> Result<GradientCheck, AnalysisError> {
     let options = check_options(tube);
     let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options)?;
     let selection = Selection::of(&analysis);

@@ -215,7 +215,6 @@ pub fn optimize(
     let tube_out = output_file.map(|path| Output { flag: "--output", path });
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     let outputs: Vec<Output> = tube_out.into_iter().chain(svg_out).collect();
-    check_outputs(&[file], &outputs).with_context(about(file))?;
     let problem = coriolis::design::problem::load_problem(file)?;
     warn(&problem.tube_file, &problem.tube);
     check_outputs(&[file, &problem.tube_file], &outputs).with_context(about(file))?;
