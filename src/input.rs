@@ -1,7 +1,7 @@
 //! The tube definition file (TOML): schema, defaults and validation, with errors that name the
 //! file, key, segment or node. All lengths in metres, angles in degrees, SI units otherwise.
 
-use crate::geometry::path::{Path, Planarity, Segment, SegmentShape};
+use crate::geometry::path::{NodeShape, Path, Planarity, Segment, SegmentShape};
 use crate::geometry::section::Section;
 use crate::tube::{Fluid, Invalid, Material, Sensors, Tube};
 use nalgebra::Vector3;
@@ -56,6 +56,23 @@ struct TubeFile {
     sensors: SensorsFile,
     #[serde(default)]
     drive: DriveFile,
+    #[serde(default)]
+    shape: ShapeFile,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct ShapeFile {
+    #[serde(default)]
+    node: Vec<NodeShapeFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NodeShapeFile {
+    index: i64,
+    offset: Option<Vec<f64>>,
+    rotation: Option<Vec<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -179,6 +196,18 @@ impl Check<'_> {
         Ok(value as usize)
     }
 
+    /// One `[[shape.node]]` entry; its ranges are checked with the whole tube
+    /// ([`Tube::validate`]).
+    fn node_shape(&self, k: usize, n: &NodeShapeFile) -> Result<NodeShape<f64>, InputError> {
+        let key = format!("shape.node[{k}]");
+        let index = usize::try_from(n.index)
+            .or_else(|_| self.fail(&format!("{key}.index"), format!("must be a node number >= 1, got {}", n.index)))?;
+        let vector = |field: &str, v: &Option<Vec<f64>>| {
+            v.as_deref().map_or(Ok(Vector3::zeros()), |v| self.vector(&format!("{key}.{field}"), v))
+        };
+        Ok(NodeShape { index, offset: vector("offset", &n.offset)?, rotation: vector("rotation", &n.rotation)? })
+    }
+
     fn segment(&self, index: usize, s: &SegmentFile, default: &Section<f64>) -> Result<Segment<f64>, InputError> {
         let key = format!("path.segment[{index}]");
         let field = |name: &str| format!("{key}.{name}");
@@ -253,7 +282,9 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         .enumerate()
         .map(|(i, s)| check.segment(i, s, &section))
         .collect::<Result<Vec<_>, _>>()?;
-    let path = Path { start: check.vector("path.start", &raw.path.start)?, direction, normal, segments };
+    let node_shapes =
+        raw.shape.node.iter().enumerate().map(|(k, n)| check.node_shape(k, n)).collect::<Result<Vec<_>, _>>()?;
+    let path = Path { start: check.vector("path.start", &raw.path.start)?, direction, normal, segments, node_shapes };
     let element_count: usize = path.segments.iter().map(|s| s.elements).sum();
     if element_count < 2 {
         return check.fail("path.segment", "the tube needs at least 2 elements in all");
@@ -355,6 +386,14 @@ pub fn tube_file_text(tube: &Tube<f64>) -> String {
         out += &format!(
             "elements = {}\nouter_diameter = {:?}\ninner_diameter = {:?}\n",
             s.elements, s.section.outer_diameter, s.section.inner_diameter
+        );
+    }
+    for n in &tube.path.node_shapes {
+        out += &format!(
+            "\n[[shape.node]]\nindex = {}\noffset = {}\nrotation = {}\n",
+            n.index,
+            v(&n.offset),
+            v(&n.rotation)
         );
     }
     out + &format!(

@@ -35,7 +35,7 @@ fn optimize_to_file(problem: &str, tag: &str) -> (serde_json::Value, std::path::
 #[test]
 fn legs_grow_until_the_apex_meets_the_box() {
     let problem = load_problem(std::path::Path::new(PROBLEM)).expect("problem");
-    let result = optimize(&problem, Method::Slsqp, &|_, _| {}).expect("optimization runs");
+    let result = optimize(&problem, 0, Method::Slsqp, &|_, _, _| {}).expect("optimization runs");
     let lengths: Vec<f64> = result
         .tube
         .path
@@ -49,11 +49,11 @@ fn legs_grow_until_the_apex_meets_the_box() {
     }
     assert!(result.last.worst_violation() <= 1e-6, "violation {}", result.last.worst_violation());
     // A verified local optimum: the objective's gradient lies in the span of the active ones.
-    let kkt = coriolis::design::optimize::kkt_residual(&problem, &result.last);
+    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last);
     assert!(kkt < 1e-4, "KKT residual {kkt:e}");
     // ... which it does not at the start, where only the outlet is held and z/omega still grows
     // with both legs.
-    let start = coriolis::design::optimize::kkt_residual(&problem, &result.initial);
+    let start = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.initial);
     assert!(start > 0.1, "KKT residual at the start {start:e}");
     let lag = |e: &coriolis::design::optimize::Evaluation| e.z / e.omega;
     assert!(
@@ -69,9 +69,9 @@ fn legs_grow_until_the_apex_meets_the_box() {
 #[test]
 fn cobyla_reaches_the_same_legs_without_gradients() {
     let problem = load_problem(std::path::Path::new(PROBLEM)).expect("problem");
-    let result = optimize(&problem, Method::Cobyla, &|_, _| {}).expect("optimization runs");
+    let result = optimize(&problem, 0, Method::Cobyla, &|_, _, _| {}).expect("optimization runs");
     assert_eq!(result.method, Method::Cobyla);
-    for (name, length) in problem.variables.iter().zip(&result.last.x) {
+    for (name, length) in problem.starts[0].variables.iter().zip(&result.last.x) {
         assert!((length - 0.75).abs() < 1e-5, "{}: {length}, status {}", name.parameter.name(), result.status);
     }
     assert!(result.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE);
@@ -81,7 +81,7 @@ fn cobyla_reaches_the_same_legs_without_gradients() {
         "the final design has them: {:?}",
         result.last.gradient
     );
-    let kkt = coriolis::design::optimize::kkt_residual(&problem, &result.last);
+    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last);
     assert!(kkt < 1e-4, "KKT residual {kkt:e}");
 }
 
@@ -111,7 +111,14 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("name = \"segment.9.length\"\nlower = 0.3\nupper = 1.0", "segment 9 does not exist"),
         ("name = \"segment.0.length\"\nlower = 1.0\nupper = 0.3", "lower < upper"),
         ("name = \"segment.0.length\"\nlower = 0.6\nupper = 1.0", "infeasible start"),
-        ("name = \"node.8.y\"\nlower = 0.5\nupper = 0.7", "node parameters"),
+        ("name = \"node.8.y\"\nlower = 0.5\nupper = 0.7", "infeasible start: `node.8.y` = 0"),
+        ("name = \"node.8.y\"\nbounds = \"position\"\nlower = 0.7\nupper = 0.9", "`node.8.y` = 0.6 is outside 0.7..0.9"),
+        ("name = \"node.*.w\"\nlower = -0.1\nupper = 0.1", "variable[0].name: `node.*.w` matches no parameter"),
+        ("name = \"segment.0.length\"\nbounds = \"position\"\nlower = 0.3\nupper = 1.0", "variable[0].bounds"),
+        ("name = \"node.3.x\"\nbounds = \"world\"\nlower = -0.1\nupper = 0.1", "`world`: write \"offset\""),
+        ("name = \"node.*.x\"\nlower = -0.1\nupper = 0.1\n[[variable]]\nname = \"node.3.x\"\nlower = -0.1\nupper = 0.1", "variable[1]: `node.3.x` is already a variable (variable[0])"),
+        ("name = \"node.0.x\"\nlower = -0.1\nupper = 0.1", "node 0 is not a free node"),
+        ("name = \"node.3.rot_z\"\nlower = -4.0\nupper = 0.1", "variable[0].lower"),
         ("name = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\nstep = 1", "step"),
     ] {
         let file = dir.join("problem.toml");
@@ -120,6 +127,18 @@ fn bad_problem_files_are_refused_with_the_key() {
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }
     let variable = "[[variable]]\nname = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\n";
+    // `starts` and `tube` together, and neither.
+    for (head, expected) in [
+        (format!("tube = \"{tube}\"\nstarts = [\"{tube}\"]\n"), "give either `tube` or `starts`"),
+        (String::new(), "tube: missing"),
+        ("starts = []\n".to_string(), "starts: must list 1 ..= 64 tube files"),
+        (format!("starts = [\"{tube}\", \"missing.toml\"]\n"), "missing.toml"),
+    ] {
+        let file = dir.join("problem.toml");
+        std::fs::write(&file, format!("{head}{variable}")).expect("write");
+        let error = load_problem(&file).expect_err(expected).to_string();
+        assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
+    }
     for (head, expected) in [
         ("constraints = [\"omega >= 150\", \"omega <= 100\"]", "contradicts `omega >= 150`"),
         ("constraints = [\"mode.9.omega >= 150\"]", "mode number must be 1..=6"),
@@ -144,7 +163,7 @@ fn benchmark_problem_improves_z_within_its_constraints() {
     // fixtures/optimize_utube.toml: the benchmark constraints (clamp positions fixed).
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
     let problem = load_problem(std::path::Path::new(path)).expect("problem");
-    let result = optimize(&problem, Method::Slsqp, &|_, _| {}).expect("optimization runs");
+    let result = optimize(&problem, 0, Method::Slsqp, &|_, _, _| {}).expect("optimization runs");
     assert!(
         result.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE,
         "{:?}",

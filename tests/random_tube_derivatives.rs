@@ -1,11 +1,12 @@
 //! Property test over random tubes: random chains of 2-6 straight and rolled arc segments (3D
-//! shapes), diameters, materials and sensor pairs; for random shape parameters the hand-derived
+//! shapes), free-form offsets and rotations of up to 3 nodes (`[[shape.node]]`), diameters,
+//! materials and sensor pairs; for random shape parameters the hand-derived
 //! and dual derivatives of omega and z agree to 1e-7 and both agree with central differences to
 //! 1e-4 (relative, with the near-zero floor of `verification::check`).
 
 use coriolis::analysis::{analyze, Options};
 use coriolis::design::Criterion;
-use coriolis::geometry::{Path, Section, Segment, SegmentShape};
+use coriolis::geometry::{NodeShape, Path, Section, Segment, SegmentShape};
 use coriolis::sensitivity::Parameter;
 use coriolis::verification::check::{gradient_check, listed_modes, rounding_level};
 use coriolis::{Fluid, Material, Sensors, Tube};
@@ -31,6 +32,7 @@ prop_compose! {
         fluid in 500.0f64..1500.0,
         sensor_fractions in (0.05f64..0.45, 0.55f64..0.95),
         direction in prop::array::uniform3(-1.0f64..1.0).prop_filter("non-zero", |d| d.iter().map(|x| x * x).sum::<f64>() > 0.1),
+        shaped in prop::collection::vec((any::<prop::sample::Index>(), prop::array::uniform3(-2e-3f64..2e-3), prop::array::uniform3(-0.2f64..0.2)), 0..=3),
     ) -> Tube<f64> {
         let section = Section { outer_diameter: outer, inner_diameter: outer * wall };
         let segments: Vec<Segment<f64>> = shapes.iter().map(|&(shape, elements)| Segment { shape, elements, section }).collect();
@@ -41,11 +43,24 @@ prop_compose! {
         Tube {
             material: Material { youngs_modulus: youngs, shear_modulus: youngs / 2.6, density },
             fluid: Fluid { density: fluid, profile_factor: 1.0, mass_flow: 1e-3, viscosity: 1e-3 },
-            path: Path { start: Vector3::zeros(), direction: Vector3::y(), normal: Vector3::x(), segments },
+            path: Path { start: Vector3::zeros(), direction: Vector3::y(), normal: Vector3::x(), segments, node_shapes: node_shapes(&shaped, n) },
             sensors: Sensors { nodes, direction: Vector3::from(direction).normalize() },
             drive_mode: 1,
         }
     }
+}
+
+/// The drawn node shapes on distinct free nodes of a tube of `n` elements (offsets of up to
+/// 2 mm, rotations of up to 0.2 rad per axis).
+fn node_shapes(drawn: &[(prop::sample::Index, [f64; 3], [f64; 3])], n: usize) -> Vec<NodeShape<f64>> {
+    let mut shapes: Vec<NodeShape<f64>> = Vec::new();
+    for (index, offset, rotation) in drawn {
+        let node = 1 + index.index(n - 1);
+        if shapes.iter().all(|s| s.index != node) {
+            shapes.push(NodeShape { index: node, offset: Vector3::from(*offset), rotation: Vector3::from(*rotation) });
+        }
+    }
+    shapes
 }
 
 /// Tubes whose derivatives are well posed for a finite-difference check: the drive mode
@@ -76,7 +91,12 @@ proptest! {
     fn hand_dual_and_differences_agree_on_random_tubes(tube in random_tube(), picks in prop::array::uniform3(any::<prop::sample::Index>())) {
         prop_assume!(well_posed(&tube));
         let all = Parameter::all(&tube);
-        let parameters: Vec<Parameter> = picks.iter().map(|i| *i.get(&all)).collect();
+        let mut parameters: Vec<Parameter> = picks.iter().map(|i| *i.get(&all)).collect();
+        // A rotation component of a shaped node, where the rotation vector's Jacobian is not
+        // the small-rotation one.
+        if let Some(shape) = tube.path.node_shapes.first() {
+            parameters.push(Parameter::NodeRotation { node: shape.index, axis: picks[0].index(3) });
+        }
         let criteria = Criterion::all(listed_modes(&tube));
         let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs on a well-posed tube");
         for row in &check.rows {

@@ -10,6 +10,9 @@ use crate::analysis::Analysis;
 use crate::tube::Tube;
 use nalgebra::Vector3;
 
+/// The element turn (rad) above which `analyze` warns: 30 degrees.
+pub const ELEMENT_TURN_WARNING: f64 = std::f64::consts::PI / 6.0;
+
 /// The design criteria of a tube (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Criteria {
@@ -54,9 +57,20 @@ impl Criteria {
     }
 
     /// Geometry that the model analyses but no tube can have: walls that overlap (a clearance
-    /// below one outer diameter) or a bend whose radius is below the tube's outer radius.
+    /// below one outer diameter) or a bend whose radius is below the tube's outer radius; and
+    /// an element whose end triads turn by more than [`ELEMENT_TURN_WARNING`], beyond which
+    /// eq. (1) misstates its stiffness.
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
+        let turn = self.value(Criterion::ElementTurn);
+        if turn > ELEMENT_TURN_WARNING {
+            out.push(format!(
+                "an element's end triads turn by {:.1} deg (above {:.0}): eq. (1) misstates the stiffness of so \
+                 strongly turned elements; refine the mesh or keep element_turn smaller",
+                turn.to_degrees(),
+                ELEMENT_TURN_WARNING.to_degrees()
+            ));
+        }
         let clearance = self.value(Criterion::ClearancePerDiameter);
         if clearance < 1.0 {
             out.push(format!(

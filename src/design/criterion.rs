@@ -53,6 +53,9 @@ pub enum Criterion {
     Clearance,
     /// `clearance_per_diameter`: that distance over the mean outer diameter of the two parts.
     ClearancePerDiameter,
+    /// `element_turn`: the largest angle between the two node triads of an element, rad. Eq. (1)
+    /// holds while it is small: its torsion and bending terms depend on the cosines of that turn.
+    ElementTurn,
     /// `outlet.X`: the outlet clamp's position along axis X, m.
     Outlet(usize),
     /// `outlet_direction.X`: component X of the outlet clamp's tangent.
@@ -75,7 +78,7 @@ impl Criterion {
         for make in [EnvelopeMin, EnvelopeMax, Extent] {
             list.extend((0..3).map(make));
         }
-        list.extend([BendRadius, BendRadiusPerDiameter, Clearance, ClearancePerDiameter]);
+        list.extend([BendRadius, BendRadiusPerDiameter, Clearance, ClearancePerDiameter, ElementTurn]);
         list.extend((0..3).map(Outlet));
         list.extend((0..3).map(OutletDirection));
         list
@@ -100,6 +103,7 @@ impl Criterion {
             BendRadiusPerDiameter => "bend_radius_per_diameter".into(),
             Clearance => "clearance".into(),
             ClearancePerDiameter => "clearance_per_diameter".into(),
+            ElementTurn => "element_turn".into(),
             Outlet(a) => format!("outlet.{}", AXES[a]),
             OutletDirection(a) => format!("outlet_direction.{}", AXES[a]),
         }
@@ -129,6 +133,7 @@ impl Criterion {
             ["bend_radius_per_diameter"] => BendRadiusPerDiameter,
             ["clearance"] => Clearance,
             ["clearance_per_diameter"] => ClearancePerDiameter,
+            ["element_turn"] => ElementTurn,
             ["outlet", a] => Outlet(axis(a)?),
             ["outlet_direction", a] => OutletDirection(axis(a)?),
             _ => {
@@ -147,6 +152,7 @@ impl Criterion {
         use Criterion::*;
         match self {
             Omega | ModeOmega(_) => "rad/s",
+            ElementTurn => "rad",
             Sensitivity => "rad s/kg",
             TimeLag => "s^2/kg",
             PressureDrop => "Pa",
@@ -160,7 +166,7 @@ impl Criterion {
         use Criterion::*;
         match self {
             ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => Aggregate::Min,
-            EnvelopeMax(_) => Aggregate::Max,
+            EnvelopeMax(_) | ElementTurn => Aggregate::Max,
             _ => Aggregate::Single,
         }
     }
@@ -209,6 +215,7 @@ impl Criterion {
                     gap * T::c(2.0) / (m.diameters[element_of(i)] + m.diameters[element_of(j)])
                 }
             })],
+            ElementTurn => m.turns.clone(),
             Outlet(a) => vec![m.samples[m.samples.len() - 1][a]],
             OutletDirection(a) => vec![m.tangents[m.tangents.len() - 1][a]],
         }
@@ -219,7 +226,7 @@ impl Criterion {
         use Criterion::*;
         match self {
             EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
-            BendRadius | BendRadiusPerDiameter => format!("element {k}"),
+            BendRadius | BendRadiusPerDiameter | ElementTurn => format!("element {k}"),
             ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
             _ => String::new(),
         }

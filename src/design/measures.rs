@@ -9,7 +9,7 @@
 use super::pressure::pressure_drop_pascal;
 use crate::analysis::Analysis;
 use crate::element::inertia::hermite;
-use crate::geometry::euler::rotation_matrix;
+use crate::geometry::euler::{rotation_matrix, turn_angle};
 use crate::geometry::path::Mesh;
 use crate::scalar::Real;
 use crate::tube::Fluid;
@@ -53,6 +53,8 @@ pub struct Measures<T> {
     pub lengths: Vec<T>,
     /// Each node's tangent `e_1`.
     pub tangents: Vec<Vector3<T>>,
+    /// Each element's turn: the angle between its two node triads (rad).
+    pub turns: Vec<T>,
     /// Centreline samples (m): the inlet, then `SAMPLES_PER_ELEMENT` per element.
     pub samples: Vec<Vector3<T>>,
     /// Each element's outer diameter (m).
@@ -66,9 +68,10 @@ impl<T: Real> Measures<T> {
     /// and the pressure drop are given.
     pub fn new(mesh: &Mesh<T>, lengths: Vec<T>, omega: T, z: T, modes: Vec<T>, pressure_drop: T) -> Self {
         let tangents = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler).column(0).into_owned()).collect();
+        let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
         let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
         let diameters = mesh.sections.iter().map(|s| s.outer_diameter).collect();
-        Measures { omega, z, modes, lengths, tangents, samples, diameters, pressure_drop }
+        Measures { omega, z, modes, lengths, tangents, turns, samples, diameters, pressure_drop }
     }
 }
 

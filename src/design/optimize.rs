@@ -2,7 +2,8 @@
 //! rates of the criteria ([`super::rates::hand_measures`]). The core evaluates and solves;
 //! progress output is left to an observer passed in by the caller.
 //!
-//! Variables are scaled to `[0, 1]` over their bounds; the objective to `1` at the start;
+//! Variables are scaled by their [`super::problem::Variable::step`] (to `[0, 1]` over their
+//! bounds, or finer for node variables); the objective to `1` at the start;
 //! every constraint is written `g(x) <= 0` and scaled by its bound. A constraint that keeps a
 //! least value from below (or a largest from above) holds for every member, one smooth
 //! inequality each (every curved element's bend radius, every centreline sample); otherwise it
@@ -10,7 +11,7 @@
 
 use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
-use super::problem::{Constraint, Problem, Relation};
+use super::problem::{Constraint, Problem, Relation, Start};
 use super::rates::hand_rates;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::Tube;
@@ -58,6 +59,11 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
+    /// The objective criterion's value (SI, unscaled).
+    pub fn objective_value(&self) -> f64 {
+        self.criteria[0].1
+    }
+
     /// The largest constraint value (feasible when `<= 0`); 0 for a problem without constraints,
     /// where nothing is violated.
     pub fn worst_violation(&self) -> f64 {
@@ -65,12 +71,19 @@ impl Evaluation {
     }
 }
 
-/// The tube at design `x` (SI values of the variables).
-pub fn tube_at(problem: &Problem, x: &[f64]) -> Tube<f64> {
-    problem.variables.iter().zip(x).fold(problem.tube.clone(), |tube, (v, &value)| {
-        let delta = value - v.parameter.nominal(&tube);
-        v.parameter.shaped_tube(&tube, delta)
-    })
+impl Start {
+    /// The tube at design `x` (SI values of the variables).
+    pub fn tube_at(&self, x: &[f64]) -> Tube<f64> {
+        self.variables.iter().zip(x).fold(self.tube.clone(), |tube, (v, &value)| {
+            let delta = value - v.parameter.nominal(&tube);
+            v.parameter.shaped_tube(&tube, delta)
+        })
+    }
+
+    /// The variables' values on the starting tube (SI).
+    pub fn x0(&self) -> Vec<f64> {
+        self.variables.iter().map(|v| v.parameter.nominal(&self.tube)).collect()
+    }
 }
 
 /// A criterion's members at a design, with their gradients over the variables (zero without
@@ -152,18 +165,19 @@ fn inequalities(
 /// gradients are then zero).
 fn evaluate_scaled(
     problem: &Problem,
+    start: &Start,
     x: &[f64],
     objective_scale: f64,
     gradients: bool,
 ) -> Result<Evaluation, AnalysisError> {
-    let tube = tube_at(problem, x);
+    let tube = start.tube_at(x);
     let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())?;
     let flow = problem.pressure_mass_flow;
     let n = x.len();
     let measures = Measures::of(&analysis, &tube.fluid, flow);
     let selection = Selection::of(&analysis);
     let rates: Vec<Measures<Dual64>> = if gradients {
-        let parameters: Vec<_> = problem.variables.iter().map(|v| v.parameter).collect();
+        let parameters: Vec<_> = start.variables.iter().map(|v| v.parameter).collect();
         hand_rates(&tube, &analysis, &state, &parameters, flow)?
     } else {
         Vec::new()
@@ -203,6 +217,8 @@ fn evaluate_scaled(
 /// The outcome of an optimization.
 #[derive(Clone, Debug)]
 pub struct OptimizationResult {
+    /// Which of the problem's starts it ran from (0-based).
+    pub start: usize,
     /// The method that ran.
     pub method: Method,
     /// The method's verdict, e.g. `FtolReached`, `RoundoffLimited`, `MaxEvalReached`.
@@ -217,6 +233,8 @@ pub struct OptimizationResult {
     pub evaluations: usize,
     /// Trial designs the model could not analyse (treated as infeasible).
     pub failed: usize,
+    /// Wall time of the run (s).
+    pub seconds: f64,
 }
 
 /// Why an optimization could not run.
@@ -225,6 +243,9 @@ pub enum OptimizationError {
     /// The start could not be analysed.
     #[error("the starting tube: {0}")]
     Start(AnalysisError),
+    /// The optimization of a start stopped on a bug (a panic in its thread).
+    #[error("the optimization stopped on an internal error (a panic); please report it")]
+    Panicked,
     /// A design visited by the optimizer could not be analysed.
     #[error("at design {x:?}: {cause}")]
     Design {
@@ -254,20 +275,64 @@ impl Method {
     }
 }
 
-/// Solve `problem` from its starting tube; `observe` sees every new evaluation.
-pub fn optimize(
+/// An observer of an optimization: told the start, the evaluation count and each new
+/// evaluation (from several threads when the starts run in parallel).
+pub type Observer<'a> = &'a (dyn Fn(usize, usize, &Evaluation) + Sync);
+
+/// Solve `problem` from each of its starts, in parallel on the machine's cores; the results in
+/// the order of the starts.
+pub fn optimize_starts(
     problem: &Problem,
     method: Method,
-    observe: &dyn Fn(usize, &Evaluation),
+    observe: Observer<'_>,
+) -> Vec<Result<OptimizationResult, OptimizationError>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut results = Vec::with_capacity(problem.starts.len());
+    let indices: Vec<usize> = (0..problem.starts.len()).collect();
+    for batch in indices.chunks(threads) {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> =
+                batch.iter().map(|&k| scope.spawn(move || optimize(problem, k, method, observe))).collect();
+            results.extend(handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(OptimizationError::Panicked))));
+        });
+    }
+    results
+}
+
+/// The best of several results of `problem`: the feasible one with the best objective
+/// criterion (SI, each start's objective is scaled by its own start), else the least
+/// infeasible one.
+pub fn best<'a>(problem: &Problem, results: &'a [OptimizationResult]) -> Option<&'a OptimizationResult> {
+    let sense = if problem.objective.maximize { -1.0 } else { 1.0 };
+    let key = |r: &OptimizationResult| {
+        let violation = r.last.worst_violation();
+        if violation <= FEASIBILITY_TOLERANCE {
+            (0, sense * r.last.objective_value())
+        } else {
+            (1, violation)
+        }
+    };
+    results.iter().min_by(|a, b| key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal))
+}
+
+/// Solve `problem` from its start `start`; `observe` sees every new evaluation.
+pub fn optimize(
+    problem: &Problem,
+    start: usize,
+    method: Method,
+    observe: Observer<'_>,
 ) -> Result<OptimizationResult, OptimizationError> {
+    let started = std::time::Instant::now();
     let gradients = method == Method::Slsqp;
-    let x0: Vec<f64> = problem.variables.iter().map(|v| v.parameter.nominal(&problem.tube)).collect();
-    let raw = evaluate_scaled(problem, &x0, 1.0, gradients).map_err(OptimizationError::Start)?;
+    let origin = &problem.starts[start];
+    let x0 = origin.x0();
+    let raw = evaluate_scaled(problem, origin, &x0, 1.0, gradients).map_err(OptimizationError::Start)?;
     let scale = raw.objective.abs().max(f64::MIN_POSITIVE);
-    let initial = evaluate_scaled(problem, &x0, scale, gradients).map_err(OptimizationError::Start)?;
-    let span: Vec<f64> = problem.variables.iter().map(|v| v.upper - v.lower).collect();
+    let initial = evaluate_scaled(problem, origin, &x0, scale, gradients).map_err(OptimizationError::Start)?;
+    // `span` is the chain-rule factor dx/dy of the scaled variables y = (x - lower) / step.
+    let span: Vec<f64> = origin.variables.iter().map(|v| v.step).collect();
     let to_si = |y: &[f64]| -> Vec<f64> {
-        problem.variables.iter().zip(y).map(|(v, &t)| v.lower + t * (v.upper - v.lower)).collect()
+        origin.variables.iter().zip(y).map(|(v, &t)| (v.lower + t * v.step).clamp(v.lower, v.upper)).collect()
     };
     // The last evaluation, shared (each constraint's closure asks for it at the same design).
     let cache: RefCell<Option<Rc<Evaluation>>> = RefCell::new(Some(Rc::new(initial.clone())));
@@ -276,14 +341,14 @@ pub fn optimize(
     // and then hands back its start.
     let feasible = |e: &Evaluation| e.worst_violation() <= FEASIBILITY_TOLERANCE;
     let best: RefCell<Option<Evaluation>> = RefCell::new(feasible(&initial).then(|| initial.clone()));
-    observe(1, &initial);
+    observe(start, 1, &initial);
     let failed = RefCell::new(0usize);
     let evaluate = |y: &[f64]| -> Rc<Evaluation> {
         let x = to_si(y);
         if let Some(e) = cache.borrow().as_ref().filter(|e| e.x == x) {
             return Rc::clone(e);
         }
-        let e = match evaluate_scaled(problem, &x, scale, gradients) {
+        let e = match evaluate_scaled(problem, origin, &x, scale, gradients) {
             Ok(e) => e,
             Err(_) => {
                 // A design the model cannot analyse (e.g. a tube turned into a mechanism by a
@@ -302,7 +367,7 @@ pub fn optimize(
             }
         };
         *count.borrow_mut() += 1;
-        observe(*count.borrow(), &e);
+        observe(start, *count.borrow(), &e);
         if feasible(&e) && best.borrow().as_ref().is_none_or(|b| e.objective < b.objective) {
             *best.borrow_mut() = Some(e.clone());
         }
@@ -331,8 +396,8 @@ pub fn optimize(
             e.constraints[k].value
         }
     };
-    let y0: Vec<f64> = problem.variables.iter().zip(&x0).map(|(v, x)| (x - v.lower) / (v.upper - v.lower)).collect();
-    let bounds = vec![(0.0, 1.0); y0.len()];
+    let y0: Vec<f64> = origin.variables.iter().zip(&x0).map(|(v, x)| (x - v.lower) / v.step).collect();
+    let bounds: Vec<(f64, f64)> = origin.variables.iter().map(|v| (0.0, (v.upper - v.lower) / v.step)).collect();
     let m = initial.constraints.len();
     let outcome = match method {
         Method::Slsqp => {
@@ -363,7 +428,7 @@ pub fn optimize(
         Ok(pair) | Err(pair) => pair,
     };
     let returned = to_si(&y);
-    let returned = evaluate_scaled(problem, &returned, scale, gradients)
+    let returned = evaluate_scaled(problem, origin, &returned, scale, gradients)
         .map_err(|cause| OptimizationError::Design { x: returned, cause })?;
     let last = match best.into_inner() {
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,
@@ -374,18 +439,20 @@ pub fn optimize(
     let last = if gradients {
         last
     } else {
-        evaluate_scaled(problem, &last.x, scale, true)
+        evaluate_scaled(problem, origin, &last.x, scale, true)
             .map_err(|cause| OptimizationError::Design { x: last.x.clone(), cause })?
     };
     let evaluations = count.into_inner();
     Ok(OptimizationResult {
+        start,
         method,
         status,
-        tube: tube_at(problem, &last.x),
+        tube: origin.tube_at(&last.x),
         initial,
         last,
         evaluations,
         failed: failed.into_inner(),
+        seconds: started.elapsed().as_secs_f64(),
     })
 }
 
@@ -395,16 +462,16 @@ pub fn optimize(
 /// scaled variables; with the sign that pushes back into the box): near 0 at a local optimum, 1
 /// with nothing active. The non-negative least squares is solved by projected gradient
 /// iterations (the problems are small). Needs the gradients (every final design has them).
-pub fn kkt_residual(problem: &Problem, e: &Evaluation) -> f64 {
+pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
     let n = e.x.len();
-    let span: Vec<f64> = problem.variables.iter().map(|v| v.upper - v.lower).collect();
+    let span: Vec<f64> = start.variables.iter().map(|v| v.upper - v.lower).collect();
     let mut columns: Vec<Vec<f64>> = e
         .constraints
         .iter()
         .filter(|c| c.equality || c.value > -FEASIBILITY_TOLERANCE)
         .map(|c| (0..n).map(|i| c.gradient[i] * span[i]).collect())
         .collect();
-    for (i, v) in problem.variables.iter().enumerate() {
+    for (i, v) in start.variables.iter().enumerate() {
         let unit = |sign: f64| (0..n).map(|k| if k == i { sign } else { 0.0 }).collect::<Vec<f64>>();
         if (e.x[i] - v.lower).abs() <= FEASIBILITY_TOLERANCE * span[i] {
             columns.push(unit(-1.0)); // x >= lower, i.e. lower - x <= 0

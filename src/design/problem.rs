@@ -15,6 +15,12 @@
 //! A constraint is `CRITERION <= BOUND`, `>=` or `==`; the bound is a number, `start` (the
 //! criterion's value on the starting tube) or `N * start`; a vector name (`outlet`,
 //! `outlet_direction`, `envelope.min`, `envelope.max`, `extent`) stands for its three axes.
+//!
+//! Instead of `tube`, `starts = ["a.toml", "b.toml"]` lists several starting tubes, each solved
+//! on its own; `start` in a bound then means the first one's value, so that all solve the same
+//! problem. A variable name may hold `*` for any one part of a name (`node.*.x`: the `x` offset
+//! of every free node); `bounds = "position"` makes a node offset's bounds those of the node's
+//! coordinate (m), so that `node.*.y` with `lower = 0`, `upper = 0.9` keeps every node in a box.
 
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
@@ -35,7 +41,8 @@ pub struct Objective {
     pub maximize: bool,
 }
 
-/// A design variable: a section or path parameter with bounds (SI).
+/// A design variable: any shape parameter, with bounds on its value (SI; for a node, on its
+/// offset or rotation component).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Variable {
     /// The parameter.
@@ -44,7 +51,14 @@ pub struct Variable {
     pub lower: f64,
     /// Upper bound.
     pub upper: f64,
+    /// The optimizer's unit of the variable: the span of the bounds, or for a node offset the
+    /// shorter of its two elements and for a node rotation [`ROTATION_STEP`], if smaller (so
+    /// that a first step of the optimizer moves a node by about an element, not across the box).
+    pub step: f64,
 }
+
+/// The optimizer's unit of a node rotation variable (rad).
+pub const ROTATION_STEP: f64 = 0.1;
 
 /// How a constraint relates a criterion to its bound.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,17 +99,24 @@ pub struct Constraint {
     pub label: String,
 }
 
-/// A complete optimization problem.
+/// One starting tube of a problem, with its variables (a pattern expands on each start's mesh).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
+pub struct Start {
     /// The starting tube.
     pub tube: Tube<f64>,
     /// The starting tube's file, as named by the problem file (relative to its folder).
     pub tube_file: std::path::PathBuf,
-    /// What to optimize.
-    pub objective: Objective,
     /// Design variables.
     pub variables: Vec<Variable>,
+}
+
+/// A complete optimization problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// The starting tubes (one, or those of `starts`), the first the reference of `start` bounds.
+    pub starts: Vec<Start>,
+    /// What to optimize.
+    pub objective: Objective,
     /// Constraints.
     pub constraints: Vec<Constraint>,
     /// Mass flow at which the pressure drop is evaluated (kg/s).
@@ -138,7 +159,8 @@ pub enum ProblemError {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ProblemFile {
-    tube: String,
+    tube: Option<String>,
+    starts: Option<Vec<String>>,
     #[serde(default = "default_objective")]
     objective: String,
     #[serde(default = "default_evaluations")]
@@ -163,7 +185,11 @@ struct VariableFile {
     name: String,
     lower: f64,
     upper: f64,
+    bounds: Option<String>,
 }
+
+/// Largest number of starting tubes of a problem file.
+pub const MAX_STARTS: usize = 64;
 
 /// Largest `max_evaluations` of a problem file.
 pub const MAX_EVALUATIONS: usize = 10_000;
@@ -198,7 +224,7 @@ fn bound(text: &str, start: f64) -> Result<f64, String> {
     }
 }
 
-/// Read and validate a problem file; the tube file is found relative to it.
+/// Read and validate a problem file; the tube files are found relative to it.
 pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let file = path.display().to_string();
     let invalid =
@@ -206,11 +232,23 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let text = std::fs::read_to_string(path).map_err(|e| invalid("(file)", format!("cannot read: {e}")))?;
     let raw: ProblemFile =
         toml::from_str(&text).map_err(|e| invalid("(syntax)", e.to_string().trim_end().to_string()))?;
-    if raw.tube.trim().is_empty() {
-        return Err(invalid("tube", "is empty: give the tube file's path, relative to this problem file".to_string()));
-    }
-    let tube_file = tube_path(path, &raw.tube);
-    let tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
+    let named: Vec<(String, &String)> = match (&raw.tube, &raw.starts) {
+        (Some(tube), None) => vec![("tube".to_string(), tube)],
+        (None, Some(starts)) if !starts.is_empty() && starts.len() <= MAX_STARTS => {
+            starts.iter().enumerate().map(|(k, s)| (format!("starts[{k}]"), s)).collect()
+        }
+        (None, Some(starts)) => {
+            return Err(invalid("starts", format!("must list 1 ..= {MAX_STARTS} tube files, got {}", starts.len())))
+        }
+        (Some(_), Some(_)) => return Err(invalid("starts", "give either `tube` or `starts`, not both".to_string())),
+        (None, None) => {
+            return Err(invalid(
+                "tube",
+                "missing: give the starting tube file (or `starts`, a list of them), relative to this problem file"
+                    .to_string(),
+            ))
+        }
+    };
     let objective = match raw.objective.split_once(' ') {
         Some((sense @ ("maximize" | "minimize"), name)) => match Criterion::parse(name.trim(), LISTED_MODES) {
             Ok(criterion) => Objective { criterion, maximize: sense == "maximize" },
@@ -229,45 +267,20 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     if raw.variable.is_empty() {
         return Err(invalid("variable", "the problem needs at least one [[variable]]".to_string()));
     }
-    let mut variables = Vec::new();
-    for (i, v) in raw.variable.iter().enumerate() {
-        let key = format!("variable[{i}]");
-        let parameter =
-            Parameter::parse(&v.name, &tube).map_err(|cause| ProblemError::Parameter { file: file.clone(), cause })?;
-        if let Parameter::NodePosition { .. } | Parameter::NodeRotation { .. } = parameter {
+    let mut starts = Vec::new();
+    for (key, name) in named {
+        if name.trim().is_empty() {
             return Err(invalid(
                 &key,
-                format!(
-                    "`{}`: node parameters cannot be written back as a tube file; use path dimensions and diameters",
-                    v.name
-                ),
+                "is empty: give the tube file's path, relative to this problem file".to_string(),
             ));
         }
-        if !(v.lower.is_finite() && v.upper.is_finite()) || v.lower >= v.upper {
-            return Err(invalid(
-                &key,
-                format!("bounds must be finite with lower < upper, got {}..{}", v.lower, v.upper),
-            ));
-        }
-        let nominal = parameter.nominal(&tube);
-        if nominal < v.lower || nominal > v.upper {
-            return Err(invalid(
-                &key,
-                format!("infeasible start: `{}` = {nominal} is outside {}..{}", v.name, v.lower, v.upper),
-            ));
-        }
-        // The variable alone must not leave the valid range of a tube (every limit is an
-        // interval in one variable, so its two bounds decide).
-        for (side, bound) in [("lower", v.lower), ("upper", v.upper)] {
-            if let Err(e) = parameter.shaped_tube(&tube, bound - nominal).validate() {
-                return Err(invalid(
-                    &format!("{key}.{side}"),
-                    format!("`{}` = {bound} would make an invalid tube: {e}", v.name),
-                ));
-            }
-        }
-        variables.push(Variable { parameter, lower: v.lower, upper: v.upper });
+        let tube_file = tube_path(path, name);
+        let tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
+        let variables = variables(&raw.variable, &tube, &file)?;
+        starts.push(Start { tube, tube_file, variables });
     }
+    let tube = &starts[0].tube;
     let pressure_mass_flow = LIMITS
         .mass_flow
         .check("pressure_mass_flow", raw.pressure_mass_flow.unwrap_or(tube.fluid.mass_flow))
@@ -278,7 +291,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             format!("must be 1 ..= {MAX_EVALUATIONS} analyses, got {}", raw.max_evaluations),
         ));
     }
-    let (start, _) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())
+    let (start, _) = analyze_with_state(tube, tube.path.mesh(), &Options::default())
         .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
     let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
     let selection = Selection::of(&start);
@@ -317,15 +330,112 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             constraints.push(new);
         }
     }
-    Ok(Problem {
-        tube,
-        tube_file,
-        objective,
-        variables,
-        constraints,
-        pressure_mass_flow,
-        max_evaluations: raw.max_evaluations,
-    })
+    Ok(Problem { starts, objective, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations })
+}
+
+/// The variables of a problem on one starting tube: patterns expanded, bounds checked.
+fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<Variable>, ProblemError> {
+    let invalid =
+        |key: &str, message: String| ProblemError::Invalid { file: file.to_string(), key: key.to_string(), message };
+    let mut variables: Vec<(usize, Variable)> = Vec::new();
+    for (i, v) in raw.iter().enumerate() {
+        let key = format!("variable[{i}]");
+        let parameters = if v.name.contains('*') {
+            let matching: Vec<Parameter> =
+                Parameter::all(tube).into_iter().filter(|p| matches_pattern(&v.name, &p.name())).collect();
+            if matching.is_empty() {
+                return Err(invalid(&format!("{key}.name"), format!("`{}` matches no parameter of the tube", v.name)));
+            }
+            matching
+        } else {
+            vec![Parameter::parse(&v.name, tube)
+                .map_err(|cause| ProblemError::Parameter { file: file.to_string(), cause })?]
+        };
+        if !(v.lower.is_finite() && v.upper.is_finite()) || v.lower >= v.upper {
+            return Err(invalid(
+                &key,
+                format!("bounds must be finite with lower < upper, got {}..{}", v.lower, v.upper),
+            ));
+        }
+        let of_position = match v.bounds.as_deref() {
+            None | Some("offset") => false,
+            Some("position") => true,
+            Some(other) => {
+                return Err(invalid(
+                    &format!("{key}.bounds"),
+                    format!("`{other}`: write \"offset\" (the default) or \"position\" (node x, y, z only)"),
+                ))
+            }
+        };
+        for parameter in parameters {
+            let name = parameter.name();
+            // A node coordinate's bounds, moved to its offset: position = path position + offset.
+            let shift = match parameter {
+                Parameter::NodePosition { node, axis } if of_position => {
+                    tube.path.mesh().position(node)[axis] - parameter.nominal(tube)
+                }
+                _ if of_position => {
+                    return Err(invalid(
+                        &format!("{key}.bounds"),
+                        format!("`{name}`: \"position\" bounds are for node offsets (node.N.x, y, z) only"),
+                    ))
+                }
+                _ => 0.0,
+            };
+            let (lower, upper) = (v.lower - shift, v.upper - shift);
+            if let Some((other, _)) = variables.iter().find(|(_, w)| w.parameter == parameter) {
+                return Err(invalid(&key, format!("`{name}` is already a variable (variable[{other}])")));
+            }
+            let nominal = parameter.nominal(tube);
+            if nominal < lower || nominal > upper {
+                return Err(invalid(
+                    &key,
+                    format!("infeasible start: `{name}` = {} is outside {}..{}", nominal + shift, v.lower, v.upper),
+                ));
+            }
+            // The variable alone must not leave the valid range of a tube (every limit is an
+            // interval in one variable, so its two bounds decide).
+            for (side, bound) in [("lower", lower), ("upper", upper)] {
+                if let Err(e) = parameter.shaped_tube(tube, bound - nominal).validate() {
+                    return Err(invalid(
+                        &format!("{key}.{side}"),
+                        format!("`{name}` = {} would make an invalid tube: {e}", bound + shift),
+                    ));
+                }
+            }
+            let span = upper - lower;
+            let step = match parameter {
+                Parameter::NodePosition { node, .. } => {
+                    let mesh = tube.path.mesh();
+                    let chord = |a: usize, b: usize| (mesh.nodes[a].position - mesh.nodes[b].position).norm();
+                    span.min(chord(node - 1, node).min(chord(node, node + 1)))
+                }
+                Parameter::NodeRotation { .. } => span.min(ROTATION_STEP),
+                _ => span,
+            };
+            variables.push((i, Variable { parameter, lower, upper, step }));
+        }
+    }
+    Ok(variables.into_iter().map(|(_, v)| v).collect())
+}
+
+/// Whether a parameter name matches a pattern in which `*` stands for any run of characters
+/// within one dot-separated part.
+fn matches_pattern(pattern: &str, name: &str) -> bool {
+    let (pattern, name): (Vec<&str>, Vec<&str>) = (pattern.split('.').collect(), name.split('.').collect());
+    pattern.len() == name.len() && pattern.iter().zip(&name).all(|(p, n)| matches_part(p, n))
+}
+
+/// Glob match of one part: `*` is any run of characters.
+fn matches_part(pattern: &str, text: &str) -> bool {
+    match pattern.split_once('*') {
+        None => pattern == text,
+        Some((head, tail)) => {
+            text.starts_with(head)
+                && (0..=text.len() - head.len())
+                    .any(|k| text.is_char_boundary(head.len() + k) && matches_part(tail, &text[head.len() + k..]))
+        }
+    }
 }
 
 /// The tube file named by a problem file, relative to the problem file's folder.

@@ -2,7 +2,7 @@
 //! orient a node's triad `e_1, e_2, e_3` (section 3.1.1).
 
 use crate::scalar::Real;
-use nalgebra::{Matrix3, Matrix3x4, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix3x4, Matrix4x3, Vector3, Vector4};
 
 /// Rotation matrix `R(lambda) = (l0^2 - lv.lv) I + 2 lv lv^T + 2 l0 [lv]x`, whose columns are the
 /// node triad `e_1, e_2, e_3`.
@@ -39,6 +39,56 @@ pub fn from_axis_angle<T: Real>(axis: &Vector3<T>, angle: T) -> Vector4<T> {
     let half = angle * T::c(0.5);
     let s = half.sin();
     Vector4::new(half.cos(), axis[0] * s, axis[1] * s, axis[2] * s)
+}
+
+/// Below this squared angle (rad^2) the rotation-vector formulas use their Taylor series in
+/// `theta^2`, which stay smooth (and dual numbers finite) through `r = 0`; the first dropped
+/// term is below `theta^6 / 6e5`, under rounding there.
+const SERIES_BELOW: f64 = 1e-4;
+
+/// `(cos(theta/2), sin(theta/2) / theta)` of `theta^2 = r.r`, by series near 0.
+fn half_angle_factors<T: Real>(theta2: T) -> (T, T) {
+    if theta2.re() < SERIES_BELOW {
+        let c = T::one() - theta2 / T::c(8.0) + theta2 * theta2 / T::c(384.0);
+        let s = T::c(0.5) - theta2 / T::c(48.0) + theta2 * theta2 / T::c(3840.0);
+        (c, s)
+    } else {
+        let theta = theta2.sqrt();
+        let half = theta * T::c(0.5);
+        (half.cos(), half.sin() / theta)
+    }
+}
+
+/// Euler parameters of the rotation `exp([r]x)` by the rotation vector `r` (angle `|r|` about
+/// `r / |r|`): `q = (cos(|r|/2), sin(|r|/2) r / |r|)`.
+pub fn from_rotation_vector<T: Real>(r: &Vector3<T>) -> Vector4<T> {
+    let (c, s) = half_angle_factors(r.dot(r));
+    Vector4::new(c, r[0] * s, r[1] * s, r[2] * s)
+}
+
+/// The Jacobian `dq/dr` (4 x 3) of [`from_rotation_vector`]: with `s = sin(theta/2)/theta`,
+/// `c = cos(theta/2)`, `dq_0/dr = -(s/2) r^T` and `dq_v/dr = s I + ((c/2 - s)/theta^2) r r^T`
+/// (the last factor `-1/24 + theta^2/960` near 0).
+pub fn rotation_vector_jacobian(r: &Vector3<f64>) -> Matrix4x3<f64> {
+    let theta2 = r.dot(r);
+    let (c, s) = half_angle_factors(theta2);
+    let bend = if theta2 < SERIES_BELOW { -1.0 / 24.0 + theta2 / 960.0 } else { (0.5 * c - s) / theta2 };
+    let mut j = Matrix4x3::zeros();
+    j.set_row(0, &(r.transpose() * (-0.5 * s)));
+    j.fixed_view_mut::<3, 3>(1, 0).copy_from(&(Matrix3::identity() * s + r * r.transpose() * bend));
+    j
+}
+
+/// The angle (rad, in `[0, pi]`) of the rotation between two triads, `R(q) = R(p) R_rel`:
+/// with `w = conj(p) * q`, `2 atan2(|w_v|, |w_0|)`. Zero for equal triads (where the angle,
+/// like a norm, has no derivative; its rate is taken as 0 there).
+pub fn turn_angle<T: Real>(p: &Vector4<T>, q: &Vector4<T>) -> T {
+    let w = multiply(&Vector4::new(p[0], -p[1], -p[2], -p[3]), q);
+    let v2 = w[1] * w[1] + w[2] * w[2] + w[3] * w[3];
+    if v2.re() <= f64::MIN_POSITIVE {
+        return T::zero();
+    }
+    v2.sqrt().atan2(w[0].abs()) * T::c(2.0)
 }
 
 /// Euler parameters of a proper rotation matrix (Shepperd's method: the branch on the largest
@@ -105,6 +155,40 @@ mod tests {
             rotation_matrix(&p) * rotation_matrix(&q),
             epsilon = 1e-14
         );
+    }
+
+    #[test]
+    fn turn_angle_is_the_relative_rotation_angle_either_sign_of_the_parameters() {
+        let p = sample();
+        for angle in [0.0, 0.2, 3.0] {
+            let q = multiply(&p, &from_axis_angle(&Vector3::new(0.6, 0.0, 0.8), angle));
+            assert_relative_eq!(turn_angle(&p, &q), angle, epsilon = 1e-14);
+            assert_relative_eq!(turn_angle(&p, &(-q)), angle, epsilon = 1e-14);
+        }
+    }
+
+    #[test]
+    fn rotation_vector_turns_by_its_length_about_itself() {
+        let axis = Vector3::new(0.2, -0.6, 0.4).normalize();
+        for angle in [0.0, 1e-5, 0.3, 2.5] {
+            let q = from_rotation_vector(&(axis * angle));
+            assert_relative_eq!(q, from_axis_angle(&axis, angle), epsilon = 1e-15);
+        }
+    }
+
+    #[test]
+    fn rotation_vector_jacobian_matches_dual_numbers_on_both_branches() {
+        for r in [Vector3::zeros(), Vector3::new(1e-3, -4e-3, 2e-3), Vector3::new(0.4, -1.1, 0.7)] {
+            let j = rotation_vector_jacobian(&r);
+            for c in 0..3 {
+                let rd: Vector3<Dual64> =
+                    Vector3::from_fn(|i, _| if i == c { Dual64::new(r[i], 1.0) } else { Dual64::from(r[i]) });
+                let q = from_rotation_vector(&rd);
+                for row in 0..4 {
+                    assert_relative_eq!(j[(row, c)], q[row].eps, epsilon = 1e-14);
+                }
+            }
+        }
     }
 
     #[test]

@@ -4,5 +4,5 @@ pub mod euler;
 pub mod path;
 pub mod section;
 
-pub use path::{Mesh, Node, Path, Segment, SegmentShape};
+pub use path::{Mesh, Node, NodeShape, Path, Segment, SegmentShape};
 pub use section::{Section, SectionProperties};

@@ -48,6 +48,33 @@ pub struct Path<T> {
     pub normal: Vector3<T>,
     /// The segments, in flow order.
     pub segments: Vec<Segment<T>>,
+    /// Free-form changes of single nodes, applied after the segments are meshed (at most one
+    /// per node, never a clamp).
+    pub node_shapes: Vec<NodeShape<T>>,
+}
+
+/// A free-form change of one mesh node (the tube file's `[[shape.node]]`): its position moves
+/// by `offset` and its triad turns by the rotation vector `rotation` in world axes,
+/// `R = exp([rotation]x) R_path`. The pre-curvature of the node's two elements follows from the
+/// moved node through eq. (1) and `l^0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeShape<T> {
+    /// The node (1 ..= elements - 1: a free node).
+    pub index: usize,
+    /// Added to the node's position on the path (m).
+    pub offset: Vector3<T>,
+    /// Rotation vector applied to the node's triad (rad, world axes).
+    pub rotation: Vector3<T>,
+}
+
+impl<T: Real> NodeShape<T> {
+    /// Apply the change to `node`, the node as the path places it.
+    pub fn apply(&self, node: &Node<T>) -> Node<T> {
+        Node {
+            position: node.position + self.offset,
+            euler: euler::multiply(&euler::from_rotation_vector(&self.rotation), &node.euler),
+        }
+    }
 }
 
 /// A node of the mesh in its initial (stress-free) configuration.
@@ -100,9 +127,22 @@ impl<T: Real> Path<T> {
         frames
     }
 
-    /// Discretize the path into nodes. Along an arc the node triads turn about the bend axis
-    /// (no twist), and at its end the path normal points to the arc's centre.
+    /// The mesh of the path with its [`NodeShape`]s applied: the tube's initial configuration.
     pub fn mesh(&self) -> Mesh<T> {
+        let mut mesh = self.centreline_mesh();
+        // An index beyond the mesh is refused by `Tube::validate`; here it is skipped.
+        for shape in &self.node_shapes {
+            if let Some(node) = mesh.nodes.get_mut(shape.index) {
+                *node = shape.apply(node);
+            }
+        }
+        mesh
+    }
+
+    /// Discretize the segments into nodes, without the node shapes. Along an arc the node
+    /// triads turn about the bend axis (no twist), and at its end the path normal points to the
+    /// arc's centre.
+    pub fn centreline_mesh(&self) -> Mesh<T> {
         let frames = self.segment_frames();
         let (tangent, normal) = frames[0];
         let frame = Matrix3::from_columns(&[tangent, normal, tangent.cross(&normal)]);
@@ -167,6 +207,7 @@ mod tests {
                 elements: 5,
                 section: section(),
             }],
+            node_shapes: Vec::new(),
         };
         let mesh = path.mesh();
         let end = mesh.nodes.last().unwrap();
@@ -192,6 +233,7 @@ mod tests {
             direction: Vector3::x(),
             normal: Vector3::y(),
             segments: vec![arc(std::f64::consts::FRAC_PI_2)],
+            node_shapes: Vec::new(),
         };
         // Normal y rolled by +90 deg about x is +z: the arc ends at (1, 0, 1).
         assert_relative_eq!(path.mesh().nodes[3].position, Vector3::new(1.0, 0.0, 1.0), epsilon = 1e-14);
@@ -253,6 +295,11 @@ impl<T: Real> Path<T> {
                 .segments
                 .iter()
                 .map(|s| Segment { shape: shape(&s.shape), elements: s.elements, section: s.section.map(&f) })
+                .collect(),
+            node_shapes: self
+                .node_shapes
+                .iter()
+                .map(|n| NodeShape { index: n.index, offset: n.offset.map(&f), rotation: n.rotation.map(&f) })
                 .collect(),
         }
     }

@@ -4,12 +4,12 @@
 //!
 //! Names: `outer_diameter`, `inner_diameter` (whole tube), `segment.K.outer_diameter`,
 //! `segment.K.inner_diameter`, `segment.K.length` (straight), `segment.K.radius`,
-//! `segment.K.angle`, `segment.K.roll` (arc), `node.N.x|y|z` (initial position of free node N,
-//! its orientation held fixed) and `node.N.rot_x|rot_y|rot_z` (a small rotation of its initial
-//! orientation about a world axis). Values are SI: m, and rad for angles and rotations.
+//! `segment.K.angle`, `segment.K.roll` (arc), `node.N.x|y|z` (the components of free node N's
+//! offset, [`NodeShape::offset`]) and `node.N.rot_x|rot_y|rot_z` (the components of its rotation
+//! vector, [`NodeShape::rotation`]; zero for a node without a `[[shape.node]]` entry). Values are
+//! SI: m, and rad for angles and rotations.
 
-use crate::geometry::euler;
-use crate::geometry::path::{Mesh, SegmentShape};
+use crate::geometry::path::{Mesh, NodeShape, Path, SegmentShape};
 use crate::scalar::Real;
 use crate::tube::Tube;
 use nalgebra::Vector3;
@@ -46,14 +46,14 @@ pub enum Parameter {
         /// The segment, or all of them.
         segment: Option<usize>,
     },
-    /// The initial position of a free node along a world axis (0 = x, 1 = y, 2 = z).
+    /// A component of a free node's offset along a world axis (0 = x, 1 = y, 2 = z).
     NodePosition {
         /// Node number.
         node: usize,
         /// World axis.
         axis: usize,
     },
-    /// A small rotation of a free node's initial orientation about a world axis.
+    /// A component of a free node's rotation vector along a world axis.
     NodeRotation {
         /// Node number.
         node: usize,
@@ -200,15 +200,17 @@ impl Parameter {
         list
     }
 
-    /// The parameter's value in the tube (SI; node rotations are 0 by definition; a whole-tube
-    /// diameter, which changes every segment's by the same amount, reports the first segment's).
+    /// The parameter's value in the tube (SI; a node's offset or rotation component, 0 without
+    /// a `[[shape.node]]` entry; a whole-tube diameter, which changes every segment's by the same
+    /// amount, reports the first segment's).
     pub fn nominal(&self, tube: &Tube<f64>) -> f64 {
         let segment_section = |k: Option<usize>| tube.path.segments[k.unwrap_or(0)].section;
+        let node_shape = |node: usize| tube.path.node_shapes.iter().find(|n| n.index == node);
         match *self {
             Parameter::Section { diameter: Diameter::Outer, segment } => segment_section(segment).outer_diameter,
             Parameter::Section { diameter: Diameter::Inner, segment } => segment_section(segment).inner_diameter,
-            Parameter::NodePosition { node, axis } => tube.path.mesh().position(node)[axis],
-            Parameter::NodeRotation { .. } => 0.0,
+            Parameter::NodePosition { node, axis } => node_shape(node).map_or(0.0, |n| n.offset[axis]),
+            Parameter::NodeRotation { node, axis } => node_shape(node).map_or(0.0, |n| n.rotation[axis]),
             Parameter::Segment { segment, dimension } => match (tube.path.segments[segment].shape, dimension) {
                 (SegmentShape::Straight { length }, _) => length,
                 (SegmentShape::Arc { radius, .. }, Dimension::Radius) => radius,
@@ -218,21 +220,18 @@ impl Parameter {
         }
     }
 
-    /// The tube with this parameter changed by `delta` (SI): its path changes for section and
-    /// path parameters; a node parameter changes only the mesh ([`Parameter::shaped_mesh`]), so the
-    /// tube is returned unchanged.
+    /// The tube with this parameter changed by `delta` (SI); a node parameter adds the node's
+    /// `[[shape.node]]` entry if it has none.
     pub fn shaped_tube(&self, tube: &Tube<f64>, delta: f64) -> Tube<f64> {
-        let mut shaped = tube.clone();
-        if let Parameter::Section { .. } | Parameter::Segment { .. } = self {
-            shaped.path.segments = self.shaped_path_segments(tube, delta);
-        }
-        shaped
+        Tube { path: self.shaped_path(tube, delta), ..tube.clone() }
     }
 
-    /// The path segments with a section or path parameter changed by `delta`.
-    fn shaped_path_segments<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Vec<crate::geometry::Segment<T>> {
+    /// The path of `tube` in scalar `T`, with this parameter changed by `delta`.
+    fn shaped_path<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Path<T> {
         let mut path = tube.path.map(T::c);
         match *self {
+            Parameter::NodePosition { node, axis } => node_shape(&mut path, node).offset[axis] += delta,
+            Parameter::NodeRotation { node, axis } => node_shape(&mut path, node).rotation[axis] += delta,
             Parameter::Section { diameter, segment } => {
                 for (k, s) in path.segments.iter_mut().enumerate() {
                     if segment.is_none_or(|only| only == k) {
@@ -252,27 +251,21 @@ impl Parameter {
                     (SegmentShape::Arc { roll, .. }, _) => *roll += delta,
                 }
             }
-            Parameter::NodePosition { .. } | Parameter::NodeRotation { .. } => {}
         }
-        path.segments
+        path
     }
 
     /// The mesh of `tube` with this parameter changed by `delta` from its nominal value.
     pub fn shaped_mesh<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Mesh<T> {
-        let mut path = tube.path.map(T::c);
-        path.segments = self.shaped_path_segments(tube, delta);
-        let mut mesh = path.mesh();
-        match *self {
-            Parameter::NodePosition { node, axis } => mesh.nodes[node].position[axis] += delta,
-            Parameter::NodeRotation { node, axis } => {
-                let turn = euler::from_axis_angle(
-                    &Vector3::from_fn(|i, _| if i == axis { T::one() } else { T::zero() }),
-                    delta,
-                );
-                mesh.nodes[node].euler = euler::multiply(&turn, &mesh.nodes[node].euler);
-            }
-            _ => {}
-        }
-        mesh
+        self.shaped_path(tube, delta).mesh()
     }
+}
+
+/// The `[[shape.node]]` entry of `node`, added (zero) if the path has none.
+fn node_shape<T: Real>(path: &mut Path<T>, node: usize) -> &mut NodeShape<T> {
+    let k = path.node_shapes.iter().position(|n| n.index == node).unwrap_or_else(|| {
+        path.node_shapes.push(NodeShape { index: node, offset: Vector3::zeros(), rotation: Vector3::zeros() });
+        path.node_shapes.len() - 1
+    });
+    &mut path.node_shapes[k]
 }

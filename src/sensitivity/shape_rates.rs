@@ -1,11 +1,15 @@
 //! Hand-derived rates of the initial shape with a parameter: `d u^0 / dp` of every node
 //! (position and Euler parameters) and `d(section)/dp` of every element.
 //!
-//! A node parameter moves one node; a path parameter moves every node downstream of its
+//! A node parameter moves one node: an offset component translates it, a rotation component
+//! `r_a` turns its Euler parameters `lambda = q(r) * lambda_path` at
+//! `d lambda = (dq/dr_a) * lambda_path` (the rotation vector's Jacobian,
+//! [`euler::rotation_vector_jacobian`]). A path parameter moves every node downstream of its
 //! segment's start: a straight's length or an arc's radius translates them, an arc's angle
 //! turns them rigidly about the bend axis through the arc's end, and an arc's roll turns them
 //! about the tangent through the arc's start, each triad then untwisted about its own `e_1`
-//! (`d lambda = (0, t)/2 * lambda - lambda * (0, x)/2`), as the mesh builds them.
+//! (`d lambda = (0, t)/2 * lambda - lambda * (0, x)/2`), as the mesh builds them; a node's
+//! offset rides along and its rotation turns the rate: `d lambda = q(r) * d lambda_path`.
 
 use super::parameter::{Diameter, Dimension, Parameter};
 use crate::geometry::euler;
@@ -13,6 +17,7 @@ use crate::geometry::path::{bend_normal, Mesh, Node, SegmentShape};
 use crate::geometry::section::SectionProperties;
 use crate::tube::Tube;
 use nalgebra::{Vector3, Vector4};
+use std::borrow::Cow;
 
 /// Rate of the initial shape along one parameter.
 pub struct ShapeRate {
@@ -35,6 +40,10 @@ impl ShapeRate {
     /// The rates of `mesh` (the tube's nominal mesh) along `parameter`.
     pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, parameter: &Parameter) -> ShapeRate {
         let n = mesh.element_count();
+        let shapes = &tube.path.node_shapes;
+        let shape_of = |node: usize| shapes.iter().find(|s| s.index == node);
+        // The path's own nodes, before the node shapes: the ones the path parameters move.
+        let centreline = if shapes.is_empty() { Cow::Borrowed(mesh) } else { Cow::Owned(tube.path.centreline_mesh()) };
         let mut nodes = vec![still(); n + 1];
         let mut sections = vec![None; n];
         match *parameter {
@@ -51,17 +60,18 @@ impl ShapeRate {
             }
             Parameter::NodePosition { node, axis } => nodes[node].position[axis] = 1.0,
             Parameter::NodeRotation { node, axis } => {
-                nodes[node].euler =
-                    spun(&Vector3::from_fn(|i, _| if i == axis { 1.0 } else { 0.0 }), &mesh.nodes[node].euler)
+                let rotation = shape_of(node).map_or(Vector3::zeros(), |s| s.rotation);
+                let dq = euler::rotation_vector_jacobian(&rotation).column(axis).into_owned();
+                nodes[node].euler = euler::multiply(&dq, &centreline.nodes[node].euler);
             }
             Parameter::Segment { segment, dimension } => {
                 let first = tube.path.segments[..segment].iter().map(|s| s.elements).sum::<usize>();
                 let m = tube.path.segments[segment].elements;
                 let (tangent, normal) = tube.path.segment_frames()[segment];
-                let start = mesh.nodes[first].position;
-                let end = mesh.nodes[first + m].position;
+                let start = centreline.nodes[first].position;
+                let end = centreline.nodes[first + m].position;
                 for (j, rate) in nodes.iter_mut().enumerate().skip(first + 1) {
-                    let node = &mesh.nodes[j];
+                    let node = &centreline.nodes[j];
                     let k = (j - first).min(m) as f64;
                     let fraction = k / m as f64;
                     *rate = match (tube.path.segments[segment].shape, dimension) {
@@ -93,6 +103,9 @@ impl ShapeRate {
                                 - euler::multiply(&node.euler, &Vector4::new(0.0, 0.5, 0.0, 0.0)),
                         },
                     };
+                    if let Some(shape) = shape_of(j) {
+                        rate.euler = euler::multiply(&euler::from_rotation_vector(&shape.rotation), &rate.euler);
+                    }
                 }
             }
         }

@@ -76,9 +76,19 @@ pub enum SweepError {
     },
 }
 
-/// The tube with `parameter` at `factor` times its nominal value, validated.
+/// The value a sweep scales: the parameter's nominal value, except for a node's offset
+/// component, where it is the node's coordinate (Figure 2 sweeps the apex's `y`), the offset
+/// then moving by the coordinate's change.
+pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
+    match *parameter {
+        Parameter::NodePosition { node, axis } => tube.path.mesh().position(node)[axis],
+        _ => parameter.nominal(tube),
+    }
+}
+
+/// The tube with `parameter` at `factor` times its swept value, validated.
 fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
-    let shaped = parameter.shaped_tube(tube, parameter.nominal(tube) * (factor - 1.0));
+    let shaped = parameter.shaped_tube(tube, swept_value(tube, parameter) * (factor - 1.0));
     shaped.validate()?;
     Ok(shaped)
 }
@@ -107,7 +117,7 @@ pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
     good
 }
 
-/// Sweep `parameter` over `steps` values from `from` to `to` times its nominal value, `progress`
+/// Sweep `parameter` over `steps` values from `from` to `to` times its [`swept_value`], `progress`
 /// told after each point. Every point
 /// is validated before the first analysis; an invalid one is refused with the valid edge named.
 pub fn sweep(
@@ -121,7 +131,7 @@ pub fn sweep(
     if !(3..=MAX_STEPS).contains(&steps) || !from.is_finite() || !to.is_finite() || from >= to {
         return Err(SweepError::BadRange { from, to, steps });
     }
-    let nominal = parameter.nominal(tube);
+    let nominal = swept_value(tube, parameter);
     if nominal == 0.0 {
         return Err(SweepError::ZeroNominal(parameter.name()));
     }

@@ -82,6 +82,11 @@ pub struct Limits {
     pub angle: Range,
     /// Roll of an arc (degrees, either sign).
     pub roll: Range,
+    /// Each component of a node's offset (m, either sign).
+    pub node_offset: Range,
+    /// The angle of a node's rotation vector, its length (rad): at most a half turn, beyond
+    /// which another, shorter vector gives the same rotation.
+    pub node_rotation: Range,
     /// Smallest wall thickness relative to the outer diameter: `(D - d) / D`.
     pub relative_wall: f64,
 }
@@ -99,6 +104,8 @@ pub const LIMITS: Limits = Limits {
     coordinate: Range { min: -1e12, max: 1e12, unit: "m" },
     angle: Range { min: 1e-6, max: 360.0, unit: "degrees" },
     roll: Range { min: -360.0, max: 360.0, unit: "degrees" },
+    node_offset: Range { min: -1e3, max: 1e3, unit: "m" },
+    node_rotation: Range { min: 0.0, max: std::f64::consts::PI, unit: "rad" },
     relative_wall: 1e-4,
 };
 
@@ -161,6 +168,41 @@ impl Tube<f64> {
                     LIMITS.roll.check(&format!("{key}.roll"), degrees(roll))?;
                 }
             }
+        }
+        self.validate_node_shapes()
+    }
+
+    /// Check the `[[shape.node]]` entries (keys `shape.node[K]`): a free node each, at most one
+    /// entry per node, offsets and rotation angles in range.
+    fn validate_node_shapes(&self) -> Result<(), Invalid> {
+        let last = self.path.segments.iter().map(|s| s.elements).sum::<usize>();
+        let mut seen = std::collections::HashMap::new();
+        for (k, shape) in self.path.node_shapes.iter().enumerate() {
+            let key = format!("shape.node[{k}]");
+            let fail = |field: &str, message: String| Err(Invalid { key: format!("{key}.{field}"), message });
+            let node = shape.index;
+            if node == 0 || node == last {
+                return fail(
+                    "index",
+                    format!("node {node} is a clamped end and cannot move: free nodes are 1..={}", last - 1),
+                );
+            }
+            if node > last {
+                return fail("index", format!("node {node} does not exist: nodes are numbered 0..={last}"));
+            }
+            if let Some(first) = seen.insert(node, k) {
+                return fail(
+                    "index",
+                    format!("node {node} is already shaped by shape.node[{first}]: one entry per node"),
+                );
+            }
+            for (axis, x) in ["x", "y", "z"].iter().zip(shape.offset.iter()) {
+                LIMITS.node_offset.check(&format!("{key}.offset.{axis}"), *x)?;
+            }
+            if let Some(x) = shape.rotation.iter().find(|x| !x.is_finite()) {
+                return fail("rotation", format!("must have finite entries, got {x}"));
+            }
+            LIMITS.node_rotation.check(&format!("{key}.rotation (its length)"), shape.rotation.norm())?;
         }
         Ok(())
     }

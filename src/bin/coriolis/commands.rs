@@ -5,6 +5,7 @@
 use crate::output::{self, check_outputs, finite_json, note, print, Output};
 use crate::{report, svg, MethodArg};
 use anyhow::Context;
+use coriolis::design::optimize;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -216,12 +217,18 @@ pub fn optimize(
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     let outputs: Vec<Output> = tube_out.into_iter().chain(svg_out).collect();
     let problem = coriolis::design::problem::load_problem(file)?;
-    warn(&problem.tube_file, &problem.tube);
-    check_outputs(&[file, &problem.tube_file], &outputs).with_context(about(file))?;
-    let observe = |k: usize, e: &coriolis::design::optimize::Evaluation| {
+    for start in &problem.starts {
+        warn(&start.tube_file, &start.tube);
+    }
+    let inputs: Vec<&Path> =
+        std::iter::once(file).chain(problem.starts.iter().map(|s| s.tube_file.as_path())).collect();
+    check_outputs(&inputs, &outputs).with_context(about(file))?;
+    let several = problem.starts.len() > 1;
+    let observe = |start: usize, k: usize, e: &optimize::Evaluation| {
         if !quiet {
+            let which = if several { format!("start {start}  ") } else { String::new() };
             note(&format!(
-                "evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
+                "{which}evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
                 e.objective,
                 e.worst_violation(),
                 e.z,
@@ -229,43 +236,60 @@ pub fn optimize(
             ));
         }
     };
+    let failed = || format!("{}: optimization", file.display());
     let mut runs = Vec::new();
     for &m in methods {
-        let started = std::time::Instant::now();
-        let result = coriolis::design::optimize::optimize(&problem, m.method(), &observe)
-            .with_context(|| format!("{}: optimization", file.display()))?;
-        runs.push((m, result, started.elapsed().as_secs_f64()));
+        let results = optimize::optimize_starts(&problem, m.method(), &observe)
+            .into_iter()
+            .enumerate()
+            .map(|(k, r)| {
+                r.with_context(|| {
+                    format!("{}: optimization from {}", file.display(), problem.starts[k].tube_file.display())
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        runs.push((m, results));
     }
     let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
-    let reports: serde_json::Map<String, serde_json::Value> =
-        runs.iter().map(|(m, r, t)| (label(*m).to_string(), report::optimize_json(&problem, r, *t))).collect();
+    let bests: Vec<(MethodArg, &optimize::OptimizationResult)> = runs
+        .iter()
+        .map(|(m, results)| optimize::best(&problem, results).map(|b| (*m, b)).with_context(failed))
+        .collect::<anyhow::Result<_>>()?;
+    let reports: serde_json::Map<String, serde_json::Value> = runs
+        .iter()
+        .zip(&bests)
+        .map(|((m, results), (_, b))| (label(*m).to_string(), report::optimize_json(&problem, results, b)))
+        .collect();
     let value = match &reports.values().collect::<Vec<_>>()[..] {
         [single] => (*single).clone(),
         _ => serde_json::Value::Object(reports.clone()),
     };
-    let failed = || format!("{}: optimization", file.display());
     let json_text = finite_json(&value).with_context(failed)?;
-    let (m, best, _) = &runs[0];
+    let (m, best) = bests[0];
     let drawing = svg_out
         .as_ref()
         .map(|_| {
             let after = format!(
                 "optimized ({}): z = {:.4e} rad s/kg, {:.2} x",
-                label(*m),
+                label(m),
                 best.last.z,
                 best.last.z / best.initial.z
             );
             let before = format!("initial: z = {:.4e} rad s/kg", best.initial.z);
-            svg::draw_shapes([&before, &after], [&problem.tube, &best.tube])
+            svg::draw_shapes([&before, &after], [&problem.starts[best.start].tube, &best.tube])
         })
         .transpose()
         .with_context(failed)?;
     if json {
         print(&format!("{json_text}\n"))?;
     } else {
-        let mut text: String = runs.iter().map(|(_, r, t)| report::optimize_text(file, &problem, r, *t)).collect();
+        let mut text: String = runs
+            .iter()
+            .zip(&bests)
+            .map(|((_, results), (_, b))| report::optimize_text(file, &problem, results, b))
+            .collect();
         if runs.len() > 1 {
-            text += &report::comparison_text(&runs.iter().map(|(m, r, t)| (label(*m), r, *t)).collect::<Vec<_>>());
+            text += &report::comparison_text(&bests.iter().map(|(m, r)| (label(*m), *r)).collect::<Vec<_>>());
         }
         print(&text)?;
     }
@@ -275,7 +299,17 @@ pub fn optimize(
     }
     if let Some(out) = &tube_out {
         if feasible || write_infeasible {
-            output::write(out, &coriolis::input::tube_file_text(&best.tube)).with_context(about(file))?;
+            let origin = &problem.starts[best.start].tube_file;
+            let header = format!(
+                "# Optimized by `coriolis optimize {}` ({}) from {}: z = {:e} rad s/kg ({:.4} x the start's).\n\n",
+                file.display(),
+                best.method.name(),
+                origin.display(),
+                best.last.z,
+                best.last.z / best.initial.z
+            );
+            let text = header + &coriolis::input::tube_file_text(&best.tube);
+            output::write(out, &text).with_context(about(file))?;
         }
     }
     if feasible {

@@ -1,6 +1,7 @@
 //! The `optimize` report: initial vs final criteria, active constraints, KKT residual, and the
 //! side-by-side comparison of methods.
 
+use coriolis::design::optimize::kkt_residual;
 use coriolis::design::optimize::{Evaluation, OptimizationResult, FEASIBILITY_TOLERANCE};
 use coriolis::design::problem::Problem;
 use coriolis::design::Criterion;
@@ -36,9 +37,27 @@ fn active(e: &Evaluation) -> Vec<String> {
     names
 }
 
-/// The optimization report as JSON.
-pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) -> Value {
-    let variables: Vec<Value> = problem
+/// One row per start: its file, final objective and z, feasibility, analyses, wall time.
+fn starts_json(problem: &Problem, results: &[OptimizationResult]) -> Vec<Value> {
+    results
+        .iter()
+        .map(|r| {
+            json!({
+                "tube": problem.starts[r.start].tube_file.display().to_string(),
+                "final_objective": r.last.objective_value(),
+                "final_sensitivity_rad_s_per_kg": r.last.z,
+                "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
+                "evaluations": r.evaluations,
+                "wall_time_s": r.seconds,
+            })
+        })
+        .collect()
+}
+
+/// The optimization report as JSON: the best start's run in full, and a row per start.
+pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &OptimizationResult) -> Value {
+    let start = &problem.starts[r.start];
+    let variables: Vec<Value> = start
         .variables
         .iter()
         .enumerate()
@@ -58,26 +77,64 @@ pub fn optimize_json(problem: &Problem, r: &OptimizationResult, seconds: f64) ->
         "status": r.status,
         "evaluations": r.evaluations,
         "failed_evaluations": r.failed,
-        "wall_time_s": seconds,
+        "wall_time_s": r.seconds,
+        "start": start.tube_file.display().to_string(),
+        "starts": starts_json(problem, results),
         "initial": summary(&r.initial),
         "final": summary(&r.last),
         "variables": variables,
         "active_constraints": active(&r.last),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
-        "kkt_residual": coriolis::design::optimize::kkt_residual(problem, &r.last),
+        "kkt_residual": kkt_residual(start, &r.last),
     })
 }
 
-/// The readable optimization report.
-pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, seconds: f64) -> String {
-    let mut out = format!(
-        "Optimization of {}: {} status {}, {} analyses ({} not analysable), {seconds:.2} s\n",
+/// The readable optimization report: with several starts, a table of them, then the best
+/// start's run in full.
+pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResult], r: &OptimizationResult) -> String {
+    let start = &problem.starts[r.start];
+    let mut out = String::new();
+    if results.len() > 1 {
+        let reference = results.iter().find(|s| s.start == 0).map_or(r.initial.z, |s| s.initial.z);
+        let _ = writeln!(
+            out,
+            "{} starts ({}), z relative to the first start's:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
+            results.len(),
+            r.method.name(),
+            "start",
+            problem.objective.criterion.name(),
+            "z / z0",
+            "feasible",
+            "analyses",
+            "time (s)"
+        );
+        for s in results {
+            let feasible = s.last.worst_violation() <= FEASIBILITY_TOLERANCE;
+            let _ = writeln!(
+                out,
+                "{:<40} {:>14.6e} {:>10.4} {:>9} {:>10} {:>9.2}{}",
+                problem.starts[s.start].tube_file.display().to_string(),
+                s.last.objective_value(),
+                s.last.z / reference,
+                if feasible { "yes" } else { "no" },
+                s.evaluations,
+                s.seconds,
+                if std::ptr::eq(s, r) { "  <- best" } else { "" }
+            );
+        }
+        out.push('\n');
+    }
+    let _ = writeln!(
+        out,
+        "Optimization of {} from {}: {} status {}, {} analyses ({} not analysable), {:.2} s",
         file.display(),
+        start.tube_file.display(),
         r.method.name(),
         r.status,
         r.evaluations,
-        r.failed
+        r.failed,
+        r.seconds
     );
     let _ = writeln!(out, "{:>28} {:>16} {:>16}", "", "initial", "final");
     for (name, pick) in [
@@ -96,7 +153,7 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
         let label = format!("{} ({})", criterion.name(), criterion.unit());
         let _ = writeln!(out, "{label:>28} {initial:>16.6e} {last:>16.6e}");
     }
-    for (i, v) in problem.variables.iter().enumerate() {
+    for (i, v) in start.variables.iter().enumerate() {
         let label = format!("{} ({})", v.parameter.name(), v.parameter.unit());
         let _ = writeln!(
             out,
@@ -117,25 +174,25 @@ pub fn optimize_text(file: &Path, problem: &Problem, r: &OptimizationResult, sec
     let _ = writeln!(
         out,
         "KKT residual (projected gradient with the active constraints): {:.2e}",
-        coriolis::design::optimize::kkt_residual(problem, &r.last)
+        kkt_residual(start, &r.last)
     );
     out
 }
 
 /// The side-by-side comparison of methods on one problem.
-pub fn comparison_text(runs: &[(&str, &OptimizationResult, f64)]) -> String {
+pub fn comparison_text(runs: &[(&str, &OptimizationResult)]) -> String {
     let mut out = format!(
         "\n{:<8} {:>14} {:>18} {:>10} {:>10}\n",
         "method", "final z / z0", "worst constraint", "analyses", "time (s)"
     );
-    for (name, r, seconds) in runs {
+    for (name, r) in runs {
         let _ = writeln!(
             out,
             "{name:<8} {:>14.4} {:>18.2e} {:>10} {:>10.3}",
             r.last.z / r.initial.z,
             r.last.worst_violation(),
             r.evaluations,
-            seconds
+            r.seconds
         );
     }
     out
