@@ -309,3 +309,54 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid from factor 1 to"]);
 }
+
+/// The error message for the fixture with `entries` (`[[shape.node]]` tables) appended.
+fn node_shape_error(entries: &str) -> String {
+    let text = common::fixture_text() + "\n" + entries;
+    match parse_tube(&text, "bad.toml") {
+        Ok(_) => panic!("{entries:?} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn node_shapes_on_clamps_twice_beyond_the_mesh_or_not_finite_are_refused() {
+    let shape = |index: &str, rest: &str| format!("[[shape.node]]\nindex = {index}\n{rest}\n");
+    for (entries, parts) in [
+        (shape("0", "offset = [0.0, 0.01, 0.0]"), &["bad.toml", "shape.node[0].index", "node 0 is a clamped end"][..]),
+        (shape("16", "offset = [0.0, 0.01, 0.0]"), &["shape.node[0].index", "node 16 is a clamped end"]),
+        (shape("17", ""), &["shape.node[0].index", "node 17 does not exist"]),
+        (shape("-3", ""), &["shape.node[0].index", "must be a node number"]),
+        (
+            shape("4", "") + &shape("4", "rotation = [0.0, 0.0, 0.1]"),
+            &["shape.node[1].index", "already shaped by shape.node[0]"],
+        ),
+        (shape("4", "offset = [0.0, nan, 0.0]"), &["shape.node[0].offset", "finite"]),
+        (shape("4", "offset = [0.0, 0.01]"), &["shape.node[0].offset", "exactly 3 entries"]),
+        (shape("4", "rotation = [inf, 0.0, 0.0]"), &["shape.node[0].rotation", "finite"]),
+        (shape("4", "rotation = [0.0, 0.0, 4.0]"), &["shape.node[0].rotation", "outside the accepted range"]),
+        (shape("4", "offset = [0.0, 2e3, 0.0]"), &["shape.node[0].offset.y", "outside the accepted range"]),
+        (shape("4", "spin = 1.0"), &["bad.toml", "unknown field `spin`"]),
+    ] {
+        assert_mentions(&node_shape_error(&entries), parts);
+    }
+}
+
+#[test]
+fn node_shapes_move_and_turn_the_node_and_read_back() {
+    // A spatial tube needs its sensor direction.
+    let plain_text = common::fixture_text().replacen("[sensors]", "[sensors]\ndirection = [0.0, 0.0, 1.0]", 1);
+    let text = plain_text.clone()
+        + "\n[[shape.node]]\nindex = 5\noffset = [0.01, -0.02, 0.005]\nrotation = [0.05, -0.1, 0.2]\n";
+    let plain = parse_tube(&plain_text, "plain.toml").expect("fixture");
+    let shaped = parse_tube(&text, "shaped.toml").expect("shaped");
+    let (before, after) = (plain.path.mesh(), shaped.path.mesh());
+    let moved = after.nodes[5].position - before.nodes[5].position;
+    assert!((moved - nalgebra::Vector3::new(0.01, -0.02, 0.005)).norm() < 1e-15, "{moved}");
+    let turn: f64 = coriolis::geometry::euler::turn_angle(&before.nodes[5].euler, &after.nodes[5].euler);
+    let angle = nalgebra::Vector3::<f64>::new(0.05, -0.1, 0.2).norm();
+    assert!((turn - angle).abs() < 1e-14, "{turn}");
+    assert!(after.nodes.iter().enumerate().filter(|(i, _)| *i != 5).all(|(i, n)| *n == before.nodes[i]));
+    let back = parse_tube(&coriolis::input::tube_file_text(&shaped), "back.toml").expect("written file");
+    assert_eq!(back, shaped);
+}

@@ -26,6 +26,26 @@ fn utube_size_bend_clearance_and_mode_separation() {
     assert!(common::relative(c.frequency_ratio.expect("ratio"), omega / a.omega) < 1e-12);
     let nearest = c.nearest_mode_distance.expect("distance");
     assert!(common::relative(nearest, (a.modes[1].omega - a.omega) / a.omega) < 1e-12);
+    // Each of the bend's 12 elements turns its triads by 180/12 = 15 degrees; the legs by none.
+    let turn = c.value(coriolis::design::Criterion::ElementTurn);
+    assert!((turn - 15f64.to_radians()).abs() < 1e-14, "element turn {turn}");
+    assert!(c.warnings().is_empty(), "{:?}", c.warnings());
+}
+
+#[test]
+fn a_strongly_turned_element_is_measured_and_warned_about() {
+    // Node 5 turned by 40 degrees in the plane: its elements turn by 15 +- 40 degrees.
+    let mut tube = common::fixture();
+    tube.path.node_shapes.push(coriolis::geometry::NodeShape {
+        index: 5,
+        offset: Vector3::zeros(),
+        rotation: Vector3::new(0.0, 0.0, 40f64.to_radians()),
+    });
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let c = criteria(&tube, &a, tube.fluid.mass_flow);
+    let turn = c.value(coriolis::design::Criterion::ElementTurn);
+    assert!((turn - 55f64.to_radians()).abs() < 1e-13, "element turn {}", turn.to_degrees());
+    assert!(c.warnings().iter().any(|w| w.contains("turn by 55.0 deg")), "{:?}", c.warnings());
 }
 
 #[test]

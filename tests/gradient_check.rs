@@ -23,6 +23,24 @@ fn every_parameter_of_the_utube_passes() {
     }
 }
 
+/// Free-form nodes ([[shape.node]]) at nonzero offsets and rotations: node parameters mean
+/// their components, and a rotation component's rate goes through the rotation vector's
+/// Jacobian (the dual numbers differentiate the rotation vector's formula itself, and the
+/// differences the analysis).
+#[test]
+fn every_parameter_of_a_tube_with_moved_and_turned_nodes_passes() {
+    let tube =
+        coriolis::load_tube(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/shaped_utube.toml")))
+            .expect("fixture loads");
+    assert!(tube.path.node_shapes.iter().any(|n| n.rotation.iter().all(|r| *r != 0.0)), "a node turned about all axes");
+    let parameters = Parameter::all(&tube);
+    let criteria = Criterion::all(listed_modes(&tube));
+    let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
+    for row in &check.rows {
+        assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
+    }
+}
+
 /// A plain spatial tube whose first arc's roll turns the rest of the tube rigidly about the
 /// inlet leg: every exact derivative along it is zero, and the hand-derived rate of the sixth
 /// mode once carried the shape error of a subspace iteration converged only relative to the

@@ -275,6 +275,13 @@ impl Method {
     }
 }
 
+/// The objective and the constraints of `problem` (objective unscaled) at design `x` of
+/// `start`, with gradients if asked: e.g. to check a written tube against the problem, as a
+/// start without variables.
+pub fn evaluate(problem: &Problem, start: &Start, x: &[f64], gradients: bool) -> Result<Evaluation, AnalysisError> {
+    evaluate_scaled(problem, start, x, 1.0, gradients)
+}
+
 /// An observer of an optimization: told the start, the evaluation count and each new
 /// evaluation (from several threads when the starts run in parallel).
 pub type Observer<'a> = &'a (dyn Fn(usize, usize, &Evaluation) + Sync);

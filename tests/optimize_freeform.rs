@@ -1,0 +1,54 @@
+//! The free-form benchmark (`fixtures/optimize_freeform.toml`): every free node's in-plane
+//! position and turn as variables, from the Sultan-Hemp U and a hand-drawn loop. The written
+//! tube, re-read by `analyze` in a fresh process, meets every constraint and has at least 6x the
+//! U's z; the dense solver (the oracle) agrees with it.
+
+use coriolis::analysis::{analyze_dense, Options};
+use coriolis::design::optimize::{evaluate, FEASIBILITY_TOLERANCE};
+use coriolis::design::problem::{load_problem, Start};
+use std::path::Path;
+use std::process::Command;
+
+const PROBLEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_freeform.toml");
+
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("coriolis runs");
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+#[test]
+fn freeform_optimum_has_six_times_the_u_z_and_meets_every_constraint_when_reread() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let written = dir.path().join("freeform_optimum.toml");
+    let written_str = written.to_str().expect("utf-8 path");
+    let report = json_of(&["optimize", PROBLEM, "--quiet", "--json", "--output", written_str]);
+    assert_eq!(report["feasible"], true, "{report}");
+    assert_eq!(report["starts"].as_array().map(Vec::len), Some(2), "one row per start");
+    let text = std::fs::read_to_string(&written).expect("written tube");
+    assert!(text.starts_with("# Optimized by `coriolis optimize"), "header: {}", &text[..200]);
+    assert!(text.contains("[[shape.node]]"), "the optimized nodes are written");
+
+    let u = json_of(&["analyze", concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/freeform_utube.toml"), "--json"]);
+    let reread = json_of(&["analyze", written_str, "--json"]);
+    let z = reread["sensitivity_rad_s_per_kg"].as_f64().expect("z");
+    let z_u = u["sensitivity_rad_s_per_kg"].as_f64().expect("z");
+    assert!(z >= 6.0 * z_u, "z = {z:e} is {:.2} x the U's", z / z_u);
+    let reported = report["final"]["sensitivity_rad_s_per_kg"].as_f64().expect("reported z");
+    assert!((z - reported).abs() <= 1e-9 * z, "re-read {z:e} vs reported {reported:e}");
+
+    // Every constraint of the problem on the re-read tube, within 1e-6 of its scale.
+    let problem = load_problem(Path::new(PROBLEM)).expect("problem");
+    let tube = coriolis::load_tube(&written).expect("re-read");
+    let start = Start { tube: tube.clone(), tube_file: written.clone(), variables: Vec::new() };
+    let e = evaluate(&problem, &start, &[], false).expect("evaluation");
+    assert!(e.worst_violation() <= FEASIBILITY_TOLERANCE, "worst constraint {:e}", e.worst_violation());
+    let turn = e.criteria.iter().find(|(c, _)| c.name() == "element_turn").expect("constrained").1;
+    assert!(turn <= 15f64.to_radians() * (1.0 + 1e-6), "element turn {} deg", turn.to_degrees());
+
+    // The dense solver on the file's mesh gives the same omega and z.
+    let dense = analyze_dense(&tube, tube.path.mesh(), &Options::default()).expect("dense analysis");
+    let omega = reread["omega_rad_s"].as_f64().expect("omega");
+    assert!((dense.omega - omega).abs() <= 1e-9 * omega, "dense {} vs {omega}", dense.omega);
+    assert!((dense.sensitivity - z).abs() <= 1e-7 * z, "dense {:e} vs {z:e}", dense.sensitivity);
+}
