@@ -289,7 +289,9 @@ pub fn optimize(
             .map(|((_, results), (_, b))| report::optimize_text(file, &problem, results, b))
             .collect();
         if runs.len() > 1 {
-            text += &report::comparison_text(&bests.iter().map(|(m, r)| (label(*m), *r)).collect::<Vec<_>>());
+            let first = runs[0].1.iter().find(|r| r.start == 0).map_or(best.initial.z, |r| r.initial.z);
+            let pairs: Vec<_> = bests.iter().map(|(m, r)| (label(*m), *r)).collect();
+            text += &report::comparison_text(&pairs, first);
         }
         print(&text)?;
     }

@@ -179,8 +179,9 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     out
 }
 
-/// The side-by-side comparison of methods on one problem.
-pub fn comparison_text(runs: &[(&str, &OptimizationResult)]) -> String {
+/// The side-by-side comparison of methods on one problem, z relative to `reference` (the first
+/// start's).
+pub fn comparison_text(runs: &[(&str, &OptimizationResult)], reference: f64) -> String {
     let mut out = format!(
         "\n{:<8} {:>14} {:>18} {:>10} {:>10}\n",
         "method", "final z / z0", "worst constraint", "analyses", "time (s)"
@@ -189,7 +190,7 @@ pub fn comparison_text(runs: &[(&str, &OptimizationResult)]) -> String {
         let _ = writeln!(
             out,
             "{name:<8} {:>14.4} {:>18.2e} {:>10} {:>10.3}",
-            r.last.z / r.initial.z,
+            r.last.z / reference,
             r.last.worst_violation(),
             r.evaluations,
             r.seconds
