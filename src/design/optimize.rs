@@ -300,7 +300,7 @@ pub fn optimize_starts(
         std::thread::scope(|scope| {
             let handles: Vec<_> =
                 batch.iter().map(|&k| scope.spawn(move || optimize(problem, k, method, observe))).collect();
-            results.extend(handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(OptimizationError::Panicked))));
+            results.extend(handles.into_iter().map(|h| h.join().unwrap_or(Err(OptimizationError::Panicked))));
         });
     }
     results
