@@ -88,6 +88,10 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
             s.section.inner_diameter * 1e3
         );
     }
+    for n in &tube.path.node_shapes {
+        let v = |x: &nalgebra::Vector3<f64>| format!("[{:.6}, {:.6}, {:.6}]", x[0], x[1], x[2]);
+        let _ = writeln!(out, "  shape.node {}: offset {} m, rotation {} rad", n.index, v(&n.offset), v(&n.rotation));
+    }
     let _ = writeln!(out, "\nNodes (positions in m)");
     let _ = writeln!(out, "  {:>5} {:>11} {:>11} {:>11}  note", "node", "x", "y", "z");
     for i in 0..a.mesh.nodes.len() {
@@ -253,6 +257,11 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "drive_mode": a.drive_mode,
         "drive_repeated": a.drive_repeated,
         "planar": a.planar,
+        "node_shapes": tube.path.node_shapes.iter().map(|n| json!({
+            "index": n.index,
+            "offset_m": [n.offset[0], n.offset[1], n.offset[2]],
+            "rotation_rad": [n.rotation[0], n.rotation[1], n.rotation[2]],
+        })).collect::<Vec<_>>(),
         "eigen_solver": match a.solver {
             coriolis::analysis::Solver::Chain => "chain",
             coriolis::analysis::Solver::Dense => "dense",
