@@ -54,4 +54,5 @@ pub struct Tube<T> {
 }
 
 mod limits;
+mod refine;
 pub use limits::{Invalid, Range, LIMITS};

@@ -32,16 +32,31 @@ fn warn(file: &Path, tube: &coriolis::Tube<f64>) {
     }
 }
 
-/// `coriolis analyze`: the report (text or JSON), optionally with every gradient and a drawing.
-pub fn analyze(
-    file: &Path,
-    json: bool,
-    svg_file: Option<&Path>,
-    modes: u32,
-    pressure_flow: Option<f64>,
-    gradients: bool,
-    quiet: bool,
-) -> anyhow::Result<ExitCode> {
+/// What `coriolis analyze` adds to the plain report.
+pub struct AnalyzeFlags<'a> {
+    /// JSON instead of the readable report.
+    pub json: bool,
+    /// The drawing's file.
+    pub svg: Option<&'a Path>,
+    /// Listed modes.
+    pub modes: u32,
+    /// Mass flow of the pressure drop (kg/s).
+    pub pressure_flow: Option<f64>,
+    /// Every criterion's gradient.
+    pub gradients: bool,
+    /// The discretization error estimate.
+    pub accuracy: bool,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// Above this relative discretization error of omega or z, `analyze --accuracy` warns.
+const ACCURACY_WARNING: f64 = 1e-3;
+
+/// `coriolis analyze`: the report (text or JSON), optionally with every gradient, the
+/// discretization error and a drawing.
+pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode> {
+    let AnalyzeFlags { json, svg: svg_file, modes, pressure_flow, gradients, accuracy, quiet } = *flags;
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     check_outputs(&[file], svg_out.as_slice()).with_context(about(file))?;
     let tube = load_tube(file)?;
@@ -79,9 +94,27 @@ pub fn analyze(
         })
         .transpose()
         .with_context(failed)?;
+    let estimate = accuracy
+        .then(|| coriolis::verification::accuracy::accuracy(&tube))
+        .transpose()
+        .with_context(|| format!("{}: accuracy", file.display()))?;
+    if let Some(e) = &estimate {
+        let worst = e.omega_relative_error.max(e.z_relative_error);
+        if worst > ACCURACY_WARNING {
+            note(&format!(
+                "warning: {}: the mesh's relative error is {worst:.1e} (omega {:.1e}, z {:.1e}), above {ACCURACY_WARNING:.0e}: refine the segments' elements",
+                file.display(),
+                e.omega_relative_error,
+                e.z_relative_error
+            ));
+        }
+    }
     let mut value = report::json(file, &tube, &analysis, &criteria);
     if let Some(g) = &gradient {
         value["gradients"] = report::gradients_json(g);
+    }
+    if let Some(e) = &estimate {
+        value["accuracy"] = report::accuracy_json(e);
     }
     let json_text = finite_json(&value).with_context(failed)?;
     let drawing = svg_out.as_ref().map(|_| svg::draw(&tube, &analysis)).transpose().with_context(failed)?;
@@ -91,6 +124,9 @@ pub fn analyze(
         let mut text = report::text(file, &tube, &analysis, &criteria);
         if let Some(g) = &gradient {
             text += &report::gradients_text(g);
+        }
+        if let Some(e) = &estimate {
+            text += &report::accuracy_text(e, analysis.element_lengths.len());
         }
         print(&text)?;
     }

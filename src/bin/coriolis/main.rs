@@ -7,7 +7,7 @@ mod report;
 mod svg;
 
 use clap::{Parser, Subcommand};
-use commands::{analyze, gradcheck, optimize, sweep};
+use commands::{analyze, gradcheck, optimize, sweep, AnalyzeFlags};
 use output::note;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -57,6 +57,11 @@ enum Command {
         /// lag, pressure drop and length, `--json` all criteria under `gradients`.
         #[arg(long)]
         gradients: bool,
+        /// Also estimate the mesh's discretization error of omega and z: Richardson
+        /// extrapolation from the mesh refined 2 and 4 times (two more analyses of 2n and 4n
+        /// elements; JSON key `accuracy`); warns above 1e-3 relative.
+        #[arg(long)]
+        accuracy: bool,
     },
     /// Check the derivatives of omega, z and the design criteria to shape parameters three ways:
     /// hand-derived (Nelson's method), dual numbers, and central finite differences of the
@@ -172,8 +177,9 @@ impl MethodArg {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Analyze { tube, json, svg, modes, pressure_flow, quiet, gradients } => {
-            analyze(&tube, json, svg.as_deref(), modes, pressure_flow, gradients, quiet)
+        Command::Analyze { tube, json, svg, modes, pressure_flow, quiet, gradients, accuracy } => {
+            let flags = AnalyzeFlags { json, svg: svg.as_deref(), modes, pressure_flow, gradients, accuracy, quiet };
+            analyze(&tube, &flags)
         }
         Command::Gradcheck { tube, params, criteria, json, quiet } => gradcheck(&tube, &params, &criteria, json, quiet),
         Command::Sweep { tube, param, from, to, steps, csv, svg, json, quiet } => {

@@ -2,6 +2,7 @@
 
 use coriolis::design::Criteria;
 use coriolis::geometry::SegmentShape;
+use coriolis::verification::accuracy::Accuracy;
 use coriolis::{Analysis, Tube};
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -273,4 +274,38 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "elements": elements,
         "dofs": a.dofs,
     })
+}
+
+/// The discretization error estimate as JSON (the `accuracy` key).
+pub fn accuracy_json(e: &Accuracy) -> Value {
+    json!({
+        "omega_rad_s_extrapolated": e.omega_extrapolated,
+        "z_extrapolated": e.z_extrapolated,
+        "omega_relative_error": e.omega_relative_error,
+        "z_relative_error": e.z_relative_error,
+        "observed_order": e.observed_order,
+    })
+}
+
+/// The readable discretization error estimate of a mesh of `elements` elements.
+pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
+    let mut out = format!(
+        "\nDiscretization error (Richardson extrapolation from {elements}, {} and {} elements, observed order {:.2})\n",
+        2 * elements,
+        4 * elements,
+        e.observed_order
+    );
+    let _ = writeln!(
+        out,
+        "  omega  extrapolated {:.6} rad/s, relative error of this mesh {:.2e}",
+        e.omega_extrapolated, e.omega_relative_error
+    );
+    let _ = writeln!(
+        out,
+        "  z      extrapolated {:.6e} rad s/kg, relative error of this mesh {:.2e}",
+        e.z_extrapolated, e.z_relative_error
+    );
+    let _ =
+        writeln!(out, "  (the mesh error only: the axially rigid elements of the paper's model are not refined away)");
+    out
 }

@@ -14,6 +14,11 @@ use std::path::Path;
 /// The readable gradient-check table.
 pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     let mut out = format!("Gradient check of {}\n", file.display());
+    let _ = writeln!(
+        out,
+        "(the derivatives of the discretized model on this mesh, exact to rounding; how far the mesh's omega and z \
+         are from the converged model's is a separate question: `coriolis analyze --accuracy` estimates it)"
+    );
     let _ = writeln!(out, "{:<26} {:>14} {:>10}  unit", "criterion", "value", "rounding");
     for n in &check.nominal {
         let _ = writeln!(out, "{:<26} {:>14.6e} {:>10.1e}  {}", n.quantity, n.value, n.rounding, n.unit);

@@ -1,0 +1,79 @@
+//! The discretization error of omega and z, estimated by Richardson extrapolation from the
+//! tube's mesh refined 2 and 4 times ([`Tube::refined`]).
+//!
+//! With `f_1, f_2, f_4` on the meshes of `n`, `2n` and `4n` elements, the observed order is
+//! `p = log2((f_1 - f_2) / (f_2 - f_4))` (of omega, the smoother of the two), the extrapolated
+//! value `f* = f_4 + (f_4 - f_2) / (2^p - 1)` and the relative error of the unrefined result
+//! `|f_1 - f*| / |f*|`. This is the mesh error only: the model's own assumptions (axially rigid
+//! elements, section 3.2) are not refined away.
+
+use crate::analysis::{analyze, AnalysisError, Options};
+use crate::input::MAX_ELEMENTS;
+use crate::tube::Tube;
+
+/// The estimate, SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Accuracy {
+    /// Omega extrapolated to an infinitely fine mesh (rad/s).
+    pub omega_extrapolated: f64,
+    /// z extrapolated (rad s/kg).
+    pub z_extrapolated: f64,
+    /// `|omega - omega*| / |omega*|` of the unrefined mesh.
+    pub omega_relative_error: f64,
+    /// `|z - z*| / |z*|` of the unrefined mesh.
+    pub z_relative_error: f64,
+    /// The observed order of convergence of omega, used for both extrapolations (2, the
+    /// element's order, when the differences are at rounding level or not monotone).
+    pub observed_order: f64,
+}
+
+/// The order assumed when the observed one is undetermined: the element converges at order 2.
+pub const DEFAULT_ORDER: f64 = 2.0;
+
+/// Why no estimate can be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AccuracyError {
+    /// The 4x finer mesh would exceed the element limit.
+    #[error("the error estimate analyses the mesh refined 4 times, {0} elements, above the limit of {MAX_ELEMENTS}")]
+    TooFine(usize),
+    /// An analysis failed.
+    #[error("{0}")]
+    Analysis(#[from] AnalysisError),
+}
+
+/// The observed order of a sequence `f_1, f_2, f_4`, if the differences shrink (by a ratio
+/// giving an order in `[0.5, 8]`) and stand clear of rounding (`1e-12` relative).
+fn order(f: [f64; 3]) -> Option<f64> {
+    let (d1, d2) = (f[0] - f[1], f[1] - f[2]);
+    let noise = 1e-12 * f[2].abs();
+    if d1.abs() <= noise || d2.abs() <= noise || d1.signum() != d2.signum() {
+        return None;
+    }
+    let p = (d1 / d2).log2();
+    (0.5..=8.0).contains(&p).then_some(p)
+}
+
+/// Richardson's extrapolation of `f_1, f_2, f_4` at order `p`, and the relative error of `f_1`.
+fn extrapolate(f: [f64; 3], p: f64) -> (f64, f64) {
+    let limit = f[2] + (f[2] - f[1]) / (2f64.powf(p) - 1.0);
+    (limit, (f[0] - limit).abs() / limit.abs())
+}
+
+/// Estimate the discretization error of `tube`'s omega and z (three analyses: 1x, 2x, 4x).
+pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
+    let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
+    if 4 * elements > MAX_ELEMENTS {
+        return Err(AccuracyError::TooFine(4 * elements));
+    }
+    let options = Options { mode_count: tube.drive_mode };
+    let mut omega = [0.0; 3];
+    let mut z = [0.0; 3];
+    for (k, factor) in [1, 2, 4].into_iter().enumerate() {
+        let a = analyze(&tube.refined(factor), &options)?;
+        (omega[k], z[k]) = (a.omega, a.sensitivity);
+    }
+    let p = order(omega).unwrap_or(DEFAULT_ORDER);
+    let (omega_extrapolated, omega_relative_error) = extrapolate(omega, p);
+    let (z_extrapolated, z_relative_error) = extrapolate(z, p);
+    Ok(Accuracy { omega_extrapolated, z_extrapolated, omega_relative_error, z_relative_error, observed_order: p })
+}

@@ -1,0 +1,114 @@
+//! The discretization error estimate of `analyze --accuracy` (Richardson extrapolation from the
+//! mesh refined 2 and 4 times) against the error measured on a much finer mesh (16 times), on
+//! the fixture, a rolled 3D tube, a tube with free-form nodes and a planar S: within a factor
+//! of 3, or both below 1e-6.
+
+mod common;
+use coriolis::analysis::{analyze, Options};
+use coriolis::verification::accuracy::accuracy;
+use coriolis::Tube;
+
+fn check(name: &str, tube: &Tube<f64>) {
+    let estimate = accuracy(tube).expect("estimate");
+    let options = Options { mode_count: 1 };
+    let (coarse, fine) =
+        (analyze(tube, &options).expect("coarse"), analyze(&tube.refined(16), &options).expect("fine"));
+    for (quantity, estimated, actual) in [
+        ("omega", estimate.omega_relative_error, common::relative(coarse.omega, fine.omega)),
+        ("z", estimate.z_relative_error, common::relative(coarse.sensitivity, fine.sensitivity)),
+    ] {
+        let agree = (estimated < 1e-6 && actual < 1e-6) || (estimated / actual < 3.0 && actual / estimated < 3.0);
+        assert!(
+            agree,
+            "{name} {quantity}: estimated {estimated:e}, against 16x {actual:e} (order {})",
+            estimate.observed_order
+        );
+        eprintln!(
+            "{name} {quantity}: estimated {estimated:.3e}, against 16x {actual:.3e}, order {:.2}",
+            estimate.observed_order
+        );
+    }
+}
+
+#[test]
+fn the_fixture_u_tube() {
+    check("U-tube", &common::fixture());
+}
+
+#[test]
+fn a_rolled_spatial_tube() {
+    check("spatial", &common::spatial_tube());
+}
+
+#[test]
+fn a_tube_with_moved_and_turned_nodes() {
+    let tube =
+        coriolis::load_tube(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/shaped_utube.toml")))
+            .expect("fixture");
+    check("shaped U", &tube);
+}
+
+#[test]
+fn a_planar_s_tube() {
+    use coriolis::geometry::{Segment, SegmentShape};
+    let mut tube = common::spatial_tube();
+    let section = tube.path.segments[0].section;
+    let arc = |angle: f64, roll: f64| Segment {
+        shape: SegmentShape::Arc { radius: 0.12, angle: angle.to_radians(), roll: roll.to_radians() },
+        elements: 6,
+        section,
+    };
+    tube.path.direction = nalgebra::Vector3::y();
+    tube.path.segments = vec![
+        Segment { shape: SegmentShape::Straight { length: 0.2 }, elements: 2, section },
+        arc(150.0, 0.0),
+        arc(150.0, 180.0),
+        Segment { shape: SegmentShape::Straight { length: 0.2 }, elements: 2, section },
+    ];
+    tube.sensors.nodes = [2, 14];
+    tube.sensors.direction = nalgebra::Vector3::z();
+    check("planar S", &tube);
+}
+
+#[test]
+fn too_fine_a_mesh_is_refused_with_the_limit() {
+    let tube = common::straight_tube(1.0, 600, nalgebra::Vector3::z());
+    let error = accuracy(&tube).expect_err("4 x 600 elements").to_string();
+    assert!(error.contains("2400 elements") && error.contains("2000"), "{error}");
+}
+
+#[test]
+fn analyze_reports_the_estimate_and_warns_about_a_coarse_mesh() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // The fixture with 4 elements in its bend: a relative error of omega far above 1e-3.
+    let coarse = dir.path().join("coarse.toml");
+    let text = common::fixture_text().replacen("elements = 12", "elements = 4", 1).replacen(
+        "nodes = [2, 14]",
+        "nodes = [2, 6]",
+        1,
+    );
+    std::fs::write(&coarse, text).expect("write");
+    let run = |file: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .args(["analyze", "--accuracy", "--json"])
+            .arg(file)
+            .output()
+            .expect("runs")
+    };
+    let out = run(&coarse);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let accuracy = &value["accuracy"];
+    for key in
+        ["omega_rad_s_extrapolated", "z_extrapolated", "omega_relative_error", "z_relative_error", "observed_order"]
+    {
+        assert!(accuracy[key].is_f64(), "{key} in {accuracy}");
+    }
+    let error = |key: &str| accuracy[key].as_f64().expect("error");
+    let worst = error("omega_relative_error").max(error("z_relative_error"));
+    assert!(worst > 1e-3, "a 4-element bend: {accuracy}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("warning"), "{}", String::from_utf8_lossy(&out.stderr));
+    // The fixture's mesh is fine enough: no warning.
+    let fine = run(std::path::Path::new(common::FIXTURE));
+    assert!(!String::from_utf8_lossy(&fine.stderr).contains("warning"), "{}", String::from_utf8_lossy(&fine.stderr));
+}
