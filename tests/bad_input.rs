@@ -360,3 +360,12 @@ fn node_shapes_move_and_turn_the_node_and_read_back() {
     let back = parse_tube(&coriolis::input::tube_file_text(&shaped), "back.toml").expect("written file");
     assert_eq!(back, shaped);
 }
+
+#[test]
+fn negative_or_non_finite_design_pressure_is_refused_with_the_key() {
+    for (value, part) in [("-1.0", "must be 0 or positive"), ("nan", "finite"), ("inf", "finite"), ("1e12", "outside")]
+    {
+        let message = error_of("viscosity = 1.0e-3", &format!("viscosity = 1.0e-3\ndesign_pressure = {value}"));
+        assert_mentions(&message, &["bad.toml", "fluid.design_pressure", part]);
+    }
+}

@@ -15,9 +15,10 @@ fn every_parameter_of_the_utube_passes() {
     assert_eq!(parameters.len(), 2 + 3 * 2 + 1 + 3 + 1 + 15 * 6, "the fixture's parameter list");
     let criteria = Criterion::all(listed_modes(&tube));
     let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
-    // The U has every criterion: it is curved and its legs come back towards each other.
-    assert!(check.skipped.is_empty(), "skipped {:?}", check.skipped);
-    assert_eq!(check.rows.len(), criteria.len() * parameters.len());
+    // The U has every criterion (it is curved and its legs come back towards each other) but
+    // the wall stress: its file states no design pressure.
+    assert_eq!(check.skipped, ["wall_stress"], "skipped");
+    assert_eq!(check.rows.len(), (criteria.len() - 1) * parameters.len());
     for row in &check.rows {
         assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
     }
@@ -36,6 +37,9 @@ fn every_parameter_of_a_tube_with_moved_and_turned_nodes_passes() {
     let parameters = Parameter::all(&tube);
     let criteria = Criterion::all(listed_modes(&tube));
     let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
+    // Its file states a design pressure: the wall stress is checked too.
+    assert!(check.skipped.is_empty(), "skipped {:?}", check.skipped);
+    assert!(check.rows.iter().any(|r| r.quantity == "wall_stress" && r.hand != 0.0));
     for row in &check.rows {
         assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
     }

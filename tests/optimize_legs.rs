@@ -149,6 +149,9 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("objective = \"maximize stiffness\"", "unknown criterion"),
         ("objective = \"z\"", "maximize CRITERION"),
         ("pressure_mass_flow = -1.0", "pressure_mass_flow"),
+        ("design_pressure = -4e6", "design_pressure: must be 0 or positive"),
+        ("design_pressure = nan", "design_pressure: must be a finite number"),
+        ("constraints = [\"wall_stress <= 1e8\"]", "the starting tube has no wall_stress to constrain"),
     ] {
         let file = dir.join("problem.toml");
         std::fs::write(&file, format!("tube = \"{tube}\"\n{head}\n{variable}")).expect("write");
@@ -169,9 +172,19 @@ fn benchmark_problem_improves_z_within_its_constraints() {
         "{:?}",
         result.last.constraints
     );
-    assert!(result.last.z > 2.0 * result.initial.z, "z {} -> {}", result.initial.z, result.last.z);
+    assert!(result.last.z > 1.5 * result.initial.z, "z {} -> {}", result.initial.z, result.last.z);
     assert!(result.last.omega >= 150.0 * (1.0 - 1e-6));
     assert_eq!(result.failed, 0);
+    // The wall thins until Lame's hoop stress at the bore reaches its bound:
+    // sigma (r_o^2 - r_i^2) = p (r_o^2 + r_i^2), so D = d sqrt((sigma + p) / (sigma - p)).
+    let (sigma, p, d): (f64, f64, f64) = (1.0e8, 4e6, 0.0472);
+    let outer = problem.starts[0]
+        .variables
+        .iter()
+        .position(|v| v.parameter.name() == "outer_diameter")
+        .expect("outer diameter variable");
+    let expected = d * ((sigma + p) / (sigma - p)).sqrt();
+    assert!((result.last.x[outer] - expected).abs() < 1e-6 * expected, "D = {} vs {expected}", result.last.x[outer]);
 }
 
 #[test]
@@ -223,6 +236,7 @@ fn benchmark_optimum_reanalysed_in_a_fresh_process_meets_every_constraint() {
         report["final"]["sensitivity_rad_s_per_kg"].as_f64().expect("reported z"),
     );
     assert!((z - reported).abs() <= 1e-9 * reported, "z: analyze {z} vs report {reported}");
-    assert!(z > 2.0 * report["initial"]["sensitivity_rad_s_per_kg"].as_f64().expect("initial z"));
+    assert!(z > 1.5 * report["initial"]["sensitivity_rad_s_per_kg"].as_f64().expect("initial z"));
+    assert!(named["wall_stress"].as_f64().is_some(), "the written tube carries the design pressure");
     std::fs::remove_dir_all(&dir).ok();
 }

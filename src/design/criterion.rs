@@ -53,6 +53,10 @@ pub enum Criterion {
     Clearance,
     /// `clearance_per_diameter`: that distance over the mean outer diameter of the two parts.
     ClearancePerDiameter,
+    /// `wall_stress`: the largest hoop stress at the bore under the design pressure over the
+    /// tube's sections (Lame: `p (r_o^2 + r_i^2) / (r_o^2 - r_i^2)`), Pa; none without a
+    /// design pressure.
+    WallStress,
     /// `element_turn`: the largest angle between the two node triads of an element, rad. Eq. (1)
     /// holds while it is small: its torsion and bending terms depend on the cosines of that turn.
     ElementTurn,
@@ -72,7 +76,7 @@ impl Criterion {
     /// Every criterion of a tube with `modes` listed modes, in report order.
     pub fn all(modes: usize) -> Vec<Criterion> {
         use Criterion::*;
-        let mut list = vec![Omega, Sensitivity, TimeLag, Length, PressureDrop];
+        let mut list = vec![Omega, Sensitivity, TimeLag, Length, PressureDrop, WallStress];
         list.extend((0..modes).map(ModeOmega));
         list.extend([FrequencyRatio, ModeSeparation]);
         for make in [EnvelopeMin, EnvelopeMax, Extent] {
@@ -93,6 +97,7 @@ impl Criterion {
             TimeLag => "time_lag".into(),
             Length => "length".into(),
             PressureDrop => "pressure_drop".into(),
+            WallStress => "wall_stress".into(),
             ModeOmega(j) => format!("mode.{}.omega", j + 1),
             FrequencyRatio => "frequency_ratio".into(),
             ModeSeparation => "mode_separation".into(),
@@ -120,6 +125,7 @@ impl Criterion {
             ["time_lag"] => TimeLag,
             ["length"] => Length,
             ["pressure_drop"] => PressureDrop,
+            ["wall_stress"] => WallStress,
             ["mode", j, "omega"] => match j.parse::<usize>() {
                 Ok(j) if (1..=modes).contains(&j) => ModeOmega(j - 1),
                 _ => return Err(format!("`{name}`: the mode number must be 1..={modes} (the listed modes)")),
@@ -155,7 +161,7 @@ impl Criterion {
             ElementTurn => "rad",
             Sensitivity => "rad s/kg",
             TimeLag => "s^2/kg",
-            PressureDrop => "Pa",
+            PressureDrop | WallStress => "Pa",
             Length | EnvelopeMin(_) | EnvelopeMax(_) | Extent(_) | BendRadius | Clearance | Outlet(_) => "m",
             FrequencyRatio | ModeSeparation | BendRadiusPerDiameter | ClearancePerDiameter | OutletDirection(_) => "1",
         }
@@ -166,7 +172,7 @@ impl Criterion {
         use Criterion::*;
         match self {
             ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => Aggregate::Min,
-            EnvelopeMax(_) | ElementTurn => Aggregate::Max,
+            EnvelopeMax(_) | ElementTurn | WallStress => Aggregate::Max,
             _ => Aggregate::Single,
         }
     }
@@ -216,6 +222,9 @@ impl Criterion {
                 }
             })],
             ElementTurn => m.turns.clone(),
+            // Without a design pressure the tube has no wall stress to speak of.
+            WallStress if m.hoop_stresses.iter().all(|s| s.re() == 0.0) => vec![infinite()],
+            WallStress => m.hoop_stresses.clone(),
             Outlet(a) => vec![m.samples[m.samples.len() - 1][a]],
             OutletDirection(a) => vec![m.tangents[m.tangents.len() - 1][a]],
         }
@@ -226,7 +235,7 @@ impl Criterion {
         use Criterion::*;
         match self {
             EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
-            BendRadius | BendRadiusPerDiameter | ElementTurn => format!("element {k}"),
+            BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => format!("element {k}"),
             ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
             _ => String::new(),
         }

@@ -59,19 +59,38 @@ pub struct Measures<T> {
     pub samples: Vec<Vector3<T>>,
     /// Each element's outer diameter (m).
     pub diameters: Vec<T>,
+    /// Each element's hoop stress at the bore under the design pressure `p` (Pa): Lame's
+    /// `p (r_o^2 + r_i^2) / (r_o^2 - r_i^2)`.
+    pub hoop_stresses: Vec<T>,
     /// Pressure drop at the stated mass flow (Pa).
     pub pressure_drop: T,
 }
 
 impl<T: Real> Measures<T> {
-    /// Gather the geometric quantities of `mesh` with element lengths `lengths`; the modal ones
-    /// and the pressure drop are given.
-    pub fn new(mesh: &Mesh<T>, lengths: Vec<T>, omega: T, z: T, modes: Vec<T>, pressure_drop: T) -> Self {
+    /// Gather the geometric quantities of `mesh` with element lengths `lengths` and the hoop
+    /// stresses under `design_pressure` (Pa); the modal ones and the pressure drop are given.
+    pub fn new(
+        mesh: &Mesh<T>,
+        lengths: Vec<T>,
+        omega: T,
+        z: T,
+        modes: Vec<T>,
+        pressure_drop: T,
+        design_pressure: f64,
+    ) -> Self {
         let tangents = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler).column(0).into_owned()).collect();
         let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
         let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
         let diameters = mesh.sections.iter().map(|s| s.outer_diameter).collect();
-        Measures { omega, z, modes, lengths, tangents, turns, samples, diameters, pressure_drop }
+        let hoop_stresses = mesh
+            .sections
+            .iter()
+            .map(|s| {
+                let (outer, inner) = (s.outer_diameter * s.outer_diameter, s.inner_diameter * s.inner_diameter);
+                (outer + inner) / (outer - inner) * T::c(design_pressure)
+            })
+            .collect();
+        Measures { omega, z, modes, lengths, tangents, turns, samples, diameters, hoop_stresses, pressure_drop }
     }
 }
 
@@ -86,6 +105,7 @@ impl Measures<f64> {
             analysis.sensitivity,
             analysis.modes.iter().map(|m| m.omega).collect(),
             pressure_drop_pascal(mesh, lengths, fluid, mass_flow),
+            fluid.design_pressure,
         )
     }
 }

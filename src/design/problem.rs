@@ -5,6 +5,7 @@
 //! tube = "sultan_hemp_utube.toml"   # relative to this file
 //! objective = "maximize z"          # or "minimize CRITERION"; any criterion name
 //! pressure_mass_flow = 1.0          # kg/s at which pressure_drop is evaluated
+//! design_pressure = 4e6             # Pa, for wall_stress (default: the tube's)
 //! constraints = ["omega >= 150", "pressure_drop <= 3 * start", "outlet == start"]
 //! [[variable]]
 //! name = "segment.0.length"
@@ -166,6 +167,7 @@ struct ProblemFile {
     #[serde(default = "default_evaluations")]
     max_evaluations: usize,
     pressure_mass_flow: Option<f64>,
+    design_pressure: Option<f64>,
     variable: Vec<VariableFile>,
     #[serde(default)]
     constraints: Vec<String>,
@@ -276,7 +278,14 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             ));
         }
         let tube_file = tube_path(path, name);
-        let tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
+        let mut tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
+        if let Some(pressure) = raw.design_pressure {
+            if pressure < 0.0 {
+                return Err(invalid("design_pressure", format!("must be 0 or positive (Pa gauge), got {pressure}")));
+            }
+            tube.fluid.design_pressure =
+                LIMITS.design_pressure.check("design_pressure", pressure).map_err(|e| invalid(&e.key, e.message))?;
+        }
         let variables = variables(&raw.variable, &tube, &file)?;
         starts.push(Start { tube, tube_file, variables });
     }

@@ -96,7 +96,8 @@ pub fn hand_measures(
         pressure_drop_pascal(mesh, lengths_f64, &tube.fluid, mass_flow),
         pressure_drop_derivative(mesh, lengths_f64, &d_lengths, &inner_rates, &tube.fluid, mass_flow),
     );
-    Measures::new(&moving, lengths, lift(analysis.omega, d_omega), lift(analysis.sensitivity, d_z), modes, pressure)
+    let (omega, z) = (lift(analysis.omega, d_omega), lift(analysis.sensitivity, d_z));
+    Measures::new(&moving, lengths, omega, z, modes, pressure, tube.fluid.design_pressure)
 }
 
 /// The hand-derived rates of the measures along each of `parameters` (the eigen factorizations
@@ -154,5 +155,5 @@ pub fn dual_measures(
     modes.truncate(analysis.modes.len());
     let lengths: Vec<Dual64> = elements.iter().map(|e| e.initial_length).collect();
     let pressure = pressure_drop_pascal(&mesh, &lengths, &tube.fluid, mass_flow);
-    Ok(Measures::new(&mesh, lengths, omega, z, modes, pressure))
+    Ok(Measures::new(&mesh, lengths, omega, z, modes, pressure, tube.fluid.design_pressure))
 }

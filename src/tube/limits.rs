@@ -69,6 +69,8 @@ pub struct Limits {
     pub fluid_density: Range,
     /// Dynamic viscosity (Pa s).
     pub viscosity: Range,
+    /// Design pressure (Pa gauge): none to 1e10 (far above any tube's burst pressure).
+    pub design_pressure: Range,
     /// Mass flow (kg/s): z is exact to rounding down to the smallest (the phase is linear in
     /// the flow), while subnormal flows lose it.
     pub mass_flow: Range,
@@ -99,6 +101,7 @@ pub const LIMITS: Limits = Limits {
     wall_density: Range { min: 1e-1, max: 1e5, unit: "kg/m^3" },
     fluid_density: Range { min: 1e-4, max: 1e5, unit: "kg/m^3" },
     viscosity: Range { min: 1e-7, max: 1e9, unit: "Pa s" },
+    design_pressure: Range { min: 0.0, max: 1e10, unit: "Pa" },
     mass_flow: Range { min: 1e-30, max: 1e6, unit: "kg/s" },
     profile_factor: Range { min: 1.0, max: 2.0, unit: "" },
     coordinate: Range { min: -1e12, max: 1e12, unit: "m" },
@@ -152,6 +155,13 @@ impl Tube<f64> {
         LIMITS.profile_factor.check("fluid.profile_factor", f.profile_factor)?;
         LIMITS.mass_flow.check("fluid.mass_flow", f.mass_flow)?;
         LIMITS.viscosity.check("fluid.viscosity", f.viscosity)?;
+        if f.design_pressure < 0.0 {
+            return Err(Invalid {
+                key: "fluid.design_pressure".to_string(),
+                message: format!("must be 0 or positive (Pa gauge), got {}", f.design_pressure),
+            });
+        }
+        LIMITS.design_pressure.check("fluid.design_pressure", f.design_pressure)?;
         for (axis, x) in ["x", "y", "z"].iter().zip(self.path.start.iter()) {
             LIMITS.coordinate.check(&format!("path.start.{axis}"), *x)?;
         }

@@ -27,6 +27,8 @@ pub struct Fluid {
     pub mass_flow: f64,
     /// Dynamic viscosity (Pa s), for the pressure drop.
     pub viscosity: f64,
+    /// Design (line) pressure (Pa gauge), for the wall stress; 0 for none.
+    pub design_pressure: f64,
 }
 
 /// The two sensors whose phase difference measures the flow (eq. 18).
