@@ -91,6 +91,7 @@ struct FluidFile {
     mass_flow: Option<f64>,
     viscosity: Option<f64>,
     design_pressure: Option<f64>,
+    bend_losses: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -266,6 +267,7 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         mass_flow: raw.fluid.mass_flow.unwrap_or(DEFAULT_MASS_FLOW),
         viscosity: raw.fluid.viscosity.unwrap_or(DEFAULT_VISCOSITY),
         design_pressure: raw.fluid.design_pressure.unwrap_or(0.0),
+        bend_losses: raw.fluid.bend_losses.unwrap_or(true),
     };
     let section = Section { outer_diameter: raw.section.outer_diameter, inner_diameter: raw.section.inner_diameter };
     section.validate("section").map_err(|e| check.invalid(e))?;
@@ -357,7 +359,7 @@ pub fn tube_file_text(tube: &Tube<f64>) -> String {
     let (m, f, first) = (&tube.material, &tube.fluid, tube.path.segments[0].section);
     let mut out = format!(
         "[material]\nyoungs_modulus = {:?}\nshear_modulus = {:?}\ndensity = {:?}\n\n\
-         [fluid]\ndensity = {:?}\nprofile_factor = {:?}\nmass_flow = {:?}\nviscosity = {:?}\ndesign_pressure = {:?}\n\n\
+         [fluid]\ndensity = {:?}\nprofile_factor = {:?}\nmass_flow = {:?}\nviscosity = {:?}\ndesign_pressure = {:?}\nbend_losses = {}\n\n\
          [section]\nouter_diameter = {:?}\ninner_diameter = {:?}\n\n\
          [path]\nstart = {}\ndirection = {}\nnormal = {}\n",
         m.youngs_modulus,
@@ -368,6 +370,7 @@ pub fn tube_file_text(tube: &Tube<f64>) -> String {
         f.mass_flow,
         f.viscosity,
         f.design_pressure,
+        f.bend_losses,
         first.outer_diameter,
         first.inner_diameter,
         v(&tube.path.start),

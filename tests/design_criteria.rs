@@ -62,7 +62,8 @@ fn straight_tube_has_no_bend_and_no_clearance() {
 #[test]
 fn laminar_pressure_drop_is_hagen_poiseuille() {
     use coriolis::design::pressure::{pressure_drop, FlowRegime};
-    let tube = common::fixture();
+    let mut tube = common::fixture();
+    tube.fluid.bend_losses = false;
     let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let (flow, mu, rho, d) = (1e-3, tube.fluid.viscosity, tube.fluid.density, 0.0472_f64);
     let length: f64 = a.element_lengths.iter().sum();
@@ -75,6 +76,42 @@ fn laminar_pressure_drop_is_hagen_poiseuille() {
     let turbulent = pressure_drop(&a.mesh, &a.element_lengths, &tube.fluid, 1.0);
     assert_eq!(turbulent.regime, FlowRegime::Turbulent);
     assert!(turbulent.pascal > 1000.0 * poiseuille);
+}
+
+/// The bends' extra friction on the U, computed by hand from the cited correlations: each of
+/// the bend's 12 elements (bend radius `R = l^0 / (pi/12)`, the model's) has its straight-pipe
+/// loss multiplied by Ito's `(Re (r/R)^2)^(1/20)` in turbulent flow and by Mishra and Gupta's
+/// `1 + 0.033 (log10 De)^4`, `De = Re sqrt(r/R)`, in laminar flow; the legs are unchanged.
+#[test]
+fn bend_losses_follow_ito_and_mishra_gupta() {
+    use coriolis::design::pressure::pressure_drop;
+    let mut tube = common::fixture();
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (mu, rho, d) = (tube.fluid.viscosity, tube.fluid.density, 0.0472_f64);
+    let pi = std::f64::consts::PI;
+    for flow in [1e-3, 1.0] {
+        let re = 4.0 * flow / (pi * d * mu);
+        let velocity = flow / (rho * pi * d * d / 4.0);
+        let straight_friction = if re < 2300.0 { 64.0 / re } else { (-1.8 * (6.9 / re).log10()).powi(-2) };
+        let extra: f64 = (2..14)
+            .map(|e| {
+                let l = a.element_lengths[e];
+                let ratio = (d / 2.0) / (l / (pi / 12.0));
+                let factor = if re < 2300.0 {
+                    1.0 + 0.033 * (re * ratio.sqrt()).log10().powi(4)
+                } else {
+                    (re * ratio * ratio).powf(0.05)
+                };
+                straight_friction * (factor - 1.0) * l / d * rho * velocity * velocity / 2.0
+            })
+            .sum();
+        tube.fluid.bend_losses = true;
+        let with = pressure_drop(&a.mesh, &a.element_lengths, &tube.fluid, flow).pascal;
+        tube.fluid.bend_losses = false;
+        let without = pressure_drop(&a.mesh, &a.element_lengths, &tube.fluid, flow).pascal;
+        assert!(common::relative(with - without, extra) < 1e-9, "Q = {flow}: {} vs by hand {extra}", with - without);
+        assert!(extra > 1e-3 * without, "the bends add a visible loss at Q = {flow}");
+    }
 }
 
 #[test]

@@ -42,7 +42,7 @@ prop_compose! {
         if nodes[0] == nodes[1] { nodes[1] = (nodes[0] + 1).min(n - 1); nodes[0] = nodes[1] - 1; }
         Tube {
             material: Material { youngs_modulus: youngs, shear_modulus: youngs / 2.6, density },
-            fluid: Fluid { density: fluid, profile_factor: 1.0, mass_flow: 1e-3, viscosity: 1e-3, design_pressure: 0.0 },
+            fluid: Fluid { density: fluid, profile_factor: 1.0, mass_flow: 1e-3, viscosity: 1e-3, design_pressure: 0.0, bend_losses: true },
             path: Path { start: Vector3::zeros(), direction: Vector3::y(), normal: Vector3::x(), segments, node_shapes: node_shapes(&shaped, n) },
             sensors: Sensors { nodes, direction: Vector3::from(direction).normalize() },
             drive_mode: 1,

@@ -1,8 +1,19 @@
 //! Pressure drop of the flow along the tube (section 2 of the paper): Hagen-Poiseuille for
 //! laminar flow, and a turbulent friction factor where the Reynolds number leaves the laminar
-//! range, with the regime reported. Straight-pipe friction along the centreline; the extra loss
-//! of the bends is not included.
+//! range, with the regime reported; friction along the centreline, each curved element's raised
+//! by the curved-pipe correlations (on by default, `[fluid] bend_losses = false` for the
+//! paper's straight-pipe friction):
+//!
+//! - turbulent flow, Ito (1959), "Friction factors for turbulent flow in curved pipes", J.
+//!   Basic Eng. 81: `f_c = f_s (Re (r/R)^2)^(1/20)` for `Re (r/R)^2 > 6` (else `f_s`);
+//! - laminar flow, Mishra and Gupta (1979), "Momentum transfer in curved pipes. 1. Newtonian
+//!   fluids", Ind. Eng. Chem. Process Des. Dev. 18: `f_c = f_s (1 + 0.033 (log10 De)^4)` with the
+//!   Dean number `De = Re sqrt(r/R)` (for `De > 1`, else `f_s`);
+//!
+//! `r` the inner radius, `R` the element's bend radius `l^0 / angle(e_1^p, e_1^q)`, and between
+//! the regimes the same linear blend in `Re` as for a straight pipe.
 
+use crate::geometry::euler::rotation_matrix;
 use crate::geometry::path::Mesh;
 use crate::scalar::Real;
 use crate::tube::Fluid;
@@ -47,36 +58,85 @@ pub struct PressureDrop {
     pub mass_flow: f64,
 }
 
-/// Darcy friction factor of a smooth pipe: `64 / Re` (laminar); Haaland's
+/// Darcy friction factor of a smooth straight pipe: `64 / Re` (laminar); Haaland's
 /// `1/sqrt(f) = -1.8 log10(6.9 / Re)` (turbulent, within 2 % of Colebrook); linear in `Re` between.
 pub fn friction_factor<T: Real>(reynolds: T) -> T {
+    curved_friction_factor(reynolds, T::zero())
+}
+
+/// Ito's turbulent curved-pipe factor `f_c / f_s = (Re (r/R)^2)^(1/20)` for `Re (r/R)^2 > 6`.
+fn ito<T: Real>(reynolds: T, ratio: T) -> T {
+    let x = reynolds * ratio * ratio;
+    if x.re() > 6.0 {
+        (x.ln() / T::c(20.0)).exp()
+    } else {
+        T::one()
+    }
+}
+
+/// Mishra and Gupta's laminar curved-pipe factor `f_c / f_s = 1 + 0.033 (log10 De)^4`,
+/// `De = Re sqrt(r/R)`, for `De > 1`.
+fn mishra_gupta<T: Real>(reynolds: T, ratio: T) -> T {
+    if ratio.re() <= 0.0 {
+        return T::one();
+    }
+    let dean = reynolds * ratio.sqrt();
+    if dean.re() > 1.0 {
+        let l = dean.log10();
+        T::one() + T::c(0.033) * l * l * l * l
+    } else {
+        T::one()
+    }
+}
+
+/// Darcy friction factor of a smooth pipe curved to `ratio = r/R` (inner radius over bend
+/// radius; 0 for a straight pipe): the straight-pipe factor of [`friction_factor`] times Mishra
+/// and Gupta's laminar or Ito's turbulent factor, blended linearly in `Re` between 2300 and 4000.
+pub fn curved_friction_factor<T: Real>(reynolds: T, ratio: T) -> T {
+    let laminar = |re: T| T::c(64.0) / re * mishra_gupta(re, ratio);
     let turbulent = |re: T| {
         let g = (T::c(6.9) / re).log10() * T::c(-1.8);
-        T::one() / (g * g)
+        T::one() / (g * g) * ito(re, ratio)
     };
     let re = reynolds.re();
     if re <= LAMINAR_LIMIT {
-        T::c(64.0) / reynolds
+        laminar(reynolds)
     } else if re >= TURBULENT_LIMIT {
         turbulent(reynolds)
     } else {
         let t = (reynolds - T::c(LAMINAR_LIMIT)) / T::c(TURBULENT_LIMIT - LAMINAR_LIMIT);
-        (T::one() - t) * T::c(64.0 / LAMINAR_LIMIT) + t * turbulent(T::c(TURBULENT_LIMIT))
+        (T::one() - t) * laminar(T::c(LAMINAR_LIMIT)) + t * turbulent(T::c(TURBULENT_LIMIT))
     }
 }
 
+/// The curvature ratio `r / R` of element `e`: its inner radius over its bend radius
+/// `l^0 / angle(e_1^p, e_1^q)`; 0 for a straight element.
+fn curvature_ratio<T: Real>(mesh: &Mesh<T>, lengths: &[T], e: usize) -> T {
+    let tangent = |i: usize| rotation_matrix(&mesh.nodes[i].euler).column(0).into_owned();
+    let (p, q) = (tangent(e), tangent(e + 1));
+    let cross = p.cross(&q);
+    let sine2 = cross.dot(&cross);
+    if sine2.re() <= 1e-30 {
+        return T::zero();
+    }
+    let angle = sine2.sqrt().atan2(p.dot(&q));
+    mesh.sections[e].inner_diameter * T::c(0.5) * angle / lengths[e]
+}
+
 /// The pressure drop (Pa) of `mass_flow` (kg/s) through a mesh with element lengths `lengths`:
-/// `sum_e f(Re_e) (l_e / d_e) rho v_e^2 / 2`, `v_e = Q / (rho pi d_e^2 / 4)`,
-/// `Re_e = 4 Q / (pi d_e mu)`. For laminar flow this is Hagen-Poiseuille,
+/// `sum_e f(Re_e, r_e/R_e) (l_e / d_e) rho v_e^2 / 2`, `v_e = Q / (rho pi d_e^2 / 4)`,
+/// `Re_e = 4 Q / (pi d_e mu)`, the friction factor of [`curved_friction_factor`] (straight with
+/// `fluid.bend_losses` off). For straight laminar flow this is Hagen-Poiseuille,
 /// `128 mu l Q / (pi rho d^4)`. Generic, so that dual numbers give its rates.
 pub fn pressure_drop_pascal<T: Real>(mesh: &Mesh<T>, lengths: &[T], fluid: &Fluid, mass_flow: f64) -> T {
     let (rho, q) = (T::c(fluid.density), T::c(mass_flow));
-    mesh.sections.iter().zip(lengths).fold(T::zero(), |total, (section, &length)| {
+    mesh.sections.iter().zip(lengths).enumerate().fold(T::zero(), |total, (e, (section, &length))| {
         let d = section.inner_diameter;
         let area = T::pi() * d * d / T::c(4.0);
         let velocity = q / (rho * area);
         let re = rho * velocity * d / T::c(fluid.viscosity);
-        total + friction_factor(re) * length / d * rho * velocity * velocity / T::c(2.0)
+        let ratio = if fluid.bend_losses { curvature_ratio(mesh, lengths, e) } else { T::zero() };
+        total + curved_friction_factor(re, ratio) * length / d * rho * velocity * velocity / T::c(2.0)
     })
 }
 
@@ -95,42 +155,4 @@ pub fn pressure_drop(mesh: &Mesh<f64>, lengths: &[f64], fluid: &Fluid, mass_flow
         FlowRegime::Turbulent
     };
     PressureDrop { pascal: pressure_drop_pascal(mesh, lengths, fluid, mass_flow), reynolds, regime, mass_flow }
-}
-
-/// `df/dRe` of [`friction_factor`]: `-64 / Re^2` (laminar); `-3.6 / (g^3 Re ln 10)` with
-/// `g = -1.8 log10(6.9 / Re)` (turbulent); the interpolation's slope in between.
-pub fn friction_factor_derivative(reynolds: f64) -> f64 {
-    if reynolds <= LAMINAR_LIMIT {
-        -64.0 / (reynolds * reynolds)
-    } else if reynolds >= TURBULENT_LIMIT {
-        let g = -1.8 * (6.9 / reynolds).log10();
-        -3.6 / (g.powi(3) * reynolds * std::f64::consts::LN_10)
-    } else {
-        (friction_factor(TURBULENT_LIMIT) - 64.0 / LAMINAR_LIMIT) / (TURBULENT_LIMIT - LAMINAR_LIMIT)
-    }
-}
-
-/// Rate of [`pressure_drop`] for element length rates `d_lengths` and inner-diameter rates
-/// `d_diameters`: with `dp_e = f(Re) l 8 Q^2 / (rho pi^2 d^5)` and `Re = 4 Q / (pi d mu)`,
-/// `d dp_e = dp_e dl / l - (5 dp_e + f'(Re) Re l 8 Q^2 / (rho pi^2 d^5)) dd / d`.
-pub fn pressure_drop_derivative(
-    mesh: &Mesh<f64>,
-    lengths: &[f64],
-    d_lengths: &[f64],
-    d_diameters: &[f64],
-    fluid: &Fluid,
-    mass_flow: f64,
-) -> f64 {
-    let pi = std::f64::consts::PI;
-    mesh.sections
-        .iter()
-        .zip(lengths.iter().zip(d_lengths.iter().zip(d_diameters)))
-        .map(|(section, (&l, (&dl, &dd)))| {
-            let d = section.inner_diameter;
-            let re = 4.0 * mass_flow / (pi * d * fluid.viscosity);
-            let scale = l * 8.0 * mass_flow * mass_flow / (fluid.density * pi * pi * d.powi(5));
-            let drop = friction_factor(re) * scale;
-            drop * dl / l - (5.0 * drop + friction_factor_derivative(re) * re * scale) * dd / d
-        })
-        .sum()
 }

@@ -5,13 +5,14 @@
 //! - [`hand_measures`]: the hand-derived rates: the shape rates of the nodes and sections,
 //!   `dl^0` (section 3.1.2), `d omega` and `d z` ([`HandSensitivity`]), the listed frequencies'
 //!   `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` (`phi_j^T M phi_j = 1`) and
-//!   the pressure drop's rate; the centreline and tangents then carry them by the chain rule.
+//!   the centreline, the tangents and the pressure drop (through its generic formula on the
+//!   moving mesh) then carry them by the chain rule.
 //! - [`dual_measures`]: the generic element and transfer code on dual numbers seeded on the
 //!   parameter, with the chain operators in dual arithmetic ([`dual_drive`]).
 
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
-use super::pressure::{pressure_drop_derivative, pressure_drop_pascal};
+use super::pressure::pressure_drop_pascal;
 use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
 use crate::geometry::path::{Mesh, Node};
@@ -78,7 +79,7 @@ pub fn hand_measures(
             .collect(),
         segment_of_element: mesh.segment_of_element.clone(),
     };
-    let lengths = analysis.element_lengths.iter().zip(&d_lengths).map(|(&l, &dl)| lift(l, dl)).collect();
+    let lengths: Vec<Dual64> = analysis.element_lengths.iter().zip(&d_lengths).map(|(&l, &dl)| lift(l, dl)).collect();
     let rate = SystemRate::new(tube, mesh, state.chain(), &shape);
     let (d_omega, d_z) = hand.derivative_along(&rate);
     let modes = (0..analysis.modes.len())
@@ -90,12 +91,9 @@ pub fn hand_measures(
             lift(omega, (phi.dot(&dk) - omega * omega * phi.dot(&dm)) / (2.0 * omega))
         })
         .collect();
-    let inner_rates: Vec<f64> = d_diameters.iter().map(|d| d.1).collect();
-    let lengths_f64 = &analysis.element_lengths;
-    let pressure = lift(
-        pressure_drop_pascal(mesh, lengths_f64, &tube.fluid, mass_flow),
-        pressure_drop_derivative(mesh, lengths_f64, &d_lengths, &inner_rates, &tube.fluid, mass_flow),
-    );
+    // The pressure drop's rate: its generic formula on the moving mesh (the hand-derived node,
+    // section and length rates), as for the geometric measures.
+    let pressure = pressure_drop_pascal(&moving, &lengths, &tube.fluid, mass_flow);
     let (omega, z) = (lift(analysis.omega, d_omega), lift(analysis.sensitivity, d_z));
     Measures::new(&moving, lengths, omega, z, modes, pressure, tube.fluid.design_pressure)
 }

@@ -29,6 +29,9 @@ pub struct Fluid {
     pub viscosity: f64,
     /// Design (line) pressure (Pa gauge), for the wall stress; 0 for none.
     pub design_pressure: f64,
+    /// Whether the pressure drop includes the extra friction of curved pipe
+    /// ([`crate::design::pressure`]); off, the paper's straight-pipe friction.
+    pub bend_losses: bool,
 }
 
 /// The two sensors whose phase difference measures the flow (eq. 18).

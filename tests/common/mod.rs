@@ -34,7 +34,14 @@ pub fn refined_utube(factor: usize) -> Tube<f64> {
 pub fn steel_and_water() -> (Material, Fluid, Section<f64>) {
     (
         Material { youngs_modulus: 2.0e11, shear_modulus: 8.0e10, density: 7800.0 },
-        Fluid { density: 1000.0, profile_factor: 1.0, mass_flow: 1e-3, viscosity: 1e-3, design_pressure: 0.0 },
+        Fluid {
+            density: 1000.0,
+            profile_factor: 1.0,
+            mass_flow: 1e-3,
+            viscosity: 1e-3,
+            design_pressure: 0.0,
+            bend_losses: true,
+        },
         Section { outer_diameter: 0.02, inner_diameter: 0.018 },
     )
 }
