@@ -6,7 +6,8 @@
 //! -> [`modal`] (eqs. 15-19) -> [`analysis`] (the whole chain) -> [`sensitivity`] (sections
 //! 3.1.2-3.5.2: hand-derived, dual-number and finite-difference derivatives) -> [`design`]
 //! (criteria of section 2, optimization) -> [`verification`] (the three-way gradient check).
-//! [`input`] reads tube files, [`tube`] holds and validates them.
+//! [`input`] reads tube files, [`tube`] holds and validates them; [`report`] is the edge the
+//! command line and the Python module share (the commands' computations, text and JSON).
 //! The numerics are generic over [`scalar::Real`], so they run on `f64` and on dual numbers.
 #![warn(missing_docs)]
 
@@ -17,6 +18,7 @@ pub mod element;
 pub mod geometry;
 pub mod input;
 pub mod modal;
+pub mod report;
 pub mod scalar;
 pub mod sensitivity;
 pub mod tube;

@@ -3,9 +3,10 @@
 //! 1 are the documented results of `gradcheck` and `optimize`.
 
 use crate::output::{self, check_outputs, finite_json, note, print, Output};
-use crate::{report, svg, MethodArg};
+use crate::{svg, MethodArg};
 use anyhow::Context;
 use coriolis::design::optimize;
+use coriolis::report::{self, run};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -60,45 +61,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     check_outputs(&[file], svg_out.as_slice()).with_context(about(file))?;
     let tube = load_tube(file)?;
-    let flow = match pressure_flow {
-        Some(flow) => coriolis::tube::LIMITS.mass_flow.check("--pressure-flow", flow).with_context(about(file))?,
-        None => tube.fluid.mass_flow,
-    };
-    let options = coriolis::Options { mode_count: modes as usize };
     let failed = || format!("{}: analysis failed", file.display());
-    // The gradients need the solved state (elements, transfer functions, eigenpairs).
-    let (analysis, state) = if gradients {
-        let (analysis, state) =
-            coriolis::analysis::analyze_with_state(&tube, tube.path.mesh(), &options).with_context(failed)?;
-        (analysis, Some(state))
-    } else {
-        (coriolis::analysis::analyze_mesh(&tube, tube.path.mesh(), &options).with_context(failed)?, None)
-    };
-    let criteria = coriolis::design::criteria(&tube, &analysis, flow);
-    let gradient = state
-        .map(|state| {
-            let parameters = coriolis::sensitivity::Parameter::all(&tube);
-            let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-            let bar = output::progress_bar(parameters.len(), "gradients", quiet);
-            let table = coriolis::design::rates::criteria_gradients(
-                &tube,
-                &analysis,
-                &state,
-                &parameters,
-                &names,
-                flow,
-                &mut |done| bar.set_position(done as u64),
-            )?;
-            bar.finish_and_clear();
-            Ok::<_, coriolis::AnalysisError>(report::Gradients { parameters, criteria: names, table })
-        })
-        .transpose()
-        .with_context(failed)?;
-    let estimate = accuracy
-        .then(|| coriolis::verification::accuracy::accuracy(&tube))
-        .transpose()
-        .with_context(|| format!("{}: accuracy", file.display()))?;
-    if let Some(e) = &estimate {
+    let request = run::AnalyzeRequest { modes: modes as usize, pressure_flow, gradients, accuracy };
+    let parameters = if gradients { coriolis::sensitivity::Parameter::all(&tube).len() } else { 0 };
+    let bar = output::progress_bar(parameters, "gradients", quiet);
+    let result = run::analyze_report(&tube, &request, &mut |done| bar.set_position(done as u64));
+    bar.finish_and_clear();
+    let result = result.with_context(failed)?;
+    if let Some(e) = &result.accuracy {
         let worst = e.omega_relative_error.max(e.z_relative_error);
         if worst > ACCURACY_WARNING {
             note(&format!(
@@ -109,26 +79,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
             ));
         }
     }
-    let mut value = report::json(file, &tube, &analysis, &criteria);
-    if let Some(g) = &gradient {
-        value["gradients"] = report::gradients_json(g);
-    }
-    if let Some(e) = &estimate {
-        value["accuracy"] = report::accuracy_json(e);
-    }
+    let value = result.json(file, &tube);
+    let analysis = &result.analysis;
     let json_text = finite_json(&value).with_context(failed)?;
-    let drawing = svg_out.as_ref().map(|_| svg::draw(&tube, &analysis)).transpose().with_context(failed)?;
+    let drawing = svg_out.as_ref().map(|_| svg::draw(&tube, analysis)).transpose().with_context(failed)?;
     if json {
         print(&format!("{json_text}\n"))?;
     } else {
-        let mut text = report::text(file, &tube, &analysis, &criteria);
-        if let Some(g) = &gradient {
-            text += &report::gradients_text(g);
-        }
-        if let Some(e) = &estimate {
-            text += &report::accuracy_text(e, analysis.element_lengths.len());
-        }
-        print(&text)?;
+        print(&result.text(file, &tube))?;
     }
     if let (Some(out), Some(drawing)) = (&svg_out, drawing) {
         output::write(out, &drawing).with_context(about(file))?;
@@ -142,32 +100,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
 /// `coriolis gradcheck`: the three-way derivative check; exit status 3 when a row fails.
 pub fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool, quiet: bool) -> anyhow::Result<ExitCode> {
     let tube = load_tube(file)?;
-    let parameters = if params.trim() == "all" {
-        coriolis::sensitivity::Parameter::all(&tube)
-    } else {
-        params
-            .split(',')
-            .map(|name| coriolis::sensitivity::Parameter::parse(name.trim(), &tube))
-            .collect::<Result<Vec<_>, _>>()
-            .with_context(|| format!("{}: --params", file.display()))?
-    };
-    let modes = coriolis::verification::check::listed_modes(&tube);
-    let criteria = if criteria.trim() == "all" {
-        coriolis::design::Criterion::all(modes)
-    } else {
-        criteria
-            .split(',')
-            .map(|name| coriolis::design::Criterion::parse(name.trim(), modes))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?
-    };
+    let count = run::parameters_named(&tube, params).with_context(|| format!("{}: --params", file.display()))?.len();
+    run::criteria_named(&tube, criteria)
+        .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?;
     let failed = || format!("{}: gradient check", file.display());
-    let bar = output::progress_bar(parameters.len(), "gradcheck", quiet);
-    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |done| {
-        bar.set_position(done as u64)
-    })
-    .with_context(failed)?;
+    let bar = output::progress_bar(count, "gradcheck", quiet);
+    let check = run::gradcheck_report(&tube, params, criteria, &mut |done| bar.set_position(done as u64));
     bar.finish_and_clear();
+    let check = check.with_context(failed)?;
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
     print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
     if check.rows.iter().all(|r| r.pass) {
@@ -260,6 +200,7 @@ pub fn optimize(
         std::iter::once(file).chain(problem.starts.iter().map(|s| s.tube_file.as_path())).collect();
     check_outputs(&inputs, &outputs).with_context(about(file))?;
     let several = problem.starts.len() > 1;
+    let failed = || format!("{}: optimization", file.display());
     let observe = |start: usize, k: usize, e: &optimize::Evaluation| {
         if !quiet {
             let which = if several { format!("start {start}  ") } else { String::new() };
@@ -272,20 +213,13 @@ pub fn optimize(
             ));
         }
     };
-    let failed = || format!("{}: optimization", file.display());
-    let mut runs = Vec::new();
-    for &m in methods {
-        let results = optimize::optimize_starts(&problem, m.method(), &observe)
-            .into_iter()
-            .enumerate()
-            .map(|(k, r)| {
-                r.with_context(|| {
-                    format!("{}: optimization from {}", file.display(), problem.starts[k].tube_file.display())
-                })
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        runs.push((m, results));
-    }
+    let chosen: Vec<optimize::Method> = methods.iter().map(|m| m.method()).collect();
+    let runs: Vec<(MethodArg, Vec<optimize::OptimizationResult>)> = run::optimize_report(&problem, &chosen, &observe)
+        .with_context(failed)?
+        .into_iter()
+        .zip(methods)
+        .map(|((_, results), m)| (*m, results))
+        .collect();
     let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
     let bests: Vec<(MethodArg, &optimize::OptimizationResult)> = runs
         .iter()

@@ -3,7 +3,7 @@
 
 mod commands;
 mod output;
-mod report;
+
 mod svg;
 
 use clap::{Parser, Subcommand};

@@ -1,6 +1,6 @@
 //! SVG drawing of a tube: plan and side views, clamps, sensors, and the drive mode shape.
 
-use crate::report::tidy;
+use coriolis::report::tidy;
 use coriolis::sensitivity::sweep::SweepPoint;
 use coriolis::sensitivity::Parameter;
 use coriolis::{Analysis, Tube};

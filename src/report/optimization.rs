@@ -1,10 +1,10 @@
 //! The `optimize` report: initial vs final criteria, active constraints, KKT residual, and the
 //! side-by-side comparison of methods.
 
-use coriolis::design::optimize::kkt_residual;
-use coriolis::design::optimize::{Evaluation, OptimizationResult, FEASIBILITY_TOLERANCE};
-use coriolis::design::problem::Problem;
-use coriolis::design::Criterion;
+use crate::design::optimize::kkt_residual;
+use crate::design::optimize::{Evaluation, OptimizationResult, FEASIBILITY_TOLERANCE};
+use crate::design::problem::Problem;
+use crate::design::Criterion;
 use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;

@@ -1,9 +1,9 @@
 //! The `analyze` report: tube summary, node table, drive mode, mode list and design criteria.
 
-use coriolis::design::Criteria;
-use coriolis::geometry::SegmentShape;
-use coriolis::verification::accuracy::Accuracy;
-use coriolis::{Analysis, Tube};
+use crate::design::Criteria;
+use crate::geometry::SegmentShape;
+use crate::verification::accuracy::Accuracy;
+use crate::{Analysis, Tube};
 use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;
@@ -264,8 +264,8 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
             "rotation_rad": [n.rotation[0], n.rotation[1], n.rotation[2]],
         })).collect::<Vec<_>>(),
         "eigen_solver": match a.solver {
-            coriolis::analysis::Solver::Chain => "chain",
-            coriolis::analysis::Solver::Dense => "dense",
+            crate::analysis::Solver::Chain => "chain",
+            crate::analysis::Solver::Dense => "dense",
         },
         "centreline_length_m": centreline_length(a),
         "modes": modes,
@@ -308,4 +308,31 @@ pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
     let _ =
         writeln!(out, "  (the mesh error only: the axially rigid elements of the paper's model are not refined away)");
     out
+}
+
+impl super::run::AnalyzeReport {
+    /// The report as JSON (`analyze --json`): [`json`], with `gradients` and `accuracy` when
+    /// computed.
+    pub fn json(&self, file: &Path, tube: &Tube<f64>) -> Value {
+        let mut value = json(file, tube, &self.analysis, &self.criteria);
+        if let Some(g) = &self.gradients {
+            value["gradients"] = super::gradients_json(g);
+        }
+        if let Some(e) = &self.accuracy {
+            value["accuracy"] = accuracy_json(e);
+        }
+        value
+    }
+
+    /// The readable report (`analyze`): [`text`], then the gradients and the error estimate.
+    pub fn text(&self, file: &Path, tube: &Tube<f64>) -> String {
+        let mut out = text(file, tube, &self.analysis, &self.criteria);
+        if let Some(g) = &self.gradients {
+            out += &super::gradients_text(g);
+        }
+        if let Some(e) = &self.accuracy {
+            out += &accuracy_text(e, self.analysis.element_lengths.len());
+        }
+        out
+    }
 }

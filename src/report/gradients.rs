@@ -1,9 +1,9 @@
 //! Gradient reports: the hand-derived gradient table of `analyze --gradients` and the three-way
 //! table of `gradcheck`.
 
-use coriolis::design::Criterion;
-use coriolis::sensitivity::Parameter;
-use coriolis::verification::check::{
+use crate::design::Criterion;
+use crate::sensitivity::Parameter;
+use crate::verification::check::{
     GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_SCATTER_MARGIN,
     EXACT_TOLERANCE,
 };
@@ -61,6 +61,7 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
 }
 
 /// Hand-derived gradients of the criteria over the shape parameters.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Gradients {
     /// The parameters (rows).
     pub parameters: Vec<Parameter>,

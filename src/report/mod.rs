@@ -1,8 +1,11 @@
-//! Readable and JSON reports of the commands, one file per command.
+//! Readable and JSON reports of the commands, one file per command, and the computations
+//! behind them ([`run`]): the edge of the library that the command line and the Python module
+//! share, so that both print the same keys.
 
 mod analysis;
 mod gradients;
 mod optimization;
+pub mod run;
 mod sweep;
 
 pub use analysis::{accuracy_json, accuracy_text, json, text, tidy};

@@ -1,7 +1,7 @@
 //! The `sweep` report: omega, z and their slopes along one parameter (table, CSV, JSON).
 
-use coriolis::sensitivity::sweep::SweepPoint;
-use coriolis::sensitivity::Parameter;
+use crate::sensitivity::sweep::SweepPoint;
+use crate::sensitivity::Parameter;
 use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;

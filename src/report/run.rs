@@ -1,0 +1,155 @@
+//! The commands' computations, shared by the command line and the Python module: what
+//! `analyze`, `gradcheck` and `optimize` compute for a tube or a problem, before it is printed.
+
+use super::gradients::Gradients;
+use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
+use crate::design::optimize::{self, Method, Observer, OptimizationError, OptimizationResult};
+use crate::design::problem::Problem;
+use crate::design::{criteria, Criteria, Criterion};
+use crate::sensitivity::{Parameter, ParameterError};
+use crate::tube::{Invalid, Tube, LIMITS};
+use crate::verification::accuracy::{accuracy, Accuracy, AccuracyError};
+use crate::verification::check::{gradient_check, listed_modes, GradientCheck};
+
+/// What `analyze` computes beyond omega, z and the criteria.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalyzeRequest {
+    /// How many of the lowest modes to list.
+    pub modes: usize,
+    /// Mass flow of the pressure drop (kg/s); the tube's `fluid.mass_flow` if `None`.
+    pub pressure_flow: Option<f64>,
+    /// The hand-derived gradient of every criterion to every parameter.
+    pub gradients: bool,
+    /// The discretization error estimate.
+    pub accuracy: bool,
+}
+
+impl Default for AnalyzeRequest {
+    fn default() -> Self {
+        AnalyzeRequest { modes: Options::default().mode_count, pressure_flow: None, gradients: false, accuracy: false }
+    }
+}
+
+/// Why a command's computation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// A value given with the request is out of range.
+    #[error("{0}")]
+    Invalid(#[from] Invalid),
+    /// The analysis failed.
+    #[error("{0}")]
+    Analysis(#[from] AnalysisError),
+    /// The error estimate failed.
+    #[error("accuracy: {0}")]
+    Accuracy(#[from] AccuracyError),
+    /// A parameter name is bad.
+    #[error("{0}")]
+    Parameter(#[from] ParameterError),
+    /// A criterion name is bad.
+    #[error("{0}")]
+    Criterion(String),
+    /// An optimization failed.
+    #[error("optimization from {start}: {cause}")]
+    Optimization {
+        /// The start's tube file.
+        start: String,
+        /// What went wrong.
+        cause: OptimizationError,
+    },
+}
+
+/// Everything `analyze` reports on a tube.
+#[derive(Clone, Debug)]
+pub struct AnalyzeReport {
+    /// The analysis.
+    pub analysis: Analysis,
+    /// The design criteria, the pressure drop at the requested flow.
+    pub criteria: Criteria,
+    /// Every criterion's gradient, if requested.
+    pub gradients: Option<Gradients>,
+    /// The discretization error estimate, if requested.
+    pub accuracy: Option<Accuracy>,
+}
+
+/// Run `analyze` on `tube`; `progress` is told after each parameter of the gradients.
+pub fn analyze_report(
+    tube: &Tube<f64>,
+    request: &AnalyzeRequest,
+    progress: crate::Progress<'_>,
+) -> Result<AnalyzeReport, RunError> {
+    let flow = match request.pressure_flow {
+        Some(flow) => LIMITS.mass_flow.check("--pressure-flow", flow)?,
+        None => tube.fluid.mass_flow,
+    };
+    let options = Options { mode_count: request.modes };
+    let (analysis, gradients) = if request.gradients {
+        // The gradients need the solved state (elements, transfer functions, eigenpairs).
+        let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options)?;
+        let named = criteria(tube, &analysis, flow);
+        let parameters = Parameter::all(tube);
+        let names: Vec<Criterion> = named.named.iter().map(|(c, _)| *c).collect();
+        let table =
+            crate::design::rates::criteria_gradients(tube, &analysis, &state, &parameters, &names, flow, progress)?;
+        (analysis, Some(Gradients { parameters, criteria: names, table }))
+    } else {
+        (analyze_mesh(tube, tube.path.mesh(), &options)?, None)
+    };
+    let criteria = criteria(tube, &analysis, flow);
+    let accuracy = request.accuracy.then(|| accuracy(tube)).transpose()?;
+    Ok(AnalyzeReport { analysis, criteria, gradients, accuracy })
+}
+
+/// The parameters named by a comma-separated list, or every parameter for `all`.
+pub fn parameters_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Parameter>, ParameterError> {
+    if list.trim() == "all" {
+        return Ok(Parameter::all(tube));
+    }
+    list.split(',').map(|name| Parameter::parse(name.trim(), tube)).collect()
+}
+
+/// The criteria named by a comma-separated list, or every criterion for `all` (the modes of a
+/// gradient check listed).
+pub fn criteria_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Criterion>, String> {
+    let modes = listed_modes(tube);
+    if list.trim() == "all" {
+        return Ok(Criterion::all(modes));
+    }
+    list.split(',').map(|name| Criterion::parse(name.trim(), modes)).collect()
+}
+
+/// Run `gradcheck` on `tube` for the named parameters and criteria (lists or `all`).
+pub fn gradcheck_report(
+    tube: &Tube<f64>,
+    parameters: &str,
+    criteria: &str,
+    progress: crate::Progress<'_>,
+) -> Result<GradientCheck, RunError> {
+    let parameters = parameters_named(tube, parameters)?;
+    let criteria = criteria_named(tube, criteria).map_err(RunError::Criterion)?;
+    Ok(gradient_check(tube, &parameters, &criteria, progress)?)
+}
+
+/// Run `optimize`: every start of `problem` with each of `methods`, the results per method in
+/// the order of the starts.
+pub fn optimize_report(
+    problem: &Problem,
+    methods: &[Method],
+    observe: Observer<'_>,
+) -> Result<Vec<(Method, Vec<OptimizationResult>)>, RunError> {
+    methods
+        .iter()
+        .map(|&method| {
+            let results = optimize::optimize_starts(problem, method, observe)
+                .into_iter()
+                .enumerate()
+                .map(|(k, r)| {
+                    r.map_err(|cause| RunError::Optimization {
+                        start: problem.starts[k].tube_file.display().to_string(),
+                        cause,
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok((method, results))
+        })
+        .collect()
+}
