@@ -130,7 +130,7 @@ impl ModeKind {
 }
 
 /// One entry of the mode list (zero flow).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ModeSummary {
     /// Circular frequency (rad/s).
     pub omega: f64,
@@ -138,6 +138,9 @@ pub struct ModeSummary {
     pub kind: ModeKind,
     /// Share of the nodal motion (sum of squared displacements) along the reference axis.
     pub axis_share: f64,
+    /// Nodal displacements of the mode (eq. 17, m), at unit modal mass `phi^T M phi = 1`
+    /// (eq. 16); the sign is arbitrary.
+    pub shape: Vec<Vector3<f64>>,
 }
 
 /// The result of analyzing a tube.
@@ -239,7 +242,7 @@ fn classify(omega: f64, displacements: &[Vector3<f64>], axis: &Vector3<f64>, pla
         (false, true) => ModeKind::AlongSensor,
         (false, false) => ModeKind::AcrossSensor,
     };
-    ModeSummary { omega, kind, axis_share: share }
+    ModeSummary { omega, kind, axis_share: share, shape: displacements.to_vec() }
 }
 
 /// The drive mode at zero flow: the requested undamped mode, or, when its frequency is repeated,

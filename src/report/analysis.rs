@@ -242,6 +242,7 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
                 "frequency_hz": m.omega / (2.0 * std::f64::consts::PI),
                 "kind": m.kind.label(),
                 "axis_share": m.axis_share,
+                "shape_m": m.shape.iter().map(|u| [u[0], u[1], u[2]]).collect::<Vec<_>>(),
             })
         })
         .collect();
@@ -271,6 +272,11 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "modes": modes,
         "criteria": criteria_json(criteria),
         "nodes": nodes,
+        "drive_mode_shape": a.drive_shape.iter().enumerate().map(|(i, u)| json!({
+            "index": i,
+            "real_m": [u[0].re, u[1].re, u[2].re],
+            "imaginary_m": [u[0].im, u[1].im, u[2].im],
+        })).collect::<Vec<_>>(),
         "elements": elements,
         "dofs": a.dofs,
     })
@@ -335,4 +341,30 @@ impl super::run::AnalyzeReport {
         }
         out
     }
+}
+
+/// The CSV exports of `analyze --csv DIR`, as (file name, contents): the nodes, the listed modes
+/// with their nodal shapes, and the drive mode's complex shape per node (SI units, eq. (16)
+/// normalization: unit modal mass).
+pub fn csv_files(tube: &Tube<f64>, a: &Analysis) -> Vec<(&'static str, String)> {
+    let mut nodes = String::from("node,x_m,y_m,z_m,role\n");
+    for i in 0..a.mesh.nodes.len() {
+        let p = a.mesh.position(i);
+        let _ = writeln!(nodes, "{i},{:e},{:e},{:e},{}", p[0], p[1], p[2], node_note(tube, a, i));
+    }
+    let mut modes = String::from("mode,omega_rad_s,frequency_hz,kind,axis_share\n");
+    let mut shapes = String::from("mode,node,ux_m,uy_m,uz_m\n");
+    for (j, m) in a.modes.iter().enumerate() {
+        let hz = m.omega / (2.0 * std::f64::consts::PI);
+        let _ = writeln!(modes, "{},{:e},{:e},{},{:e}", j + 1, m.omega, hz, m.kind.label(), m.axis_share);
+        for (i, u) in m.shape.iter().enumerate() {
+            let _ = writeln!(shapes, "{},{i},{:e},{:e},{:e}", j + 1, u[0], u[1], u[2]);
+        }
+    }
+    let mut drive = String::from("node,re_ux_m,re_uy_m,re_uz_m,im_ux_m,im_uy_m,im_uz_m\n");
+    for (i, u) in a.drive_shape.iter().enumerate() {
+        let _ =
+            writeln!(drive, "{i},{:e},{:e},{:e},{:e},{:e},{:e}", u[0].re, u[1].re, u[2].re, u[0].im, u[1].im, u[2].im);
+    }
+    vec![("nodes.csv", nodes), ("modes.csv", modes), ("mode_shapes.csv", shapes), ("drive_mode_shape.csv", drive)]
 }

@@ -151,3 +151,29 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
         "all_pass": check.rows.iter().all(|r| r.pass),
     })
 }
+
+/// The gradient check's rows as CSV (`gradcheck --csv FILE`), one per parameter and criterion.
+pub fn gradcheck_csv(check: &GradientCheck) -> String {
+    let mut out = String::from(
+        "parameter,parameter_unit,criterion,criterion_unit,hand,dual,fd,fd_step,rel_hand_dual,rel_hand_fd,rel_dual_fd,pass\n",
+    );
+    for r in &check.rows {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            r.parameter,
+            r.unit,
+            r.quantity,
+            r.quantity_unit,
+            r.hand,
+            r.dual,
+            r.fd,
+            r.fd_step,
+            r.rel_hand_dual,
+            r.rel_hand_fd,
+            r.rel_dual_fd,
+            r.pass
+        );
+    }
+    out
+}

@@ -8,7 +8,7 @@ mod optimization;
 pub mod run;
 mod sweep;
 
-pub use analysis::{accuracy_json, accuracy_text, json, text, tidy};
-pub use gradients::{gradcheck_json, gradcheck_text, gradients_json, gradients_text, Gradients};
+pub use analysis::{accuracy_json, accuracy_text, csv_files, json, text, tidy};
+pub use gradients::{gradcheck_csv, gradcheck_json, gradcheck_text, gradients_json, gradients_text, Gradients};
 pub use optimization::{comparison_text, optimize_json, optimize_text};
 pub use sweep::{sweep_csv, sweep_json, sweep_text};

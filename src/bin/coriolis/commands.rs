@@ -39,6 +39,8 @@ pub struct AnalyzeFlags<'a> {
     pub json: bool,
     /// The drawing's file.
     pub svg: Option<&'a Path>,
+    /// The folder of the CSV exports.
+    pub csv: Option<&'a Path>,
     /// Listed modes.
     pub modes: u32,
     /// Mass flow of the pressure drop (kg/s).
@@ -57,9 +59,21 @@ const ACCURACY_WARNING: f64 = 1e-3;
 /// `coriolis analyze`: the report (text or JSON), optionally with every gradient, the
 /// discretization error and a drawing.
 pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode> {
-    let AnalyzeFlags { json, svg: svg_file, modes, pressure_flow, gradients, accuracy, quiet } = *flags;
+    let AnalyzeFlags { json, svg: svg_file, csv, modes, pressure_flow, gradients, accuracy, quiet } = *flags;
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
-    check_outputs(&[file], svg_out.as_slice()).with_context(about(file))?;
+    // The CSV folder is made if it is missing; its files are checked like every output.
+    if let Some(dir) = csv {
+        if !dir.exists() {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("--csv {}: cannot create the folder", dir.display()))?;
+        }
+    }
+    let csv_paths: Vec<std::path::PathBuf> = csv
+        .map(|dir| ["nodes.csv", "modes.csv", "mode_shapes.csv", "drive_mode_shape.csv"].map(|f| dir.join(f)).to_vec())
+        .unwrap_or_default();
+    let outputs: Vec<Output> =
+        svg_out.into_iter().chain(csv_paths.iter().map(|path| Output { flag: "--csv", path })).collect();
+    check_outputs(&[file], &outputs).with_context(about(file))?;
     let tube = load_tube(file)?;
     let failed = || format!("{}: analysis failed", file.display());
     let request = run::AnalyzeRequest { modes: modes as usize, pressure_flow, gradients, accuracy };
@@ -94,11 +108,26 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
             print(&format!("Drawing written to {}\n", out.path.display()))?;
         }
     }
+    if let Some(dir) = csv {
+        for (name, contents) in report::csv_files(&tube, analysis) {
+            let path = dir.join(name);
+            output::write(&Output { flag: "--csv", path: &path }, &contents).with_context(about(file))?;
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
 
 /// `coriolis gradcheck`: the three-way derivative check; exit status 3 when a row fails.
-pub fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool, quiet: bool) -> anyhow::Result<ExitCode> {
+pub fn gradcheck(
+    file: &Path,
+    params: &str,
+    criteria: &str,
+    csv: Option<&Path>,
+    json: bool,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    let csv_out = csv.map(|path| Output { flag: "--csv", path });
+    check_outputs(&[file], csv_out.as_slice()).with_context(about(file))?;
     let tube = load_tube(file)?;
     let count = run::parameters_named(&tube, params).with_context(|| format!("{}: --params", file.display()))?.len();
     run::criteria_named(&tube, criteria)
@@ -110,6 +139,9 @@ pub fn gradcheck(file: &Path, params: &str, criteria: &str, json: bool, quiet: b
     let check = check.with_context(failed)?;
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
     print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
+    if let Some(out) = &csv_out {
+        output::write(out, &report::gradcheck_csv(&check)).with_context(about(file))?;
+    }
     if check.rows.iter().all(|r| r.pass) {
         Ok(ExitCode::SUCCESS)
     } else {

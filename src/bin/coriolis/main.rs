@@ -41,6 +41,11 @@ enum Command {
         /// Also draw the tube (plan and side views, clamps, sensors, drive mode shape) to this SVG file.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
+        /// Also write CSV files into this folder (made if missing): nodes.csv (positions, m),
+        /// modes.csv (listed modes), mode_shapes.csv (their nodal displacements, m, at unit
+        /// modal mass) and drive_mode_shape.csv (the drive mode's complex nodal displacement).
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
         /// Number of lowest modes to list (at zero flow), 1 to 100.
         #[arg(long, value_name = "N", default_value_t = 6,
               value_parser = clap::value_parser!(u32).range(1..=coriolis::analysis::MAX_MODES as i64))]
@@ -80,9 +85,12 @@ enum Command {
         /// length (m), pressure_drop (Pa, at the tube's mass flow), mode.J.omega (rad/s, J = 1..6),
         /// frequency_ratio, mode_separation, envelope.{min,max}.{x,y,z} (m), extent.{x,y,z} (m),
         /// bend_radius (m), bend_radius_per_diameter, clearance (m), clearance_per_diameter,
-        /// outlet.{x,y,z} (m), outlet_direction.{x,y,z}.
+        /// element_turn (rad), wall_stress (Pa), outlet.{x,y,z} (m), outlet_direction.{x,y,z}.
         #[arg(long, value_name = "LIST", default_value = "all")]
         criteria: String,
+        /// Also write the rows as CSV to this file.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
         /// Print the rows as JSON instead of the table.
         #[arg(long)]
         json: bool,
@@ -177,11 +185,22 @@ impl MethodArg {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Analyze { tube, json, svg, modes, pressure_flow, quiet, gradients, accuracy } => {
-            let flags = AnalyzeFlags { json, svg: svg.as_deref(), modes, pressure_flow, gradients, accuracy, quiet };
+        Command::Analyze { tube, json, svg, csv, modes, pressure_flow, quiet, gradients, accuracy } => {
+            let flags = AnalyzeFlags {
+                json,
+                svg: svg.as_deref(),
+                csv: csv.as_deref(),
+                modes,
+                pressure_flow,
+                gradients,
+                accuracy,
+                quiet,
+            };
             analyze(&tube, &flags)
         }
-        Command::Gradcheck { tube, params, criteria, json, quiet } => gradcheck(&tube, &params, &criteria, json, quiet),
+        Command::Gradcheck { tube, params, criteria, csv, json, quiet } => {
+            gradcheck(&tube, &params, &criteria, csv.as_deref(), json, quiet)
+        }
         Command::Sweep { tube, param, from, to, steps, csv, svg, json, quiet } => {
             sweep(&tube, &param, from, to, steps, csv.as_deref(), svg.as_deref(), json, quiet)
         }

@@ -1,0 +1,66 @@
+//! The exports for other tools: `analyze --csv DIR` (nodes, modes, mode shapes, the drive mode's
+//! complex shape), `analyze --json`'s `drive_mode_shape` and mode shapes, `gradcheck --csv`.
+
+mod common;
+use std::process::Command;
+
+fn coriolis(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("coriolis runs")
+}
+
+#[test]
+fn analyze_csv_files_hold_what_the_json_holds() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let folder = dir.path().join("exports");
+    let folder_str = folder.to_str().expect("utf-8");
+    let out = coriolis(&["analyze", common::FIXTURE, "--csv", folder_str, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let read = |name: &str| std::fs::read_to_string(folder.join(name)).expect("written");
+    let rows = |text: &str| {
+        text.lines().skip(1).map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>()).collect::<Vec<_>>()
+    };
+    let nodes = rows(&read("nodes.csv"));
+    assert_eq!(nodes.len(), 17);
+    let drive = rows(&read("drive_mode_shape.csv"));
+    let json_drive = value["drive_mode_shape"].as_array().expect("drive_mode_shape");
+    assert_eq!(drive.len(), json_drive.len());
+    for (row, entry) in drive.iter().zip(json_drive) {
+        for k in 0..3 {
+            let (re, im): (f64, f64) = (row[1 + k].parse().expect("number"), row[4 + k].parse().expect("number"));
+            // (serde_json's parser may miss the last digit; the files and the JSON agree to it.)
+            let same = |a: f64, b: f64| (a - b).abs() <= 1e-15 * a.abs().max(b.abs());
+            assert!(same(re, entry["real_m"][k].as_f64().expect("re")), "node {}", row[0]);
+            assert!(same(im, entry["imaginary_m"][k].as_f64().expect("im")), "node {}", row[0]);
+        }
+    }
+    // The sensor's flow-induced (imaginary) motion is what the phase of eq. (18) divides.
+    let sensor = &json_drive[2];
+    let phase = sensor["imaginary_m"][2].as_f64().expect("im") / sensor["real_m"][2].as_f64().expect("re");
+    assert!(phase.abs() > 0.0 && phase.abs() < 1e-3, "{phase}");
+    let modes = rows(&read("modes.csv"));
+    assert_eq!(modes.len(), 6);
+    let shapes = rows(&read("mode_shapes.csv"));
+    assert_eq!(shapes.len(), 6 * 17);
+    let first = value["modes"][0]["shape_m"][8][2].as_f64().expect("apex motion of mode 1");
+    let csv_value = shapes[8][4].parse::<f64>().expect("number");
+    assert!((csv_value - first).abs() <= 1e-15 * first.abs(), "{csv_value} vs {first}");
+    assert!(first.abs() > 0.0, "mode 1 moves the apex out of the plane");
+}
+
+#[test]
+fn gradcheck_csv_has_a_row_per_json_row_and_outputs_never_replace_the_tube() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("rows.csv");
+    let file_str = file.to_str().expect("utf-8");
+    let out =
+        coriolis(&["gradcheck", common::FIXTURE, "--params", "outer_diameter,node.5.y", "--csv", file_str, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let text = std::fs::read_to_string(&file).expect("written");
+    assert_eq!(text.lines().count() - 1, value["rows"].as_array().expect("rows").len());
+    assert!(text.lines().skip(1).all(|l| l.ends_with(",true")));
+    let refused = coriolis(&["gradcheck", common::FIXTURE, "--params", "outer_diameter", "--csv", common::FIXTURE]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--csv"), "{}", String::from_utf8_lossy(&refused.stderr));
+}
