@@ -509,6 +509,15 @@ struct Solved {
 }
 
 /// Analyse a tube: drive frequency, measurement sensitivity and the mode list (sections 3.1-3.5).
+///
+/// ```
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+/// let tube = coriolis::load_tube(std::path::Path::new(file)).expect("fixture");
+/// let a = coriolis::analyze(&tube, &coriolis::Options::default()).expect("analysis");
+/// // The paper's values for this tube: omega = 520 rad/s, z = 9.48e-4 rad s/kg.
+/// assert!((a.omega - 520.0).abs() < 1.0);
+/// assert!((a.sensitivity - 9.48e-4).abs() < 1e-5);
+/// ```
 pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
     analyze_mesh(tube, tube.path.mesh(), options)
 }

@@ -345,6 +345,16 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
 }
 
 /// Read, parse and validate a tube file.
+///
+/// ```
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+/// let tube = coriolis::load_tube(std::path::Path::new(file)).expect("the fixture is valid");
+/// assert_eq!(tube.path.segments.len(), 3);
+/// assert_eq!(tube.sensors.nodes, [2, 14]);
+/// // A bad file names itself and the key:
+/// let error = coriolis::parse_tube("[material]\n", "bad.toml").unwrap_err().to_string();
+/// assert!(error.starts_with("bad.toml: "));
+/// ```
 pub fn load_tube(path: &FsPath) -> Result<Tube<f64>, InputError> {
     let file = path.display().to_string();
     let text =

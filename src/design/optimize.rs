@@ -323,6 +323,16 @@ pub fn best<'a>(problem: &Problem, results: &'a [OptimizationResult]) -> Option<
 }
 
 /// Solve `problem` from its start `start`; `observe` sees every new evaluation.
+///
+/// ```
+/// use coriolis::design::optimize::{optimize, Method};
+/// use coriolis::design::problem::load_problem;
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_legs.toml");
+/// let problem = load_problem(std::path::Path::new(file)).expect("problem");
+/// let result = optimize(&problem, 0, Method::Slsqp, &|_, _, _| ()).expect("optimization");
+/// // The closed-form optimum: both legs grow to 0.75 m, where the apex meets the box.
+/// assert!(result.last.x.iter().all(|leg| (leg - 0.75).abs() < 1e-5));
+/// ```
 pub fn optimize(
     problem: &Problem,
     start: usize,

@@ -114,6 +114,20 @@ pub fn hand_rates(
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
 /// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`;
 /// `progress` is told after each parameter.
+///
+/// ```
+/// use coriolis::analysis::{analyze_with_state, Options};
+/// use coriolis::design::{rates::criteria_gradients, Criterion};
+/// use coriolis::sensitivity::Parameter;
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+/// let tube = coriolis::load_tube(std::path::Path::new(file)).expect("fixture");
+/// let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+/// let outer = Parameter::parse("outer_diameter", &tube).expect("parameter");
+/// let criteria = [Criterion::Omega, Criterion::Sensitivity];
+/// let table = criteria_gradients(&tube, &analysis, &state, &[outer], &criteria, 1e-3, &mut |_| ()).expect("rates");
+/// // A thicker wall stiffens the tube (section 4.2): omega rises, z falls.
+/// assert!(table[0][0] > 0.0 && table[0][1] < 0.0);
+/// ```
 pub fn criteria_gradients(
     tube: &Tube<f64>,
     analysis: &Analysis,

@@ -10,5 +10,5 @@ mod sweep;
 
 pub use analysis::{accuracy_json, accuracy_text, csv_files, json, text, tidy};
 pub use gradients::{gradcheck_csv, gradcheck_json, gradcheck_text, gradients_json, gradients_text, Gradients};
-pub use optimization::{comparison_text, optimize_json, optimize_text};
+pub use optimization::{comparison_text, optimize_json, optimize_runs_json, optimize_text};
 pub use sweep::{sweep_csv, sweep_json, sweep_text};

@@ -198,3 +198,23 @@ pub fn comparison_text(runs: &[(&str, &OptimizationResult)], reference: f64) -> 
     }
     out
 }
+
+/// The JSON of `optimize --json` for the runs of each method: the report of [`optimize_json`]
+/// for the best start, or, with several methods, an object of them keyed by the method's name in
+/// lower case (`slsqp`, `cobyla`).
+pub fn optimize_runs_json(
+    problem: &Problem,
+    runs: &[(crate::design::optimize::Method, Vec<OptimizationResult>)],
+) -> Value {
+    let reports: serde_json::Map<String, Value> = runs
+        .iter()
+        .filter_map(|(method, results)| {
+            let best = crate::design::optimize::best(problem, results)?;
+            Some((method.name().to_lowercase(), optimize_json(problem, results, best)))
+        })
+        .collect();
+    match &reports.values().collect::<Vec<_>>()[..] {
+        [single] => (*single).clone(),
+        _ => Value::Object(reports.clone()),
+    }
+}

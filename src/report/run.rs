@@ -99,6 +99,43 @@ pub fn analyze_report(
     Ok(AnalyzeReport { analysis, criteria, gradients, accuracy })
 }
 
+/// The analysis with its solved state and the hand-derived gradient of `criteria` (every
+/// criterion of the listed modes if `None`) over `parameters`, the pressure drop at `flow` (kg/s).
+fn solved_gradients(
+    tube: &Tube<f64>,
+    options: &Options,
+    parameters: Vec<Parameter>,
+    criteria: Option<Vec<Criterion>>,
+    flow: f64,
+    progress: crate::Progress<'_>,
+) -> Result<(Analysis, Gradients), RunError> {
+    // The gradients need the solved state (elements, transfer functions, eigenpairs).
+    let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), options)?;
+    let criteria = criteria.unwrap_or_else(|| Criterion::all(analysis.modes.len()));
+    let table =
+        crate::design::rates::criteria_gradients(tube, &analysis, &state, &parameters, &criteria, flow, progress)?;
+    Ok((analysis, Gradients { parameters, criteria, table }))
+}
+
+/// The hand-derived gradients of the named criteria over the named parameters (lists or
+/// `all`; `all` criteria are those of `analyze --gradients`, with its default 6 modes), the
+/// pressure drop at the tube's mass flow.
+pub fn gradients_report(
+    tube: &Tube<f64>,
+    parameters: &str,
+    criteria: &str,
+    progress: crate::Progress<'_>,
+) -> Result<Gradients, RunError> {
+    let options = Options::default();
+    let parameters = parameters_named(tube, parameters)?;
+    let criteria = if criteria.trim() == "all" {
+        None
+    } else {
+        Some(criteria_named(tube, criteria).map_err(RunError::Criterion)?)
+    };
+    Ok(solved_gradients(tube, &options, parameters, criteria, tube.fluid.mass_flow, progress)?.1)
+}
+
 /// The parameters named by a comma-separated list, or every parameter for `all`.
 pub fn parameters_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Parameter>, ParameterError> {
     if list.trim() == "all" {

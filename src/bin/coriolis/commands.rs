@@ -257,15 +257,9 @@ pub fn optimize(
         .iter()
         .map(|(m, results)| optimize::best(&problem, results).map(|b| (*m, b)).with_context(failed))
         .collect::<anyhow::Result<_>>()?;
-    let reports: serde_json::Map<String, serde_json::Value> = runs
-        .iter()
-        .zip(&bests)
-        .map(|((m, results), (_, b))| (label(*m).to_string(), report::optimize_json(&problem, results, b)))
-        .collect();
-    let value = match &reports.values().collect::<Vec<_>>()[..] {
-        [single] => (*single).clone(),
-        _ => serde_json::Value::Object(reports.clone()),
-    };
+    let method_runs: Vec<(optimize::Method, Vec<optimize::OptimizationResult>)> =
+        runs.iter().map(|(m, results)| (m.method(), results.clone())).collect();
+    let value = report::optimize_runs_json(&problem, &method_runs);
     let json_text = finite_json(&value).with_context(failed)?;
     let (m, best) = bests[0];
     let drawing = svg_out

@@ -1,0 +1,129 @@
+//! The Python module `coriolis._core`: the command line's computations ([`coriolis::report`])
+//! behind four functions that take a tube (a file, a TOML text or its JSON form) or a problem
+//! file and return the JSON text of the matching command; `coriolis/__init__.py` turns it into
+//! dictionaries with numpy arrays. Every error is a `ValueError` with the command line's message.
+
+use coriolis::design::optimize::Method;
+use coriolis::design::problem::load_problem;
+use coriolis::report::{self, run};
+use coriolis::Tube;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::path::Path;
+
+/// A tube given as `kind` `"path"` (a tube file), `"toml"` (its text) or `"json"` (its JSON form,
+/// the tube-file schema as a dictionary), with the label its errors name.
+fn tube_of(kind: &str, source: &str) -> PyResult<(Tube<f64>, String)> {
+    let fail = |e: String| PyValueError::new_err(e);
+    match kind {
+        "path" => Ok((coriolis::load_tube(Path::new(source)).map_err(|e| fail(e.to_string()))?, source.to_string())),
+        "toml" => Ok((coriolis::parse_tube(source, "<tube>").map_err(|e| fail(e.to_string()))?, "<tube>".to_string())),
+        "json" => {
+            let value: toml::Value =
+                serde_json::from_str(source).map_err(|e| fail(format!("<tube>: not a tube-file dictionary: {e}")))?;
+            let text = toml::to_string(&value).map_err(|e| fail(format!("<tube>: {e}")))?;
+            Ok((coriolis::parse_tube(&text, "<tube>").map_err(|e| fail(e.to_string()))?, "<tube>".to_string()))
+        }
+        other => Err(fail(format!("unknown tube kind `{other}`"))),
+    }
+}
+
+/// The JSON text of a report, refused (like the command line) if it holds a non-finite number.
+fn text_of(label: &str, value: &serde_json::Value) -> PyResult<String> {
+    if let Some(path) = non_finite(value, String::new()) {
+        return Err(PyValueError::new_err(format!("{label}: the result holds a non-finite number at {path}")));
+    }
+    serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Where a JSON value is null (serde_json writes non-finite numbers as null), if anywhere.
+fn non_finite(value: &serde_json::Value, at: String) -> Option<String> {
+    match value {
+        serde_json::Value::Null => Some(at),
+        serde_json::Value::Array(items) => {
+            items.iter().enumerate().find_map(|(i, v)| non_finite(v, format!("{at}[{i}]")))
+        }
+        serde_json::Value::Object(map) => map.iter().find_map(|(k, v)| non_finite(v, format!("{at}.{k}"))),
+        _ => None,
+    }
+}
+
+/// `analyze`: the JSON of `coriolis analyze --json` (with `accuracy` if asked); `mass_flow` is
+/// the flow of the pressure drop (kg/s, `--pressure-flow`).
+#[pyfunction]
+#[pyo3(signature = (kind, source, modes, mass_flow, accuracy))]
+fn analyze(kind: &str, source: &str, modes: usize, mass_flow: Option<f64>, accuracy: bool) -> PyResult<String> {
+    let (tube, label) = tube_of(kind, source)?;
+    if !(1..=coriolis::analysis::MAX_MODES).contains(&modes) {
+        return Err(PyValueError::new_err(format!(
+            "modes: must be 1 ..= {}, got {modes}",
+            coriolis::analysis::MAX_MODES
+        )));
+    }
+    let request = run::AnalyzeRequest { modes, pressure_flow: mass_flow, gradients: false, accuracy };
+    let result = run::analyze_report(&tube, &request, &mut |_| ())
+        .map_err(|e| PyValueError::new_err(format!("{label}: analysis failed: {e}")))?;
+    text_of(&label, &result.json(Path::new(&label), &tube))
+}
+
+/// `gradients`: `{parameters, parameter_units, criteria, criterion_units, jacobian}` with
+/// `jacobian[criterion][parameter]` (SI per SI), the values of `analyze --gradients`.
+#[pyfunction]
+fn gradients(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult<String> {
+    let (tube, label) = tube_of(kind, source)?;
+    let g = run::gradients_report(&tube, params, criteria, &mut |_| ())
+        .map_err(|e| PyValueError::new_err(format!("{label}: gradients failed: {e}")))?;
+    let jacobian: Vec<Vec<f64>> = (0..g.criteria.len()).map(|c| g.table.iter().map(|row| row[c]).collect()).collect();
+    let value = serde_json::json!({
+        "parameters": g.parameters.iter().map(|p| p.name()).collect::<Vec<_>>(),
+        "parameter_units": g.parameters.iter().map(|p| p.unit()).collect::<Vec<_>>(),
+        "criteria": g.criteria.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "criterion_units": g.criteria.iter().map(|c| c.unit()).collect::<Vec<_>>(),
+        "jacobian": jacobian,
+    });
+    text_of(&label, &value)
+}
+
+/// `gradcheck`: the JSON of `coriolis gradcheck --json`.
+#[pyfunction]
+fn gradcheck(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult<String> {
+    let (tube, label) = tube_of(kind, source)?;
+    let check = run::gradcheck_report(&tube, params, criteria, &mut |_| ())
+        .map_err(|e| PyValueError::new_err(format!("{label}: gradient check: {e}")))?;
+    text_of(&label, &report::gradcheck_json(&check))
+}
+
+/// `optimize`: the JSON of `coriolis optimize PROBLEM --json` (`method` `slsqp` or `cobyla`,
+/// or both with `compare`), and the optimized tube file's text (the best start's, of the first
+/// method).
+#[pyfunction]
+fn optimize(problem: &str, method: &str, compare: bool) -> PyResult<(String, String)> {
+    let parsed = load_problem(Path::new(problem)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let first = match method {
+        "slsqp" => Method::Slsqp,
+        "cobyla" => Method::Cobyla,
+        other => return Err(PyValueError::new_err(format!("method: `{other}`: write \"slsqp\" or \"cobyla\""))),
+    };
+    let methods = if compare {
+        vec![first, if first == Method::Slsqp { Method::Cobyla } else { Method::Slsqp }]
+    } else {
+        vec![first]
+    };
+    let runs = run::optimize_report(&parsed, &methods, &|_, _, _| ())
+        .map_err(|e| PyValueError::new_err(format!("{problem}: optimization: {e}")))?;
+    let best = coriolis::design::optimize::best(&parsed, &runs[0].1)
+        .ok_or_else(|| PyValueError::new_err(format!("{problem}: optimization: no result")))?;
+    let tube = coriolis::input::tube_file_text(&best.tube);
+    Ok((text_of(problem, &report::optimize_runs_json(&parsed, &runs))?, tube))
+}
+
+/// The native part of the `coriolis` Python package.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(gradients, m)?)?;
+    m.add_function(wrap_pyfunction!(gradcheck, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

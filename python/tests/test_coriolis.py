@@ -1,0 +1,143 @@
+"""The Python module against the command line: the same numbers, the same errors.
+
+Run after `pip install .` (the module) and `cargo build --release` (the command line, whose
+binary the tests call: target/release/coriolis, or $CORIOLIS_BIN).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+
+import coriolis
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+FIXTURE = ROOT / "fixtures" / "sultan_hemp_utube.toml"
+BIN = pathlib.Path(os.environ.get("CORIOLIS_BIN", ROOT / "target" / "release" / "coriolis"))
+
+
+def cli(*args: str) -> dict:
+    assert BIN.exists(), f"the command line is not built at {BIN}: run `cargo build --release` first"
+    out = subprocess.run([str(BIN), *args], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def test_analyze_prints_the_cli_values():
+    result = coriolis.analyze(FIXTURE)
+    reference = cli("analyze", str(FIXTURE), "--json")
+    assert result["omega_rad_s"] == reference["omega_rad_s"]
+    assert result["sensitivity_rad_s_per_kg"] == reference["sensitivity_rad_s_per_kg"]
+    assert set(reference) <= set(result), "every key of analyze --json"
+    assert result["node_positions_m"].shape == (17, 3)
+    assert np.allclose(result["node_positions_m"], [n["position_m"] for n in reference["nodes"]], rtol=0, atol=0)
+    assert result["modes"][0]["shape_m"].shape == (17, 3)
+    drive = result["drive_mode_shape"]
+    assert drive.dtype == complex and drive.shape == (17, 3)
+    # The phase of eq. (18) from the exported shape: theta = Im/Re at sensor 0 minus at sensor 1.
+    axis = np.array(reference["sensors"]["direction"])
+    n, m = reference["sensors"]["nodes"]
+    motion = drive @ axis
+    theta = motion[n].imag / motion[n].real - motion[m].imag / motion[m].real
+    assert theta == pytest.approx(reference["phase_difference_rad"], rel=1e-9)
+
+
+def test_a_tube_as_toml_text_or_dict_is_the_same_tube():
+    text = FIXTURE.read_text()
+    by_path = coriolis.analyze(str(FIXTURE))["omega_rad_s"]
+    assert coriolis.analyze(text)["omega_rad_s"] == by_path
+    assert coriolis.analyze(tomllib.loads(text))["omega_rad_s"] == by_path
+
+
+def test_accuracy_and_pressure_flow_mirror_the_flags():
+    result = coriolis.analyze(FIXTURE, accuracy=True, mass_flow=1.0)
+    reference = cli("analyze", str(FIXTURE), "--json", "--accuracy", "--pressure-flow", "1")
+    assert result["accuracy"] == reference["accuracy"]
+    assert result["criteria"]["pressure_drop_pa"] == reference["criteria"]["pressure_drop_pa"]
+
+
+def test_gradients_equal_analyze_gradients():
+    g = coriolis.gradients(FIXTURE)
+    reference = cli("analyze", str(FIXTURE), "--json", "--gradients")["gradients"]
+    assert g["jacobian"].shape == (len(g["criteria"]), len(g["parameters"]))
+    assert g["parameters"] == [row["parameter"] for row in reference]
+    for j, row in enumerate(reference):
+        for i, name in enumerate(g["criteria"]):
+            assert g["jacobian"][i, j] == row["derivatives"][name], (row["parameter"], name)
+
+
+def test_a_subset_of_gradients_is_the_same_subset():
+    full = coriolis.gradients(FIXTURE)
+    part = coriolis.gradients(FIXTURE, params=["node.8.y", "outer_diameter"], criteria="omega,z")
+    for i, c in enumerate(part["criteria"]):
+        for j, p in enumerate(part["parameters"]):
+            assert part["jacobian"][i, j] == full["jacobian"][full["criteria"].index(c), full["parameters"].index(p)]
+
+
+def test_gradcheck_passes_like_the_cli():
+    check = coriolis.gradcheck(FIXTURE, params="outer_diameter,segment.1.radius,node.5.rot_z")
+    reference = cli("gradcheck", str(FIXTURE), "--params", "outer_diameter,segment.1.radius,node.5.rot_z", "--json")
+    assert check["all_pass"] and reference["all_pass"]
+    assert [r["hand"] for r in check["rows"]] == [r["hand"] for r in reference["rows"]]
+
+
+def test_optimize_reaches_the_cli_optimum_and_its_tube_file():
+    problem = ROOT / "fixtures" / "optimize_legs.toml"
+    result = coriolis.optimize(problem)
+    reference = cli("optimize", str(problem), "--json", "--quiet")
+    assert [v["final"] for v in result["variables"]] == [v["final"] for v in reference["variables"]]
+    reread = coriolis.analyze(result["tube_file"])
+    assert reread["sensitivity_rad_s_per_kg"] == pytest.approx(result["final"]["sensitivity_rad_s_per_kg"], rel=1e-12)
+
+
+def test_the_scipy_example_reaches_the_closed_form_optimum():
+    sys.path.insert(0, str(ROOT / "examples" / "python"))
+    import scipy_slsqp
+
+    legs = scipy_slsqp.solve()
+    assert legs == pytest.approx([0.75, 0.75], abs=1e-5)
+
+
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        (("length = 0.45", "length = -0.45"), "path.segment[0].length"),
+        (("density = 8027.0", "density = -1.0"), "material.density"),
+        (("nodes = [2, 14]", "nodes = [2, 99]"), "sensors.nodes"),
+    ],
+)
+def test_a_bad_tube_is_a_value_error_naming_the_key(change, key):
+    text = FIXTURE.read_text().replace(*change, 1)
+    with pytest.raises(ValueError, match=key.replace("[", r"\[").replace("]", r"\]")):
+        coriolis.analyze(text)
+
+
+def test_bad_arguments_are_value_errors():
+    with pytest.raises(ValueError, match="modes"):
+        coriolis.analyze(FIXTURE, modes=0)
+    with pytest.raises(ValueError, match="parameter `node.99.x`"):
+        coriolis.gradients(FIXTURE, params="node.99.x")
+    with pytest.raises(ValueError, match="unknown criterion"):
+        coriolis.gradcheck(FIXTURE, criteria="stiffness")
+    with pytest.raises(ValueError, match="method"):
+        coriolis.optimize(ROOT / "fixtures" / "optimize_legs.toml", method="newton")
+    with pytest.raises(ValueError, match="expected a path"):
+        coriolis.analyze(42)
+    with pytest.raises(ValueError, match="cannot read"):
+        coriolis.analyze("no_such_tube.toml")
+
+
+def test_the_modes_example_draws(tmp_path):
+    pytest.importorskip("matplotlib")
+    sys.path.insert(0, str(ROOT / "examples" / "python"))
+    import plot_modes
+
+    output = tmp_path / "modes.png"
+    plot_modes.main(str(output))
+    assert output.stat().st_size > 10_000
