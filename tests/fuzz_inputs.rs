@@ -21,7 +21,7 @@
 mod fuzz_support;
 
 use fuzz_support::mutate::{self, ByteEdit, Edit, KeyPath, Step};
-use fuzz_support::{Log, Run, Scratch, LEGS_PROBLEM, TUBE_FIXTURE, UTUBE_PROBLEM};
+use fuzz_support::{Log, Run, Scratch, LEGS_PROBLEM, SHAPED_FIXTURE, TUBE_FIXTURE, UTUBE_PROBLEM};
 use proptest::prelude::*;
 use proptest::sample::{select, Index};
 use proptest::strategy::ValueTree;
@@ -358,6 +358,27 @@ fn arrays_and_sensors() {
         tube_edit_case(&log, &base, &edits, json);
     }
     for (edits, json) in sample((sensors(), any::<bool>()), cases(20), 5) {
+        tube_edit_case(&log, &base, &edits, json);
+    }
+    log.finish();
+}
+
+/// The free-form entries (`[[shape.node]]`) and the new fluid keys of the shaped U fixture,
+/// deleted, retyped, pushed to extremes and resized.
+#[test]
+fn free_form_nodes_and_fluid_keys() {
+    let log = Log::new("free_form_nodes_and_fluid_keys");
+    let base = parse(SHAPED_FIXTURE);
+    for (edits, json) in sample((extreme(&base), any::<bool>()), cases(24), 11) {
+        tube_edit_case(&log, &base, &edits, json);
+    }
+    for (edits, json) in sample((retype(&base), any::<bool>()), cases(12), 12) {
+        tube_edit_case(&log, &base, &edits, json);
+    }
+    for (edits, json) in sample((deletion(&base), any::<bool>()), cases(12), 13) {
+        tube_edit_case(&log, &base, &edits, json);
+    }
+    for (edits, json) in sample((arrays(&base), any::<bool>()), cases(12), 14) {
         tube_edit_case(&log, &base, &edits, json);
     }
     log.finish();

@@ -477,8 +477,8 @@ pub fn optimize(
 /// `mu_i >= 0` of the active constraints (`g > -1e-6`, and both sides of every equality) and of the
 /// bounds the design sits on (within `1e-6` of the bound's span, the same tolerance in the
 /// scaled variables; with the sign that pushes back into the box): near 0 at a local optimum, 1
-/// with nothing active. The non-negative least squares is solved by projected gradient
-/// iterations (the problems are small). Needs the gradients (every final design has them).
+/// with nothing active. The non-negative least squares is solved exactly by Lawson and Hanson's
+/// active-set method. Needs the gradients (every final design has them).
 pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
     let n = e.x.len();
     let span: Vec<f64> = start.variables.iter().map(|v| v.upper - v.lower).collect();
@@ -502,11 +502,55 @@ pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
         return 1.0;
     }
     let a = nalgebra::DMatrix::from_fn(n, columns.len(), |i, j| columns[j][i]);
-    let step = 1.0 / (a.transpose() * &a).norm().max(f64::MIN_POSITIVE);
-    let mut mu = nalgebra::DVector::<f64>::zeros(columns.len());
-    for _ in 0..20_000 {
-        let residual = &g + &a * &mu;
-        mu = (&mu - a.transpose() * residual * step).map(|m| m.max(0.0));
-    }
+    let mu = non_negative_least_squares(&a, &(-&g));
     (&g + a * mu).norm() / g.norm().max(f64::MIN_POSITIVE)
+}
+
+/// `argmin |A x - b|` over `x >= 0`: Lawson and Hanson's active-set method ("Solving Least
+/// Squares Problems", 1974, ch. 23), each passive set's least squares by SVD; finite, at most
+/// `3 m` outer steps here for `m` columns.
+fn non_negative_least_squares(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DVector<f64>) -> nalgebra::DVector<f64> {
+    let m = a.ncols();
+    let tolerance = 1e-12 * a.norm().max(f64::MIN_POSITIVE) * b.norm().max(f64::MIN_POSITIVE);
+    let mut x = nalgebra::DVector::<f64>::zeros(m);
+    let mut passive = vec![false; m];
+    // The least squares on the passive columns, zero elsewhere.
+    let solve = |passive: &[bool]| {
+        let columns: Vec<usize> = (0..m).filter(|&j| passive[j]).collect();
+        let sub = nalgebra::DMatrix::from_fn(a.nrows(), columns.len(), |i, k| a[(i, columns[k])]);
+        let z = sub.svd(true, true).solve(b, 1e-14).unwrap_or_else(|_| nalgebra::DVector::zeros(columns.len()));
+        let mut full = nalgebra::DVector::<f64>::zeros(m);
+        for (k, &j) in columns.iter().enumerate() {
+            full[j] = z[k];
+        }
+        full
+    };
+    for _ in 0..3 * m.max(1) {
+        let w = a.transpose() * (b - a * &x);
+        let Some(j) = (0..m).filter(|&j| !passive[j] && w[j] > tolerance).max_by(|&p, &q| w[p].total_cmp(&w[q])) else {
+            break;
+        };
+        passive[j] = true;
+        // Each pass drops at least one passive column, so at most `m` passes.
+        for _ in 0..=m {
+            let z = solve(&passive);
+            if (0..m).all(|i| !passive[i] || z[i] > 0.0) {
+                x = z;
+                break;
+            }
+            // Step from x towards z until a passive entry reaches zero, and drop it.
+            let alpha = (0..m)
+                .filter(|&i| passive[i] && z[i] <= 0.0)
+                .map(|i| x[i] / (x[i] - z[i]))
+                .fold(f64::INFINITY, f64::min);
+            x += (z - &x) * alpha;
+            for i in 0..m {
+                if passive[i] && x[i] <= 1e-15 * x.amax().max(f64::MIN_POSITIVE) {
+                    passive[i] = false;
+                    x[i] = 0.0;
+                }
+            }
+        }
+    }
+    x
 }

@@ -25,6 +25,7 @@ const CAPTURE_LIMIT: usize = 16 << 20;
 pub const FAILURE_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz_failures.txt");
 /// The bundled fixtures.
 pub const TUBE_FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+pub const SHAPED_FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/shaped_utube.toml");
 pub const UTUBE_PROBLEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
 pub const LEGS_PROBLEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_legs.toml");
 
