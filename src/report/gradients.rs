@@ -39,18 +39,12 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
         "parameter", "criterion", "hand", "dual", "fd", "fd step", "hand/dual", "hand/fd", "dual/fd"
     );
     for r in &check.rows {
+        let [hand, dual, fd, step, hand_dual, hand_fd, dual_fd] = numbers(r);
         let _ = writeln!(
             out,
-            "{:<32} {:<26} {:>14.6e} {:>14.6e} {:>14.6e} {:>10.2e} {:>9.1e} {:>9.1e} {:>9.1e}  {}",
+            "{:<32} {:<26} {hand:>14.6e} {dual:>14.6e} {fd:>14.6e} {step:>10.2e} {hand_dual:>9.1e} {hand_fd:>9.1e} {dual_fd:>9.1e}  {}",
             format!("{} ({})", r.parameter, r.unit),
             r.quantity,
-            r.hand,
-            r.dual,
-            r.fd,
-            r.fd_step,
-            r.rel_hand_dual,
-            r.rel_hand_fd,
-            r.rel_dual_fd,
             if r.pass { "PASS" } else { "FAIL" }
         );
     }
@@ -158,22 +152,22 @@ pub fn gradcheck_csv(check: &GradientCheck) -> String {
         "parameter,parameter_unit,criterion,criterion_unit,hand,dual,fd,fd_step,rel_hand_dual,rel_hand_fd,rel_dual_fd,pass\n",
     );
     for r in &check.rows {
+        let values: Vec<String> = numbers(r).iter().map(|x| format!("{x:e}")).collect();
         let _ = writeln!(
             out,
-            "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            "{},{},{},{},{},{}",
             r.parameter,
             r.unit,
             r.quantity,
             r.quantity_unit,
-            r.hand,
-            r.dual,
-            r.fd,
-            r.fd_step,
-            r.rel_hand_dual,
-            r.rel_hand_fd,
-            r.rel_dual_fd,
+            values.join(","),
             r.pass
         );
     }
     out
+}
+
+/// A row's numbers in table order: hand, dual, fd, the fd step and the three disagreements.
+fn numbers(r: &crate::verification::check::CheckRow) -> [f64; 7] {
+    [r.hand, r.dual, r.fd, r.fd_step, r.rel_hand_dual, r.rel_hand_fd, r.rel_dual_fd]
 }
