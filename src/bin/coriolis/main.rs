@@ -132,12 +132,14 @@ enum Command {
         quiet: bool,
     },
     /// Optimize a tube's shape (SLSQP with the hand-derived gradients) as a problem file states:
-    /// the starting tube, design variables (path dimensions and diameters, SI bounds), the
+    /// the starting tube (`tube`, or several `starts` solved in parallel, the best kept), design
+    /// variables (path dimensions, diameters and free-form node offsets and rotations, SI
+    /// bounds; `*` patterns such as `node.*.x`; `bounds = "position"` for node coordinates), the
     /// objective ("maximize CRITERION" or "minimize CRITERION") and constraints ("CRITERION <=
     /// BOUND", ">=", "=="; BOUND a number in SI units, `start` or `N * start`); criteria names as
     /// in `gradcheck --help`.
     Optimize {
-        /// Problem file (TOML); its `tube` is found relative to it.
+        /// Problem file (TOML); its `tube` (or `starts`) is found relative to it.
         problem: PathBuf,
         /// Write the optimized tube to this tube file (which `analyze` reads); not written when no
         /// feasible design was found, unless `--write-infeasible` is given.
