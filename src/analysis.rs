@@ -232,7 +232,7 @@ fn nodal_displacements(transfer: &Transfer<f64>, shape: &DVector<f64>) -> Vec<Ve
 }
 
 /// Summarize a mode of frequency `omega` by the share of its motion along `axis`.
-fn classify(omega: f64, displacements: &[Vector3<f64>], axis: &Vector3<f64>, planar: bool) -> ModeSummary {
+fn classify(omega: f64, displacements: Vec<Vector3<f64>>, axis: &Vector3<f64>, planar: bool) -> ModeSummary {
     let total: f64 = displacements.iter().map(|u| u.norm_squared()).sum();
     let along: f64 = displacements.iter().map(|u| u.dot(axis).powi(2)).sum();
     let share = along / total;
@@ -242,7 +242,7 @@ fn classify(omega: f64, displacements: &[Vector3<f64>], axis: &Vector3<f64>, pla
         (false, true) => ModeKind::AlongSensor,
         (false, false) => ModeKind::AcrossSensor,
     };
-    ModeSummary { omega, kind, axis_share: share, shape: displacements.to_vec() }
+    ModeSummary { omega, kind, axis_share: share, shape: displacements }
 }
 
 /// The drive mode at zero flow: the requested undamped mode, or, when its frequency is repeated,
@@ -602,7 +602,7 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
     let summaries = (0..options.mode_count.min(modes.omegas.len()))
         .map(|j| {
             let displacements = nodal_displacements(&transfer, &modes.shapes.column(j).into_owned());
-            classify(modes.omegas[j], &displacements, &reference_axis, planar)
+            classify(modes.omegas[j], displacements, &reference_axis, planar)
         })
         .collect();
 

@@ -30,22 +30,10 @@ fn tube_of(kind: &str, source: &str) -> PyResult<(Tube<f64>, String)> {
 
 /// The JSON text of a report, refused (like the command line) if it holds a non-finite number.
 fn text_of(label: &str, value: &serde_json::Value) -> PyResult<String> {
-    if let Some(path) = non_finite(value, String::new()) {
+    if let Some(path) = report::first_null(value) {
         return Err(PyValueError::new_err(format!("{label}: the result holds a non-finite number at {path}")));
     }
     serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))
-}
-
-/// Where a JSON value is null (serde_json writes non-finite numbers as null), if anywhere.
-fn non_finite(value: &serde_json::Value, at: String) -> Option<String> {
-    match value {
-        serde_json::Value::Null => Some(at),
-        serde_json::Value::Array(items) => {
-            items.iter().enumerate().find_map(|(i, v)| non_finite(v, format!("{at}[{i}]")))
-        }
-        serde_json::Value::Object(map) => map.iter().find_map(|(k, v)| non_finite(v, format!("{at}.{k}"))),
-        _ => None,
-    }
 }
 
 /// `analyze`: the JSON of `coriolis analyze --json` (with `accuracy` if asked); `mass_flow` is
@@ -88,8 +76,11 @@ fn gradients(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult
 #[pyfunction]
 fn gradcheck(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult<String> {
     let (tube, label) = tube_of(kind, source)?;
-    let check = run::gradcheck_report(&tube, params, criteria, &mut |_| ())
-        .map_err(|e| PyValueError::new_err(format!("{label}: gradient check: {e}")))?;
+    let fail = |e: String| PyValueError::new_err(format!("{label}: gradient check: {e}"));
+    let parameters = run::parameters_named(&tube, params).map_err(|e| fail(e.to_string()))?;
+    let criteria = run::criteria_named(&tube, criteria).map_err(fail)?;
+    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |_| ())
+        .map_err(|e| fail(e.to_string()))?;
     text_of(&label, &report::gradcheck_json(&check))
 }
 

@@ -6,6 +6,7 @@
 //! a single smooth quantity. Its rate is the rate of its active member.
 
 use super::measures::{Measures, Selection};
+use crate::geometry::path::tangent_angle;
 use crate::scalar::Real;
 
 /// How a criterion is formed from its members.
@@ -200,8 +201,7 @@ impl Criterion {
             }
             BendRadius | BendRadiusPerDiameter => (0..m.lengths.len())
                 .map(|e| {
-                    let (p, q) = (&m.tangents[e], &m.tangents[e + 1]);
-                    let angle = p.cross(q).norm().atan2(p.dot(q));
+                    let angle = tangent_angle(&m.tangents[e], &m.tangents[e + 1]);
                     if angle.re() <= 1e-12 {
                         return infinite();
                     }

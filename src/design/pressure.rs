@@ -14,7 +14,7 @@
 //! the regimes the same linear blend in `Re` as for a straight pipe.
 
 use crate::geometry::euler::rotation_matrix;
-use crate::geometry::path::Mesh;
+use crate::geometry::path::{tangent_angle, Mesh};
 use crate::scalar::Real;
 use crate::tube::Fluid;
 
@@ -113,13 +113,7 @@ pub fn curved_friction_factor<T: Real>(reynolds: T, ratio: T) -> T {
 /// `l^0 / angle(e_1^p, e_1^q)`; 0 for a straight element.
 fn curvature_ratio<T: Real>(mesh: &Mesh<T>, lengths: &[T], e: usize) -> T {
     let tangent = |i: usize| rotation_matrix(&mesh.nodes[i].euler).column(0).into_owned();
-    let (p, q) = (tangent(e), tangent(e + 1));
-    let cross = p.cross(&q);
-    let sine2 = cross.dot(&cross);
-    if sine2.re() <= 1e-30 {
-        return T::zero();
-    }
-    let angle = sine2.sqrt().atan2(p.dot(&q));
+    let angle = tangent_angle(&tangent(e), &tangent(e + 1));
     mesh.sections[e].inner_diameter * T::c(0.5) * angle / lengths[e]
 }
 

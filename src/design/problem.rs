@@ -346,6 +346,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
 fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<Variable>, ProblemError> {
     let invalid =
         |key: &str, message: String| ProblemError::Invalid { file: file.to_string(), key: key.to_string(), message };
+    let mesh = tube.path.mesh();
     let mut variables: Vec<(usize, Variable)> = Vec::new();
     for (i, v) in raw.iter().enumerate() {
         let key = format!("variable[{i}]");
@@ -381,7 +382,7 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<V
             // A node coordinate's bounds, moved to its offset: position = path position + offset.
             let shift = match parameter {
                 Parameter::NodePosition { node, axis } if of_position => {
-                    tube.path.mesh().position(node)[axis] - parameter.nominal(tube)
+                    mesh.position(node)[axis] - parameter.nominal(tube)
                 }
                 _ if of_position => {
                     return Err(invalid(
@@ -414,11 +415,7 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<V
             }
             let span = upper - lower;
             let step = match parameter {
-                Parameter::NodePosition { node, .. } => {
-                    let mesh = tube.path.mesh();
-                    let chord = |a: usize, b: usize| (mesh.nodes[a].position - mesh.nodes[b].position).norm();
-                    span.min(chord(node - 1, node).min(chord(node, node + 1)))
-                }
+                Parameter::NodePosition { node, .. } => span.min(mesh.shorter_chord_at(node)),
                 Parameter::NodeRotation { .. } => span.min(ROTATION_STEP),
                 _ => span,
             };

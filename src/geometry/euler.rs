@@ -34,6 +34,11 @@ pub fn multiply<T: Real>(p: &Vector4<T>, q: &Vector4<T>) -> Vector4<T> {
     Vector4::new(p0 * q0 - pv.dot(&qv), v[0], v[1], v[2])
 }
 
+/// The conjugate `(l0, -lv)`: the inverse rotation of unit Euler parameters.
+pub fn conjugate<T: Real>(l: &Vector4<T>) -> Vector4<T> {
+    Vector4::new(l[0], -l[1], -l[2], -l[3])
+}
+
 /// Euler parameters of a rotation by `angle` (rad) about the unit `axis`.
 pub fn from_axis_angle<T: Real>(axis: &Vector3<T>, angle: T) -> Vector4<T> {
     let half = angle * T::c(0.5);
@@ -83,7 +88,7 @@ pub fn rotation_vector_jacobian(r: &Vector3<f64>) -> Matrix4x3<f64> {
 /// with `w = conj(p) * q`, `2 atan2(|w_v|, |w_0|)`. Zero for equal triads (where the angle,
 /// like a norm, has no derivative; its rate is taken as 0 there).
 pub fn turn_angle<T: Real>(p: &Vector4<T>, q: &Vector4<T>) -> T {
-    let w = multiply(&Vector4::new(p[0], -p[1], -p[2], -p[3]), q);
+    let w = multiply(&conjugate(p), q);
     let v2 = w[1] * w[1] + w[2] * w[2] + w[3] * w[3];
     if v2.re() <= f64::MIN_POSITIVE {
         return T::zero();

@@ -107,6 +107,17 @@ pub fn bend_normal<T: Real>(tangent: &Vector3<T>, normal: &Vector3<T>, roll: T) 
     normal * roll.cos() + tangent.cross(normal) * roll.sin()
 }
 
+/// The angle (rad) between two unit tangents, `atan2(|p x q|, p . q)`; 0 for parallel ones,
+/// where the angle, like a norm at 0, has no derivative (its rate is taken as 0).
+pub fn tangent_angle<T: Real>(p: &Vector3<T>, q: &Vector3<T>) -> T {
+    let cross = p.cross(q);
+    let sine2 = cross.dot(&cross);
+    if sine2.re() <= 1e-30 {
+        return T::zero();
+    }
+    sine2.sqrt().atan2(p.dot(q))
+}
+
 impl<T: Real> Path<T> {
     /// The path frame (unit tangent, unit normal) at the start of every segment. After an arc of
     /// `angle` about the bend axis `t x n'` (`n'` the bend normal) the tangent is
@@ -184,6 +195,18 @@ impl<T: Real> Mesh<T> {
     /// The absolute position of node `i` (m): the origin plus its stored relative position.
     pub fn position(&self, i: usize) -> Vector3<T> {
         self.origin + self.nodes[i].position
+    }
+
+    /// The shorter chord of the two elements at free node `i` (m): the scale on which the
+    /// shape around the node changes.
+    pub fn shorter_chord_at(&self, i: usize) -> T {
+        let chord = |a: usize, b: usize| (self.nodes[a].position - self.nodes[b].position).norm();
+        let (before, after) = (chord(i - 1, i), chord(i, i + 1));
+        if before < after {
+            before
+        } else {
+            after
+        }
     }
 }
 

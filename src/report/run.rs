@@ -1,5 +1,6 @@
 //! The commands' computations, shared by the command line and the Python module: what
-//! `analyze`, `gradcheck` and `optimize` compute for a tube or a problem, before it is printed.
+//! `analyze` and `optimize` compute for a tube or a problem, before it is printed, and the
+//! parameter and criterion lists that `gradcheck` and the gradients take.
 
 use super::gradients::Gradients;
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
@@ -9,7 +10,7 @@ use crate::design::{criteria, Criteria, Criterion};
 use crate::sensitivity::{Parameter, ParameterError};
 use crate::tube::{Invalid, Tube, LIMITS};
 use crate::verification::accuracy::{accuracy, Accuracy, AccuracyError};
-use crate::verification::check::{gradient_check, listed_modes, GradientCheck};
+use crate::verification::check::listed_modes;
 
 /// What `analyze` computes beyond omega, z and the criteria.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,18 +153,6 @@ pub fn criteria_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Criterion>, St
         return Ok(Criterion::all(modes));
     }
     list.split(',').map(|name| Criterion::parse(name.trim(), modes)).collect()
-}
-
-/// Run `gradcheck` on `tube` for the named parameters and criteria (lists or `all`).
-pub fn gradcheck_report(
-    tube: &Tube<f64>,
-    parameters: &str,
-    criteria: &str,
-    progress: crate::Progress<'_>,
-) -> Result<GradientCheck, RunError> {
-    let parameters = parameters_named(tube, parameters)?;
-    let criteria = criteria_named(tube, criteria).map_err(RunError::Criterion)?;
-    Ok(gradient_check(tube, &parameters, &criteria, progress)?)
 }
 
 /// Run `optimize`: every start of `problem` with each of `methods`, the results per method in

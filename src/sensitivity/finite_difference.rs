@@ -16,11 +16,7 @@ pub const RELATIVE_STEP: f64 = 1e-4;
 /// node changes), and `RELATIVE_STEP` rad for angles and rotations.
 pub fn step(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     match *parameter {
-        Parameter::NodePosition { node, .. } => {
-            let nodes = tube.path.mesh().nodes;
-            let chord = |a: usize, b: usize| (nodes[a].position - nodes[b].position).norm();
-            RELATIVE_STEP * chord(node - 1, node).min(chord(node, node + 1))
-        }
+        Parameter::NodePosition { node, .. } => RELATIVE_STEP * tube.path.mesh().shorter_chord_at(node),
         _ if parameter.unit() == "rad" => RELATIVE_STEP,
         _ => RELATIVE_STEP * parameter.nominal(tube).abs(),
     }

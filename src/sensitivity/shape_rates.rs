@@ -42,8 +42,6 @@ impl ShapeRate {
         let n = mesh.element_count();
         let shapes = &tube.path.node_shapes;
         let shape_of = |node: usize| shapes.iter().find(|s| s.index == node);
-        // The path's own nodes, before the node shapes: the ones the path parameters move.
-        let centreline = if shapes.is_empty() { Cow::Borrowed(mesh) } else { Cow::Owned(tube.path.centreline_mesh()) };
         let mut nodes = vec![still(); n + 1];
         let mut sections = vec![None; n];
         match *parameter {
@@ -62,9 +60,15 @@ impl ShapeRate {
             Parameter::NodeRotation { node, axis } => {
                 let rotation = shape_of(node).map_or(Vector3::zeros(), |s| s.rotation);
                 let dq = euler::rotation_vector_jacobian(&rotation).column(axis).into_owned();
-                nodes[node].euler = euler::multiply(&dq, &centreline.nodes[node].euler);
+                // The node's triad on the path: lambda_path = conj(q(r)) * lambda.
+                let turn = euler::conjugate(&euler::from_rotation_vector(&rotation));
+                let on_path = euler::multiply(&turn, &mesh.nodes[node].euler);
+                nodes[node].euler = euler::multiply(&dq, &on_path);
             }
             Parameter::Segment { segment, dimension } => {
+                // The path's own nodes, before the node shapes: the ones the path parameters move.
+                let centreline =
+                    if shapes.is_empty() { Cow::Borrowed(mesh) } else { Cow::Owned(tube.path.centreline_mesh()) };
                 let first = tube.path.segments[..segment].iter().map(|s| s.elements).sum::<usize>();
                 let m = tube.path.segments[segment].elements;
                 let (tangent, normal) = tube.path.segment_frames()[segment];

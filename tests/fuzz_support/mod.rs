@@ -202,8 +202,9 @@ pub fn non_finite_word(text: &str) -> Option<String> {
     })
 }
 
-/// The JSON pointer of the first null in `value`. (The binary refuses nulls with the same walk;
-/// the harness keeps its own copy so that a fault there cannot hide from the judge.)
+/// The JSON pointer of the first null in `value`. (The binary refuses nulls with the same walk,
+/// `coriolis::report::first_null`; the harness keeps its own copy so that a fault there cannot
+/// hide from the judge.)
 pub fn first_null(value: &serde_json::Value, at: &str) -> Option<String> {
     match value {
         serde_json::Value::Null => Some(if at.is_empty() { "/".to_string() } else { at.to_string() }),

@@ -129,12 +129,14 @@ pub fn gradcheck(
     let csv_out = csv.map(|path| Output { flag: "--csv", path });
     check_outputs(&[file], csv_out.as_slice()).with_context(about(file))?;
     let tube = load_tube(file)?;
-    let count = run::parameters_named(&tube, params).with_context(|| format!("{}: --params", file.display()))?.len();
-    run::criteria_named(&tube, criteria)
+    let parameters = run::parameters_named(&tube, params).with_context(|| format!("{}: --params", file.display()))?;
+    let criteria = run::criteria_named(&tube, criteria)
         .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?;
     let failed = || format!("{}: gradient check", file.display());
-    let bar = output::progress_bar(count, "gradcheck", quiet);
-    let check = run::gradcheck_report(&tube, params, criteria, &mut |done| bar.set_position(done as u64));
+    let bar = output::progress_bar(parameters.len(), "gradcheck", quiet);
+    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |done| {
+        bar.set_position(done as u64)
+    });
     bar.finish_and_clear();
     let check = check.with_context(failed)?;
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
@@ -246,20 +248,13 @@ pub fn optimize(
         }
     };
     let chosen: Vec<optimize::Method> = methods.iter().map(|m| m.method()).collect();
-    let runs: Vec<(MethodArg, Vec<optimize::OptimizationResult>)> = run::optimize_report(&problem, &chosen, &observe)
-        .with_context(failed)?
-        .into_iter()
-        .zip(methods)
-        .map(|((_, results), m)| (*m, results))
-        .collect();
-    let label = |m: MethodArg| if m == MethodArg::Slsqp { "slsqp" } else { "cobyla" };
-    let bests: Vec<(MethodArg, &optimize::OptimizationResult)> = runs
+    let runs = run::optimize_report(&problem, &chosen, &observe).with_context(failed)?;
+    let label = |m: optimize::Method| m.name().to_lowercase();
+    let bests: Vec<(optimize::Method, &optimize::OptimizationResult)> = runs
         .iter()
         .map(|(m, results)| optimize::best(&problem, results).map(|b| (*m, b)).with_context(failed))
         .collect::<anyhow::Result<_>>()?;
-    let method_runs: Vec<(optimize::Method, Vec<optimize::OptimizationResult>)> =
-        runs.iter().map(|(m, results)| (m.method(), results.clone())).collect();
-    let value = report::optimize_runs_json(&problem, &method_runs);
+    let value = report::optimize_runs_json(&problem, &runs);
     let json_text = finite_json(&value).with_context(failed)?;
     let (m, best) = bests[0];
     let drawing = svg_out
@@ -286,7 +281,8 @@ pub fn optimize(
             .collect();
         if runs.len() > 1 {
             let first = runs[0].1.iter().find(|r| r.start == 0).map_or(best.initial.z, |r| r.initial.z);
-            let pairs: Vec<_> = bests.iter().map(|(m, r)| (label(*m), *r)).collect();
+            let labels: Vec<String> = bests.iter().map(|(m, _)| label(*m)).collect();
+            let pairs: Vec<_> = labels.iter().zip(&bests).map(|(l, (_, r))| (l.as_str(), *r)).collect();
             text += &report::comparison_text(&pairs, first);
         }
         print(&text)?;

@@ -25,22 +25,10 @@ pub fn note(line: &str) {
 /// would write as `null`) by its JSON pointer. Every report goes through here, in text mode too,
 /// so that no command prints NaN or inf with exit status 0.
 pub fn finite_json(value: &serde_json::Value) -> anyhow::Result<String> {
-    if let Some(at) = first_null(value, "") {
+    if let Some(at) = coriolis::report::first_null(value) {
         bail!("the result holds a non-finite number at {at}: the model cannot represent this tube");
     }
     Ok(serde_json::to_string_pretty(value)?)
-}
-
-/// The JSON pointer of the first `null` in `value`.
-fn first_null(value: &serde_json::Value, at: &str) -> Option<String> {
-    match value {
-        serde_json::Value::Null => Some(if at.is_empty() { "/".to_string() } else { at.to_string() }),
-        serde_json::Value::Array(items) => {
-            items.iter().enumerate().find_map(|(i, v)| first_null(v, &format!("{at}/{i}")))
-        }
-        serde_json::Value::Object(map) => map.iter().find_map(|(k, v)| first_null(v, &format!("{at}/{k}"))),
-        _ => None,
-    }
 }
 
 /// Which file a path names: its device and inode where it exists (so that hard links and
