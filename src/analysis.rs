@@ -1,7 +1,7 @@
 //! The analysis pipeline of the paper, from a tube to its drive frequency and measurement
 //! sensitivity: mesh -> elements -> reduced system (eq. 14) -> modes (eqs. 15-17) -> z (eqs. 18-19).
 
-use crate::assembly::{self, ChainSystem, SystemMatrices, Transfer, TransferError};
+use crate::assembly::{self, Axial, ChainSystem, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
@@ -219,9 +219,10 @@ pub fn reduced_system<T: Real>(
     mesh: &Mesh<T>,
     material: &Material,
     fluid: &Fluid,
+    axial: Axial,
 ) -> Result<ReducedSystem<T>, TransferError> {
     let elements = elements(mesh, material, fluid);
-    let transfer = assembly::transfer(&mesh.nodes, &elements)?;
+    let transfer = assembly::transfer(&mesh.nodes, &elements, axial)?;
     let matrices = assembly::system_matrices(&elements, &transfer);
     Ok(ReducedSystem { elements, transfer, matrices })
 }
@@ -566,7 +567,7 @@ pub enum Solver {
 fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> Result<Solved, AnalysisError> {
     tube.validate()?;
     let elements = elements(&mesh, &tube.material, &tube.fluid);
-    let transfer = assembly::transfer(&mesh.nodes, &elements)?;
+    let transfer = assembly::transfer(&mesh.nodes, &elements, tube.axial)?;
     let available = transfer.dofs();
     if tube.drive_mode == 0 || tube.drive_mode > available {
         return Err(AnalysisError::NoSuchMode { requested: tube.drive_mode, available });

@@ -1,6 +1,7 @@
 //! The tube definition file (TOML): schema, defaults and validation, with errors that name the
 //! file, key, segment or node. All lengths in metres, angles in degrees, SI units otherwise.
 
+use crate::assembly::Axial;
 use crate::geometry::path::{NodeShape, Path, Planarity, Segment, SegmentShape};
 use crate::geometry::section::Section;
 use crate::tube::{Fluid, Invalid, Material, Sensors, Tube};
@@ -58,6 +59,14 @@ struct TubeFile {
     drive: DriveFile,
     #[serde(default)]
     shape: ShapeFile,
+    #[serde(default)]
+    model: ModelFile,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct ModelFile {
+    axial: Option<String>,
 }
 
 #[derive(Deserialize, Default)]
@@ -319,8 +328,14 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
             format!("must be 1 (the lowest mode) to {}, got {}", crate::analysis::MAX_MODES, raw.drive.mode),
         );
     }
+    let axial = match raw.model.axial.as_deref() {
+        None | Some("rigid") => Axial::Rigid,
+        Some("flexible") => Axial::Flexible,
+        Some(other) => return check.fail("model.axial", format!("must be \"rigid\" or \"flexible\", got {other:?}")),
+    };
     let nodes = nodes.map(|n| n as usize);
     let mut tube = Tube {
+        axial,
         material,
         fluid,
         path,
@@ -413,10 +428,11 @@ pub fn tube_file_text(tube: &Tube<f64>) -> String {
         );
     }
     out + &format!(
-        "\n[sensors]\nnodes = [{}, {}]\ndirection = {}\n\n[drive]\nmode = {}\n",
+        "\n[sensors]\nnodes = [{}, {}]\ndirection = {}\n\n[drive]\nmode = {}\n\n[model]\naxial = \"{}\"\n",
         tube.sensors.nodes[0],
         tube.sensors.nodes[1],
         v(&tube.sensors.direction),
-        tube.drive_mode
+        tube.drive_mode,
+        tube.axial.name()
     )
 }

@@ -30,5 +30,6 @@ pub use analysis::{analyze, Analysis, AnalysisError, Options};
 /// parameters of a gradient or a check, the points of a sweep): the command line draws its
 /// progress bar with it, and the numerics stay free of output.
 pub type Progress<'a> = &'a mut dyn FnMut(usize);
+pub use assembly::Axial;
 pub use input::{load_tube, parse_tube, InputError};
 pub use tube::{Fluid, Material, Sensors, Tube};

@@ -369,3 +369,23 @@ fn negative_or_non_finite_design_pressure_is_refused_with_the_key() {
         assert_mentions(&message, &["bad.toml", "fluid.design_pressure", part]);
     }
 }
+
+#[test]
+fn an_unknown_axial_model_is_refused_with_the_key() {
+    let text = common::fixture_text() + "\n[model]\naxial = \"elastic\"\n";
+    let message = parse_tube(&text, "bad.toml").expect_err("unknown model").to_string();
+    assert_mentions(&message, &["bad.toml", "model.axial", "\"rigid\" or \"flexible\"", "elastic"]);
+    let text = common::fixture_text() + "\n[model]\nstretch = true\n";
+    let message = parse_tube(&text, "bad.toml").expect_err("unknown key").to_string();
+    assert_mentions(&message, &["bad.toml", "stretch"]);
+}
+
+#[test]
+fn the_axial_model_reads_back() {
+    let text = common::fixture_text() + "\n[model]\naxial = \"flexible\"\n";
+    let tube = parse_tube(&text, "flexible.toml").expect("flexible");
+    assert_eq!(tube.axial, coriolis::Axial::Flexible);
+    let back = parse_tube(&coriolis::input::tube_file_text(&tube), "back.toml").expect("written file");
+    assert_eq!(back, tube);
+    assert_eq!(parse_tube(&common::fixture_text(), "plain.toml").expect("fixture").axial, coriolis::Axial::Rigid);
+}

@@ -1,26 +1,31 @@
 //! The three-way derivative check (hand-derived, dual numbers, finite differences) on the
-//! paper's U-tube: every parameter passes, through the library and through `coriolis gradcheck`.
+//! paper's U-tube: every parameter passes, in both axial models, through the library and through
+//! `coriolis gradcheck`.
 
 mod common;
 use coriolis::design::Criterion;
 use coriolis::sensitivity::Parameter;
 use coriolis::verification::check::{gradient_check, listed_modes};
+use coriolis::{Axial, Tube};
 use nalgebra::Vector3;
 use std::process::Command;
 
 #[test]
 fn every_parameter_of_the_utube_passes() {
-    let tube = common::fixture();
-    let parameters = Parameter::all(&tube);
-    assert_eq!(parameters.len(), 2 + 3 * 2 + 1 + 3 + 1 + 15 * 6, "the fixture's parameter list");
-    let criteria = Criterion::all(listed_modes(&tube));
-    let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
-    // The U has every criterion (it is curved and its legs come back towards each other) but
-    // the wall stress: its file states no design pressure.
-    assert_eq!(check.skipped, ["wall_stress"], "skipped");
-    assert_eq!(check.rows.len(), (criteria.len() - 1) * parameters.len());
-    for row in &check.rows {
-        assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
+    for axial in [Axial::Rigid, Axial::Flexible] {
+        let tube = Tube { axial, ..common::fixture() };
+        let parameters = Parameter::all(&tube);
+        assert_eq!(parameters.len(), 2 + 3 * 2 + 1 + 3 + 1 + 15 * 6, "the fixture's parameter list");
+        let criteria = Criterion::all(listed_modes(&tube));
+        let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
+        // The U has every criterion (it is curved and its legs come back towards each other) but
+        // the wall stress: its file states no design pressure.
+        assert_eq!(check.skipped, ["wall_stress"], "skipped");
+        assert_eq!(check.rows.len(), (criteria.len() - 1) * parameters.len());
+        for row in &check.rows {
+            let (p, q) = (&row.parameter, &row.quantity);
+            assert!(row.pass, "{axial:?} {p} {q}: hand {} dual {} fd {}", row.hand, row.dual, row.fd);
+        }
     }
 }
 
@@ -30,18 +35,25 @@ fn every_parameter_of_the_utube_passes() {
 /// differences the analysis).
 #[test]
 fn every_parameter_of_a_tube_with_moved_and_turned_nodes_passes() {
-    let tube =
+    let shaped =
         coriolis::load_tube(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/shaped_utube.toml")))
             .expect("fixture loads");
-    assert!(tube.path.node_shapes.iter().any(|n| n.rotation.iter().all(|r| *r != 0.0)), "a node turned about all axes");
-    let parameters = Parameter::all(&tube);
-    let criteria = Criterion::all(listed_modes(&tube));
-    let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
-    // Its file states a design pressure: the wall stress is checked too.
-    assert!(check.skipped.is_empty(), "skipped {:?}", check.skipped);
-    assert!(check.rows.iter().any(|r| r.quantity == "wall_stress" && r.hand != 0.0));
-    for row in &check.rows {
-        assert!(row.pass, "{} {}: hand {} dual {} fd {}", row.parameter, row.quantity, row.hand, row.dual, row.fd);
+    assert!(
+        shaped.path.node_shapes.iter().any(|n| n.rotation.iter().all(|r| *r != 0.0)),
+        "a node turned about all axes"
+    );
+    for axial in [Axial::Rigid, Axial::Flexible] {
+        let tube = Tube { axial, ..shaped.clone() };
+        let parameters = Parameter::all(&tube);
+        let criteria = Criterion::all(listed_modes(&tube));
+        let check = gradient_check(&tube, &parameters, &criteria, &mut |_| ()).expect("check runs");
+        // Its file states a design pressure: the wall stress is checked too.
+        assert!(check.skipped.is_empty(), "skipped {:?}", check.skipped);
+        assert!(check.rows.iter().any(|r| r.quantity == "wall_stress" && r.hand != 0.0));
+        for row in &check.rows {
+            let (p, q) = (&row.parameter, &row.quantity);
+            assert!(row.pass, "{axial:?} {p} {q}: hand {} dual {} fd {}", row.hand, row.dual, row.fd);
+        }
     }
 }
 

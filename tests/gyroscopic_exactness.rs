@@ -39,7 +39,7 @@ fn hermitian_frequencies(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -
 fn all_three_solvers_agree_at_a_large_flow() {
     let tube = common::fixture();
     let ReducedSystem { elements, transfer, matrices: s } =
-        reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid).expect("reduction");
+        reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial).expect("reduction");
     let flow = 400.0; // kg/s: far beyond a meter's range, enough to shift omega visibly
     let c = &s.coriolis_per_flow * flow;
     let modes = undamped_modes(&s.mass, &s.stiffness, 2).expect("modes");

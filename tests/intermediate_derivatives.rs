@@ -29,8 +29,13 @@ fn transfer_and_matrix_rates_match_dual_numbers() {
         let parameter = Parameter::parse(name, &tube).expect("name");
         let shape = ShapeRate::new(&tube, &analysis.mesh, &parameter);
         let rate = SystemRate::new(&tube, &analysis.mesh, state.chain(), &shape);
-        let dual = reduced_system(&parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)), &tube.material, &tube.fluid)
-            .expect("dual reduction");
+        let dual = reduced_system(
+            &parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)),
+            &tube.material,
+            &tube.fluid,
+            tube.axial,
+        )
+        .expect("dual reduction");
         let eps = |m: &DMatrix<Dual64>| m.map(|d| d.eps);
         // dF^(u)/dq applied to x: the rates of the nodal motion.
         let nodal = dual.transfer.nodal_motion(&x.map(Dual64::from));
@@ -63,8 +68,13 @@ fn nelson_eigenpair_rates_match_dual_newton() {
     let nelson = EigenDerivative::new(state.chain(), flow, &state.pair).expect("regular");
     for name in PARAMETERS {
         let parameter = Parameter::parse(name, &tube).expect("name");
-        let dual = reduced_system(&parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)), &tube.material, &tube.fluid)
-            .expect("dual reduction");
+        let dual = reduced_system(
+            &parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)),
+            &tube.material,
+            &tube.fluid,
+            tube.axial,
+        )
+        .expect("dual reduction");
         let m = &dual.matrices;
         let damping = &m.coriolis_per_flow * Dual64::from(flow);
         let lift = |c: &Complex<f64>| Complex::new(Dual64::from(c.re), Dual64::from(c.im));

@@ -1,6 +1,6 @@
 //! Property test over random tubes: random chains of 2-6 straight and rolled arc segments (3D
 //! shapes), free-form offsets and rotations of up to 3 nodes (`[[shape.node]]`), diameters,
-//! materials and sensor pairs; for random shape parameters the hand-derived
+//! materials and sensor pairs, each in both axial models; for random shape parameters the hand-derived
 //! and dual derivatives of omega and z agree to 1e-7 and both agree with central differences to
 //! 1e-4 (relative, with the near-zero floor of `verification::check`).
 
@@ -9,7 +9,7 @@ use coriolis::design::Criterion;
 use coriolis::geometry::{NodeShape, Path, Section, Segment, SegmentShape};
 use coriolis::sensitivity::Parameter;
 use coriolis::verification::check::{gradient_check, listed_modes, rounding_level};
-use coriolis::{Fluid, Material, Sensors, Tube};
+use coriolis::{Axial, Fluid, Material, Sensors, Tube};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -46,6 +46,7 @@ prop_compose! {
             path: Path { start: Vector3::zeros(), direction: Vector3::y(), normal: Vector3::x(), segments, node_shapes: node_shapes(&shaped, n) },
             sensors: Sensors { nodes, direction: Vector3::from(direction).normalize() },
             drive_mode: 1,
+            axial: Axial::Rigid,
         }
     }
 }
@@ -61,6 +62,20 @@ fn node_shapes(drawn: &[(prop::sample::Index, [f64; 3], [f64; 3])], n: usize) ->
         }
     }
     shapes
+}
+
+/// The largest eigenvalue `omega^2` of `K phi = omega^2 M phi` (eq. 14, dense).
+fn largest_eigenvalue(tube: &Tube<f64>) -> f64 {
+    let system = coriolis::analysis::reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial)
+        .expect("reduction");
+    let (m, k) = (&system.matrices.mass, &system.matrices.stiffness);
+    let l_inv = m.clone().cholesky().expect("M positive definite").l().try_inverse().expect("invertible");
+    (&l_inv * k * l_inv.transpose()).symmetric_eigenvalues().max()
+}
+
+/// The tube as drawn (axially rigid) and with `[model] axial = "flexible"`.
+fn both_axial_models(rigid: &Tube<f64>) -> [Tube<f64>; 2] {
+    [rigid.clone(), Tube { axial: Axial::Flexible, ..rigid.clone() }]
 }
 
 /// Tubes whose derivatives are well posed for a finite-difference check: the drive mode
@@ -88,8 +103,11 @@ proptest! {
     // A fixed seed keeps CI repeatable (change it, or the case count, to explore further).
     #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(20261213), ..ProptestConfig::with_cases(32) })]
     #[test]
-    fn hand_dual_and_differences_agree_on_random_tubes(tube in random_tube(), picks in prop::array::uniform3(any::<prop::sample::Index>())) {
-        prop_assume!(well_posed(&tube));
+    fn hand_dual_and_differences_agree_on_random_tubes(rigid in random_tube(), picks in prop::array::uniform3(any::<prop::sample::Index>())) {
+      // Each tube in both axial models (the paper's rigid reduction, and `eps_1` as a DOF).
+      let posed: Vec<Tube<f64>> = both_axial_models(&rigid).into_iter().filter(well_posed).collect();
+      prop_assume!(!posed.is_empty());
+      for tube in posed {
         let all = Parameter::all(&tube);
         let mut parameters: Vec<Parameter> = picks.iter().map(|i| *i.get(&all)).collect();
         // A rotation component of a shaped node, where the rotation vector's Jacobian is not
@@ -107,6 +125,7 @@ proptest! {
                 check.nominal, tube
             );
         }
+      }
     }
 }
 
@@ -115,22 +134,30 @@ proptest! {
     /// The chain solver of `analyze` (or its dense fallback) and the dense solver of the stateful
     /// analysis give the same drive frequency, sensitivity and mode list on random 3D tubes.
     #[test]
-    fn chain_and_dense_solvers_agree_on_random_tubes(tube in random_tube()) {
+    fn chain_and_dense_solvers_agree_on_random_tubes(rigid in random_tube()) {
+      for tube in both_axial_models(&rigid) {
         use coriolis::analysis::{analyze_dense, Solver};
         let options = Options::default();
         let (Ok(fast), Ok((dense, _))) = (analyze(&tube, &options), analyze_dense(&tube, tube.path.mesh(), &options).map(|a| (a, ()))) else {
-            return Ok(());
+            continue;
         };
-        prop_assume!(fast.solver == Solver::Chain);
+        if fast.solver != Solver::Chain {
+            continue;
+        }
+        // Agreement to 1e-11, or to the dense EVD's accuracy: it is backward stable, so its
+        // eigenvalues carry an absolute error of a few eps times the largest, lambda_max, and
+        // omega_j a relative one of eps lambda_max / (2 omega_j^2) (allowed 10 times). The
+        // flexible model's axial DOFs (E A / l^0) raise lambda_max by orders of magnitude.
+        let top = largest_eigenvalue(&tube);
+        let allowed = |omega: f64| 1e-11_f64.max(10.0 * f64::EPSILON * top / (omega * omega));
         let relative = |a: f64, b: f64| (a - b).abs() / b.abs();
-        prop_assert!(relative(fast.omega, dense.omega) < 1e-11, "omega {} vs {}", fast.omega, dense.omega);
+        prop_assert!(relative(fast.omega, dense.omega) < allowed(dense.omega), "omega {} vs {}", fast.omega, dense.omega);
         for (a, b) in fast.modes.iter().zip(&dense.modes) {
-            prop_assert!(relative(a.omega, b.omega) < 1e-11, "mode {} vs {} on {:?} modes {:?}", a.omega, b.omega, tube, dense.modes);
+            prop_assert!(relative(a.omega, b.omega) < allowed(b.omega), "mode {} vs {} on {:?} modes {:?}", a.omega, b.omega, tube, dense.modes);
         }
         // z carries the rounding of the small flow-induced phase (up to 1e-6 on slender tubes), on
         // each solver its own: the chain's from `rounding_level`, the dense one's measured the
         // same way (the outer diameter moved by a few units of its last digit).
-        let (_, z_rounding) = rounding_level(&tube).expect("rounding");
         let outer = Parameter::parse("outer_diameter", &tube).expect("parameter");
         let dense_rounding = (1..=8)
             .map(|k| {
@@ -138,7 +165,9 @@ proptest! {
                 analyze_dense(&tube, mesh, &options).map_or(0.0, |a| (a.sensitivity - dense.sensitivity).abs())
             })
             .fold(0.0, f64::max);
+        let (_, z_rounding) = rounding_level(&tube).expect("rounding");
         let tolerance = 1e-10 * dense.sensitivity + 10.0 * z_rounding.max(dense_rounding);
         prop_assert!((fast.sensitivity - dense.sensitivity).abs() <= tolerance, "z {} vs {}", fast.sensitivity, dense.sensitivity);
+      }
     }
 }

@@ -9,24 +9,23 @@
 //! outlet back to the inlet, one element's DOFs at a time. With the value of everything downstream
 //! of node `k + 1` written as `u^T P u / 2 - p^T u` in that node's motion `u`, element `k` gives
 //!
-//! - `H_k = S_k + B_k^T P B_k` (5 x 5), `G_k = B_k^T (P T_k + N_{k+1,k})`, `F_k = H_k^-1 G_k`,
+//! - `H_k = S_k + B_k^T P B_k` (d x d), `G_k = B_k^T (P T_k + N_{k+1,k})`, `F_k = H_k^-1 G_k`,
 //! - `P <- N_kk + N_{k,k+1} T_k + T_k^T N_{k+1,k} + T_k^T P T_k - G_k^T F_k`,
 //! - `h_k = b_k + B_k^T p`, `p <- T_k^T p - F_k^T h_k`,
 //!
 //! starting from `P = N_{n-1,n-1}`, `p = 0` at the last free node, where `S_k` is the element's
-//! stiffness on deformations 2..6 and `N` are the node blocks of `-sigma M^(x)` plus, at node
+//! stiffness on its free deformations (2..6, or 1..6 when axially flexible) and `N` are the node blocks of `-sigma M^(x)` plus, at node
 //! `n - 1`, the last element's stiffness `D_p^T K D_p`. The forward sweep
 //! `dq_k = H_k^-1 h_k - F_k du^k`, `du^{k+1} = T_k du^k + B_k dq_k` then gives the solution. This
 //! is a block `L D L^T` factorization of `A` with pivots `H_k`, so by Sylvester's law of inertia
 //! the number of negative eigenvalues of all `H_k` is the number of eigenvalues of
 //! `K phi = omega^2 M phi` below `sigma` (a Sturm count).
 
-use super::transfer::{Transfer, ELEMENT_DOFS};
+use super::transfer::{per_element_dofs, Axial, Transfer};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
-use nalgebra::{Complex, ComplexField, DVector, SMatrix, SVector};
+use nalgebra::{Complex, ComplexField, DVector, Matrix6, SMatrix, SVector};
 
-type Matrix5<T> = SMatrix<T, 5, 5>;
 type Matrix7<T> = SMatrix<T, 7, 7>;
 type Matrix14<T> = SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>;
 
@@ -46,13 +45,16 @@ pub struct ChainSystem<'a, T> {
 /// propagators are lifted into `N` as the sweeps go.
 #[derive(Clone, Debug)]
 pub struct ChainFactor<N> {
-    /// `(T_k, B_k)` of eq. (11) lifted into `N`, once, for the sweeps of every solve.
-    propagators: Vec<(Matrix7<N>, SMatrix<N, 7, 5>)>,
+    /// The DOFs per element (`d`; the blocks below use their leading `d` rows and columns).
+    axial: Axial,
+    /// `(T_k, A_k^-1)` of eq. (11) lifted into `N`, once, for the sweeps of every solve
+    /// (`B_k` is the last `d` columns of `A_k^-1`).
+    propagators: Vec<(Matrix7<N>, Matrix7<N>)>,
     /// `H_k^-1` per element but the last (for the first element, with the pivot DOF removed
     /// if one was asked for).
-    pivots_inverse: Vec<Matrix5<N>>,
+    pivots_inverse: Vec<Matrix6<N>>,
     /// `F_k = H_k^-1 G_k` (zero for the first element, whose upstream node is clamped).
-    feedback: Vec<SMatrix<N, 5, 7>>,
+    feedback: Vec<SMatrix<N, 6, 7>>,
 }
 
 /// `(K^(q) - sigma M^(q))^-1` with its Sturm count.
@@ -120,11 +122,13 @@ impl<'a, T: Real> ChainSystem<'a, T> {
     pub fn stiffness_times(&self, q: &DVector<T>) -> DVector<T> {
         let (n, last) = (self.elements.len(), &self.transfer.last_element);
         let mut out = last.transpose() * (self.elements[n - 1].stiffness * (last * q));
-        for (k, element) in self.elements[..n - 1].iter().enumerate() {
-            let own = element.stiffness.fixed_view::<5, 5>(1, 1) * q.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
-            let mut rows = out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
-            rows += own;
-        }
+        per_element_dofs!(self.transfer.axial, D => {
+            for (k, element) in self.elements[..n - 1].iter().enumerate() {
+                let own = element.stiffness.fixed_view::<D, D>(6 - D, 6 - D) * q.fixed_rows::<D>(D * k);
+                let mut rows = out.fixed_rows_mut::<D>(D * k);
+                rows += own;
+            }
+        });
         out
     }
 
@@ -137,7 +141,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         let factor = self.eliminate(
             |e: &Element<T>| inertia.then(|| e.mass * (-sigma)),
             None,
-            |h: &Matrix5<T>| negative += negative_eigenvalues(h),
+            |h: &Matrix6<T>| negative += negative_eigenvalues(h),
         )?;
         Some(ShiftedSolver { factor, negative })
     }
@@ -164,12 +168,23 @@ impl<'a, T: Real> ChainSystem<'a, T> {
 
     /// The backward sweep of the module documentation for `A = K^(q) + DF^(x)H X DF^(x)`, with
     /// the element matrices `X_e = nodal(e)` (Hermitian; `None`: zero). `pivot` removes one DOF
-    /// of the first element; `inspect` sees each pivot `H_k`.
+    /// of the first element; `inspect` sees each pivot `H_k` (as the leading block of a 6 x 6
+    /// matrix that is the identity elsewhere).
     fn eliminate<N: ComplexField + Copy + From<T>>(
         &self,
         nodal: impl Fn(&Element<T>) -> Option<Matrix14<N>>,
         pivot: Option<usize>,
-        mut inspect: impl FnMut(&Matrix5<N>),
+        inspect: impl FnMut(&Matrix6<N>),
+    ) -> Option<ChainFactor<N>> {
+        per_element_dofs!(self.transfer.axial, D => self.eliminate_blocks::<N, D>(nodal, pivot, inspect))
+    }
+
+    /// [`ChainSystem::eliminate`] with `D` DOFs per element.
+    fn eliminate_blocks<N: ComplexField + Copy + From<T>, const D: usize>(
+        &self,
+        nodal: impl Fn(&Element<T>) -> Option<Matrix14<N>>,
+        pivot: Option<usize>,
+        mut inspect: impl FnMut(&Matrix6<N>),
     ) -> Option<ChainFactor<N>> {
         let n = self.elements.len();
         let props = &self.transfer.propagators;
@@ -185,23 +200,27 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         // P at node n - 1: its share of both elements' X and the last element's stiffness.
         let outlet_stiffness = (outlet.transpose() * self.elements[n - 1].stiffness * outlet).map(|x| lift(&x));
         let mut p = block(&up, 1, 1) + block(&down, 0, 0) + outlet_stiffness;
-        let mut pivots_inverse = vec![Matrix5::<N>::zeros(); n - 1];
-        let mut feedback = vec![SMatrix::<N, 5, 7>::zeros(); n - 1];
+        let mut pivots_inverse = vec![Matrix6::<N>::zeros(); n - 1];
+        let mut feedback = vec![SMatrix::<N, 6, 7>::zeros(); n - 1];
         let propagators: Vec<_> =
-            props.iter().map(|p| (p.upstream.map(|x| lift(&x)), p.dofs.map(|x| lift(&x)))).collect();
+            props.iter().map(|p| (p.upstream.map(|x| lift(&x)), p.inverse.map(|x| lift(&x)))).collect();
         for k in (0..n - 1).rev() {
             down = up;
             up = if k > 0 { nodal(&self.elements[k - 1]) } else { None };
-            let (t, b) = propagators[k];
+            let (t, inverse) = &propagators[k];
+            let (t, b) = (*t, inverse.fixed_columns::<D>(6 - D));
             let pb = p * b;
-            let own = self.elements[k].stiffness.fixed_view::<5, 5>(1, 1).map(|x| lift(&x));
+            let own = self.elements[k].stiffness.fixed_view::<D, D>(6 - D, 6 - D).map(|x| lift(&x));
             let h = own + b.transpose() * pb;
             let h = (h + h.adjoint()) * N::from(T::c(0.5));
-            inspect(&h);
-            pivots_inverse[k] = match pivot.filter(|_| k == 0) {
+            let mut padded = Matrix6::<N>::identity();
+            padded.fixed_view_mut::<D, D>(0, 0).copy_from(&h);
+            inspect(&padded);
+            let h_inverse = match pivot.filter(|_| k == 0) {
                 Some(removed) => inverse_without(&h, removed)?,
                 None => h.try_inverse()?,
             };
+            pivots_inverse[k].fixed_view_mut::<D, D>(0, 0).copy_from(&h_inverse);
             if k > 0 {
                 // Node k is free: couple it to node k + 1 (N_{k+1,k} = N_{k,k+1}^H, X being
                 // Hermitian) and pass the value upstream.
@@ -210,27 +229,29 @@ impl<'a, T: Real> ChainSystem<'a, T> {
                 let carried = coupling * t;
                 let mut next = t.transpose() * (p * t) + block(&up, 1, 1) + block(&down, 0, 0);
                 next += carried + carried.adjoint();
-                let f = pivots_inverse[k] * g;
+                let f = h_inverse * g;
                 next -= g.adjoint() * f;
                 p = (next + next.adjoint()) * N::from(T::c(0.5));
-                feedback[k] = f;
+                feedback[k].fixed_rows_mut::<D>(0).copy_from(&f);
             }
         }
-        Some(ChainFactor { propagators, pivots_inverse, feedback })
+        Some(ChainFactor { axial: self.transfer.axial, propagators, pivots_inverse, feedback })
     }
 }
 
-/// The inverse of the 5 x 5 `h` without row and column `removed`, with zeros there.
-fn inverse_without<N: ComplexField + Copy>(h: &Matrix5<N>, removed: usize) -> Option<Matrix5<N>> {
-    let keep: Vec<usize> = (0..5).filter(|&i| i != removed).collect();
-    let inverse = SMatrix::<N, 4, 4>::from_fn(|i, j| h[(keep[i], keep[j])]).try_inverse()?;
-    let mut out = Matrix5::<N>::zeros();
-    for (i, &r) in keep.iter().enumerate() {
-        for (j, &c) in keep.iter().enumerate() {
-            out[(r, c)] = inverse[(i, j)];
-        }
-    }
-    Some(out)
+/// The inverse of the square `h` without row and column `removed`, with zeros there: the
+/// inverse of `h` with that row and column replaced by the identity's, its unit pivot zeroed.
+fn inverse_without<N: ComplexField + Copy, const D: usize>(
+    h: &SMatrix<N, D, D>,
+    removed: usize,
+) -> Option<SMatrix<N, D, D>> {
+    let mut reduced = *h;
+    reduced.row_mut(removed).fill(N::zero());
+    reduced.column_mut(removed).fill(N::zero());
+    reduced[(removed, removed)] = N::one();
+    let mut inverse = reduced.try_inverse()?;
+    inverse[(removed, removed)] = N::zero();
+    Some(inverse)
 }
 
 /// The coordinates of element `e` (its two nodes) from the nodal motion.
@@ -247,8 +268,8 @@ fn add_element_load<T: Real>(load: &mut [SVector<T, 7>], e: usize, f: &SVector<T
     load[e + 1] += f.fixed_rows::<7>(7);
 }
 
-/// Number of negative eigenvalues of a symmetric 5 x 5 matrix (by its value parts).
-fn negative_eigenvalues<T: Real>(h: &Matrix5<T>) -> usize {
+/// Number of negative eigenvalues of a symmetric 6 x 6 matrix (by its value parts).
+fn negative_eigenvalues<T: Real>(h: &Matrix6<T>) -> usize {
     let h = h.map(|x| x.re());
     if h.cholesky().is_some() {
         return 0;
@@ -259,23 +280,28 @@ fn negative_eigenvalues<T: Real>(h: &Matrix5<T>) -> usize {
 impl<N: ComplexField + Copy> ChainFactor<N> {
     /// The solution `q` of `A q = b` (with `q = 0` at a removed pivot, whose equation is dropped).
     pub fn solve(&self, b: &DVector<N>) -> DVector<N> {
+        per_element_dofs!(self.axial, D => self.solve_blocks::<D>(b))
+    }
+
+    /// [`ChainFactor::solve`] with `D` DOFs per element.
+    fn solve_blocks<const D: usize>(&self, b: &DVector<N>) -> DVector<N> {
         let props = &self.propagators;
         // Backward sweep: h_k, kept in the DOF slots of q until the forward sweep replaces it.
         let mut q = b.clone();
         let mut p = SVector::<N, 7>::zeros();
         for k in (0..props.len()).rev() {
-            let (upstream, dofs) = &props[k];
-            let mut h = q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
-            h += dofs.transpose() * p;
+            let (upstream, inverse) = &props[k];
+            let mut h = q.fixed_rows_mut::<D>(D * k);
+            h += inverse.fixed_columns::<D>(6 - D).transpose() * p;
             if k > 0 {
-                p = upstream.transpose() * p - self.feedback[k].adjoint() * h;
+                p = upstream.transpose() * p - self.feedback[k].fixed_rows::<D>(0).adjoint() * h;
             }
         }
         let mut u = SVector::<N, 7>::zeros();
-        for (k, (upstream, dofs)) in props.iter().enumerate() {
-            let mut slot = q.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
-            let dq = self.pivots_inverse[k] * &slot - self.feedback[k] * u;
-            u = upstream * u + dofs * dq;
+        for (k, (upstream, inverse)) in props.iter().enumerate() {
+            let mut slot = q.fixed_rows_mut::<D>(D * k);
+            let dq = self.pivots_inverse[k].fixed_view::<D, D>(0, 0) * &slot - self.feedback[k].fixed_rows::<D>(0) * u;
+            u = upstream * u + inverse.fixed_columns::<D>(6 - D) * dq;
             slot.copy_from(&dq);
         }
         q

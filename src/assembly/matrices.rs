@@ -7,12 +7,12 @@
 //! chain (cost O(n^2) instead of O(n^3)). With the propagators `du^{j+1} = T_j du^j + B_j dq_j`,
 //! the assembled node blocks `D_j` (diagonal), `U_j` (node j to j+1) and `L_j` (j+1 to j) of
 //! `X^(x)`, and the composite `S_j = D_j + U_j T_j + T_j^T L_j + T_j^T S_{j+1} T_j` (`S_n = 0`,
-//! the outlet clamp), the 5 x 5 blocks of `X^(q)` are
+//! the outlet clamp), the d x d blocks of `X^(q)` (d DOFs per element) are
 //! `X_ll = B_l^T S_{l+1} B_l`,
 //! `X_kl = B_k^T T_{k+1}^T ... T_{l-1}^T (T_l^T S_{l+1} + U_l) B_l` and
 //! `X_lk = B_l^T (S_{l+1} T_l + L_l) T_{l-1} ... T_{k+1} B_k` for `k < l`.
 
-use super::transfer::{Transfer, ELEMENT_DOFS};
+use super::transfer::{per_element_dofs, Transfer};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
 use nalgebra::{DMatrix, Matrix6, SMatrix};
@@ -38,6 +38,15 @@ pub fn reduce_nodal_matrix<'a, T: Real>(
     element_count: usize,
     x: impl Fn(usize) -> &'a Matrix14<T>,
 ) -> DMatrix<T> {
+    per_element_dofs!(transfer.axial, D => reduce_nodal_blocks::<T, D>(transfer, element_count, x))
+}
+
+/// [`reduce_nodal_matrix`] with `D` DOFs per element.
+fn reduce_nodal_blocks<'a, T: Real, const D: usize>(
+    transfer: &Transfer<T>,
+    element_count: usize,
+    x: impl Fn(usize) -> &'a Matrix14<T>,
+) -> DMatrix<T> {
     let props = &transfer.propagators;
     let free = props.len();
     let block = |e: usize, r: usize, c: usize| -> Matrix7<T> { x(e).fixed_view::<7, 7>(7 * r, 7 * c).into_owned() };
@@ -53,10 +62,10 @@ pub fn reduce_nodal_matrix<'a, T: Real>(
         composite[j - 1] = s;
     }
     for l in 0..free {
-        let b_l = &props[l].dofs;
+        let b_l = &props[l].dofs::<D>();
         let s_next = &composite[l];
         let diagonal = b_l.transpose() * s_next * b_l;
-        out.view_mut((ELEMENT_DOFS * l, ELEMENT_DOFS * l), (ELEMENT_DOFS, ELEMENT_DOFS)).copy_from(&diagonal);
+        out.fixed_view_mut::<D, D>(D * l, D * l).copy_from(&diagonal);
         if l == 0 {
             continue;
         }
@@ -65,11 +74,11 @@ pub fn reduce_nodal_matrix<'a, T: Real>(
         let mut up = (t_l.transpose() * s_next + block(l, 0, 1)) * b_l;
         let mut down = b_l.transpose() * (s_next * t_l + block(l, 1, 0));
         for k in (0..l).rev() {
-            let b_k = &props[k].dofs;
+            let b_k = &props[k].dofs::<D>();
             let upper = b_k.transpose() * up;
             let lower = down * b_k;
-            out.view_mut((ELEMENT_DOFS * k, ELEMENT_DOFS * l), (ELEMENT_DOFS, ELEMENT_DOFS)).copy_from(&upper);
-            out.view_mut((ELEMENT_DOFS * l, ELEMENT_DOFS * k), (ELEMENT_DOFS, ELEMENT_DOFS)).copy_from(&lower);
+            out.fixed_view_mut::<D, D>(D * k, D * l).copy_from(&upper);
+            out.fixed_view_mut::<D, D>(D * l, D * k).copy_from(&lower);
             let t_k = &props[k].upstream;
             up = t_k.transpose() * up;
             down *= t_k;
@@ -79,17 +88,18 @@ pub fn reduce_nodal_matrix<'a, T: Real>(
 }
 
 /// `DF^(eps)T X^(eps) DF^(eps)` for element matrices `x(e)` over the deformations: block
-/// diagonal (element `k < n - 1` contributes `X[2..6, 2..6]` on its own DOFs) plus the last
+/// diagonal (element `k < n - 1` contributes `X` on its free deformations, `X[2..6, 2..6]` when
+/// axially rigid, on its own DOFs) plus the last
 /// element's `dF^(eps)T X dF^(eps)`.
 pub fn reduce_deformation_matrix<'a, T: Real>(
     transfer: &Transfer<T>,
     element_count: usize,
     x: impl Fn(usize) -> &'a Matrix6<T>,
 ) -> DMatrix<T> {
-    let dofs = transfer.dofs();
+    let (dofs, d) = (transfer.dofs(), transfer.axial.dofs_per_element());
     let mut out = DMatrix::<T>::zeros(dofs, dofs);
     for e in 0..element_count - 1 {
-        out.view_mut((ELEMENT_DOFS * e, ELEMENT_DOFS * e), (5, 5)).copy_from(&x(e).fixed_view::<5, 5>(1, 1));
+        out.view_mut((d * e, d * e), (d, d)).copy_from(&x(e).view((6 - d, 6 - d), (d, d)));
     }
     let last = &transfer.last_element;
     let x_last = x(element_count - 1) * last;

@@ -7,4 +7,4 @@ pub mod transfer;
 
 pub use chain::{ChainFactor, ChainSystem, ShiftedSolver};
 pub use matrices::{system_matrices, SystemMatrices};
-pub use transfer::{dof_count, transfer, Transfer, TransferError};
+pub use transfer::{dof_count, transfer, Axial, Transfer, TransferError};

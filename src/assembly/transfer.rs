@@ -1,12 +1,14 @@
 //! First-order geometric transfer functions `dF^(u)/dq`, `dF^(eps)/dq` of eq. (11).
 //!
-//! Degrees of freedom `q`: deformations 2..6 of every element but the last (5 per element,
-//! element `k` owns `q_k = q[5k..5k+5]`), with `eps_1 = 0` for those elements and both end nodes
-//! clamped. Linearizing `eps_k = D(u^k, u^{k+1})` and `lambda . d lambda = 0` gives, node by node
-//! along the flow,
-//! `[D_q; 0 0 0 lambda^T] du^{k+1} = [0; I_5; 0] dq_k - [D_p; 0] du^k`, that is
-//! `du^{k+1} = T_k du^k + B_k dq_k` (the propagators of this module), and the last element's six
-//! deformations follow from the loop: `d eps_last = D_p du^{n-1}` (node `n` is clamped).
+//! Degrees of freedom `q`: the deformations of every element but the last that the model keeps
+//! free ([`Axial`]): 2..6 in the paper's reduction (`eps_1 = 0`, axially rigid, 5 per element),
+//! 1..6 with axial flexibility (6 per element); element `k` owns `q_k = q[d k..d k + d]`, and
+//! both end nodes are clamped. Linearizing `eps_k = D(u^k, u^{k+1})` and
+//! `lambda . d lambda = 0` gives, node by node along the flow,
+//! `[D_q; 0 0 0 lambda^T] du^{k+1} = [S; 0] dq_k - [D_p; 0] du^k` (`S` selects the free
+//! deformations), that is `du^{k+1} = T_k du^k + B_k dq_k` (the propagators of this module), and
+//! the last element's six deformations follow from the loop: `d eps_last = D_p du^{n-1}` (node
+//! `n` is clamped).
 
 use crate::element::Element;
 use crate::geometry::path::Node;
@@ -15,29 +17,82 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 /// Coordinates per node: position (3) and Euler parameters (4).
 pub const NODE_COORDINATES: usize = 7;
-/// Degrees of freedom per element (deformations 2..6).
-pub const ELEMENT_DOFS: usize = 5;
+
+/// Which deformations of the elements but the last are degrees of freedom.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Axial {
+    /// The paper's reduction: `eps_1 = 0` (axially rigid), deformations 2..6 free.
+    #[default]
+    Rigid,
+    /// `eps_1` kept with its stiffness `E A / l^0` (eq. 5): deformations 1..6 free, so the
+    /// model converges to the classical (axially flexible) beam under refinement.
+    Flexible,
+}
+
+impl Axial {
+    /// Degrees of freedom per element: 5 (rigid) or 6 (flexible).
+    pub fn dofs_per_element(self) -> usize {
+        match self {
+            Axial::Rigid => 5,
+            Axial::Flexible => 6,
+        }
+    }
+
+    /// The tube-file spelling (`[model] axial`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Axial::Rigid => "rigid",
+            Axial::Flexible => "flexible",
+        }
+    }
+}
+
+/// Run `$body` with the const `$d` bound to the DOFs per element of `$axial` (5 or 6), so that
+/// the element blocks keep fixed sizes in either model.
+macro_rules! per_element_dofs {
+    ($axial:expr, $d:ident => $body:expr) => {
+        match $axial {
+            $crate::assembly::transfer::Axial::Rigid => {
+                const $d: usize = 5;
+                $body
+            }
+            $crate::assembly::transfer::Axial::Flexible => {
+                const $d: usize = 6;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use per_element_dofs;
 
 /// `du^{k+1} = T_k du^k + B_k dq_k` for element `k < n - 1`.
 #[derive(Clone, Debug)]
 pub struct Propagator<T> {
     /// `T_k = -A_k^-1 [D_p; 0]` (7 x 7): how the upstream node's motion carries over.
     pub upstream: SMatrix<T, 7, 7>,
-    /// `B_k = A_k^-1 [0; I_5; 0]` (7 x 5): how the element's own DOFs move its end node.
-    pub dofs: SMatrix<T, 7, 5>,
-    /// `A_k^-1`, with `A_k = [D_q; 0 0 0 lambda^T]` (7 x 7).
+    /// `A_k^-1`, with `A_k = [D_q; 0 0 0 lambda^T]` (7 x 7); its columns `6 - d..6` are
+    /// `B_k = A_k^-1 [S; 0]` ([`Propagator::dofs`]).
     pub inverse: SMatrix<T, 7, 7>,
+}
+
+impl<T: Real> Propagator<T> {
+    /// `B_k` (7 x `D`): how the element's own `D` DOFs (its last `D` deformations) move its end
+    /// node.
+    pub fn dofs<const D: usize>(&self) -> SMatrix<T, 7, D> {
+        self.inverse.fixed_columns::<D>(6 - D).into_owned()
+    }
 }
 
 /// The linearized kinematics of the reduced system.
 #[derive(Clone, Debug)]
 pub struct Transfer<T> {
+    /// Which deformations are DOFs.
+    pub axial: Axial,
     /// One propagator per element but the last, in flow order.
     pub propagators: Vec<Propagator<T>>,
-    /// `dF^(eps)/dq` of the last element (6 x 5 (n - 1)); every other element's is a selection.
+    /// `dF^(eps)/dq` of the last element (6 x d (n - 1)); every other element's is a selection.
     pub last_element: DMatrix<T>,
 }
-
 /// Error of the kinematic reduction.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TransferError {
@@ -53,12 +108,16 @@ pub enum TransferError {
 }
 
 /// Number of degrees of freedom of a tube of `elements` elements.
-pub fn dof_count(elements: usize) -> usize {
-    ELEMENT_DOFS * elements.saturating_sub(1)
+pub fn dof_count(elements: usize, axial: Axial) -> usize {
+    axial.dofs_per_element() * elements.saturating_sub(1)
 }
 
 /// Compute the transfer functions of eq. (11) for `nodes` and their `elements`.
-pub fn transfer<T: Real>(nodes: &[Node<T>], elements: &[Element<T>]) -> Result<Transfer<T>, TransferError> {
+pub fn transfer<T: Real>(
+    nodes: &[Node<T>],
+    elements: &[Element<T>],
+    axial: Axial,
+) -> Result<Transfer<T>, TransferError> {
     let n = elements.len();
     if n < 2 {
         return Err(TransferError::TooFewElements(n));
@@ -70,34 +129,54 @@ pub fn transfer<T: Real>(nodes: &[Node<T>], elements: &[Element<T>]) -> Result<T
         local.fixed_view_mut::<1, 4>(6, 3).copy_from(&nodes[k + 1].euler.transpose());
         let inverse = local.try_inverse().ok_or(TransferError::SingularElement { element: k })?;
         let upstream = -inverse.fixed_columns::<6>(0) * element.jacobian.fixed_columns::<7>(0);
-        let dofs = inverse.fixed_columns::<5>(1).into_owned();
-        propagators.push(Propagator { upstream, dofs, inverse });
+        propagators.push(Propagator { upstream, inverse });
     }
     // d eps_last = D_p du^{n-1}, du^{n-1} = sum_k T_{n-2} ... T_{k+1} B_k dq_k: sweep upstream.
-    let dofs = dof_count(n);
-    let mut last_element = DMatrix::<T>::zeros(6, dofs);
+    let d = axial.dofs_per_element();
+    let mut last_element = DMatrix::<T>::zeros(6, dof_count(n, axial));
     let mut carry: SMatrix<T, 6, 7> = elements[n - 1].jacobian.fixed_columns::<7>(0).into_owned();
     for (k, p) in propagators.iter().enumerate().rev() {
-        last_element.view_mut((0, ELEMENT_DOFS * k), (6, ELEMENT_DOFS)).copy_from(&(carry * p.dofs));
+        let b = p.inverse.columns(6 - d, d);
+        last_element.view_mut((0, d * k), (6, d)).copy_from(&(carry * b));
         carry *= p.upstream;
     }
-    Ok(Transfer { propagators, last_element })
+    Ok(Transfer { axial, propagators, last_element })
+}
+
+impl<T: nalgebra::Scalar + Copy> Transfer<T> {
+    /// The transfer functions with `f` applied to every number (for example the value parts of
+    /// dual numbers).
+    pub fn map<U: nalgebra::Scalar>(&self, f: impl Fn(T) -> U) -> Transfer<U> {
+        Transfer {
+            axial: self.axial,
+            propagators: self
+                .propagators
+                .iter()
+                .map(|p| Propagator { upstream: p.upstream.map(&f), inverse: p.inverse.map(&f) })
+                .collect(),
+            last_element: self.last_element.map(&f),
+        }
+    }
 }
 
 impl<T: Real> Transfer<T> {
     /// Number of degrees of freedom.
     pub fn dofs(&self) -> usize {
-        ELEMENT_DOFS * self.propagators.len()
+        self.axial.dofs_per_element() * self.propagators.len()
     }
 
     /// Nodal coordinate rates `du = dF^(u)/dq dq` of all `n + 1` nodes (eq. 17 for a mode),
     /// by the forward sweep `du^{k+1} = T_k du^k + B_k dq_k`; the clamped end nodes are zero.
     pub fn nodal_motion(&self, q: &DVector<T>) -> Vec<SVector<T, 7>> {
+        per_element_dofs!(self.axial, D => self.nodal_motion_blocks::<D>(q))
+    }
+
+    fn nodal_motion_blocks<const D: usize>(&self, q: &DVector<T>) -> Vec<SVector<T, 7>> {
         let mut motion = Vec::with_capacity(self.propagators.len() + 2);
         let mut node = SVector::<T, 7>::zeros();
         motion.push(node);
         for (k, p) in self.propagators.iter().enumerate() {
-            node = p.upstream * node + p.dofs * q.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
+            node = p.upstream * node + p.inverse.fixed_columns::<D>(6 - D) * q.fixed_rows::<D>(D * k);
             motion.push(node);
         }
         motion.push(SVector::zeros());
@@ -107,19 +186,24 @@ impl<T: Real> Transfer<T> {
     /// The adjoint sweep `dF^(u)T y` for nodal vectors `y` (7 per node, `n + 1` nodes):
     /// `w_{n-1} = y_{n-1}`, `w_j = y_j + T_j^T w_{j+1}`, and block `k` of the result is `B_k^T w_{k+1}`.
     pub fn adjoint(&self, y: &[SVector<T, 7>]) -> DVector<T> {
+        per_element_dofs!(self.axial, D => self.adjoint_blocks::<D>(y))
+    }
+
+    fn adjoint_blocks<const D: usize>(&self, y: &[SVector<T, 7>]) -> DVector<T> {
         let free = self.propagators.len();
         let mut out = DVector::<T>::zeros(self.dofs());
         let mut w = y[free];
         for k in (0..free).rev() {
-            out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k).copy_from(&(self.propagators[k].dofs.transpose() * w));
+            let p = &self.propagators[k];
+            out.fixed_rows_mut::<D>(D * k).copy_from(&(p.inverse.fixed_columns::<D>(6 - D).transpose() * w));
             if k > 0 {
-                w = y[k] + self.propagators[k].upstream.transpose() * w;
+                w = y[k] + p.upstream.transpose() * w;
             }
         }
         out
     }
 
-    /// The dense `dF^(u)/dq` (7 (n + 1) x 5 (n - 1)), column by column (for inspection and tests).
+    /// The dense `dF^(u)/dq` (7 (n + 1) x d (n - 1)), column by column (for inspection and tests).
     pub fn nodal_matrix(&self) -> DMatrix<T> {
         let dofs = self.dofs();
         let mut matrix = DMatrix::<T>::zeros(NODE_COORDINATES * (self.propagators.len() + 2), dofs);

@@ -31,6 +31,20 @@ pub struct Element<T> {
     pub coriolis_per_flow: SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>,
 }
 
+impl<T: nalgebra::Scalar + Copy> Element<T> {
+    /// The element with `f` applied to every number (for example the value parts of dual
+    /// numbers).
+    pub fn map<U: nalgebra::Scalar>(&self, f: impl Fn(T) -> U) -> Element<U> {
+        Element {
+            initial_length: f(self.initial_length),
+            jacobian: self.jacobian.map(&f),
+            stiffness: self.stiffness.map(&f),
+            mass: self.mass.map(&f),
+            coriolis_per_flow: self.coriolis_per_flow.map(&f),
+        }
+    }
+}
+
 impl<T: Real> Element<T> {
     /// Build the element between initial nodes `p` and `q`.
     pub fn new(p: &Node<T>, q: &Node<T>, section: &Section<T>, material: &Material, fluid: &Fluid) -> Self {

@@ -3,7 +3,7 @@
 use crate::design::Criteria;
 use crate::geometry::SegmentShape;
 use crate::verification::accuracy::Accuracy;
-use crate::{Analysis, Tube};
+use crate::{Analysis, Axial, Tube};
 use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;
@@ -79,6 +79,7 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         a.dofs,
         centreline_length(a)
     );
+    let _ = writeln!(out, "  model: axial = \"{}\" ({})", tube.axial.name(), axial_meaning(tube.axial));
     for (i, s) in tube.path.segments.iter().enumerate() {
         let _ = writeln!(
             out,
@@ -279,7 +280,18 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         })).collect::<Vec<_>>(),
         "elements": elements,
         "dofs": a.dofs,
+        "model": { "axial": tube.axial.name() },
     })
+}
+
+/// What an axial model means, for the report.
+fn axial_meaning(axial: Axial) -> &'static str {
+    match axial {
+        Axial::Rigid => {
+            "the paper's reduction: eps_1 = 0 in all elements but the last; modes that stretch the tube come out stiff"
+        }
+        Axial::Flexible => "eps_1 of every element a DOF with stiffness E A / l0: converges to the classical beam",
+    }
 }
 
 /// The discretization error estimate as JSON (the `accuracy` key).

@@ -2,9 +2,18 @@
 //! on one parameter, and the chain operators of eq. (14) applied in dual arithmetic. The dual
 //! parts of the operators are exact rates and share no formula with the hand-derived ones
 //! ([`super::system_rates`]); from them the drive eigenpair's rate follows by one bordered solve
-//! with the f64 factor (the first-order Newton step from the converged pair, Nelson's system,
-//! [`super::nelson`]), and each undamped mode's frequency rate by the stationary Rayleigh
-//! quotient `omega_j^2 = phi^T K phi / phi^T M phi` at the f64 shape. Everything is O(n).
+//! (the first-order Newton step from the converged pair, Nelson's system, [`super::nelson`]),
+//! and each undamped mode's frequency rate by the stationary Rayleigh quotient
+//! `omega_j^2 = phi^T K phi / phi^T M phi`. Everything is O(n).
+//!
+//! Both formulas are exact only at an exact eigenpair of the system whose rates they take. The
+//! value parts of the dual system are not bit for bit the f64 system of the analysis (num-dual
+//! rounds some operations differently, by an ulp), and on stiff chains (short end elements, or
+//! the axial stiffness `E A / l^0` of every element in the flexible model) the propagators
+//! amplify that to about `1e-12` in the nodal motion; with the analysis's pair the formulas then
+//! carried errors of about `1e-7` relative where the hand-derived rates and the differences
+//! agree to `1e-8`. So the pair and the modes are first refined on the dual system's own value
+//! parts (a few O(n) solves), and every solve here uses that system.
 //! (`tests/intermediate_derivatives.rs` checks the eigenpair step itself against full Newton
 //! iterations on the dense dual matrices.)
 
@@ -13,6 +22,8 @@ use crate::analysis::{elements, AnalysisError, DriveState};
 use crate::assembly::{transfer, ChainSystem, Transfer};
 use crate::element::Element;
 use crate::geometry::path::Mesh;
+use crate::modal::gyroscopic::{drive_eigenpair, drive_shift, ChainOperators, Eigenpair};
+use crate::modal::lanczos::sharpened;
 use crate::modal::measurement::{along, nodal_mode, phase_difference};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
@@ -50,31 +61,48 @@ pub fn dual_drive(
 ) -> Result<DualDrive, AnalysisError> {
     let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
     let elements = elements(&mesh, &tube.material, &tube.fluid);
-    let transfer: Transfer<Dual64> = transfer(&mesh.nodes, &elements)?;
+    let transfer: Transfer<Dual64> = transfer(&mesh.nodes, &elements, tube.axial)?;
     let chain = ChainSystem { elements: &elements, transfer: &transfer };
     let flow = tube.fluid.mass_flow;
-    let (s, v) = (state.pair.eigenvalue, &state.pair.vector);
+    let real_elements: Vec<Element<f64>> = elements.iter().map(|e| e.map(|x| x.re)).collect();
+    let real_transfer = transfer.map(|x| x.re);
+    let real = ChainSystem { elements: &real_elements, transfer: &real_transfer };
+    let pair = refined_pair(&real, flow, &state.pair)?;
+    let (s, v) = (pair.eigenvalue, &pair.vector);
     // dA v = d(K - omega^2 M + i omega Q C1) v at fixed (s, v): the dual part of the residual.
     let lift = |x: DVector<f64>| x.map(Dual64::from);
     let (a, b) = (lift(v.map(|c| c.re)), lift(v.map(|c| c.im)));
     let ([re, im], _) = chain.gyroscopic_residual(&a, &b, Dual64::from(s.im), Dual64::from(flow));
     let da_v = DVector::from_fn(v.len(), |i, _| Complex::new(re[i].eps, im[i].eps));
     let dm_v = rate_of(|x| chain.mass_times(x), v);
-    let eigen =
-        EigenDerivative::new(state.chain(), flow, &state.pair).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
+    let eigen = EigenDerivative::new(real, flow, &pair).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
     let (ds, dv) = eigen.derivative(&dm_v, &da_v);
     let moving =
         DVector::from_fn(v.len(), |i, _| Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im)));
     let shape = nodal_mode(&transfer, &moving);
     let [p, q] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
     let z = phase_difference(p, q) * Dual64::from(sign / flow);
-    let modes = (0..state.undamped.omegas.len())
+    let undamped = sharpened(&real, &state.undamped);
+    let modes = (0..undamped.omegas.len())
         .map(|j| {
-            let phi = lift(state.undamped.shapes.column(j).into_owned());
+            let phi = lift(undamped.shapes.column(j).into_owned());
             nalgebra::ComplexField::sqrt(phi.dot(&chain.stiffness_times(&phi)) / phi.dot(&chain.mass_times(&phi)))
         })
         .collect();
     Ok(DualDrive { mesh, elements, omega: Dual64::new(s.im, ds.im), z, modes })
+}
+
+/// The drive eigenpair `start` refined on `system` by the production iteration (simplified
+/// Newton with the frozen shifted factor, [`drive_eigenpair`]).
+fn refined_pair(
+    system: &ChainSystem<'_, f64>,
+    flow: f64,
+    start: &Eigenpair<f64>,
+) -> Result<Eigenpair<f64>, AnalysisError> {
+    let omega = start.eigenvalue.im;
+    let solver = system.shifted(drive_shift(omega)).ok_or(AnalysisError::SingularDerivativeSystem)?;
+    let operators = ChainOperators { chain: *system, mass_flow: flow, moved: &[], shift: 0.0 };
+    Ok(drive_eigenpair(&operators, |f| solver.solve(f), omega, start)?)
 }
 
 /// `(d omega/dp, d z/dp)` by dual numbers seeded on `parameter`.

@@ -55,7 +55,7 @@ impl<'a> EigenDerivative<'a> {
         let tangent = complex_product(|x| chain.mass_times(x), v) * (s * 2.0)
             + complex_product(|x| chain.coriolis_per_flow_times(x), v) * Complex::new(mass_flow, 0.0);
         let denominator = v.iter().zip(tangent.iter()).map(|(a, b)| a.conj() * b).sum();
-        let first = v.len().min(crate::assembly::transfer::ELEMENT_DOFS);
+        let first = v.len().min(chain.transfer.axial.dofs_per_element());
         let pivot = (0..first).fold(0, |best, i| if v[i].norm() > v[best].norm() { i } else { best });
         let reduced = chain.gyroscopic(s.im, mass_flow, pivot).ok_or(SingularNelsonSystem)?;
         Ok(EigenDerivative { chain, pair: pair.clone(), tangent, denominator, reduced })

@@ -5,11 +5,12 @@
 //! matrices (`dY = dX^(x) U + X^(x) dU`) and the adjoint sweep `w_j = y_j + T_j^T w_{j+1}`,
 //! `out_k = B_k^T w_{k+1}` (rate `dw_j = dy_j + dT_j^T w_{j+1} + T_j^T dw_{j+1}`,
 //! `d out_k = dB_k^T w_{k+1} + B_k^T dw_{k+1}`). With `A_k = [D_q; 0 0 0 lambda^T]`,
-//! `dT_k = -A_k^-1 (dA_k T_k + [dD_p; 0])` and `dB_k = -A_k^-1 dA_k B_k`.
+//! `dT_k = -A_k^-1 (dA_k T_k + [dD_p; 0])` and `dB_k = -A_k^-1 dA_k B_k`, the last `d` columns
+//! of `d(A_k^-1) = -A_k^-1 dA_k A_k^-1`.
 //! Each product costs O(n), so a parameter costs O(n) plus one solve in Nelson's method.
 
 use super::shape_rates::ShapeRate;
-use crate::assembly::transfer::ELEMENT_DOFS;
+use crate::assembly::transfer::per_element_dofs;
 use crate::assembly::ChainSystem;
 use crate::element::{deformation, inertia, stiffness};
 use crate::geometry::path::{Mesh, Node};
@@ -38,8 +39,8 @@ pub struct SystemRate<'a> {
     system: ChainSystem<'a, f64>,
     /// Per element, its rates (`None`: unchanged; most elements, for a node parameter).
     elements: Vec<Option<Box<ElementRate>>>,
-    /// `dT_k`, `dB_k` per propagator (`None`: unchanged).
-    propagators: Vec<Option<(Matrix7, SMatrix<f64, 7, 5>)>>,
+    /// `dT_k`, `d(A_k^-1)` per propagator (`None`: unchanged).
+    propagators: Vec<Option<(Matrix7, Matrix7)>>,
     /// `d D_p` of the last element (its rate of `d eps_last / d u^{n-1}`).
     last_closure: SMatrix<f64, 6, 7>,
 }
@@ -108,7 +109,8 @@ impl<'a> SystemRate<'a> {
                 da.fixed_view_mut::<1, 4>(6, 3).copy_from(&rate.nodes[k + 1].euler.transpose());
                 let mut dp = Matrix7::zeros();
                 dp.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian.fixed_columns::<7>(0));
-                Some((-prop.inverse * (da * prop.upstream + dp), -prop.inverse * da * prop.dofs))
+                let inverse_da = -prop.inverse * da;
+                Some((inverse_da * prop.upstream - prop.inverse * dp, inverse_da * prop.inverse))
             })
             .collect();
         let last_closure =
@@ -118,16 +120,21 @@ impl<'a> SystemRate<'a> {
 
     /// Forward sweep `U = DF x` and its rate `dU = dDF x` (nodes `0..=n`).
     pub fn forward(&self, x: &DVector<f64>) -> (Vec<Vector7>, Vec<Vector7>) {
+        per_element_dofs!(self.system.transfer.axial, D => self.forward_blocks::<D>(x))
+    }
+
+    /// [`SystemRate::forward`] with `D` DOFs per element.
+    fn forward_blocks<const D: usize>(&self, x: &DVector<f64>) -> (Vec<Vector7>, Vec<Vector7>) {
         let props = &self.system.transfer.propagators;
         let (mut u, mut du) = (vec![Vector7::zeros()], vec![Vector7::zeros()]);
         for (k, (p, rates)) in props.iter().zip(&self.propagators).enumerate() {
-            let xk = x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * k);
+            let xk = x.fixed_rows::<D>(D * k);
             let mut next = p.upstream * du[k];
-            if let Some((dt, db)) = rates {
-                next += dt * u[k] + db * xk;
+            if let Some((dt, d_inverse)) = rates {
+                next += dt * u[k] + d_inverse.fixed_columns::<D>(6 - D) * xk;
             }
             du.push(next);
-            u.push(p.upstream * u[k] + p.dofs * xk);
+            u.push(p.upstream * u[k] + p.inverse.fixed_columns::<D>(6 - D) * xk);
         }
         u.push(Vector7::zeros());
         du.push(Vector7::zeros());
@@ -136,17 +143,22 @@ impl<'a> SystemRate<'a> {
 
     /// Rate of the adjoint sweep `DF^T y` for nodal `y` with rate `dy`.
     fn adjoint_rate(&self, y: &[Vector7], dy: &[Vector7]) -> DVector<f64> {
+        per_element_dofs!(self.system.transfer.axial, D => self.adjoint_rate_blocks::<D>(y, dy))
+    }
+
+    /// [`SystemRate::adjoint_rate`] with `D` DOFs per element.
+    fn adjoint_rate_blocks<const D: usize>(&self, y: &[Vector7], dy: &[Vector7]) -> DVector<f64> {
         let props = &self.system.transfer.propagators;
         let free = props.len();
-        let mut out = DVector::<f64>::zeros(ELEMENT_DOFS * free);
+        let mut out = DVector::<f64>::zeros(D * free);
         let (mut w, mut dw) = (y[free], dy[free]);
         for k in (0..free).rev() {
             let rates = &self.propagators[k];
-            let mut block = props[k].dofs.transpose() * dw;
-            if let Some((_, db)) = rates {
-                block += db.transpose() * w;
+            let mut block = props[k].inverse.fixed_columns::<D>(6 - D).transpose() * dw;
+            if let Some((_, d_inverse)) = rates {
+                block += d_inverse.fixed_columns::<D>(6 - D).transpose() * w;
             }
-            out.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * k).copy_from(&block);
+            out.fixed_rows_mut::<D>(D * k).copy_from(&block);
             if k > 0 {
                 let mut next = dy[k] + props[k].upstream.transpose() * dw;
                 if let Some((dt, _)) = rates {
@@ -194,12 +206,14 @@ impl<'a> SystemRate<'a> {
                 nodal[e + 1] += local.fixed_rows::<7>(7);
             }
         }
-        // K: block-diagonal part d(K_e[2..6, 2..6]) x_e, and the last element through the loop.
+        // K: block-diagonal part dK_e x_e on the free deformations, and the last element
+        // through the loop.
         let mut stiffness = DVector::<f64>::zeros(x.len());
+        let d = self.system.transfer.axial.dofs_per_element();
         for (e, rates) in self.elements[..n - 1].iter().enumerate() {
             if let Some(r) = rates {
-                let block = r.stiffness.fixed_view::<5, 5>(1, 1) * x.fixed_rows::<ELEMENT_DOFS>(ELEMENT_DOFS * e);
-                stiffness.fixed_rows_mut::<ELEMENT_DOFS>(ELEMENT_DOFS * e).copy_from(&block);
+                let block = r.stiffness.view((6 - d, 6 - d), (d, d)) * x.rows(d * e, d);
+                stiffness.rows_mut(d * e, d).copy_from(&block);
             }
         }
         let last = &self.system.elements[n - 1];

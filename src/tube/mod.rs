@@ -1,5 +1,6 @@
 //! The physical description of a meter tube: material, fluid, centreline path, sensors, drive.
 
+use crate::assembly::Axial;
 use crate::geometry::path::Path;
 use nalgebra::Vector3;
 
@@ -56,6 +57,8 @@ pub struct Tube<T> {
     pub sensors: Sensors,
     /// Driven mode, 1-based (1 = the lowest).
     pub drive_mode: usize,
+    /// Which deformations the reduction keeps (`[model] axial`; the paper's: axially rigid).
+    pub axial: Axial,
 }
 
 mod limits;

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use coriolis::geometry::{Path, Section, Segment, SegmentShape};
-use coriolis::{Fluid, Material, Sensors, Tube};
+use coriolis::{Axial, Fluid, Material, Sensors, Tube};
 use nalgebra::Vector3;
 
 /// Path of the bundled U-tube fixture.
@@ -62,6 +62,7 @@ pub fn straight_tube(length: f64, elements: usize, direction: Vector3<f64>) -> T
         },
         sensors: Sensors { nodes: [elements / 4, 3 * elements / 4], direction },
         drive_mode: 1,
+        axial: Axial::Rigid,
     }
 }
 
@@ -95,5 +96,6 @@ pub fn spatial_tube() -> Tube<f64> {
         },
         sensors: Sensors { nodes: [3, 12], direction: Vector3::new(0.3, -0.2, 1.0).normalize() },
         drive_mode: 1,
+        axial: Axial::Rigid,
     }
 }
