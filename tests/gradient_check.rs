@@ -188,16 +188,15 @@ fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
 }
 
 /// Fine meshes on the chain: the hand-derived gradient of a 1024- and a 2000-element U agrees
-/// with central differences of the fast analysis for a node, a segment and a section parameter
-/// (the dense path ran out of memory at 800 elements), and with the dual numbers for the node
-/// and the section. A known limit of the dual oracle: for a segment parameter, which moves every
-/// node downstream, its rate of `K v` has entries 1e7 times those of `K v` itself on these
-/// meshes (5e14 against 6e7 at 512 elements), and their rounding reaches `v^H dA v`: the dual
-/// `d omega` is then off by about 3e-7 relative while hand and differences agree to 1e-9, so
-/// `gradcheck` reports a false FAIL there (see the README).
+/// with central differences of the fast analysis and with the dual numbers, for a node, a
+/// segment and a section parameter (the dense path ran out of memory at 800 elements). The dual
+/// numbers once gave a false FAIL for the segment parameter here: a segment parameter moves
+/// every node downstream, and its rate of `K v` has entries 1e7 times those of `K v` itself
+/// (5e14 against 6e7 at 512 elements), so the ulp by which num-dual's value parts differ from
+/// the f64 analysis reached `v^H dA v` (3e-7 relative). The dual path now refines the pair on
+/// its own value parts (`sensitivity::dual`).
 #[test]
 fn fine_meshes_pass_on_the_chain() {
-    use coriolis::verification::check::DIFFERENCE_TOLERANCE;
     for (factor, node) in [(64, 300), (125, 1000)] {
         let tube = common::refined_utube(factor);
         let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
@@ -211,11 +210,7 @@ fn fine_meshes_pass_on_the_chain() {
                 "{elements}: {} {}: hand {} dual {} fd {}",
                 row.parameter, row.quantity, row.hand, row.dual, row.fd
             );
-            if row.parameter.starts_with("segment.") {
-                assert!(row.rel_hand_fd <= DIFFERENCE_TOLERANCE, "{what}");
-            } else {
-                assert!(row.pass, "{what}");
-            }
+            assert!(row.pass, "{what}");
         }
     }
 }

@@ -305,8 +305,9 @@ pub fn accuracy_json(e: &Accuracy) -> Value {
     })
 }
 
-/// The readable discretization error estimate of a mesh of `elements` elements.
-pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
+/// The readable discretization error estimate of a mesh of `elements` elements in the axial
+/// model `axial`.
+pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
     let mut out = format!(
         "\nDiscretization error (Richardson extrapolation from {elements}, {} and {} elements, observed order {:.2})\n",
         2 * elements,
@@ -323,8 +324,13 @@ pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
         "  z      extrapolated {:.6e} rad s/kg, relative error of this mesh {:.2e}",
         e.z_extrapolated, e.z_relative_error
     );
-    let _ =
-        writeln!(out, "  (the mesh error only: the axially rigid elements of the paper's model are not refined away)");
+    let model = match axial {
+        Axial::Rigid => {
+            "the axially rigid elements of the paper's model are not refined away: compare [model] axial = \"flexible\""
+        }
+        Axial::Flexible => "its limit is the classical, axially flexible beam",
+    };
+    let _ = writeln!(out, "  (the mesh error only; {model})");
     out
 }
 
@@ -349,7 +355,7 @@ impl super::run::AnalyzeReport {
             out += &super::gradients_text(g);
         }
         if let Some(e) = &self.accuracy {
-            out += &accuracy_text(e, self.analysis.element_lengths.len());
+            out += &accuracy_text(e, self.analysis.element_lengths.len(), tube.axial);
         }
         out
     }

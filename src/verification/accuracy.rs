@@ -4,8 +4,8 @@
 //! With `f_1, f_2, f_4` on the meshes of `n`, `2n` and `4n` elements, the observed order is
 //! `p = log2((f_1 - f_2) / (f_2 - f_4))` (of omega, the smoother of the two), the extrapolated
 //! value `f* = f_4 + (f_4 - f_2) / (2^p - 1)` and the relative error of the unrefined result
-//! `|f_1 - f*| / |f*|`. This is the mesh error only: the model's own assumptions (axially rigid
-//! elements, section 3.2) are not refined away.
+//! `|f_1 - f*| / |f*|`. This is the mesh error only: the model's own assumptions (in the
+//! default `[model] axial = "rigid"`, axially rigid elements, section 3.3) are not refined away.
 
 use crate::analysis::{analyze, AnalysisError, Options};
 use crate::input::MAX_ELEMENTS;
