@@ -30,10 +30,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---|---|---|---|---|");
     for kind in [ModeKind::OutOfPlane, ModeKind::InPlane] {
-        let columns = [&coarse_rigid, &coarse_flexible, &fine_rigid, &fine_flexible].map(|a| family(a, kind));
-        let listed = columns.iter().map(Vec::len).min().unwrap_or(0);
-        for j in 0..listed {
-            let [a, b, c, d] = [0, 1, 2, 3].map(|i| columns[i][j]);
+        let [a, b, c, d] = [&coarse_rigid, &coarse_flexible, &fine_rigid, &fine_flexible].map(|a| family(a, kind));
+        for (j, (((a, b), c), d)) in a.iter().zip(&b).zip(&c).zip(&d).enumerate() {
             println!(
                 "| {} {} | {a:.2} | {b:.2} | {c:.2} | {d:.2} | {:+.3} % |",
                 kind.label(),
