@@ -55,6 +55,21 @@ def test_a_tube_as_toml_text_or_dict_is_the_same_tube():
     assert coriolis.analyze(tomllib.loads(text))["omega_rad_s"] == by_path
 
 
+def test_the_axial_model_is_a_tube_key(tmp_path):
+    tube = tomllib.loads(FIXTURE.read_text())
+    tube["model"] = {"axial": "flexible"}
+    result = coriolis.analyze(tube)
+    flexible = tmp_path / "flexible.toml"
+    flexible.write_text(FIXTURE.read_text() + '\n[model]\naxial = "flexible"\n')
+    reference = cli("analyze", str(flexible), "--json")
+    assert result["model"] == {"axial": "flexible"} and result["dofs"] == 90
+    assert [m["omega_rad_s"] for m in result["modes"]] == [m["omega_rad_s"] for m in reference["modes"]]
+    assert result["modes"][1]["omega_rad_s"] < coriolis.analyze(FIXTURE)["modes"][1]["omega_rad_s"]
+    tube["model"] = {"axial": "stretchy"}
+    with pytest.raises(ValueError, match="model.axial"):
+        coriolis.analyze(tube)
+
+
 def test_accuracy_and_pressure_flow_mirror_the_flags():
     result = coriolis.analyze(FIXTURE, accuracy=True, mass_flow=1.0)
     reference = cli("analyze", str(FIXTURE), "--json", "--accuracy", "--pressure-flow", "1")
