@@ -3,7 +3,7 @@
 //! with a vector, and the eigenvalue and eigenvector by Nelson's method (section 3.4.2).
 
 mod common;
-use coriolis::analysis::{analyze_with_state, reduced_system, Options};
+use coriolis::analysis::{analyze_with_state, reduced_system, Options, ReducedSystem};
 use coriolis::modal::gyroscopic::{refine, Eigenpair};
 use coriolis::sensitivity::nelson::EigenDerivative;
 use coriolis::sensitivity::shape_rates::ShapeRate;
@@ -14,6 +14,12 @@ use num_dual::Dual64;
 
 const PARAMETERS: [&str; 6] =
     ["node.5.y", "node.7.rot_x", "segment.1.roll", "segment.2.angle", "segment.0.length", "outer_diameter"];
+
+/// The reduced system on dual numbers seeded on `parameter`.
+fn dual_system(tube: &coriolis::Tube<f64>, parameter: &Parameter) -> ReducedSystem<Dual64> {
+    let mesh = parameter.shaped_mesh(tube, Dual64::new(0.0, 1.0));
+    reduced_system(&mesh, &tube.material, &tube.fluid, tube.axial).expect("dual reduction")
+}
 
 fn close(hand: &DVector<f64>, dual: &DVector<f64>, what: &str) {
     let scale = dual.amax().max(1e-300);
@@ -29,13 +35,7 @@ fn transfer_and_matrix_rates_match_dual_numbers() {
         let parameter = Parameter::parse(name, &tube).expect("name");
         let shape = ShapeRate::new(&tube, &analysis.mesh, &parameter);
         let rate = SystemRate::new(&tube, &analysis.mesh, state.chain(), &shape);
-        let dual = reduced_system(
-            &parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)),
-            &tube.material,
-            &tube.fluid,
-            tube.axial,
-        )
-        .expect("dual reduction");
+        let dual = dual_system(&tube, &parameter);
         let eps = |m: &DMatrix<Dual64>| m.map(|d| d.eps);
         // dF^(u)/dq applied to x: the rates of the nodal motion.
         let nodal = dual.transfer.nodal_motion(&x.map(Dual64::from));
@@ -68,13 +68,7 @@ fn nelson_eigenpair_rates_match_dual_newton() {
     let nelson = EigenDerivative::new(state.chain(), flow, &state.pair).expect("regular");
     for name in PARAMETERS {
         let parameter = Parameter::parse(name, &tube).expect("name");
-        let dual = reduced_system(
-            &parameter.shaped_mesh(&tube, Dual64::new(0.0, 1.0)),
-            &tube.material,
-            &tube.fluid,
-            tube.axial,
-        )
-        .expect("dual reduction");
+        let dual = dual_system(&tube, &parameter);
         let m = &dual.matrices;
         let damping = &m.coriolis_per_flow * Dual64::from(flow);
         let lift = |c: &Complex<f64>| Complex::new(Dual64::from(c.re), Dual64::from(c.im));
