@@ -64,15 +64,6 @@ fn node_shapes(drawn: &[(prop::sample::Index, [f64; 3], [f64; 3])], n: usize) ->
     shapes
 }
 
-/// The largest eigenvalue `omega^2` of `K phi = omega^2 M phi` (eq. 14, dense).
-fn largest_eigenvalue(tube: &Tube<f64>) -> f64 {
-    let system = coriolis::analysis::reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial)
-        .expect("reduction");
-    let (m, k) = (&system.matrices.mass, &system.matrices.stiffness);
-    let l_inv = m.clone().cholesky().expect("M positive definite").l().try_inverse().expect("invertible");
-    (&l_inv * k * l_inv.transpose()).symmetric_eigenvalues().max()
-}
-
 /// The tube as drawn (axially rigid) and with `[model] axial = "flexible"`.
 fn both_axial_models(rigid: &Tube<f64>) -> [Tube<f64>; 2] {
     [rigid.clone(), Tube { axial: Axial::Flexible, ..rigid.clone() }]
@@ -144,29 +135,29 @@ proptest! {
         if fast.solver != Solver::Chain {
             continue;
         }
-        // Agreement to 1e-11, or to the dense EVD's accuracy: it is backward stable, so its
-        // eigenvalues carry an absolute error of a few eps times the largest, lambda_max, and
-        // omega_j a relative one of eps lambda_max / (2 omega_j^2) (allowed 10 times). The
-        // flexible model's axial DOFs (E A / l^0) raise lambda_max by orders of magnitude.
-        let top = largest_eigenvalue(&tube);
-        let allowed = |omega: f64| 1e-11_f64.max(10.0 * f64::EPSILON * top / (omega * omega));
-        let relative = |a: f64, b: f64| (a - b).abs() / b.abs();
-        prop_assert!(relative(fast.omega, dense.omega) < allowed(dense.omega), "omega {} vs {}", fast.omega, dense.omega);
-        for (a, b) in fast.modes.iter().zip(&dense.modes) {
-            prop_assert!(relative(a.omega, b.omega) < allowed(b.omega), "mode {} vs {} on {:?} modes {:?}", a.omega, b.omega, tube, dense.modes);
-        }
-        // z carries the rounding of the small flow-induced phase (up to 1e-6 on slender tubes), on
-        // each solver its own: the chain's from `rounding_level`, the dense one's measured the
-        // same way (the outer diameter moved by a few units of its last digit).
+        // Each solver carries its own rounding, measured the same way on both (the outer
+        // diameter moved by a few units of its last digit): the chain's from `rounding_level`,
+        // the dense one's here. For omega it is about 1e-15 relative on the chain, and on the
+        // dense EVD up to 1e-11 on the flexible model, whose axial DOFs (E A / l^0) widen the
+        // spectrum; z carries the rounding of the small flow-induced phase (up to 1e-6 on slender
+        // tubes).
         let outer = Parameter::parse("outer_diameter", &tube).expect("parameter");
-        let dense_rounding = (1..=8)
-            .map(|k| {
-                let mesh = outer.shaped_mesh(&tube, k as f64 * 2.0 * f64::EPSILON * outer.nominal(&tube));
-                analyze_dense(&tube, mesh, &options).map_or(0.0, |a| (a.sensitivity - dense.sensitivity).abs())
-            })
-            .fold(0.0, f64::max);
-        let (_, z_rounding) = rounding_level(&tube).expect("rounding");
-        let tolerance = 1e-10 * dense.sensitivity + 10.0 * z_rounding.max(dense_rounding);
+        let (mut dense_omega_rounding, mut dense_z_rounding) = (0.0_f64, 0.0_f64);
+        for k in 1..=8 {
+            let mesh = outer.shaped_mesh(&tube, k as f64 * 2.0 * f64::EPSILON * outer.nominal(&tube));
+            if let Ok(a) = analyze_dense(&tube, mesh, &options) {
+                dense_omega_rounding = dense_omega_rounding.max((a.omega - dense.omega).abs());
+                dense_z_rounding = dense_z_rounding.max((a.sensitivity - dense.sensitivity).abs());
+            }
+        }
+        let (omega_rounding, z_rounding) = rounding_level(&tube).expect("rounding");
+        let allowed = 1e-11_f64.max(10.0 * omega_rounding.max(dense_omega_rounding) / dense.omega);
+        let relative = |a: f64, b: f64| (a - b).abs() / b.abs();
+        prop_assert!(relative(fast.omega, dense.omega) < allowed, "omega {} vs {}", fast.omega, dense.omega);
+        for (a, b) in fast.modes.iter().zip(&dense.modes) {
+            prop_assert!(relative(a.omega, b.omega) < allowed, "mode {} vs {} on {:?} modes {:?}", a.omega, b.omega, tube, dense.modes);
+        }
+        let tolerance = 1e-10 * dense.sensitivity + 10.0 * z_rounding.max(dense_z_rounding);
         prop_assert!((fast.sensitivity - dense.sensitivity).abs() <= tolerance, "z {} vs {}", fast.sensitivity, dense.sensitivity);
       }
     }

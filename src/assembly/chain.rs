@@ -21,10 +21,10 @@
 //! the number of negative eigenvalues of all `H_k` is the number of eigenvalues of
 //! `K phi = omega^2 M phi` below `sigma` (a Sturm count).
 
-use super::transfer::{per_element_dofs, Axial, Transfer};
+use super::transfer::{dof_columns, per_element_dofs, Axial, Transfer};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
-use nalgebra::{Complex, ComplexField, DVector, Matrix6, SMatrix, SVector};
+use nalgebra::{Complex, ComplexField, DMatrix, DVector, Matrix6, SMatrix, SVector};
 
 type Matrix7<T> = SMatrix<T, 7, 7>;
 type Matrix14<T> = SMatrix<T, ELEMENT_COORDINATES, ELEMENT_COORDINATES>;
@@ -137,12 +137,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
     pub fn shifted(&self, sigma: T) -> Option<ShiftedSolver<T>> {
         // The nodal matrix of -sigma M^(x) (none at sigma = 0, the stiffness alone).
         let inertia = sigma != T::zero();
-        let mut negative = 0;
-        let factor = self.eliminate(
-            |e: &Element<T>| inertia.then(|| e.mass * (-sigma)),
-            None,
-            |h: &Matrix6<T>| negative += negative_eigenvalues(h),
-        )?;
+        let (factor, negative) = self.eliminate(|e: &Element<T>| inertia.then(|| e.mass * (-sigma)), None, true)?;
         Some(ShiftedSolver { factor, negative })
     }
 
@@ -162,21 +157,22 @@ impl<'a, T: Real> ChainSystem<'a, T> {
                 }))
             },
             Some(pivot),
-            |_| (),
+            false,
         )
+        .map(|(factor, _)| factor)
     }
 
     /// The backward sweep of the module documentation for `A = K^(q) + DF^(x)H X DF^(x)`, with
     /// the element matrices `X_e = nodal(e)` (Hermitian; `None`: zero). `pivot` removes one DOF
-    /// of the first element; `inspect` sees each pivot `H_k` (as the leading block of a 6 x 6
-    /// matrix that is the identity elsewhere).
+    /// of the first element. With `count_inertia`, also the number of negative eigenvalues of
+    /// the pivots `H_k` (by their value parts; else 0).
     fn eliminate<N: ComplexField + Copy + From<T>>(
         &self,
         nodal: impl Fn(&Element<T>) -> Option<Matrix14<N>>,
         pivot: Option<usize>,
-        inspect: impl FnMut(&Matrix6<N>),
-    ) -> Option<ChainFactor<N>> {
-        per_element_dofs!(self.transfer.axial, D => self.eliminate_blocks::<N, D>(nodal, pivot, inspect))
+        count_inertia: bool,
+    ) -> Option<(ChainFactor<N>, usize)> {
+        per_element_dofs!(self.transfer.axial, D => self.eliminate_blocks::<N, D>(nodal, pivot, count_inertia))
     }
 
     /// [`ChainSystem::eliminate`] with `D` DOFs per element.
@@ -184,8 +180,8 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         &self,
         nodal: impl Fn(&Element<T>) -> Option<Matrix14<N>>,
         pivot: Option<usize>,
-        mut inspect: impl FnMut(&Matrix6<N>),
-    ) -> Option<ChainFactor<N>> {
+        count_inertia: bool,
+    ) -> Option<(ChainFactor<N>, usize)> {
         let n = self.elements.len();
         let props = &self.transfer.propagators;
         let lift = |x: &T| N::from(*x);
@@ -200,6 +196,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         // P at node n - 1: its share of both elements' X and the last element's stiffness.
         let outlet_stiffness = (outlet.transpose() * self.elements[n - 1].stiffness * outlet).map(|x| lift(&x));
         let mut p = block(&up, 1, 1) + block(&down, 0, 0) + outlet_stiffness;
+        let mut negative = 0;
         let mut pivots_inverse = vec![Matrix6::<N>::zeros(); n - 1];
         let mut feedback = vec![SMatrix::<N, 6, 7>::zeros(); n - 1];
         let propagators: Vec<_> =
@@ -208,14 +205,14 @@ impl<'a, T: Real> ChainSystem<'a, T> {
             down = up;
             up = if k > 0 { nodal(&self.elements[k - 1]) } else { None };
             let (t, inverse) = &propagators[k];
-            let (t, b) = (*t, inverse.fixed_columns::<D>(6 - D));
+            let (t, b) = (*t, dof_columns::<N, D>(inverse));
             let pb = p * b;
             let own = self.elements[k].stiffness.fixed_view::<D, D>(6 - D, 6 - D).map(|x| lift(&x));
             let h = own + b.transpose() * pb;
             let h = (h + h.adjoint()) * N::from(T::c(0.5));
-            let mut padded = Matrix6::<N>::identity();
-            padded.fixed_view_mut::<D, D>(0, 0).copy_from(&h);
-            inspect(&padded);
+            if count_inertia {
+                negative += negative_eigenvalues(&h);
+            }
             let h_inverse = match pivot.filter(|_| k == 0) {
                 Some(removed) => inverse_without(&h, removed)?,
                 None => h.try_inverse()?,
@@ -235,7 +232,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
                 feedback[k].fixed_rows_mut::<D>(0).copy_from(&f);
             }
         }
-        Some(ChainFactor { axial: self.transfer.axial, propagators, pivots_inverse, feedback })
+        Some((ChainFactor { axial: self.transfer.axial, propagators, pivots_inverse, feedback }, negative))
     }
 }
 
@@ -268,13 +265,14 @@ fn add_element_load<T: Real>(load: &mut [SVector<T, 7>], e: usize, f: &SVector<T
     load[e + 1] += f.fixed_rows::<7>(7);
 }
 
-/// Number of negative eigenvalues of a symmetric 6 x 6 matrix (by its value parts).
-fn negative_eigenvalues<T: Real>(h: &Matrix6<T>) -> usize {
-    let h = h.map(|x| x.re());
-    if h.cholesky().is_some() {
+/// Number of negative eigenvalues of a Hermitian matrix (by its value parts).
+fn negative_eigenvalues<N: ComplexField + Copy, const D: usize>(h: &SMatrix<N, D, D>) -> usize {
+    let h = h.map(|x| x.real());
+    if h.clone().cholesky().is_some() {
         return 0;
     }
-    h.symmetric_eigenvalues().iter().filter(|&&x| x < 0.0).count()
+    let zero = nalgebra::zero::<N::RealField>();
+    DMatrix::from_fn(D, D, |i, j| h[(i, j)].clone()).symmetric_eigenvalues().iter().filter(|x| **x < zero).count()
 }
 
 impl<N: ComplexField + Copy> ChainFactor<N> {
@@ -292,7 +290,7 @@ impl<N: ComplexField + Copy> ChainFactor<N> {
         for k in (0..props.len()).rev() {
             let (upstream, inverse) = &props[k];
             let mut h = q.fixed_rows_mut::<D>(D * k);
-            h += inverse.fixed_columns::<D>(6 - D).transpose() * p;
+            h += dof_columns::<N, D>(inverse).transpose() * p;
             if k > 0 {
                 p = upstream.transpose() * p - self.feedback[k].fixed_rows::<D>(0).adjoint() * h;
             }
@@ -301,7 +299,7 @@ impl<N: ComplexField + Copy> ChainFactor<N> {
         for (k, (upstream, inverse)) in props.iter().enumerate() {
             let mut slot = q.fixed_rows_mut::<D>(D * k);
             let dq = self.pivots_inverse[k].fixed_view::<D, D>(0, 0) * &slot - self.feedback[k].fixed_rows::<D>(0) * u;
-            u = upstream * u + inverse.fixed_columns::<D>(6 - D) * dq;
+            u = upstream * u + dof_columns::<N, D>(inverse) * dq;
             slot.copy_from(&dq);
         }
         q

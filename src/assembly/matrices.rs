@@ -12,7 +12,7 @@
 //! `X_kl = B_k^T T_{k+1}^T ... T_{l-1}^T (T_l^T S_{l+1} + U_l) B_l` and
 //! `X_lk = B_l^T (S_{l+1} T_l + L_l) T_{l-1} ... T_{k+1} B_k` for `k < l`.
 
-use super::transfer::{per_element_dofs, Transfer};
+use super::transfer::{dof_columns, per_element_dofs, Transfer};
 use crate::element::{Element, ELEMENT_COORDINATES};
 use crate::scalar::Real;
 use nalgebra::{DMatrix, Matrix6, SMatrix};
@@ -62,7 +62,7 @@ fn reduce_nodal_blocks<'a, T: Real, const D: usize>(
         composite[j - 1] = s;
     }
     for l in 0..free {
-        let b_l = &props[l].dofs::<D>();
+        let b_l = dof_columns::<T, D>(&props[l].inverse);
         let s_next = &composite[l];
         let diagonal = b_l.transpose() * s_next * b_l;
         out.fixed_view_mut::<D, D>(D * l, D * l).copy_from(&diagonal);
@@ -74,7 +74,7 @@ fn reduce_nodal_blocks<'a, T: Real, const D: usize>(
         let mut up = (t_l.transpose() * s_next + block(l, 0, 1)) * b_l;
         let mut down = b_l.transpose() * (s_next * t_l + block(l, 1, 0));
         for k in (0..l).rev() {
-            let b_k = &props[k].dofs::<D>();
+            let b_k = dof_columns::<T, D>(&props[k].inverse);
             let upper = b_k.transpose() * up;
             let lower = down * b_k;
             out.fixed_view_mut::<D, D>(D * k, D * l).copy_from(&upper);

@@ -13,7 +13,7 @@
 use crate::element::Element;
 use crate::geometry::path::Node;
 use crate::scalar::Real;
-use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SMatrixView, SVector};
 
 /// Coordinates per node: position (3) and Euler parameters (4).
 pub const NODE_COORDINATES: usize = 7;
@@ -71,16 +71,14 @@ pub struct Propagator<T> {
     /// `T_k = -A_k^-1 [D_p; 0]` (7 x 7): how the upstream node's motion carries over.
     pub upstream: SMatrix<T, 7, 7>,
     /// `A_k^-1`, with `A_k = [D_q; 0 0 0 lambda^T]` (7 x 7); its columns `6 - d..6` are
-    /// `B_k = A_k^-1 [S; 0]` ([`Propagator::dofs`]).
+    /// `B_k = A_k^-1 [S; 0]` ([`dof_columns`]).
     pub inverse: SMatrix<T, 7, 7>,
 }
 
-impl<T: Real> Propagator<T> {
-    /// `B_k` (7 x `D`): how the element's own `D` DOFs (its last `D` deformations) move its end
-    /// node.
-    pub fn dofs<const D: usize>(&self) -> SMatrix<T, 7, D> {
-        self.inverse.fixed_columns::<D>(6 - D).into_owned()
-    }
+/// `B_k` from `A_k^-1` (or its rate from `d(A_k^-1)`): the last `D` of its first six columns,
+/// those of the free deformations, as a view (no copy in the sweeps).
+pub fn dof_columns<N: nalgebra::Scalar, const D: usize>(inverse: &SMatrix<N, 7, 7>) -> SMatrixView<'_, N, 7, D> {
+    inverse.fixed_columns::<D>(6 - D)
 }
 
 /// The linearized kinematics of the reduced system.
@@ -176,7 +174,7 @@ impl<T: Real> Transfer<T> {
         let mut node = SVector::<T, 7>::zeros();
         motion.push(node);
         for (k, p) in self.propagators.iter().enumerate() {
-            node = p.upstream * node + p.inverse.fixed_columns::<D>(6 - D) * q.fixed_rows::<D>(D * k);
+            node = p.upstream * node + dof_columns::<T, D>(&p.inverse) * q.fixed_rows::<D>(D * k);
             motion.push(node);
         }
         motion.push(SVector::zeros());
@@ -195,7 +193,7 @@ impl<T: Real> Transfer<T> {
         let mut w = y[free];
         for k in (0..free).rev() {
             let p = &self.propagators[k];
-            out.fixed_rows_mut::<D>(D * k).copy_from(&(p.inverse.fixed_columns::<D>(6 - D).transpose() * w));
+            out.fixed_rows_mut::<D>(D * k).copy_from(&(dof_columns::<T, D>(&p.inverse).transpose() * w));
             if k > 0 {
                 w = y[k] + p.upstream.transpose() * w;
             }

@@ -10,7 +10,7 @@
 //! Each product costs O(n), so a parameter costs O(n) plus one solve in Nelson's method.
 
 use super::shape_rates::ShapeRate;
-use crate::assembly::transfer::per_element_dofs;
+use crate::assembly::transfer::{dof_columns, per_element_dofs};
 use crate::assembly::ChainSystem;
 use crate::element::{deformation, inertia, stiffness};
 use crate::geometry::path::{Mesh, Node};
@@ -131,10 +131,10 @@ impl<'a> SystemRate<'a> {
             let xk = x.fixed_rows::<D>(D * k);
             let mut next = p.upstream * du[k];
             if let Some((dt, d_inverse)) = rates {
-                next += dt * u[k] + d_inverse.fixed_columns::<D>(6 - D) * xk;
+                next += dt * u[k] + dof_columns::<f64, D>(d_inverse) * xk;
             }
             du.push(next);
-            u.push(p.upstream * u[k] + p.inverse.fixed_columns::<D>(6 - D) * xk);
+            u.push(p.upstream * u[k] + dof_columns::<f64, D>(&p.inverse) * xk);
         }
         u.push(Vector7::zeros());
         du.push(Vector7::zeros());
@@ -154,9 +154,9 @@ impl<'a> SystemRate<'a> {
         let (mut w, mut dw) = (y[free], dy[free]);
         for k in (0..free).rev() {
             let rates = &self.propagators[k];
-            let mut block = props[k].inverse.fixed_columns::<D>(6 - D).transpose() * dw;
+            let mut block = dof_columns::<f64, D>(&props[k].inverse).transpose() * dw;
             if let Some((_, d_inverse)) = rates {
-                block += d_inverse.fixed_columns::<D>(6 - D).transpose() * w;
+                block += dof_columns::<f64, D>(d_inverse).transpose() * w;
             }
             out.fixed_rows_mut::<D>(D * k).copy_from(&block);
             if k > 0 {
