@@ -21,24 +21,10 @@ use crate::sensitivity::dual::{dual_drive, DualDrive};
 use crate::sensitivity::hand::HandSensitivity;
 use crate::sensitivity::shape_rates::ShapeRate;
 use crate::sensitivity::system_rates::SystemRate;
-use crate::sensitivity::{Diameter, Parameter};
+use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 use nalgebra::DVector;
 use num_dual::Dual64;
-
-/// `d(outer, inner diameter)/dp` of every element.
-fn diameter_rates(mesh: &Mesh<f64>, parameter: &Parameter) -> Vec<(f64, f64)> {
-    mesh.segment_of_element
-        .iter()
-        .map(|&k| match *parameter {
-            Parameter::Section { diameter, segment } if segment.is_none_or(|s| s == k) => match diameter {
-                Diameter::Outer => (1.0, 0.0),
-                Diameter::Inner => (0.0, 1.0),
-            },
-            _ => (0.0, 0.0),
-        })
-        .collect()
-}
 
 /// The hand-derived rates of the measures of an analysed tube along `parameter`, the pressure
 /// drop at `mass_flow` (kg/s).
@@ -55,14 +41,15 @@ pub fn hand_measures(
     let lift = |x: f64, dx: f64| Dual64::new(x, dx);
     let nodes = &mesh.nodes;
     let d_lengths: Vec<f64> = (0..analysis.element_lengths.len())
-        .map(|e| initial_length_derivative(&nodes[e], &nodes[e + 1], &shape.nodes[e], &shape.nodes[e + 1]))
+        .map(|e| initial_length_derivative(&nodes[e], &nodes[e + 1], &shape.node(e), &shape.node(e + 1)))
         .collect();
-    let d_diameters = diameter_rates(mesh, parameter);
+    let d_diameters: Vec<(f64, f64)> = (0..mesh.element_count()).map(|e| shape.diameter(e)).collect();
     let moving = Mesh {
         origin: mesh.origin.map(Dual64::from),
         nodes: nodes
             .iter()
-            .zip(&shape.nodes)
+            .enumerate()
+            .map(|(j, n)| (n, shape.node(j)))
             .map(|(n, r)| Node {
                 position: n.position.zip_map(&r.position, lift),
                 euler: n.euler.zip_map(&r.euler, lift),

@@ -83,6 +83,20 @@ impl<T: Real> Section<T> {
         }
     }
 
+    /// `d(properties)` for the diameter rates `d_outer`, `d_inner`: the linear combination of
+    /// [`Section::outer_diameter_derivative`] and [`Section::inner_diameter_derivative`].
+    pub fn diameter_rate(&self, d_outer: T, d_inner: T) -> SectionProperties<T> {
+        let (a, b) = (self.outer_diameter_derivative(), self.inner_diameter_derivative());
+        let mix = |x: T, y: T| x * d_outer + y * d_inner;
+        SectionProperties {
+            area: mix(a.area, b.area),
+            fluid_area: mix(a.fluid_area, b.fluid_area),
+            bending_inertia: mix(a.bending_inertia, b.bending_inertia),
+            polar_inertia: mix(a.polar_inertia, b.polar_inertia),
+            torsion_constant: mix(a.torsion_constant, b.torsion_constant),
+        }
+    }
+
     /// The same section in another scalar type.
     pub fn map<U>(&self, f: impl Fn(T) -> U) -> Section<U> {
         Section { outer_diameter: f(self.outer_diameter), inner_diameter: f(self.inner_diameter) }

@@ -4,9 +4,11 @@
 //! the eigenpair by Nelson's method (section 3.4.2, [`super::nelson`]), of the nodal mode
 //! (eq. 17: `dv^(x) = dDF v + DF dv`), of the phase difference (eq. 20) and of `z` (eq. 19).
 
+use super::adjoint::{Adjoint, MeshGradient, Motion, Term, Variation};
 use super::nelson::{EigenDerivative, Functionals};
 use super::parameter::Parameter;
 use super::shape_rates::ShapeRate;
+use super::system_rates::Operator;
 use super::system_rates::SystemRate;
 use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::tube::Tube;
@@ -88,6 +90,76 @@ impl<'a> HandSensitivity<'a> {
             })
             .sum();
         (ds.im, self.sign * d_theta / tube.fluid.mass_flow)
+    }
+}
+
+/// The mesh gradients of the modal outputs ([`HandSensitivity::mesh_gradients`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModalGradients {
+    /// Of the drive frequency `omega` (rad/s).
+    pub omega: MeshGradient,
+    /// Of the sensitivity `z` (rad s/kg).
+    pub z: MeshGradient,
+    /// Of each listed undamped frequency (rad/s).
+    pub modes: Vec<MeshGradient>,
+}
+
+impl HandSensitivity<'_> {
+    /// The mesh gradients of `omega`, `z` and the undamped frequencies `modes` (`(omega_j,
+    /// phi_j)` with `phi_j^T M phi_j = 1`) by the adjoint form ([`super::adjoint`]), from the
+    /// same first variations as [`HandSensitivity::derivative_along`]:
+    /// `d omega = Im(w^T dA v)` ([`EigenDerivative::eigenvalue_left`]); per sensor, eq. (20) is
+    /// `Re(kappa d(motion))` with `kappa = -Im(m)/Re(m)^2 - i/Re(m)` for its motion `m`, and
+    /// `d(motion) = d . (dDF v)_node + l^T dA v - (r^T v)/2 v^T dM v`
+    /// ([`EigenDerivative::functional_lefts`]); and
+    /// `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)`.
+    pub fn mesh_gradients(&self, modes: &[(f64, DVector<f64>)]) -> ModalGradients {
+        let tube = self.tube;
+        let (s, v) = (self.state.pair.eigenvalue, &self.state.pair.vector);
+        let flow = tube.fluid.mass_flow;
+        let mut adjoint = Adjoint::new(tube, &self.analysis.mesh, self.state.chain());
+        let v_field = adjoint.field(v);
+        let w_field = adjoint.field(&self.eigen.eigenvalue_left());
+        // Re(c l^T dA v), dA = s^2 dM + s Q d(C/Q) + dK.
+        let rate_of_a = |left: usize, c: Complex<f64>| {
+            [(Operator::Mass, c * s * s), (Operator::Coriolis, c * s * flow), (Operator::Stiffness, c)]
+                .map(|(operator, coefficient)| Term { left, operator, right: v_field, coefficient })
+        };
+        let omega = Variation { terms: rate_of_a(w_field, Complex::new(0.0, -1.0)).into(), motions: Vec::new() };
+        let mut z = Variation::default();
+        let d = &tube.sensors.direction;
+        let mut axis = SVector::<f64, 7>::zeros();
+        axis.fixed_rows_mut::<3>(0).copy_from(d);
+        let lefts = self.eigen.functional_lefts(&self.sensors);
+        for ((&node, (left, r_v)), sign) in tube.sensors.nodes.iter().zip(lefts).zip([1.0, -1.0]) {
+            let at = adjoint.motion(v_field, node);
+            let motion = Complex::new(axis.dot(&at.column(0)), axis.dot(&at.column(1)));
+            let kappa = Complex::new(-motion.im / (motion.re * motion.re), -1.0 / motion.re);
+            let gamma = kappa * (self.sign * sign / flow);
+            let l_field = adjoint.field(&left);
+            z.terms.extend(rate_of_a(l_field, gamma));
+            z.terms.push(Term {
+                left: v_field,
+                operator: Operator::Mass,
+                right: v_field,
+                coefficient: -gamma * r_v * 0.5,
+            });
+            z.motions.push(Motion { field: v_field, node, weight: axis, coefficient: gamma });
+        }
+        let mut variations = vec![omega, z];
+        for (omega_j, phi) in modes {
+            let f = adjoint.field(&phi.map(|x| Complex::new(x, 0.0)));
+            let term = |operator, c: f64| Term { left: f, operator, right: f, coefficient: Complex::new(c, 0.0) };
+            variations.push(Variation {
+                terms: vec![term(Operator::Stiffness, 0.5 / omega_j), term(Operator::Mass, -0.5 * omega_j)],
+                motions: Vec::new(),
+            });
+        }
+        // One gradient per variation: omega, z, then the modes.
+        let mut gradients = adjoint.gradients(&variations);
+        let modes = gradients.split_off(2);
+        let z = gradients.swap_remove(1);
+        ModalGradients { omega: gradients.swap_remove(0), z, modes }
     }
 }
 

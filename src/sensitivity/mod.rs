@@ -3,6 +3,7 @@
 //! ([`hand`], with [`nelson`]), dual numbers ([`dual`]) and finite differences
 //! ([`finite_difference`]); [`crate::verification::check`] compares them.
 
+pub mod adjoint;
 pub mod dual;
 pub mod finite_difference;
 pub mod hand;

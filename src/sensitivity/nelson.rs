@@ -107,6 +107,31 @@ impl<'a> EigenDerivative<'a> {
     }
 }
 
+impl EigenDerivative<'_> {
+    /// The eigenvalue rate as one bilinear form in `dA`: `ds = w^T dA v` with `w = -conj(v) / u^T (2 s M + C) v`.
+    pub fn eigenvalue_left(&self) -> DVector<C64> {
+        self.pair.vector.map(|c| -c.conj() / self.denominator)
+    }
+
+    /// The adjoint form of the prepared functionals as bilinear forms in the matrix rates: for
+    /// each row `r`, `(l, r^T v)` with `r^T dv = l^T dA v - (r^T v) / 2 v^T dM v`. Substituting
+    /// `ds = w^T dA v` ([`EigenDerivative::eigenvalue_left`]) into
+    /// `r^T dv = y^T f + c r^T v` gives `l = -y + (r^T v) y_Mv + ((r^T v) y_Mv^T t - y^T t) w`
+    /// with the tangent `t = (2 s M + C) v`.
+    pub fn functional_lefts(&self, functionals: &Functionals) -> Vec<(DVector<C64>, C64)> {
+        let w = self.eigenvalue_left();
+        let (rows, m_v) = functionals.adjoint.split_at(functionals.adjoint.len() - 1);
+        let m_v_t = m_v[0].dot(&self.tangent);
+        rows.iter()
+            .zip(&functionals.along_mode)
+            .map(|(y, &r_v)| {
+                let beta = r_v * m_v_t - y.dot(&self.tangent);
+                (&m_v[0] * r_v - y + &w * beta, r_v)
+            })
+            .collect()
+    }
+}
+
 /// Linear functionals of the eigenvector rate prepared by [`EigenDerivative::functionals`].
 pub struct Functionals {
     /// `r_i^T v`.

@@ -19,12 +19,18 @@ use crate::tube::Tube;
 use nalgebra::{Vector3, Vector4};
 use std::borrow::Cow;
 
-/// Rate of the initial shape along one parameter.
+/// Rate of the initial shape along one parameter, stored over the window it changes (one node
+/// for a node parameter, the nodes downstream for a path parameter, a segment's elements for a
+/// section parameter), so that a node parameter costs O(1) however fine the mesh.
 pub struct ShapeRate {
-    /// `d x^0/dp` and `d lambda^0/dp` of each node (zero where the node does not move).
-    pub nodes: Vec<Node<f64>>,
-    /// `d(section constants)/dp` of each element, where the section changes.
-    pub sections: Vec<Option<SectionProperties<f64>>>,
+    /// The first node that moves.
+    pub first_node: usize,
+    /// `d x^0/dp` and `d lambda^0/dp` of nodes `first_node..` (every other node is still).
+    pub moving: Vec<Node<f64>>,
+    /// The first element whose section changes.
+    pub first_element: usize,
+    /// `d(outer, inner diameter)/dp` of elements `first_element..` (every other is unchanged).
+    pub diameters: Vec<(f64, f64)>,
 }
 
 /// `(0, w)/2 * lambda`: the rate of Euler parameters under a world angular velocity `w`.
@@ -37,33 +43,72 @@ fn still() -> Node<f64> {
 }
 
 impl ShapeRate {
+    /// The rate of node `j`.
+    pub fn node(&self, j: usize) -> Node<f64> {
+        j.checked_sub(self.first_node).and_then(|i| self.moving.get(i)).copied().unwrap_or_else(still)
+    }
+
+    /// `d(outer, inner diameter)/dp` of element `e`.
+    pub fn diameter(&self, e: usize) -> (f64, f64) {
+        e.checked_sub(self.first_element).and_then(|i| self.diameters.get(i)).copied().unwrap_or((0.0, 0.0))
+    }
+
+    /// `d(section constants)/dp` of element `e` of `mesh`, where its section changes.
+    pub fn section(&self, mesh: &Mesh<f64>, e: usize) -> Option<SectionProperties<f64>> {
+        let (outer, inner) = self.diameter(e);
+        (outer != 0.0 || inner != 0.0).then(|| mesh.sections[e].diameter_rate(outer, inner))
+    }
+
+    /// The elements whose nodes or section change: those that touch a moving node, and those
+    /// of the changed sections (a range of element indices).
+    pub fn elements(&self, element_count: usize) -> std::ops::Range<usize> {
+        let nodes = if self.moving.is_empty() {
+            element_count..0
+        } else {
+            self.first_node.saturating_sub(1)..(self.first_node + self.moving.len()).min(element_count)
+        };
+        let sections = self.first_element..self.first_element + self.diameters.len();
+        match (nodes.is_empty(), sections.is_empty()) {
+            (true, _) => sections,
+            (_, true) => nodes,
+            _ => nodes.start.min(sections.start)..nodes.end.max(sections.end),
+        }
+    }
+
     /// The rates of `mesh` (the tube's nominal mesh) along `parameter`.
     pub fn new(tube: &Tube<f64>, mesh: &Mesh<f64>, parameter: &Parameter) -> ShapeRate {
         let n = mesh.element_count();
         let shapes = &tube.path.node_shapes;
         let shape_of = |node: usize| shapes.iter().find(|s| s.index == node);
-        let mut nodes = vec![still(); n + 1];
-        let mut sections = vec![None; n];
+        let one = |first_node: usize, node: Node<f64>| ShapeRate {
+            first_node,
+            moving: vec![node],
+            first_element: 0,
+            diameters: Vec::new(),
+        };
         match *parameter {
             Parameter::Section { diameter, segment } => {
-                for (e, slot) in sections.iter_mut().enumerate() {
-                    if segment.is_none_or(|k| k == mesh.segment_of_element[e]) {
-                        let s = &mesh.sections[e];
-                        *slot = Some(match diameter {
-                            Diameter::Outer => s.outer_diameter_derivative(),
-                            Diameter::Inner => s.inner_diameter_derivative(),
-                        });
-                    }
-                }
+                let rate = match diameter {
+                    Diameter::Outer => (1.0, 0.0),
+                    Diameter::Inner => (0.0, 1.0),
+                };
+                let inside = |e: &usize| segment.is_none_or(|k| k == mesh.segment_of_element[*e]);
+                let first = (0..n).find(inside).unwrap_or(n);
+                let count = (first..n).take_while(inside).count();
+                ShapeRate { first_node: 0, moving: Vec::new(), first_element: first, diameters: vec![rate; count] }
             }
-            Parameter::NodePosition { node, axis } => nodes[node].position[axis] = 1.0,
+            Parameter::NodePosition { node, axis } => {
+                let mut rate = still();
+                rate.position[axis] = 1.0;
+                one(node, rate)
+            }
             Parameter::NodeRotation { node, axis } => {
                 let rotation = shape_of(node).map_or(Vector3::zeros(), |s| s.rotation);
                 let dq = euler::rotation_vector_jacobian(&rotation).column(axis).into_owned();
                 // The node's triad on the path: lambda_path = conj(q(r)) * lambda.
                 let turn = euler::conjugate(&euler::from_rotation_vector(&rotation));
                 let on_path = euler::multiply(&turn, &mesh.nodes[node].euler);
-                nodes[node].euler = euler::multiply(&dq, &on_path);
+                one(node, Node { position: Vector3::zeros(), euler: euler::multiply(&dq, &on_path) })
             }
             Parameter::Segment { segment, dimension } => {
                 // The path's own nodes, before the node shapes: the ones the path parameters move.
@@ -74,7 +119,8 @@ impl ShapeRate {
                 let (tangent, normal) = tube.path.segment_frames()[segment];
                 let start = centreline.nodes[first].position;
                 let end = centreline.nodes[first + m].position;
-                for (j, rate) in nodes.iter_mut().enumerate().skip(first + 1) {
+                let mut moving = vec![still(); n - first];
+                for (j, rate) in (first + 1..).zip(moving.iter_mut()) {
                     let node = &centreline.nodes[j];
                     let k = (j - first).min(m) as f64;
                     let fraction = k / m as f64;
@@ -111,8 +157,8 @@ impl ShapeRate {
                         rate.euler = euler::multiply(&euler::from_rotation_vector(&shape.rotation), &rate.euler);
                     }
                 }
+                ShapeRate { first_node: first + 1, moving, first_element: 0, diameters: Vec::new() }
             }
         }
-        ShapeRate { nodes, sections }
     }
 }

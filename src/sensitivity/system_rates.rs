@@ -63,8 +63,9 @@ impl<'a> SystemRate<'a> {
         let mut elements: Vec<Option<Box<ElementRate>>> = Vec::with_capacity(n);
         let still = |node: &Node<f64>| node.position.norm() == 0.0 && node.euler.norm() == 0.0;
         for e in 0..n {
-            let (p, q, dp, dq) = (&mesh.nodes[e], &mesh.nodes[e + 1], &rate.nodes[e], &rate.nodes[e + 1]);
-            if still(dp) && still(dq) && rate.sections[e].is_none() {
+            let (p, q, dp, dq) = (&mesh.nodes[e], &mesh.nodes[e + 1], &rate.node(e), &rate.node(e + 1));
+            let d_section = rate.section(mesh, e);
+            if still(dp) && still(dq) && d_section.is_none() {
                 elements.push(None);
                 continue;
             }
@@ -72,7 +73,7 @@ impl<'a> SystemRate<'a> {
             let l0 = element.initial_length;
             let dl0 = deformation::initial_length_derivative(p, q, dp, dq);
             let props = mesh.sections[e].properties();
-            let d_props = rate.sections[e].unwrap_or_else(SectionProperties::zero);
+            let d_props = d_section.unwrap_or_else(SectionProperties::zero);
             let (rho, rho_f) = (tube.material.density, tube.fluid.density);
             let kinematics = inertia::InertiaKinematics::new(p, q, l0, dp, dq, dl0);
             let mass = inertia::mass_matrix_derivative(
@@ -99,14 +100,15 @@ impl<'a> SystemRate<'a> {
             .iter()
             .enumerate()
             .map(|(k, prop)| {
-                let turned = rate.nodes[k + 1].euler.norm() != 0.0;
+                let turn = rate.node(k + 1).euler;
+                let turned = turn.norm() != 0.0;
                 if elements[k].is_none() && !turned {
                     return None;
                 }
                 let jacobian = elements[k].as_ref().map_or(SMatrix::<f64, 6, 14>::zeros(), |r| r.jacobian);
                 let mut da = Matrix7::zeros();
                 da.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian.fixed_columns::<7>(7));
-                da.fixed_view_mut::<1, 4>(6, 3).copy_from(&rate.nodes[k + 1].euler.transpose());
+                da.fixed_view_mut::<1, 4>(6, 3).copy_from(&turn.transpose());
                 let mut dp = Matrix7::zeros();
                 dp.fixed_view_mut::<6, 7>(0, 0).copy_from(&jacobian.fixed_columns::<7>(0));
                 let inverse_da = -prop.inverse * da;
