@@ -4,10 +4,9 @@
 
 mod common;
 use coriolis::analysis::{analyze_with_state, Options};
-use coriolis::design::rates::{dual_measures, hand_measures};
+use coriolis::design::rates::{dual_measures, HandRates};
 use coriolis::design::{Criterion, Measures, Selection};
 use coriolis::sensitivity::finite_difference::{step, RELATIVE_STEP};
-use coriolis::sensitivity::hand::HandSensitivity;
 use coriolis::sensitivity::Parameter;
 use coriolis::verification::check::{gradient_check, listed_modes};
 use coriolis::Tube;
@@ -15,11 +14,11 @@ use coriolis::Tube;
 fn members_agree(tube: &Tube<f64>, names: &[&str]) {
     let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let selection = Selection::of(&a);
-    let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum()).expect("derivatives");
     let flow = 1.0;
+    let hand = HandRates::new(tube, &a, &state, flow).expect("derivatives");
     for name in names {
         let parameter = Parameter::parse(name, tube).expect("name");
-        let by_hand = hand_measures(tube, &a, &state, &hand, &parameter, flow);
+        let by_hand = hand.measures(&parameter);
         let by_dual = dual_measures(tube, &a, &state, &parameter, flow).expect("dual");
         let scale = step(&parameter, tube) / RELATIVE_STEP;
         for criterion in Criterion::all(a.modes.len()) {

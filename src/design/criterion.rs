@@ -178,56 +178,76 @@ impl Criterion {
         }
     }
 
-    /// The members of the criterion; a member that does not exist on this design (the bend
-    /// radius of a straight element, the clearance of a tube that never comes back towards
-    /// itself, the ratio without a second mode) is `+infinity`.
-    pub fn members<T: Real>(&self, m: &Measures<T>, s: &Selection) -> Vec<T> {
+    /// The number of members of the criterion on `m`.
+    pub fn member_count<T: Real>(&self, m: &Measures<T>, s: &Selection) -> usize {
+        use Criterion::*;
+        match self {
+            ModeSeparation => (0..m.modes.len()).filter(|&j| j != s.drive).count(),
+            EnvelopeMin(_) | EnvelopeMax(_) => m.samples.len(),
+            BendRadius | BendRadiusPerDiameter => m.lengths.len(),
+            ElementTurn => m.turns.len(),
+            // Without a design pressure the tube has no wall stress to speak of: one member, none.
+            WallStress if m.hoop_stresses.iter().all(|s| s.re() == 0.0) => 1,
+            WallStress => m.hoop_stresses.len(),
+            _ => 1,
+        }
+    }
+
+    /// Member `k` of the criterion (`k < member_count`); a member that does not exist on this
+    /// design (the bend radius of a straight element, the clearance of a tube that never comes
+    /// back towards itself, the ratio without a second mode) is `+infinity`. Each member reads
+    /// only the few measures it is made of, so that its rate costs O(1).
+    pub fn member<T: Real>(&self, m: &Measures<T>, s: &Selection, k: usize) -> T {
         use Criterion::*;
         let infinite = || T::c(f64::INFINITY);
-        let others = || (0..m.modes.len()).filter(move |&j| j != s.drive);
         match *self {
-            Omega => vec![m.omega],
-            Sensitivity => vec![m.z],
-            TimeLag => vec![m.z / m.omega],
-            Length => vec![m.lengths.iter().fold(T::zero(), |a, &l| a + l)],
-            PressureDrop => vec![m.pressure_drop],
-            ModeOmega(j) => vec![m.modes.get(j).copied().unwrap_or_else(infinite)],
-            FrequencyRatio => vec![s.coriolis.map_or_else(infinite, |j| m.modes[j] / m.omega)],
-            ModeSeparation => others().map(|j| (m.modes[j] / m.omega - T::one()).abs()).collect(),
-            EnvelopeMin(a) | EnvelopeMax(a) => m.samples.iter().map(|x| x[a]).collect(),
+            Omega => m.omega,
+            Sensitivity => m.z,
+            TimeLag => m.z / m.omega,
+            Length => m.length,
+            PressureDrop => m.pressure_drop,
+            ModeOmega(j) => m.modes.get(j).copied().unwrap_or_else(infinite),
+            FrequencyRatio => s.coriolis.map_or_else(infinite, |j| m.modes[j] / m.omega),
+            ModeSeparation => {
+                let j = if k < s.drive { k } else { k + 1 };
+                (m.modes[j] / m.omega - T::one()).abs()
+            }
+            EnvelopeMin(a) | EnvelopeMax(a) => m.samples[k][a],
             Extent(a) => {
                 let (least, largest) = s.extremes[a];
-                vec![m.samples[largest][a] - m.samples[least][a]]
+                m.samples[largest][a] - m.samples[least][a]
             }
-            BendRadius | BendRadiusPerDiameter => (0..m.lengths.len())
-                .map(|e| {
-                    let angle = tangent_angle(&m.tangents[e], &m.tangents[e + 1]);
-                    if angle.re() <= 1e-12 {
-                        return infinite();
-                    }
-                    let radius = m.lengths[e] / angle;
-                    if *self == BendRadius {
-                        radius
-                    } else {
-                        radius / m.diameters[e]
-                    }
-                })
-                .collect(),
-            Clearance | ClearancePerDiameter => vec![s.clearance.map_or_else(infinite, |(i, j)| {
+            BendRadius | BendRadiusPerDiameter => {
+                let angle = tangent_angle(&m.tangents[k], &m.tangents[k + 1]);
+                if angle.re() <= 1e-12 {
+                    return infinite();
+                }
+                let radius = m.lengths[k] / angle;
+                if *self == BendRadius {
+                    radius
+                } else {
+                    radius / m.diameters[k]
+                }
+            }
+            Clearance | ClearancePerDiameter => s.clearance.map_or_else(infinite, |(i, j)| {
                 let gap = (m.samples[i] - m.samples[j]).norm();
                 if *self == Clearance {
                     gap
                 } else {
                     gap * T::c(2.0) / (m.diameters[element_of(i)] + m.diameters[element_of(j)])
                 }
-            })],
-            ElementTurn => m.turns.clone(),
-            // Without a design pressure the tube has no wall stress to speak of.
-            WallStress if m.hoop_stresses.iter().all(|s| s.re() == 0.0) => vec![infinite()],
-            WallStress => m.hoop_stresses.clone(),
-            Outlet(a) => vec![m.samples[m.samples.len() - 1][a]],
-            OutletDirection(a) => vec![m.tangents[m.tangents.len() - 1][a]],
+            }),
+            ElementTurn => m.turns[k],
+            WallStress if m.hoop_stresses[k].re() == 0.0 => infinite(),
+            WallStress => m.hoop_stresses[k],
+            Outlet(a) => m.samples[m.samples.len() - 1][a],
+            OutletDirection(a) => m.tangents[m.tangents.len() - 1][a],
         }
+    }
+
+    /// The members of the criterion ([`Criterion::member`]).
+    pub fn members<T: Real>(&self, m: &Measures<T>, s: &Selection) -> Vec<T> {
+        (0..self.member_count(m, s)).map(|k| self.member(m, s, k)).collect()
     }
 
     /// What member `k` is, for reports: `sample 12`, `element 3`, `mode 2` (1-based modes).
@@ -254,15 +274,18 @@ impl Criterion {
         }
     }
 
+    /// The active member at the design of `values` if it exists there (is finite): the one
+    /// whose rate is the criterion's rate.
+    pub fn active_member(&self, values: &Measures<f64>, s: &Selection) -> Option<usize> {
+        let members = self.members(values, s);
+        let active = self.active(&members);
+        members.get(active).filter(|v| v.is_finite()).map(|_| active)
+    }
+
     /// The criterion's rate along a parameter: the rate (dual part of `rates`) of its active
     /// member at the design of `values`; zero if it has none.
     pub fn rate(&self, values: &Measures<f64>, rates: &Measures<num_dual::Dual64>, s: &Selection) -> f64 {
-        let members = self.members(values, s);
-        let active = self.active(&members);
-        match members.get(active) {
-            Some(v) if v.is_finite() => self.members(rates, s)[active].eps,
-            _ => 0.0,
-        }
+        self.active_member(values, s).map_or(0.0, |k| self.member(rates, s, k).eps)
     }
 
     /// The criterion's value: its active member (`+infinity` if it has none).

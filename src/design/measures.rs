@@ -51,6 +51,8 @@ pub struct Measures<T> {
     pub modes: Vec<T>,
     /// Element lengths `l^0` (m).
     pub lengths: Vec<T>,
+    /// Centreline length, their sum (m).
+    pub length: T,
     /// Each node's tangent `e_1`.
     pub tangents: Vec<Vector3<T>>,
     /// Each element's turn: the angle between its two node triads (rad).
@@ -90,7 +92,29 @@ impl<T: Real> Measures<T> {
                 (outer + inner) / (outer - inner) * T::c(design_pressure)
             })
             .collect();
-        Measures { omega, z, modes, lengths, tangents, turns, samples, diameters, hoop_stresses, pressure_drop }
+        let length = lengths.iter().fold(T::zero(), |a, &l| a + l);
+        Measures { omega, z, modes, lengths, length, tangents, turns, samples, diameters, hoop_stresses, pressure_drop }
+    }
+}
+
+impl<T: nalgebra::Scalar + Copy> Measures<T> {
+    /// The measures with `f` applied to every number (for example lifted into dual numbers).
+    pub fn map<U: nalgebra::Scalar>(&self, f: impl Fn(T) -> U) -> Measures<U> {
+        let all = |v: &[T]| v.iter().map(|&x| f(x)).collect();
+        let points = |v: &[Vector3<T>]| v.iter().map(|x| x.map(&f)).collect();
+        Measures {
+            omega: f(self.omega),
+            z: f(self.z),
+            modes: all(&self.modes),
+            lengths: all(&self.lengths),
+            length: f(self.length),
+            tangents: points(&self.tangents),
+            turns: all(&self.turns),
+            samples: points(&self.samples),
+            diameters: all(&self.diameters),
+            hoop_stresses: all(&self.hoop_stresses),
+            pressure_drop: f(self.pressure_drop),
+        }
     }
 }
 

@@ -2,91 +2,186 @@
 //! on dual numbers (value and rate) so that every criterion's rate follows from the same
 //! [`super::criterion`] code:
 //!
-//! - [`hand_measures`]: the hand-derived rates: the shape rates of the nodes and sections,
-//!   `dl^0` (section 3.1.2), `d omega` and `d z` ([`HandSensitivity`]), the listed frequencies'
-//!   `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` (`phi_j^T M phi_j = 1`) and
-//!   the centreline, the tangents and the pressure drop (through its generic formula on the
-//!   moving mesh) then carry them by the chain rule.
+//! - [`HandRates`]: the hand-derived rates: `d omega`, `d z` and the listed frequencies'
+//!   `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` (`phi_j^T M phi_j = 1`) from
+//!   their mesh gradients (the adjoint form, [`HandSensitivity::mesh_gradients`]) along the
+//!   shape rate of the nodes and sections, and the centreline, the tangents and the pressure
+//!   drop through their generic formulas on the part of the mesh that moves, at the
+//!   hand-derived node rates and `dl^0` (section 3.1.2).
 //! - [`dual_measures`]: the generic element and transfer code on dual numbers seeded on the
 //!   parameter, with the chain operators in dual arithmetic ([`dual_drive`]).
 
 use super::criterion::Criterion;
-use super::measures::{Measures, Selection};
+use super::measures::{Measures, Selection, SAMPLES_PER_ELEMENT};
 use super::pressure::pressure_drop_pascal;
 use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
 use crate::geometry::path::{Mesh, Node};
 use crate::geometry::section::Section;
 use crate::sensitivity::dual::{dual_drive, DualDrive};
-use crate::sensitivity::hand::HandSensitivity;
+use crate::sensitivity::hand::{HandSensitivity, ModalGradients};
 use crate::sensitivity::shape_rates::ShapeRate;
-use crate::sensitivity::system_rates::SystemRate;
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 use nalgebra::DVector;
 use num_dual::Dual64;
+use std::ops::Range;
 
-/// The hand-derived rates of the measures of an analysed tube along `parameter`, the pressure
-/// drop at `mass_flow` (kg/s).
-pub fn hand_measures(
-    tube: &Tube<f64>,
-    analysis: &Analysis,
-    state: &DriveState,
-    hand: &HandSensitivity,
-    parameter: &Parameter,
+/// The hand-derived rates of the measures of an analysed tube, prepared once for any number of
+/// parameters: the mesh gradients of `omega`, `z` and the listed frequencies (the adjoint form,
+/// [`HandSensitivity::mesh_gradients`]) and the values as dual numbers, so that a parameter's
+/// rates cost the window of the mesh it changes: O(1) for a node parameter.
+pub struct HandRates<'a> {
+    tube: &'a Tube<f64>,
+    analysis: &'a Analysis,
+    gradients: ModalGradients,
+    /// The measures' values, with zero rates.
+    nominal: Measures<Dual64>,
     mass_flow: f64,
-) -> Measures<Dual64> {
-    let mesh = &analysis.mesh;
-    let shape = ShapeRate::new(tube, mesh, parameter);
-    let lift = |x: f64, dx: f64| Dual64::new(x, dx);
-    let nodes = &mesh.nodes;
-    let d_lengths: Vec<f64> = (0..analysis.element_lengths.len())
-        .map(|e| initial_length_derivative(&nodes[e], &nodes[e + 1], &shape.node(e), &shape.node(e + 1)))
-        .collect();
-    let d_diameters: Vec<(f64, f64)> = (0..mesh.element_count()).map(|e| shape.diameter(e)).collect();
-    let moving = Mesh {
-        origin: mesh.origin.map(Dual64::from),
-        nodes: nodes
-            .iter()
-            .enumerate()
-            .map(|(j, n)| (n, shape.node(j)))
-            .map(|(n, r)| Node {
-                position: n.position.zip_map(&r.position, lift),
-                euler: n.euler.zip_map(&r.euler, lift),
-            })
-            .collect(),
-        sections: mesh
-            .sections
-            .iter()
-            .zip(&d_diameters)
-            .map(|(s, &(d_outer, d_inner))| Section {
-                outer_diameter: lift(s.outer_diameter, d_outer),
-                inner_diameter: lift(s.inner_diameter, d_inner),
-            })
-            .collect(),
-        segment_of_element: mesh.segment_of_element.clone(),
-    };
-    let lengths: Vec<Dual64> = analysis.element_lengths.iter().zip(&d_lengths).map(|(&l, &dl)| lift(l, dl)).collect();
-    let rate = SystemRate::new(tube, mesh, state.chain(), &shape);
-    let (d_omega, d_z) = hand.derivative_along(&rate);
-    let modes = (0..analysis.modes.len())
-        .map(|j| {
-            let phi: DVector<f64> = state.undamped.shapes.column(j).into_owned();
-            let (u, du) = rate.forward(&phi);
-            let [dm, _, dk] = rate.products(&phi, &u, &du);
-            let omega = state.undamped.omegas[j];
-            lift(omega, (phi.dot(&dk) - omega * omega * phi.dot(&dm)) / (2.0 * omega))
-        })
-        .collect();
-    // The pressure drop's rate: its generic formula on the moving mesh (the hand-derived node,
-    // section and length rates), as for the geometric measures.
-    let pressure = pressure_drop_pascal(&moving, &lengths, &tube.fluid, mass_flow);
-    let (omega, z) = (lift(analysis.omega, d_omega), lift(analysis.sensitivity, d_z));
-    Measures::new(&moving, lengths, omega, z, modes, pressure, tube.fluid.design_pressure)
 }
 
-/// The hand-derived rates of the measures along each of `parameters` (the eigen factorizations
-/// shared), the pressure drop at `mass_flow` (kg/s).
+impl<'a> HandRates<'a> {
+    /// Prepare the rates of an analysed tube, the pressure drop at `mass_flow` (kg/s).
+    pub fn new(
+        tube: &'a Tube<f64>,
+        analysis: &'a Analysis,
+        state: &DriveState,
+        mass_flow: f64,
+    ) -> Result<Self, AnalysisError> {
+        let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum())?;
+        let modes: Vec<(f64, DVector<f64>)> = (0..analysis.modes.len())
+            .map(|j| (state.undamped.omegas[j], state.undamped.shapes.column(j).into_owned()))
+            .collect();
+        let gradients = hand.mesh_gradients(&modes);
+        let nominal = Measures::of(analysis, &tube.fluid, mass_flow).map(Dual64::from);
+        Ok(HandRates { tube, analysis, gradients, nominal, mass_flow })
+    }
+
+    /// The geometric measures of the elements `window` (and their nodes) along `shape`: the
+    /// generic formulas on that part of the mesh moving at the hand-derived node, section and
+    /// `l^0` rates (section 3.1.2); its pressure drop is the window's share.
+    fn window(&self, shape: &ShapeRate, window: Range<usize>) -> Measures<Dual64> {
+        let mesh = &self.analysis.mesh;
+        let lift = |x: f64, dx: f64| Dual64::new(x, dx);
+        let nodes = (window.start..=window.end)
+            .map(|j| {
+                let (node, rate) = (&mesh.nodes[j], shape.node(j));
+                Node {
+                    position: node.position.zip_map(&rate.position, lift),
+                    euler: node.euler.zip_map(&rate.euler, lift),
+                }
+            })
+            .collect();
+        let sections = window
+            .clone()
+            .map(|e| {
+                let (s, (outer, inner)) = (&mesh.sections[e], shape.diameter(e));
+                Section { outer_diameter: lift(s.outer_diameter, outer), inner_diameter: lift(s.inner_diameter, inner) }
+            })
+            .collect();
+        let lengths: Vec<Dual64> = window
+            .clone()
+            .map(|e| {
+                let nodes = &mesh.nodes;
+                let rate = initial_length_derivative(&nodes[e], &nodes[e + 1], &shape.node(e), &shape.node(e + 1));
+                lift(self.analysis.element_lengths[e], rate)
+            })
+            .collect();
+        let part = Mesh {
+            origin: mesh.origin.map(Dual64::from),
+            nodes,
+            sections,
+            segment_of_element: mesh.segment_of_element[window].to_vec(),
+        };
+        let pressure = pressure_drop_pascal(&part, &lengths, &self.tube.fluid, self.mass_flow);
+        let zero = Dual64::from(0.0);
+        Measures::new(&part, lengths, zero, zero, Vec::new(), pressure, self.tube.fluid.design_pressure)
+    }
+
+    /// Write the rates along `shape` into `m` (the nominal measures, or a copy): the modal ones
+    /// from the mesh gradients, the geometric ones of the elements the shape changes from
+    /// [`HandRates::window`]. Returns those elements.
+    fn patch(&self, m: &mut Measures<Dual64>, shape: &ShapeRate) -> Range<usize> {
+        m.omega.eps = self.gradients.omega.along(shape);
+        m.z.eps = self.gradients.z.along(shape);
+        for (mode, gradient) in m.modes.iter_mut().zip(&self.gradients.modes) {
+            mode.eps = gradient.along(shape);
+        }
+        let window = shape.elements(m.lengths.len());
+        if window.is_empty() {
+            return window;
+        }
+        let local = self.window(shape, window.clone());
+        let (first, last) = (window.start, window.end);
+        m.lengths[window.clone()].copy_from_slice(&local.lengths);
+        m.length.eps = local.length.eps;
+        m.tangents[first..=last].copy_from_slice(&local.tangents);
+        m.turns[window.clone()].copy_from_slice(&local.turns);
+        m.samples[SAMPLES_PER_ELEMENT * first..=SAMPLES_PER_ELEMENT * last].copy_from_slice(&local.samples);
+        m.diameters[window.clone()].copy_from_slice(&local.diameters);
+        m.hoop_stresses[window.clone()].copy_from_slice(&local.hoop_stresses);
+        m.pressure_drop.eps = local.pressure_drop.eps;
+        window
+    }
+
+    /// Undo [`HandRates::patch`] of the elements `window`.
+    fn restore(&self, m: &mut Measures<Dual64>, window: Range<usize>) {
+        let nominal = &self.nominal;
+        (m.omega, m.z, m.length, m.pressure_drop) = (nominal.omega, nominal.z, nominal.length, nominal.pressure_drop);
+        m.modes.copy_from_slice(&nominal.modes);
+        if window.is_empty() {
+            return;
+        }
+        let (first, last) = (window.start, window.end);
+        let samples = SAMPLES_PER_ELEMENT * first..=SAMPLES_PER_ELEMENT * last;
+        m.lengths[window.clone()].copy_from_slice(&nominal.lengths[window.clone()]);
+        m.tangents[first..=last].copy_from_slice(&nominal.tangents[first..=last]);
+        m.turns[window.clone()].copy_from_slice(&nominal.turns[window.clone()]);
+        m.samples[samples.clone()].copy_from_slice(&nominal.samples[samples]);
+        m.diameters[window.clone()].copy_from_slice(&nominal.diameters[window.clone()]);
+        m.hoop_stresses[window.clone()].copy_from_slice(&nominal.hoop_stresses[window]);
+    }
+
+    /// The rates of all measures along `parameter` (a whole copy of the measures: O(n)).
+    pub fn measures(&self, parameter: &Parameter) -> Measures<Dual64> {
+        let mut m = self.nominal.clone();
+        self.patch(&mut m, &ShapeRate::new(self.tube, &self.analysis.mesh, parameter));
+        m
+    }
+
+    /// The rates of `criteria` along each of `parameters` (`[parameter][criterion]`), each
+    /// through its active member at this design (zero for a criterion the tube does not have);
+    /// `progress` is told after each parameter. A node parameter costs O(1).
+    pub fn criteria(
+        &self,
+        parameters: &[Parameter],
+        criteria: &[Criterion],
+        progress: crate::Progress<'_>,
+    ) -> Vec<Vec<f64>> {
+        let values = Measures::of(self.analysis, &self.tube.fluid, self.mass_flow);
+        let selection = Selection::of(self.analysis);
+        let actives: Vec<Option<usize>> = criteria.iter().map(|c| c.active_member(&values, &selection)).collect();
+        let mut work = self.nominal.clone();
+        parameters
+            .iter()
+            .enumerate()
+            .map(|(done, p)| {
+                let window = self.patch(&mut work, &ShapeRate::new(self.tube, &self.analysis.mesh, p));
+                let row = criteria
+                    .iter()
+                    .zip(&actives)
+                    .map(|(c, active)| active.map_or(0.0, |k| c.member(&work, &selection, k).eps))
+                    .collect();
+                self.restore(&mut work, window);
+                progress(done + 1);
+                row
+            })
+            .collect()
+    }
+}
+
+/// The hand-derived rates of the measures along each of `parameters`, the pressure drop at
+/// `mass_flow` (kg/s).
 pub fn hand_rates(
     tube: &Tube<f64>,
     analysis: &Analysis,
@@ -94,13 +189,14 @@ pub fn hand_rates(
     parameters: &[Parameter],
     mass_flow: f64,
 ) -> Result<Vec<Measures<Dual64>>, AnalysisError> {
-    let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum())?;
-    Ok(parameters.iter().map(|p| hand_measures(tube, analysis, state, &hand, p, mass_flow)).collect())
+    let rates = HandRates::new(tube, analysis, state, mass_flow)?;
+    Ok(parameters.iter().map(|p| rates.measures(p)).collect())
 }
 
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
 /// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`;
-/// `progress` is told after each parameter.
+/// `progress` is told after each parameter. O(n) in all for the node parameters
+/// ([`HandRates::criteria`]).
 ///
 /// ```
 /// use coriolis::analysis::{analyze_with_state, Options};
@@ -124,19 +220,7 @@ pub fn criteria_gradients(
     mass_flow: f64,
     progress: crate::Progress<'_>,
 ) -> Result<Vec<Vec<f64>>, AnalysisError> {
-    let values = Measures::of(analysis, &tube.fluid, mass_flow);
-    let selection = Selection::of(analysis);
-    let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum())?;
-    // One parameter's measures at a time: each holds the whole moving mesh, O(n).
-    Ok(parameters
-        .iter()
-        .enumerate()
-        .map(|(done, p)| {
-            let rates = hand_measures(tube, analysis, state, &hand, p, mass_flow);
-            progress(done + 1);
-            criteria.iter().map(|c| c.rate(&values, &rates, &selection)).collect()
-        })
-        .collect())
+    Ok(HandRates::new(tube, analysis, state, mass_flow)?.criteria(parameters, criteria, progress))
 }
 
 /// The rates of the measures of an analysed tube by dual numbers seeded on `parameter`, from

@@ -3,10 +3,9 @@
 //! derivative, their relative disagreements and a verdict.
 
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
-use crate::design::rates::{dual_measures, hand_measures};
+use crate::design::rates::{dual_measures, HandRates};
 use crate::design::{Criterion, Measures, Selection};
 use crate::sensitivity::finite_difference::{central_difference, step};
-use crate::sensitivity::hand::HandSensitivity;
 use crate::sensitivity::parameter::{Diameter, Parameter};
 use crate::tube::Tube;
 
@@ -224,13 +223,12 @@ pub fn gradient_check(
             rounding,
         })
         .collect();
-    let sign = analysis.phase_difference.signum();
-    let hand = HandSensitivity::new(tube, &analysis, &state, sign)?;
+    let hand = HandRates::new(tube, &analysis, &state, flow)?;
     // The same at 4 designs a few units of the last digit away, for the scatter of the rates.
     let perturbed =
         (1..=4).map(|k| analyze_with_state(tube, ulp_mesh(tube, k), &options)).collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
-        perturbed.iter().map(|(a, s)| HandSensitivity::new(tube, a, s, sign)).collect::<Result<Vec<_>, _>>()?;
+        perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow)).collect::<Result<Vec<_>, _>>()?;
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
@@ -241,12 +239,10 @@ pub fn gradient_check(
             probe_values(&probes, a, &selection, tube)
         })?;
         let dual = rate_of(&dual_measures(tube, &analysis, &state, parameter, flow)?);
-        let exact = rate_of(&hand_measures(tube, &analysis, &state, &hand, parameter, flow));
+        let exact = rate_of(&hand.measures(parameter));
         let mut scatter = vec![0.0_f64; probes.len()];
-        for ((a, s), h) in perturbed.iter().zip(&perturbed_hands) {
-            for (d, (r, e)) in
-                scatter.iter_mut().zip(rate_of(&hand_measures(tube, a, s, h, parameter, flow)).iter().zip(&exact))
-            {
+        for h in &perturbed_hands {
+            for (d, (r, e)) in scatter.iter_mut().zip(rate_of(&h.measures(parameter)).iter().zip(&exact)) {
                 *d = d.max((r - e).abs());
             }
         }
