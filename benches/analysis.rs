@@ -109,7 +109,7 @@ fn all_criteria(c: &mut Criterion) {
     use coriolis::sensitivity::Parameter;
     let mut group = c.benchmark_group("gradient_all_criteria");
     group.sample_size(10);
-    for factor in [1, 16] {
+    for factor in [1, 16, 64] {
         let tube = utube(factor);
         let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
         group.bench_with_input(BenchmarkId::new("analysis_omega_and_z", elements), &tube, |b, tube| {

@@ -87,16 +87,54 @@ impl Criteria {
     }
 }
 
+/// Consecutive samples per chunk of [`clearance_pair`]'s search.
+const CHUNK: usize = 16;
+
 /// The sample pair `(i, j, gap)` of the smallest clearance: the least `|x_i - x_j|` over pairs
-/// closer than half their distance along the centreline (none for a tube that never comes back
-/// towards itself).
+/// closer than half their distance along the centreline, `|x_i - x_j| < (t_j - s_i) / 2` (none
+/// for a tube that never comes back towards itself); of equal gaps, the first pair `(i, j)`.
+///
+/// Exact, and much cheaper than all pairs: the samples are taken in chunks of [`CHUNK`] with a
+/// bounding sphere, and a pair of chunks whose spheres are at least the best gap so far apart,
+/// or at least half their largest distance along the centreline apart (so that no pair in them
+/// qualifies), is skipped whole.
 pub fn clearance_pair(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f64)> {
+    struct Chunk {
+        range: std::ops::Range<usize>,
+        centre: Vector3<f64>,
+        radius: f64,
+    }
+    let chunks: Vec<Chunk> = (0..points.len())
+        .step_by(CHUNK)
+        .map(|first| {
+            let range = first..(first + CHUNK).min(points.len());
+            let centre = points[range.clone()].iter().fold(Vector3::zeros(), |c, (_, x)| c + x) / range.len() as f64;
+            let radius = points[range.clone()].iter().fold(0.0_f64, |r, (_, x)| r.max((x - centre).norm()));
+            Chunk { range, centre, radius }
+        })
+        .collect();
     let mut best: Option<(usize, usize, f64)> = None;
-    for (i, (s, x)) in points.iter().enumerate() {
-        for (j, (t, y)) in points.iter().enumerate().skip(i + 1) {
-            let gap = (x - y).norm();
-            if gap < 0.5 * (t - s) && best.is_none_or(|b| gap < b.2) {
-                best = Some((i, j, gap));
+    let better = |gap: f64, i: usize, j: usize, best: Option<(usize, usize, f64)>| {
+        best.is_none_or(|(bi, bj, b)| gap < b || (gap == b && (i, j) < (bi, bj)))
+    };
+    for (a, first) in chunks.iter().enumerate() {
+        for second in &chunks[a..] {
+            let apart = (first.centre - second.centre).norm();
+            // A lower bound of every gap between the two chunks, less a margin for its rounding.
+            let lower = (apart - first.radius - second.radius) * (1.0 - 1e-12) - 1e-12 * (first.radius + second.radius);
+            let along = points[second.range.end - 1].0 - points[first.range.start].0;
+            if lower >= 0.5 * along || best.is_some_and(|(_, _, b)| lower > b) {
+                continue;
+            }
+            for i in first.range.clone() {
+                let (s, x) = &points[i];
+                for j in second.range.clone().filter(|&j| j > i) {
+                    let (t, y) = &points[j];
+                    let gap = (x - y).norm();
+                    if gap < 0.5 * (t - s) && better(gap, i, j, best) {
+                        best = Some((i, j, gap));
+                    }
+                }
             }
         }
     }
@@ -120,5 +158,53 @@ pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, mass_flow: f64) -> Criter
         nearest_mode_distance: finite(value(Criterion::ModeSeparation)),
         pressure_drop: pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, mass_flow),
         named: Criterion::all(analysis.modes.len()).into_iter().map(|c| (c, value(c))).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The definition: every pair.
+    fn all_pairs(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f64)> {
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (i, (s, x)) in points.iter().enumerate() {
+            for (j, (t, y)) in points.iter().enumerate().skip(i + 1) {
+                let gap = (x - y).norm();
+                if gap < 0.5 * (t - s) && best.is_none_or(|b| gap < b.2) {
+                    best = Some((i, j, gap));
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_chunked_search_finds_the_pair_of_every_pair() {
+        // Random walks with smooth turns, some of which come back towards themselves, and a
+        // straight line (no pair qualifies); arc length from the chords.
+        let mut seed = 12345_u64;
+        let mut uniform = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut coming_back = 0;
+        for case in 0..60 {
+            let count = 20 + case * 7;
+            let (mut x, mut heading, mut t) = (Vector3::zeros(), Vector3::x(), 0.0);
+            let mut points = vec![(0.0, x)];
+            let turn = if case == 0 { 0.0 } else { 0.4 + case as f64 * 0.01 };
+            for _ in 1..count {
+                heading = (heading + Vector3::new(uniform(), uniform(), uniform()) * turn).normalize();
+                let step = 0.01 * (1.0 + 0.5 * uniform());
+                x += heading * step;
+                t += step;
+                points.push((t, x));
+            }
+            let expected = all_pairs(&points);
+            coming_back += usize::from(expected.is_some());
+            assert_eq!(clearance_pair(&points), expected, "case {case}");
+        }
+        assert!(coming_back >= 30, "only {coming_back} of 60 walks come back towards themselves");
     }
 }
