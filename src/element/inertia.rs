@@ -4,7 +4,7 @@
 use crate::geometry::euler::rotated_vector_jacobian;
 use crate::geometry::path::Node;
 use crate::scalar::Real;
-use nalgebra::{Matrix4, SMatrix, Vector3};
+use nalgebra::{Matrix4, SMatrix, Vector3, Vector4};
 
 type Matrix14<T> = SMatrix<T, 14, 14>;
 type Matrix12x14<T> = SMatrix<T, 12, 14>;
@@ -206,6 +206,107 @@ pub fn coriolis_matrix_per_flow_derivative<T: Real>(k: &InertiaKinematics<T>) ->
     (block_bilinear_form(dd, d, &PHI_PRIME) + block_bilinear_form(d, dd, &PHI_PRIME)) * T::c(2.0)
 }
 
+/// The gradient of `<W_M, M> + <W_G, G>` ([`inertia_matrices`]) for fixed weights: to the Euler
+/// parameters of both nodes, `l^0`, `m = rho A + rho~ A~` and `j = rho I_p` ([`InertiaPullback`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InertiaGradient {
+    /// To `lambda^p` and `lambda^q`.
+    pub euler: [Vector4<f64>; 2],
+    /// To `l^0`.
+    pub initial_length: f64,
+    /// To the mass per length `m`.
+    pub mass_per_length: f64,
+    /// To the polar inertia per length `j`.
+    pub polar_inertia_per_length: f64,
+}
+
+/// The reverse form of [`mass_matrix_derivative`] and [`coriolis_matrix_per_flow_derivative`]:
+/// the gradient of `f = <W_M, M> + <W_G, G>` for any weights, with
+/// `M = m l^0 D^T P D + 2 j l^0 L^T L`, `G = 2 D^T P' D`, `P = Phi (x) I_3`, `P' = Phi' (x) I_3`:
+/// `df/dD = m l^0 P D (W_M + W_M^T) + 2 (P' D W_G^T + P'^T D W_G)`, of which only the tangent
+/// blocks `l^0 d(R e_1)/d lambda` depend on `lambda` and `l^0` (eq. 9, linear in `lambda`), and
+/// `df/dL = 2 j l^0 L (W_M + W_M^T)`, `L` linear in `lambda` (eq. 10). The products of `D` are
+/// formed once per element and serve every output's weights.
+pub struct InertiaPullback {
+    l0: f64,
+    mass_per_length: f64,
+    polar_inertia_per_length: f64,
+    /// `P D`, `P' D`, `P'^T D`.
+    products: [Matrix12x14<f64>; 3],
+    /// `D^T P D`.
+    translational: Matrix14<f64>,
+    /// `L`.
+    polar: SMatrix<f64, 2, 14>,
+    /// `d(R e_1)/d lambda` at each node.
+    tangents: [SMatrix<f64, 3, 4>; 2],
+}
+
+/// `(Phi (x) I_3) D` for a block pattern `phi`.
+fn pattern_times(phi: &[[f64; 4]; 4], d: &Matrix12x14<f64>) -> Matrix12x14<f64> {
+    let mut out = Matrix12x14::zeros();
+    for a in 0..4 {
+        for b in 0..4 {
+            if phi[a][b] != 0.0 {
+                let mut rows = out.fixed_rows_mut::<3>(3 * a);
+                rows += d.fixed_rows::<3>(3 * b) * phi[a][b];
+            }
+        }
+    }
+    out
+}
+
+impl InertiaPullback {
+    /// At nodes `p`, `q`, initial length `l0`, mass and polar inertia per length `m`, `j`.
+    pub fn new(p: &Node<f64>, q: &Node<f64>, l0: f64, mass_per_length: f64, polar_inertia_per_length: f64) -> Self {
+        let d = interpolation_jacobian(p, q, l0);
+        let phi_prime_t: [[f64; 4]; 4] = std::array::from_fn(|a| std::array::from_fn(|b| PHI_PRIME[b][a]));
+        let x = Vector3::x();
+        InertiaPullback {
+            l0,
+            mass_per_length,
+            polar_inertia_per_length,
+            products: [pattern_times(&PHI, &d), pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
+            translational: block_quadratic_form(&d, &PHI),
+            polar: polar_selector(p, q),
+            tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
+        }
+    }
+
+    /// The gradient of `<w_mass, M> + <w_coriolis, G>`.
+    pub fn gradient(&self, w_mass: &Matrix14<f64>, w_coriolis: &Matrix14<f64>) -> InertiaGradient {
+        let (l0, m, j) = (self.l0, self.mass_per_length, self.polar_inertia_per_length);
+        let symmetric = w_mass + w_mass.transpose();
+        let [pd, ppd, pptd] = &self.products;
+        let x = Vector3::x();
+        let mut euler = [Vector4::zeros(); 2];
+        let mut initial_length = 0.0;
+        let polar = self.polar * symmetric * (2.0 * j * l0);
+        for (b, slot) in euler.iter_mut().enumerate() {
+            let (row, col) = (6 * b + 3, 7 * b + 3);
+            let block = pd.fixed_rows::<3>(row) * symmetric.fixed_columns::<4>(col) * (m * l0)
+                + (ppd.fixed_rows::<3>(row) * w_coriolis.fixed_rows::<4>(col).transpose()
+                    + pptd.fixed_rows::<3>(row) * w_coriolis.fixed_columns::<4>(col))
+                    * 2.0;
+            for (c, value) in slot.iter_mut().enumerate() {
+                let unit = Vector4::from_fn(|i, _| if i == c { 1.0 } else { 0.0 });
+                *value = l0 * block.dot(&rotated_vector_jacobian(&unit, &x));
+            }
+            initial_length += block.dot(&self.tangents[b]);
+            // L[b, col..col + 4] = (-l1, l0, l3, -l2) of the node's Euler parameters.
+            let g = polar.fixed_view::<1, 4>(b, col);
+            *slot += Vector4::new(g[1], -g[0], -g[3], g[2]);
+        }
+        let translational = w_mass.dot(&self.translational);
+        let rotary = w_mass.dot(&(self.polar.transpose() * self.polar));
+        InertiaGradient {
+            euler,
+            initial_length: initial_length + m * translational + 2.0 * j * rotary,
+            mass_per_length: l0 * translational,
+            polar_inertia_per_length: 2.0 * l0 * rotary,
+        }
+    }
+}
+
 /// The Hermite shape functions `N1..N4` and their derivatives at `xi` (used to check Phi, Phi').
 pub fn hermite(xi: f64) -> ([f64; 4], [f64; 4]) {
     let (x2, x3) = (xi * xi, xi * xi * xi);
@@ -240,7 +341,6 @@ pub fn integrated_patterns() -> (Matrix4<f64>, Matrix4<f64>) {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use nalgebra::Vector4;
 
     #[test]
     fn printed_patterns_are_the_hermite_integrals() {
@@ -283,6 +383,27 @@ mod tests {
         for (h, d) in hand_mass.iter().zip(dual_mass.iter()).chain(hand_coriolis.iter().zip(dual_coriolis.iter())) {
             assert_relative_eq!(*h, d.eps, epsilon = 1e-14, max_relative = 1e-12);
         }
+    }
+
+    #[test]
+    fn the_pullback_is_the_gradient_of_the_directional_rates() {
+        let p = Node { position: Vector3::new(0.1, 0.2, -0.1), euler: Vector4::new(0.9, 0.2, -0.3, 0.1).normalize() };
+        let q = Node { position: Vector3::new(0.3, 0.1, 0.0), euler: Vector4::new(0.7, 0.4, -0.2, 0.3).normalize() };
+        let dp = Node { position: Vector3::zeros(), euler: Vector4::new(0.1, -0.3, 0.2, 0.05) };
+        let dq = Node { position: Vector3::zeros(), euler: Vector4::new(-0.2, 0.1, 0.3, -0.1) };
+        let (l0, dl0, m, dm, j, dj) = (0.25, 0.03, 3.0, 0.2, 0.01, -0.002);
+        let w_mass = Matrix14::<f64>::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 - 5.0);
+        let w_coriolis = Matrix14::<f64>::from_fn(|r, c| ((r * 5 + c * 13) % 7) as f64 - 3.0);
+        let k = InertiaKinematics::new(&p, &q, l0, &dp, &dq, dl0);
+        let directional = w_mass.dot(&mass_matrix_derivative(&k, m, j, dm, dj))
+            + w_coriolis.dot(&coriolis_matrix_per_flow_derivative(&k));
+        let g = InertiaPullback::new(&p, &q, l0, m, j).gradient(&w_mass, &w_coriolis);
+        let reverse = g.euler[0].dot(&dp.euler)
+            + g.euler[1].dot(&dq.euler)
+            + g.initial_length * dl0
+            + g.mass_per_length * dm
+            + g.polar_inertia_per_length * dj;
+        assert_relative_eq!(reverse, directional, max_relative = 1e-13);
     }
 
     #[test]

@@ -40,8 +40,9 @@ type Matrix6x14 = SMatrix<f64, 6, 14>;
 /// The inputs of one element: nodes `p` (position 0..3, Euler parameters 3..7), `q` (7..14),
 /// then `l^0`, the outer and the inner diameter.
 const INPUTS: usize = 17;
-/// Weights per element: `M_e` (196), `G_e` (196), `K_e` (36), `D_e` = `dD/du` (84), column-major.
-const ENTRIES: usize = 196 + 196 + 36 + 84;
+/// Weights per element met by partial derivatives: `K_e` (36), `D_e` = `dD/du` (84), column-major
+/// (`M_e` and `G_e` go through their own pull-back, [`inertia::InertiaPullback`]).
+const ENTRIES: usize = 36 + 84;
 
 /// The gradient of one output over the mesh.
 #[derive(Clone, Debug, PartialEq)]
@@ -165,6 +166,20 @@ impl<'a> Adjoint<'a> {
         }
     }
 
+    /// `X^(x) B` (or `X^(x)T B`) for the nodal field `B` of `field`, from `cache` if an
+    /// output asked before (`M` is symmetric: one product serves both).
+    fn cached_product<'c>(
+        &self,
+        cache: &'c mut [Option<Vec<Pair7>>],
+        operator: Operator,
+        field: usize,
+        transposed: bool,
+    ) -> &'c [Pair7] {
+        let transposed = transposed && operator == Operator::Coriolis;
+        let slot = 4 * field + 2 * usize::from(operator == Operator::Coriolis) + usize::from(transposed);
+        cache[slot].get_or_insert_with(|| self.nodal_product(operator, field, transposed))
+    }
+
     /// `X^(x) B` (or `X^(x)T B`) for the nodal field `B` of `field`.
     fn nodal_product(&self, operator: Operator, field: usize, transposed: bool) -> Vec<Pair7> {
         let nodal = &self.fields[field].nodal;
@@ -200,7 +215,7 @@ impl<'a> Adjoint<'a> {
     }
 
     /// Gather every seed of the motions' rates of `variation`, and sweep.
-    fn prepare<'v>(&self, variation: &'v Variation) -> Prepared<'v> {
+    fn prepare<'v>(&self, variation: &'v Variation, cache: &mut [Option<Vec<Pair7>>]) -> Prepared<'v> {
         let nodes = self.system.elements.len() + 1;
         let mut seeds: Vec<Option<Vec<Pair7>>> = (0..self.fields.len()).map(|_| None).collect();
         let mut add = |field: usize, node: usize, value: Pair7| {
@@ -217,10 +232,10 @@ impl<'a> Adjoint<'a> {
                     add(t.right, last, p.transpose() * k.transpose() * p * a[last] * q);
                 }
                 op => {
-                    for (j, y) in self.nodal_product(op, t.left, true).iter().enumerate() {
+                    for (j, y) in self.cached_product(cache, op, t.left, true).iter().enumerate() {
                         add(t.right, j, y * q);
                     }
-                    for (j, y) in self.nodal_product(op, t.right, false).iter().enumerate() {
+                    for (j, y) in self.cached_product(cache, op, t.right, false).iter().enumerate() {
                         add(t.left, j, y * q.transpose());
                     }
                 }
@@ -234,9 +249,10 @@ impl<'a> Adjoint<'a> {
         Prepared { variation, propagators }
     }
 
-    /// The weights of element `e` in `prepared`'s output, flattened as in [`ENTRIES`] into
-    /// `row`, and the weight of `d lambda` of node `e + 1` (the normalization row of `A_e`).
-    fn element_weights(&self, prepared: &Prepared, e: usize, row: &mut [f64]) -> Vector4<f64> {
+    /// The weights of element `e` in `prepared`'s output: those of `K_e` and `D_e` flattened as
+    /// in [`ENTRIES`] into `row`; returned, those of `M_e`, `G_e` and of `d lambda` of node
+    /// `e + 1` (the normalization row of `A_e`).
+    fn element_weights(&self, prepared: &Prepared, e: usize, row: &mut [f64]) -> (Matrix14, Matrix14, Vector4<f64>) {
         let n = self.system.elements.len();
         let d = self.system.transfer.axial.dofs_per_element();
         let (mut mass, mut coriolis) = (Matrix14::zeros(), Matrix14::zeros());
@@ -277,19 +293,16 @@ impl<'a> Adjoint<'a> {
                 turn += x[e + 1].fixed_rows::<4>(3) * g[e].fixed_rows::<1>(6).transpose();
             }
         }
-        row[..196].copy_from_slice(mass.as_slice());
-        row[196..392].copy_from_slice(coriolis.as_slice());
-        row[392..428].copy_from_slice(stiff.as_slice());
-        row[428..].copy_from_slice(jacobian.as_slice());
-        turn
+        row[..36].copy_from_slice(stiff.as_slice());
+        row[36..].copy_from_slice(jacobian.as_slice());
+        (mass, coriolis, turn)
     }
 
-    /// The partial derivatives of element `e`'s matrices along its [`INPUTS`] (columns of
-    /// `out`, rows as in [`ENTRIES`]), each with the others held fixed (`l^0` too), from the
-    /// directional rates of the element module; returns `d l^0 / d(p, q)` (eq. 2). `M_e` and
-    /// `G_e` depend on the positions only through `l^0` (eq. 9), `K_e` only on `l^0` and the
-    /// section (eq. 5).
-    fn partials(&self, e: usize, out: &mut DMatrix<f64>) -> [f64; 14] {
+    /// The partial derivatives of element `e`'s `K_e` and `D_e` along its [`INPUTS`] (columns
+    /// of `out`, rows as in [`ENTRIES`]), each with the others held fixed (`l^0` too), from the
+    /// directional rates of the element module (`K_e` depends only on `l^0` and the section,
+    /// eq. 5); returns `d l^0 / d(p, q)` (eq. 2) and the inertia's pull-back.
+    fn partials(&self, e: usize, out: &mut DMatrix<f64>) -> ([f64; 14], inertia::InertiaPullback) {
         let (tube, mesh) = (self.tube, self.mesh);
         let (p, q) = (&mesh.nodes[e], &mesh.nodes[e + 1]);
         let l0 = self.system.elements[e].initial_length;
@@ -298,14 +311,15 @@ impl<'a> Adjoint<'a> {
         let (rho, rho_f) = (tube.material.density, tube.fluid.density);
         let (youngs, shear) = (tube.material.youngs_modulus, tube.material.shear_modulus);
         let line_mass = |s: &SectionProperties<f64>| s.area * rho + s.fluid_area * rho_f;
-        let (m, j) = (line_mass(&props), props.polar_inertia * rho);
         out.fill(0.0);
-        let mut put = |first: usize, column: usize, values: &[f64]| {
+        let put = |out: &mut DMatrix<f64>, first: usize, column: usize, values: &[f64]| {
             out.view_mut((first, column), (values.len(), 1)).copy_from_slice(values);
         };
         let still = Node { position: Vector3::zeros(), euler: Vector4::zeros() };
         let mut length = [0.0; 14];
-        for (i, slot) in length.iter_mut().enumerate() {
+        // D_e and l^0 depend on the positions through x^q - x^p (eq. 1): the columns of x^p are
+        // those of x^q negated (filled after the loop).
+        for (i, slot) in length.iter_mut().enumerate().skip(3) {
             let (mut dp, mut dq) = (still, still);
             let (node, c) = if i < 7 { (&mut dp, i) } else { (&mut dq, i - 7) };
             if c < 3 {
@@ -314,46 +328,59 @@ impl<'a> Adjoint<'a> {
                 node.euler[c - 3] = 1.0;
             }
             *slot = deformation::initial_length_derivative(p, q, &dp, &dq);
-            if c >= 3 {
-                let k = inertia::InertiaKinematics::new(p, q, l0, &dp, &dq, 0.0);
-                put(0, i, inertia::mass_matrix_derivative(&k, m, j, 0.0, 0.0).as_slice());
-                put(196, i, inertia::coriolis_matrix_per_flow_derivative(&k).as_slice());
-            }
-            put(428, i, deformation::deformation_jacobian_derivative(p, q, l0, &dp, &dq, 0.0).as_slice());
+            put(out, 36, i, deformation::deformation_jacobian_derivative(p, q, l0, &dp, &dq, 0.0).as_slice());
         }
-        let k = inertia::InertiaKinematics::new(p, q, l0, &still, &still, 1.0);
-        put(0, 14, inertia::mass_matrix_derivative(&k, m, j, 0.0, 0.0).as_slice());
-        put(196, 14, inertia::coriolis_matrix_per_flow_derivative(&k).as_slice());
+        for c in 0..3 {
+            length[c] = -length[7 + c];
+            let moved = -out.view((36, 7 + c), (84, 1));
+            out.view_mut((36, c), (84, 1)).copy_from(&moved);
+        }
         let zero = SectionProperties::zero();
-        put(392, 14, stiffness::stiffness_derivative(&props, &zero, youngs, shear, l0, 1.0).as_slice());
-        put(428, 14, deformation::deformation_jacobian_derivative(p, q, l0, &still, &still, 1.0).as_slice());
-        let fixed = inertia::InertiaKinematics::new(p, q, l0, &still, &still, 0.0);
+        put(out, 0, 14, stiffness::stiffness_derivative(&props, &zero, youngs, shear, l0, 1.0).as_slice());
+        put(out, 36, 14, deformation::deformation_jacobian_derivative(p, q, l0, &still, &still, 1.0).as_slice());
         for (column, (outer, inner)) in [(15, (1.0, 0.0)), (16, (0.0, 1.0))] {
             let ds = section.diameter_rate(outer, inner);
-            let dm = inertia::mass_matrix_derivative(&fixed, m, j, line_mass(&ds), ds.polar_inertia * rho);
-            put(0, column, dm.as_slice());
-            put(392, column, stiffness::stiffness_derivative(&props, &ds, youngs, shear, l0, 0.0).as_slice());
+            put(out, 0, column, stiffness::stiffness_derivative(&props, &ds, youngs, shear, l0, 0.0).as_slice());
         }
-        length
+        (length, inertia::InertiaPullback::new(p, q, l0, line_mass(&props), props.polar_inertia * rho))
     }
 
     /// The mesh gradient of each output whose first variation is in `variations`.
     pub fn gradients(&self, variations: &[Variation]) -> Vec<MeshGradient> {
         let n = self.system.elements.len();
-        let prepared: Vec<Prepared> = variations.iter().map(|v| self.prepare(v)).collect();
+        let mut cache = vec![None; 4 * self.fields.len()];
+        let prepared: Vec<Prepared> = variations.iter().map(|v| self.prepare(v, &mut cache)).collect();
+        drop(cache);
         let mut gradients = vec![MeshGradient::zeros(n); variations.len()];
-        let (mut partials, mut weights) = (DMatrix::zeros(ENTRIES, INPUTS), DMatrix::zeros(variations.len(), ENTRIES));
-        let mut turns = vec![Vector4::zeros(); variations.len()];
-        let mut row = vec![0.0; ENTRIES];
+        let (mut partials, mut weights) = (DMatrix::zeros(ENTRIES, INPUTS), DMatrix::zeros(ENTRIES, variations.len()));
+        let mut others = Vec::with_capacity(variations.len());
+        let (rho, rho_f) = (self.tube.material.density, self.tube.fluid.density);
         for e in 0..n {
-            let length = self.partials(e, &mut partials);
+            let (length, pullback) = self.partials(e, &mut partials);
+            others.clear();
             for (o, p) in prepared.iter().enumerate() {
-                turns[o] = self.element_weights(p, e, &mut row);
-                weights.row_mut(o).copy_from_slice(&row);
+                let (mass, coriolis, turn) = self.element_weights(p, e, weights.column_mut(o).as_mut_slice());
+                others.push((pullback.gradient(&mass, &coriolis), turn));
             }
-            let by_input = &weights * &partials;
+            // by_input[(i, o)] = <weights of output o, partial along input i>.
+            let mut by_input = partials.tr_mul(&weights);
+            let section = &self.mesh.sections[e];
+            let rates = [section.diameter_rate(1.0, 0.0), section.diameter_rate(0.0, 1.0)];
+            for (o, (inertia, _)) in others.iter().enumerate() {
+                let mut g = by_input.column_mut(o);
+                for (b, euler) in inertia.euler.iter().enumerate() {
+                    let mut rows = g.fixed_rows_mut::<4>(7 * b + 3);
+                    rows += euler;
+                }
+                g[14] += inertia.initial_length;
+                for (row, ds) in [15, 16].into_iter().zip(&rates) {
+                    g[row] += inertia.mass_per_length * (ds.area * rho + ds.fluid_area * rho_f)
+                        + inertia.polar_inertia_per_length * ds.polar_inertia * rho;
+                }
+            }
             for (o, gradient) in gradients.iter_mut().enumerate() {
-                let g = by_input.row(o);
+                let turn = others[o].1;
+                let g = by_input.column(o);
                 for (side, node) in [(0, e), (7, e + 1)] {
                     let target = &mut gradient.nodes[node];
                     for c in 0..3 {
@@ -363,7 +390,7 @@ impl<'a> Adjoint<'a> {
                         target.euler[c] += g[side + 3 + c] + g[14] * length[side + 3 + c];
                     }
                 }
-                gradient.nodes[e + 1].euler += turns[o];
+                gradient.nodes[e + 1].euler += turn;
                 gradient.diameters[e] = (g[15], g[16]);
             }
         }
