@@ -235,10 +235,12 @@ pub struct InertiaPullback {
     products: [Matrix12x14<f64>; 3],
     /// `D^T P D`.
     translational: Matrix14<f64>,
-    /// `L`.
-    polar: SMatrix<f64, 2, 14>,
+    /// `L` and `L^T L`.
+    polar: (SMatrix<f64, 2, 14>, Matrix14<f64>),
     /// `d(R e_1)/d lambda` at each node.
     tangents: [SMatrix<f64, 3, 4>; 2],
+    /// `d(R e_1)/d lambda` at the unit `lambda = e_c`, `c = 0..4`: its rate along `d lambda_c`.
+    units: [SMatrix<f64, 3, 4>; 4],
 }
 
 /// `(Phi (x) I_3) D` for a block pattern `phi`.
@@ -261,14 +263,16 @@ impl InertiaPullback {
         let d = interpolation_jacobian(p, q, l0);
         let phi_prime_t: [[f64; 4]; 4] = std::array::from_fn(|a| std::array::from_fn(|b| PHI_PRIME[b][a]));
         let x = Vector3::x();
+        let polar = polar_selector(p, q);
         InertiaPullback {
             l0,
             mass_per_length,
             polar_inertia_per_length,
             products: [pattern_times(&PHI, &d), pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
             translational: block_quadratic_form(&d, &PHI),
-            polar: polar_selector(p, q),
+            polar: (polar, polar.transpose() * polar),
             tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
+            units: std::array::from_fn(|c| rotated_vector_jacobian(&Vector4::from_fn(|i, _| f64::from(i == c)), &x)),
         }
     }
 
@@ -277,19 +281,17 @@ impl InertiaPullback {
         let (l0, m, j) = (self.l0, self.mass_per_length, self.polar_inertia_per_length);
         let symmetric = w_mass + w_mass.transpose();
         let [pd, ppd, pptd] = &self.products;
-        let x = Vector3::x();
         let mut euler = [Vector4::zeros(); 2];
         let mut initial_length = 0.0;
-        let polar = self.polar * symmetric * (2.0 * j * l0);
+        let polar = self.polar.0 * symmetric * (2.0 * j * l0);
         for (b, slot) in euler.iter_mut().enumerate() {
             let (row, col) = (6 * b + 3, 7 * b + 3);
             let block = pd.fixed_rows::<3>(row) * symmetric.fixed_columns::<4>(col) * (m * l0)
                 + (ppd.fixed_rows::<3>(row) * w_coriolis.fixed_rows::<4>(col).transpose()
                     + pptd.fixed_rows::<3>(row) * w_coriolis.fixed_columns::<4>(col))
                     * 2.0;
-            for (c, value) in slot.iter_mut().enumerate() {
-                let unit = Vector4::from_fn(|i, _| if i == c { 1.0 } else { 0.0 });
-                *value = l0 * block.dot(&rotated_vector_jacobian(&unit, &x));
+            for (value, unit) in slot.iter_mut().zip(&self.units) {
+                *value = l0 * block.dot(unit);
             }
             initial_length += block.dot(&self.tangents[b]);
             // L[b, col..col + 4] = (-l1, l0, l3, -l2) of the node's Euler parameters.
@@ -297,7 +299,7 @@ impl InertiaPullback {
             *slot += Vector4::new(g[1], -g[0], -g[3], g[2]);
         }
         let translational = w_mass.dot(&self.translational);
-        let rotary = w_mass.dot(&(self.polar.transpose() * self.polar));
+        let rotary = w_mass.dot(&self.polar.1);
         InertiaGradient {
             euler,
             initial_length: initial_length + m * translational + 2.0 * j * rotary,
