@@ -51,12 +51,14 @@ fn full_analysis(c: &mut Criterion) {
 }
 
 /// The derivatives of omega and z to every shape parameter of the fixture (103 parameters),
-/// three ways, against one analysis measured in the same group.
+/// three ways (the hand-derived one in its adjoint form, the production path, and in its forward
+/// form, one sweep per parameter), against one analysis measured in the same group.
 fn gradient(c: &mut Criterion) {
     use coriolis::analysis::analyze_with_state;
     use coriolis::sensitivity::dual::dual_derivative;
     use coriolis::sensitivity::finite_difference::central_difference;
     use coriolis::sensitivity::hand::HandSensitivity;
+    use coriolis::sensitivity::shape_rates::ShapeRate;
     use coriolis::sensitivity::Parameter;
     let tube = utube(1);
     let parameters = Parameter::all(&tube);
@@ -66,15 +68,30 @@ fn gradient(c: &mut Criterion) {
     group.bench_function("one_analysis", |b| {
         b.iter(|| analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis"))
     });
+    // The adjoint form: one mesh gradient each of omega and z, then a dot product per parameter.
+    let adjoint = |tube: &Tube<f64>, analysis: &coriolis::Analysis, state: &coriolis::analysis::DriveState| {
+        let hand =
+            HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum()).expect("derivatives");
+        let g = hand.mesh_gradients(&[]);
+        parameters
+            .iter()
+            .map(|p| {
+                let shape = ShapeRate::new(tube, &analysis.mesh, p);
+                (g.omega.along(&shape), g.z.along(&shape))
+            })
+            .collect::<Vec<_>>()
+    };
     group.bench_function("hand", |b| {
         b.iter(|| {
             let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
-            let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum())
-                .expect("derivatives");
-            parameters.iter().map(|p| hand.derivative(p)).collect::<Vec<_>>()
+            adjoint(&tube, &analysis, &state)
         })
     });
     group.bench_function("hand_given_the_analysis", |b| {
+        let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
+        b.iter(|| adjoint(&tube, &analysis, &state))
+    });
+    group.bench_function("hand_forward_one_sweep_per_parameter", |b| {
         let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &options).expect("analysis");
         b.iter(|| {
             let hand = HandSensitivity::new(&tube, &analysis, &state, analysis.phase_difference.signum())
@@ -102,7 +119,7 @@ fn gradient(c: &mut Criterion) {
 }
 
 /// The gradient of every criterion to every parameter (`analyze --gradients`), analysis included,
-/// against the fast analysis to omega and z of the same mesh, at 1x and 16x the fixture's mesh.
+/// against the fast analysis to omega and z of the same mesh, at 1x, 16x and 64x the fixture's mesh.
 fn all_criteria(c: &mut Criterion) {
     use coriolis::analysis::analyze_with_state;
     use coriolis::design::rates::criteria_gradients;

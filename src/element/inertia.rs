@@ -246,12 +246,10 @@ pub struct InertiaPullback {
 /// `(Phi (x) I_3) D` for a block pattern `phi`.
 fn pattern_times(phi: &[[f64; 4]; 4], d: &Matrix12x14<f64>) -> Matrix12x14<f64> {
     let mut out = Matrix12x14::zeros();
-    for a in 0..4 {
-        for b in 0..4 {
-            if phi[a][b] != 0.0 {
-                let mut rows = out.fixed_rows_mut::<3>(3 * a);
-                rows += d.fixed_rows::<3>(3 * b) * phi[a][b];
-            }
+    for (a, row) in phi.iter().enumerate() {
+        for (b, &value) in row.iter().enumerate().filter(|(_, v)| **v != 0.0) {
+            let mut rows = out.fixed_rows_mut::<3>(3 * a);
+            rows += d.fixed_rows::<3>(3 * b) * value;
         }
     }
     out

@@ -3,6 +3,9 @@
 //! the reduced matrices applied to the eigenvector (section 3.3.2, [`super::system_rates`]), of
 //! the eigenpair by Nelson's method (section 3.4.2, [`super::nelson`]), of the nodal mode
 //! (eq. 17: `dv^(x) = dDF v + DF dv`), of the phase difference (eq. 20) and of `z` (eq. 19).
+//! [`HandSensitivity::derivative`] pushes one parameter's rates forward (O(n) each);
+//! [`HandSensitivity::mesh_gradients`] pulls the same first variations back to a gradient over
+//! the mesh ([`super::adjoint`]), after which every parameter costs a dot product.
 
 use super::adjoint::{Adjoint, MeshGradient, Motion, Term, Variation};
 use super::nelson::{EigenDerivative, Functionals};

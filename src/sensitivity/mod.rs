@@ -1,7 +1,8 @@
 //! Sensitivities of the drive frequency and the measurement sensitivity to the shape
 //! (sections 3.1.2, 3.2.2, 3.3.2, 3.4.2, 3.5.2), three independent ways: hand-derived
-//! ([`hand`], with [`nelson`]), dual numbers ([`dual`]) and finite differences
-//! ([`finite_difference`]); [`crate::verification::check`] compares them.
+//! ([`hand`], with [`nelson`]; in the adjoint form of [`adjoint`] for many parameters, O(n) for
+//! all of them, and the forward form of [`system_rates`] for one), dual numbers ([`dual`]) and
+//! finite differences ([`finite_difference`]); [`crate::verification::check`] compares them.
 
 pub mod adjoint;
 pub mod dual;
