@@ -15,7 +15,7 @@ fn members_agree(tube: &Tube<f64>, names: &[&str]) {
     let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let selection = Selection::of(&a);
     let flow = 1.0;
-    let hand = HandRates::new(tube, &a, &state, flow).expect("derivatives");
+    let hand = HandRates::new(tube, &a, &state, flow, &Criterion::all(a.modes.len())).expect("derivatives");
     for name in names {
         let parameter = Parameter::parse(name, tube).expect("name");
         let by_hand = hand.measures(&parameter);

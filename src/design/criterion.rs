@@ -168,6 +168,11 @@ impl Criterion {
         }
     }
 
+    /// Whether the criterion reads the listed undamped frequencies.
+    pub fn reads_modes(&self) -> bool {
+        matches!(self, Criterion::ModeOmega(_) | Criterion::FrequencyRatio | Criterion::ModeSeparation)
+    }
+
     /// How the members form the criterion.
     pub fn aggregate(&self) -> Aggregate {
         use Criterion::*;

@@ -178,7 +178,10 @@ fn evaluate_scaled(
     let selection = Selection::of(&analysis);
     let rates: Vec<Measures<Dual64>> = if gradients {
         let parameters: Vec<_> = start.variables.iter().map(|v| v.parameter).collect();
-        hand_rates(&tube, &analysis, &state, &parameters, flow)?
+        let read: Vec<Criterion> = std::iter::once(problem.objective.criterion)
+            .chain(problem.constraints.iter().map(|c| c.criterion))
+            .collect();
+        hand_rates(&tube, &analysis, &state, &parameters, &read, flow)?
     } else {
         Vec::new()
     };

@@ -41,17 +41,20 @@ pub struct HandRates<'a> {
 }
 
 impl<'a> HandRates<'a> {
-    /// Prepare the rates of an analysed tube, the pressure drop at `mass_flow` (kg/s).
+    /// Prepare the rates of an analysed tube for `criteria`, the pressure drop at `mass_flow`
+    /// (kg/s). The listed frequencies' gradients are formed only if one of `criteria` reads
+    /// them ([`Criterion::reads_modes`]; otherwise their rates stay zero).
     pub fn new(
         tube: &'a Tube<f64>,
         analysis: &'a Analysis,
         state: &DriveState,
         mass_flow: f64,
+        criteria: &[Criterion],
     ) -> Result<Self, AnalysisError> {
         let hand = HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum())?;
-        let modes: Vec<(f64, DVector<f64>)> = (0..analysis.modes.len())
-            .map(|j| (state.undamped.omegas[j], state.undamped.shapes.column(j).into_owned()))
-            .collect();
+        let listed = if criteria.iter().any(Criterion::reads_modes) { analysis.modes.len() } else { 0 };
+        let modes: Vec<(f64, DVector<f64>)> =
+            (0..listed).map(|j| (state.undamped.omegas[j], state.undamped.shapes.column(j).into_owned())).collect();
         let gradients = hand.mesh_gradients(&modes);
         let nominal = Measures::of(analysis, &tube.fluid, mass_flow).map(Dual64::from);
         Ok(HandRates { tube, analysis, gradients, nominal, mass_flow })
@@ -180,16 +183,17 @@ impl<'a> HandRates<'a> {
     }
 }
 
-/// The hand-derived rates of the measures along each of `parameters`, the pressure drop at
-/// `mass_flow` (kg/s).
+/// The hand-derived rates of the measures that `criteria` read along each of `parameters`, the
+/// pressure drop at `mass_flow` (kg/s).
 pub fn hand_rates(
     tube: &Tube<f64>,
     analysis: &Analysis,
     state: &DriveState,
     parameters: &[Parameter],
+    criteria: &[Criterion],
     mass_flow: f64,
 ) -> Result<Vec<Measures<Dual64>>, AnalysisError> {
-    let rates = HandRates::new(tube, analysis, state, mass_flow)?;
+    let rates = HandRates::new(tube, analysis, state, mass_flow, criteria)?;
     Ok(parameters.iter().map(|p| rates.measures(p)).collect())
 }
 
@@ -220,7 +224,7 @@ pub fn criteria_gradients(
     mass_flow: f64,
     progress: crate::Progress<'_>,
 ) -> Result<Vec<Vec<f64>>, AnalysisError> {
-    Ok(HandRates::new(tube, analysis, state, mass_flow)?.criteria(parameters, criteria, progress))
+    Ok(HandRates::new(tube, analysis, state, mass_flow, criteria)?.criteria(parameters, criteria, progress))
 }
 
 /// The rates of the measures of an analysed tube by dual numbers seeded on `parameter`, from

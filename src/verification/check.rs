@@ -223,12 +223,13 @@ pub fn gradient_check(
             rounding,
         })
         .collect();
-    let hand = HandRates::new(tube, &analysis, &state, flow)?;
+    let checked: Vec<Criterion> = probes.iter().map(|p| p.criterion).collect();
+    let hand = HandRates::new(tube, &analysis, &state, flow, &checked)?;
     // The same at 4 designs a few units of the last digit away, for the scatter of the rates.
     let perturbed =
         (1..=4).map(|k| analyze_with_state(tube, ulp_mesh(tube, k), &options)).collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
-        perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow)).collect::<Result<Vec<_>, _>>()?;
+        perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow, &checked)).collect::<Result<Vec<_>, _>>()?;
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
