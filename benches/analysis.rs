@@ -119,7 +119,8 @@ fn gradient(c: &mut Criterion) {
 }
 
 /// The gradient of every criterion to every parameter (`analyze --gradients`), analysis included,
-/// against the fast analysis to omega and z of the same mesh, at 1x, 16x and 64x the fixture's mesh.
+/// against the fast analysis to omega and z of the same mesh and the stateful analysis (6 modes,
+/// sharpened shapes) that it starts from, at 1x, 16x and 64x the fixture's mesh.
 fn all_criteria(c: &mut Criterion) {
     use coriolis::analysis::analyze_with_state;
     use coriolis::design::rates::criteria_gradients;
@@ -131,6 +132,9 @@ fn all_criteria(c: &mut Criterion) {
         let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
         group.bench_with_input(BenchmarkId::new("analysis_omega_and_z", elements), &tube, |b, tube| {
             b.iter(|| analyze(black_box(tube), &Options { mode_count: 1 }).expect("analysis"))
+        });
+        group.bench_with_input(BenchmarkId::new("stateful_analysis", elements), &tube, |b, tube| {
+            b.iter(|| analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis"))
         });
         let parameters = Parameter::all(&tube);
         group.bench_with_input(BenchmarkId::new("all_parameters", elements), &tube, |b, tube| {
