@@ -2,7 +2,11 @@
 //! shapes), free-form offsets and rotations of up to 3 nodes (`[[shape.node]]`), diameters,
 //! materials and sensor pairs, each in both axial models; for random shape parameters the hand-derived
 //! and dual derivatives of omega and z agree to 1e-7 and both agree with central differences to
-//! 1e-4 (relative, with the near-zero floor of `verification::check`).
+//! 1e-4 (relative, with the near-zero floor of `verification::check`); the adjoint and the
+//! forward form of the hand-derived path agree on every parameter; and the chain and dense
+//! solvers agree.
+
+mod common;
 
 use coriolis::analysis::{analyze, Options};
 use coriolis::design::Criterion;
@@ -116,6 +120,20 @@ proptest! {
                 check.nominal, tube
             );
         }
+      }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(20261216), ..ProptestConfig::with_cases(32) })]
+    /// The adjoint form (`analyze --gradients`, `gradcheck`, `optimize`) and the forward form
+    /// (`sweep`) of the hand-derived sensitivities agree on every parameter of random tubes.
+    #[test]
+    fn adjoint_and_forward_agree_on_random_tubes(rigid in random_tube()) {
+      let posed: Vec<Tube<f64>> = both_axial_models(&rigid).into_iter().filter(well_posed).collect();
+      prop_assume!(!posed.is_empty());
+      for tube in posed {
+        common::adjoint_matches_forward(&tube);
       }
     }
 }
