@@ -94,7 +94,7 @@ const CHUNK: usize = 16;
 /// closer than half their distance along the centreline, `|x_i - x_j| < (t_j - s_i) / 2` (none
 /// for a tube that never comes back towards itself); of equal gaps, the first pair `(i, j)`.
 ///
-/// Exact, and much cheaper than all pairs: the samples are taken in chunks of [`CHUNK`] with a
+/// Exact, and much cheaper than all pairs: the samples are taken in chunks of 16 (`CHUNK`) with a
 /// bounding sphere, and a pair of chunks whose spheres are at least the best gap so far apart,
 /// or at least half their largest distance along the centreline apart (so that no pair in them
 /// qualifies), is skipped whole.

@@ -1,5 +1,5 @@
 //! Gradient-based shape optimization (SLSQP, from the `slsqp` crate) with the hand-derived
-//! rates of the criteria ([`super::rates::hand_measures`]). The core evaluates and solves;
+//! rates of the criteria ([`super::rates::HandRates`]). The core evaluates and solves;
 //! progress output is left to an observer passed in by the caller.
 //!
 //! Variables are scaled by their [`super::problem::Variable::step`] (to `[0, 1]` over their

@@ -335,7 +335,7 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
 }
 
 impl super::run::AnalyzeReport {
-    /// The report as JSON (`analyze --json`): [`json`], with `gradients` and `accuracy` when
+    /// The report as JSON (`analyze --json`): [`fn@json`], with `gradients` and `accuracy` when
     /// computed.
     pub fn json(&self, file: &Path, tube: &Tube<f64>) -> Value {
         let mut value = json(file, tube, &self.analysis, &self.criteria);

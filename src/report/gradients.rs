@@ -69,7 +69,7 @@ pub struct Gradients {
 const GRADIENT_COLUMNS: [Criterion; 5] =
     [Criterion::Omega, Criterion::Sensitivity, Criterion::TimeLag, Criterion::PressureDrop, Criterion::Length];
 
-/// The readable gradient table: one row per parameter, the columns of [`GRADIENT_COLUMNS`].
+/// The readable gradient table: one row per parameter, the columns of `GRADIENT_COLUMNS`.
 pub fn gradients_text(g: &Gradients) -> String {
     let columns: Vec<usize> = GRADIENT_COLUMNS.iter().filter_map(|c| g.criteria.iter().position(|k| k == c)).collect();
     // Rounding noise (a planar tube's out-of-plane rates, ~1e-34) prints as 0; the JSON keeps it.
