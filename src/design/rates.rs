@@ -115,15 +115,9 @@ impl<'a> HandRates<'a> {
             return window;
         }
         let local = self.window(shape, window.clone());
-        let (first, last) = (window.start, window.end);
-        m.lengths[window.clone()].copy_from_slice(&local.lengths);
         m.length.eps = local.length.eps;
-        m.tangents[first..=last].copy_from_slice(&local.tangents);
-        m.turns[window.clone()].copy_from_slice(&local.turns);
-        m.samples[SAMPLES_PER_ELEMENT * first..=SAMPLES_PER_ELEMENT * last].copy_from_slice(&local.samples);
-        m.diameters[window.clone()].copy_from_slice(&local.diameters);
-        m.hoop_stresses[window.clone()].copy_from_slice(&local.hoop_stresses);
         m.pressure_drop.eps = local.pressure_drop.eps;
+        splice(m, &local, window.clone(), window.start);
         window
     }
 
@@ -132,17 +126,7 @@ impl<'a> HandRates<'a> {
         let nominal = &self.nominal;
         (m.omega, m.z, m.length, m.pressure_drop) = (nominal.omega, nominal.z, nominal.length, nominal.pressure_drop);
         m.modes.copy_from_slice(&nominal.modes);
-        if window.is_empty() {
-            return;
-        }
-        let (first, last) = (window.start, window.end);
-        let samples = SAMPLES_PER_ELEMENT * first..=SAMPLES_PER_ELEMENT * last;
-        m.lengths[window.clone()].copy_from_slice(&nominal.lengths[window.clone()]);
-        m.tangents[first..=last].copy_from_slice(&nominal.tangents[first..=last]);
-        m.turns[window.clone()].copy_from_slice(&nominal.turns[window.clone()]);
-        m.samples[samples.clone()].copy_from_slice(&nominal.samples[samples]);
-        m.diameters[window.clone()].copy_from_slice(&nominal.diameters[window.clone()]);
-        m.hoop_stresses[window.clone()].copy_from_slice(&nominal.hoop_stresses[window]);
+        splice(m, nominal, window, 0);
     }
 
     /// The rates of all measures along `parameter` (a whole copy of the measures: O(n)).
@@ -181,6 +165,21 @@ impl<'a> HandRates<'a> {
             })
             .collect()
     }
+}
+
+/// Copy the entries of the elements `window` (their lengths, turns, diameters and hoop stresses,
+/// their nodes' tangents, their centreline samples) into `m` from `source`, whose element 0 is
+/// element `offset` of `m`.
+fn splice(m: &mut Measures<Dual64>, source: &Measures<Dual64>, window: Range<usize>, offset: usize) {
+    let (first, last) = (window.start, window.end);
+    let (from, to) = (first - offset, last - offset);
+    m.lengths[first..last].copy_from_slice(&source.lengths[from..to]);
+    m.turns[first..last].copy_from_slice(&source.turns[from..to]);
+    m.diameters[first..last].copy_from_slice(&source.diameters[from..to]);
+    m.hoop_stresses[first..last].copy_from_slice(&source.hoop_stresses[from..to]);
+    m.tangents[first..=last].copy_from_slice(&source.tangents[from..=to]);
+    let k = SAMPLES_PER_ELEMENT;
+    m.samples[k * first..=k * last].copy_from_slice(&source.samples[k * from..=k * to]);
 }
 
 /// The hand-derived rates of the measures that `criteria` read along each of `parameters`, the

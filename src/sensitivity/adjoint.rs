@@ -301,8 +301,9 @@ impl<'a> Adjoint<'a> {
     /// The partial derivatives of element `e`'s `K_e` and `D_e` along its [`INPUTS`] (columns
     /// of `out`, rows as in [`ENTRIES`]), each with the others held fixed (`l^0` too), from the
     /// directional rates of the element module (`K_e` depends only on `l^0` and the section,
-    /// eq. 5); returns `d l^0 / d(p, q)` (eq. 2) and the inertia's pull-back.
-    fn partials(&self, e: usize, out: &mut DMatrix<f64>) -> ([f64; 14], inertia::InertiaPullback) {
+    /// eq. 5); returns `d l^0 / d(p, q)` (eq. 2), the inertia's pull-back, and the rates of the
+    /// mass and the polar inertia per length, `(dm, dj)`, along the outer and the inner diameter.
+    fn partials(&self, e: usize, out: &mut DMatrix<f64>) -> ([f64; 14], inertia::InertiaPullback, [(f64, f64); 2]) {
         let (tube, mesh) = (self.tube, self.mesh);
         let (p, q) = (&mesh.nodes[e], &mesh.nodes[e + 1]);
         let l0 = self.system.elements[e].initial_length;
@@ -338,11 +339,16 @@ impl<'a> Adjoint<'a> {
         let zero = SectionProperties::zero();
         put(out, 0, 14, stiffness::stiffness_derivative(&props, &zero, youngs, shear, l0, 1.0).as_slice());
         put(out, 36, 14, deformation::deformation_jacobian_derivative(p, q, l0, &still, &still, 1.0).as_slice());
-        for (column, (outer, inner)) in [(15, (1.0, 0.0)), (16, (0.0, 1.0))] {
+        let per_length = |s: &SectionProperties<f64>| (line_mass(s), s.polar_inertia * rho);
+        let mut section_rates = [(0.0, 0.0); 2];
+        for ((column, (outer, inner)), slot) in [(15, (1.0, 0.0)), (16, (0.0, 1.0))].into_iter().zip(&mut section_rates)
+        {
             let ds = section.diameter_rate(outer, inner);
             put(out, 0, column, stiffness::stiffness_derivative(&props, &ds, youngs, shear, l0, 0.0).as_slice());
+            *slot = per_length(&ds);
         }
-        (length, inertia::InertiaPullback::new(p, q, l0, line_mass(&props), props.polar_inertia * rho))
+        let (m, j) = per_length(&props);
+        (length, inertia::InertiaPullback::new(p, q, l0, m, j), section_rates)
     }
 
     /// The mesh gradient of each output whose first variation is in `variations`.
@@ -354,33 +360,25 @@ impl<'a> Adjoint<'a> {
         let mut gradients = vec![MeshGradient::zeros(n); variations.len()];
         let (mut partials, mut weights) = (DMatrix::zeros(ENTRIES, INPUTS), DMatrix::zeros(ENTRIES, variations.len()));
         let mut others = Vec::with_capacity(variations.len());
-        let (rho, rho_f) = (self.tube.material.density, self.tube.fluid.density);
         for e in 0..n {
-            let (length, pullback) = self.partials(e, &mut partials);
+            let (length, pullback, section_rates) = self.partials(e, &mut partials);
             others.clear();
             for (o, p) in prepared.iter().enumerate() {
                 let (mass, coriolis, turn) = self.element_weights(p, e, weights.column_mut(o).as_mut_slice());
                 others.push((pullback.gradient(&mass, &coriolis), turn));
             }
             // by_input[(i, o)] = <weights of output o, partial along input i>.
-            let mut by_input = partials.tr_mul(&weights);
-            let section = &self.mesh.sections[e];
-            let rates = [section.diameter_rate(1.0, 0.0), section.diameter_rate(0.0, 1.0)];
-            for (o, (inertia, _)) in others.iter().enumerate() {
-                let mut g = by_input.column_mut(o);
+            let by_input = partials.tr_mul(&weights);
+            for ((gradient, (inertia, turn)), g) in gradients.iter_mut().zip(&others).zip(by_input.column_iter()) {
+                let mut g = SVector::<f64, INPUTS>::from_iterator(g.iter().copied());
                 for (b, euler) in inertia.euler.iter().enumerate() {
                     let mut rows = g.fixed_rows_mut::<4>(7 * b + 3);
                     rows += euler;
                 }
                 g[14] += inertia.initial_length;
-                for (row, ds) in [15, 16].into_iter().zip(&rates) {
-                    g[row] += inertia.mass_per_length * (ds.area * rho + ds.fluid_area * rho_f)
-                        + inertia.polar_inertia_per_length * ds.polar_inertia * rho;
+                for (row, (dm, dj)) in [15, 16].into_iter().zip(section_rates) {
+                    g[row] += inertia.mass_per_length * dm + inertia.polar_inertia_per_length * dj;
                 }
-            }
-            for (o, gradient) in gradients.iter_mut().enumerate() {
-                let turn = others[o].1;
-                let g = by_input.column(o);
                 for (side, node) in [(0, e), (7, e + 1)] {
                     let target = &mut gradient.nodes[node];
                     for c in 0..3 {
