@@ -287,12 +287,6 @@ impl Criterion {
         members.get(active).filter(|v| v.is_finite()).map(|_| active)
     }
 
-    /// The criterion's rate along a parameter: the rate (dual part of `rates`) of its active
-    /// member at the design of `values`; zero if it has none.
-    pub fn rate(&self, values: &Measures<f64>, rates: &Measures<num_dual::Dual64>, s: &Selection) -> f64 {
-        self.active_member(values, s).map_or(0.0, |k| self.member(rates, s, k).eps)
-    }
-
     /// The criterion's value: its active member (`+infinity` if it has none).
     pub fn value(&self, m: &Measures<f64>, s: &Selection) -> f64 {
         let members = self.members(m, s);
