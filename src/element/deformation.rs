@@ -6,7 +6,7 @@
 use crate::geometry::euler::{rotated_vector_jacobian, rotation_matrix};
 use crate::geometry::path::Node;
 use crate::scalar::Real;
-use nalgebra::{Matrix3, RowVector4, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix3x4, RowVector4, SMatrix, SVector, Vector3, Vector6};
 
 /// Number of nodal coordinates of one element.
 pub const ELEMENT_COORDINATES: usize = 14;
@@ -30,10 +30,17 @@ impl<T: Real> Chord<T> {
         Chord { length, unit: d / length, triad_p: rotation_matrix(&p.euler), triad_q: rotation_matrix(&q.euler) }
     }
 
-    /// The bending ratios `c_k = ebar_k / l^0`, k = 3..6, which do not depend on `l^0`.
+    /// The triad axes `[e_2^p, e_3^p, e_2^q, e_3^q]`.
+    fn axes(&self) -> [Vector3<T>; 4] {
+        let (p, q) = (&self.triad_p, &self.triad_q);
+        [p.column(1), p.column(2), q.column(1), q.column(2)].map(|c| c.into_owned())
+    }
+
+    /// The bending ratios `c_k = ebar_k / l^0`, k = 3..6 ([`BENDING_ROWS`]), which do not
+    /// depend on `l^0`.
     fn bending_ratios(&self) -> [T; 4] {
-        let (e, p, q) = (&self.unit, &self.triad_p, &self.triad_q);
-        [-e.dot(&p.column(2)), e.dot(&q.column(2)), e.dot(&p.column(1)), -e.dot(&q.column(1))]
+        let axes = self.axes();
+        BENDING_ROWS.map(|(axis, sign)| self.unit.dot(&axes[axis]) * T::c(sign))
     }
 
     /// The first-order deformations `ebar_1..ebar_6` of eq. (1).
@@ -109,45 +116,20 @@ pub fn deformations<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> Vector6<T> {
 }
 
 /// Hand-derived Jacobian `dD_i/du_j` of eq. (1) to the 14 element coordinates (6 x 14):
-/// `d eps/du = (d eps/d ebar) (d ebar/du)` with `de^l/dx^q = (I - e^l e^lT)/l = -de^l/dx^p`
-/// and `d(R(lambda) a)/d lambda` from [`rotated_vector_jacobian`].
+/// `d eps/du = (d eps/d ebar) (d ebar/du)` ([`Kinematics::jacobian`]).
 pub fn deformation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
-    let chord = Chord::new(p, q);
-    let e = chord.unit;
-    let projector = (Matrix3::identity() - e * e.transpose()) / chord.length;
+    Kinematics::new(p, q, l0).jacobian()
+}
+
+/// `d(R e_2)/d lambda`, `d(R e_3)/d lambda` at node `p`, then at `q` ([`rotated_vector_jacobian`]).
+fn turn_jacobians<T: Real>(p: &Node<T>, q: &Node<T>) -> [Matrix3x4<T>; 4] {
     let (y, z) = (Vector3::y(), Vector3::z());
-    let (e2p, e3p) = (chord.triad_p.column(1).into_owned(), chord.triad_p.column(2).into_owned());
-    let (e2q, e3q) = (chord.triad_q.column(1).into_owned(), chord.triad_q.column(2).into_owned());
-    let (jp2, jp3) = (rotated_vector_jacobian(&p.euler, &y), rotated_vector_jacobian(&p.euler, &z));
-    let (jq2, jq3) = (rotated_vector_jacobian(&q.euler, &y), rotated_vector_jacobian(&q.euler, &z));
-
-    let mut d = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
-    d.fixed_view_mut::<1, 3>(0, 7).copy_from(&e.transpose());
-    d.fixed_view_mut::<1, 3>(0, 0).copy_from(&(-e.transpose()));
-    let mut set_chord_row = |row: usize, axis: &Vector3<T>, sign: T| {
-        let dx = (projector * axis).transpose() * (l0 * sign);
-        d.fixed_view_mut::<1, 3>(row, 7).copy_from(&dx);
-        d.fixed_view_mut::<1, 3>(row, 0).copy_from(&(-dx));
-    };
-    set_chord_row(2, &e3p, -T::one());
-    set_chord_row(3, &e3q, T::one());
-    set_chord_row(4, &e2p, T::one());
-    set_chord_row(5, &e2q, -T::one());
-
-    let half_l0 = l0 * T::c(0.5);
-    let et = e.transpose();
-    let rows: [(usize, usize, RowVector4<T>); 6] = [
-        (1, 3, (e2q.transpose() * jp3 - e3q.transpose() * jp2) * half_l0),
-        (1, 10, (e3p.transpose() * jq2 - e2p.transpose() * jq3) * half_l0),
-        (2, 3, et * jp3 * (-l0)),
-        (3, 10, et * jq3 * l0),
-        (4, 3, et * jp2 * l0),
-        (5, 10, et * jq2 * (-l0)),
-    ];
-    for (row, col, value) in rows {
-        d.fixed_view_mut::<1, 4>(row, col).copy_from(&value);
-    }
-    second_order_jacobian(&chord.first_order(l0), l0) * d
+    [
+        rotated_vector_jacobian(&p.euler, &y),
+        rotated_vector_jacobian(&p.euler, &z),
+        rotated_vector_jacobian(&q.euler, &y),
+        rotated_vector_jacobian(&q.euler, &z),
+    ]
 }
 
 /// Directional derivative of [`initial_length`] along the rates `dp`, `dq` of the initial
@@ -156,9 +138,13 @@ pub fn deformation_jacobian<T: Real>(p: &Node<T>, q: &Node<T>, l0: T) -> SMatrix
 /// `dc_k = +-(de . e_j + e . de_j)`, `de = (I - e e^T) d(x^q - x^p) / l`, `de_j = d(R a)/d lambda dlambda`.
 pub fn initial_length_derivative<T: Real>(p: &Node<T>, q: &Node<T>, dp: &Node<T>, dq: &Node<T>) -> T {
     let chord = Chord::new(p, q);
-    let rate = ChordRate::new(&chord, p, q, dp, dq);
+    length_rate(&chord, &ChordRate::new(&chord, &turn_jacobians(p, q), dp, dq))
+}
+
+/// The formula of [`initial_length_derivative`] from the chord and its rates.
+fn length_rate<T: Real>(chord: &Chord<T>, rate: &ChordRate<T>) -> T {
     let [c3, c4, c5, c6] = chord.bending_ratios();
-    let [d3, d4, d5, d6] = rate.bending_ratios(&chord);
+    let [d3, d4, d5, d6] = rate.bending_ratios(chord);
     let four = T::c(4.0);
     let ds = (four * c3 + c4) * d3 + (c3 + four * c4) * d4 + (four * c5 + c6) * d5 + (c5 + four * c6) * d6;
     let shrink = T::one() - elongation_form(c3, c4, c5, c6) / T::c(30.0);
@@ -176,137 +162,189 @@ struct ChordRate<T> {
 }
 
 impl<T: Real> ChordRate<T> {
-    fn new(chord: &Chord<T>, p: &Node<T>, q: &Node<T>, dp: &Node<T>, dq: &Node<T>) -> Self {
+    /// From the chord, its nodes' [`turn_jacobians`] and the rates of the nodal coordinates.
+    fn new(chord: &Chord<T>, turns: &[Matrix3x4<T>; 4], dp: &Node<T>, dq: &Node<T>) -> Self {
         let dd = dq.position - dp.position;
         let e = chord.unit;
         let length = e.dot(&dd);
         let unit = (dd - e * length) / chord.length;
-        let turn =
-            |node: &Node<T>, rate: &Node<T>, axis: Vector3<T>| rotated_vector_jacobian(&node.euler, &axis) * rate.euler;
-        let (y, z) = (Vector3::y(), Vector3::z());
-        ChordRate { length, unit, axes: [turn(p, dp, y), turn(p, dp, z), turn(q, dq, y), turn(q, dq, z)] }
+        let [jp2, jp3, jq2, jq3] = turns;
+        ChordRate { length, unit, axes: [jp2 * dp.euler, jp3 * dp.euler, jq2 * dq.euler, jq3 * dq.euler] }
     }
 
     /// Rates of the bending ratios `c_3..c_6`.
     fn bending_ratios(&self, chord: &Chord<T>) -> [T; 4] {
-        let (e, de) = (&chord.unit, &self.unit);
-        let (p, q) = (&chord.triad_p, &chord.triad_q);
-        let [de2p, de3p, de2q, de3q] = &self.axes;
-        [
-            -(de.dot(&p.column(2)) + e.dot(de3p)),
-            de.dot(&q.column(2)) + e.dot(de3q),
-            de.dot(&p.column(1)) + e.dot(de2p),
-            -(de.dot(&q.column(1)) + e.dot(de2q)),
-        ]
+        let axes = chord.axes();
+        BENDING_ROWS.map(|(axis, sign)| (self.unit.dot(&axes[axis]) + chord.unit.dot(&self.axes[axis])) * T::c(sign))
     }
 }
 
-/// Directional derivative of [`deformation_jacobian`] along the coordinate rates `dp`, `dq` and
-/// the initial-length rate `dl0` (the second derivatives of eq. (1) used in section 3.3.2):
-/// with `J = G(ebar, l^0) Dbar(u, l^0)`, `dJ = dG Dbar + G dDbar`, where `G - I` is linear in
-/// `ebar` over `l^0` (so `dG = (G(d ebar) - I) - (G - I) dl^0 / l^0`),
-/// `d ebar = Dbar du + (d ebar/d l^0) dl^0`, and `dDbar` follows term by term from
-/// `d(I - e e^T)/l = -(de e^T + e de^T)/l - (I - e e^T) dl / l^2` and `dJ(lambda, a) = J(dlambda, a)`
-/// (`d(R a)/d lambda` is linear in `lambda`).
-pub fn deformation_jacobian_derivative<T: Real>(
-    p: &Node<T>,
-    q: &Node<T>,
-    l0: T,
-    dp: &Node<T>,
-    dq: &Node<T>,
-    dl0: T,
-) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
-    let chord = Chord::new(p, q);
-    let rate = ChordRate::new(&chord, p, q, dp, dq);
-    let (e, de, l) = (chord.unit, rate.unit, chord.length);
-    let projector = (Matrix3::identity() - e * e.transpose()) / l;
-    let d_projector = -(de * e.transpose() + e * de.transpose()) / l - projector * (rate.length / l);
-    let (y, z) = (Vector3::y(), Vector3::z());
-    let axes = [chord.triad_p.column(1), chord.triad_p.column(2), chord.triad_q.column(1), chord.triad_q.column(2)]
-        .map(|c| c.into_owned());
-    let [e2p, e3p, e2q, e3q] = axes;
-    let [de2p, de3p, de2q, de3q] = rate.axes;
-    let (jp2, jp3) = (rotated_vector_jacobian(&p.euler, &y), rotated_vector_jacobian(&p.euler, &z));
-    let (jq2, jq3) = (rotated_vector_jacobian(&q.euler, &y), rotated_vector_jacobian(&q.euler, &z));
-    let (djp2, djp3) = (rotated_vector_jacobian(&dp.euler, &y), rotated_vector_jacobian(&dp.euler, &z));
-    let (djq2, djq3) = (rotated_vector_jacobian(&dq.euler, &y), rotated_vector_jacobian(&dq.euler, &z));
+/// The nonzero blocks of the first-order Jacobian `Dbar = d ebar / du` of eq. (1), or of their
+/// rates, without the factor `l^0` of rows 2..6: `chord`, the rows' coefficients of
+/// `x^q - x^p` (row 0: `e^l`; rows 2..6: `-+(I - e e^T) e_j / l`), and `turn`, those of the
+/// Euler parameters, in the order `(1, lambda^p)`, `(1, lambda^q)`, `(2, lambda^p)`,
+/// `(3, lambda^q)`, `(4, lambda^p)`, `(5, lambda^q)` (torsion `(e_2^q . de_3^p - e_3^q . de_2^p)/2`
+/// and its mirror; bending `-+e^l . de_j`).
+struct FirstOrderBlocks<T> {
+    chord: [Vector3<T>; 5],
+    turn: [RowVector4<T>; 6],
+}
 
-    // Dbar (as in deformation_jacobian) and its rate dDbar.
-    let mut bar = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
-    let mut d_bar = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
-    let put = |m: &mut SMatrix<T, 6, ELEMENT_COORDINATES>, row: usize, col: usize, v: &[T]| {
-        for (i, x) in v.iter().enumerate() {
-            m[(row, col + i)] = *x;
+/// The bending ratios `c_3..c_6 = sign e^l . e_j` of eq. (1): the triad axis `e_j` (an index
+/// into [`Chord::axes`]) and the sign.
+const BENDING_ROWS: [(usize, f64); 4] = [(1, -1.0), (3, 1.0), (0, 1.0), (2, -1.0)];
+
+impl<T: Real> FirstOrderBlocks<T> {
+    /// `Dbar` itself, or its rate: `dl0 * blocks + l0 * rates` in rows 1..6 (the product rule
+    /// over `l^0`), row 0 from `chord[0]` alone.
+    fn assemble(&self, scale: T, rate: Option<(&Self, T)>) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
+        let mut d = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
+        let combine3 = |k: usize| match rate {
+            Some((r, l0)) => self.chord[k] * scale + r.chord[k] * l0,
+            None => self.chord[k] * scale,
+        };
+        let combine4 = |k: usize| match rate {
+            Some((r, l0)) => self.turn[k] * scale + r.turn[k] * l0,
+            None => self.turn[k] * scale,
+        };
+        let row0 = match rate {
+            Some((r, _)) => r.chord[0],
+            None => self.chord[0],
+        };
+        let mut set_chord = |row: usize, value: &Vector3<T>| {
+            d.fixed_view_mut::<1, 3>(row, 7).copy_from(&value.transpose());
+            d.fixed_view_mut::<1, 3>(row, 0).copy_from(&(-value.transpose()));
+        };
+        set_chord(0, &row0);
+        for k in 1..5 {
+            set_chord(k + 1, &combine3(k));
         }
-    };
-    put(&mut bar, 0, 7, e.as_slice());
-    put(&mut bar, 0, 0, (-e).as_slice());
-    put(&mut d_bar, 0, 7, de.as_slice());
-    put(&mut d_bar, 0, 0, (-de).as_slice());
-    for (row, axis, d_axis, sign) in
-        [(2, e3p, de3p, -T::one()), (3, e3q, de3q, T::one()), (4, e2p, de2p, T::one()), (5, e2q, de2q, -T::one())]
-    {
-        let value = projector * axis * (l0 * sign);
-        let d_value = (projector * axis * dl0 + (d_projector * axis + projector * d_axis) * l0) * sign;
-        put(&mut bar, row, 7, value.as_slice());
-        put(&mut bar, row, 0, (-value).as_slice());
-        put(&mut d_bar, row, 7, d_value.as_slice());
-        put(&mut d_bar, row, 0, (-d_value).as_slice());
+        for (k, (row, col)) in [(1, 3), (1, 10), (2, 3), (3, 10), (4, 3), (5, 10)].into_iter().enumerate() {
+            d.fixed_view_mut::<1, 4>(row, col).copy_from(&combine4(k));
+        }
+        d
     }
-    let half = T::c(0.5);
-    let torsion_p = e2q.transpose() * jp3 - e3q.transpose() * jp2;
-    let d_torsion_p = de2q.transpose() * jp3 + e2q.transpose() * djp3 - de3q.transpose() * jp2 - e3q.transpose() * djp2;
-    let torsion_q = e3p.transpose() * jq2 - e2p.transpose() * jq3;
-    let d_torsion_q = de3p.transpose() * jq2 + e3p.transpose() * djq2 - de2p.transpose() * jq3 - e2p.transpose() * djq3;
-    let rows = [
-        (1, 3, torsion_p * (l0 * half), (torsion_p * dl0 + d_torsion_p * l0) * half),
-        (1, 10, torsion_q * (l0 * half), (torsion_q * dl0 + d_torsion_q * l0) * half),
-        (
-            2,
-            3,
-            e.transpose() * jp3 * (-l0),
-            -((e.transpose() * jp3) * dl0 + (de.transpose() * jp3 + e.transpose() * djp3) * l0),
-        ),
-        (
-            3,
-            10,
-            e.transpose() * jq3 * l0,
-            (e.transpose() * jq3) * dl0 + (de.transpose() * jq3 + e.transpose() * djq3) * l0,
-        ),
-        (
-            4,
-            3,
-            e.transpose() * jp2 * l0,
-            (e.transpose() * jp2) * dl0 + (de.transpose() * jp2 + e.transpose() * djp2) * l0,
-        ),
-        (
-            5,
-            10,
-            e.transpose() * jq2 * (-l0),
-            -((e.transpose() * jq2) * dl0 + (de.transpose() * jq2 + e.transpose() * djq2) * l0),
-        ),
-    ];
-    for (row, col, value, d_value) in rows {
-        put(&mut bar, row, col, value.as_slice());
-        put(&mut d_bar, row, col, d_value.as_slice());
+}
+
+/// The kinematics of eq. (1) at one configuration of an element, with the parts that every
+/// direction of their rates shares (section 3.3.2): the chord, the turn Jacobians
+/// `d(R e_j)/d lambda` of both nodes, the first-order Jacobian `Dbar = d ebar / du`, `ebar`
+/// and `G = d eps / d ebar`, so that `D = G Dbar` and its rates along many directions cost one
+/// setup ([`Kinematics::jacobian_rate`]).
+pub struct Kinematics<T> {
+    chord: Chord<T>,
+    l0: T,
+    turns: [Matrix3x4<T>; 4],
+    /// `(I - e e^T) / l`.
+    projector: Matrix3<T>,
+    /// [`FirstOrderBlocks`] of `Dbar` (without `l^0`).
+    blocks: FirstOrderBlocks<T>,
+    /// `Dbar`.
+    bar: SMatrix<T, 6, ELEMENT_COORDINATES>,
+    ebar: Vector6<T>,
+    /// `G = d eps / d ebar`.
+    g: SMatrix<T, 6, 6>,
+}
+
+impl<T: Real> Kinematics<T> {
+    /// At nodes `p`, `q` and initial length `l0`.
+    pub fn new(p: &Node<T>, q: &Node<T>, l0: T) -> Self {
+        let chord = Chord::new(p, q);
+        let turns = turn_jacobians(p, q);
+        let e = chord.unit;
+        let projector = (Matrix3::identity() - e * e.transpose()) / chord.length;
+        let axes = chord.axes();
+        let et = e.transpose();
+        let [jp2, jp3, jq2, jq3] = &turns;
+        let [e2p, e3p, e2q, e3q] = &axes;
+        let half = T::c(0.5);
+        let bending = |k: usize| {
+            let (axis, sign) = BENDING_ROWS[k];
+            projector * axes[axis] * T::c(sign)
+        };
+        let blocks = FirstOrderBlocks {
+            chord: [e, bending(0), bending(1), bending(2), bending(3)],
+            turn: [
+                (e2q.transpose() * jp3 - e3q.transpose() * jp2) * half,
+                (e3p.transpose() * jq2 - e2p.transpose() * jq3) * half,
+                -(et * jp3),
+                et * jq3,
+                et * jp2,
+                -(et * jq2),
+            ],
+        };
+        let bar = blocks.assemble(l0, None);
+        let ebar = chord.first_order(l0);
+        let g = second_order_jacobian(&ebar, l0);
+        Kinematics { chord, l0, turns, projector, blocks, bar, ebar, g }
     }
 
-    let ebar = chord.first_order(l0);
-    let mut coordinate_rates = SVector::<T, ELEMENT_COORDINATES>::zeros();
-    coordinate_rates.fixed_rows_mut::<3>(0).copy_from(&dp.position);
-    coordinate_rates.fixed_rows_mut::<4>(3).copy_from(&dp.euler);
-    coordinate_rates.fixed_rows_mut::<3>(7).copy_from(&dq.position);
-    coordinate_rates.fixed_rows_mut::<4>(10).copy_from(&dq.euler);
-    // d ebar/d l^0 = [-1, ebar_2..6 / l^0].
-    let mut d_ebar = bar * coordinate_rates;
-    d_ebar[0] -= dl0;
-    for k in 1..6 {
-        d_ebar[k] += ebar[k] / l0 * dl0;
+    /// `D = dD_i/du_j` of eq. (1), 6 x 14.
+    pub fn jacobian(&self) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
+        self.g * self.bar
     }
-    let identity = SMatrix::<T, 6, 6>::identity();
-    let g = second_order_jacobian(&ebar, l0);
-    let d_g = (second_order_jacobian(&d_ebar, l0) - identity) - (g - identity) * (dl0 / l0);
-    d_g * bar + g * d_bar
+
+    /// The rate of `l^0` along `dp`, `dq` ([`initial_length_derivative`]; independent of `l0`).
+    pub fn initial_length_rate(&self, dp: &Node<T>, dq: &Node<T>) -> T {
+        length_rate(&self.chord, &ChordRate::new(&self.chord, &self.turns, dp, dq))
+    }
+
+    /// Directional derivative of [`Kinematics::jacobian`] along the coordinate rates `dp`, `dq`
+    /// and the initial-length rate `dl0` (the second derivatives of eq. (1) used in section
+    /// 3.3.2): with `J = G(ebar, l^0) Dbar(u, l^0)`, `dJ = dG Dbar + G dDbar`, where `G - I` is
+    /// linear in `ebar` over `l^0` (so `dG = (G(d ebar) - I) - (G - I) dl^0 / l^0`),
+    /// `d ebar = Dbar du + (d ebar/d l^0) dl^0`, and `dDbar` follows block by block from
+    /// `d(I - e e^T)/l = -(de e^T + e de^T)/l - (I - e e^T) dl / l^2` and
+    /// `dJ(lambda, a) = J(dlambda, a)` (`d(R a)/d lambda` is linear in `lambda`).
+    pub fn jacobian_rate(&self, dp: &Node<T>, dq: &Node<T>, dl0: T) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
+        let (chord, l0) = (&self.chord, self.l0);
+        let rate = ChordRate::new(chord, &self.turns, dp, dq);
+        let (e, de, l) = (chord.unit, rate.unit, chord.length);
+        let projector = &self.projector;
+        let d_projector = -(de * e.transpose() + e * de.transpose()) / l - projector * (rate.length / l);
+        let axes = chord.axes();
+        let [jp2, jp3, jq2, jq3] = &self.turns;
+        let [e2p, e3p, e2q, e3q] = &axes;
+        let [de2p, de3p, de2q, de3q] = &rate.axes;
+        let (y, z) = (Vector3::y(), Vector3::z());
+        let (djp2, djp3) = (rotated_vector_jacobian(&dp.euler, &y), rotated_vector_jacobian(&dp.euler, &z));
+        let (djq2, djq3) = (rotated_vector_jacobian(&dq.euler, &y), rotated_vector_jacobian(&dq.euler, &z));
+        let bending = |k: usize| {
+            let (axis, sign) = BENDING_ROWS[k];
+            (d_projector * axes[axis] + projector * rate.axes[axis]) * T::c(sign)
+        };
+        let (et, det) = (e.transpose(), de.transpose());
+        let half = T::c(0.5);
+        let rates = FirstOrderBlocks {
+            chord: [de, bending(0), bending(1), bending(2), bending(3)],
+            turn: [
+                (de2q.transpose() * jp3 + e2q.transpose() * djp3 - de3q.transpose() * jp2 - e3q.transpose() * djp2)
+                    * half,
+                (de3p.transpose() * jq2 + e3p.transpose() * djq2 - de2p.transpose() * jq3 - e2p.transpose() * djq3)
+                    * half,
+                -(det * jp3 + et * djp3),
+                det * jq3 + et * djq3,
+                det * jp2 + et * djp2,
+                -(det * jq2 + et * djq2),
+            ],
+        };
+        let d_bar = self.blocks.assemble(dl0, Some((&rates, l0)));
+
+        let mut coordinate_rates = SVector::<T, ELEMENT_COORDINATES>::zeros();
+        coordinate_rates.fixed_rows_mut::<3>(0).copy_from(&dp.position);
+        coordinate_rates.fixed_rows_mut::<4>(3).copy_from(&dp.euler);
+        coordinate_rates.fixed_rows_mut::<3>(7).copy_from(&dq.position);
+        coordinate_rates.fixed_rows_mut::<4>(10).copy_from(&dq.euler);
+        // d ebar/d l^0 = [-1, ebar_2..6 / l^0].
+        let mut d_ebar = self.bar * coordinate_rates;
+        d_ebar[0] -= dl0;
+        for k in 1..6 {
+            d_ebar[k] += self.ebar[k] / l0 * dl0;
+        }
+        let identity = SMatrix::<T, 6, 6>::identity();
+        let d_g = (second_order_jacobian(&d_ebar, l0) - identity) - (self.g - identity) * (dl0 / l0);
+        d_g * self.bar + self.g * d_bar
+    }
 }
 
 #[cfg(test)]
@@ -387,7 +425,9 @@ mod tests {
         assert_relative_eq!(hand_dl0, l0.eps, max_relative = 1e-12);
         // The Jacobian's rate with l^0 following the coordinates (section 3.3.2) ...
         let dual = deformation_jacobian(&pd, &qd, l0);
-        let hand = deformation_jacobian_derivative(&p, &q, l0.re, &dp, &dq, hand_dl0);
+        let kinematics = Kinematics::new(&p, &q, l0.re);
+        assert_relative_eq!(kinematics.initial_length_rate(&dp, &dq), hand_dl0, max_relative = 1e-14);
+        let hand = kinematics.jacobian_rate(&dp, &dq, hand_dl0);
         for (h, d) in hand.iter().zip(dual.iter()) {
             assert_relative_eq!(*h, d.eps, epsilon = 1e-12, max_relative = 1e-10);
         }
@@ -395,7 +435,7 @@ mod tests {
         let (p0, q0) = dual_nodes_along(&u, &[0.0; 14]);
         let dual = deformation_jacobian(&p0, &q0, Dual64::new(0.4, 1.0));
         let (zero_p, zero_q) = rates(&[0.0; 14]);
-        let hand = deformation_jacobian_derivative(&p, &q, 0.4, &zero_p, &zero_q, 1.0);
+        let hand = Kinematics::new(&p, &q, 0.4).jacobian_rate(&zero_p, &zero_q, 1.0);
         for (h, d) in hand.iter().zip(dual.iter()) {
             assert_relative_eq!(*h, d.eps, epsilon = 1e-12, max_relative = 1e-10);
         }

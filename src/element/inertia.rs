@@ -245,14 +245,7 @@ pub struct InertiaPullback {
 
 /// `(Phi (x) I_3) D` for a block pattern `phi`.
 fn pattern_times(phi: &[[f64; 4]; 4], d: &Matrix12x14<f64>) -> Matrix12x14<f64> {
-    let mut out = Matrix12x14::zeros();
-    for (a, row) in phi.iter().enumerate() {
-        for (b, &value) in row.iter().enumerate().filter(|(_, v)| **v != 0.0) {
-            let mut rows = out.fixed_rows_mut::<3>(3 * a);
-            rows += d.fixed_rows::<3>(3 * b) * value;
-        }
-    }
-    out
+    SMatrix::<f64, 12, 12>::from_fn(|r, c| if r % 3 == c % 3 { phi[r / 3][c / 3] } else { 0.0 }) * d
 }
 
 impl InertiaPullback {
@@ -262,20 +255,21 @@ impl InertiaPullback {
         let phi_prime_t: [[f64; 4]; 4] = std::array::from_fn(|a| std::array::from_fn(|b| PHI_PRIME[b][a]));
         let x = Vector3::x();
         let polar = polar_selector(p, q);
+        let pd = pattern_times(&PHI, &d);
         InertiaPullback {
             l0,
             mass_per_length,
             polar_inertia_per_length,
-            products: [pattern_times(&PHI, &d), pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
-            translational: block_quadratic_form(&d, &PHI),
+            translational: d.tr_mul(&pd),
+            products: [pd, pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
             polar: (polar, polar.transpose() * polar),
             tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
             units: std::array::from_fn(|c| rotated_vector_jacobian(&Vector4::from_fn(|i, _| f64::from(i == c)), &x)),
         }
     }
 
-    /// The gradient of `<w_mass, M> + <w_coriolis, G>`.
-    pub fn gradient(&self, w_mass: &Matrix14<f64>, w_coriolis: &Matrix14<f64>) -> InertiaGradient {
+    /// The gradient of `<w_mass, M> + <w_coriolis, G>` (no `G` term without `w_coriolis`).
+    pub fn gradient(&self, w_mass: &Matrix14<f64>, w_coriolis: Option<&Matrix14<f64>>) -> InertiaGradient {
         let (l0, m, j) = (self.l0, self.mass_per_length, self.polar_inertia_per_length);
         let symmetric = w_mass + w_mass.transpose();
         let [pd, ppd, pptd] = &self.products;
@@ -284,10 +278,12 @@ impl InertiaPullback {
         let polar = self.polar.0 * symmetric * (2.0 * j * l0);
         for (b, slot) in euler.iter_mut().enumerate() {
             let (row, col) = (6 * b + 3, 7 * b + 3);
-            let block = pd.fixed_rows::<3>(row) * symmetric.fixed_columns::<4>(col) * (m * l0)
-                + (ppd.fixed_rows::<3>(row) * w_coriolis.fixed_rows::<4>(col).transpose()
-                    + pptd.fixed_rows::<3>(row) * w_coriolis.fixed_columns::<4>(col))
+            let mut block = pd.fixed_rows::<3>(row) * symmetric.fixed_columns::<4>(col) * (m * l0);
+            if let Some(w) = w_coriolis {
+                block += (ppd.fixed_rows::<3>(row) * w.fixed_rows::<4>(col).transpose()
+                    + pptd.fixed_rows::<3>(row) * w.fixed_columns::<4>(col))
                     * 2.0;
+            }
             for (value, unit) in slot.iter_mut().zip(&self.units) {
                 *value = l0 * block.dot(unit);
             }
@@ -397,7 +393,7 @@ mod tests {
         let k = InertiaKinematics::new(&p, &q, l0, &dp, &dq, dl0);
         let directional = w_mass.dot(&mass_matrix_derivative(&k, m, j, dm, dj))
             + w_coriolis.dot(&coriolis_matrix_per_flow_derivative(&k));
-        let g = InertiaPullback::new(&p, &q, l0, m, j).gradient(&w_mass, &w_coriolis);
+        let g = InertiaPullback::new(&p, &q, l0, m, j).gradient(&w_mass, Some(&w_coriolis));
         let reverse = g.euler[0].dot(&dp.euler)
             + g.euler[1].dot(&dq.euler)
             + g.initial_length * dl0

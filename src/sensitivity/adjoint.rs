@@ -250,12 +250,17 @@ impl<'a> Adjoint<'a> {
     }
 
     /// The weights of element `e` in `prepared`'s output: those of `K_e` and `D_e` flattened as
-    /// in [`ENTRIES`] into `row`; returned, those of `M_e`, `G_e` and of `d lambda` of node
-    /// `e + 1` (the normalization row of `A_e`).
-    fn element_weights(&self, prepared: &Prepared, e: usize, row: &mut [f64]) -> (Matrix14, Matrix14, Vector4<f64>) {
+    /// in [`ENTRIES`] into `row`; returned, those of `M_e`, `G_e` (if the output has a Coriolis
+    /// term) and of `d lambda` of node `e + 1` (the normalization row of `A_e`).
+    fn element_weights(
+        &self,
+        prepared: &Prepared,
+        e: usize,
+        row: &mut [f64],
+    ) -> (Matrix14, Option<Matrix14>, Vector4<f64>) {
         let n = self.system.elements.len();
         let d = self.system.transfer.axial.dofs_per_element();
-        let (mut mass, mut coriolis) = (Matrix14::zeros(), Matrix14::zeros());
+        let (mut mass, mut coriolis) = (Matrix14::zeros(), None);
         let (mut stiff, mut jacobian) = (Matrix6::<f64>::zeros(), Matrix6x14::zeros());
         let mut turn = Vector4::zeros();
         let (p, k) = self.closure();
@@ -281,7 +286,7 @@ impl<'a> Adjoint<'a> {
                     if op == Operator::Mass {
                         mass += w;
                     } else {
-                        coriolis += w;
+                        *coriolis.get_or_insert_with(Matrix14::zeros) += w;
                     }
                 }
             }
@@ -318,6 +323,7 @@ impl<'a> Adjoint<'a> {
         };
         let still = Node { position: Vector3::zeros(), euler: Vector4::zeros() };
         let mut length = [0.0; 14];
+        let kinematics = deformation::Kinematics::new(p, q, l0);
         // D_e and l^0 depend on the positions through x^q - x^p (eq. 1): the columns of x^p are
         // those of x^q negated (filled after the loop).
         for (i, slot) in length.iter_mut().enumerate().skip(3) {
@@ -328,8 +334,8 @@ impl<'a> Adjoint<'a> {
             } else {
                 node.euler[c - 3] = 1.0;
             }
-            *slot = deformation::initial_length_derivative(p, q, &dp, &dq);
-            put(out, 36, i, deformation::deformation_jacobian_derivative(p, q, l0, &dp, &dq, 0.0).as_slice());
+            *slot = kinematics.initial_length_rate(&dp, &dq);
+            put(out, 36, i, kinematics.jacobian_rate(&dp, &dq, 0.0).as_slice());
         }
         for c in 0..3 {
             length[c] = -length[7 + c];
@@ -338,7 +344,7 @@ impl<'a> Adjoint<'a> {
         }
         let zero = SectionProperties::zero();
         put(out, 0, 14, stiffness::stiffness_derivative(&props, &zero, youngs, shear, l0, 1.0).as_slice());
-        put(out, 36, 14, deformation::deformation_jacobian_derivative(p, q, l0, &still, &still, 1.0).as_slice());
+        put(out, 36, 14, kinematics.jacobian_rate(&still, &still, 1.0).as_slice());
         let per_length = |s: &SectionProperties<f64>| (line_mass(s), s.polar_inertia * rho);
         let mut section_rates = [(0.0, 0.0); 2];
         for ((column, (outer, inner)), slot) in [(15, (1.0, 0.0)), (16, (0.0, 1.0))].into_iter().zip(&mut section_rates)
@@ -365,7 +371,7 @@ impl<'a> Adjoint<'a> {
             others.clear();
             for (o, p) in prepared.iter().enumerate() {
                 let (mass, coriolis, turn) = self.element_weights(p, e, weights.column_mut(o).as_mut_slice());
-                others.push((pullback.gradient(&mass, &coriolis), turn));
+                others.push((pullback.gradient(&mass, coriolis.as_ref()), turn));
             }
             // by_input[(i, o)] = <weights of output o, partial along input i>.
             let by_input = partials.tr_mul(&weights);

@@ -71,7 +71,8 @@ impl<'a> SystemRate<'a> {
             }
             let element = &system.elements[e];
             let l0 = element.initial_length;
-            let dl0 = deformation::initial_length_derivative(p, q, dp, dq);
+            let shared = deformation::Kinematics::new(p, q, l0);
+            let dl0 = shared.initial_length_rate(dp, dq);
             let props = mesh.sections[e].properties();
             let d_props = d_section.unwrap_or_else(SectionProperties::zero);
             let (rho, rho_f) = (tube.material.density, tube.fluid.density);
@@ -92,7 +93,7 @@ impl<'a> SystemRate<'a> {
                 l0,
                 dl0,
             );
-            let jacobian = deformation::deformation_jacobian_derivative(p, q, l0, dp, dq, dl0);
+            let jacobian = shared.jacobian_rate(dp, dq, dl0);
             elements.push(Some(Box::new(ElementRate { mass, coriolis, stiffness: stiff, jacobian })));
         }
         let props = &system.transfer.propagators;
