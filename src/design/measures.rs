@@ -9,7 +9,7 @@
 use super::pressure::pressure_drop_pascal;
 use crate::analysis::Analysis;
 use crate::element::inertia::hermite;
-use crate::geometry::euler::{rotation_matrix, turn_angle};
+use crate::geometry::euler::{tangent, turn_angle};
 use crate::geometry::path::Mesh;
 use crate::scalar::Real;
 use crate::tube::Fluid;
@@ -23,12 +23,13 @@ pub const SAMPLES_PER_ELEMENT: usize = 8;
 /// dual numbers give the samples' rates.
 pub fn centreline<T: Real>(mesh: &Mesh<T>, lengths: &[T]) -> Vec<(T, Vector3<T>)> {
     let nodes = &mesh.nodes;
-    let mut points = vec![(T::zero(), nodes[0].position)];
+    let tangents: Vec<Vector3<T>> = nodes.iter().map(|n| tangent(&n.euler)).collect();
+    let mut points = Vec::with_capacity(1 + SAMPLES_PER_ELEMENT * lengths.len());
+    points.push((T::zero(), nodes[0].position));
     let mut start = T::zero();
     for (e, &l0) in lengths.iter().enumerate() {
         let (p, q) = (&nodes[e], &nodes[e + 1]);
-        let (tp, tq) =
-            (rotation_matrix(&p.euler).column(0).into_owned(), rotation_matrix(&q.euler).column(0).into_owned());
+        let (tp, tq) = (tangents[e], tangents[e + 1]);
         for k in 1..=SAMPLES_PER_ELEMENT {
             let xi = k as f64 / SAMPLES_PER_ELEMENT as f64;
             let (n, _) = hermite(xi);
@@ -80,7 +81,7 @@ impl<T: Real> Measures<T> {
         pressure_drop: T,
         design_pressure: f64,
     ) -> Self {
-        let tangents = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler).column(0).into_owned()).collect();
+        let tangents = mesh.nodes.iter().map(|n| tangent(&n.euler)).collect();
         let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
         let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
         let diameters = mesh.sections.iter().map(|s| s.outer_diameter).collect();

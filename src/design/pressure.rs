@@ -13,7 +13,7 @@
 //! `r` the inner radius, `R` the element's bend radius `l^0 / angle(e_1^p, e_1^q)`, and between
 //! the regimes the same linear blend in `Re` as for a straight pipe.
 
-use crate::geometry::euler::rotation_matrix;
+use crate::geometry::euler::tangent;
 use crate::geometry::path::{tangent_angle, Mesh};
 use crate::scalar::Real;
 use crate::tube::Fluid;
@@ -112,8 +112,7 @@ pub fn curved_friction_factor<T: Real>(reynolds: T, ratio: T) -> T {
 /// The curvature ratio `r / R` of element `e`: its inner radius over its bend radius
 /// `l^0 / angle(e_1^p, e_1^q)`; 0 for a straight element.
 fn curvature_ratio<T: Real>(mesh: &Mesh<T>, lengths: &[T], e: usize) -> T {
-    let tangent = |i: usize| rotation_matrix(&mesh.nodes[i].euler).column(0).into_owned();
-    let angle = tangent_angle(&tangent(e), &tangent(e + 1));
+    let angle = tangent_angle(&tangent(&mesh.nodes[e].euler), &tangent(&mesh.nodes[e + 1].euler));
     mesh.sections[e].inner_diameter * T::c(0.5) * angle / lengths[e]
 }
 

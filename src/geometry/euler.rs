@@ -12,6 +12,17 @@ pub fn rotation_matrix<T: Real>(l: &Vector4<T>) -> Matrix3<T> {
     Matrix3::identity() * (l0 * l0 - lv.dot(&lv)) + lv * lv.transpose() * two + lv.cross_matrix() * (two * l0)
 }
 
+/// The tangent `e_1 = R(lambda) [1, 0, 0]^T`, the first column of [`rotation_matrix`]:
+/// `(l0^2 + l1^2 - l2^2 - l3^2, 2 (l1 l2 + l0 l3), 2 (l1 l3 - l0 l2))`.
+pub fn tangent<T: Real>(l: &Vector4<T>) -> Vector3<T> {
+    let two = T::c(2.0);
+    Vector3::new(
+        l[0] * l[0] + l[1] * l[1] - l[2] * l[2] - l[3] * l[3],
+        (l[1] * l[2] + l[0] * l[3]) * two,
+        (l[1] * l[3] - l[0] * l[2]) * two,
+    )
+}
+
 /// Derivative of a rotated body vector to the Euler parameters: `d(R(lambda) a)/d lambda`
 /// (3 x 4), with `d/d l0 = 2 (l0 a + lv x a)` and
 /// `d/d lv = 2 ((lv.a) I + lv a^T - a lv^T - l0 [a]x)`.

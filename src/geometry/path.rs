@@ -282,7 +282,7 @@ impl Mesh<f64> {
         let mut scatter = Matrix3::zeros();
         for node in &self.nodes {
             let offset = (node.position - origin) / scale;
-            let tangent = euler::rotation_matrix(&node.euler).column(0).into_owned();
+            let tangent = euler::tangent(&node.euler);
             scatter += offset * offset.transpose() + tangent * tangent.transpose();
         }
         let eigen = scatter.symmetric_eigen();
