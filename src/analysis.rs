@@ -5,7 +5,7 @@ use crate::assembly::{self, Axial, ChainSystem, SystemMatrices, Transfer, Transf
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
-use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed};
+use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed, Accuracy, RitzModes};
 use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
@@ -338,6 +338,9 @@ struct Solution {
     pair: Eigenpair<f64>,
     /// The other members of a repeated drive frequency (M-orthonormal), if any.
     partners: Vec<DVector<f64>>,
+    /// Per mode, whether its shape is good for the rate of its frequency as it is
+    /// ([`RitzModes::shapes_converged`]; none of the dense solver's, sharpened all the same).
+    shapes_converged: Vec<bool>,
 }
 
 /// How far the repeated partners `w` of the drive mode are moved away from it, on both solvers:
@@ -384,10 +387,11 @@ fn chain_solution(
     chain: &ChainSystem<'_, f64>,
     wanted: usize,
     starts: usize,
+    accuracy: Accuracy,
 ) -> Result<Option<Solution>, ModalError> {
     let mut count = if starts > 1 { (wanted + 1).min(chain.dofs()) } else { wanted };
-    let (modes, next) = loop {
-        let Some((modes, next)) = lanczos_modes(chain, count, starts)? else {
+    let (modes, next, shapes_converged) = loop {
+        let Some(RitzModes { modes, next, shapes_converged }) = lanczos_modes(chain, count, starts, accuracy)? else {
             return Ok(None);
         };
         // A block run that cuts a repeated pair takes one mode more, so that the Sturm count
@@ -400,7 +404,7 @@ fn chain_solution(
             count += 1;
             continue;
         }
-        break (modes, next);
+        break (modes, next, shapes_converged);
     };
     if (starts > 1 || wanted > tube.drive_mode) && !lowest_confirmed(chain, &modes, next) {
         return Ok(None);
@@ -433,7 +437,8 @@ fn chain_solution(
     };
     let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow, moved: &moved, shift };
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
-    Ok(Some(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners }))
+    let modes = aligned(modes, index, &rest_shape, &partners);
+    Ok(Some(Solution { modes, pair, partners, shapes_converged }))
 }
 
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
@@ -462,7 +467,7 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     };
     let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
-    Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners })
+    Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners, shapes_converged: Vec::new() })
 }
 
 /// What the sensors see of a drive eigenpair (eqs. 17-19).
@@ -525,7 +530,7 @@ pub fn analyze(tube: &Tube<f64>, options: &Options) -> Result<Analysis, Analysis
 
 /// Analyse a given mesh of the tube (for example one with moved nodes).
 pub fn analyze_mesh(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
-    solve(tube, mesh, options, Solver::Chain).map(|solved| solved.analysis)
+    solve(tube, mesh, options, Solver::Chain, Accuracy::Frequencies).map(|solved| solved.analysis)
 }
 
 /// Analyse a given mesh of the tube and keep the solved drive problem for the sensitivity
@@ -536,18 +541,22 @@ pub fn analyze_with_state(
     mesh: Mesh<f64>,
     options: &Options,
 ) -> Result<(Analysis, DriveState), AnalysisError> {
-    let Solved { analysis, elements, transfer, solution } = solve(tube, mesh, options, Solver::Chain)?;
+    let Solved { analysis, elements, transfer, solution } =
+        solve(tube, mesh, options, Solver::Chain, Accuracy::Shapes)?;
     if analysis.drive_repeated {
         return Err(AnalysisError::RepeatedDriveFrequency);
     }
-    let undamped = lanczos::sharpened(&ChainSystem { elements: &elements, transfer: &transfer }, &solution.modes);
+    // The listed shapes, for the rates of their frequencies: as Lanczos left those it took to
+    // its shape tolerance, the others sharpened.
+    let chain = ChainSystem { elements: &elements, transfer: &transfer };
+    let undamped = lanczos::sharpened(&chain, &solution.modes, &solution.shapes_converged);
     Ok((analysis, DriveState { elements, transfer, pair: solution.pair, undamped }))
 }
 
 /// Analyse a given mesh on the dense solver throughout (dense reduced matrices and their EVD):
 /// the oracle the chain solver is tested against, limited to [`DENSE_ELEMENT_LIMIT`] elements.
 pub fn analyze_dense(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
-    solve(tube, mesh, options, Solver::Dense).map(|solved| solved.analysis)
+    solve(tube, mesh, options, Solver::Dense, Accuracy::Frequencies).map(|solved| solved.analysis)
 }
 
 /// Which eigen solver produced an analysis.
@@ -564,7 +573,13 @@ pub enum Solver {
 
 /// The pipeline: elements, transfer functions, eigen solution, then the measurement of
 /// eqs. (17)-(19) and the mode list.
-fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> Result<Solved, AnalysisError> {
+fn solve(
+    tube: &Tube<f64>,
+    mesh: Mesh<f64>,
+    options: &Options,
+    path: Solver,
+    accuracy: Accuracy,
+) -> Result<Solved, AnalysisError> {
     tube.validate()?;
     let elements = elements(&mesh, &tube.material, &tube.fluid);
     let transfer = assembly::transfer(&mesh.nodes, &elements, tube.axial)?;
@@ -578,9 +593,9 @@ fn solve(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options, path: Solver) -> 
         return Err(AnalysisError::TooManyModes { requested: wanted, limit: MAX_MODES });
     }
     let fast = match path {
-        Solver::Chain => match chain_solution(tube, &chain, wanted, 1)? {
+        Solver::Chain => match chain_solution(tube, &chain, wanted, 1, accuracy)? {
             Some(solution) => Some(solution),
-            None => chain_solution(tube, &chain, wanted, 2)?,
+            None => chain_solution(tube, &chain, wanted, 2, accuracy)?,
         },
         Solver::Dense => None,
     };

@@ -63,3 +63,29 @@ fn a_repeated_frequency_is_solved_on_the_chain() {
         }
     }
 }
+
+/// The stateful analysis (the start of the sensitivities) keeps Lanczos's listed shapes where
+/// it took them to its shape tolerance instead of sharpening them by inverse iteration: they must
+/// be as sharp. Two steps of inverse iteration at each mode's own shift change none of them by
+/// more than rounding (they would change the highest listed mode by about 1e-8 at the
+/// frequencies' tolerance).
+#[test]
+fn listed_shapes_are_as_sharp_as_inverse_iteration_makes_them() {
+    use coriolis::analysis::analyze_with_state;
+    use coriolis::assembly::ChainSystem;
+    use coriolis::modal::lanczos::sharpened;
+    for (name, tube) in [
+        ("U-tube", common::fixture()),
+        ("U-tube x16", common::refined_utube(16)),
+        ("spatial tube", common::spatial_tube()),
+    ] {
+        let (_, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+        let chain = ChainSystem { elements: &state.elements, transfer: &state.transfer };
+        let sharp = sharpened(&chain, &state.undamped, &[]);
+        for j in 0..sharp.omegas.len() {
+            let (kept, sharpened) = (state.undamped.shapes.column(j), sharp.shapes.column(j));
+            let change = (kept - sharpened).amax() / sharpened.amax();
+            assert!(change < 1e-11, "{name}: mode {} shape changes by {change:e} when sharpened", j + 1);
+        }
+    }
+}

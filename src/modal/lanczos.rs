@@ -26,6 +26,17 @@ use nalgebra::{DMatrix, DVector};
 /// are good to about 1e-10, enough for the mode labels and as the start of the drive iteration,
 /// which refines its own shape to full accuracy.
 const RESIDUAL_TOLERANCE: f64 = 1e-10;
+/// The error estimate of a Ritz shape, `|r_j| / gap_j` (its residual over the distance of its
+/// `theta` to the nearest other Ritz value, `M`-norm), at which it is good for the rate of its
+/// frequency, `phi^T (dK - omega^2 dM) phi / (2 omega)`, which carries a shape's error to first
+/// order, amplified by the size of `dK - omega^2 dM` over the rate (up to 1e5 on node
+/// parameters). The estimate is that of exact arithmetic, so this is below rounding: the shapes
+/// then agree with [`sharpened`]'s to 1e-13..2e-12 (the U-tube at 16 and 1024 elements, the
+/// spatial tube), where a shape at the frequencies' tolerance is 1e-8 off. The low modes get
+/// there with the frequencies; the highest listed takes a few more steps.
+const SHAPE_TOLERANCE: f64 = 1e-15;
+/// At most this many steps are taken beyond [`RESIDUAL_TOLERANCE`] for [`Accuracy::Shapes`].
+const SHAPE_STEPS: usize = 12;
 /// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
 const DEFLATION_TOLERANCE: f64 = 1e-10;
 /// The first Rayleigh-Ritz check of convergence comes after `2 count + FIRST_CHECK` steps, then
@@ -88,9 +99,31 @@ impl Krylov<'_> {
     }
 }
 
-/// Converged Ritz modes for the `count` lowest frequencies and the next Ritz eigenvalue
-/// `omega^2` (infinite when the Krylov space is the whole space), or `None` if the iteration
-/// does not converge. The modes are not yet confirmed to be the lowest: see [`lowest_confirmed`].
+/// How far [`lanczos_modes`] iterates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Accuracy {
+    /// To [`RESIDUAL_TOLERANCE`]: the frequencies exact to rounding, the shapes to about 1e-10.
+    Frequencies,
+    /// On, for at most [`SHAPE_STEPS`] more steps, until every shape is within
+    /// [`SHAPE_TOLERANCE`]: shapes for the rates of the frequencies (a few more steps on the
+    /// same factor, where [`sharpened`] takes a factor per mode).
+    Shapes,
+}
+
+/// The result of [`lanczos_modes`].
+pub struct RitzModes {
+    /// The modes, `phi^T M phi = 1` (eq. 16).
+    pub modes: UndampedModes,
+    /// The next Ritz eigenvalue `omega^2` (infinite when the Krylov space is the whole space).
+    pub next: f64,
+    /// Per mode, whether its shape is within [`SHAPE_TOLERANCE`] (so that [`sharpened`] has
+    /// nothing to add).
+    pub shapes_converged: Vec<bool>,
+}
+
+/// Converged Ritz modes for the `count` lowest frequencies to `accuracy`, or `None` if the
+/// iteration does not converge. The modes are not yet confirmed to be the lowest: see
+/// [`lowest_confirmed`].
 ///
 /// `starts` start vectors make it a block Lanczos iteration: one start vector sees only one
 /// member of each repeated frequency (the two bending planes of a straight tube), `starts` of
@@ -100,7 +133,8 @@ pub fn lanczos_modes(
     system: &ChainSystem<'_, f64>,
     count: usize,
     starts: usize,
-) -> Result<Option<(UndampedModes, f64)>, ModalError> {
+    accuracy: Accuracy,
+) -> Result<Option<RitzModes>, ModalError> {
     let n = system.dofs();
     let count = count.min(n);
     let stiffness = system.shifted(0.0).ok_or(ModalError::StiffnessNotPositiveDefinite)?;
@@ -117,6 +151,8 @@ pub fn lanczos_modes(
         }));
     }
     let mut m = 0;
+    // The step at which the frequencies converged, while the shapes go on.
+    let mut frequencies_at = None;
     while m < krylov.x.len() {
         let image = stiffness.solve(&krylov.y[m]);
         let column = krylov.extend(image);
@@ -135,26 +171,39 @@ pub fn lanczos_modes(
         if theta[..count].iter().any(|&t| t <= 0.0 || !t.is_finite()) {
             return Err(ModalError::MassNotPositiveDefinite);
         }
-        if residuals[..count].iter().all(|&r| r <= RESIDUAL_TOLERANCE * theta[0]) {
-            // The basis is M-orthonormal and s orthonormal, so phi^T M phi = 1 (eq. 16).
-            let shapes = DMatrix::from_fn(n, count, |i, c| (0..m).map(|j| krylov.x[j][i] * s[(j, c)]).sum());
-            // The frequencies from the Rayleigh quotients phi^T K phi / phi^T M phi (with
-            // M phi = Y s), exact to rounding: theta itself carries the rounding of the K^-1
-            // solves, up to 1e-10 on small stiff tubes.
-            let omegas = (0..count)
-                .map(|c| {
-                    let phi = shapes.column(c).into_owned();
-                    let m_phi = DVector::from_fn(n, |i, _| (0..m).map(|j| krylov.y[j][i] * s[(j, c)]).sum());
-                    (phi.dot(&system.stiffness_times(&phi)) / phi.dot(&m_phi)).sqrt()
-                })
-                .collect();
-            let next = match theta.get(count) {
-                _ if m == n => f64::INFINITY,
-                Some(&t) if t > 0.0 => t.recip(),
-                _ => return Ok(None),
-            };
-            return Ok(Some((UndampedModes { omegas, shapes }, next)));
+        let below = |tolerance: f64| residuals[..count].iter().all(|&r| r <= tolerance * theta[0]);
+        if frequencies_at.is_none() && !below(RESIDUAL_TOLERANCE) {
+            continue;
         }
+        let first = *frequencies_at.get_or_insert(m);
+        let gap = |j: usize| {
+            let distance = |k: Option<&f64>| k.map_or(f64::INFINITY, |t| (theta[j] - t).abs());
+            distance(j.checked_sub(1).map(|k| &theta[k])).min(distance(theta.get(j + 1)))
+        };
+        let shapes_converged: Vec<bool> =
+            (0..count).map(|j| exhausted || residuals[j] <= SHAPE_TOLERANCE * gap(j)).collect();
+        let shapes_done = shapes_converged.iter().all(|&c| c);
+        if accuracy == Accuracy::Shapes && !shapes_done && m < first + SHAPE_STEPS {
+            continue;
+        }
+        // The basis is M-orthonormal and s orthonormal, so phi^T M phi = 1 (eq. 16).
+        let shapes = DMatrix::from_fn(n, count, |i, c| (0..m).map(|j| krylov.x[j][i] * s[(j, c)]).sum());
+        // The frequencies from the Rayleigh quotients phi^T K phi / phi^T M phi (with
+        // M phi = Y s), exact to rounding: theta itself carries the rounding of the K^-1
+        // solves, up to 1e-10 on small stiff tubes.
+        let omegas = (0..count)
+            .map(|c| {
+                let phi = shapes.column(c).into_owned();
+                let m_phi = DVector::from_fn(n, |i, _| (0..m).map(|j| krylov.y[j][i] * s[(j, c)]).sum());
+                (phi.dot(&system.stiffness_times(&phi)) / phi.dot(&m_phi)).sqrt()
+            })
+            .collect();
+        let next = match theta.get(count) {
+            _ if m == n => f64::INFINITY,
+            Some(&t) if t > 0.0 => t.recip(),
+            _ => return Ok(None),
+        };
+        return Ok(Some(RitzModes { modes: UndampedModes { omegas, shapes }, next, shapes_converged }));
     }
     Ok(None)
 }
@@ -174,16 +223,18 @@ pub fn lowest_confirmed(system: &ChainSystem<'_, f64>, modes: &UndampedModes, ne
     system.shifted(shift).is_some_and(|solver| solver.eigenvalues_below() == count)
 }
 
-/// The modes with their shapes sharpened to full precision by two steps of inverse iteration,
+/// The modes with their shapes sharpened to full precision by two steps of inverse iteration
+/// (all but those marked in `exact`, which are kept as they are),
 /// `x <- (K - sigma M)^-1 M x` at `sigma = omega_j^2 (1 - 1e-9)` (O(n) each, on the chain),
-/// and their frequencies from the Rayleigh quotients. Lanczos stops at a residual relative to
-/// the lowest mode, which leaves a higher mode's shape wrong by about `1e-10 (omega_j /
-/// omega_1)^2` over its gap; the rate of `omega_j`, `phi^T (dK - omega^2 dM) phi / (2 omega)`,
-/// carries that error to first order. Two steps reduce it by `(1e-9 / gap)^2`. A mode whose
-/// shift meets a singular pivot keeps its Lanczos shape.
-pub fn sharpened(system: &ChainSystem<'_, f64>, modes: &UndampedModes) -> UndampedModes {
+/// and their frequencies from the Rayleigh quotients. At [`Accuracy::Frequencies`] Lanczos
+/// stops at a residual relative to the lowest mode, which leaves a higher mode's shape wrong by
+/// about `1e-10 (omega_j / omega_1)^2` over its gap; the rate of `omega_j`,
+/// `phi^T (dK - omega^2 dM) phi / (2 omega)`, carries that error to first order. Two steps
+/// reduce it by `(1e-9 / gap)^2`. A mode whose shift meets a singular pivot keeps its Lanczos
+/// shape.
+pub fn sharpened(system: &ChainSystem<'_, f64>, modes: &UndampedModes, exact: &[bool]) -> UndampedModes {
     let mut out = modes.clone();
-    for (j, omega) in modes.omegas.iter().enumerate() {
+    for (j, omega) in modes.omegas.iter().enumerate().filter(|(j, _)| !exact.get(*j).copied().unwrap_or(false)) {
         let Some(solver) = system.shifted(omega * omega * (1.0 - 1e-9)) else {
             continue;
         };

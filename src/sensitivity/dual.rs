@@ -82,7 +82,7 @@ pub fn dual_drive(
     let shape = nodal_mode(&transfer, &moving);
     let [p, q] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
     let z = phase_difference(p, q) * Dual64::from(sign / flow);
-    let undamped = sharpened(&real, &state.undamped);
+    let undamped = sharpened(&real, &state.undamped, &[]);
     let modes = (0..undamped.omegas.len())
         .map(|j| {
             let phi = lift(undamped.shapes.column(j).into_owned());
