@@ -269,9 +269,14 @@ impl<'a> Adjoint<'a> {
             let (a, b) = (&self.fields[t.left], &self.fields[t.right]);
             match t.operator {
                 Operator::Stiffness if e + 1 < n => {
-                    let (ae, be) = (a.dofs.rows(d * e, d), b.dofs.rows(d * e, d));
-                    let mut block = stiff.view_mut((6 - d, 6 - d), (d, d));
-                    block += ae * q * be.transpose();
+                    // The element's deformations 7 - d..6 (its DOFs), as 6-rows with zeros above.
+                    let own = |x: &Field| {
+                        SMatrix::<f64, 6, 2>::from_fn(|r, c| match r.checked_sub(6 - d) {
+                            Some(i) => x.dofs[(d * e + i, c)],
+                            None => 0.0,
+                        })
+                    };
+                    stiff += own(a) * q * own(b).transpose();
                 }
                 Operator::Stiffness => {
                     let (an, bn) = (a.nodal[e], b.nodal[e]);
