@@ -120,7 +120,7 @@ fn gradient(c: &mut Criterion) {
 
 /// The gradient of every criterion to every parameter (`analyze --gradients`), analysis included,
 /// against the fast analysis to omega and z of the same mesh and the stateful analysis (6 modes,
-/// sharpened shapes) that it starts from, at 1x, 16x and 64x the fixture's mesh.
+/// shapes to rounding) that it starts from, at 1x, 16x and 64x the fixture's mesh.
 fn all_criteria(c: &mut Criterion) {
     use coriolis::analysis::analyze_with_state;
     use coriolis::design::rates::criteria_gradients;
