@@ -102,11 +102,12 @@ impl Krylov<'_> {
 /// How far [`lanczos_modes`] iterates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Accuracy {
-    /// To [`RESIDUAL_TOLERANCE`]: the frequencies exact to rounding, the shapes to about 1e-10.
+    /// To a residual of 1e-10 of the lowest mode's (`RESIDUAL_TOLERANCE`): the frequencies
+    /// exact to rounding, the shapes to about 1e-10.
     Frequencies,
-    /// On, for at most [`SHAPE_STEPS`] more steps, until every shape is within
-    /// [`SHAPE_TOLERANCE`]: shapes for the rates of the frequencies (a few more steps on the
-    /// same factor, where [`sharpened`] takes a factor per mode).
+    /// On, for at most 12 more steps (`SHAPE_STEPS`), until every shape's error estimate is
+    /// below 1e-15 (`SHAPE_TOLERANCE`): shapes for the rates of the frequencies (a few more
+    /// steps on the same factor, where [`sharpened`] takes a factor per mode).
     Shapes,
 }
 
@@ -116,7 +117,7 @@ pub struct RitzModes {
     pub modes: UndampedModes,
     /// The next Ritz eigenvalue `omega^2` (infinite when the Krylov space is the whole space).
     pub next: f64,
-    /// Per mode, whether its shape is within [`SHAPE_TOLERANCE`] (so that [`sharpened`] has
+    /// Per mode, whether its shape is within the shape tolerance (so that [`sharpened`] has
     /// nothing to add).
     pub shapes_converged: Vec<bool>,
 }
