@@ -67,8 +67,9 @@ fn a_repeated_frequency_is_solved_on_the_chain() {
 /// The stateful analysis (the start of the sensitivities) keeps Lanczos's listed shapes where
 /// it took them to its shape tolerance instead of sharpening them by inverse iteration: they must
 /// be as sharp. Two steps of inverse iteration at each mode's own shift change none of them by
-/// more than rounding (they would change the highest listed mode by about 1e-8 at the
-/// frequencies' tolerance).
+/// more than rounding (measured 1e-14..4e-13; the highest listed mode kept as Lanczos has it at
+/// the frequencies' tolerance would change by 2e-10 on the spatial tube, 5e-9 on the U-tube and
+/// 3e-8 on the U-tube x16).
 #[test]
 fn listed_shapes_are_as_sharp_as_inverse_iteration_makes_them() {
     use coriolis::analysis::analyze_with_state;

@@ -179,48 +179,53 @@ impl<T: Real> ChordRate<T> {
     }
 }
 
-/// The nonzero blocks of the first-order Jacobian `Dbar = d ebar / du` of eq. (1), or of their
-/// rates, without the factor `l^0` of rows 2..6: `chord`, the rows' coefficients of
-/// `x^q - x^p` (row 0: `e^l`; rows 2..6: `-+(I - e e^T) e_j / l`), and `turn`, those of the
-/// Euler parameters, in the order `(1, lambda^p)`, `(1, lambda^q)`, `(2, lambda^p)`,
-/// `(3, lambda^q)`, `(4, lambda^p)`, `(5, lambda^q)` (torsion `(e_2^q . de_3^p - e_3^q . de_2^p)/2`
-/// and its mirror; bending `-+e^l . de_j`).
+/// The nonzero blocks of rows 1..6 of the first-order Jacobian `Dbar = d ebar / du` of eq. (1),
+/// or of their rates, without their factor `l^0`: `bending`, the coefficients of `x^q - x^p` in
+/// rows 2..6 (`sign (I - e e^T) e_j / l`, [`BENDING_ROWS`]), and `turn`, those of the Euler
+/// parameters: the torsion row 1 on `lambda^p` and on `lambda^q`
+/// (`(e_2^q . de_3^p - e_3^q . de_2^p) / 2` and its mirror), then rows 2..6 on their node's
+/// (`sign e^l . de_j`). Row 0, `e^l` on `x^q - x^p`, has no `l^0` and is given apart.
 struct FirstOrderBlocks<T> {
-    chord: [Vector3<T>; 5],
+    bending: [Vector3<T>; 4],
     turn: [RowVector4<T>; 6],
 }
 
-/// The bending ratios `c_3..c_6 = sign e^l . e_j` of eq. (1): the triad axis `e_j` (an index
-/// into [`Chord::axes`]) and the sign.
+/// The bending ratios `c_3..c_6 = sign e^l . e_j` of eq. (1) (rows 2..6 of `ebar`): the triad
+/// axis `e_j` (an index into [`Chord::axes`] and into [`turn_jacobians`]) and the sign. The
+/// axes of rows 2 and 4 are node p's, those of rows 3 and 5 node q's.
 const BENDING_ROWS: [(usize, f64); 4] = [(1, -1.0), (3, 1.0), (0, 1.0), (2, -1.0)];
 
+/// The Euler-parameter blocks of [`FirstOrderBlocks`]: the two torsion rows, then the bending
+/// rows `sign bending(j)` of [`BENDING_ROWS`].
+fn turn_rows<T: Real>(torsion: [RowVector4<T>; 2], bending: impl Fn(usize) -> RowVector4<T>) -> [RowVector4<T>; 6] {
+    std::array::from_fn(|k| match k.checked_sub(2) {
+        None => torsion[k],
+        Some(b) => bending(BENDING_ROWS[b].0) * T::c(BENDING_ROWS[b].1),
+    })
+}
+
 impl<T: Real> FirstOrderBlocks<T> {
-    /// `Dbar` itself, or its rate: `dl0 * blocks + l0 * rates` in rows 1..6 (the product rule
-    /// over `l^0`), row 0 from `chord[0]` alone.
-    fn assemble(&self, scale: T, rate: Option<(&Self, T)>) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
+    /// `a self + b other`, block by block (the product rule over `l^0`).
+    fn combine(&self, a: T, other: &Self, b: T) -> Self {
+        FirstOrderBlocks {
+            bending: std::array::from_fn(|k| self.bending[k] * a + other.bending[k] * b),
+            turn: std::array::from_fn(|k| self.turn[k] * a + other.turn[k] * b),
+        }
+    }
+
+    /// The 6 x 14 matrix of these blocks scaled by `scale`, with row 0 `unit` on `x^q - x^p`.
+    fn assemble(&self, unit: &Vector3<T>, scale: T) -> SMatrix<T, 6, ELEMENT_COORDINATES> {
         let mut d = SMatrix::<T, 6, ELEMENT_COORDINATES>::zeros();
-        let combine3 = |k: usize| match rate {
-            Some((r, l0)) => self.chord[k] * scale + r.chord[k] * l0,
-            None => self.chord[k] * scale,
-        };
-        let combine4 = |k: usize| match rate {
-            Some((r, l0)) => self.turn[k] * scale + r.turn[k] * l0,
-            None => self.turn[k] * scale,
-        };
-        let row0 = match rate {
-            Some((r, _)) => r.chord[0],
-            None => self.chord[0],
-        };
-        let mut set_chord = |row: usize, value: &Vector3<T>| {
+        let mut set_chord = |row: usize, value: Vector3<T>| {
             d.fixed_view_mut::<1, 3>(row, 7).copy_from(&value.transpose());
             d.fixed_view_mut::<1, 3>(row, 0).copy_from(&(-value.transpose()));
         };
-        set_chord(0, &row0);
-        for k in 1..5 {
-            set_chord(k + 1, &combine3(k));
+        set_chord(0, *unit);
+        for (k, value) in self.bending.iter().enumerate() {
+            set_chord(k + 2, value * scale);
         }
         for (k, (row, col)) in [(1, 3), (1, 10), (2, 3), (3, 10), (4, 3), (5, 10)].into_iter().enumerate() {
-            d.fixed_view_mut::<1, 4>(row, col).copy_from(&combine4(k));
+            d.fixed_view_mut::<1, 4>(row, col).copy_from(&(self.turn[k] * scale));
         }
         d
     }
@@ -254,26 +259,18 @@ impl<T: Real> Kinematics<T> {
         let e = chord.unit;
         let projector = (Matrix3::identity() - e * e.transpose()) / chord.length;
         let axes = chord.axes();
-        let et = e.transpose();
         let [jp2, jp3, jq2, jq3] = &turns;
         let [e2p, e3p, e2q, e3q] = &axes;
         let half = T::c(0.5);
-        let bending = |k: usize| {
-            let (axis, sign) = BENDING_ROWS[k];
-            projector * axes[axis] * T::c(sign)
-        };
+        let torsion = [
+            (e2q.transpose() * jp3 - e3q.transpose() * jp2) * half,
+            (e3p.transpose() * jq2 - e2p.transpose() * jq3) * half,
+        ];
         let blocks = FirstOrderBlocks {
-            chord: [e, bending(0), bending(1), bending(2), bending(3)],
-            turn: [
-                (e2q.transpose() * jp3 - e3q.transpose() * jp2) * half,
-                (e3p.transpose() * jq2 - e2p.transpose() * jq3) * half,
-                -(et * jp3),
-                et * jq3,
-                et * jp2,
-                -(et * jq2),
-            ],
+            bending: BENDING_ROWS.map(|(axis, sign)| projector * axes[axis] * T::c(sign)),
+            turn: turn_rows(torsion, |axis| e.transpose() * turns[axis]),
         };
-        let bar = blocks.assemble(l0, None);
+        let bar = blocks.assemble(&e, l0);
         let ebar = chord.first_order(l0);
         let g = second_order_jacobian(&ebar, l0);
         Kinematics { chord, l0, turns, projector, blocks, bar, ebar, g }
@@ -306,29 +303,20 @@ impl<T: Real> Kinematics<T> {
         let [jp2, jp3, jq2, jq3] = &self.turns;
         let [e2p, e3p, e2q, e3q] = &axes;
         let [de2p, de3p, de2q, de3q] = &rate.axes;
-        let (y, z) = (Vector3::y(), Vector3::z());
-        let (djp2, djp3) = (rotated_vector_jacobian(&dp.euler, &y), rotated_vector_jacobian(&dp.euler, &z));
-        let (djq2, djq3) = (rotated_vector_jacobian(&dq.euler, &y), rotated_vector_jacobian(&dq.euler, &z));
-        let bending = |k: usize| {
-            let (axis, sign) = BENDING_ROWS[k];
-            (d_projector * axes[axis] + projector * rate.axes[axis]) * T::c(sign)
-        };
-        let (et, det) = (e.transpose(), de.transpose());
+        // d(R a)/d lambda is linear in lambda: its rate is the same Jacobian at d lambda.
+        let d_turns = turn_jacobians(dp, dq);
+        let [djp2, djp3, djq2, djq3] = &d_turns;
         let half = T::c(0.5);
+        let torsion = [
+            (de2q.transpose() * jp3 + e2q.transpose() * djp3 - de3q.transpose() * jp2 - e3q.transpose() * djp2) * half,
+            (de3p.transpose() * jq2 + e3p.transpose() * djq2 - de2p.transpose() * jq3 - e2p.transpose() * djq3) * half,
+        ];
         let rates = FirstOrderBlocks {
-            chord: [de, bending(0), bending(1), bending(2), bending(3)],
-            turn: [
-                (de2q.transpose() * jp3 + e2q.transpose() * djp3 - de3q.transpose() * jp2 - e3q.transpose() * djp2)
-                    * half,
-                (de3p.transpose() * jq2 + e3p.transpose() * djq2 - de2p.transpose() * jq3 - e2p.transpose() * djq3)
-                    * half,
-                -(det * jp3 + et * djp3),
-                det * jq3 + et * djq3,
-                det * jp2 + et * djp2,
-                -(det * jq2 + et * djq2),
-            ],
+            bending: BENDING_ROWS
+                .map(|(axis, sign)| (d_projector * axes[axis] + projector * rate.axes[axis]) * T::c(sign)),
+            turn: turn_rows(torsion, |axis| de.transpose() * self.turns[axis] + e.transpose() * d_turns[axis]),
         };
-        let d_bar = self.blocks.assemble(dl0, Some((&rates, l0)));
+        let d_bar = self.blocks.combine(dl0, &rates, l0).assemble(&de, T::one());
 
         let mut coordinate_rates = SVector::<T, ELEMENT_COORDINATES>::zeros();
         coordinate_rates.fixed_rows_mut::<3>(0).copy_from(&dp.position);

@@ -29,11 +29,12 @@ const RESIDUAL_TOLERANCE: f64 = 1e-10;
 /// The error estimate of a Ritz shape, `|r_j| / gap_j` (its residual over the distance of its
 /// `theta` to the nearest other Ritz value, `M`-norm), at which it is good for the rate of its
 /// frequency, `phi^T (dK - omega^2 dM) phi / (2 omega)`, which carries a shape's error to first
-/// order, amplified by the size of `dK - omega^2 dM` over the rate (up to 1e5 on node
-/// parameters). The estimate is that of exact arithmetic, so this is below rounding: the shapes
-/// then agree with [`sharpened`]'s to 1e-13..2e-12 (the U-tube at 16 and 1024 elements, the
-/// spatial tube), where a shape at the frequencies' tolerance is 1e-8 off. The low modes get
-/// there with the frequencies; the highest listed takes a few more steps.
+/// order, amplified by the size of `dK - omega^2 dM` over the rate (at an estimate of 1e-12 a
+/// random tube's highest listed rate was 2.4e-7 off). The estimate is that of exact arithmetic,
+/// so this is below rounding: the shapes then agree with [`sharpened`]'s to 1e-13..2e-12 (the
+/// U-tube at 16 and 1024 elements, the spatial tube), where the highest listed shape at the
+/// frequencies' tolerance is 2e-10..3e-8 off. The low modes get there with the frequencies; the
+/// highest listed takes a few more steps.
 const SHAPE_TOLERANCE: f64 = 1e-15;
 /// At most this many steps are taken beyond [`RESIDUAL_TOLERANCE`] for [`Accuracy::Shapes`].
 const SHAPE_STEPS: usize = 12;
@@ -172,19 +173,20 @@ pub fn lanczos_modes(
         if theta[..count].iter().any(|&t| t <= 0.0 || !t.is_finite()) {
             return Err(ModalError::MassNotPositiveDefinite);
         }
-        let below = |tolerance: f64| residuals[..count].iter().all(|&r| r <= tolerance * theta[0]);
-        if frequencies_at.is_none() && !below(RESIDUAL_TOLERANCE) {
+        if frequencies_at.is_none() && residuals[..count].iter().any(|&r| r > RESIDUAL_TOLERANCE * theta[0]) {
             continue;
         }
         let first = *frequencies_at.get_or_insert(m);
+        // The distance of theta_j to its neighbours among the Ritz values (sorted).
         let gap = |j: usize| {
-            let distance = |k: Option<&f64>| k.map_or(f64::INFINITY, |t| (theta[j] - t).abs());
-            distance(j.checked_sub(1).map(|k| &theta[k])).min(distance(theta.get(j + 1)))
+            (j.saturating_sub(1)..(j + 2).min(theta.len()))
+                .filter(|&k| k != j)
+                .map(|k| (theta[j] - theta[k]).abs())
+                .fold(f64::INFINITY, f64::min)
         };
         let shapes_converged: Vec<bool> =
             (0..count).map(|j| exhausted || residuals[j] <= SHAPE_TOLERANCE * gap(j)).collect();
-        let shapes_done = shapes_converged.iter().all(|&c| c);
-        if accuracy == Accuracy::Shapes && !shapes_done && m < first + SHAPE_STEPS {
+        if accuracy == Accuracy::Shapes && shapes_converged.contains(&false) && m < first + SHAPE_STEPS {
             continue;
         }
         // The basis is M-orthonormal and s orthonormal, so phi^T M phi = 1 (eq. 16).
