@@ -91,3 +91,43 @@ fn the_members_make_the_reported_criteria() {
     assert_eq!(radii.iter().filter(|r| r.is_finite()).count(), 12, "the 12 arc elements are curved");
     assert_eq!(radii.iter().copied().fold(f64::INFINITY, f64::min), c.smallest_bend_radius);
 }
+
+/// The gradient table of `analyze --gradients` and `optimize` ([`HandRates::criteria`]) forms
+/// the geometric measures of a parameter's window only where an active member reads them
+/// ([`Criterion::member_elements`]); every other entry must be the rate of the criterion's
+/// active member on the whole measures along the parameter ([`HandRates::measures`]).
+fn table_matches_the_measures(tube: &Tube<f64>) {
+    let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (flow, criteria) = (0.5, Criterion::all(a.modes.len()));
+    let parameters = Parameter::all(tube);
+    let hand = HandRates::new(tube, &a, &state, flow, &criteria).expect("derivatives");
+    let table = hand.criteria(&parameters, &criteria, &mut |_| ());
+    let (values, selection) = (Measures::of(&a, &tube.fluid, flow), Selection::of(&a));
+    let mut nonzero = 0;
+    for (parameter, row) in parameters.iter().zip(&table) {
+        let whole = hand.measures(parameter);
+        for (criterion, &rate) in criteria.iter().zip(row) {
+            let expected = criterion
+                .active_member(&values, &selection)
+                .map_or(0.0, |k| criterion.member(&whole, &selection, k).eps);
+            nonzero += usize::from(expected != 0.0 && !criterion.reads_modes());
+            assert!(
+                (rate - expected).abs() <= 1e-12 * expected.abs(),
+                "{} -> {}: table {rate:e}, measures {expected:e}",
+                parameter.name(),
+                criterion.name()
+            );
+        }
+    }
+    assert!(nonzero > parameters.len(), "the geometric criteria have rates ({nonzero})");
+}
+
+#[test]
+fn the_gradient_table_is_the_rate_of_every_active_member() {
+    table_matches_the_measures(&common::fixture());
+    table_matches_the_measures(&common::spatial_tube());
+    for file in ["shaped_utube.toml", "freeform_loop.toml"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(file);
+        table_matches_the_measures(&coriolis::load_tube(&path).expect("fixture"));
+    }
+}

@@ -250,6 +250,26 @@ impl Criterion {
         }
     }
 
+    /// The elements whose geometric measures member `k` reads on a mesh of `elements` elements
+    /// (their lengths, turns, diameters and hoop stresses, their nodes' tangents, their
+    /// centreline samples), so that a shape change elsewhere leaves the member as it is: none
+    /// for the modal criteria; `None` for the length and the pressure drop, sums over them all.
+    pub fn member_elements(&self, s: &Selection, k: usize, elements: usize) -> Option<Vec<usize>> {
+        use Criterion::*;
+        let last = elements - 1;
+        let samples =
+            |pair: Option<(usize, usize)>| pair.map_or_else(Vec::new, |(i, j)| vec![element_of(i), element_of(j)]);
+        Some(match *self {
+            Length | PressureDrop => return None,
+            Omega | Sensitivity | TimeLag | ModeOmega(_) | FrequencyRatio | ModeSeparation => Vec::new(),
+            EnvelopeMin(_) | EnvelopeMax(_) => vec![element_of(k)],
+            Extent(a) => samples(Some(s.extremes[a])),
+            Clearance | ClearancePerDiameter => samples(s.clearance),
+            BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => vec![k],
+            Outlet(_) | OutletDirection(_) => vec![last],
+        })
+    }
+
     /// The members of the criterion ([`Criterion::member`]).
     pub fn members<T: Real>(&self, m: &Measures<T>, s: &Selection) -> Vec<T> {
         (0..self.member_count(m, s)).map(|k| self.member(m, s, k)).collect()

@@ -60,10 +60,9 @@ impl<'a> HandRates<'a> {
         Ok(HandRates { tube, analysis, gradients, nominal, mass_flow })
     }
 
-    /// The geometric measures of the elements `window` (and their nodes) along `shape`: the
-    /// generic formulas on that part of the mesh moving at the hand-derived node, section and
-    /// `l^0` rates (section 3.1.2); its pressure drop is the window's share.
-    fn window(&self, shape: &ShapeRate, window: Range<usize>) -> Measures<Dual64> {
+    /// The part of the mesh of the elements `window` (and their nodes) moving along `shape` at
+    /// the hand-derived node, section and `l^0` rates (section 3.1.2), and its `l^0`.
+    fn part(&self, shape: &ShapeRate, window: Range<usize>) -> (Mesh<Dual64>, Vec<Dual64>) {
         let mesh = &self.analysis.mesh;
         let lift = |x: f64, dx: f64| Dual64::new(x, dx);
         let nodes = (window.start..=window.end)
@@ -82,7 +81,7 @@ impl<'a> HandRates<'a> {
                 Section { outer_diameter: lift(s.outer_diameter, outer), inner_diameter: lift(s.inner_diameter, inner) }
             })
             .collect();
-        let lengths: Vec<Dual64> = window
+        let lengths = window
             .clone()
             .map(|e| {
                 let nodes = &mesh.nodes;
@@ -96,15 +95,15 @@ impl<'a> HandRates<'a> {
             sections,
             segment_of_element: mesh.segment_of_element[window].to_vec(),
         };
-        let pressure = pressure_drop_pascal(&part, &lengths, &self.tube.fluid, self.mass_flow);
-        let zero = Dual64::from(0.0);
-        Measures::new(&part, lengths, zero, zero, Vec::new(), pressure, self.tube.fluid.design_pressure)
+        (part, lengths)
     }
 
     /// Write the rates along `shape` into `m` (the nominal measures, or a copy): the modal ones
-    /// from the mesh gradients, the geometric ones of the elements the shape changes from
-    /// [`HandRates::window`]. Returns those elements.
-    fn patch(&self, m: &mut Measures<Dual64>, shape: &ShapeRate) -> Range<usize> {
+    /// from the mesh gradients, the length and the pressure drop from the window of the mesh
+    /// the shape changes, and the geometric measures of that window's elements (the generic
+    /// formulas on [`HandRates::part`]) if it has one of `read` (all if `None`). Returns the
+    /// elements whose measures were written.
+    fn patch(&self, m: &mut Measures<Dual64>, shape: &ShapeRate, read: Option<&[bool]>) -> Range<usize> {
         m.omega.eps = self.gradients.omega.along(shape);
         m.z.eps = self.gradients.z.along(shape);
         for (mode, gradient) in m.modes.iter_mut().zip(&self.gradients.modes) {
@@ -114,9 +113,14 @@ impl<'a> HandRates<'a> {
         if window.is_empty() {
             return window;
         }
-        let local = self.window(shape, window.clone());
-        m.length.eps = local.length.eps;
-        m.pressure_drop.eps = local.pressure_drop.eps;
+        let (part, lengths) = self.part(shape, window.clone());
+        m.pressure_drop.eps = pressure_drop_pascal(&part, &lengths, &self.tube.fluid, self.mass_flow).eps;
+        m.length.eps = lengths.iter().map(|l| l.eps).sum();
+        if read.is_some_and(|read| !read[window.clone()].contains(&true)) {
+            return window.start..window.start;
+        }
+        let (zero, pressure) = (Dual64::from(0.0), m.pressure_drop);
+        let local = Measures::new(&part, lengths, zero, zero, Vec::new(), pressure, self.tube.fluid.design_pressure);
         splice(m, &local, window.clone(), window.start);
         window
     }
@@ -132,7 +136,7 @@ impl<'a> HandRates<'a> {
     /// The rates of all measures along `parameter` (a whole copy of the measures: O(n)).
     pub fn measures(&self, parameter: &Parameter) -> Measures<Dual64> {
         let mut m = self.nominal.clone();
-        self.patch(&mut m, &ShapeRate::new(self.tube, &self.analysis.mesh, parameter));
+        self.patch(&mut m, &ShapeRate::new(self.tube, &self.analysis.mesh, parameter), None);
         m
     }
 
@@ -145,15 +149,24 @@ impl<'a> HandRates<'a> {
         criteria: &[Criterion],
         progress: crate::Progress<'_>,
     ) -> Vec<Vec<f64>> {
-        let values = Measures::of(self.analysis, &self.tube.fluid, self.mass_flow);
+        let values = self.nominal.map(|x| x.re);
         let selection = Selection::of(self.analysis);
         let actives: Vec<Option<usize>> = criteria.iter().map(|c| c.active_member(&values, &selection)).collect();
+        // The elements whose geometric measures an active member reads (every one for the
+        // length and the pressure drop, whose rates every window gives anyway).
+        let elements = values.lengths.len();
+        let mut read = vec![false; elements];
+        for (c, k) in criteria.iter().zip(&actives).filter_map(|(c, k)| k.map(|k| (c, k))) {
+            for e in c.member_elements(&selection, k, elements).unwrap_or_default() {
+                read[e] = true;
+            }
+        }
         let mut work = self.nominal.clone();
         parameters
             .iter()
             .enumerate()
             .map(|(done, p)| {
-                let window = self.patch(&mut work, &ShapeRate::new(self.tube, &self.analysis.mesh, p));
+                let window = self.patch(&mut work, &ShapeRate::new(self.tube, &self.analysis.mesh, p), Some(&read));
                 let row = criteria
                     .iter()
                     .zip(&actives)
