@@ -235,8 +235,8 @@ pub struct InertiaPullback {
     products: [Matrix12x14<f64>; 3],
     /// `D^T P D`.
     translational: Matrix14<f64>,
-    /// `L` and `L^T L`.
-    polar: (SMatrix<f64, 2, 14>, Matrix14<f64>),
+    /// `L`.
+    polar: SMatrix<f64, 2, 14>,
     /// `d(R e_1)/d lambda` at each node.
     tangents: [SMatrix<f64, 3, 4>; 2],
     /// `d(R e_1)/d lambda` at the unit `lambda = e_c`, `c = 0..4`: its rate along `d lambda_c`.
@@ -262,7 +262,7 @@ impl InertiaPullback {
             polar_inertia_per_length,
             translational: d.tr_mul(&pd),
             products: [pd, pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
-            polar: (polar, polar.transpose() * polar),
+            polar,
             tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
             units: std::array::from_fn(|c| rotated_vector_jacobian(&Vector4::from_fn(|i, _| f64::from(i == c)), &x)),
         }
@@ -274,8 +274,7 @@ impl InertiaPullback {
         let symmetric = w_mass + w_mass.transpose();
         let [pd, ppd, pptd] = &self.products;
         let mut euler = [Vector4::zeros(); 2];
-        let mut initial_length = 0.0;
-        let polar = self.polar.0 * symmetric * (2.0 * j * l0);
+        let (mut initial_length, mut rotary) = (0.0, 0.0);
         for (b, slot) in euler.iter_mut().enumerate() {
             let (row, col) = (6 * b + 3, 7 * b + 3);
             let mut block = pd.fixed_rows::<3>(row) * symmetric.fixed_columns::<4>(col) * (m * l0);
@@ -288,12 +287,16 @@ impl InertiaPullback {
                 *value = l0 * block.dot(unit);
             }
             initial_length += block.dot(&self.tangents[b]);
-            // L[b, col..col + 4] = (-l1, l0, l3, -l2) of the node's Euler parameters.
-            let g = polar.fixed_view::<1, 4>(b, col);
+            // Row b of L is zero but for L[b, col..col + 4] = (-l1, l0, l3, -l2) of the node's
+            // Euler parameters: only those meet row b of df/dL = 2 j l^0 L (W_M + W_M^T), and
+            // <W_M, L^T L> is the sum over b of l_b W_M[col.., col..] l_b^T.
+            let l_b = self.polar.fixed_view::<1, 4>(b, col);
+            let l_s = l_b * symmetric.fixed_view::<4, 4>(col, col);
+            rotary += 0.5 * l_s.dot(&l_b);
+            let g = l_s * (2.0 * j * l0);
             *slot += Vector4::new(g[1], -g[0], -g[3], g[2]);
         }
         let translational = w_mass.dot(&self.translational);
-        let rotary = w_mass.dot(&self.polar.1);
         InertiaGradient {
             euler,
             initial_length: initial_length + m * translational + 2.0 * j * rotary,

@@ -370,6 +370,7 @@ impl<'a> Adjoint<'a> {
         drop(cache);
         let mut gradients = vec![MeshGradient::zeros(n); variations.len()];
         let (mut partials, mut weights) = (DMatrix::zeros(ENTRIES, INPUTS), DMatrix::zeros(ENTRIES, variations.len()));
+        let mut by_input = DMatrix::zeros(INPUTS, variations.len());
         let mut others = Vec::with_capacity(variations.len());
         for e in 0..n {
             let (length, pullback, section_rates) = self.partials(e, &mut partials);
@@ -379,7 +380,7 @@ impl<'a> Adjoint<'a> {
                 others.push((pullback.gradient(&mass, coriolis.as_ref()), turn));
             }
             // by_input[(i, o)] = <weights of output o, partial along input i>.
-            let by_input = partials.tr_mul(&weights);
+            partials.tr_mul_to(&weights, &mut by_input);
             for ((gradient, (inertia, turn)), g) in gradients.iter_mut().zip(&others).zip(by_input.column_iter()) {
                 let mut g = SVector::<f64, INPUTS>::from_iterator(g.iter().copied());
                 for (b, euler) in inertia.euler.iter().enumerate() {
