@@ -64,3 +64,17 @@ fn gradcheck_csv_has_a_row_per_json_row_and_outputs_never_replace_the_tube() {
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--csv"), "{}", String::from_utf8_lossy(&refused.stderr));
 }
+
+/// A criterion the tube does not have (the bend radius of a straight tube, the clearance of a
+/// tube that never comes back towards itself) is reported as none, not as an infinite number.
+#[test]
+fn a_criterion_the_tube_lacks_reads_none_not_inf() {
+    let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/stainless_spatial.toml");
+    let out = coriolis(&["analyze", fixture]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("smallest clearance       none"), "{text}");
+    assert!(text.contains("smallest bend radius     0.0499"), "{text}");
+    let numbers = text.split(|c: char| c.is_whitespace() || c == ',' || c == '(' || c == ')');
+    assert!(!numbers.into_iter().any(|w| ["inf", "-inf", "NaN"].contains(&w)), "{text}");
+}

@@ -52,3 +52,25 @@ fn freeform_optimum_has_six_times_the_u_z_and_meets_every_constraint_when_reread
     assert!((dense.omega - omega).abs() <= 1e-9 * omega, "dense {} vs {omega}", dense.omega);
     assert!((dense.sensitivity - z).abs() <= 1e-7 * z, "dense {:e} vs {z:e}", dense.sensitivity);
 }
+
+/// The 256-element free-form problem on the same U meshed 4x finer (1024 elements, some 3000
+/// node variables, some 36000 constraint rows) would need about 7 GB of SLSQP's dense
+/// subproblem: `optimize` refuses it after the first analysis, naming the counts and the limit,
+/// instead of running out of memory.
+#[test]
+fn a_problem_beyond_slsqps_memory_is_refused_up_front() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let tube = std::fs::read_to_string(fixtures.join("freeform_utube_256.toml")).expect("tube");
+    let fine = tube.replace("elements = 32", "elements = 128").replace("elements = 192", "elements = 768");
+    std::fs::write(dir.path().join("freeform_utube_256.toml"), fine).expect("fine tube");
+    let problem = dir.path().join("problem.toml");
+    std::fs::copy(fixtures.join("optimize_freeform_256.toml"), &problem).expect("problem");
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize", problem.to_str().expect("utf-8 path"), "--quiet"])
+        .output()
+        .expect("coriolis runs");
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{message}");
+    assert!(message.contains("3069 variables") && message.contains("above the limit of 2 GB"), "{message}");
+}

@@ -138,3 +138,42 @@ fn a_closed_standard_output_ends_quietly() {
         assert!(stderr(&out).is_empty(), "{args:?}: {}", stderr(&out));
     }
 }
+
+/// An output path that is not a regular file is written through, never replaced: a symbolic
+/// link stays a link (its file gets the result), a FIFO's reader gets the drawing, and a device
+/// that refuses the bytes (a full device, made in the scratch folder) is an error.
+#[cfg(unix)]
+#[test]
+fn links_fifos_and_devices_are_written_through_not_replaced() {
+    let s = Scratch::new("special", "");
+    std::fs::write(s.path("old.svg"), "old").expect("old drawing");
+    std::os::unix::fs::symlink("old.svg", s.path("link.svg")).expect("symlink");
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "link.svg"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let link = std::fs::symlink_metadata(s.path("link.svg")).expect("link");
+    assert!(link.file_type().is_symlink(), "the link was replaced by a file");
+    assert!(std::fs::read_to_string(s.path("old.svg")).expect("target").starts_with("<svg"));
+
+    let fifo = s.path("drawing.fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status().is_ok_and(|status| status.success());
+    if made {
+        let reader = std::thread::spawn(move || std::fs::read_to_string(fifo).expect("fifo reads"));
+        let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "drawing.fifo"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        // (Checked before joining: a replaced FIFO would leave its reader waiting for ever.)
+        let kind = std::fs::symlink_metadata(s.path("drawing.fifo")).expect("fifo").file_type();
+        assert!(std::os::unix::fs::FileTypeExt::is_fifo(&kind), "the FIFO was replaced");
+        assert!(reader.join().expect("reader").starts_with("<svg"));
+    }
+
+    // A device refusing every byte, like /dev/full, made in the scratch folder (root only).
+    let full = s.path("full");
+    let made = Command::new("mknod").arg(&full).args(["c", "1", "7"]).stderr(Stdio::null()).status();
+    if made.is_ok_and(|status| status.success()) {
+        let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "full"]);
+        assert_eq!(out.status.code(), Some(1), "a write to a full device succeeded: {}", stderr(&out));
+        assert!(stderr(&out).contains("--svg full: cannot write"), "{}", stderr(&out));
+        let kind = std::fs::symlink_metadata(&full).expect("device").file_type();
+        assert!(std::os::unix::fs::FileTypeExt::is_char_device(&kind), "the device was replaced");
+    }
+}

@@ -12,10 +12,9 @@
 use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
 use super::problem::{Constraint, Problem, Relation, Start};
-use super::rates::hand_rates;
+use super::rates::HandRates;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::Tube;
-use num_dual::Dual64;
 use std::cell::RefCell;
 use std::rc::Rc;
 
@@ -94,17 +93,17 @@ struct Members {
 }
 
 impl Members {
-    fn of(criterion: &Criterion, measures: &Measures<f64>, rates: &[Measures<Dual64>], s: &Selection) -> Self {
+    /// The members of `criterion` on `measures`, with their gradients over the `n` variables
+    /// from `table` (`[member][variable]`, [`HandRates::member_rates`]; zero without).
+    fn of(
+        criterion: &Criterion,
+        measures: &Measures<f64>,
+        s: &Selection,
+        table: Option<Vec<Vec<f64>>>,
+        n: usize,
+    ) -> Self {
         let values = criterion.members(measures, s);
-        let rate_members: Vec<Vec<Dual64>> = rates.iter().map(|r| criterion.members(r, s)).collect();
-        let gradients = (0..values.len())
-            .map(|k| {
-                if rate_members.is_empty() {
-                    return vec![0.0; rates.len().max(1)];
-                }
-                rate_members.iter().map(|m| m[k].eps).collect()
-            })
-            .collect();
+        let gradients = table.unwrap_or_else(|| vec![vec![0.0; n]; values.len()]);
         Members { values, gradients }
     }
 }
@@ -176,20 +175,17 @@ fn evaluate_scaled(
     let n = x.len();
     let measures = Measures::of(&analysis, &tube.fluid, flow);
     let selection = Selection::of(&analysis);
-    let rates: Vec<Measures<Dual64>> = if gradients {
+    // The objective's criterion, then each constraint's.
+    let read: Vec<Criterion> =
+        std::iter::once(problem.objective.criterion).chain(problem.constraints.iter().map(|c| c.criterion)).collect();
+    let mut tables = if gradients {
         let parameters: Vec<_> = start.variables.iter().map(|v| v.parameter).collect();
-        let read: Vec<Criterion> = std::iter::once(problem.objective.criterion)
-            .chain(problem.constraints.iter().map(|c| c.criterion))
-            .collect();
-        hand_rates(&tube, &analysis, &state, &parameters, &read, flow)?
+        HandRates::new(&tube, &analysis, &state, flow, &read)?.member_rates(&parameters, &read, &selection)
     } else {
         Vec::new()
-    };
-    let members = |c: &Criterion| {
-        let mut m = Members::of(c, &measures, &rates, &selection);
-        m.gradients.iter_mut().for_each(|g| g.resize(n, 0.0));
-        m
-    };
+    }
+    .into_iter();
+    let mut members = |c: &Criterion| Members::of(c, &measures, &selection, tables.next(), n);
     let goal = &problem.objective;
     let sense = if goal.maximize { -1.0 } else { 1.0 };
     let objective_members = members(&goal.criterion);
@@ -240,6 +236,33 @@ pub struct OptimizationResult {
     pub seconds: f64,
 }
 
+/// The most memory SLSQP's dense subproblem may take (bytes), with the constraint gradients
+/// the evaluations hold: beyond it an optimization is refused up front
+/// ([`OptimizationError::TooLarge`]) instead of running out of memory (or for hours: its
+/// least-squares step costs about `n^2 (m + n)` for `n` variables and `m` rows).
+pub const SLSQP_MEMORY_LIMIT: f64 = 2e9;
+
+/// The memory (bytes) of SLSQP for `n` variables, `m` constraint rows of which `meq` are
+/// equalities: its work array (the length that `slsqp`'s Fortran-derived code demands, with
+/// `n1 = n + 1`, `mineq = m - meq + 2 n1`), its `m x n1` constraint matrix, and the `m x n`
+/// gradients of a few evaluations held here (the last, the best, the start).
+fn slsqp_bytes(n: usize, m: usize, meq: usize) -> f64 {
+    let (n, m, meq) = (n as f64, m as f64, meq as f64);
+    let n1 = n + 1.0;
+    let mineq = m - meq + 2.0 * n1;
+    let work = (3.0 * n1 + m) * (n1 + 1.0)
+        + (n1 - meq + 1.0) * (mineq + 2.0)
+        + 2.0 * mineq
+        + (n1 + mineq) * (n1 - meq)
+        + 2.0 * meq
+        + n1 * n / 2.0
+        + 2.0 * m
+        + 3.0 * n
+        + 4.0 * n1
+        + 1.0;
+    8.0 * (work + m * n1 + 3.0 * m * n)
+}
+
 /// Why an optimization could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OptimizationError {
@@ -249,6 +272,20 @@ pub enum OptimizationError {
     /// The optimization of a start stopped on a bug (a panic in its thread).
     #[error("the optimization stopped on an internal error (a panic); please report it")]
     Panicked,
+    /// SLSQP's dense subproblem would not fit in [`SLSQP_MEMORY_LIMIT`].
+    #[error(
+        "SLSQP's dense subproblem for {variables} variables and {rows} constraint rows would take {:.1} GB, above the limit of {:.0} GB: use fewer variables (node patterns on a coarser mesh, or on every other node) or fewer constraint rows",
+        *bytes / 1e9,
+        SLSQP_MEMORY_LIMIT / 1e9
+    )]
+    TooLarge {
+        /// The design variables.
+        variables: usize,
+        /// The constraint rows (a criterion's members each give one).
+        rows: usize,
+        /// The memory it would take (bytes).
+        bytes: f64,
+    },
     /// A design visited by the optimizer could not be analysed.
     #[error("at design {x:?}: {cause}")]
     Design {
@@ -347,6 +384,14 @@ pub fn optimize(
     let origin = &problem.starts[start];
     let x0 = origin.x0();
     let raw = evaluate_scaled(problem, origin, &x0, 1.0, gradients).map_err(OptimizationError::Start)?;
+    if method == Method::Slsqp {
+        let (variables, rows) = (x0.len(), raw.constraints.len());
+        let equalities = raw.constraints.iter().filter(|c| c.equality).count();
+        let bytes = slsqp_bytes(variables, rows, equalities);
+        if bytes > SLSQP_MEMORY_LIMIT {
+            return Err(OptimizationError::TooLarge { variables, rows, bytes });
+        }
+    }
     let scale = raw.objective.abs().max(f64::MIN_POSITIVE);
     let initial = evaluate_scaled(problem, origin, &x0, scale, gradients).map_err(OptimizationError::Start)?;
     // `span` is the chain-rule factor dx/dy of the scaled variables y = (x - lower) / step.

@@ -130,7 +130,9 @@ impl<'a> HandRates<'a> {
         let nominal = &self.nominal;
         (m.omega, m.z, m.length, m.pressure_drop) = (nominal.omega, nominal.z, nominal.length, nominal.pressure_drop);
         m.modes.copy_from_slice(&nominal.modes);
-        splice(m, nominal, window, 0);
+        if !window.is_empty() {
+            splice(m, nominal, window, 0);
+        }
     }
 
     /// The rates of all measures along `parameter` (a whole copy of the measures: O(n)).
@@ -180,6 +182,32 @@ impl<'a> HandRates<'a> {
     }
 }
 
+impl HandRates<'_> {
+    /// The rates of every member of each of `criteria` ([`Criterion::member`] under
+    /// `selection`) along each of `parameters`: `[criterion][member][parameter]`, through one
+    /// working copy of the measures, so that the memory is that of the table.
+    pub fn member_rates(
+        &self,
+        parameters: &[Parameter],
+        criteria: &[Criterion],
+        selection: &Selection,
+    ) -> Vec<Vec<Vec<f64>>> {
+        let mut work = self.nominal.clone();
+        let mut table: Vec<Vec<Vec<f64>>> =
+            criteria.iter().map(|c| vec![vec![0.0; parameters.len()]; c.member_count(&work, selection)]).collect();
+        for (i, p) in parameters.iter().enumerate() {
+            let window = self.patch(&mut work, &ShapeRate::new(self.tube, &self.analysis.mesh, p), None);
+            for (c, rows) in criteria.iter().zip(&mut table) {
+                for (k, row) in rows.iter_mut().enumerate() {
+                    row[i] = c.member(&work, selection, k).eps;
+                }
+            }
+            self.restore(&mut work, window);
+        }
+        table
+    }
+}
+
 /// Copy the entries of the elements `window` (their lengths, turns, diameters and hoop stresses,
 /// their nodes' tangents, their centreline samples) into `m` from `source`, whose element 0 is
 /// element `offset` of `m`.
@@ -193,20 +221,6 @@ fn splice(m: &mut Measures<Dual64>, source: &Measures<Dual64>, window: Range<usi
     m.tangents[first..=last].copy_from_slice(&source.tangents[from..=to]);
     let k = SAMPLES_PER_ELEMENT;
     m.samples[k * first..=k * last].copy_from_slice(&source.samples[k * from..=k * to]);
-}
-
-/// The hand-derived rates of the measures that `criteria` read along each of `parameters`, the
-/// pressure drop at `mass_flow` (kg/s).
-pub fn hand_rates(
-    tube: &Tube<f64>,
-    analysis: &Analysis,
-    state: &DriveState,
-    parameters: &[Parameter],
-    criteria: &[Criterion],
-    mass_flow: f64,
-) -> Result<Vec<Measures<Dual64>>, AnalysisError> {
-    let rates = HandRates::new(tube, analysis, state, mass_flow, criteria)?;
-    Ok(parameters.iter().map(|p| rates.measures(p)).collect())
 }
 
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,

@@ -10,10 +10,10 @@ pub mod undamped;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModalError {
     /// `M^(q)` has no Cholesky factor.
-    #[error("the reduced mass matrix is not positive definite (check densities and diameters)")]
+    #[error("the reduced mass matrix is not positive definite (check densities and diameters, and elements far shorter than their neighbours or nodes nearly on top of each other, which make the reduction ill-conditioned)")]
     MassNotPositiveDefinite,
     /// A non-positive eigenvalue of `K phi = omega^2 M phi`.
-    #[error("the reduced stiffness matrix is not positive definite (the tube is a mechanism)")]
+    #[error("the reduced stiffness matrix is not positive definite (the tube is a mechanism, or its elements are far shorter than their neighbours or nodes nearly on top of each other)")]
     StiffnessNotPositiveDefinite,
     /// faer's eigen solver reported failure.
     #[error("the eigenvalue solver did not converge")]

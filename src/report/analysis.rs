@@ -139,12 +139,16 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "  envelope                 x {:.4}..{:.4}, y {:.4}..{:.4}, z {:.4}..{:.4} m (extent {:.4} x {:.4} x {:.4} m)",
         lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], extent[0], extent[1], extent[2]
     );
-    let _ = writeln!(out, "  smallest bend radius     {:.6} m", c.smallest_bend_radius);
-    let _ = writeln!(
-        out,
-        "  smallest clearance       {:.6} m (between parts of the tube far apart along it)",
-        c.smallest_clearance
-    );
+    let _ = match c.smallest_bend_radius {
+        r if r.is_finite() => writeln!(out, "  smallest bend radius     {r:.6} m"),
+        _ => writeln!(out, "  smallest bend radius     none (no element is curved)"),
+    };
+    let _ = match c.smallest_clearance {
+        d if d.is_finite() => {
+            writeln!(out, "  smallest clearance       {d:.6} m (between parts of the tube far apart along it)")
+        }
+        _ => writeln!(out, "  smallest clearance       none (no part of the tube comes back towards another)"),
+    };
     for warning in c.warnings() {
         let _ = writeln!(out, "  WARNING: {warning}");
     }

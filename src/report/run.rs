@@ -35,16 +35,16 @@ impl Default for AnalyzeRequest {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
     /// A value given with the request is out of range.
-    #[error("{0}")]
+    #[error(transparent)]
     Invalid(#[from] Invalid),
     /// The analysis failed.
-    #[error("{0}")]
+    #[error(transparent)]
     Analysis(#[from] AnalysisError),
     /// The error estimate failed.
     #[error("accuracy: {0}")]
     Accuracy(#[from] AccuracyError),
     /// A parameter name is bad.
-    #[error("{0}")]
+    #[error(transparent)]
     Parameter(#[from] ParameterError),
     /// A criterion name is bad.
     #[error("{0}")]
@@ -84,14 +84,9 @@ pub fn analyze_report(
     };
     let options = Options { mode_count: request.modes };
     let (analysis, gradients) = if request.gradients {
-        // The gradients need the solved state (elements, transfer functions, eigenpairs).
-        let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options)?;
-        let named = criteria(tube, &analysis, flow);
-        let parameters = Parameter::all(tube);
-        let names: Vec<Criterion> = named.named.iter().map(|(c, _)| *c).collect();
-        let table =
-            crate::design::rates::criteria_gradients(tube, &analysis, &state, &parameters, &names, flow, progress)?;
-        (analysis, Some(Gradients { parameters, criteria: names, table }))
+        // Every criterion the report lists, to every parameter.
+        let (analysis, gradients) = solved_gradients(tube, &options, Parameter::all(tube), None, flow, progress)?;
+        (analysis, Some(gradients))
     } else {
         (analyze_mesh(tube, tube.path.mesh(), &options)?, None)
     };

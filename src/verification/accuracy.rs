@@ -37,7 +37,7 @@ pub enum AccuracyError {
     #[error("the error estimate analyses the mesh refined 4 times, {0} elements, above the limit of {MAX_ELEMENTS}")]
     TooFine(usize),
     /// An analysis failed.
-    #[error("{0}")]
+    #[error(transparent)]
     Analysis(#[from] AnalysisError),
 }
 

@@ -1,7 +1,8 @@
 //! Where the commands' results go: standard output, where a closed pipe (`| head`) ends the
 //! output quietly; standard error for progress and notes; and files, which are checked against
 //! the inputs before any work is done and written through a temporary file and a rename, so that
-//! neither a refused path nor an interrupted run leaves a half-written or overwritten file.
+//! neither a refused path nor an interrupted run leaves a half-written or overwritten file (a
+//! device or a FIFO is written through in place, and a symbolic link is followed, not replaced).
 
 use anyhow::{bail, Context};
 use std::io::{ErrorKind, Write};
@@ -96,26 +97,42 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()>
     Ok(())
 }
 
-/// Write `contents` to `out` through a temporary file in the same directory and a rename: the
-/// file is either the old one or complete. A new file gets mode 0644, a replaced one keeps its
-/// permissions.
+/// Write `contents` to `out`. A regular file (new, or reached through symbolic links, which
+/// stay as they are) is written through a temporary file in its directory and a rename: it is
+/// either the old one or complete; a new file gets mode 0644, a replaced one keeps its
+/// permissions. Anything else that exists (a device, a FIFO, a terminal) is written through in
+/// place, never replaced. A failed write (a full disk, `/dev/full`) is an error.
 pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
     let failed = || format!("{} {}: cannot write the file", out.flag, out.path.display());
+    let existing = std::fs::metadata(out.path).ok();
+    if let Some(metadata) = existing.as_ref().filter(|m| !m.is_file()) {
+        if metadata.is_dir() {
+            bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
+        }
+        let mut file = std::fs::OpenOptions::new().write(true).open(out.path).with_context(failed)?;
+        file.write_all(contents.as_bytes()).and_then(|()| file.flush()).with_context(failed)?;
+        return Ok(());
+    }
+    // Through symbolic links to the file itself, so that the rename replaces the file, not a link.
+    let target = match existing {
+        Some(_) => std::fs::canonicalize(out.path).with_context(failed)?,
+        None => out.path.to_path_buf(),
+    };
     let mut builder = tempfile::Builder::new();
     builder.prefix(".coriolis-").suffix(".partial");
-    let permissions = match std::fs::metadata(out.path) {
-        Ok(metadata) => Some(metadata.permissions()),
+    let permissions = match existing {
+        Some(metadata) => Some(metadata.permissions()),
         #[cfg(unix)]
-        Err(_) => Some(std::os::unix::fs::PermissionsExt::from_mode(0o644)),
+        None => Some(std::os::unix::fs::PermissionsExt::from_mode(0o644)),
         #[cfg(not(unix))]
-        Err(_) => None,
+        None => None,
     };
     if let Some(permissions) = permissions {
         builder.permissions(permissions);
     }
-    let mut file = builder.tempfile_in(directory(out.path)).with_context(failed)?;
+    let mut file = builder.tempfile_in(directory(&target)).with_context(failed)?;
     file.write_all(contents.as_bytes()).and_then(|()| file.as_file().sync_all()).with_context(failed)?;
-    file.persist(out.path).map_err(|e| e.error).with_context(failed)?;
+    file.persist(&target).map_err(|e| e.error).with_context(failed)?;
     Ok(())
 }
 
