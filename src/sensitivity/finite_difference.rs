@@ -4,19 +4,29 @@ use crate::analysis::{analyze_mesh, Analysis, AnalysisError, Options};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 
-/// Relative step of the central differences, near the optimum `(3 delta / |f'''|)^(1/3)` for
-/// the rounding `delta` of the analysis: `omega` and `z` carry up to about `1e-11` relative
-/// rounding on stiff, slender tubes (measured on random tubes), so a step of `1e-4` keeps the
-/// rounding part of a difference near `5e-8 |q| / scale` and the truncation part (`h^2`) near
-/// `1e-8` relative.
-pub const RELATIVE_STEP: f64 = 1e-4;
+/// Relative step of the central differences. With the Richardson extrapolation of
+/// [`central_difference`] the truncation error is `O(h^4)`: about `1e-12` relative at this
+/// step on the scale over which the quantity changes, so that the rounding part, about
+/// `3 delta / (2 h)` for the rounding `delta` of the analysis, sets the accuracy. `omega` and
+/// `z` carry `1e-13` to `1e-12` relative rounding on fine meshes (a 256-element U), which at a
+/// step of `1e-4` (the value before) put differences along node positions `1e-4` off, a false
+/// FAIL; at `1e-3` they are within `1e-5` there, and the fixtures' checks pass as before.
+pub const RELATIVE_STEP: f64 = 1e-3;
 
-/// The step used for a parameter: relative to its value for diameters, lengths and radii, to
-/// the shorter of its two elements for a node position (the scale on which the shape around the
-/// node changes), and `RELATIVE_STEP` rad for angles and rotations.
+/// The step used for a parameter: `RELATIVE_STEP` times the scale over which the shape changes
+/// with it: the shorter of its two elements for a node position, the wall `d_o - d_i` (or the
+/// diameter, if smaller) for a diameter (a thin wall's area and stiffness change on the scale
+/// of the wall, not of the diameter), the value for lengths and radii, and 1 rad for angles
+/// and rotations.
 pub fn step(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     match *parameter {
         Parameter::NodePosition { node, .. } => RELATIVE_STEP * tube.path.mesh().shorter_chord_at(node),
+        Parameter::Section { segment, .. } => {
+            let segments = &tube.path.segments;
+            let changed = segment.map_or(0..segments.len(), |k| k..k + 1);
+            let wall = segments[changed].iter().map(|s| s.section.outer_diameter - s.section.inner_diameter);
+            RELATIVE_STEP * wall.fold(parameter.nominal(tube).abs(), f64::min)
+        }
         _ if parameter.unit() == "rad" => RELATIVE_STEP,
         _ => RELATIVE_STEP * parameter.nominal(tube).abs(),
     }
