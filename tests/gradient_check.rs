@@ -214,3 +214,29 @@ fn fine_meshes_pass_on_the_chain() {
         }
     }
 }
+
+/// The differences' step follows the scale on which the shape changes, so that neither rounding
+/// nor truncation fails a right derivative: on a 256-element U (rounding of 1e-12 relative) a
+/// node position's differences were 1e-4 off at a step of 1e-4 of an element, and the roll of
+/// an arc of the planar tube has rates of pure rounding; on a 9 m tube with a 5 mm wall, a step
+/// relative to the diameter crossed the wall.
+#[test]
+fn differences_follow_the_scale_of_the_shape() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/freeform_utube_256.toml");
+    let fine = coriolis::load_tube(std::path::Path::new(file)).expect("fixture loads");
+    let mut thin = common::fixture();
+    for segment in &mut thin.path.segments {
+        segment.section = coriolis::geometry::Section { outer_diameter: 9.0, inner_diameter: 8.99 };
+    }
+    for (tube, names) in [
+        (&fine, &["node.174.y", "node.100.x", "segment.1.roll"][..]),
+        (&thin, &["outer_diameter", "inner_diameter"][..]),
+    ] {
+        let parameters: Vec<Parameter> = names.iter().map(|n| Parameter::parse(n, tube).expect("name")).collect();
+        let check = gradient_check(tube, &parameters, &Criterion::all(listed_modes(tube)), &mut |_| ()).expect("check");
+        for row in &check.rows {
+            let (p, q) = (&row.parameter, &row.quantity);
+            assert!(row.pass, "{p} {q}: hand {} dual {} fd {} (step {})", row.hand, row.dual, row.fd, row.fd_step);
+        }
+    }
+}

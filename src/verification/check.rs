@@ -45,7 +45,11 @@ pub const DIFFERENCE_NOISE_MARGIN: f64 = 30.0;
 /// difference of step `h` about `delta / (2 h)`:
 /// `exact floor = max(EXACT_NOISE_MARGIN delta / scale, EXACT_SCATTER_MARGIN scatter) / EXACT_TOLERANCE`
 /// with the measured scatter of the hand-derived rate ([`EXACT_SCATTER_MARGIN`]),
-/// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`.
+/// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`. The
+/// hand-derived rate meets the differences with both allowances, each in the other's units
+/// (`max(difference floor, exact floor EXACT_TOLERANCE / DIFFERENCE_TOLERANCE)`): a rate of
+/// pure rounding (the roll of an arc of a planar tube, 4e-7 rad/s per rad on a 256-element U)
+/// may be as far from the differences as from the dual numbers.
 fn floors(delta: f64, scatter: f64, scale: f64, h: f64) -> (f64, f64) {
     (
         (EXACT_NOISE_MARGIN * delta / scale).max(EXACT_SCATTER_MARGIN * scatter) / EXACT_TOLERANCE,
@@ -252,7 +256,7 @@ pub fn gradient_check(
             let (exact_floor, difference_floor) = floors(rounding[i], scatter[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
-            let rel_hand_fd = rel(hd, f, difference_floor);
+            let rel_hand_fd = rel(hd, f, difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE));
             let rel_dual_fd = rel(d, f, difference_floor);
             let pass = rel_hand_dual <= EXACT_TOLERANCE
                 && rel_hand_fd <= DIFFERENCE_TOLERANCE
