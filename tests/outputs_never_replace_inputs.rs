@@ -97,6 +97,10 @@ fn outputs_are_written_whole_and_nothing_else_is_left() {
     let svg = std::fs::read_to_string(s.path("u.svg")).expect("drawing");
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{}", &svg[..svg.len().min(80)]);
     assert_eq!(s.files(), ["problem.toml", "sultan_hemp_utube.toml", "u.svg"]);
+    // `--csv` names a folder: a file there is refused as such.
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "u.svg"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("the directory u.svg is not a directory"), "{}", stderr(&out));
     // A failed analysis writes nothing.
     std::fs::write(s.path("bad.toml"), common::fixture_text().replacen("radius = 0.15", "radius = -1", 1))
         .expect("bad tube");

@@ -50,7 +50,7 @@ pub enum RunError {
     #[error("{0}")]
     Criterion(String),
     /// An optimization failed.
-    #[error("optimization from {start}: {cause}")]
+    #[error("starting from {start}: {cause}")]
     Optimization {
         /// The start's tube file.
         start: String,

@@ -85,13 +85,10 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()>
         if out.path.is_dir() {
             bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
         }
-        if !directory(out.path).is_dir() {
-            bail!(
-                "{} {}: the directory {} does not exist",
-                out.flag,
-                out.path.display(),
-                directory(out.path).display()
-            );
+        let dir = directory(out.path);
+        if !dir.is_dir() {
+            let why = if dir.exists() { "is not a directory" } else { "does not exist" };
+            bail!("{} {}: the directory {} {why}", out.flag, out.path.display(), dir.display());
         }
     }
     Ok(())
