@@ -160,6 +160,33 @@ fn command_line_reports_errors_without_panicking() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Exit status 2 is for arguments: clap's own checks, argument values out of range, and names of
+/// parameters or criteria the tube lacks (with the file named); 1 stays for the tube file.
+#[test]
+fn bad_argument_values_exit_with_status_2_and_name_the_option() {
+    for (args, expected) in [
+        (&["analyze", common::FIXTURE, "--pressure-flow", "0"][..], &["--pressure-flow", "positive"][..]),
+        (&["analyze", common::FIXTURE, "--pressure-flow", "1e300"], &["--pressure-flow", "range"]),
+        (&["sweep", common::FIXTURE, "--param", "outer_diameter", "--from", "NaN"], &["--from", "finite"]),
+        (&["sweep", common::FIXTURE, "--param", "node.99.y"], &["--param", "node.99.y", "sultan_hemp_utube.toml"]),
+        (&["gradcheck", common::FIXTURE, "--params", "bogus"], &["--params", "bogus", "sultan_hemp_utube.toml"]),
+        (
+            &["gradcheck", common::FIXTURE, "--criteria", "mode.7.omega"],
+            &["--criteria", "mode.7", "sultan_hemp_utube.toml"],
+        ),
+        (&["analyze", common::FIXTURE, "--modes", "0"], &["--modes"]),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.starts_with("error:"), "{args:?}: {stderr}");
+        assert_mentions(&stderr, expected);
+    }
+    // A tube file that cannot be read stays status 1, whatever the arguments.
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).args(["analyze", "missing.toml", "--modes", "3"]).output();
+    assert_eq!(out.expect("runs").status.code(), Some(1));
+}
+
 #[test]
 fn written_tube_files_read_back_to_the_same_tube() {
     for tube in [common::fixture(), common::spatial_tube()] {

@@ -148,7 +148,7 @@ fn gradcheck_command_reports_json_and_exit_status() {
         .args(["gradcheck", common::FIXTURE, "--params", "node.99.x"])
         .output()
         .expect("runs");
-    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("node.99.x"));
 }
 

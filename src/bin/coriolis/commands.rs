@@ -2,7 +2,7 @@
 //! numerics, check that every number is finite, then print and write. Exit statuses beyond 0 and
 //! 1 are the documented results of `gradcheck` and `optimize`.
 
-use crate::output::{self, check_outputs, finite_json, note, print, Output};
+use crate::output::{self, check_outputs, finite_json, note, print, BadArgument, Output};
 use crate::{svg, MethodArg};
 use anyhow::Context;
 use coriolis::design::optimize;
@@ -129,9 +129,11 @@ pub fn gradcheck(
     let csv_out = csv.map(|path| Output { flag: "--csv", path });
     check_outputs(&[file], csv_out.as_slice()).with_context(about(file))?;
     let tube = load_tube(file)?;
-    let parameters = run::parameters_named(&tube, params).with_context(|| format!("{}: --params", file.display()))?;
+    let parameters =
+        run::parameters_named(&tube, params).with_context(|| BadArgument(format!("{}: --params", file.display())))?;
     let criteria = run::criteria_named(&tube, criteria)
-        .map_err(|message| anyhow::anyhow!("{}: --criteria: {message}", file.display()))?;
+        .map_err(anyhow::Error::msg)
+        .with_context(|| BadArgument(format!("{}: --criteria", file.display())))?;
     let failed = || format!("{}: gradient check", file.display());
     let bar = output::progress_bar(parameters.len(), "gradcheck", quiet);
     let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |done| {
@@ -174,7 +176,7 @@ pub fn sweep(
     check_outputs(&[file], &outputs).with_context(about(file))?;
     let tube = load_tube(file)?;
     let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
-        .with_context(|| format!("{}: --param", file.display()))?;
+        .with_context(|| BadArgument(format!("{}: --param", file.display())))?;
     // A default end is moved in to the edge of the valid range; a given one is kept.
     let end = |given: Option<f64>, default: f64, flag: &str| {
         given.unwrap_or_else(|| {

@@ -20,7 +20,7 @@ use std::process::ExitCode;
     name = "coriolis",
     version,
     after_help = "Exit status: 0 done; 1 bad input or failed analysis (the message names the file and key); \
-                  2 bad arguments; 3 gradcheck found a failed derivative check; \
+                  2 bad arguments (also a parameter or criterion the tube lacks); 3 gradcheck found a failed derivative check; \
                   4 optimize found no feasible design."
 )]
 struct Cli {
@@ -52,7 +52,7 @@ enum Command {
         modes: u32,
         /// Mass flow (kg/s) at which to report the pressure drop [default: the tube file's
         /// `fluid.mass_flow`].
-        #[arg(long, value_name = "KG_PER_S", allow_hyphen_values = true)]
+        #[arg(long, value_name = "KG_PER_S", allow_hyphen_values = true, value_parser = mass_flow)]
         pressure_flow: Option<f64>,
         /// No progress bar on standard error (it is drawn only on a terminal).
         #[arg(long)]
@@ -109,10 +109,10 @@ enum Command {
         /// First value, as a factor of the nominal value [default: 0.9, or the edge of the valid
         /// range if that is nearer, e.g. where an outer diameter meets the inner one]. A given
         /// factor is never changed: one that makes the tube invalid is refused.
-        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true)]
+        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
         from: Option<f64>,
         /// Last value, as a factor of the nominal value [default: 1.1, or the edge of the valid range].
-        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true)]
+        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
         to: Option<f64>,
         /// Number of values (3 to 10000).
         #[arg(long, value_name = "N", default_value_t = 9,
@@ -185,6 +185,21 @@ impl MethodArg {
     }
 }
 
+/// A finite number.
+fn finite(text: &str) -> Result<f64, String> {
+    let value: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(format!("must be a finite number, got {value}"))
+    }
+}
+
+/// A mass flow (kg/s) in the range a tube file accepts.
+fn mass_flow(text: &str) -> Result<f64, String> {
+    coriolis::tube::LIMITS.mass_flow.check("--pressure-flow", finite(text)?).map_err(|e| e.message)
+}
+
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Analyze { tube, json, svg, csv, modes, pressure_flow, quiet, gradients, accuracy } => {
@@ -218,7 +233,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             note(&format!("error: {error:#}"));
-            ExitCode::FAILURE
+            if error.downcast_ref::<output::BadArgument>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -22,6 +22,17 @@ pub fn note(line: &str) {
     let _ = writeln!(std::io::stderr(), "{line}");
 }
 
+/// The context of an error in an argument's value that the tube refuses (a parameter or criterion
+/// it lacks): `main` exits with status 2 for it, as for the usage errors clap reports.
+#[derive(Debug)]
+pub struct BadArgument(pub String);
+
+impl std::fmt::Display for BadArgument {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
 /// `value` as pretty JSON, or an error naming the first non-finite number (which serde_json
 /// would write as `null`) by its JSON pointer. Every report goes through here, in text mode too,
 /// so that no command prints NaN or inf with exit status 0.
