@@ -4,7 +4,7 @@
 use crate::assembly::Axial;
 use crate::geometry::path::{NodeShape, Path, Planarity, Segment, SegmentShape};
 use crate::geometry::section::Section;
-use crate::tube::{Fluid, Invalid, Material, Sensors, Tube};
+use crate::tube::{with_short_numbers, Fluid, Invalid, Material, Sensors, Tube};
 use nalgebra::Vector3;
 use serde::Deserialize;
 use std::path::Path as FsPath;
@@ -262,8 +262,10 @@ impl Check<'_> {
 /// Parse and validate a tube file's text; `file` names it in error messages. Every value is
 /// checked against the ranges of [`crate::tube::LIMITS`].
 pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
-    let raw: TubeFile = toml::from_str(text)
-        .map_err(|e| InputError::Syntax { file: file.to_string(), message: e.to_string().trim_end().to_string() })?;
+    let raw: TubeFile = toml::from_str(text).map_err(|e| InputError::Syntax {
+        file: file.to_string(),
+        message: with_short_numbers(e.to_string().trim_end()),
+    })?;
     let check = Check { file };
     let material = Material {
         youngs_modulus: raw.material.youngs_modulus,

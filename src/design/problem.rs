@@ -29,7 +29,7 @@ use crate::analysis::{analyze_with_state, Options};
 use crate::input::{load_tube, InputError};
 
 use crate::sensitivity::{Parameter, ParameterError};
-use crate::tube::{Tube, LIMITS};
+use crate::tube::{shown, with_short_numbers, Tube, LIMITS};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -233,7 +233,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         |key: &str, message: String| ProblemError::Invalid { file: file.clone(), key: key.to_string(), message };
     let text = std::fs::read_to_string(path).map_err(|e| invalid("(file)", format!("cannot read: {e}")))?;
     let raw: ProblemFile =
-        toml::from_str(&text).map_err(|e| invalid("(syntax)", e.to_string().trim_end().to_string()))?;
+        toml::from_str(&text).map_err(|e| invalid("(syntax)", with_short_numbers(e.to_string().trim_end())))?;
     let named: Vec<(String, &String)> = match (&raw.tube, &raw.starts) {
         (Some(tube), None) => vec![("tube".to_string(), tube)],
         (None, Some(starts)) if !starts.is_empty() && starts.len() <= MAX_STARTS => {
@@ -281,7 +281,10 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         let mut tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
         if let Some(pressure) = raw.design_pressure {
             if pressure < 0.0 {
-                return Err(invalid("design_pressure", format!("must be 0 or positive (Pa gauge), got {pressure}")));
+                return Err(invalid(
+                    "design_pressure",
+                    format!("must be 0 or positive (Pa gauge), got {}", shown(pressure)),
+                ));
             }
             tube.fluid.design_pressure =
                 LIMITS.design_pressure.check("design_pressure", pressure).map_err(|e| invalid(&e.key, e.message))?;
@@ -364,7 +367,7 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<V
         if !(v.lower.is_finite() && v.upper.is_finite()) || v.lower >= v.upper {
             return Err(invalid(
                 &key,
-                format!("bounds must be finite with lower < upper, got {}..{}", v.lower, v.upper),
+                format!("bounds must be finite with lower < upper, got {}..{}", shown(v.lower), shown(v.upper)),
             ));
         }
         let of_position = match v.bounds.as_deref() {
@@ -400,7 +403,12 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<V
             if nominal < lower || nominal > upper {
                 return Err(invalid(
                     &key,
-                    format!("infeasible start: `{name}` = {} is outside {}..{}", nominal + shift, v.lower, v.upper),
+                    format!(
+                        "infeasible start: `{name}` = {} is outside {}..{}",
+                        shown(nominal + shift),
+                        shown(v.lower),
+                        shown(v.upper)
+                    ),
                 ));
             }
             // The variable alone must not leave the valid range of a tube (every limit is an
@@ -409,7 +417,7 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<V
                 if let Err(e) = parameter.shaped_tube(tube, bound - nominal).validate() {
                     return Err(invalid(
                         &format!("{key}.{side}"),
-                        format!("`{name}` = {} would make an invalid tube: {e}", bound + shift),
+                        format!("`{name}` = {} would make an invalid tube: {e}", shown(bound + shift)),
                     ));
                 }
             }

@@ -4,7 +4,7 @@
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
-use crate::tube::{Invalid, Tube};
+use crate::tube::{shown, Invalid, Tube};
 
 /// Most points of one sweep (each is a full analysis with derivatives).
 pub const MAX_STEPS: usize = 10_000;
@@ -34,7 +34,7 @@ pub struct SweepPoint {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
     /// The analysis failed at one point.
-    #[error("at {parameter} = {value} (factor {factor}): {cause}")]
+    #[error("at {parameter} = {} (factor {}): {cause}", shown(*.value), shown(*.factor))]
     Analysis {
         /// Parameter name.
         parameter: String,
@@ -49,7 +49,10 @@ pub enum SweepError {
     #[error("{0}: its nominal value is 0, so it cannot be swept by factors of it")]
     ZeroNominal(String),
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
-    #[error("at factor {factor} ({parameter} = {value}) {cause}; the tube stays valid from factor 1 to {edge}")]
+    #[error(
+        "at factor {} ({parameter} = {}) {cause}; the tube stays valid from factor 1 to {}",
+        shown(*.factor), shown(*.value), shown(*.edge)
+    )]
     Invalid {
         /// Parameter name.
         parameter: String,
@@ -64,7 +67,8 @@ pub enum SweepError {
     },
     /// Fewer than 3 or more than [`MAX_STEPS`] points, or an empty or non-finite range.
     #[error(
-        "a sweep needs 3 ..= {MAX_STEPS} steps and finite factors with from < to (got {steps} steps from {from} to {to})"
+        "a sweep needs 3 ..= {MAX_STEPS} steps and finite factors with from < to (got {steps} steps from {} to {})",
+        shown(*.from), shown(*.to)
     )]
     BadRange {
         /// Requested first factor.

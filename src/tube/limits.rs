@@ -21,6 +21,37 @@ pub struct Invalid {
     pub message: String,
 }
 
+/// `x` for a message: as Rust prints it for magnitudes from 1e-5 to 1e16 (`0.05`, `1`, `200000`),
+/// in exponent form outside them (`1e300`, `5e-324`) instead of hundreds of digits.
+pub fn shown(x: f64) -> String {
+    let magnitude = x.abs();
+    if magnitude == 0.0 || !x.is_finite() || (1e-5..1e16).contains(&magnitude) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// `text` (a parser's message) with every number of more than 24 digits in exponent form: serde
+/// writes a float it did not expect in full, `1e-300` as 300 digits.
+pub fn with_short_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        out.push_str(&rest[..start]);
+        let run = &rest[start..];
+        let end = run.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(run.len());
+        let number = &run[..end];
+        match number.parse::<f64>() {
+            Ok(x) if number.len() > 24 => out.push_str(&shown(x)),
+            _ => out.push_str(number),
+        }
+        rest = &run[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// A closed range of valid magnitudes, with its unit for messages.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Range {
@@ -40,13 +71,14 @@ impl Range {
             return fail(format!("must be a finite number, got {value}"));
         }
         if self.min > 0.0 && value <= 0.0 {
-            return fail(format!("must be positive, got {value}"));
+            return fail(format!("must be positive, got {}", shown(value)));
         }
         if value < self.min || value > self.max {
             return fail(format!(
-                "{value} {unit} is outside the accepted range {} ..= {} {unit}",
-                self.min,
-                self.max,
+                "{} {unit} is outside the accepted range {} ..= {} {unit}",
+                shown(value),
+                shown(self.min),
+                shown(self.max),
                 unit = self.unit
             ));
         }
@@ -158,7 +190,7 @@ impl Tube<f64> {
         if f.design_pressure < 0.0 {
             return Err(Invalid {
                 key: "fluid.design_pressure".to_string(),
-                message: format!("must be 0 or positive (Pa gauge), got {}", f.design_pressure),
+                message: format!("must be 0 or positive (Pa gauge), got {}", shown(f.design_pressure)),
             });
         }
         LIMITS.design_pressure.check("fluid.design_pressure", f.design_pressure)?;
@@ -243,5 +275,20 @@ fn degrees(radians: f64) -> f64 {
         360.0 * d.signum()
     } else {
         d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        let cases = [(0.05, "0.05"), (1.0, "1"), (-2e5, "-200000"), (0.0, "0"), (1e300, "1e300"), (-5e-324, "-5e-324")];
+        for (x, text) in cases {
+            assert_eq!(shown(x), text);
+        }
+        let long = format!("floating point `{}`, expected 0.9292267809458111 at line 12", 1e-300);
+        assert_eq!(with_short_numbers(&long), "floating point `1e-300`, expected 0.9292267809458111 at line 12");
     }
 }

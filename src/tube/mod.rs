@@ -63,4 +63,4 @@ pub struct Tube<T> {
 
 mod limits;
 mod refine;
-pub use limits::{Invalid, Range, LIMITS};
+pub use limits::{shown, with_short_numbers, Invalid, Range, LIMITS};

@@ -58,6 +58,9 @@ pub enum Class {
     ErrorWithoutFile,
     /// Non-zero exit whose stderr does not name the mutated key (or argument).
     ErrorWithoutKey,
+    /// A message with a number of more than [`MAX_DIGITS`] digits (a huge or tiny value written out
+    /// in full instead of in exponent form).
+    LongNumber,
     /// An input file's bytes changed.
     OverwrittenInput,
 }
@@ -75,6 +78,7 @@ impl fmt::Display for Class {
             Class::ErrorPrefix => "error without `error:` prefix",
             Class::ErrorWithoutFile => "error without file",
             Class::ErrorWithoutKey => "error without key",
+            Class::LongNumber => "number written out in full",
             Class::OverwrittenInput => "overwritten input",
         })
     }
@@ -193,6 +197,14 @@ pub fn execute(args: &[String], dir: &Path, close_stdout: bool) -> Outcome {
     Outcome { status, timed_out, stdout, stderr: text(stderr.join().expect("stderr reader")) }
 }
 
+/// The most digits a number in a message may have: f64 needs 17 significant ones.
+pub const MAX_DIGITS: usize = 24;
+
+/// The first run of more than [`MAX_DIGITS`] digits and points in `text`.
+pub fn long_number(text: &str) -> Option<&str> {
+    text.split(|c: char| !(c.is_ascii_digit() || c == '.')).find(|run| run.len() > MAX_DIGITS)
+}
+
 /// The first `nan`, `inf` or `infinity` word (case-insensitive) in `text`, with its line.
 pub fn non_finite_word(text: &str) -> Option<String> {
     text.lines().find_map(|line| {
@@ -285,6 +297,9 @@ pub fn judge(run: &Run, out: &Outcome, before: &[(PathBuf, Vec<u8>)]) -> Vec<(Cl
     };
     if code > 2 && code != documented {
         found.push((Class::ExitStatus, format!("exit {code}: {}", first_line(stderr))));
+    }
+    if let Some(number) = long_number(stderr) {
+        found.push((Class::LongNumber, format!("{}...", &number[..MAX_DIGITS])));
     }
     // Notes may come first; the error is a line of its own.
     if !stderr.lines().any(|l| l.starts_with("error:")) {

@@ -7,6 +7,7 @@ use crate::{svg, MethodArg};
 use anyhow::Context;
 use coriolis::design::optimize;
 use coriolis::report::{self, run};
+use coriolis::tube::shown;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -192,7 +193,8 @@ pub fn sweep(
         })
     };
     let (from, to) = (end(from, DEFAULT_FACTORS.0, "--from"), end(to, DEFAULT_FACTORS.1, "--to"));
-    let failed = || format!("{}: sweep --param {} --from {from} --to {to}", file.display(), parameter.name());
+    let failed =
+        || format!("{}: sweep --param {} --from {} --to {}", file.display(), parameter.name(), shown(from), shown(to));
     let bar = output::progress_bar(steps as usize, "sweep", quiet);
     let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
         bar.set_position(done as u64)
