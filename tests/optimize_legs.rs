@@ -127,17 +127,18 @@ fn bad_problem_files_are_refused_with_the_key() {
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }
     let variable = "[[variable]]\nname = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\n";
-    // `starts` and `tube` together, and neither.
+    // `starts` and `tube` together, and neither; a start that cannot be read is named by its key.
     for (head, expected) in [
-        (format!("tube = \"{tube}\"\nstarts = [\"{tube}\"]\n"), "give either `tube` or `starts`"),
-        (String::new(), "tube: missing"),
-        ("starts = []\n".to_string(), "starts: must list 1 ..= 64 tube files"),
-        (format!("starts = [\"{tube}\", \"missing.toml\"]\n"), "missing.toml"),
+        (format!("tube = \"{tube}\"\nstarts = [\"{tube}\"]\n"), &["give either `tube` or `starts`"][..]),
+        (String::new(), &["tube: missing"]),
+        ("starts = []\n".to_string(), &["starts: must list 1 ..= 64 tube files"]),
+        (format!("starts = [\"{tube}\", \"missing.toml\"]\n"), &["starts[1]: ", "missing.toml: cannot read"]),
+        ("tube = \"missing.toml\"\n".to_string(), &["tube: ", "missing.toml: cannot read"]),
     ] {
         let file = dir.join("problem.toml");
         std::fs::write(&file, format!("{head}{variable}")).expect("write");
-        let error = load_problem(&file).expect_err(expected).to_string();
-        assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
+        let error = load_problem(&file).expect_err(expected[0]).to_string();
+        assert!(expected.iter().all(|e| error.contains(e)) && error.contains("problem.toml"), "{expected:?}: {error}");
     }
     for (head, expected) in [
         ("constraints = [\"omega >= 150\", \"omega <= 100\"]", "contradicts `omega >= 150`"),

@@ -130,10 +130,12 @@ pub struct Problem {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProblemError {
     /// The tube file it names is missing or bad.
-    #[error("{file}: tube: {cause}")]
+    #[error("{file}: {key}: {cause}")]
     Tube {
         /// Problem file.
         file: String,
+        /// The key naming the tube file: `tube` or `starts[K]`.
+        key: String,
         /// What is wrong with the tube file.
         cause: InputError,
     },
@@ -278,7 +280,11 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             ));
         }
         let tube_file = tube_path(path, name);
-        let mut tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube { file: file.clone(), cause })?;
+        let mut tube = load_tube(&tube_file).map_err(|cause| ProblemError::Tube {
+            file: file.clone(),
+            key: key.clone(),
+            cause,
+        })?;
         if let Some(pressure) = raw.design_pressure {
             if pressure < 0.0 {
                 return Err(invalid(
