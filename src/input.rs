@@ -259,12 +259,27 @@ impl Check<'_> {
     }
 }
 
+/// `text` as TOML into `T`. An error gives the dotted key it is at (`path.segment[1].radius`; none
+/// for a syntax error) and the parser's message with line, column and source line, its huge or
+/// tiny numbers in exponent form.
+pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (Option<String>, String)> {
+    let message = |e: toml::de::Error| with_short_numbers(e.to_string().trim_end());
+    let document = toml::Deserializer::parse(text).map_err(|e| (None, message(e)))?;
+    serde_path_to_error::deserialize(document).map_err(|e| {
+        let key = e.path().to_string();
+        ((key != ".").then_some(key), message(e.into_inner()))
+    })
+}
+
 /// Parse and validate a tube file's text; `file` names it in error messages. Every value is
 /// checked against the ranges of [`crate::tube::LIMITS`].
 pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
-    let raw: TubeFile = toml::from_str(text).map_err(|e| InputError::Syntax {
+    let raw: TubeFile = from_toml(text).map_err(|(key, message)| InputError::Syntax {
         file: file.to_string(),
-        message: with_short_numbers(e.to_string().trim_end()),
+        message: match key {
+            Some(key) => format!("{key}: {message}"),
+            None => message,
+        },
     })?;
     let check = Check { file };
     let material = Material {

@@ -26,6 +26,16 @@ fn missing_key() {
 }
 
 #[test]
+fn a_value_of_the_wrong_type_is_named_by_its_dotted_key() {
+    assert_mentions(
+        &error_of("radius = 0.15", "radius = \"x\""),
+        &["path.segment[1].radius: ", "line 30", "expected f64"],
+    );
+    assert_mentions(&error_of("elements = 12", "elements = 1.5"), &["path.segment[1].elements: ", "expected i64"]);
+    assert_mentions(&error_of("nodes = [2, 14]", "nodes = [2, \"b\"]"), &["sensors.nodes[1]: "]);
+}
+
+#[test]
 fn misspelled_key() {
     assert_mentions(&error_of("youngs_modulus", "youngs_modulos"), &["bad.toml", "youngs_modulos"]);
 }

@@ -152,6 +152,7 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("pressure_mass_flow = -1.0", "pressure_mass_flow"),
         ("design_pressure = -4e6", "design_pressure: must be 0 or positive"),
         ("design_pressure = nan", "design_pressure: must be a finite number"),
+        ("max_evaluations = \"many\"", "max_evaluations: TOML parse error"),
         ("constraints = [\"wall_stress <= 1e8\"]", "the starting tube has no wall_stress to constrain"),
     ] {
         let file = dir.join("problem.toml");

@@ -29,7 +29,7 @@ use crate::analysis::{analyze_with_state, Options};
 use crate::input::{load_tube, InputError};
 
 use crate::sensitivity::{Parameter, ParameterError};
-use crate::tube::{shown, with_short_numbers, Tube, LIMITS};
+use crate::tube::{shown, Tube, LIMITS};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -234,8 +234,8 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let invalid =
         |key: &str, message: String| ProblemError::Invalid { file: file.clone(), key: key.to_string(), message };
     let text = std::fs::read_to_string(path).map_err(|e| invalid("(file)", format!("cannot read: {e}")))?;
-    let raw: ProblemFile =
-        toml::from_str(&text).map_err(|e| invalid("(syntax)", with_short_numbers(e.to_string().trim_end())))?;
+    let raw: ProblemFile = crate::input::from_toml(&text)
+        .map_err(|(key, message)| invalid(key.as_deref().unwrap_or("(syntax)"), message))?;
     let named: Vec<(String, &String)> = match (&raw.tube, &raw.starts) {
         (Some(tube), None) => vec![("tube".to_string(), tube)],
         (None, Some(starts)) if !starts.is_empty() && starts.len() <= MAX_STARTS => {
