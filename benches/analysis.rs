@@ -123,8 +123,7 @@ fn gradient(c: &mut Criterion) {
 /// shapes to rounding) that it starts from, at 1x, 16x and 64x the fixture's mesh.
 fn all_criteria(c: &mut Criterion) {
     use coriolis::analysis::analyze_with_state;
-    use coriolis::design::rates::criteria_gradients;
-    use coriolis::sensitivity::Parameter;
+    use coriolis::report::run::{analyze_report, AnalyzeRequest};
     let mut group = c.benchmark_group("gradient_all_criteria");
     group.sample_size(10);
     for factor in [1, 16, 64] {
@@ -136,16 +135,9 @@ fn all_criteria(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("stateful_analysis", elements), &tube, |b, tube| {
             b.iter(|| analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis"))
         });
-        let parameters = Parameter::all(&tube);
+        let request = AnalyzeRequest { gradients: true, ..AnalyzeRequest::default() };
         group.bench_with_input(BenchmarkId::new("all_parameters", elements), &tube, |b, tube| {
-            b.iter(|| {
-                let options = Options::default();
-                let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), &options).expect("analysis");
-                let criteria = coriolis::design::criteria(tube, &analysis, tube.fluid.mass_flow);
-                let names: Vec<_> = criteria.named.iter().map(|(c, _)| *c).collect();
-                criteria_gradients(tube, &analysis, &state, &parameters, &names, tube.fluid.mass_flow, &mut |_| ())
-                    .expect("gradient")
-            })
+            b.iter(|| analyze_report(tube, &request, &mut |_| ()).expect("gradient"))
         });
     }
     group.finish();

@@ -5,13 +5,13 @@
 //! - `none`: load and refine the tube only (the fixed cost the script subtracts);
 //! - `fast`: the analysis to omega and z (`mode_count = 1`);
 //! - `stateful`: the analysis the sensitivities start from (6 listed modes and their shapes);
-//! - `gradient`: the gradient of every criterion to every parameter, analysis included
-//!   (`analyze --gradients`).
+//! - `gradient`: `analyze --gradients`: the analysis, the criteria and the gradient of every
+//!   criterion to every parameter (the bench's `gradient_all_criteria/all_parameters`).
 //!
 //! `cargo run --release --example gradient_cost -- FACTOR JOB REPS`
 
 use coriolis::analysis::{analyze, analyze_with_state, Options};
-use coriolis::report::run::gradients_report;
+use coriolis::report::run::{analyze_report, AnalyzeRequest};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -21,12 +21,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (factor, reps): (usize, usize) = (factor.parse()?, reps.parse()?);
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
     let tube = coriolis::load_tube(std::path::Path::new(file))?.refined(factor);
+    let gradients = AnalyzeRequest { gradients: true, ..AnalyzeRequest::default() };
     for _ in 0..reps {
         match job.as_str() {
             "none" => {}
             "fast" => drop(analyze(&tube, &Options { mode_count: 1 })?),
             "stateful" => drop(analyze_with_state(&tube, tube.path.mesh(), &Options::default())?),
-            "gradient" => drop(gradients_report(&tube, "all", "all", &mut |_| ())?),
+            "gradient" => drop(analyze_report(&tube, &gradients, &mut |_| ())?),
             other => return Err(format!("unknown job `{other}`: none, fast, stateful or gradient").into()),
         }
     }
