@@ -40,9 +40,52 @@ type Matrix6x14 = SMatrix<f64, 6, 14>;
 /// The inputs of one element: nodes `p` (position 0..3, Euler parameters 3..7), `q` (7..14),
 /// then `l^0`, the outer and the inner diameter.
 const INPUTS: usize = 17;
-/// Weights per element met by partial derivatives: `K_e` (36), `D_e` = `dD/du` (84), column-major
-/// (`M_e` and `G_e` go through their own pull-back, [`inertia::InertiaPullback`]).
-const ENTRIES: usize = 36 + 84;
+/// The directions along which `D_e` moves: `lambda^p` and the coordinates of `q` (inputs
+/// 3..14), then `l^0` (input 14); `x^p` moves it as `x^q` negated (eq. 1 reads `x^q - x^p`).
+const JACOBIAN_DIRECTIONS: usize = 12;
+
+/// One output's weights on the matrices of one element: `Re` of its first variation is
+/// `<stiffness, dK_e> + <jacobian, dD_e> + <mass, dM_e> + <coriolis, dG_e> + turn . d lambda`
+/// (of node `e + 1`, the normalization row of `A_e`).
+struct Weights {
+    stiffness: Matrix6<f64>,
+    jacobian: Matrix6x14,
+    mass: Matrix14,
+    coriolis: Option<Matrix14>,
+    turn: Vector4<f64>,
+}
+
+/// The partial derivatives of one element's matrices along its [`INPUTS`] ([`Adjoint::partials`]).
+struct Partials {
+    /// `dD_e` along [`JACOBIAN_DIRECTIONS`].
+    jacobian: [Matrix6x14; JACOBIAN_DIRECTIONS],
+    /// `dK_e` along `l^0`, the outer and the inner diameter.
+    stiffness: [Matrix6<f64>; 3],
+    /// `d l^0 / d(p, q)` (eq. 2).
+    length: [f64; 14],
+    /// `(dm, dj)` of the mass and polar inertia per length along the outer and inner diameter.
+    section_rates: [(f64, f64); 2],
+    /// The pull-back of the inertia weights (eq. 9-10).
+    pullback: inertia::InertiaPullback,
+}
+
+impl Partials {
+    /// `<w, d(K_e, D_e)/d input>` along each input: `<W_D, dD_e>` over the nodes and `l^0`,
+    /// `<W_K, dK_e>` over `l^0` and the diameters.
+    fn contract(&self, w: &Weights) -> SVector<f64, INPUTS> {
+        let mut g = SVector::<f64, INPUTS>::zeros();
+        for (i, rate) in self.jacobian.iter().enumerate() {
+            g[3 + i] = w.jacobian.dot(rate);
+        }
+        for (i, rate) in self.stiffness.iter().enumerate() {
+            g[14 + i] += w.stiffness.dot(rate);
+        }
+        for c in 0..3 {
+            g[c] = -g[7 + c];
+        }
+        g
+    }
+}
 
 /// The gradient of one output over the mesh.
 #[derive(Clone, Debug, PartialEq)]
@@ -249,20 +292,17 @@ impl<'a> Adjoint<'a> {
         Prepared { variation, propagators }
     }
 
-    /// The weights of element `e` in `prepared`'s output: those of `K_e` and `D_e` flattened as
-    /// in [`ENTRIES`] into `row`; returned, those of `M_e`, `G_e` (if the output has a Coriolis
-    /// term) and of `d lambda` of node `e + 1` (the normalization row of `A_e`).
-    fn element_weights(
-        &self,
-        prepared: &Prepared,
-        e: usize,
-        row: &mut [f64],
-    ) -> (Matrix14, Option<Matrix14>, Vector4<f64>) {
+    /// The weights of element `e` in `prepared`'s output.
+    fn element_weights(&self, prepared: &Prepared, e: usize) -> Weights {
         let n = self.system.elements.len();
         let d = self.system.transfer.axial.dofs_per_element();
-        let (mut mass, mut coriolis) = (Matrix14::zeros(), None);
-        let (mut stiff, mut jacobian) = (Matrix6::<f64>::zeros(), Matrix6x14::zeros());
-        let mut turn = Vector4::zeros();
+        let mut w = Weights {
+            stiffness: Matrix6::zeros(),
+            jacobian: Matrix6x14::zeros(),
+            mass: Matrix14::zeros(),
+            coriolis: None,
+            turn: Vector4::zeros(),
+        };
         let (p, k) = self.closure();
         for t in &prepared.variation.terms {
             let q = weight(t.coefficient);
@@ -276,22 +316,22 @@ impl<'a> Adjoint<'a> {
                             None => 0.0,
                         })
                     };
-                    stiff += own(a) * q * own(b).transpose();
+                    w.stiffness += own(a) * q * own(b).transpose();
                 }
                 Operator::Stiffness => {
                     let (an, bn) = (a.nodal[e], b.nodal[e]);
                     let (pa, pb) = (p * an, p * bn);
-                    stiff += pa * q * pb.transpose();
-                    let mut closure = jacobian.fixed_columns_mut::<7>(0);
+                    w.stiffness += pa * q * pb.transpose();
+                    let mut closure = w.jacobian.fixed_columns_mut::<7>(0);
                     closure += k * pb * (an * q).transpose() + k.transpose() * pa * q * bn.transpose();
                 }
                 op => {
                     let (ae, be) = (stack(&a.nodal[e], &a.nodal[e + 1]), stack(&b.nodal[e], &b.nodal[e + 1]));
-                    let w = ae * q * be.transpose();
+                    let outer = ae * q * be.transpose();
                     if op == Operator::Mass {
-                        mass += w;
+                        w.mass += outer;
                     } else {
-                        *coriolis.get_or_insert_with(Matrix14::zeros) += w;
+                        *w.coriolis.get_or_insert_with(Matrix14::zeros) += outer;
                     }
                 }
             }
@@ -299,21 +339,18 @@ impl<'a> Adjoint<'a> {
         if e + 1 < n {
             for (f, g) in &prepared.propagators {
                 let x = &self.fields[*f].nodal;
-                jacobian += g[e].fixed_rows::<6>(0) * stack(&x[e], &x[e + 1]).transpose();
-                turn += x[e + 1].fixed_rows::<4>(3) * g[e].fixed_rows::<1>(6).transpose();
+                w.jacobian += g[e].fixed_rows::<6>(0) * stack(&x[e], &x[e + 1]).transpose();
+                w.turn += x[e + 1].fixed_rows::<4>(3) * g[e].fixed_rows::<1>(6).transpose();
             }
         }
-        row[..36].copy_from_slice(stiff.as_slice());
-        row[36..].copy_from_slice(jacobian.as_slice());
-        (mass, coriolis, turn)
+        w
     }
 
-    /// The partial derivatives of element `e`'s `K_e` and `D_e` along its [`INPUTS`] (columns
-    /// of `out`, rows as in [`ENTRIES`]), each with the others held fixed (`l^0` too), from the
-    /// directional rates of the element module (`K_e` depends only on `l^0` and the section,
-    /// eq. 5); returns `d l^0 / d(p, q)` (eq. 2), the inertia's pull-back, and the rates of the
-    /// mass and the polar inertia per length, `(dm, dj)`, along the outer and the inner diameter.
-    fn partials(&self, e: usize, out: &mut DMatrix<f64>) -> ([f64; 14], inertia::InertiaPullback, [(f64, f64); 2]) {
+    /// The partial derivatives of element `e`'s `K_e` and `D_e` along its [`INPUTS`], each with the others held fixed (`l^0` too), from the directional rates of the
+    /// element module (`K_e` depends only on `l^0` and the section, eq. 5; `D_e` only on the
+    /// nodes and `l^0`, eq. 1), with `d l^0 / d(p, q)` (eq. 2), the inertia's pull-back, and the
+    /// rates of the mass and the polar inertia per length, `(dm, dj)`, along the two diameters.
+    fn partials(&self, e: usize) -> Partials {
         let (tube, mesh) = (self.tube, self.mesh);
         let (p, q) = (&mesh.nodes[e], &mesh.nodes[e + 1]);
         let l0 = self.system.elements[e].initial_length;
@@ -321,45 +358,39 @@ impl<'a> Adjoint<'a> {
         let props = section.properties();
         let (rho, rho_f) = (tube.material.density, tube.fluid.density);
         let (youngs, shear) = (tube.material.youngs_modulus, tube.material.shear_modulus);
-        let line_mass = |s: &SectionProperties<f64>| s.area * rho + s.fluid_area * rho_f;
-        out.fill(0.0);
-        let put = |out: &mut DMatrix<f64>, first: usize, column: usize, values: &[f64]| {
-            out.view_mut((first, column), (values.len(), 1)).copy_from_slice(values);
-        };
+        let per_length = |s: &SectionProperties<f64>| (s.area * rho + s.fluid_area * rho_f, s.polar_inertia * rho);
         let still = Node { position: Vector3::zeros(), euler: Vector4::zeros() };
-        let mut length = [0.0; 14];
         let kinematics = deformation::Kinematics::new(p, q, l0);
-        // D_e and l^0 depend on the positions through x^q - x^p (eq. 1): the columns of x^p are
-        // those of x^q negated (filled after the loop).
-        for (i, slot) in length.iter_mut().enumerate().skip(3) {
+        let (mut jacobian, mut stiffness_rates, mut length) =
+            ([Matrix6x14::zeros(); JACOBIAN_DIRECTIONS], [Matrix6::zeros(); 3], [0.0; 14]);
+        // D_e and l^0 depend on the positions through x^q - x^p (eq. 1): the rates along x^p
+        // are those along x^q negated ([`Partials::contract`]).
+        for (i, slot) in jacobian[..JACOBIAN_DIRECTIONS - 1].iter_mut().enumerate() {
             let (mut dp, mut dq) = (still, still);
-            let (node, c) = if i < 7 { (&mut dp, i) } else { (&mut dq, i - 7) };
+            let (node, c) = if i < 4 { (&mut dp, i + 3) } else { (&mut dq, i - 4) };
             if c < 3 {
                 node.position[c] = 1.0;
             } else {
                 node.euler[c - 3] = 1.0;
             }
-            *slot = kinematics.initial_length_rate(&dp, &dq);
-            put(out, 36, i, kinematics.jacobian_rate(&dp, &dq, 0.0).as_slice());
+            length[i + 3] = kinematics.initial_length_rate(&dp, &dq);
+            *slot = kinematics.jacobian_rate(&dp, &dq, 0.0);
         }
         for c in 0..3 {
             length[c] = -length[7 + c];
-            let moved = -out.view((36, 7 + c), (84, 1));
-            out.view_mut((36, c), (84, 1)).copy_from(&moved);
         }
+        jacobian[JACOBIAN_DIRECTIONS - 1] = kinematics.jacobian_rate(&still, &still, 1.0);
         let zero = SectionProperties::zero();
-        put(out, 0, 14, stiffness::stiffness_derivative(&props, &zero, youngs, shear, l0, 1.0).as_slice());
-        put(out, 36, 14, kinematics.jacobian_rate(&still, &still, 1.0).as_slice());
-        let per_length = |s: &SectionProperties<f64>| (line_mass(s), s.polar_inertia * rho);
+        stiffness_rates[0] = stiffness::stiffness_derivative(&props, &zero, youngs, shear, l0, 1.0);
         let mut section_rates = [(0.0, 0.0); 2];
-        for ((column, (outer, inner)), slot) in [(15, (1.0, 0.0)), (16, (0.0, 1.0))].into_iter().zip(&mut section_rates)
-        {
+        for (i, (outer, inner)) in [(1.0, 0.0), (0.0, 1.0)].into_iter().enumerate() {
             let ds = section.diameter_rate(outer, inner);
-            put(out, 0, column, stiffness::stiffness_derivative(&props, &ds, youngs, shear, l0, 0.0).as_slice());
-            *slot = per_length(&ds);
+            stiffness_rates[1 + i] = stiffness::stiffness_derivative(&props, &ds, youngs, shear, l0, 0.0);
+            section_rates[i] = per_length(&ds);
         }
         let (m, j) = per_length(&props);
-        (length, inertia::InertiaPullback::new(p, q, l0, m, j), section_rates)
+        let pullback = inertia::InertiaPullback::new(p, q, l0, m, j);
+        Partials { jacobian, stiffness: stiffness_rates, length, section_rates, pullback }
     }
 
     /// The mesh gradient of each output whose first variation is in `variations`.
@@ -369,20 +400,14 @@ impl<'a> Adjoint<'a> {
         let prepared: Vec<Prepared> = variations.iter().map(|v| self.prepare(v, &mut cache)).collect();
         drop(cache);
         let mut gradients = vec![MeshGradient::zeros(n); variations.len()];
-        let (mut partials, mut weights) = (DMatrix::zeros(ENTRIES, INPUTS), DMatrix::zeros(ENTRIES, variations.len()));
-        let mut by_input = DMatrix::zeros(INPUTS, variations.len());
-        let mut others = Vec::with_capacity(variations.len());
         for e in 0..n {
-            let (length, pullback, section_rates) = self.partials(e, &mut partials);
-            others.clear();
-            for (o, p) in prepared.iter().enumerate() {
-                let (mass, coriolis, turn) = self.element_weights(p, e, weights.column_mut(o).as_mut_slice());
-                others.push((pullback.gradient(&mass, coriolis.as_ref()), turn));
-            }
-            // by_input[(i, o)] = <weights of output o, partial along input i>.
-            partials.tr_mul_to(&weights, &mut by_input);
-            for ((gradient, (inertia, turn)), g) in gradients.iter_mut().zip(&others).zip(by_input.column_iter()) {
-                let mut g = SVector::<f64, INPUTS>::from_iterator(g.iter().copied());
+            let partials = self.partials(e);
+            let (length, section_rates) = (partials.length, partials.section_rates);
+            for (gradient, p) in gradients.iter_mut().zip(&prepared) {
+                let weights = self.element_weights(p, e);
+                let inertia = partials.pullback.gradient(&weights.mass, weights.coriolis.as_ref());
+                let turn = weights.turn;
+                let mut g = partials.contract(&weights);
                 for (b, euler) in inertia.euler.iter().enumerate() {
                     let mut rows = g.fixed_rows_mut::<4>(7 * b + 3);
                     rows += euler;
