@@ -175,9 +175,14 @@ pub fn clearance_pair(points: &[(f64, Vector3<f64>)]) -> Option<(usize, usize, f
 
 /// The design criteria of an analysed `tube`, the pressure drop at `mass_flow` (kg/s).
 pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, mass_flow: f64) -> Criteria {
+    criteria_under(tube, analysis, &Selection::of(analysis), mass_flow)
+}
+
+/// [`criteria`] under the analysis's `selection` ([`Selection::of`], formed once by a caller
+/// that needs it for the gradients too).
+pub fn criteria_under(tube: &Tube<f64>, analysis: &Analysis, selection: &Selection, mass_flow: f64) -> Criteria {
     let measures = Measures::of(analysis, &tube.fluid, mass_flow);
-    let selection = Selection::of(analysis);
-    let value = |c: Criterion| c.value(&measures, &selection);
+    let value = |c: Criterion| c.value(&measures, selection);
     let finite = |x: f64| x.is_finite().then_some(x);
     Criteria {
         centreline_length: value(Criterion::Length),

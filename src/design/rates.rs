@@ -143,23 +143,24 @@ impl<'a> HandRates<'a> {
     }
 
     /// The rates of `criteria` along each of `parameters` (`[parameter][criterion]`), each
-    /// through its active member at this design (zero for a criterion the tube does not have);
-    /// `progress` is told after each parameter. A node parameter costs O(1).
+    /// through its active member at this design under `selection` (the analysis's,
+    /// [`Selection::of`]; zero for a criterion the tube does not have); `progress` is told after
+    /// each parameter. A node parameter costs O(1).
     pub fn criteria(
         &self,
         parameters: &[Parameter],
         criteria: &[Criterion],
+        selection: &Selection,
         progress: crate::Progress<'_>,
     ) -> Vec<Vec<f64>> {
         let values = self.nominal.map(|x| x.re);
-        let selection = Selection::of(self.analysis);
-        let actives: Vec<Option<usize>> = criteria.iter().map(|c| c.active_member(&values, &selection)).collect();
+        let actives: Vec<Option<usize>> = criteria.iter().map(|c| c.active_member(&values, selection)).collect();
         // The elements whose geometric measures an active member reads (every one for the
         // length and the pressure drop, whose rates every window gives anyway).
         let elements = values.lengths.len();
         let mut read = vec![false; elements];
         for (c, k) in criteria.iter().zip(&actives).filter_map(|(c, k)| k.map(|k| (c, k))) {
-            for e in c.member_elements(&selection, k, elements).unwrap_or_default() {
+            for e in c.member_elements(selection, k, elements).unwrap_or_default() {
                 read[e] = true;
             }
         }
@@ -172,7 +173,7 @@ impl<'a> HandRates<'a> {
                 let row = criteria
                     .iter()
                     .zip(&actives)
-                    .map(|(c, active)| active.map_or(0.0, |k| c.member(&work, &selection, k).eps))
+                    .map(|(c, active)| active.map_or(0.0, |k| c.member(&work, selection, k).eps))
                     .collect();
                 self.restore(&mut work, window);
                 progress(done + 1);
@@ -226,7 +227,7 @@ fn splice(m: &mut Measures<Dual64>, source: &Measures<Dual64>, window: Range<usi
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
 /// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`;
 /// `progress` is told after each parameter. O(n) in all for the node parameters
-/// ([`HandRates::criteria`]).
+/// ([`HandRates::criteria`], under the analysis's [`Selection::of`]).
 ///
 /// ```
 /// use coriolis::analysis::{analyze_with_state, Options};
@@ -250,7 +251,8 @@ pub fn criteria_gradients(
     mass_flow: f64,
     progress: crate::Progress<'_>,
 ) -> Result<Vec<Vec<f64>>, AnalysisError> {
-    Ok(HandRates::new(tube, analysis, state, mass_flow, criteria)?.criteria(parameters, criteria, progress))
+    let rates = HandRates::new(tube, analysis, state, mass_flow, criteria)?;
+    Ok(rates.criteria(parameters, criteria, &Selection::of(analysis), progress))
 }
 
 /// The rates of the measures of an analysed tube by dual numbers seeded on `parameter`, from

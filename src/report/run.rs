@@ -4,9 +4,11 @@
 
 use super::gradients::Gradients;
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
+use crate::design::criteria::criteria_under;
 use crate::design::optimize::{self, Method, Observer, OptimizationError, OptimizationResult};
 use crate::design::problem::Problem;
-use crate::design::{criteria, Criteria, Criterion};
+use crate::design::rates::HandRates;
+use crate::design::{Criteria, Criterion, Selection};
 use crate::sensitivity::{Parameter, ParameterError};
 use crate::tube::{Invalid, Tube, LIMITS};
 use crate::verification::accuracy::{accuracy, Accuracy, AccuracyError};
@@ -83,20 +85,23 @@ pub fn analyze_report(
         None => tube.fluid.mass_flow,
     };
     let options = Options { mode_count: request.modes };
-    let (analysis, gradients) = if request.gradients {
+    let (analysis, selection, gradients) = if request.gradients {
         // Every criterion the report lists, to every parameter.
-        let (analysis, gradients) = solved_gradients(tube, &options, Parameter::all(tube), None, flow, progress)?;
-        (analysis, Some(gradients))
+        let (analysis, selection, gradients) =
+            solved_gradients(tube, &options, Parameter::all(tube), None, flow, progress)?;
+        (analysis, selection, Some(gradients))
     } else {
-        (analyze_mesh(tube, tube.path.mesh(), &options)?, None)
+        let analysis = analyze_mesh(tube, tube.path.mesh(), &options)?;
+        let selection = Selection::of(&analysis);
+        (analysis, selection, None)
     };
-    let criteria = criteria(tube, &analysis, flow);
+    let criteria = criteria_under(tube, &analysis, &selection, flow);
     let accuracy = request.accuracy.then(|| accuracy(tube)).transpose()?;
     Ok(AnalyzeReport { analysis, criteria, gradients, accuracy })
 }
 
-/// The analysis with its solved state and the hand-derived gradient of `criteria` (every
-/// criterion of the listed modes if `None`) over `parameters`, the pressure drop at `flow` (kg/s).
+/// The analysis, its [`Selection`] and the hand-derived gradient of `criteria` (every criterion
+/// of the listed modes if `None`) over `parameters`, the pressure drop at `flow` (kg/s).
 fn solved_gradients(
     tube: &Tube<f64>,
     options: &Options,
@@ -104,13 +109,14 @@ fn solved_gradients(
     criteria: Option<Vec<Criterion>>,
     flow: f64,
     progress: crate::Progress<'_>,
-) -> Result<(Analysis, Gradients), RunError> {
+) -> Result<(Analysis, Selection, Gradients), RunError> {
     // The gradients need the solved state (elements, transfer functions, eigenpairs).
     let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), options)?;
     let criteria = criteria.unwrap_or_else(|| Criterion::all(analysis.modes.len()));
-    let table =
-        crate::design::rates::criteria_gradients(tube, &analysis, &state, &parameters, &criteria, flow, progress)?;
-    Ok((analysis, Gradients { parameters, criteria, table }))
+    let selection = Selection::of(&analysis);
+    let rates = HandRates::new(tube, &analysis, &state, flow, &criteria)?;
+    let table = rates.criteria(&parameters, &criteria, &selection, progress);
+    Ok((analysis, selection, Gradients { parameters, criteria, table }))
 }
 
 /// The hand-derived gradients of the named criteria over the named parameters (lists or
@@ -129,7 +135,7 @@ pub fn gradients_report(
     } else {
         Some(criteria_named(tube, criteria).map_err(RunError::Criterion)?)
     };
-    Ok(solved_gradients(tube, &options, parameters, criteria, tube.fluid.mass_flow, progress)?.1)
+    Ok(solved_gradients(tube, &options, parameters, criteria, tube.fluid.mass_flow, progress)?.2)
 }
 
 /// The parameters named by a comma-separated list, or every parameter for `all`.
