@@ -75,16 +75,30 @@ impl Partials {
     fn contract(&self, w: &Weights) -> SVector<f64, INPUTS> {
         let mut g = SVector::<f64, INPUTS>::zeros();
         for (i, rate) in self.jacobian.iter().enumerate() {
-            g[3 + i] = w.jacobian.dot(rate);
+            g[3 + i] = frobenius(w.jacobian.as_slice(), rate.as_slice());
         }
         for (i, rate) in self.stiffness.iter().enumerate() {
-            g[14 + i] += w.stiffness.dot(rate);
+            g[14 + i] += frobenius(w.stiffness.as_slice(), rate.as_slice());
         }
         for c in 0..3 {
             g[c] = -g[7 + c];
         }
         g
     }
+}
+
+/// `<a, b>` of two matrices stored alike, in four interleaved sums that the compiler can keep
+/// in vector registers (the contraction of every output with every partial derivative).
+fn frobenius(a: &[f64], b: &[f64]) -> f64 {
+    let mut sums = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4.remainder().iter().zip(b4.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in a4.zip(b4) {
+        for k in 0..4 {
+            sums[k] += x[k] * y[k];
+        }
+    }
+    sums.iter().sum::<f64>() + tail
 }
 
 /// The gradient of one output over the mesh.
@@ -172,6 +186,18 @@ fn stack(a: &Pair7, b: &Pair7) -> Pair14 {
     out.fixed_rows_mut::<7>(0).copy_from(a);
     out.fixed_rows_mut::<7>(7).copy_from(b);
     out
+}
+
+/// `out += a b^T` for two `(re, im)` column pairs, column by column of `out` (contiguous, so
+/// that the compiler keeps them in vector registers).
+fn add_outer(out: &mut Matrix14, a: &Pair14, b: &Pair14) {
+    let (a0, a1) = (a.column(0), a.column(1));
+    for c in 0..14 {
+        let (b0, b1) = (b[(c, 0)], b[(c, 1)]);
+        for (r, x) in out.column_mut(c).iter_mut().enumerate() {
+            *x += a0[r] * b0 + a1[r] * b1;
+        }
+    }
 }
 
 /// Per output, the sweeps done: the motion weights `G_k` of every seeded field.
@@ -327,12 +353,11 @@ impl<'a> Adjoint<'a> {
                 }
                 op => {
                     let (ae, be) = (stack(&a.nodal[e], &a.nodal[e + 1]), stack(&b.nodal[e], &b.nodal[e + 1]));
-                    let outer = ae * q * be.transpose();
-                    if op == Operator::Mass {
-                        w.mass += outer;
-                    } else {
-                        *w.coriolis.get_or_insert_with(Matrix14::zeros) += outer;
-                    }
+                    let target = match op {
+                        Operator::Mass => &mut w.mass,
+                        _ => w.coriolis.get_or_insert_with(Matrix14::zeros),
+                    };
+                    add_outer(target, &(ae * q), &be);
                 }
             }
         }
