@@ -38,6 +38,18 @@ const RESIDUAL_TOLERANCE: f64 = 1e-10;
 const SHAPE_TOLERANCE: f64 = 1e-15;
 /// At most this many steps are taken beyond [`RESIDUAL_TOLERANCE`] for [`Accuracy::Shapes`].
 const SHAPE_STEPS: usize = 12;
+
+/// Lanczos steps between two Rayleigh-Ritz checks of the shapes after `m` steps on `n` DOFs.
+/// A check (the eigen decomposition of the `m x m` projected matrix, about `m^3`) costs about
+/// `c = m^2 / n` steps (a step orthogonalizes against the basis, about `n m`), and checking
+/// every `k` steps over the about `SHAPE_STEPS / 2` steps the shapes take wastes `(k - 1) / 2`
+/// steps on average while it saves `c` per skipped check: `k = sqrt(SHAPE_STEPS c)` balances
+/// the two (one step on long chains, where the steps cost more; several on short ones, where
+/// the checks do).
+fn shape_check_interval(m: usize, n: usize) -> usize {
+    let checks_per_step = (m * m) as f64 / n as f64;
+    ((SHAPE_STEPS as f64 * checks_per_step).sqrt().round() as usize).clamp(1, SHAPE_STEPS)
+}
 /// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
 const DEFLATION_TOLERANCE: f64 = 1e-10;
 /// The first Rayleigh-Ritz check of convergence comes after `2 count + FIRST_CHECK` steps, then
@@ -153,15 +165,16 @@ pub fn lanczos_modes(
         }));
     }
     let mut m = 0;
-    // The step at which the frequencies converged, while the shapes go on.
-    let mut frequencies_at = None;
+    // The step at which the frequencies converged, while the shapes go on, and the step of
+    // the next check of the shapes.
+    let (mut frequencies_at, mut next_check) = (None, 0);
     while m < krylov.x.len() {
         let image = stiffness.solve(&krylov.y[m]);
         let column = krylov.extend(image);
         krylov.columns.push(column);
         m += 1;
         let exhausted = m == krylov.x.len();
-        if !exhausted && m < (1 + starts) * count + FIRST_CHECK {
+        if !exhausted && m < ((1 + starts) * count + FIRST_CHECK).max(next_check) {
             continue;
         }
         let (theta, s, residuals) = krylov.rayleigh_ritz(m);
@@ -187,18 +200,26 @@ pub fn lanczos_modes(
         let shapes_converged: Vec<bool> =
             (0..count).map(|j| exhausted || residuals[j] <= SHAPE_TOLERANCE * gap(j)).collect();
         if accuracy == Accuracy::Shapes && shapes_converged.contains(&false) && m < first + SHAPE_STEPS {
+            next_check = (m + shape_check_interval(m, n)).min(first + SHAPE_STEPS);
             continue;
         }
+        // The Ritz vectors X_m s and their images M X_m s = Y_m s, column by column.
+        let combine = |basis: &[DVector<f64>], c: usize| {
+            let mut out = DVector::zeros(n);
+            for (j, b) in basis[..m].iter().enumerate() {
+                out.axpy(s[(j, c)], b, 1.0);
+            }
+            out
+        };
         // The basis is M-orthonormal and s orthonormal, so phi^T M phi = 1 (eq. 16).
-        let shapes = DMatrix::from_fn(n, count, |i, c| (0..m).map(|j| krylov.x[j][i] * s[(j, c)]).sum());
-        // The frequencies from the Rayleigh quotients phi^T K phi / phi^T M phi (with
-        // M phi = Y s), exact to rounding: theta itself carries the rounding of the K^-1
-        // solves, up to 1e-10 on small stiff tubes.
+        let shapes = DMatrix::from_columns(&(0..count).map(|c| combine(&krylov.x, c)).collect::<Vec<_>>());
+        // The frequencies from the Rayleigh quotients phi^T K phi / phi^T M phi, exact to
+        // rounding: theta itself carries the rounding of the K^-1 solves, up to 1e-10 on small
+        // stiff tubes.
         let omegas = (0..count)
             .map(|c| {
                 let phi = shapes.column(c).into_owned();
-                let m_phi = DVector::from_fn(n, |i, _| (0..m).map(|j| krylov.y[j][i] * s[(j, c)]).sum());
-                (phi.dot(&system.stiffness_times(&phi)) / phi.dot(&m_phi)).sqrt()
+                (phi.dot(&system.stiffness_times(&phi)) / phi.dot(&combine(&krylov.y, c))).sqrt()
             })
             .collect();
         let next = match theta.get(count) {
