@@ -52,9 +52,11 @@ fn shape_check_interval(m: usize, n: usize) -> usize {
 }
 /// Relative size below which an orthogonalized image is dropped (the Krylov space is exhausted).
 const DEFLATION_TOLERANCE: f64 = 1e-10;
-/// The first Rayleigh-Ritz check of convergence comes after `2 count + FIRST_CHECK` steps, then
-/// one after every step: about where the lowest `count` modes of the U-tube converge (7 steps for
-/// 1 mode, 17 for 6), since a Rayleigh-Ritz step costs about three Lanczos steps.
+/// The first Rayleigh-Ritz check of convergence comes after `(1 + starts) count + FIRST_CHECK`
+/// steps, then one after every step until the frequencies converge (then every
+/// [`shape_check_interval`] steps while the shapes do): about where the lowest `count` modes of
+/// the U-tube converge (7 steps for 1 mode, 17 for 6), since a Rayleigh-Ritz step costs about
+/// three Lanczos steps.
 const FIRST_CHECK: usize = 5;
 
 /// The `M`-orthonormal Krylov basis, `y_i = M x_i`, and the columns of the projected matrix.

@@ -174,7 +174,7 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
 
 /// The criteria as JSON. A quantity the tube does not have (no bend, no clearance, no other
 /// listed mode) is left out, never written as `null`: a `null` in a report is a non-finite
-/// number, which [`crate::output::check_finite`] refuses.
+/// number, which the callers refuse ([`super::first_null`]).
 fn criteria_json(c: &Criteria) -> Value {
     let v = |x: nalgebra::Vector3<f64>| json!([x[0], x[1], x[2]]);
     let mut out = json!({
