@@ -153,7 +153,10 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("design_pressure = -4e6", "design_pressure: must be 0 or positive"),
         ("design_pressure = nan", "design_pressure: must be a finite number"),
         ("max_evaluations = \"many\"", "max_evaluations: TOML parse error"),
-        ("constraints = [\"wall_stress <= 1e8\"]", "the starting tube has no wall_stress to constrain"),
+        (
+            "constraints = [\"wall_stress <= 1e8\"]",
+            "no wall_stress to constrain: the design pressure is 0 Pa (`design_pressure` of a problem file",
+        ),
     ] {
         let file = dir.join("problem.toml");
         std::fs::write(&file, format!("tube = \"{tube}\"\n{head}\n{variable}")).expect("write");

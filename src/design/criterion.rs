@@ -168,6 +168,20 @@ impl Criterion {
         }
     }
 
+    /// Why a tube can lack the criterion (its value is then not finite), for messages.
+    pub fn why_absent(&self) -> &'static str {
+        use Criterion::*;
+        match self {
+            BendRadius | BendRadiusPerDiameter => "no element is curved",
+            Clearance | ClearancePerDiameter => "no part of the tube comes back towards another",
+            WallStress => {
+                "the design pressure is 0 Pa (`design_pressure` of a problem file, `fluid.design_pressure` of a tube file)"
+            }
+            ModeOmega(_) | FrequencyRatio | ModeSeparation => "the mode list has no such mode",
+            _ => "it is not defined on this tube",
+        }
+    }
+
     /// Whether the criterion reads the listed undamped frequencies.
     pub fn reads_modes(&self) -> bool {
         matches!(self, Criterion::ModeOmega(_) | Criterion::FrequencyRatio | Criterion::ModeSeparation)

@@ -331,7 +331,8 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         for criterion in criteria_named(name).map_err(|m| invalid(&key, m))? {
             let value = criterion.value(&measures, &selection);
             if !value.is_finite() {
-                return Err(invalid(&key, format!("the starting tube has no {} to constrain", criterion.name())));
+                let (name, why) = (criterion.name(), criterion.why_absent());
+                return Err(invalid(&key, format!("the starting tube has no {name} to constrain: {why}")));
             }
             let bound = bound(rhs, value).map_err(|m| invalid(&key, m))?;
             let natural = match criterion.unit() {

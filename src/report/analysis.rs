@@ -1,6 +1,6 @@
 //! The `analyze` report: tube summary, node table, drive mode, mode list and design criteria.
 
-use crate::design::Criteria;
+use crate::design::{Criteria, Criterion};
 use crate::geometry::SegmentShape;
 use crate::verification::accuracy::Accuracy;
 use crate::{Analysis, Axial, Tube};
@@ -141,13 +141,13 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     );
     let _ = match c.smallest_bend_radius {
         r if r.is_finite() => writeln!(out, "  smallest bend radius     {r:.6} m"),
-        _ => writeln!(out, "  smallest bend radius     none (no element is curved)"),
+        _ => writeln!(out, "  smallest bend radius     none ({})", Criterion::BendRadius.why_absent()),
     };
     let _ = match c.smallest_clearance {
         d if d.is_finite() => {
             writeln!(out, "  smallest clearance       {d:.6} m (between parts of the tube far apart along it)")
         }
-        _ => writeln!(out, "  smallest clearance       none (no part of the tube comes back towards another)"),
+        _ => writeln!(out, "  smallest clearance       none ({})", Criterion::Clearance.why_absent()),
     };
     for warning in c.warnings() {
         let _ = writeln!(out, "  WARNING: {warning}");
