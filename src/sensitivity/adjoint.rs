@@ -371,10 +371,9 @@ impl<'a> Adjoint<'a> {
         w
     }
 
-    /// The partial derivatives of element `e`'s `K_e` and `D_e` along its [`INPUTS`], each with the others held fixed (`l^0` too), from the directional rates of the
-    /// element module (`K_e` depends only on `l^0` and the section, eq. 5; `D_e` only on the
-    /// nodes and `l^0`, eq. 1), with `d l^0 / d(p, q)` (eq. 2), the inertia's pull-back, and the
-    /// rates of the mass and the polar inertia per length, `(dm, dj)`, along the two diameters.
+    /// The [`Partials`] of element `e`: its `K_e` and `D_e` along its [`INPUTS`], each with the
+    /// others held fixed (`l^0` too), from the directional rates of the element module (`K_e`
+    /// depends only on `l^0` and the section, eq. 5; `D_e` only on the nodes and `l^0`, eq. 1).
     fn partials(&self, e: usize) -> Partials {
         let (tube, mesh) = (self.tube, self.mesh);
         let (p, q) = (&mesh.nodes[e], &mesh.nodes[e + 1]);
