@@ -72,7 +72,7 @@ fn gradient(c: &mut Criterion) {
     let adjoint = |tube: &Tube<f64>, analysis: &coriolis::Analysis, state: &coriolis::analysis::DriveState| {
         let hand =
             HandSensitivity::new(tube, analysis, state, analysis.phase_difference.signum()).expect("derivatives");
-        let g = hand.mesh_gradients(&[]);
+        let g = hand.mesh_gradients(&[], false);
         parameters
             .iter()
             .map(|p| {

@@ -6,7 +6,7 @@ use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
 use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed, Accuracy, RitzModes};
-use crate::modal::measurement::{along, nodal_mode, phase_difference, sensitivity};
+use crate::modal::measurement::{along, amplitude, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
 use crate::modal::ModalError;
 use crate::scalar::Real;
@@ -155,6 +155,9 @@ pub struct Analysis {
     pub sensitivity: f64,
     /// The sensor node whose motion leads in phase.
     pub leading_sensor: usize,
+    /// Each sensor's drive-mode amplitude along the sensor direction, `|d . v^(x)_node|` at unit
+    /// modal mass (`v^T M v = 1`, eq. 16), m/sqrt(kg) ([`crate::modal::measurement::amplitude`]).
+    pub sensor_amplitudes: [f64; 2],
     /// 1-based index of the driven mode in the zero-flow mode list.
     pub drive_mode: usize,
     /// Whether the driven frequency is repeated (then the mode moving the sensors along the
@@ -476,6 +479,7 @@ struct Measurement {
     phase_difference: f64,
     sensitivity: f64,
     leading_sensor: usize,
+    sensor_amplitudes: [f64; 2],
     drive_shape: Vec<Vector3<Complex<f64>>>,
 }
 
@@ -501,6 +505,7 @@ impl Measurement {
             phase_difference: theta,
             sensitivity: sensitivity(theta, tube.fluid.mass_flow).abs(),
             leading_sensor: if theta >= 0.0 { tube.sensors.nodes[0] } else { tube.sensors.nodes[1] },
+            sensor_amplitudes: motion.map(amplitude),
             drive_shape,
         })
     }
@@ -635,6 +640,7 @@ fn solve(
         phase_difference: measured.phase_difference,
         sensitivity: measured.sensitivity,
         leading_sensor: measured.leading_sensor,
+        sensor_amplitudes: measured.sensor_amplitudes,
         drive_mode: tube.drive_mode,
         drive_repeated: !solution.partners.is_empty(),
         solver,

@@ -174,14 +174,19 @@ fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
     let check: serde_json::Value = serde_json::from_slice(&check.stdout).expect("JSON");
     let rows = check["rows"].as_array().expect("rows");
     assert!(rows.len() > 4 * 20, "every criterion of four parameters, got {}", rows.len());
+    let dual = |row: &serde_json::Value| row["dual"].as_f64().expect("dual");
     for row in rows {
         let (parameter, quantity) = (row["parameter"].as_str().expect("name"), row["quantity"].as_str().expect("name"));
-        let dual = row["dual"].as_f64().expect("dual");
         let entry = gradients.iter().find(|g| g["parameter"] == parameter).expect("parameter listed");
         let hand = entry["derivatives"][quantity].as_f64().unwrap_or_else(|| panic!("{parameter}: {quantity} missing"));
-        // Relative 1e-5, with an absolute floor for derivatives that vanish by symmetry (~1e-34).
+        // Relative 1e-5, or 1e-12 of the criterion's largest rate over the four parameters: a
+        // rate that vanishes by symmetry is the rounding of its terms (~1e-34 for most; 1e-13
+        // for sensor_balance, the difference of the two sensors' equal relative rates of ~80 /m
+        // on this symmetric U), and 1e-20 for a criterion without any rate here.
+        let largest = rows.iter().filter(|r| r["quantity"] == quantity).map(|r| dual(r).abs()).fold(0.0, f64::max);
+        let dual = dual(row);
         assert!(
-            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-20,
+            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-12 * largest + 1e-20,
             "{parameter} {quantity}: analyze {hand}, dual {dual}"
         );
     }

@@ -7,11 +7,93 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::Analysis;
+use crate::modal::measurement::along;
 use crate::tube::Tube;
 use nalgebra::Vector3;
 
 /// The element turn (rad) above which `analyze` warns: 30 degrees.
 pub const ELEMENT_TURN_WARNING: f64 = std::f64::consts::PI / 6.0;
+
+/// The relative sensor amplitude below which `analyze` warns: a sensor moves less than a tenth
+/// as far along the sensor direction as the drive mode's largest nodal translation.
+pub const SENSOR_AMPLITUDE_WARNING: f64 = 0.1;
+
+/// The relative error of eq. (18)'s small-angle phase difference above which `analyze` warns
+/// (the level of the discretization warning of `--accuracy`).
+pub const SMALL_ANGLE_WARNING: f64 = 1e-3;
+
+/// How the two sensors see the drive mode at the tube's flow (eqs. 17-18).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorView {
+    /// The sensor nodes, the weaker (smaller drive-mode amplitude along the sensor direction) first.
+    pub weaker_first: [usize; 2],
+    /// The weaker's amplitude over the stronger's (`sensor_balance`, at most 1).
+    pub balance: f64,
+    /// The weaker's amplitude over the drive mode's largest nodal translation `|v^(x)_k|`.
+    pub relative_amplitude: f64,
+    /// The node `k` of that largest translation.
+    pub largest_at: usize,
+    /// The largest `|Im(m) / Re(m)|` of the sensors' motions `m`: the tangent of the complex
+    /// angle that eq. (18) takes for the angle itself.
+    pub largest_tangent: f64,
+    /// `|theta - theta_exact| / |theta_exact|`: the relative error of eq. (18)'s small-angle
+    /// phase difference `theta = Im(m_0)/Re(m_0) - Im(m_1)/Re(m_1)` against the difference of
+    /// the angles `atan(Im(m)/Re(m))` themselves, at the tube's flow.
+    pub small_angle_error: f64,
+    /// That flow (kg/s).
+    pub mass_flow: f64,
+}
+
+impl SensorView {
+    /// The view of the drive mode of `analysis` by the sensors of `tube`.
+    pub fn of(tube: &Tube<f64>, analysis: &Analysis) -> Self {
+        let sensors = &tube.sensors;
+        let [a, b] = analysis.sensor_amplitudes;
+        let weaker_first = if a <= b { sensors.nodes } else { [sensors.nodes[1], sensors.nodes[0]] };
+        let translation = |u: &Vector3<nalgebra::Complex<f64>>| u.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
+        let shape = &analysis.drive_shape;
+        let largest_at =
+            (0..shape.len()).fold(0, |k, j| if translation(&shape[j]) > translation(&shape[k]) { j } else { k });
+        let [x, y] = sensors.nodes.map(|node| {
+            let m = along(&shape[node], &sensors.direction);
+            m.im / m.re
+        });
+        let exact = x.atan() - y.atan();
+        Self {
+            weaker_first,
+            balance: a.min(b) / a.max(b),
+            relative_amplitude: a.min(b) / translation(&shape[largest_at]),
+            largest_at,
+            largest_tangent: x.abs().max(y.abs()),
+            small_angle_error: ((x - y) - exact).abs() / exact.abs().max(f64::MIN_POSITIVE),
+            mass_flow: tube.fluid.mass_flow,
+        }
+    }
+
+    /// A sensor near a node of the drive mode (moving less than [`SENSOR_AMPLITUDE_WARNING`] of
+    /// the mode's largest translation), and sensor angles too large for eq. (18) at the tube's
+    /// flow (its small-angle phase off by more than [`SMALL_ANGLE_WARNING`]).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.relative_amplitude < SENSOR_AMPLITUDE_WARNING {
+            out.push(format!(
+                "sensor node {} moves {:.3e} times as far along the sensor direction as the drive mode's largest \
+                 translation (node {}): it sits near a node of the mode, where its phase per unit flow, and z, grow \
+                 without bound while its signal vanishes; bound sensor_amplitude from below when optimizing z",
+                self.weaker_first[0], self.relative_amplitude, self.largest_at
+            ));
+        }
+        if self.small_angle_error > SMALL_ANGLE_WARNING {
+            out.push(format!(
+                "at Q = {:e} kg/s a sensor's motion has |Im/Re| = {:.3e}, the tangent of its complex angle: eq. (18)'s \
+                 small-angle phase difference is off by {:.1e} of the exact one; z is its small-flow limit (a smaller fluid.mass_flow gives the \
+                 phase the meter sees)",
+                self.mass_flow, self.largest_tangent, self.small_angle_error
+            ));
+        }
+        out
+    }
+}
 
 /// The design criteria of a tube (SI units).
 #[derive(Clone, Debug, PartialEq)]
@@ -40,6 +122,8 @@ pub struct Criteria {
     pub nearest_mode_distance: Option<f64>,
     /// Pressure drop at the stated mass flow.
     pub pressure_drop: PressureDrop,
+    /// How the sensors see the drive mode.
+    pub sensors: SensorView,
     /// Every named criterion ([`Criterion::all`]) with its value (`+infinity` where the tube
     /// has none), the names that problem files and `gradcheck` use.
     pub named: Vec<(Criterion, f64)>,
@@ -57,9 +141,11 @@ impl Criteria {
     }
 
     /// Geometry that the model analyses but no tube can have: walls that overlap (a clearance
-    /// below one outer diameter) or a bend whose radius is below the tube's outer radius; and
-    /// an element whose end triads turn by more than [`ELEMENT_TURN_WARNING`], beyond which
-    /// eq. (1) misstates its stiffness.
+    /// below one outer diameter) or a bend whose radius is below the tube's outer radius; an
+    /// element whose end triads turn by more than [`ELEMENT_TURN_WARNING`], beyond which
+    /// eq. (1) misstates its stiffness; a sensor near a node of the drive mode (moving less than
+    /// [`SENSOR_AMPLITUDE_WARNING`] of the mode's largest translation); and sensor angles too large for eq. (18) at the tube's flow
+    /// (its small-angle phase off by more than [`SMALL_ANGLE_WARNING`]).
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         let turn = self.value(Criterion::ElementTurn);
@@ -83,6 +169,7 @@ impl Criteria {
                 "a bend radius of {bend:.3} outer diameters is below the tube's outer radius (0.5 diameters)"
             ));
         }
+        out.extend(self.sensors.warnings());
         out
     }
 }
@@ -194,6 +281,7 @@ pub fn criteria_under(tube: &Tube<f64>, analysis: &Analysis, selection: &Selecti
         frequency_ratio: finite(value(Criterion::FrequencyRatio)),
         nearest_mode_distance: finite(value(Criterion::ModeSeparation)),
         pressure_drop: pressure_drop(&analysis.mesh, &analysis.element_lengths, &tube.fluid, mass_flow),
+        sensors: SensorView::of(tube, analysis),
         named: Criterion::all(analysis.modes.len()).into_iter().map(|c| (c, value(c))).collect(),
     }
 }

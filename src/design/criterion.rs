@@ -29,6 +29,14 @@ pub enum Criterion {
     Sensitivity,
     /// `time_lag`: `z / omega`, s^2/kg.
     TimeLag,
+    /// `sensor_amplitude`: the weaker sensor's drive-mode amplitude along the sensor direction
+    /// at unit modal mass (`v^T M v = 1`, eq. 16), m/sqrt(kg). Near 0 a sensor sits near a node
+    /// of the drive mode: its phase per unit flow, and with it `z`, grows without bound while
+    /// its signal vanishes, so a design that maximizes `z` should bound this from below.
+    SensorAmplitude,
+    /// `sensor_balance`: the weaker sensor's drive-mode amplitude over the stronger's (1 on a
+    /// symmetric tube).
+    SensorBalance,
     /// `length`: centreline length, the sum of the element lengths `l^0`, m.
     Length,
     /// `pressure_drop`: inlet-to-outlet pressure drop at the stated mass flow, Pa.
@@ -77,7 +85,8 @@ impl Criterion {
     /// Every criterion of a tube with `modes` listed modes, in report order.
     pub fn all(modes: usize) -> Vec<Criterion> {
         use Criterion::*;
-        let mut list = vec![Omega, Sensitivity, TimeLag, Length, PressureDrop, WallStress];
+        let mut list =
+            vec![Omega, Sensitivity, TimeLag, SensorAmplitude, SensorBalance, Length, PressureDrop, WallStress];
         list.extend((0..modes).map(ModeOmega));
         list.extend([FrequencyRatio, ModeSeparation]);
         for make in [EnvelopeMin, EnvelopeMax, Extent] {
@@ -96,6 +105,8 @@ impl Criterion {
             Omega => "omega".into(),
             Sensitivity => "z".into(),
             TimeLag => "time_lag".into(),
+            SensorAmplitude => "sensor_amplitude".into(),
+            SensorBalance => "sensor_balance".into(),
             Length => "length".into(),
             PressureDrop => "pressure_drop".into(),
             WallStress => "wall_stress".into(),
@@ -124,6 +135,8 @@ impl Criterion {
             ["omega"] => Omega,
             ["z"] => Sensitivity,
             ["time_lag"] => TimeLag,
+            ["sensor_amplitude"] => SensorAmplitude,
+            ["sensor_balance"] => SensorBalance,
             ["length"] => Length,
             ["pressure_drop"] => PressureDrop,
             ["wall_stress"] => WallStress,
@@ -159,12 +172,18 @@ impl Criterion {
         use Criterion::*;
         match self {
             Omega | ModeOmega(_) => "rad/s",
+            SensorAmplitude => "m/sqrt(kg)",
             ElementTurn => "rad",
             Sensitivity => "rad s/kg",
             TimeLag => "s^2/kg",
             PressureDrop | WallStress => "Pa",
             Length | EnvelopeMin(_) | EnvelopeMax(_) | Extent(_) | BendRadius | Clearance | Outlet(_) => "m",
-            FrequencyRatio | ModeSeparation | BendRadiusPerDiameter | ClearancePerDiameter | OutletDirection(_) => "1",
+            SensorBalance
+            | FrequencyRatio
+            | ModeSeparation
+            | BendRadiusPerDiameter
+            | ClearancePerDiameter
+            | OutletDirection(_) => "1",
         }
     }
 
@@ -182,6 +201,11 @@ impl Criterion {
         }
     }
 
+    /// Whether the criterion reads the sensors' amplitude ratio.
+    pub fn reads_sensors(&self) -> bool {
+        matches!(self, Criterion::SensorAmplitude | Criterion::SensorBalance)
+    }
+
     /// Whether the criterion reads the listed undamped frequencies.
     pub fn reads_modes(&self) -> bool {
         matches!(self, Criterion::ModeOmega(_) | Criterion::FrequencyRatio | Criterion::ModeSeparation)
@@ -191,7 +215,9 @@ impl Criterion {
     pub fn aggregate(&self) -> Aggregate {
         use Criterion::*;
         match self {
-            ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => Aggregate::Min,
+            SensorAmplitude | SensorBalance | ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => {
+                Aggregate::Min
+            }
             EnvelopeMax(_) | ElementTurn | WallStress => Aggregate::Max,
             _ => Aggregate::Single,
         }
@@ -201,6 +227,7 @@ impl Criterion {
     pub fn member_count<T: Real>(&self, m: &Measures<T>, s: &Selection) -> usize {
         use Criterion::*;
         match self {
+            SensorAmplitude | SensorBalance => 2,
             ModeSeparation => (0..m.modes.len()).filter(|&j| j != s.drive).count(),
             EnvelopeMin(_) | EnvelopeMax(_) => m.samples.len(),
             BendRadius | BendRadiusPerDiameter => m.lengths.len(),
@@ -223,6 +250,9 @@ impl Criterion {
             Omega => m.omega,
             Sensitivity => m.z,
             TimeLag => m.z / m.omega,
+            SensorAmplitude => m.sensor_amplitudes[k],
+            // Each sensor's amplitude over the other's: the smaller is the balance.
+            SensorBalance => m.sensor_amplitudes[k] / m.sensor_amplitudes[1 - k],
             Length => m.length,
             PressureDrop => m.pressure_drop,
             ModeOmega(j) => m.modes.get(j).copied().unwrap_or_else(infinite),
@@ -275,7 +305,8 @@ impl Criterion {
             |pair: Option<(usize, usize)>| pair.map_or_else(Vec::new, |(i, j)| vec![element_of(i), element_of(j)]);
         Some(match *self {
             Length | PressureDrop => return None,
-            Omega | Sensitivity | TimeLag | ModeOmega(_) | FrequencyRatio | ModeSeparation => Vec::new(),
+            Omega | Sensitivity | TimeLag | SensorAmplitude | SensorBalance | ModeOmega(_) | FrequencyRatio
+            | ModeSeparation => Vec::new(),
             EnvelopeMin(_) | EnvelopeMax(_) => vec![element_of(k)],
             Extent(a) => samples(Some(s.extremes[a])),
             Clearance | ClearancePerDiameter => samples(s.clearance),
@@ -296,6 +327,8 @@ impl Criterion {
             EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
             BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => format!("element {k}"),
             ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
+            SensorAmplitude => format!("sensor {}", k + 1),
+            SensorBalance => format!("sensor {} over sensor {}", k + 1, 2 - k),
             _ => String::new(),
         }
     }

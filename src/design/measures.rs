@@ -48,6 +48,9 @@ pub struct Measures<T> {
     pub omega: T,
     /// Measurement sensitivity (rad s/kg).
     pub z: T,
+    /// Each sensor's drive-mode amplitude along the sensor direction at unit modal mass
+    /// (m/sqrt(kg)).
+    pub sensor_amplitudes: [T; 2],
     /// Listed undamped circular frequencies, lowest first (rad/s).
     pub modes: Vec<T>,
     /// Element lengths `l^0` (m).
@@ -69,18 +72,24 @@ pub struct Measures<T> {
     pub pressure_drop: T,
 }
 
+/// The modal quantities of [`Measures`]: from the drive eigenpair and the listed modes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Modal<T> {
+    /// Drive frequency (rad/s).
+    pub omega: T,
+    /// Measurement sensitivity (rad s/kg).
+    pub z: T,
+    /// Each sensor's drive-mode amplitude at unit modal mass (m/sqrt(kg)).
+    pub sensor_amplitudes: [T; 2],
+    /// Listed undamped circular frequencies (rad/s).
+    pub modes: Vec<T>,
+}
+
 impl<T: Real> Measures<T> {
     /// Gather the geometric quantities of `mesh` with element lengths `lengths` and the hoop
-    /// stresses under `design_pressure` (Pa); the modal ones and the pressure drop are given.
-    pub fn new(
-        mesh: &Mesh<T>,
-        lengths: Vec<T>,
-        omega: T,
-        z: T,
-        modes: Vec<T>,
-        pressure_drop: T,
-        design_pressure: f64,
-    ) -> Self {
+    /// stresses under `design_pressure` (Pa); the `modal` ones and the pressure drop are given.
+    pub fn new(mesh: &Mesh<T>, lengths: Vec<T>, modal: Modal<T>, pressure_drop: T, design_pressure: f64) -> Self {
+        let Modal { omega, z, sensor_amplitudes, modes } = modal;
         let tangents = mesh.nodes.iter().map(|n| tangent(&n.euler)).collect();
         let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
         let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
@@ -94,7 +103,20 @@ impl<T: Real> Measures<T> {
             })
             .collect();
         let length = lengths.iter().fold(T::zero(), |a, &l| a + l);
-        Measures { omega, z, modes, lengths, length, tangents, turns, samples, diameters, hoop_stresses, pressure_drop }
+        Measures {
+            omega,
+            z,
+            sensor_amplitudes,
+            modes,
+            lengths,
+            length,
+            tangents,
+            turns,
+            samples,
+            diameters,
+            hoop_stresses,
+            pressure_drop,
+        }
     }
 }
 
@@ -106,6 +128,7 @@ impl<T: nalgebra::Scalar + Copy> Measures<T> {
         Measures {
             omega: f(self.omega),
             z: f(self.z),
+            sensor_amplitudes: self.sensor_amplitudes.map(&f),
             modes: all(&self.modes),
             lengths: all(&self.lengths),
             length: f(self.length),
@@ -126,9 +149,12 @@ impl Measures<f64> {
         Measures::new(
             mesh,
             lengths.clone(),
-            analysis.omega,
-            analysis.sensitivity,
-            analysis.modes.iter().map(|m| m.omega).collect(),
+            Modal {
+                omega: analysis.omega,
+                z: analysis.sensitivity,
+                sensor_amplitudes: analysis.sensor_amplitudes,
+                modes: analysis.modes.iter().map(|m| m.omega).collect(),
+            },
             pressure_drop_pascal(mesh, lengths, fluid, mass_flow),
             fluid.design_pressure,
         )

@@ -9,6 +9,7 @@
 //! inequality each (every curved element's bend radius, every centreline sample); otherwise it
 //! applies to the active member.
 
+use super::criteria::SensorView;
 use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
 use super::problem::{Constraint, Problem, Relation, Start};
@@ -55,6 +56,8 @@ pub struct Evaluation {
     pub z: f64,
     /// Pressure drop at the problem's pressure mass flow (Pa).
     pub pressure_drop: f64,
+    /// How the sensors see the drive mode.
+    pub sensors: SensorView,
 }
 
 impl Evaluation {
@@ -210,6 +213,7 @@ fn evaluate_scaled(
         omega: analysis.omega,
         z: analysis.sensitivity,
         pressure_drop: measures.pressure_drop,
+        sensors: SensorView::of(&tube, &analysis),
     })
 }
 

@@ -12,7 +12,7 @@
 //!   parameter, with the chain operators in dual arithmetic ([`dual_drive`]).
 
 use super::criterion::Criterion;
-use super::measures::{Measures, Selection, SAMPLES_PER_ELEMENT};
+use super::measures::{Measures, Modal, Selection, SAMPLES_PER_ELEMENT};
 use super::pressure::pressure_drop_pascal;
 use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
@@ -55,7 +55,7 @@ impl<'a> HandRates<'a> {
         let listed = if criteria.iter().any(Criterion::reads_modes) { analysis.modes.len() } else { 0 };
         let modes: Vec<(f64, DVector<f64>)> =
             (0..listed).map(|j| (state.undamped.omegas[j], state.undamped.shapes.column(j).into_owned())).collect();
-        let gradients = hand.mesh_gradients(&modes);
+        let gradients = hand.mesh_gradients(&modes, criteria.iter().any(Criterion::reads_sensors));
         let nominal = Measures::of(analysis, &tube.fluid, mass_flow).map(Dual64::from);
         Ok(HandRates { tube, analysis, gradients, nominal, mass_flow })
     }
@@ -109,6 +109,9 @@ impl<'a> HandRates<'a> {
         for (mode, gradient) in m.modes.iter_mut().zip(&self.gradients.modes) {
             mode.eps = gradient.along(shape);
         }
+        for (amplitude, gradient) in m.sensor_amplitudes.iter_mut().zip(&self.gradients.sensor_amplitudes) {
+            amplitude.eps = gradient.along(shape);
+        }
         let window = shape.elements(m.lengths.len());
         if window.is_empty() {
             return window;
@@ -120,7 +123,8 @@ impl<'a> HandRates<'a> {
             return window.start..window.start;
         }
         let (zero, pressure) = (Dual64::from(0.0), m.pressure_drop);
-        let local = Measures::new(&part, lengths, zero, zero, Vec::new(), pressure, self.tube.fluid.design_pressure);
+        let modal = Modal { omega: zero, z: zero, sensor_amplitudes: [zero; 2], modes: Vec::new() };
+        let local = Measures::new(&part, lengths, modal, pressure, self.tube.fluid.design_pressure);
         splice(m, &local, window.clone(), window.start);
         window
     }
@@ -128,7 +132,8 @@ impl<'a> HandRates<'a> {
     /// Undo [`HandRates::patch`] of the elements `window`.
     fn restore(&self, m: &mut Measures<Dual64>, window: Range<usize>) {
         let nominal = &self.nominal;
-        (m.omega, m.z, m.length, m.pressure_drop) = (nominal.omega, nominal.z, nominal.length, nominal.pressure_drop);
+        (m.omega, m.z, m.sensor_amplitudes) = (nominal.omega, nominal.z, nominal.sensor_amplitudes);
+        (m.length, m.pressure_drop) = (nominal.length, nominal.pressure_drop);
         m.modes.copy_from_slice(&nominal.modes);
         if !window.is_empty() {
             splice(m, nominal, window, 0);
@@ -265,10 +270,16 @@ pub fn dual_measures(
     parameter: &Parameter,
     mass_flow: f64,
 ) -> Result<Measures<Dual64>, AnalysisError> {
-    let DualDrive { mesh, elements, omega, z, mut modes } =
+    let DualDrive { mesh, elements, omega, z, sensor_amplitudes, mut modes } =
         dual_drive(tube, state, parameter, analysis.phase_difference.signum())?;
     modes.truncate(analysis.modes.len());
     let lengths: Vec<Dual64> = elements.iter().map(|e| e.initial_length).collect();
     let pressure = pressure_drop_pascal(&mesh, &lengths, &tube.fluid, mass_flow);
-    Ok(Measures::new(&mesh, lengths, omega, z, modes, pressure, tube.fluid.design_pressure))
+    Ok(Measures::new(
+        &mesh,
+        lengths,
+        Modal { omega, z, sensor_amplitudes, modes },
+        pressure,
+        tube.fluid.design_pressure,
+    ))
 }

@@ -17,6 +17,13 @@ pub fn along<T: Real>(motion: &Vector3<Complex<T>>, direction: &Vector3<f64>) ->
     (0..3).fold(Complex::new(T::zero(), T::zero()), |acc, k| acc + motion[k] * T::c(direction[k]))
 }
 
+/// The amplitude `|v|` of a sensor's motion `v` along its direction. The small-angle phase of
+/// eq. (18) per unit flow grows without bound as a sensor approaches a node of the mode, where
+/// its amplitude, and so its signal, vanishes: the amplitude tells such a design from a good one.
+pub fn amplitude<T: Real>(motion: Complex<T>) -> T {
+    (motion.re * motion.re + motion.im * motion.im).sqrt()
+}
+
 /// Small-angle phase difference of eq. (18): `theta_nm = Im(v_n)/Re(v_n) - Im(v_m)/Re(v_m)` (rad).
 pub fn phase_difference<T: Real>(motion_n: Complex<T>, motion_m: Complex<T>) -> T {
     motion_n.im / motion_n.re - motion_m.im / motion_m.re

@@ -123,6 +123,19 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         a.phase_difference,
         tube.fluid.mass_flow
     );
+    let view = &criteria.sensors;
+    let _ = writeln!(
+        out,
+        "  sensor amplitude  {:.4e}, {:.4e} m/sqrt(kg) along the sensor direction at unit modal mass; the weaker, node \
+         {}, moves {:.4} of node {}'s amplitude and {:.4} of the mode's largest translation (node {})",
+        a.sensor_amplitudes[0],
+        a.sensor_amplitudes[1],
+        view.weaker_first[0],
+        view.balance,
+        view.weaker_first[1],
+        view.relative_amplitude,
+        view.largest_at
+    );
     let _ = writeln!(out, "\nLowest modes (zero flow)");
     let _ = writeln!(out, "  {:>3} {:>14} {:>12}  kind", "#", "omega (rad/s)", "f (Hz)");
     for (i, mode) in a.modes.iter().enumerate() {

@@ -15,6 +15,8 @@ fn summary(e: &Evaluation) -> Value {
         "sensitivity_rad_s_per_kg": e.z,
         "time_lag_s2_per_kg": e.z / e.omega,
         "pressure_drop_pa": e.pressure_drop,
+        "sensor_balance": e.sensors.balance,
+        "sensor_relative_amplitude": e.sensors.relative_amplitude,
         "worst_constraint": e.worst_violation(),
         "criteria": e.criteria.iter().map(|(c, value)| (c.name(), json!(value))).collect::<serde_json::Map<_, _>>(),
     })
@@ -87,6 +89,7 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
         "kkt_residual": kkt_residual(start, &r.last),
+        "warnings": r.last.sensors.warnings(),
     })
 }
 
@@ -142,6 +145,8 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         ("z (rad s/kg)", |e| e.z),
         ("time lag (s^2/kg)", |e| e.z / e.omega),
         ("pressure drop (Pa)", |e| e.pressure_drop),
+        ("sensor balance (1)", |e| e.sensors.balance),
+        ("sensor amplitude (relative)", |e| e.sensors.relative_amplitude),
         ("worst constraint (scaled)", |e| e.worst_violation()),
     ] {
         let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial), pick(&r.last));
@@ -169,6 +174,9 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     }
     if !violated(&r.last).is_empty() {
         let _ = writeln!(out, "NO FEASIBLE DESIGN FOUND; still violated: {}", violated(&r.last).join(", "));
+    }
+    for warning in r.last.sensors.warnings() {
+        let _ = writeln!(out, "WARNING: the optimized design: {warning}");
     }
     let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
     let _ = writeln!(

@@ -24,7 +24,7 @@ use crate::element::Element;
 use crate::geometry::path::Mesh;
 use crate::modal::gyroscopic::{drive_eigenpair, drive_shift, ChainOperators, Eigenpair};
 use crate::modal::lanczos::sharpened;
-use crate::modal::measurement::{along, nodal_mode, phase_difference};
+use crate::modal::measurement::{along, amplitude, nodal_mode, phase_difference};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 use nalgebra::{Complex, DVector};
@@ -41,6 +41,8 @@ pub struct DualDrive {
     pub omega: Dual64,
     /// Measurement sensitivity `z` (rad s/kg), with the sign that makes the nominal value positive.
     pub z: Dual64,
+    /// Each sensor's drive-mode amplitude at unit modal mass ([`amplitude`], m/sqrt(kg)).
+    pub sensor_amplitudes: [Dual64; 2],
     /// The undamped frequencies of the state's modes (rad/s).
     pub modes: Vec<Dual64>,
 }
@@ -81,7 +83,7 @@ pub fn dual_drive(
         DVector::from_fn(v.len(), |i, _| Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im)));
     let shape = nodal_mode(&transfer, &moving);
     let [p, q] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
-    let z = phase_difference(p, q) * Dual64::from(sign / flow);
+    let (z, sensor_amplitudes) = (phase_difference(p, q) * Dual64::from(sign / flow), [p, q].map(amplitude));
     let undamped = sharpened(&real, &state.undamped, &[]);
     let modes = (0..undamped.omegas.len())
         .map(|j| {
@@ -89,7 +91,7 @@ pub fn dual_drive(
             nalgebra::ComplexField::sqrt(phi.dot(&chain.stiffness_times(&phi)) / phi.dot(&chain.mass_times(&phi)))
         })
         .collect();
-    Ok(DualDrive { mesh, elements, omega: Dual64::new(s.im, ds.im), z, modes })
+    Ok(DualDrive { mesh, elements, omega: Dual64::new(s.im, ds.im), z, sensor_amplitudes, modes })
 }
 
 /// The drive eigenpair `start` refined on `system` by the production iteration (simplified

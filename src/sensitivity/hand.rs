@@ -103,20 +103,23 @@ pub struct ModalGradients {
     pub omega: MeshGradient,
     /// Of the sensitivity `z` (rad s/kg).
     pub z: MeshGradient,
+    /// Of each sensor's drive-mode amplitude (m/sqrt(kg)), if asked for (else empty).
+    pub sensor_amplitudes: Vec<MeshGradient>,
     /// Of each listed undamped frequency (rad/s).
     pub modes: Vec<MeshGradient>,
 }
 
 impl HandSensitivity<'_> {
-    /// The mesh gradients of `omega`, `z` and the undamped frequencies `modes` (`(omega_j,
-    /// phi_j)` with `phi_j^T M phi_j = 1`) by the adjoint form ([`super::adjoint`]), from the
-    /// same first variations as [`HandSensitivity::derivative_along`]:
-    /// `d omega = Im(w^T dA v)` ([`EigenDerivative::eigenvalue_left`]); per sensor, eq. (20) is
-    /// `Re(kappa d(motion))` with `kappa = -Im(m)/Re(m)^2 - i/Re(m)` for its motion `m`, and
-    /// `d(motion) = d . (dDF v)_node + l^T dA v - (r^T v)/2 v^T dM v`
-    /// ([`EigenDerivative::functional_lefts`]); and
+    /// The mesh gradients of `omega`, `z`, the undamped frequencies `modes` (`(omega_j,
+    /// phi_j)` with `phi_j^T M phi_j = 1`) and, if `sensors`, of the sensors' amplitudes, by the adjoint form ([`super::adjoint`]), from the same first variations as
+    /// [`HandSensitivity::derivative_along`]:
+    /// `d omega = Im(w^T dA v)` ([`EigenDerivative::eigenvalue_left`]); each sensor's motion `m`
+    /// moves by `d(m) = d . (dDF v)_node + l^T dA v - (r^T v)/2 v^T dM v`
+    /// ([`EigenDerivative::functional_lefts`]), so that eq. (20) is `sum Re(kappa d(m))` with
+    /// `kappa = -Im(m)/Re(m)^2 - i/Re(m)` per sensor, and its amplitude `|m|` moves by
+    /// `Re(conj(m)/|m| d(m))`; and
     /// `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)`.
-    pub fn mesh_gradients(&self, modes: &[(f64, DVector<f64>)]) -> ModalGradients {
+    pub fn mesh_gradients(&self, modes: &[(f64, DVector<f64>)], sensors: bool) -> ModalGradients {
         let tube = self.tube;
         let (s, v) = (self.state.pair.eigenvalue, &self.state.pair.vector);
         let flow = tube.fluid.mass_flow;
@@ -129,27 +132,47 @@ impl HandSensitivity<'_> {
                 .map(|(operator, coefficient)| Term { left, operator, right: v_field, coefficient })
         };
         let omega = Variation { terms: rate_of_a(w_field, Complex::new(0.0, -1.0)).into(), motions: Vec::new() };
-        let mut z = Variation::default();
         let d = &tube.sensors.direction;
         let mut axis = SVector::<f64, 7>::zeros();
         axis.fixed_rows_mut::<3>(0).copy_from(d);
+        // Per sensor: its node, the field l, r^T v and its motion m.
         let lefts = self.eigen.functional_lefts(&self.sensors);
-        for ((&node, (left, r_v)), sign) in tube.sensors.nodes.iter().zip(lefts).zip([1.0, -1.0]) {
-            let at = adjoint.motion(v_field, node);
-            let motion = Complex::new(axis.dot(&at.column(0)), axis.dot(&at.column(1)));
-            let kappa = Complex::new(-motion.im / (motion.re * motion.re), -1.0 / motion.re);
-            let gamma = kappa * (self.sign * sign / flow);
-            let l_field = adjoint.field(&left);
-            z.terms.extend(rate_of_a(l_field, gamma));
-            z.terms.push(Term {
-                left: v_field,
-                operator: Operator::Mass,
-                right: v_field,
-                coefficient: -gamma * r_v * 0.5,
-            });
-            z.motions.push(Motion { field: v_field, node, weight: axis, coefficient: gamma });
-        }
+        let seen: Vec<(usize, usize, Complex<f64>, Complex<f64>)> = tube
+            .sensors
+            .nodes
+            .iter()
+            .zip(lefts)
+            .map(|(&node, (left, r_v))| {
+                let at = adjoint.motion(v_field, node);
+                let motion = Complex::new(axis.dot(&at.column(0)), axis.dot(&at.column(1)));
+                (node, adjoint.field(&left), r_v, motion)
+            })
+            .collect();
+        // The variation of sum Re(gamma_i d(m_i)) over the sensors i that have a coefficient.
+        let of_motions = |gamma: &dyn Fn(usize, Complex<f64>) -> Option<Complex<f64>>| {
+            let mut variation = Variation::default();
+            for (i, &(node, l_field, r_v, motion)) in seen.iter().enumerate() {
+                let Some(gamma) = gamma(i, motion) else { continue };
+                variation.terms.extend(rate_of_a(l_field, gamma));
+                variation.terms.push(Term {
+                    left: v_field,
+                    operator: Operator::Mass,
+                    right: v_field,
+                    coefficient: -gamma * r_v * 0.5,
+                });
+                variation.motions.push(Motion { field: v_field, node, weight: axis, coefficient: gamma });
+            }
+            variation
+        };
+        let z = of_motions(&|i, m| {
+            let kappa = Complex::new(-m.im / (m.re * m.re), -1.0 / m.re);
+            Some(kappa * (self.sign * [1.0, -1.0][i] / flow))
+        });
         let mut variations = vec![omega, z];
+        let amplitudes = if sensors { seen.len() } else { 0 };
+        for s in 0..amplitudes {
+            variations.push(of_motions(&|i, m| (i == s).then(|| m.conj() / m.norm())));
+        }
         for (omega_j, phi) in modes {
             let f = adjoint.field(&phi.map(|x| Complex::new(x, 0.0)));
             let term = |operator, c: f64| Term { left: f, operator, right: f, coefficient: Complex::new(c, 0.0) };
@@ -158,11 +181,12 @@ impl HandSensitivity<'_> {
                 motions: Vec::new(),
             });
         }
-        // One gradient per variation: omega, z, then the modes.
+        // One gradient per variation: omega, z, the sensors' amplitudes, then the modes.
         let mut gradients = adjoint.gradients(&variations);
-        let modes = gradients.split_off(2);
+        let modes = gradients.split_off(2 + amplitudes);
+        let sensor_amplitudes = gradients.split_off(2);
         let z = gradients.swap_remove(1);
-        ModalGradients { omega: gradients.swap_remove(0), z, modes }
+        ModalGradients { omega: gradients.swap_remove(0), z, sensor_amplitudes, modes }
     }
 }
 

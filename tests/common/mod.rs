@@ -114,7 +114,7 @@ pub fn adjoint_matches_forward(tube: &Tube<f64>) {
     let hand = HandSensitivity::new(tube, &a, &state, a.phase_difference.signum()).expect("derivatives");
     let modes: Vec<(f64, DVector<f64>)> =
         (0..a.modes.len()).map(|j| (state.undamped.omegas[j], state.undamped.shapes.column(j).into_owned())).collect();
-    let gradients = hand.mesh_gradients(&modes);
+    let gradients = hand.mesh_gradients(&modes, false);
     let parameters = Parameter::all(tube);
     let mut rows = Vec::new();
     for parameter in &parameters {

@@ -1,0 +1,133 @@
+//! A sensor near a node of the drive mode: its phase per unit flow (eq. 18), and with it `z`,
+//! grows without bound while its signal vanishes. The sensors' amplitudes at unit modal mass
+//! (`sensor_amplitude`, `sensor_balance`) against Euler-Bernoulli's mode shape, the warning of
+//! `analyze`, and an optimization that runs a sensor into a node unless its amplitude is bounded.
+
+mod common;
+use coriolis::design::criteria::criteria;
+use coriolis::design::Criterion;
+use coriolis::{analyze, Options};
+use nalgebra::Vector3;
+use std::process::Command;
+
+/// The first clamped-clamped Euler-Bernoulli mode, `cosh bx - cos bx - s (sinh bx - sin bx)`
+/// with `b L = 4.7300407`, at `x / L`.
+fn euler_bernoulli_mode(x: f64) -> f64 {
+    let beta: f64 = 4.730_040_744_862_704;
+    let sigma = (beta.cosh() - beta.cos()) / (beta.sinh() - beta.sin());
+    let bx = beta * x;
+    bx.cosh() - bx.cos() - sigma * (bx.sinh() - bx.sin())
+}
+
+/// The sensors' amplitudes at unit modal mass are the mode shape `phi(x) / sqrt(m int phi^2)`
+/// of a straight clamped-clamped tube, near the clamp (node 2 of 64) and at the middle.
+#[test]
+fn amplitudes_at_unit_modal_mass_are_euler_bernoulli() {
+    let (length, elements) = (1.2, 64);
+    let mut tube = common::straight_tube(length, elements, Vector3::z());
+    tube.sensors.nodes = [2, elements / 2];
+    let (material, fluid, section) = common::steel_and_water();
+    let p = section.properties();
+    let mass_per_length = material.density * p.area + fluid.density * p.fluid_area;
+    // int_0^L phi^2 dx by Simpson's rule on 2000 intervals.
+    let steps = 2000;
+    let weight = |i: usize| {
+        if i == 0 || i == steps {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        }
+    };
+    let integral: f64 =
+        (0..=steps).map(|i| weight(i) * euler_bernoulli_mode(i as f64 / steps as f64).powi(2)).sum::<f64>() * length
+            / (3.0 * steps as f64);
+    let expected = tube
+        .sensors
+        .nodes
+        .map(|node| euler_bernoulli_mode(node as f64 / elements as f64).abs() / (mass_per_length * integral).sqrt());
+    let a = analyze(&tube, &Options::default()).expect("analysis");
+    for (got, want) in a.sensor_amplitudes.iter().zip(expected) {
+        assert!(common::relative(*got, want) < 1e-3, "amplitude {got} vs Euler-Bernoulli {want} m/sqrt(kg)");
+    }
+    let c = criteria(&tube, &a, tube.fluid.mass_flow);
+    assert!(common::relative(c.value(Criterion::SensorAmplitude), expected[0]) < 1e-3);
+    assert!(common::relative(c.value(Criterion::SensorBalance), expected[0] / expected[1]) < 1e-3);
+}
+
+/// `analyze` warns about a sensor next to a clamp (node 2 of 64, 1.3 % of the middle's motion),
+/// naming it, and not about sensors at the quarter points.
+#[test]
+fn a_sensor_near_a_node_of_the_drive_mode_is_warned_about() {
+    let mut tube = common::straight_tube(1.2, 64, Vector3::z());
+    let warnings = |tube: &coriolis::Tube<f64>| {
+        let a = analyze(tube, &Options::default()).expect("analysis");
+        criteria(tube, &a, tube.fluid.mass_flow).warnings()
+    };
+    assert!(warnings(&tube).is_empty(), "quarter points: {:?}", warnings(&tube));
+    tube.sensors.nodes = [2, 32];
+    let near = warnings(&tube);
+    assert!(
+        near.iter().any(|w| w.contains("sensor node 2 moves") && w.contains("sensor_amplitude")),
+        "sensor next to the clamp: {near:?}"
+    );
+}
+
+/// `optimize --json` on `fixtures/rolled_omega.toml` maximizing z with free node offsets along
+/// the sensor direction, with `extra` constraints; returns the report.
+fn maximize_z(dir: &std::path::Path, name: &str, extra: &str) -> serde_json::Value {
+    let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/rolled_omega.toml");
+    let problem = dir.join(name);
+    std::fs::write(
+        &problem,
+        format!(
+            r#"tube = "{tube}"
+objective = "maximize z"
+max_evaluations = 60
+constraints = [
+  "omega >= 0.9 * start",
+  "mode_separation >= 0.1",
+  "bend_radius_per_diameter >= 3",
+  "outlet == start",
+  "outlet_direction == start",
+  {extra}
+]
+[[variable]]
+name = "node.*.z"
+bounds = "position"
+lower = -0.1
+upper = 0.1
+"#
+        ),
+    )
+    .expect("problem written");
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize", "--quiet", "--json"])
+        .arg(&problem)
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON report")
+}
+
+/// Without a bound, maximizing z drives the weaker sensor into a node of the drive mode (z
+/// grows tenfold and more while the sensor's relative amplitude drops tenfold, and the report
+/// warns); with `sensor_amplitude >= 0.8 * start` the amplitude holds and z stays a tenth of that.
+#[test]
+fn maximizing_z_runs_a_sensor_into_a_node_unless_its_amplitude_is_bounded() {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let z = |r: &serde_json::Value, at: &str| r[at]["sensitivity_rad_s_per_kg"].as_f64().expect("z");
+    let relative = |r: &serde_json::Value, at: &str| r[at]["sensor_relative_amplitude"].as_f64().expect("amplitude");
+    let free = maximize_z(dir.path(), "free.toml", "");
+    assert!(z(&free, "final") > 10.0 * z(&free, "initial"), "{}", free["final"]);
+    assert!(relative(&free, "final") < 0.1 * relative(&free, "initial"), "{}", free["final"]);
+    let warnings = free["warnings"].as_array().expect("warnings");
+    assert!(warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains("sensor node 58"))), "{warnings:?}");
+
+    let bounded = maximize_z(dir.path(), "bounded.toml", r#""sensor_amplitude >= 0.8 * start","#);
+    assert_eq!(bounded["feasible"], true, "{}", bounded["final"]);
+    let amplitude = |at: &str| bounded[at]["criteria"]["sensor_amplitude"].as_f64().expect("sensor_amplitude");
+    assert!(amplitude("final") >= 0.8 * amplitude("initial") * (1.0 - 1e-6), "{}", bounded["final"]);
+    assert!(z(&bounded, "final") < 0.1 * z(&free, "final"), "{} vs {}", bounded["final"], free["final"]);
+}
