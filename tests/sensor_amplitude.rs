@@ -74,34 +74,19 @@ fn a_sensor_near_a_node_of_the_drive_mode_is_warned_about() {
     );
 }
 
-/// `optimize --json` on `fixtures/rolled_omega.toml` maximizing z with free node offsets along
-/// the sensor direction, with `extra` constraints; returns the report.
-fn maximize_z(dir: &std::path::Path, name: &str, extra: &str) -> serde_json::Value {
-    let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/rolled_omega.toml");
+/// `optimize --json` on `fixtures/optimize_rolled_omega.toml` (maximize z on
+/// `fixtures/rolled_omega.toml` by free node offsets along the sensor direction), with the
+/// constraint `extra` added if given; returns the report.
+fn maximize_z(dir: &std::path::Path, name: &str, extra: Option<&str>) -> serde_json::Value {
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
+    let text = std::fs::read_to_string(format!("{fixtures}/optimize_rolled_omega.toml")).expect("problem fixture");
+    let text = text.replace("tube = \"rolled_omega.toml\"", &format!("tube = \"{fixtures}/rolled_omega.toml\""));
+    let text = match extra {
+        Some(constraint) => text.replace("constraints = [", &format!("constraints = [\n  \"{constraint}\",")),
+        None => text,
+    };
     let problem = dir.join(name);
-    std::fs::write(
-        &problem,
-        format!(
-            r#"tube = "{tube}"
-objective = "maximize z"
-max_evaluations = 60
-constraints = [
-  "omega >= 0.9 * start",
-  "mode_separation >= 0.1",
-  "bend_radius_per_diameter >= 3",
-  "outlet == start",
-  "outlet_direction == start",
-  {extra}
-]
-[[variable]]
-name = "node.*.z"
-bounds = "position"
-lower = -0.1
-upper = 0.1
-"#
-        ),
-    )
-    .expect("problem written");
+    std::fs::write(&problem, text).expect("problem written");
     let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
         .args(["optimize", "--quiet", "--json"])
         .arg(&problem)
@@ -119,13 +104,13 @@ fn maximizing_z_runs_a_sensor_into_a_node_unless_its_amplitude_is_bounded() {
     let dir = tempfile::tempdir().expect("temporary folder");
     let z = |r: &serde_json::Value, at: &str| r[at]["sensitivity_rad_s_per_kg"].as_f64().expect("z");
     let relative = |r: &serde_json::Value, at: &str| r[at]["sensor_relative_amplitude"].as_f64().expect("amplitude");
-    let free = maximize_z(dir.path(), "free.toml", "");
+    let free = maximize_z(dir.path(), "free.toml", None);
     assert!(z(&free, "final") > 10.0 * z(&free, "initial"), "{}", free["final"]);
     assert!(relative(&free, "final") < 0.1 * relative(&free, "initial"), "{}", free["final"]);
     let warnings = free["warnings"].as_array().expect("warnings");
     assert!(warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains("sensor node 58"))), "{warnings:?}");
 
-    let bounded = maximize_z(dir.path(), "bounded.toml", r#""sensor_amplitude >= 0.8 * start","#);
+    let bounded = maximize_z(dir.path(), "bounded.toml", Some("sensor_amplitude >= 0.8 * start"));
     assert_eq!(bounded["feasible"], true, "{}", bounded["final"]);
     let amplitude = |at: &str| bounded[at]["criteria"]["sensor_amplitude"].as_f64().expect("sensor_amplitude");
     assert!(amplitude("final") >= 0.8 * amplitude("initial") * (1.0 - 1e-6), "{}", bounded["final"]);

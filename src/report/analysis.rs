@@ -273,6 +273,7 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "phase_difference_rad": a.phase_difference,
         "mass_flow_kg_s": tube.fluid.mass_flow,
         "leading_sensor": a.leading_sensor,
+        "sensor_amplitudes_m_per_sqrt_kg": a.sensor_amplitudes,
         "sensors": { "nodes": tube.sensors.nodes, "direction": [tube.sensors.direction[0], tube.sensors.direction[1], tube.sensors.direction[2]] },
         "drive_mode": a.drive_mode,
         "drive_repeated": a.drive_repeated,

@@ -82,7 +82,7 @@ enum Command {
         #[arg(long, value_name = "LIST", default_value = "all")]
         params: String,
         /// Comma-separated criteria, or `all`: omega (rad/s), z (rad s/kg), time_lag (s^2/kg),
-        /// length (m), pressure_drop (Pa, at the tube's mass flow), mode.J.omega (rad/s, J = 1..6),
+        /// sensor_amplitude (m/sqrt(kg)), sensor_balance, length (m), pressure_drop (Pa, at the tube's mass flow), mode.J.omega (rad/s, J = 1..6),
         /// frequency_ratio, mode_separation, envelope.{min,max}.{x,y,z} (m), extent.{x,y,z} (m),
         /// bend_radius (m), bend_radius_per_diameter, clearance (m), clearance_per_diameter,
         /// element_turn (rad), wall_stress (Pa), outlet.{x,y,z} (m), outlet_direction.{x,y,z}.
