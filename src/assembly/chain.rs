@@ -135,10 +135,21 @@ impl<'a, T: Real> ChainSystem<'a, T> {
     /// Factor `K^(q) - sigma M^(q)` by the backward sweep; `None` if a pivot `H_k` is singular
     /// (`sigma` at an eigenvalue of a part of the chain).
     pub fn shifted(&self, sigma: T) -> Option<ShiftedSolver<T>> {
+        let (factor, negative) = self.shifted_elimination(sigma, None, true)?;
+        Some(ShiftedSolver { factor, negative })
+    }
+
+    /// [`ChainSystem::eliminate`] of `K^(q) - sigma M^(q)`: the one instance that the shifted
+    /// solves and Nelson's reduced undamped system share.
+    fn shifted_elimination(
+        &self,
+        sigma: T,
+        pivot: Option<usize>,
+        count_inertia: bool,
+    ) -> Option<(ChainFactor<T>, usize)> {
         // The nodal matrix of -sigma M^(x) (none at sigma = 0, the stiffness alone).
         let inertia = sigma != T::zero();
-        let (factor, negative) = self.eliminate(|e: &Element<T>| inertia.then(|| e.mass * (-sigma)), None, true)?;
-        Some(ShiftedSolver { factor, negative })
+        self.eliminate(|e: &Element<T>| inertia.then(|| e.mass * (-sigma)), pivot, count_inertia)
     }
 
     /// Factor the gyroscopic operator `A(i omega) = K^(q) - omega^2 M^(q) + i omega Q C1^(q)` of
@@ -160,6 +171,13 @@ impl<'a, T: Real> ChainSystem<'a, T> {
             false,
         )
         .map(|(factor, _)| factor)
+    }
+
+    /// Factor the real part `K^(q) - omega^2 M^(q)` of [`ChainSystem::gyroscopic`]'s operator,
+    /// without row and column `pivot` alike (Nelson's reduced undamped system); `None` if a
+    /// pivot is singular.
+    pub fn undamped_reduced(&self, omega: T, pivot: usize) -> Option<ChainFactor<T>> {
+        self.shifted_elimination(omega * omega, Some(pivot), false).map(|(factor, _)| factor)
     }
 
     /// The backward sweep of the module documentation for `A = K^(q) + DF^(x)H X DF^(x)`, with

@@ -7,14 +7,18 @@
 //! `ds = -u^T dA v / u^T (2 s M + C) v`, `dA = s^2 dM + s dC + dK`, and
 //! `A(s) dv = -(dA + ds (2 s M + C)) v`. Nelson's particular solution `x` has `x_k = 0` at the
 //! largest component `k` of `v` (the system with row and column `k` removed is regular), and
-//! `dv = x + c v` with `c = -(v^T dM v / 2 + v^T M x)` from `d(v^T M v) = 0`. The factorization
-//! of the reduced `A(s)` is computed once and reused for every parameter: on the chain, with the
-//! pivot among the first element's DOFs ([`ChainSystem::gyroscopic`]), so that a parameter costs
-//! O(n) and the memory is O(n).
+//! `dv = x + c v` with `c = -(v^T dM v / 2 + v^T M x)` from `d(v^T M v) = 0`. The reduced system
+//! `A_r x = f` is prepared once and reused for every parameter, on the chain with the pivot among
+//! the first element's DOFs, so that a parameter costs O(n) and the memory is O(n): its real
+//! part `B_r = (K - omega^2 M)_r` is factored ([`ChainSystem::undamped_reduced`]) and the flow's
+//! part iterated, `B_r x_{k+1} = f - i omega Q C1 x_k`, which contracts by about the size of the
+//! flow-induced part of the mode; where it does not (large flows), the complex `A_r` is factored
+//! ([`ChainSystem::gyroscopic`]), five times the work of the real factor.
 
 use crate::assembly::{ChainFactor, ChainSystem};
 use crate::modal::gyroscopic::Eigenpair;
 use nalgebra::{Complex, DVector};
+use std::cell::{Cell, OnceCell};
 
 type C64 = Complex<f64>;
 
@@ -33,8 +37,91 @@ pub struct EigenDerivative<'a> {
     /// `u^T (2 s M + C) v` with `u = conj(v)`.
     denominator: C64,
     /// `A(s)` without row and column `pivot`, the largest component of `v` among the first
-    /// element's DOFs, factored on the chain.
-    reduced: ChainFactor<C64>,
+    /// element's DOFs, ready to solve on the chain.
+    reduced: Reduced<'a>,
+}
+
+/// Most iterations of [`Reduced::split`].
+const SPLIT_ITERATIONS: usize = 30;
+
+/// Solves of Nelson's reduced system `A_r x = f`, `A_r = B_r + i omega Q C1_r`: by the splitting
+/// of the module documentation on the real factor of `B_r`, or, once the splitting has failed to
+/// contract, by the complex factor of `A_r` (formed then).
+struct Reduced<'a> {
+    chain: ChainSystem<'a, f64>,
+    omega: f64,
+    mass_flow: f64,
+    pivot: usize,
+    /// The factor of `B_r` (`None`: singular).
+    real: Option<ChainFactor<f64>>,
+    /// Whether the splitting failed to contract (then the complex factor serves).
+    split_failed: Cell<bool>,
+    /// The factor of `A_r` (`None`: singular), when needed.
+    complex: OnceCell<Option<ChainFactor<C64>>>,
+}
+
+impl<'a> Reduced<'a> {
+    /// Prepare the solves at `s = i omega`; `None` if neither `B_r` nor `A_r` is regular.
+    fn new(chain: ChainSystem<'a, f64>, omega: f64, mass_flow: f64, pivot: usize) -> Option<Self> {
+        let real = chain.undamped_reduced(omega, pivot);
+        let reduced =
+            Reduced { chain, omega, mass_flow, pivot, real, split_failed: Cell::new(false), complex: OnceCell::new() };
+        if reduced.real.is_none() {
+            reduced.complex_factor()?;
+        }
+        Some(reduced)
+    }
+
+    fn complex_factor(&self) -> Option<&ChainFactor<C64>> {
+        self.complex.get_or_init(|| self.chain.gyroscopic(self.omega, self.mass_flow, self.pivot)).as_ref()
+    }
+
+    /// `x` with `A_r x = f` (zero at the pivot).
+    fn solve(&self, f: &DVector<C64>) -> DVector<C64> {
+        if !self.split_failed.get() {
+            let (x, converged) = self.split_iterate(f);
+            if converged {
+                return x;
+            }
+            self.split_failed.set(true);
+        }
+        match self.complex_factor() {
+            Some(factor) => factor.solve(f),
+            // Neither a contracting splitting nor a regular A_r (not met in practice: B_r and
+            // A_r are regular together away from a repeated drive frequency): the last iterate.
+            None => self.split_iterate(f).0,
+        }
+    }
+
+    /// Up to [`SPLIT_ITERATIONS`] steps of `B_r x_{k+1} = f - i omega Q C1 x_k` from
+    /// `x_0 = B_r^-1 f`: the last iterate, and whether it converged (a step at rounding level,
+    /// or a small step that no longer shrinks: the rounding floor). The next step is not
+    /// predicted from the contraction of the last two: the iteration is not normal, and such a
+    /// prediction stopped early enough to put rates of z on a spatial tube at 0.2 kg/s 1e-9 off.
+    fn split_iterate(&self, f: &DVector<C64>) -> (DVector<C64>, bool) {
+        let Some(real) = &self.real else { return (DVector::zeros(f.len()), false) };
+        let coupling = self.omega * self.mass_flow;
+        let (f_re, f_im) = (f.map(|c| c.re), f.map(|c| c.im));
+        let (mut x_re, mut x_im) = (real.solve(&f_re), real.solve(&f_im));
+        let mut previous = f64::INFINITY;
+        for _ in 0..SPLIT_ITERATIONS {
+            let (c_re, c_im) = (self.chain.coriolis_per_flow_times(&x_re), self.chain.coriolis_per_flow_times(&x_im));
+            let next_re = real.solve(&(&f_re + c_im * coupling));
+            let next_im = real.solve(&(&f_im - c_re * coupling));
+            let step = (&next_re - &x_re).amax().max((&next_im - &x_im).amax());
+            let size = next_re.amax().max(next_im.amax()).max(f64::MIN_POSITIVE);
+            (x_re, x_im) = (next_re, next_im);
+            let stalled = step > 0.5 * previous;
+            if step <= 1e-15 * size || (stalled && step <= 1e-10 * size) {
+                return (x_re.zip_map(&x_im, Complex::new), true);
+            }
+            if stalled {
+                break;
+            }
+            previous = step;
+        }
+        (x_re.zip_map(&x_im, Complex::new), false)
+    }
 }
 
 /// `X v` for a real chain operator `X` (`M^(q)` or `C^(q)/Q`) and a complex `v`.
@@ -57,7 +144,7 @@ impl<'a> EigenDerivative<'a> {
         let denominator = v.iter().zip(tangent.iter()).map(|(a, b)| a.conj() * b).sum();
         let first = v.len().min(chain.transfer.axial.dofs_per_element());
         let pivot = (0..first).fold(0, |best, i| if v[i].norm() > v[best].norm() { i } else { best });
-        let reduced = chain.gyroscopic(s.im, mass_flow, pivot).ok_or(SingularNelsonSystem)?;
+        let reduced = Reduced::new(chain, s.im, mass_flow, pivot).ok_or(SingularNelsonSystem)?;
         Ok(EigenDerivative { chain, pair: pair.clone(), tangent, denominator, reduced })
     }
 
@@ -138,4 +225,51 @@ pub struct Functionals {
     along_mode: Vec<C64>,
     /// `y_i` with `A_r^T y_i = r_i` (zero at the pivot), then `y_Mv` last.
     adjoint: Vec<DVector<C64>>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{analyze_with_state, Options};
+
+    /// The splitting solves Nelson's reduced system as the complex factor does: on the U-tube at
+    /// its design flow, where it converges, and at flows where it stops contracting and hands
+    /// over to the complex factor (which then serves every later solve).
+    #[test]
+    fn the_splitting_solves_what_the_complex_factor_solves() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+        let mut used_split = Vec::new();
+        for flow in [1e-3, 30.0, 300.0] {
+            let mut tube = crate::load_tube(std::path::Path::new(file)).expect("fixture");
+            tube.fluid.mass_flow = flow;
+            let (_, state) = analyze_with_state(&tube, tube.path.mesh(), &Options { mode_count: 1 }).expect("analysis");
+            let chain = state.chain();
+            let omega = state.pair.eigenvalue.im;
+            let reduced = Reduced::new(chain, omega, flow, 0).expect("regular");
+            let complex = chain.gyroscopic(omega, flow, 0).expect("regular");
+            let n = chain.dofs();
+            let f = DVector::from_fn(n, |i, _| Complex::new((i as f64 * 0.7).sin(), (i as f64 * 1.3).cos()));
+            // The residual of A_r x = f (the pivot row aside), relative to f: the two solutions
+            // must be as good as each other (the system's condition puts their difference
+            // itself at 2e-11 of the solution, both residuals near 1e-10).
+            let largest = |v: &DVector<C64>| v.iter().map(|c| c.norm()).fold(0.0, f64::max);
+            let residual = |x: &DVector<C64>| {
+                let (re, im) = (x.map(|c| c.re), x.map(|c| c.im));
+                let a = |y: &DVector<f64>| chain.stiffness_times(y) - chain.mass_times(y) * (omega * omega);
+                let (c_re, c_im) = (chain.coriolis_per_flow_times(&re), chain.coriolis_per_flow_times(&im));
+                let mut r =
+                    (a(&re) - c_im * (omega * flow)).zip_map(&(a(&im) + c_re * (omega * flow)), Complex::new) - &f;
+                r[0] = Complex::new(0.0, 0.0);
+                largest(&r) / largest(&f)
+            };
+            let bound = 4.0 * residual(&complex.solve(&f)) + 1e-14;
+            for _ in 0..2 {
+                let x = reduced.solve(&f);
+                assert!(residual(&x) <= bound, "flow {flow} kg/s: residual {:e} > {bound:e}", residual(&x));
+                assert_eq!(x[0], Complex::new(0.0, 0.0), "zero at the pivot");
+            }
+            used_split.push(!reduced.split_failed.get());
+        }
+        assert_eq!(used_split, [true, false, false], "the splitting served the design flow alone");
+    }
 }
