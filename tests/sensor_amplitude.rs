@@ -116,3 +116,27 @@ fn maximizing_z_runs_a_sensor_into_a_node_unless_its_amplitude_is_bounded() {
     assert!(amplitude("final") >= 0.8 * amplitude("initial") * (1.0 - 1e-6), "{}", bounded["final"]);
     assert!(z(&bounded, "final") < 0.1 * z(&free, "final"), "{} vs {}", bounded["final"], free["final"]);
 }
+
+/// Eq. (18) takes a sensor's complex angle for its tangent `Im/Re`. On the symmetric U the two
+/// sensors' angles are opposite, `+-t`, so the small-angle phase `2 t` is off the exact `2 atan t`
+/// by `t / atan t - 1 = t^2 / 3 - ...`: `analyze` warns at 300 kg/s (t about 0.14) and not at the
+/// fixture's 1e-3 kg/s.
+#[test]
+fn the_small_angle_phase_is_flagged_at_large_flows() {
+    let mut tube = common::fixture();
+    let view = |tube: &coriolis::Tube<f64>| {
+        let a = analyze(tube, &Options::default()).expect("analysis");
+        criteria(tube, &a, tube.fluid.mass_flow)
+    };
+    let design = view(&tube);
+    assert!(design.sensors.small_angle_error < 1e-9, "{:?}", design.sensors);
+    assert!(design.warnings().is_empty(), "{:?}", design.warnings());
+    tube.fluid.mass_flow = 300.0;
+    let large = view(&tube);
+    let t = large.sensors.largest_tangent;
+    assert!(t > 0.1, "tangent {t}");
+    let expected = t / t.atan() - 1.0;
+    assert!(common::relative(large.sensors.small_angle_error, expected) < 1e-6, "{:?}", large.sensors);
+    assert!((expected - t * t / 3.0).abs() < t.powi(4) / 5.0, "t^2/3 to fourth order");
+    assert!(large.warnings().iter().any(|w| w.contains("small-angle phase")), "{:?}", large.warnings());
+}

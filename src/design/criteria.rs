@@ -85,9 +85,9 @@ impl SensorView {
         }
         if self.small_angle_error > SMALL_ANGLE_WARNING {
             out.push(format!(
-                "at Q = {:e} kg/s a sensor's motion has |Im/Re| = {:.3e}, the tangent of its complex angle: eq. (18)'s \
-                 small-angle phase difference is off by {:.1e} of the exact one; z is its small-flow limit (a smaller fluid.mass_flow gives the \
-                 phase the meter sees)",
+                "at Q = {:e} kg/s a sensor's motion has |Im/Re| = {:.3e}, the tangent of its complex angle: \
+                 eq. (18)'s small-angle phase difference is off by {:.1e} of the exact one; z is its small-flow \
+                 limit (a smaller fluid.mass_flow gives the phase the meter sees)",
                 self.mass_flow, self.largest_tangent, self.small_angle_error
             ));
         }
@@ -143,9 +143,7 @@ impl Criteria {
     /// Geometry that the model analyses but no tube can have: walls that overlap (a clearance
     /// below one outer diameter) or a bend whose radius is below the tube's outer radius; an
     /// element whose end triads turn by more than [`ELEMENT_TURN_WARNING`], beyond which
-    /// eq. (1) misstates its stiffness; a sensor near a node of the drive mode (moving less than
-    /// [`SENSOR_AMPLITUDE_WARNING`] of the mode's largest translation); and sensor angles too large for eq. (18) at the tube's flow
-    /// (its small-angle phase off by more than [`SMALL_ANGLE_WARNING`]).
+    /// eq. (1) misstates its stiffness; and the sensors' warnings ([`SensorView::warnings`]).
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         let turn = self.value(Criterion::ElementTurn);

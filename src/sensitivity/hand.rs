@@ -111,7 +111,8 @@ pub struct ModalGradients {
 
 impl HandSensitivity<'_> {
     /// The mesh gradients of `omega`, `z`, the undamped frequencies `modes` (`(omega_j,
-    /// phi_j)` with `phi_j^T M phi_j = 1`) and, if `sensors`, of the sensors' amplitudes, by the adjoint form ([`super::adjoint`]), from the same first variations as
+    /// phi_j)` with `phi_j^T M phi_j = 1`) and, if `sensors`, of the sensors' amplitudes, by
+    /// the adjoint form ([`super::adjoint`]), from the same first variations as
     /// [`HandSensitivity::derivative_along`]:
     /// `d omega = Im(w^T dA v)` ([`EigenDerivative::eigenvalue_left`]); each sensor's motion `m`
     /// moves by `d(m) = d . (dDF v)_node + l^T dA v - (r^T v)/2 v^T dM v`
