@@ -41,7 +41,7 @@ pub struct EigenDerivative<'a> {
     reduced: Reduced<'a>,
 }
 
-/// Most iterations of [`Reduced::split`].
+/// Most iterations of [`Reduced::split_iterate`].
 const SPLIT_ITERATIONS: usize = 30;
 
 /// Solves of Nelson's reduced system `A_r x = f`, `A_r = B_r + i omega Q C1_r`: by the splitting
