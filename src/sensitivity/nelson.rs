@@ -44,6 +44,11 @@ pub struct EigenDerivative<'a> {
 /// Most iterations of [`Reduced::split_iterate`].
 const SPLIT_ITERATIONS: usize = 30;
 
+/// The contraction per step of [`Reduced::split_iterate`] above which the complex factor takes
+/// over: at 0.3 the splitting would need some 30 steps to reach rounding, each two real solves
+/// and two products, more than the complex factor (five real factors) and its solves.
+const SPLIT_CONTRACTION: f64 = 0.3;
+
 /// Solves of Nelson's reduced system `A_r x = f`, `A_r = B_r + i omega Q C1_r`: by the splitting
 /// of the module documentation on the real factor of `B_r`, or, once the splitting has failed to
 /// contract, by the complex factor of `A_r` (formed then).
@@ -95,7 +100,8 @@ impl<'a> Reduced<'a> {
 
     /// Up to [`SPLIT_ITERATIONS`] steps of `B_r x_{k+1} = f - i omega Q C1 x_k` from
     /// `x_0 = B_r^-1 f`: the last iterate, and whether it converged (a step at rounding level,
-    /// or a small step that no longer shrinks: the rounding floor). The next step is not
+    /// or a small step that no longer shrinks: the rounding floor); it gives up on a step that
+    /// shrinks by less than [`SPLIT_CONTRACTION`]. The next step is not
     /// predicted from the contraction of the last two: the iteration is not normal, and such a
     /// prediction stopped early enough to put rates of z on a spatial tube at 0.2 kg/s 1e-9 off.
     fn split_iterate(&self, f: &DVector<C64>) -> (DVector<C64>, bool) {
@@ -111,11 +117,11 @@ impl<'a> Reduced<'a> {
             let step = (&next_re - &x_re).amax().max((&next_im - &x_im).amax());
             let size = next_re.amax().max(next_im.amax()).max(f64::MIN_POSITIVE);
             (x_re, x_im) = (next_re, next_im);
-            let stalled = step > 0.5 * previous;
-            if step <= 1e-15 * size || (stalled && step <= 1e-10 * size) {
+            let contraction = step / previous;
+            if step <= 1e-15 * size || (contraction > 0.5 && step <= 1e-10 * size) {
                 return (x_re.zip_map(&x_im, Complex::new), true);
             }
-            if stalled {
+            if contraction > SPLIT_CONTRACTION {
                 break;
             }
             previous = step;
