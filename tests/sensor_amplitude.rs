@@ -140,3 +140,26 @@ fn the_small_angle_phase_is_flagged_at_large_flows() {
     assert!((expected - t * t / 3.0).abs() < t.powi(4) / 5.0, "t^2/3 to fourth order");
     assert!(large.warnings().iter().any(|w| w.contains("small-angle phase")), "{:?}", large.warnings());
 }
+
+/// `gradcheck` and `sweep`, whose reports list no criteria, name a sensor near a node of the
+/// drive mode on standard error (the rolled omega's node 58), and say nothing of the sort on the
+/// U-tube.
+#[test]
+fn gradcheck_and_sweep_warn_about_a_sensor_near_a_node() {
+    let omega = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/rolled_omega.toml");
+    let stderr = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    for tube in [omega, common::FIXTURE] {
+        let runs = [
+            stderr(&["gradcheck", tube, "--params", "outer_diameter", "--criteria", "z", "--quiet"]),
+            stderr(&["sweep", tube, "--param", "outer_diameter", "--steps", "3", "--quiet"]),
+        ];
+        for text in runs {
+            assert_eq!(text.contains("sensor node 58 moves"), tube == omega, "{tube}: {text}");
+            assert_eq!(text.contains("warning:"), tube == omega, "{tube}: {text}");
+        }
+    }
+}
