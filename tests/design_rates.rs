@@ -101,8 +101,8 @@ fn table_matches_the_measures(tube: &Tube<f64>) {
     let (flow, criteria) = (0.5, Criterion::all(a.modes.len()));
     let parameters = Parameter::all(tube);
     let hand = HandRates::new(tube, &a, &state, flow, &criteria).expect("derivatives");
-    let table = hand.criteria(&parameters, &criteria, &coriolis::design::Selection::of(&a), &mut |_| ());
     let (values, selection) = (Measures::of(&a, &tube.fluid, flow), Selection::of(&a));
+    let table = hand.criteria(&parameters, &criteria, &selection, &mut |_| ());
     let mut nonzero = 0;
     for (parameter, row) in parameters.iter().zip(&table) {
         let whole = hand.measures(parameter);

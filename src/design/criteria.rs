@@ -50,10 +50,13 @@ impl SensorView {
         let sensors = &tube.sensors;
         let [a, b] = analysis.sensor_amplitudes;
         let weaker_first = if a <= b { sensors.nodes } else { [sensors.nodes[1], sensors.nodes[0]] };
-        let translation = |u: &Vector3<nalgebra::Complex<f64>>| u.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
         let shape = &analysis.drive_shape;
-        let largest_at =
-            (0..shape.len()).fold(0, |k, j| if translation(&shape[j]) > translation(&shape[k]) { j } else { k });
+        // The node of the largest translation |v^(x)_k| (the first of ties) and its size.
+        let (largest_at, largest) = shape
+            .iter()
+            .map(|u| u.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt())
+            .enumerate()
+            .fold((0, 0.0), |best, (k, t)| if t > best.1 { (k, t) } else { best });
         let [x, y] = sensors.nodes.map(|node| {
             let m = along(&shape[node], &sensors.direction);
             m.im / m.re
@@ -62,7 +65,7 @@ impl SensorView {
         Self {
             weaker_first,
             balance: a.min(b) / a.max(b),
-            relative_amplitude: a.min(b) / translation(&shape[largest_at]),
+            relative_amplitude: a.min(b) / largest,
             largest_at,
             largest_tangent: x.abs().max(y.abs()),
             small_angle_error: ((x - y) - exact).abs() / exact.abs().max(f64::MIN_POSITIVE),

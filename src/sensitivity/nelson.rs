@@ -83,18 +83,20 @@ impl<'a> Reduced<'a> {
 
     /// `x` with `A_r x = f` (zero at the pivot).
     fn solve(&self, f: &DVector<C64>) -> DVector<C64> {
+        let mut last = None;
         if !self.split_failed.get() {
             let (x, converged) = self.split_iterate(f);
             if converged {
                 return x;
             }
             self.split_failed.set(true);
+            last = Some(x);
         }
         match self.complex_factor() {
             Some(factor) => factor.solve(f),
             // Neither a contracting splitting nor a regular A_r (not met in practice: B_r and
             // A_r are regular together away from a repeated drive frequency): the last iterate.
-            None => self.split_iterate(f).0,
+            None => last.unwrap_or_else(|| self.split_iterate(f).0),
         }
     }
 
