@@ -56,6 +56,27 @@ pub enum AnalysisError {
     /// The drive frequency is repeated: the drive mode, and hence z, has no derivatives.
     #[error("the drive frequency is repeated (e.g. a straight tube): the drive mode, and hence z, has no derivatives; choose a tube whose drive mode is separated")]
     RepeatedDriveFrequency,
+    /// The drive iteration converged to an eigenpair of the flowing tube that is not its drive
+    /// mode (a gyroscopic Sturm count, [`ChainSystem::gyroscopic_frequencies_below`], found
+    /// another number of frequencies below it).
+    #[error(
+        "at the mass flow of {mass_flow:e} kg/s the drive iteration, started from undamped mode {mode} at \
+         {start:.4} rad/s, converged to a mode at {omega:.4} rad/s that has {below} frequencies of the flowing \
+         tube below it, so it is not mode {mode}: the flow couples the modes too strongly to follow the drive \
+         mode from rest (the model is for flows that shift the frequencies little); lower [fluid] mass_flow"
+    )]
+    DriveModeLost {
+        /// The mass flow (kg/s).
+        mass_flow: f64,
+        /// The 1-based drive mode.
+        mode: usize,
+        /// Its undamped frequency (rad/s).
+        start: f64,
+        /// The frequency the iteration converged to (rad/s).
+        omega: f64,
+        /// The frequencies of the flowing tube below it.
+        below: usize,
+    },
     /// The system of the eigenpair derivatives is singular (see [`crate::sensitivity::nelson`]).
     #[error("the eigenpair derivatives cannot be solved: a part of the chain resonates at the drive frequency")]
     SingularDerivativeSystem,
@@ -444,6 +465,31 @@ fn chain_solution(
     Ok(Some(Solution { modes, pair, partners, shapes_converged }))
 }
 
+/// The relative shift of the drive frequency from its undamped start above which
+/// [`confirm_drive_order`] counts: the flow shifts it at second order (1e-12 on the bundled
+/// U-tube at 1 g/s), and a count costs about as much as the rest of a fast analysis.
+const DRIVE_ORDER_SHIFT: f64 = 1e-6;
+
+/// Confirm that the drive pair is drive mode `J` of the flowing tube, the `J`-th of its
+/// frequencies (the gyroscopic Sturm count finds `J - 1` below it), once the flow has shifted
+/// it by more than [`DRIVE_ORDER_SHIFT`]: a flow that couples the modes strongly can take the
+/// iteration from the undamped mode to another eigenpair. Not counted with a repeated drive
+/// frequency, whose iteration runs on the operators with the partners moved away.
+fn confirm_drive_order(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, solution: &Solution) -> Result<(), AnalysisError> {
+    let mode = tube.drive_mode;
+    let (start, omega) = (solution.modes.omegas[mode - 1], solution.pair.eigenvalue.im.abs());
+    if !solution.partners.is_empty() || (omega / start - 1.0).abs() <= DRIVE_ORDER_SHIFT {
+        return Ok(());
+    }
+    let mass_flow = tube.fluid.mass_flow;
+    match chain.gyroscopic_frequencies_below(omega * (1.0 - 1e-9), mass_flow) {
+        Some(below) if below != mode - 1 => {
+            Err(AnalysisError::DriveModeLost { mass_flow, mode, start, omega, below })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
 fn at_rest(omega0: f64, phi: &DVector<f64>) -> Eigenpair<f64> {
     Eigenpair { eigenvalue: Complex::new(0.0, omega0), vector: phi.map(|x| Complex::new(x, 0.0)) }
@@ -615,6 +661,7 @@ fn solve(
         }
         None => (Solver::Dense, dense_solution(tube, &chain, wanted)?),
     };
+    confirm_drive_order(tube, &chain, &solution)?;
     let modes = &solution.modes;
     let (planar, reference_axis) = match mesh.planarity() {
         Planarity::Planar(normal) => (true, normal),

@@ -85,3 +85,50 @@ fn all_three_solvers_agree_at_a_large_flow() {
         assert!(gap < 1e-8 * pair.vector.camax(), "{name}: eigenvectors differ by {gap:e}");
     }
 }
+
+/// The gyroscopic Sturm count of the chain (the negative pivots of `K - w^2 M + i w Q C1`)
+/// numbers the frequencies of the flowing tube that the dense Hermitian solve finds, at flows
+/// that lower the drive frequency by 4 % and by 27 %, where the real part alone would count
+/// the undamped frequencies instead.
+#[test]
+fn the_gyroscopic_sturm_count_numbers_the_frequencies_of_the_flowing_tube() {
+    let tube = common::fixture();
+    let ReducedSystem { elements, transfer, matrices: s } =
+        reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial).expect("reduction");
+    let chain = ChainSystem { elements: &elements, transfer: &transfer };
+    let undamped = undamped_modes(&s.mass, &s.stiffness, 1).expect("modes").omegas[0];
+    for flow in [300.0, 1000.0] {
+        let dense = hermitian_frequencies(&s.mass, &(&s.coriolis_per_flow * flow), &s.stiffness);
+        // Each frequency appears as +-omega: take every other one.
+        let omegas: Vec<f64> = dense.iter().step_by(2).copied().take(6).collect();
+        assert!(omegas[0] < 0.97 * undamped, "{flow} kg/s must lower the drive frequency: {}", omegas[0]);
+        for (k, pair) in omegas.windows(2).enumerate() {
+            let between = 0.5 * (pair[0] + pair[1]);
+            let count = chain.gyroscopic_frequencies_below(between, flow).expect("regular");
+            assert_eq!(count, k + 1, "{flow} kg/s: frequencies below {between} rad/s (dense: {omegas:?})");
+        }
+        let first = chain.gyroscopic_frequencies_below(0.99 * omegas[0], flow).expect("regular");
+        assert_eq!(first, 0, "{flow} kg/s: none below the lowest, {}", omegas[0]);
+    }
+}
+
+/// Past the flow at which the drive iteration from the undamped mode still finds the drive
+/// mode, `analyze` refuses the pair it found (another mode of the flowing tube, above the
+/// first) instead of reporting it as the drive mode; below it, the drive frequency is the
+/// lowest of the dense Hermitian solve.
+#[test]
+fn a_flow_that_loses_the_drive_mode_is_refused() {
+    let mut tube = common::fixture();
+    tube.fluid.mass_flow = 1000.0;
+    let found = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 1 }).expect("1000 kg/s");
+    let s = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial).expect("reduction").matrices;
+    let lowest = hermitian_frequencies(&s.mass, &(&s.coriolis_per_flow * 1000.0), &s.stiffness)[0];
+    assert!(common::relative(found.omega, lowest) < 1e-10, "{} vs {lowest}", found.omega);
+    tube.fluid.mass_flow = 2000.0;
+    match coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 1 }) {
+        Err(coriolis::analysis::AnalysisError::DriveModeLost { mode: 1, below, omega, .. }) => {
+            assert!(below > 0, "{below} frequencies below {omega}");
+        }
+        other => panic!("2000 kg/s: expected the drive mode to be refused, got {other:?}"),
+    }
+}

@@ -173,6 +173,28 @@ impl<'a, T: Real> ChainSystem<'a, T> {
         .map(|(factor, _)| factor)
     }
 
+    /// The number of eigenfrequencies of the flowing tube (eq. 15, `s = i w`) below `omega`
+    /// (rad/s) at the mass flow `mass_flow` (kg/s): the negative eigenvalues of the pivots of
+    /// the Hermitian `H(omega) = K^(q) - omega^2 M^(q) + i omega Q C1^(q)`. Along any eigenpair,
+    /// `dH/d omega = -2 omega M + i Q C1` has the quadratic form `-sqrt(g^2 + 4 m k) < 0`
+    /// (`m`, `k`, `i g` those of `M`, `K`, `Q C1` on the mode), so every eigenvalue of `H`
+    /// crosses zero downwards once per eigenfrequency and the count grows by one at each
+    /// (the gyroscopic Sturm count). `None` if a pivot is singular (`omega` at an eigenvalue of
+    /// a part of the chain).
+    pub fn gyroscopic_frequencies_below(&self, omega: T, mass_flow: T) -> Option<usize> {
+        let (w2, wq) = (omega * omega, omega * mass_flow);
+        self.eliminate(
+            |e: &Element<T>| {
+                Some(Matrix14::<Complex<T>>::from_fn(|i, j| {
+                    Complex::new(-w2 * e.mass[(i, j)], wq * e.coriolis_per_flow[(i, j)])
+                }))
+            },
+            None,
+            true,
+        )
+        .map(|(_, negative)| negative)
+    }
+
     /// Factor the real part `K^(q) - omega^2 M^(q)` of [`ChainSystem::gyroscopic`]'s operator,
     /// without row and column `pivot` alike (Nelson's reduced undamped system); `None` if a
     /// pivot is singular.
@@ -283,14 +305,23 @@ fn add_element_load<T: Real>(load: &mut [SVector<T, 7>], e: usize, f: &SVector<T
     load[e + 1] += f.fixed_rows::<7>(7);
 }
 
-/// Number of negative eigenvalues of a Hermitian matrix (by its value parts).
+/// Number of negative eigenvalues of a Hermitian matrix `A + i B` (by their value parts):
+/// those of `A` when `B = 0`, else half those of the real form `[A, -B; B, A]`, which has each
+/// eigenvalue of `A + i B` twice.
 fn negative_eigenvalues<N: ComplexField + Copy, const D: usize>(h: &SMatrix<N, D, D>) -> usize {
-    let h = h.map(|x| x.real());
-    if h.clone().cholesky().is_some() {
+    let (a, b) = (h.map(|x| x.real()), h.map(|x| x.imaginary()));
+    let zero = nalgebra::zero::<N::RealField>();
+    let real = b.iter().all(|x| *x == zero);
+    if real && a.clone().cholesky().is_some() {
         return 0;
     }
-    let zero = nalgebra::zero::<N::RealField>();
-    DMatrix::from_fn(D, D, |i, j| h[(i, j)].clone()).symmetric_eigenvalues().iter().filter(|x| **x < zero).count()
+    let (size, copies) = if real { (D, 1) } else { (2 * D, 2) };
+    let form = DMatrix::from_fn(size, size, |i, j| match (i / D, j / D) {
+        (0, 1) => -b[(i % D, j % D)].clone(),
+        (1, 0) => b[(i % D, j % D)].clone(),
+        _ => a[(i % D, j % D)].clone(),
+    });
+    form.symmetric_eigenvalues().iter().filter(|x| **x < zero).count() / copies
 }
 
 impl<N: ComplexField + Copy> ChainFactor<N> {
