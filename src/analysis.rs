@@ -475,7 +475,11 @@ const DRIVE_ORDER_SHIFT: f64 = 1e-6;
 /// it by more than [`DRIVE_ORDER_SHIFT`]: a flow that couples the modes strongly can take the
 /// iteration from the undamped mode to another eigenpair. Not counted with a repeated drive
 /// frequency, whose iteration runs on the operators with the partners moved away.
-fn confirm_drive_order(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, solution: &Solution) -> Result<(), AnalysisError> {
+fn confirm_drive_order(
+    tube: &Tube<f64>,
+    chain: &ChainSystem<'_, f64>,
+    solution: &Solution,
+) -> Result<(), AnalysisError> {
     let mode = tube.drive_mode;
     let (start, omega) = (solution.modes.omegas[mode - 1], solution.pair.eigenvalue.im.abs());
     if !solution.partners.is_empty() || (omega / start - 1.0).abs() <= DRIVE_ORDER_SHIFT {
@@ -483,9 +487,7 @@ fn confirm_drive_order(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, solution:
     }
     let mass_flow = tube.fluid.mass_flow;
     match chain.gyroscopic_frequencies_below(omega * (1.0 - 1e-9), mass_flow) {
-        Some(below) if below != mode - 1 => {
-            Err(AnalysisError::DriveModeLost { mass_flow, mode, start, omega, below })
-        }
+        Some(below) if below != mode - 1 => Err(AnalysisError::DriveModeLost { mass_flow, mode, start, omega, below }),
         _ => Ok(()),
     }
 }

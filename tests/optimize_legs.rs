@@ -64,6 +64,35 @@ fn legs_grow_until_the_apex_meets_the_box() {
     );
 }
 
+/// At an interior optimum the objective's gradient itself vanishes: z peaks at legs of about
+/// 0.35 m, inside the bounds and below the box, and the KKT residual reads near 0 there (it
+/// once read 1.0: the residual over a vanishing gradient is the ratio of two roundings).
+#[test]
+fn an_interior_optimum_reads_a_small_kkt_residual() {
+    let dir = std::env::temp_dir().join(format!("coriolis-interior-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let text = std::fs::read_to_string(PROBLEM).expect("problem").replace(
+        "tube = \"sultan_hemp_utube.toml\"\nobjective = \"maximize time_lag\"",
+        &format!(
+            "tube = {:?}\nobjective = \"maximize z\"",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml")
+        ),
+    );
+    assert!(text.contains("maximize z"), "the fixture's objective line moved");
+    let file = dir.join("interior.toml");
+    std::fs::write(&file, text).expect("write");
+    let problem = load_problem(&file).expect("problem");
+    let result = optimize(&problem, 0, Method::Slsqp, &|_, _, _| {}).expect("optimization runs");
+    for length in &result.last.x {
+        assert!((0.31..0.45).contains(length), "legs {:?}, status {}", result.last.x, result.status);
+    }
+    let gradient = result.last.gradient.iter().map(|g| g.abs()).fold(0.0, f64::max);
+    assert!(gradient < 1e-6, "z is stationary there: gradient {gradient:e}");
+    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last);
+    assert!(kkt < 1e-6, "KKT residual {kkt:e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The derivative-free comparison method reaches the same closed-form optimum, and its final
 /// design (re-evaluated with gradients for the check) is a verified KKT point too.
 #[test]
@@ -106,7 +135,7 @@ fn bad_problem_files_are_refused_with_the_key() {
     let dir = std::env::temp_dir().join(format!("coriolis-problems-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
-    let body = |variable: &str| format!("tube = \"{tube}\"\n[[variable]]\n{variable}\n");
+    let body = |variable: &str| format!("tube = \"{tube}\"\nobjective = \"maximize z\"\n[[variable]]\n{variable}\n");
     for (variable, expected) in [
         ("name = \"segment.9.length\"\nlower = 0.3\nupper = 1.0", "segment 9 does not exist"),
         ("name = \"segment.0.length\"\nlower = 1.0\nupper = 0.3", "lower < upper"),
@@ -127,7 +156,9 @@ fn bad_problem_files_are_refused_with_the_key() {
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }
     let variable = "[[variable]]\nname = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\n";
-    // `starts` and `tube` together, and neither; a start that cannot be read is named by its key.
+    let goal = "objective = \"maximize z\"\n";
+    // `starts` and `tube` together, and neither; a start that cannot be read is named by its key;
+    // a variable that one of several starts lacks is named with that start.
     for (head, expected) in [
         (format!("tube = \"{tube}\"\nstarts = [\"{tube}\"]\n"), &["give either `tube` or `starts`"][..]),
         (String::new(), &["tube: missing"]),
@@ -136,10 +167,16 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("tube = \"missing.toml\"\n".to_string(), &["tube: ", "missing.toml: cannot read"]),
     ] {
         let file = dir.join("problem.toml");
-        std::fs::write(&file, format!("{head}{variable}")).expect("write");
+        std::fs::write(&file, format!("{head}{goal}{variable}")).expect("write");
         let error = load_problem(&file).expect_err(expected[0]).to_string();
         assert!(expected.iter().all(|e| error.contains(e)) && error.contains("problem.toml"), "{expected:?}: {error}");
     }
+    let spatial = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/stainless_spatial.toml");
+    let file = dir.join("problem.toml");
+    let leg = variable.replace("segment.0", "segment.2");
+    std::fs::write(&file, format!("starts = [\"{tube}\", \"{spatial}\"]\n{goal}{leg}")).expect("write");
+    let error = load_problem(&file).expect_err("segment 2 of the spatial tube is an arc").to_string();
+    assert!(error.contains("starts[1]: variable[0].name: parameter `segment.2.length`"), "{error}");
     for (head, expected) in [
         ("constraints = [\"omega >= 150\", \"omega <= 100\"]", "contradicts `omega >= 150`"),
         ("constraints = [\"mode.9.omega >= 150\"]", "mode number must be 1..=6"),
@@ -149,6 +186,8 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("constraints = [\"outlet == start\", \"outlet.x <= 0.1\"]", "contradicts `outlet.x == start`"),
         ("objective = \"maximize stiffness\"", "unknown criterion"),
         ("objective = \"z\"", "maximize CRITERION"),
+        ("objective = \"minimize wall_stress\"", "objective: the starting tube has no wall_stress to optimize"),
+        ("", "objective: missing: write e.g. objective = \"maximize z\""),
         ("pressure_mass_flow = -1.0", "pressure_mass_flow"),
         ("design_pressure = -4e6", "design_pressure: must be 0 or positive"),
         ("design_pressure = nan", "design_pressure: must be a finite number"),
@@ -159,7 +198,8 @@ fn bad_problem_files_are_refused_with_the_key() {
         ),
     ] {
         let file = dir.join("problem.toml");
-        std::fs::write(&file, format!("tube = \"{tube}\"\n{head}\n{variable}")).expect("write");
+        let goal = if head.is_empty() || head.starts_with("objective") { "" } else { goal };
+        std::fs::write(&file, format!("tube = \"{tube}\"\n{goal}{head}\n{variable}")).expect("write");
         let error = load_problem(&file).expect_err(expected).to_string();
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }

@@ -525,12 +525,16 @@ pub fn optimize(
     })
 }
 
-/// KKT residual of a design: `min |grad f + sum_i mu_i grad g_i| / |grad f|` over multipliers
-/// `mu_i >= 0` of the active constraints (`g > -1e-6`, and both sides of every equality) and of the
-/// bounds the design sits on (within `1e-6` of the bound's span, the same tolerance in the
-/// scaled variables; with the sign that pushes back into the box): near 0 at a local optimum, 1
-/// with nothing active. The non-negative least squares is solved exactly by Lawson and Hanson's
-/// active-set method. Needs the gradients (every final design has them).
+/// KKT residual of a design: `min |grad f + sum_i mu_i grad g_i| / max(|grad f|, 1)` over
+/// multipliers `mu_i >= 0` of the active constraints (`g > -1e-6`, and both sides of every
+/// equality) and of the bounds the design sits on (within `1e-6` of the bound's span, the same
+/// tolerance in the scaled variables; with the sign that pushes back into the box), in the
+/// scaled problem (the objective over its start's magnitude, each variable over its bounds'
+/// span): near 0 at a local optimum, constrained or not; `min(|grad f|, 1)` with nothing active.
+/// Relative to the gradient where that is at least the objective's start value per span, and
+/// absolute below, so that an interior optimum, where the gradient vanishes, reads near 0, not
+/// as the noise of a vanishing ratio. The non-negative least squares is solved exactly by
+/// Lawson and Hanson's active-set method. Needs the gradients (every final design has them).
 pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
     let n = e.x.len();
     let span: Vec<f64> = start.variables.iter().map(|v| v.upper - v.lower).collect();
@@ -550,12 +554,13 @@ pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
         }
     }
     let g = nalgebra::DVector::from_fn(n, |i, _| e.gradient[i] * span[i]);
+    let scale = g.norm().max(1.0);
     if columns.is_empty() {
-        return 1.0;
+        return g.norm() / scale;
     }
     let a = nalgebra::DMatrix::from_fn(n, columns.len(), |i, j| columns[j][i]);
     let mu = non_negative_least_squares(&a, &(-&g));
-    (&g + a * mu).norm() / g.norm().max(f64::MIN_POSITIVE)
+    (&g + a * mu).norm() / scale
 }
 
 /// `argmin |A x - b|` over `x >= 0`: Lawson and Hanson's active-set method ("Solving Least

@@ -140,10 +140,12 @@ pub enum ProblemError {
         cause: InputError,
     },
     /// A variable name is bad.
-    #[error("{file}: {cause}")]
+    #[error("{file}: {key}: {cause}")]
     Parameter {
         /// Problem file.
         file: String,
+        /// The variable's key (`variable[K].name`, after `starts[J]: ` with several starts).
+        key: String,
         /// The parameter error.
         cause: ParameterError,
     },
@@ -164,8 +166,7 @@ pub enum ProblemError {
 struct ProblemFile {
     tube: Option<String>,
     starts: Option<Vec<String>>,
-    #[serde(default = "default_objective")]
-    objective: String,
+    objective: Option<String>,
     #[serde(default = "default_evaluations")]
     max_evaluations: usize,
     pressure_mass_flow: Option<f64>,
@@ -173,10 +174,6 @@ struct ProblemFile {
     variable: Vec<VariableFile>,
     #[serde(default)]
     constraints: Vec<String>,
-}
-
-fn default_objective() -> String {
-    "maximize z".to_string()
 }
 
 fn default_evaluations() -> usize {
@@ -253,7 +250,10 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             ))
         }
     };
-    let objective = match raw.objective.split_once(' ') {
+    let Some(objective) = &raw.objective else {
+        return Err(invalid("objective", "missing: write e.g. objective = \"maximize z\"".to_string()));
+    };
+    let objective = match objective.split_once(' ') {
         Some((sense @ ("maximize" | "minimize"), name)) => match Criterion::parse(name.trim(), LISTED_MODES) {
             Ok(criterion) => Objective { criterion, maximize: sense == "maximize" },
             Err(message) => return Err(invalid("objective", message)),
@@ -261,10 +261,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         _ => {
             return Err(invalid(
                 "objective",
-                format!(
-                    "`{}`: write \"maximize CRITERION\" or \"minimize CRITERION\", e.g. \"maximize z\"",
-                    raw.objective
-                ),
+                format!("`{objective}`: write \"maximize CRITERION\" or \"minimize CRITERION\", e.g. \"maximize z\""),
             ))
         }
     };
@@ -272,6 +269,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         return Err(invalid("variable", "the problem needs at least one [[variable]]".to_string()));
     }
     let mut starts = Vec::new();
+    let several = named.len() > 1;
     for (key, name) in named {
         if name.trim().is_empty() {
             return Err(invalid(
@@ -295,7 +293,8 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             tube.fluid.design_pressure =
                 LIMITS.design_pressure.check("design_pressure", pressure).map_err(|e| invalid(&e.key, e.message))?;
         }
-        let variables = variables(&raw.variable, &tube, &file)?;
+        let start = if several { format!("{key}: ") } else { String::new() };
+        let variables = variables(&raw.variable, &tube, &file, &start)?;
         starts.push(Start { tube, tube_file, variables });
     }
     let tube = &starts[0].tube;
@@ -313,6 +312,11 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
     let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
     let selection = Selection::of(&start);
+    let goal = objective.criterion;
+    if !goal.value(&measures, &selection).is_finite() {
+        let (name, why) = (goal.name(), goal.why_absent());
+        return Err(invalid("objective", format!("the starting tube has no {name} to optimize: {why}")));
+    }
     let nodes = &start.mesh.nodes;
     let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
     let mut constraints: Vec<Constraint> = Vec::new();
@@ -353,9 +357,12 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
 }
 
 /// The variables of a problem on one starting tube: patterns expanded, bounds checked.
-fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<Variable>, ProblemError> {
-    let invalid =
-        |key: &str, message: String| ProblemError::Invalid { file: file.to_string(), key: key.to_string(), message };
+fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) -> Result<Vec<Variable>, ProblemError> {
+    let invalid = |key: &str, message: String| ProblemError::Invalid {
+        file: file.to_string(),
+        key: format!("{start}{key}"),
+        message,
+    };
     let mesh = tube.path.mesh();
     let mut variables: Vec<(usize, Variable)> = Vec::new();
     for (i, v) in raw.iter().enumerate() {
@@ -368,8 +375,11 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str) -> Result<Vec<V
             }
             matching
         } else {
-            vec![Parameter::parse(&v.name, tube)
-                .map_err(|cause| ProblemError::Parameter { file: file.to_string(), cause })?]
+            vec![Parameter::parse(&v.name, tube).map_err(|cause| ProblemError::Parameter {
+                file: file.to_string(),
+                key: format!("{start}{key}.name"),
+                cause,
+            })?]
         };
         if !(v.lower.is_finite() && v.upper.is_finite()) || v.lower >= v.upper {
             return Err(invalid(

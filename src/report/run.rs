@@ -33,6 +33,12 @@ impl Default for AnalyzeRequest {
     }
 }
 
+impl From<AccuracyError> for RunError {
+    fn from(e: AccuracyError) -> Self {
+        RunError::Accuracy(e)
+    }
+}
+
 /// Why a command's computation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
@@ -42,9 +48,9 @@ pub enum RunError {
     /// The analysis failed.
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
-    /// The error estimate failed.
+    /// The error estimate failed (not a `source`: the message holds it once).
     #[error("accuracy: {0}")]
-    Accuracy(#[from] AccuracyError),
+    Accuracy(AccuracyError),
     /// A parameter name is bad.
     #[error(transparent)]
     Parameter(#[from] ParameterError),
@@ -143,7 +149,17 @@ pub fn parameters_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Parameter>, 
     if list.trim() == "all" {
         return Ok(Parameter::all(tube));
     }
-    list.split(',').map(|name| Parameter::parse(name.trim(), tube)).collect()
+    let parameters: Vec<Parameter> =
+        list.split(',').map(|name| Parameter::parse(name.trim(), tube)).collect::<Result<_, _>>()?;
+    match first_repeated(&parameters) {
+        Some(p) => Err(ParameterError { name: p.name(), message: "is named twice".to_string() }),
+        None => Ok(parameters),
+    }
+}
+
+/// The first item of `items` that an earlier one equals.
+fn first_repeated<T: PartialEq>(items: &[T]) -> Option<&T> {
+    items.iter().enumerate().find(|(i, x)| items[..*i].contains(x)).map(|(_, x)| x)
 }
 
 /// The criteria named by a comma-separated list, or every criterion for `all` (the modes of a
@@ -153,7 +169,12 @@ pub fn criteria_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Criterion>, St
     if list.trim() == "all" {
         return Ok(Criterion::all(modes));
     }
-    list.split(',').map(|name| Criterion::parse(name.trim(), modes)).collect()
+    let criteria: Vec<Criterion> =
+        list.split(',').map(|name| Criterion::parse(name.trim(), modes)).collect::<Result<_, _>>()?;
+    match first_repeated(&criteria) {
+        Some(c) => Err(format!("`{}` is named twice", c.name())),
+        None => Ok(criteria),
+    }
 }
 
 /// Run `optimize`: every start of `problem` with each of `methods`, the results per method in

@@ -134,7 +134,7 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
 pub fn gradcheck(
     file: &Path,
     params: &str,
-    criteria: &str,
+    criteria_list: &str,
     csv: Option<&Path>,
     json: bool,
     quiet: bool,
@@ -144,7 +144,7 @@ pub fn gradcheck(
     let tube = load_tube(file)?;
     let parameters =
         run::parameters_named(&tube, params).with_context(|| BadArgument(format!("{}: --params", file.display())))?;
-    let criteria = run::criteria_named(&tube, criteria)
+    let criteria = run::criteria_named(&tube, criteria_list)
         .map_err(anyhow::Error::msg)
         .with_context(|| BadArgument(format!("{}: --criteria", file.display())))?;
     warn_sensors(file, &tube);
@@ -155,6 +155,15 @@ pub fn gradcheck(
     });
     bar.finish_and_clear();
     let check = check.with_context(failed)?;
+    let absent: Vec<String> = criteria
+        .iter()
+        .filter(|c| check.skipped.contains(&c.name()))
+        .map(|c| format!("{} ({})", c.name(), c.why_absent()))
+        .collect();
+    if !absent.is_empty() && criteria_list.trim() != "all" {
+        return Err(anyhow::anyhow!("this tube has no {}", absent.join(", ")))
+            .context(BadArgument(format!("{}: --criteria", file.display())));
+    }
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
     print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
     if let Some(out) = &csv_out {
