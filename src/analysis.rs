@@ -190,7 +190,9 @@ pub struct Analysis {
     pub modes: Vec<ModeSummary>,
     /// The mode the Coriolis forces excite (0-based in the mode list): among the listed modes
     /// other than the drive, the one with the largest share `|phi_j^T M Im(v)|` (M-orthonormal
-    /// `phi_j`) of the flow-induced part of the drive mode `v`; `None` if no other is listed.
+    /// `phi_j`) of the flow-induced part of the drive mode `v`, if no mode left out of the list
+    /// can have a larger one ([`coriolis_mode`]); `None` if no other is listed, or if the modes
+    /// left out may hold it (list more modes).
     pub coriolis_mode: Option<usize>,
     /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
     pub drive_shape: Vec<Vector3<Complex<f64>>>,
@@ -492,6 +494,25 @@ fn confirm_drive_order(
     }
 }
 
+/// The listed mode (0-based, among `others`) with the largest share `c_j = |phi_j^T M b|` of the
+/// flow-induced part `b = Im(v)` of the drive mode, provided that no mode left out of the list
+/// can exceed it: the squared shares of all modes sum to `b^T M b`, so the modes left out hold
+/// at most `b^T M b - sum_listed c_j^2` together, and the largest listed share is the largest of
+/// all when its square is at least that. (Listing only the in-plane mode next to the drive of a
+/// U made it the "Coriolis mode" with a share of rounding.)
+fn coriolis_mode(chain: &ChainSystem<'_, f64>, solution: &Solution, others: &[usize], drive: usize) -> Option<usize> {
+    if others.is_empty() {
+        return None;
+    }
+    let b = solution.pair.vector.map(|c| c.im);
+    let m_b = chain.mass_times(&b);
+    let share = |j: usize| solution.modes.shapes.column(j).dot(&m_b).powi(2);
+    let listed: f64 = others.iter().chain([&drive]).map(|&j| share(j)).sum();
+    let left_out = b.dot(&m_b) - listed;
+    let best = others.iter().copied().max_by(|&a, &c| share(a).total_cmp(&share(c)))?;
+    (share(best) >= left_out).then_some(best)
+}
+
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
 fn at_rest(omega0: f64, phi: &DVector<f64>) -> Eigenpair<f64> {
     Eigenpair { eigenvalue: Complex::new(0.0, omega0), vector: phi.map(|x| Complex::new(x, 0.0)) }
@@ -679,11 +700,7 @@ fn solve(
     let measured = Measurement::of(tube, &transfer, &solution.pair)?;
     let others: Vec<usize> =
         (0..options.mode_count.min(modes.omegas.len())).filter(|&j| j != tube.drive_mode - 1).collect();
-    let coriolis_mode =
-        (!others.is_empty()).then(|| chain.mass_times(&solution.pair.vector.map(|c| c.im))).and_then(|m_imaginary| {
-            let share = |j: &usize| modes.shapes.column(*j).dot(&m_imaginary).abs();
-            others.iter().max_by(|a, b| share(a).total_cmp(&share(b))).copied()
-        });
+    let coriolis_mode = coriolis_mode(&chain, &solution, &others, tube.drive_mode - 1);
     let analysis = Analysis {
         omega: measured.omega,
         phase_difference: measured.phase_difference,

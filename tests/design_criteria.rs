@@ -32,6 +32,21 @@ fn utube_size_bend_clearance_and_mode_separation() {
     assert!(c.warnings().is_empty(), "{:?}", c.warnings());
 }
 
+/// The Coriolis mode is the twist whether 3 or 6 modes are listed; with the drive and the
+/// in-plane mode alone the twist is left out, and no listed mode is named in its place (the
+/// in-plane mode's share of the flow-induced motion is rounding).
+#[test]
+fn the_coriolis_mode_is_never_one_the_flow_does_not_excite() {
+    let tube = common::fixture();
+    let coriolis = |modes: usize| {
+        let a = analyze_mesh(&tube, tube.path.mesh(), &Options { mode_count: modes }).expect("analysis");
+        criteria(&tube, &a, tube.fluid.mass_flow).coriolis_mode.map(|(mode, _)| mode)
+    };
+    assert_eq!(coriolis(6), Some(3));
+    assert_eq!(coriolis(3), Some(3));
+    assert_eq!(coriolis(2), None);
+}
+
 #[test]
 fn a_strongly_turned_element_is_measured_and_warned_about() {
     // Node 5 turned by 40 degrees in the plane: its elements turn by 15 +- 40 degrees.

@@ -196,7 +196,8 @@ impl Criterion {
             WallStress => {
                 "the design pressure is 0 Pa (`design_pressure` of a problem file, `fluid.design_pressure` of a tube file)"
             }
-            ModeOmega(_) | FrequencyRatio | ModeSeparation => "the mode list has no such mode",
+            ModeOmega(_) | ModeSeparation => "the mode list has no such mode",
+            FrequencyRatio => "no listed mode is certainly the one the Coriolis forces excite (list more modes)",
             _ => "it is not defined on this tube",
         }
     }

@@ -165,9 +165,16 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     for warning in c.warnings() {
         let _ = writeln!(out, "  WARNING: {warning}");
     }
-    if let (Some((mode, omega)), Some(ratio)) = (c.coriolis_mode, c.frequency_ratio) {
-        let _ =
-            writeln!(out, "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency");
+    match (c.coriolis_mode, c.frequency_ratio) {
+        (Some((mode, omega)), Some(ratio)) => {
+            let _ = writeln!(
+                out,
+                "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency"
+            );
+        }
+        _ => {
+            let _ = writeln!(out, "  Coriolis mode            none: {}", Criterion::FrequencyRatio.why_absent());
+        }
     }
     let dp = &c.pressure_drop;
     let _ = writeln!(
