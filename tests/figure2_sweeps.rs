@@ -42,6 +42,11 @@ fn bad_sweeps_are_refused_with_a_reason() {
     let tube = common::fixture();
     let rotation = Parameter::parse("node.8.rot_z", &tube).expect("name");
     assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
+    // The apex's x is 0 on the path, and rounding in the mesh: zero all the same.
+    let apex_x = Parameter::parse("node.8.x", &tube).expect("name");
+    let x = coriolis::sensitivity::sweep::swept_value(&tube, &apex_x);
+    assert!(x != 0.0 && x.abs() < 1e-15, "the test wants a rounding-level coordinate: {x:e}");
+    assert!(matches!(sweep(&tube, &apex_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
     let diameter = Parameter::parse("outer_diameter", &tube).expect("name");
     assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9, &mut |_| ()), Err(SweepError::BadRange { .. })));
     assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2, &mut |_| ()), Err(SweepError::BadRange { .. })));

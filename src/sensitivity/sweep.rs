@@ -45,8 +45,9 @@ pub enum SweepError {
         /// The failure.
         cause: AnalysisError,
     },
-    /// The parameter's nominal value is zero, so factors of it are meaningless.
-    #[error("{0}: its nominal value is 0, so it cannot be swept by factors of it")]
+    /// The parameter's nominal value is zero (a node coordinate: within 1e-9 of the tube's
+    /// size of zero), so factors of it are meaningless.
+    #[error("{0}: its nominal value is 0 (to rounding), so it cannot be swept by factors of it")]
     ZeroNominal(String),
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
     #[error(
@@ -136,7 +137,16 @@ pub fn sweep(
         return Err(SweepError::BadRange { from, to, steps });
     }
     let nominal = swept_value(tube, parameter);
-    if nominal == 0.0 {
+    // A node coordinate the path puts at 0 may come out as rounding (-2.8e-17 m for the U's
+    // apex x): as zero as an exact 0 for a sweep by factors.
+    let rounding = match parameter {
+        Parameter::NodePosition { .. } => {
+            let nodes = tube.path.mesh().nodes;
+            1e-9 * nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max)
+        }
+        _ => 0.0,
+    };
+    if nominal.abs() <= rounding {
         return Err(SweepError::ZeroNominal(parameter.name()));
     }
     let factors: Vec<f64> = (0..steps).map(|k| from + (to - from) * k as f64 / (steps - 1) as f64).collect();
