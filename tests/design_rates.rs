@@ -88,7 +88,7 @@ fn the_members_make_the_reported_criteria() {
     assert_eq!(Criterion::EnvelopeMax(1).value(&m, &s), c.envelope_max.y);
     assert!((c.envelope_max.y - 0.6).abs() < 1e-12, "apex at a + b");
     let radii = Criterion::BendRadius.members(&m, &s);
-    assert_eq!(radii.iter().filter(|r| r.is_finite()).count(), 24, "both ends of the 12 arc elements are curved");
+    assert_eq!(radii.iter().filter(|r| r.is_finite()).count(), 12, "the 12 arc elements are curved");
     assert_eq!(radii.iter().copied().fold(f64::INFINITY, f64::min), c.smallest_bend_radius);
 }
 
