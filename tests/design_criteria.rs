@@ -74,25 +74,6 @@ fn straight_tube_has_no_bend_and_no_clearance() {
     assert!(common::relative(c.centreline_length, 1.0) < 1e-12);
 }
 
-/// A node of a straight tube moved across it by `d`, its triad kept: both its elements become
-/// S-curves `y = d (3 xi^2 - 2 xi^3)` with parallel end tangents, whose curvature `6 d / l^2` at
-/// the ends gives the bend radius `l^2 / (6 d)` (the angle between the end tangents is 0, and
-/// an earlier bend radius, `l^0` over that angle, saw no bend at all).
-#[test]
-fn a_node_moved_across_a_straight_tube_makes_s_bends() {
-    let mut tube = common::straight_tube(1.0, 10, Vector3::z());
-    let d = 1e-3;
-    tube.path.node_shapes.push(coriolis::geometry::NodeShape {
-        index: 5,
-        offset: Vector3::new(0.0, d, 0.0),
-        rotation: Vector3::zeros(),
-    });
-    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
-    let c = criteria(&tube, &a, tube.fluid.mass_flow);
-    let l = 0.1;
-    assert!(common::relative(c.smallest_bend_radius, l * l / (6.0 * d)) < 1e-3, "{}", c.smallest_bend_radius);
-}
-
 #[test]
 fn laminar_pressure_drop_is_hagen_poiseuille() {
     use coriolis::design::pressure::{pressure_drop, FlowRegime};

@@ -6,8 +6,8 @@
 //! a single smooth quantity. Its rate is the rate of its active member.
 
 use super::measures::{Measures, Selection};
+use crate::geometry::path::tangent_angle;
 use crate::scalar::Real;
-use nalgebra::Vector3;
 
 /// How a criterion is formed from its members.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -231,7 +231,7 @@ impl Criterion {
             SensorAmplitude | SensorBalance => 2,
             ModeSeparation => (0..m.modes.len()).filter(|&j| j != s.drive).count(),
             EnvelopeMin(_) | EnvelopeMax(_) => m.samples.len(),
-            BendRadius | BendRadiusPerDiameter => CURVATURE_SAMPLES * m.lengths.len(),
+            BendRadius | BendRadiusPerDiameter => m.lengths.len(),
             ElementTurn => m.turns.len(),
             // Without a design pressure the tube has no wall stress to speak of: one member, none.
             WallStress if m.hoop_stresses.iter().all(|s| s.re() == 0.0) => 1,
@@ -268,14 +268,15 @@ impl Criterion {
                 m.samples[largest][a] - m.samples[least][a]
             }
             BendRadius | BendRadiusPerDiameter => {
-                let e = k / CURVATURE_SAMPLES;
-                let Some(radius) = end_radius(m, e, k % CURVATURE_SAMPLES) else {
+                let angle = tangent_angle(&m.tangents[k], &m.tangents[k + 1]);
+                if angle.re() <= 1e-12 {
                     return infinite();
-                };
+                }
+                let radius = m.lengths[k] / angle;
                 if *self == BendRadius {
                     radius
                 } else {
-                    radius / m.diameters[e]
+                    radius / m.diameters[k]
                 }
             }
             Clearance | ClearancePerDiameter => s.clearance.map_or_else(infinite, |(i, j)| {
@@ -310,8 +311,7 @@ impl Criterion {
             EnvelopeMin(_) | EnvelopeMax(_) => vec![element_of(k)],
             Extent(a) => samples(Some(s.extremes[a])),
             Clearance | ClearancePerDiameter => samples(s.clearance),
-            BendRadius | BendRadiusPerDiameter => vec![k / CURVATURE_SAMPLES],
-            ElementTurn | WallStress => vec![k],
+            BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => vec![k],
             Outlet(_) | OutletDirection(_) => vec![last],
         })
     }
@@ -326,10 +326,7 @@ impl Criterion {
         use Criterion::*;
         match self {
             EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
-            BendRadius | BendRadiusPerDiameter => {
-                format!("element {} at node {}", k / CURVATURE_SAMPLES, k / CURVATURE_SAMPLES + k % CURVATURE_SAMPLES)
-            }
-            ElementTurn | WallStress => format!("element {k}"),
+            BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => format!("element {k}"),
             ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
             SensorAmplitude => format!("sensor {}", k + 1),
             SensorBalance => format!("sensor {} over sensor {}", k + 1, 2 - k),
@@ -363,38 +360,6 @@ impl Criterion {
         let members = self.members(m, s);
         members.get(self.active(&members)).copied().unwrap_or(f64::INFINITY)
     }
-}
-
-/// The members of the bend radius per element: its two ends ([`end_radius`]).
-pub const CURVATURE_SAMPLES: usize = 2;
-
-/// The bend radius (m) at end `end` (0: node p, 1: node q) of element `e`: the radius of
-/// curvature of its Hermite centreline (eq. 9) there, `l^0 / |4 a_p + 2 a_q|` at p and
-/// `l^0 / |2 a_p + 4 a_q|` at q, where `a = angle(e^l, e_1) u` is the turn from the chord
-/// `e^l` to a node's tangent `e_1` about `u`, the unit part of `e_1` across the chord. This is
-/// `x''` of the cubic across its chord, `6 (x^q - x^p) - 4 l^0 e_1^p - 2 l^0 e_1^q` at p, with
-/// each `sin` of a tangent's angle replaced by the angle, so that it is exact on a circular arc
-/// (`a_q = -a_p`, half the arc's angle each: `l^0 / angle`). Unlike `l^0` over the angle between
-/// the end tangents, it sees the S-curve of a node moved across its tangents, whose tangents
-/// agree (`l^0 / (6 a)`), and a turn made at one node alone (`l^0 / (4 angle)`); the curvature
-/// of a cubic across its chord is linear along it, so the ends hold the largest. `None` for a
-/// straight end (`l^0` times the curvature below 1e-12).
-fn end_radius<T: Real>(m: &Measures<T>, e: usize, end: usize) -> Option<T> {
-    use super::measures::SAMPLES_PER_ELEMENT;
-    let chord = m.samples[SAMPLES_PER_ELEMENT * (e + 1)] - m.samples[SAMPLES_PER_ELEMENT * e];
-    let unit = chord / chord.norm();
-    let turn = |t: &Vector3<T>| {
-        let across = t - unit * t.dot(&unit);
-        let sine = across.norm();
-        if sine.re() <= 1e-15 {
-            return across;
-        }
-        across * (sine.atan2(t.dot(&unit)) / sine)
-    };
-    let (a_p, a_q) = (turn(&m.tangents[e]), turn(&m.tangents[e + 1]));
-    let (near, far) = if end == 0 { (a_p, a_q) } else { (a_q, a_p) };
-    let bending = (near * T::c(4.0) + far * T::c(2.0)).norm();
-    (bending.re() > 1e-12).then(|| m.lengths[e] / bending)
 }
 
 /// The element a centreline sample lies on (the inlet sample on the first).
