@@ -185,6 +185,18 @@ fn bad_argument_values_exit_with_status_2_and_name_the_option() {
             &["--criteria", "mode.7", "sultan_hemp_utube.toml"],
         ),
         (&["analyze", common::FIXTURE, "--modes", "0"], &["--modes"]),
+        (
+            &["gradcheck", common::FIXTURE, "--params", "outer_diameter", "--criteria", "wall_stress"],
+            &["--criteria", "this tube has no wall_stress", "design pressure is 0 Pa"],
+        ),
+        (
+            &["gradcheck", common::FIXTURE, "--params", "outer_diameter, outer_diameter"],
+            &["--params", "`outer_diameter`", "named twice"],
+        ),
+        (
+            &["gradcheck", common::FIXTURE, "--params", "outer_diameter", "--criteria", "z,z"],
+            &["--criteria", "`z` is named twice"],
+        ),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
         let stderr = String::from_utf8_lossy(&out.stderr);

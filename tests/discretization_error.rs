@@ -75,6 +75,22 @@ fn too_fine_a_mesh_is_refused_with_the_limit() {
     let tube = common::straight_tube(1.0, 600, nalgebra::Vector3::z());
     let error = accuracy(&tube).expect_err("4 x 600 elements").to_string();
     assert!(error.contains("2400 elements") && error.contains("2000"), "{error}");
+    // On the command line the reason is said once (it was printed twice, as message and source).
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fine = dir.path().join("fine.toml");
+    let text = common::fixture_text().replacen("elements = 12", "elements = 596", 1).replacen(
+        "nodes = [2, 14]",
+        "nodes = [2, 598]",
+        1,
+    );
+    std::fs::write(&fine, text).expect("write");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", "--accuracy"])
+        .arg(&fine)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("above the limit of 2000").count(), 1, "{stderr}");
 }
 
 #[test]

@@ -74,13 +74,14 @@ fn gradients(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult
 
 /// `gradcheck`: the JSON of `coriolis gradcheck --json`.
 #[pyfunction]
-fn gradcheck(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult<String> {
+fn gradcheck(kind: &str, source: &str, params: &str, criteria_list: &str) -> PyResult<String> {
     let (tube, label) = tube_of(kind, source)?;
     let fail = |e: String| PyValueError::new_err(format!("{label}: gradient check: {e}"));
     let parameters = run::parameters_named(&tube, params).map_err(|e| fail(e.to_string()))?;
-    let criteria = run::criteria_named(&tube, criteria).map_err(fail)?;
+    let criteria = run::criteria_named(&tube, criteria_list).map_err(fail)?;
     let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |_| ())
         .map_err(|e| fail(e.to_string()))?;
+    run::refuse_absent(&check, &criteria, criteria_list).map_err(fail)?;
     text_of(&label, &report::gradcheck_json(&check))
 }
 

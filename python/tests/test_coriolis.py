@@ -140,6 +140,8 @@ def test_bad_arguments_are_value_errors():
         coriolis.gradients(FIXTURE, params="node.99.x")
     with pytest.raises(ValueError, match="unknown criterion"):
         coriolis.gradcheck(FIXTURE, criteria="stiffness")
+    with pytest.raises(ValueError, match="this tube has no wall_stress"):
+        coriolis.gradcheck(FIXTURE, params="outer_diameter", criteria="wall_stress")
     with pytest.raises(ValueError, match="method"):
         coriolis.optimize(ROOT / "fixtures" / "optimize_legs.toml", method="newton")
     with pytest.raises(ValueError, match="expected a path"):

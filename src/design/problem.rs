@@ -317,8 +317,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
         let (name, why) = (goal.name(), goal.why_absent());
         return Err(invalid("objective", format!("the starting tube has no {name} to optimize: {why}")));
     }
-    let nodes = &start.mesh.nodes;
-    let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
+    let size = start.mesh.size();
     let mut constraints: Vec<Constraint> = Vec::new();
     for (i, line) in raw.constraints.iter().enumerate() {
         let key = format!("constraints[{i}]");

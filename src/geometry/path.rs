@@ -275,10 +275,16 @@ pub enum Planarity {
 }
 
 impl Mesh<f64> {
+    /// The tube's size: the largest distance of a node from the inlet node (m).
+    pub fn size(&self) -> f64 {
+        let inlet = self.nodes[0].position;
+        self.nodes.iter().map(|n| (n.position - inlet).norm()).fold(0.0, f64::max)
+    }
+
     /// Classify the centreline from the scatter of node offsets and tangents.
     pub fn planarity(&self) -> Planarity {
         let origin = self.nodes[0].position;
-        let scale = self.nodes.iter().map(|n| (n.position - origin).norm()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let scale = self.size().max(f64::MIN_POSITIVE);
         let mut scatter = Matrix3::zeros();
         for node in &self.nodes {
             let offset = (node.position - origin) / scale;

@@ -13,6 +13,7 @@ use crate::sensitivity::{Parameter, ParameterError};
 use crate::tube::{Invalid, Tube, LIMITS};
 use crate::verification::accuracy::{accuracy, Accuracy, AccuracyError};
 use crate::verification::check::listed_modes;
+use crate::verification::check::GradientCheck;
 
 /// What `analyze` computes beyond omega, z and the criteria.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,6 +161,21 @@ pub fn parameters_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Parameter>, 
 /// The first item of `items` that an earlier one equals.
 fn first_repeated<T: PartialEq>(items: &[T]) -> Option<&T> {
     items.iter().enumerate().find(|(i, x)| items[..*i].contains(x)).map(|(_, x)| x)
+}
+
+/// Refuse the criteria named one by one in `list` that the gradient check `check` of `criteria`
+/// left out because the tube lacks them (with the reason); `all`, every criterion of any tube,
+/// leaves them out without a word.
+pub fn refuse_absent(check: &GradientCheck, criteria: &[Criterion], list: &str) -> Result<(), String> {
+    let absent: Vec<String> = criteria
+        .iter()
+        .filter(|c| check.skipped.contains(&c.name()))
+        .map(|c| format!("{} ({})", c.name(), c.why_absent()))
+        .collect();
+    if absent.is_empty() || list.trim() == "all" {
+        return Ok(());
+    }
+    Err(format!("this tube has no {}", absent.join(", ")))
 }
 
 /// The criteria named by a comma-separated list, or every criterion for `all` (the modes of a

@@ -140,10 +140,7 @@ pub fn sweep(
     // A node coordinate the path puts at 0 may come out as rounding (-2.8e-17 m for the U's
     // apex x): as zero as an exact 0 for a sweep by factors.
     let rounding = match parameter {
-        Parameter::NodePosition { .. } => {
-            let nodes = tube.path.mesh().nodes;
-            1e-9 * nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max)
-        }
+        Parameter::NodePosition { .. } => 1e-9 * tube.path.mesh().size(),
         _ => 0.0,
     };
     if nominal.abs() <= rounding {

@@ -213,8 +213,7 @@ pub fn gradient_check(
             _ => skipped.push(criterion.name()),
         }
     }
-    let nodes = &analysis.mesh.nodes;
-    let size = nodes.iter().map(|n| (n.position - nodes[0].position).norm()).fold(0.0, f64::max);
+    let size = analysis.mesh.size();
     let rounding = rounding_of(tube, &probes, &selection, size)?;
     let values = probe_values(&probes, &analysis, &selection, tube);
     let nominal = probes

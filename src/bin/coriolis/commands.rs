@@ -155,15 +155,9 @@ pub fn gradcheck(
     });
     bar.finish_and_clear();
     let check = check.with_context(failed)?;
-    let absent: Vec<String> = criteria
-        .iter()
-        .filter(|c| check.skipped.contains(&c.name()))
-        .map(|c| format!("{} ({})", c.name(), c.why_absent()))
-        .collect();
-    if !absent.is_empty() && criteria_list.trim() != "all" {
-        return Err(anyhow::anyhow!("this tube has no {}", absent.join(", ")))
-            .context(BadArgument(format!("{}: --criteria", file.display())));
-    }
+    run::refuse_absent(&check, &criteria, criteria_list)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| BadArgument(format!("{}: --criteria", file.display())))?;
     let json_text = finite_json(&report::gradcheck_json(&check)).with_context(failed)?;
     print(&if json { format!("{json_text}\n") } else { report::gradcheck_text(file, &check) })?;
     if let Some(out) = &csv_out {
