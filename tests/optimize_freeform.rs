@@ -74,3 +74,26 @@ fn a_problem_beyond_slsqps_memory_is_refused_up_front() {
     assert_eq!(out.status.code(), Some(1), "{message}");
     assert!(message.contains("3069 variables") && message.contains("above the limit of 2 GB"), "{message}");
 }
+
+/// `max_evaluations` bounds the analyses, the start's included: on the loop, whose scaled start
+/// variables do not map back to the start's values exactly, the method's first request used to
+/// analyse the start a second time, one over the limit.
+#[test]
+fn no_method_analyses_more_designs_than_max_evaluations() {
+    use coriolis::design::optimize::{optimize, Method};
+    let mut problem = load_problem(Path::new(PROBLEM)).expect("problem");
+    for limit in [1, 2, 3] {
+        problem.max_evaluations = limit;
+        for method in [Method::Slsqp, Method::Cobyla] {
+            for start in 0..problem.starts.len() {
+                let result = optimize(&problem, start, method, &|_, _, _| ()).expect("optimization");
+                assert!(
+                    result.evaluations <= limit,
+                    "{} from start {start}: {} analyses for max_evaluations = {limit}",
+                    method.name(),
+                    result.evaluations
+                );
+            }
+        }
+    }
+}

@@ -397,12 +397,17 @@ pub fn optimize(
         }
     }
     let scale = raw.objective.abs().max(f64::MIN_POSITIVE);
-    let initial = evaluate_scaled(problem, origin, &x0, scale, gradients).map_err(OptimizationError::Start)?;
     // `span` is the chain-rule factor dx/dy of the scaled variables y = (x - lower) / step.
     let span: Vec<f64> = origin.variables.iter().map(|v| v.step).collect();
     let to_si = |y: &[f64]| -> Vec<f64> {
         origin.variables.iter().zip(y).map(|(v, &t)| (v.lower + t * v.step).clamp(v.lower, v.upper)).collect()
     };
+    let y0: Vec<f64> = origin.variables.iter().zip(&x0).map(|(v, x)| (x - v.lower) / v.step).collect();
+    // The start as the method sees it: `to_si(y0)` may differ from `x0` by rounding, and the
+    // method's first request (at `y0`) would then be a second analysis of the start, one over
+    // `max_evaluations`.
+    let initial =
+        evaluate_scaled(problem, origin, &to_si(&y0), scale, gradients).map_err(OptimizationError::Start)?;
     // The last evaluation, shared (each constraint's closure asks for it at the same design).
     let cache: RefCell<Option<Rc<Evaluation>>> = RefCell::new(Some(Rc::new(initial.clone())));
     let count = RefCell::new(1usize);
@@ -465,7 +470,6 @@ pub fn optimize(
             e.constraints[k].value
         }
     };
-    let y0: Vec<f64> = origin.variables.iter().zip(&x0).map(|(v, x)| (x - v.lower) / v.step).collect();
     let bounds: Vec<(f64, f64)> = origin.variables.iter().map(|v| (0.0, (v.upper - v.lower) / v.step)).collect();
     let m = initial.constraints.len();
     let outcome = match method {
