@@ -61,6 +61,15 @@ fn a_strongly_turned_element_is_measured_and_warned_about() {
     let turn = c.value(coriolis::design::Criterion::ElementTurn);
     assert!((turn - 55f64.to_radians()).abs() < 1e-13, "element turn {}", turn.to_degrees());
     assert!(c.warnings().iter().any(|w| w.contains("turn by 55.0 deg")), "{:?}", c.warnings());
+    // The U's bend in 6 elements of 30 degrees (and a few ulps) is at the limit, not above it.
+    let mut six = common::fixture_text();
+    six = six.replacen("elements = 12", "elements = 6", 1).replacen("nodes = [2, 14]", "nodes = [2, 8]", 1);
+    let tube = coriolis::parse_tube(&six, "U, bend in 6").expect("valid");
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let c = criteria(&tube, &a, tube.fluid.mass_flow);
+    let turn = c.value(coriolis::design::Criterion::ElementTurn);
+    assert!((turn - 30f64.to_radians()).abs() < 1e-13, "element turn {}", turn.to_degrees());
+    assert!(!c.warnings().iter().any(|w| w.contains("turn by")), "{:?}", c.warnings());
 }
 
 #[test]

@@ -42,14 +42,37 @@ fn bad_sweeps_are_refused_with_a_reason() {
     let tube = common::fixture();
     let rotation = Parameter::parse("node.8.rot_z", &tube).expect("name");
     assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
-    // The apex's x is 0 on the path, and rounding in the mesh: zero all the same.
-    let apex_x = Parameter::parse("node.8.x", &tube).expect("name");
-    let x = coriolis::sensitivity::sweep::swept_value(&tube, &apex_x);
-    assert!(x != 0.0 && x.abs() < 1e-15, "the test wants a rounding-level coordinate: {x:e}");
-    assert!(matches!(sweep(&tube, &apex_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
+    // A node coordinate is measured from the inlet clamp: the first leg's nodes are level with
+    // it in x ...
+    let leg_x = Parameter::parse("node.1.x", &tube).expect("name");
+    assert!(matches!(sweep(&tube, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
+    // ... and, on a U whose legs lean by 1e-12, 2e-13 m from it: zero all the same.
+    let text = common::fixture_text().replace("direction = [0.0, 1.0, 0.0]", "direction = [1e-12, 1.0, 0.0]");
+    let leaning = coriolis::parse_tube(&text, "leaning U").expect("valid");
+    let x = coriolis::sensitivity::sweep::swept_value(&leaning, &leg_x);
+    assert!(x != 0.0 && x.abs() < 1e-12, "the test wants a rounding-level coordinate: {x:e}");
+    assert!(matches!(sweep(&leaning, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
     let diameter = Parameter::parse("outer_diameter", &tube).expect("name");
     assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9, &mut |_| ()), Err(SweepError::BadRange { .. })));
     assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2, &mut |_| ()), Err(SweepError::BadRange { .. })));
+}
+
+/// A node coordinate's factor moves the node by the same distance wherever the tube is placed:
+/// the sweep of the apex height is the same for the U moved away from the origin (a factor of
+/// the world coordinate moved it by 16 mm instead of 6 mm per 1 %).
+#[test]
+fn a_node_sweep_does_not_depend_on_where_the_tube_is_placed() {
+    let tube = common::fixture();
+    let text = common::fixture_text().replace("start = [-0.15, 0.0, 0.0]", "start = [0.35, 1.0, -2.0]");
+    let moved = coriolis::parse_tube(&text, "moved U").expect("valid");
+    let apex_y = Parameter::parse("node.8.y", &tube).expect("name");
+    let here = sweep(&tube, &apex_y, 0.99, 1.01, 3, &mut |_| ()).expect("sweep");
+    let there = sweep(&moved, &apex_y, 0.99, 1.01, 3, &mut |_| ()).expect("sweep");
+    for (a, b) in here.iter().zip(&there) {
+        assert!((a.value - b.value).abs() <= 1e-12, "swept value {} here, {} there", a.value, b.value);
+        assert!((a.omega - b.omega).abs() <= 1e-9 * a.omega, "omega {} here, {} there", a.omega, b.omega);
+        assert!((a.z - b.z).abs() <= 1e-9 * a.z, "z {:e} here, {:e} there", a.z, b.z);
+    }
 }
 
 #[test]

@@ -167,6 +167,16 @@ fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
     let gradients = report["gradients"].as_array().expect("gradients");
     let parameter_count = coriolis::sensitivity::Parameter::all(&common::fixture()).len();
     assert_eq!(gradients.len(), parameter_count);
+    // The rates of exactly the criteria the tube has: none of `wall_stress` (no design
+    // pressure), which once came as 0.0, indistinguishable from a true zero.
+    let names = |object: &serde_json::Value| -> Vec<String> {
+        object.as_object().expect("an object").keys().cloned().collect()
+    };
+    let listed = names(&report["criteria"]["by_name"]);
+    assert!(!listed.iter().any(|name| name == "wall_stress"), "the U has no design pressure");
+    for entry in gradients {
+        assert_eq!(names(&entry["derivatives"]), listed, "{}", entry["parameter"]);
+    }
     let check = Command::new(env!("CARGO_BIN_EXE_coriolis"))
         .args(["gradcheck", common::FIXTURE, "--params", params, "--json"])
         .output()

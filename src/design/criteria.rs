@@ -150,7 +150,9 @@ impl Criteria {
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         let turn = self.value(Criterion::ElementTurn);
-        if turn > ELEMENT_TURN_WARNING {
+        // Above by more than rounding: a 180-degree arc in 6 elements turns each by 30 degrees
+        // and a few ulps.
+        if turn > ELEMENT_TURN_WARNING * (1.0 + 1e-9) {
             out.push(format!(
                 "an element's end triads turn by {:.1} deg (above {:.0}): eq. (1) misstates the stiffness of so \
                  strongly turned elements; refine the mesh or keep element_turn smaller",

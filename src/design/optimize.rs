@@ -406,8 +406,7 @@ pub fn optimize(
     // The start as the method sees it: `to_si(y0)` may differ from `x0` by rounding, and the
     // method's first request (at `y0`) would then be a second analysis of the start, one over
     // `max_evaluations`.
-    let initial =
-        evaluate_scaled(problem, origin, &to_si(&y0), scale, gradients).map_err(OptimizationError::Start)?;
+    let initial = evaluate_scaled(problem, origin, &to_si(&y0), scale, gradients).map_err(OptimizationError::Start)?;
     // The last evaluation, shared (each constraint's closure asks for it at the same design).
     let cache: RefCell<Option<Rc<Evaluation>>> = RefCell::new(Some(Rc::new(initial.clone())));
     let count = RefCell::new(1usize);

@@ -219,6 +219,29 @@ mod tests {
         Section { outer_diameter: 0.02, inner_diameter: 0.018 }
     }
 
+    /// An Omega loop in the xy plane (arcs rolled by 180 degrees): its normal is the z axis
+    /// exactly, without the rounding-size components of the eigenvector it comes from.
+    #[test]
+    fn an_axis_aligned_plane_has_the_axis_as_its_normal() {
+        let arc = |radius: f64, degrees: f64, roll: f64| Segment {
+            shape: SegmentShape::Arc { radius, angle: degrees.to_radians(), roll: roll.to_radians() },
+            elements: 6,
+            section: section(),
+        };
+        let straight = Segment { shape: SegmentShape::Straight { length: 0.2 }, elements: 4, section: section() };
+        let path = Path {
+            start: Vector3::zeros(),
+            direction: Vector3::y(),
+            normal: -Vector3::x(),
+            segments: vec![straight, arc(0.1, 45.0, 0.0), arc(0.12, 270.0, 180.0), arc(0.1, 45.0, 180.0), straight],
+            node_shapes: Vec::new(),
+        };
+        match path.mesh().planarity() {
+            Planarity::Planar(normal) => assert_eq!(normal, Vector3::z(), "{normal:?}"),
+            other => panic!("planar expected: {other:?}"),
+        }
+    }
+
     #[test]
     fn quarter_arc_ends_where_geometry_says_and_tangent_follows() {
         let path = Path {
@@ -298,8 +321,11 @@ impl Mesh<f64> {
         if eigen.eigenvalues[order[1]] <= 1e-12 * largest {
             Planarity::Straight
         } else if eigen.eigenvalues[order[0]] <= 1e-12 * largest {
-            // Sign convention: the largest component of the normal is positive.
-            let normal = eigen.eigenvectors.column(order[0]).into_owned();
+            // Sign convention: the largest component of the normal is positive. Components of
+            // rounding size (1e-17 off an axis-aligned normal) are 0, so that the sensor
+            // direction it defaults to prints and is written as the axis.
+            let normal =
+                eigen.eigenvectors.column(order[0]).map(|c| if c.abs() <= 1e-14 { 0.0 } else { c }).normalize();
             Planarity::Planar(if normal[normal.iamax()] < 0.0 { -normal } else { normal })
         } else {
             Planarity::Spatial

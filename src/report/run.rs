@@ -5,6 +5,7 @@
 use super::gradients::Gradients;
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::criteria::criteria_under;
+use crate::design::measures::Measures;
 use crate::design::optimize::{self, Method, Observer, OptimizationError, OptimizationResult};
 use crate::design::problem::Problem;
 use crate::design::rates::HandRates;
@@ -119,8 +120,22 @@ fn solved_gradients(
 ) -> Result<(Analysis, Selection, Gradients), RunError> {
     // The gradients need the solved state (elements, transfer functions, eigenpairs).
     let (analysis, state) = analyze_with_state(tube, tube.path.mesh(), options)?;
-    let criteria = criteria.unwrap_or_else(|| Criterion::all(analysis.modes.len()));
     let selection = Selection::of(&analysis);
+    // Only the criteria the tube has (a finite value): every one of them for `None`, and a named
+    // one it lacks is refused, as the gradient check refuses it.
+    let measures = Measures::of(&analysis, &tube.fluid, flow);
+    let present = |c: &Criterion| c.value(&measures, &selection).is_finite();
+    let criteria = match criteria {
+        None => Criterion::all(analysis.modes.len()).into_iter().filter(present).collect(),
+        Some(named) => {
+            let absent: Vec<String> =
+                named.iter().filter(|c| !present(c)).map(|c| format!("{} ({})", c.name(), c.why_absent())).collect();
+            if !absent.is_empty() {
+                return Err(RunError::Criterion(format!("this tube has no {}", absent.join(", "))));
+            }
+            named
+        }
+    };
     let rates = HandRates::new(tube, &analysis, &state, flow, &criteria)?;
     let table = rates.criteria(&parameters, &criteria, &selection, progress);
     Ok((analysis, selection, Gradients { parameters, criteria, table }))

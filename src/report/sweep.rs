@@ -14,7 +14,8 @@ fn slope(x: Option<f64>) -> String {
 pub fn sweep_csv(parameter: &Parameter, points: &[SweepPoint]) -> String {
     let unit = parameter.unit();
     let mut out = format!(
-        "factor,value_{unit},omega_rad_s,d_omega_per_{unit},d_omega_difference_per_{unit},z_rad_s_per_kg,dz_per_{unit},dz_difference_per_{unit}\n"
+        "factor,value_{unit},omega_rad_s,d_omega_rad_s_per_{unit},d_omega_difference_rad_s_per_{unit},z_rad_s_per_kg,\
+         dz_rad_s_per_kg_per_{unit},dz_difference_rad_s_per_kg_per_{unit}\n"
     );
     for p in points {
         let _ = writeln!(
@@ -71,7 +72,7 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, points: &[SweepPoint]) -> 
     out
 }
 
-/// The sweep as JSON.
+/// The sweep as JSON: the points, with `units` naming the unit of each of their keys.
 pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
     let rows: Vec<Value> = points
         .iter()
@@ -92,5 +93,15 @@ pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
             row
         })
         .collect();
-    json!({ "parameter": parameter.name(), "unit": parameter.unit(), "points": rows })
+    let unit = parameter.unit();
+    let units = json!({
+        "value": unit,
+        "omega_rad_s": "rad/s",
+        "d_omega": format!("rad/s/{unit}"),
+        "d_omega_difference": format!("rad/s/{unit}"),
+        "sensitivity_rad_s_per_kg": "rad s/kg",
+        "d_sensitivity": format!("rad s/kg/{unit}"),
+        "d_sensitivity_difference": format!("rad s/kg/{unit}"),
+    });
+    json!({ "parameter": parameter.name(), "unit": unit, "units": units, "points": rows })
 }

@@ -45,9 +45,12 @@ pub enum SweepError {
         /// The failure.
         cause: AnalysisError,
     },
-    /// The parameter's nominal value is zero (a node coordinate: within 1e-9 of the tube's
-    /// size of zero), so factors of it are meaningless.
-    #[error("{0}: its nominal value is 0 (to rounding), so it cannot be swept by factors of it")]
+    /// The parameter's nominal value is zero (a node coordinate: level with the inlet clamp,
+    /// within 1e-9 of the tube's size), so factors of it are meaningless.
+    #[error(
+        "{0}: its nominal value is 0 (to rounding; a node coordinate is measured from the inlet clamp), so it \
+         cannot be swept by factors of it"
+    )]
     ZeroNominal(String),
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
     #[error(
@@ -82,11 +85,15 @@ pub enum SweepError {
 }
 
 /// The value a sweep scales: the parameter's nominal value, except for a node's offset
-/// component, where it is the node's coordinate (Figure 2 sweeps the apex's `y`), the offset
-/// then moving by the coordinate's change.
+/// component, where it is the node's coordinate measured from the inlet clamp (Figure 2 sweeps
+/// the apex's height above the clamps), the offset then moving by the coordinate's change; from
+/// the inlet, so that a factor moves a node by the same distance wherever the tube is placed.
 pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
     match *parameter {
-        Parameter::NodePosition { node, axis } => tube.path.mesh().position(node)[axis],
+        Parameter::NodePosition { node, axis } => {
+            let mesh = tube.path.mesh();
+            mesh.position(node)[axis] - mesh.position(0)[axis]
+        }
         _ => parameter.nominal(tube),
     }
 }
@@ -137,8 +144,8 @@ pub fn sweep(
         return Err(SweepError::BadRange { from, to, steps });
     }
     let nominal = swept_value(tube, parameter);
-    // A node coordinate the path puts at 0 may come out as rounding (-2.8e-17 m for the U's
-    // apex x): as zero as an exact 0 for a sweep by factors.
+    // A node coordinate the path puts level with the inlet may come out as rounding: as zero as
+    // an exact 0 for a sweep by factors.
     let rounding = match parameter {
         Parameter::NodePosition { .. } => 1e-9 * tube.path.mesh().size(),
         _ => 0.0,

@@ -209,9 +209,18 @@ pub fn sweep(
             edge
         })
     };
+    let default = |given: Option<f64>| if given.is_some() { "" } else { " (default)" };
+    let (from_note, to_note) = (default(from), default(to));
     let (from, to) = (end(from, DEFAULT_FACTORS.0, "--from"), end(to, DEFAULT_FACTORS.1, "--to"));
-    let failed =
-        || format!("{}: sweep --param {} --from {} --to {}", file.display(), parameter.name(), shown(from), shown(to));
+    let failed = || {
+        format!(
+            "{}: sweep --param {} --from {}{from_note} --to {}{to_note}",
+            file.display(),
+            parameter.name(),
+            shown(from),
+            shown(to)
+        )
+    };
     let bar = output::progress_bar(steps as usize, "sweep", quiet);
     let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
         bar.set_position(done as u64)

@@ -107,9 +107,10 @@ enum Command {
         /// Parameter name, e.g. outer_diameter, node.8.y, segment.1.radius (see `gradcheck --help`).
         #[arg(long, value_name = "NAME")]
         param: String,
-        /// First value, as a factor of the nominal value [default: 0.9, or the edge of the valid
-        /// range if that is nearer, e.g. where an outer diameter meets the inner one]. A given
-        /// factor is never changed: one that makes the tube invalid is refused.
+        /// First value, as a factor of the nominal value (of a node coordinate: its distance
+        /// from the inlet clamp along that axis) [default: 0.9, or the edge of the valid range if
+        /// that is nearer, e.g. where an outer diameter meets the inner one]. A given factor is
+        /// never changed: one that makes the tube invalid is refused.
         #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
         from: Option<f64>,
         /// Last value, as a factor of the nominal value [default: 1.1, or the edge of the valid range].
