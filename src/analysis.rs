@@ -4,6 +4,7 @@
 use crate::assembly::{self, Axial, ChainSystem, SystemMatrices, Transfer, TransferError};
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
+use crate::modal::centrifugal::centrifugal_shift;
 use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
 use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed, Accuracy, RitzModes};
 use crate::modal::measurement::{along, amplitude, nodal_mode, phase_difference, sensitivity};
@@ -206,6 +207,10 @@ pub struct Analysis {
     pub reference_axis: Vector3<f64>,
     /// Whether the tube is planar.
     pub planar: bool,
+    /// What the small-flow linearization costs: the estimated relative shift `d omega / omega`
+    /// of the drive frequency by the centripetal `v^2` term of eq. (8) that it drops, at the
+    /// tube's mass flow, in its straight-pipe form ([`centrifugal_shift`]; grows as `k~ Q^2`).
+    pub centrifugal_shift: f64,
 }
 
 impl Analysis {
@@ -701,6 +706,15 @@ fn solve(
     let others: Vec<usize> =
         (0..options.mode_count.min(modes.omegas.len())).filter(|&j| j != tube.drive_mode - 1).collect();
     let coriolis_mode = coriolis_mode(&chain, &solution, &others, tube.drive_mode - 1);
+    let drive = tube.drive_mode - 1;
+    let fluid = &tube.fluid;
+    let compression: Vec<f64> = mesh
+        .sections
+        .iter()
+        .map(|s| fluid.profile_factor * fluid.mass_flow.powi(2) / (fluid.density * s.properties().fluid_area))
+        .collect();
+    let rest_motion = transfer.nodal_motion(&modes.shapes.column(drive).into_owned());
+    let centrifugal_shift = centrifugal_shift(&mesh, &rest_motion, &compression, modes.omegas[drive]);
     let analysis = Analysis {
         omega: measured.omega,
         phase_difference: measured.phase_difference,
@@ -718,6 +732,7 @@ fn solve(
         mesh,
         reference_axis,
         planar,
+        centrifugal_shift,
     };
     Ok(Solved { analysis, elements, transfer, solution })
 }

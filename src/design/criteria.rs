@@ -42,6 +42,11 @@ pub struct SensorView {
     pub small_angle_error: f64,
     /// That flow (kg/s).
     pub mass_flow: f64,
+    /// The estimated relative shift of omega by the centripetal `v^2` term of eq. (8) that the
+    /// small-flow model drops ([`Analysis::centrifugal_shift`]), at that flow.
+    pub centrifugal_shift: f64,
+    /// The velocity profile factor `k~` it was estimated with.
+    pub profile_factor: f64,
 }
 
 impl SensorView {
@@ -70,12 +75,16 @@ impl SensorView {
             largest_tangent: x.abs().max(y.abs()),
             small_angle_error: ((x - y) - exact).abs() / exact.abs().max(f64::MIN_POSITIVE),
             mass_flow: tube.fluid.mass_flow,
+            centrifugal_shift: analysis.centrifugal_shift,
+            profile_factor: tube.fluid.profile_factor,
         }
     }
 
     /// A sensor near a node of the drive mode (moving less than [`SENSOR_AMPLITUDE_WARNING`] of
-    /// the mode's largest translation), and sensor angles too large for eq. (18) at the tube's
-    /// flow (its small-angle phase off by more than [`SMALL_ANGLE_WARNING`]).
+    /// the mode's largest translation), sensor angles too large for eq. (18) at the tube's flow
+    /// (its small-angle phase off by more than [`SMALL_ANGLE_WARNING`]), and a flow too large
+    /// for the small-flow model (the dropped `v^2` term shifting omega by more than
+    /// [`SMALL_ANGLE_WARNING`] too).
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         if self.relative_amplitude < SENSOR_AMPLITUDE_WARNING {
@@ -92,6 +101,21 @@ impl SensorView {
                  eq. (18)'s small-angle phase difference is off by {:.1e} of the exact one; z is its small-flow \
                  limit (a smaller fluid.mass_flow gives the phase the meter sees)",
                 self.mass_flow, self.largest_tangent, self.small_angle_error
+            ));
+        }
+        if self.centrifugal_shift.abs() > SMALL_ANGLE_WARNING {
+            out.push(format!(
+                "at Q = {:e} kg/s the centripetal v^2 term of eq. (8) (profile factor {}), which the small-flow model \
+                 drops, would shift omega by about {:+.1e} relative (its straight-pipe estimate): the flow is not small \
+                 for this tube, and omega and z are the small-flow model's, not the meter's at this flow{}",
+                self.mass_flow,
+                self.profile_factor,
+                self.centrifugal_shift,
+                if self.centrifugal_shift <= -0.5 {
+                    " (beyond -0.5, where the estimate puts omega^2 at 0: the tube may buckle under the flow)"
+                } else {
+                    ""
+                }
             ));
         }
         out

@@ -1,6 +1,7 @@
 //! Modal analysis (section 3.4): undamped modes, the gyroscopic drive eigenpair, and the
 //! measurement sensitivity (section 3.5).
 
+pub mod centrifugal;
 pub mod gyroscopic;
 pub mod lanczos;
 pub mod measurement;

@@ -136,6 +136,12 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         view.relative_amplitude,
         view.largest_at
     );
+    let _ = writeln!(
+        out,
+        "  v^2 term dropped  omega {:+.1e} relative at Q = {:e} kg/s (the small-flow model's cost: the straight-pipe \
+         estimate of the centripetal term of eq. 8, profile factor {}; grows as Q^2)",
+        a.centrifugal_shift, tube.fluid.mass_flow, tube.fluid.profile_factor
+    );
     let _ = writeln!(out, "\nLowest modes (zero flow)");
     let _ = writeln!(out, "  {:>3} {:>14} {:>12}  kind", "#", "omega (rad/s)", "f (Hz)");
     for (i, mode) in a.modes.iter().enumerate() {
@@ -279,6 +285,7 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "time_lag_s2_per_kg": a.time_lag(),
         "phase_difference_rad": a.phase_difference,
         "mass_flow_kg_s": tube.fluid.mass_flow,
+        "centrifugal_shift_relative": a.centrifugal_shift,
         "leading_sensor": a.leading_sensor,
         "sensor_amplitudes_m_per_sqrt_kg": a.sensor_amplitudes,
         "sensors": { "nodes": tube.sensors.nodes, "direction": [tube.sensors.direction[0], tube.sensors.direction[1], tube.sensors.direction[2]] },

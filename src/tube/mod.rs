@@ -21,7 +21,8 @@ pub struct Fluid {
     /// Density `rho~` (kg/m^3).
     pub density: f64,
     /// Velocity profile factor `k~` of eq. (8) (1 uniform, 4/3 laminar). It only multiplies the
-    /// centripetal `v^2` term, which the linearization at small flow drops (section 3.3.1).
+    /// centripetal `v^2` term, which the linearization at small flow drops (section 3.3.1): it
+    /// enters the estimate of what that costs ([`crate::modal::centrifugal`]) alone.
     pub profile_factor: f64,
     /// Mass flow `Q = rho~ A~ v` (kg/s) used for the phase computation (eq. 19) and for the
     /// pressure drop.
