@@ -93,3 +93,150 @@ fn the_u_tube_in_plane_mode_converges_below_the_rigid_limit() {
         assert_eq!(x.dofs, 6 * (tube.path.segments.iter().map(|s| s.elements).sum::<usize>() - 1));
     }
 }
+
+/// A spatial tube described from either end (the same centreline and sections, the segments in
+/// reverse order, rolls and the inlet frame recomputed): the flexible model, the classical beam's
+/// discretization, does not depend on which clamp is the inlet; the rigid reduction does a
+/// little (only the last element stretches, and the last is a different element), by less than
+/// its own model error, the distance to the flexible model.
+#[test]
+fn only_the_rigid_reduction_depends_on_which_end_is_the_inlet() {
+    let forward = coriolis::parse_tube(Z_TUBE, "z tube").expect("valid");
+    let reversed = coriolis::parse_tube(Z_TUBE_REVERSED, "z tube, reversed").expect("valid");
+    let (a, b) = (forward.path.mesh(), reversed.path.mesh());
+    let nodes = a.nodes.len();
+    assert_eq!(nodes, b.nodes.len());
+    for k in 0..nodes {
+        let gap = (a.position(k) - b.position(nodes - 1 - k)).norm();
+        assert!(gap < 1e-12, "node {k}: the reversed description is {gap:e} m off");
+    }
+    let [rigid, flexible] = [Axial::Rigid, Axial::Flexible].map(|axial| {
+        [&forward, &reversed].map(|tube| {
+            let a = analysis(&with_axial(tube, axial), 1);
+            (a.omega, a.sensitivity)
+        })
+    });
+    assert!(common::relative(flexible[0].0, flexible[1].0) < 1e-12, "flexible omega {:?}", flexible);
+    assert!(common::relative(flexible[0].1, flexible[1].1) < 1e-10, "flexible z {:?}", flexible);
+    let reversal = common::relative(rigid[0].0, rigid[1].0);
+    assert!(reversal > 1e-7, "the rigid reduction is not symmetric in its ends: {reversal:e}");
+    for end in 0..2 {
+        let model_error = common::relative(rigid[end].0, flexible[end].0);
+        assert!(reversal < model_error, "reversal {reversal:e} against the model error {model_error:e}");
+    }
+}
+
+/// The tube of [`only_the_rigid_reduction_depends_on_which_end_is_the_inlet`]: straights and
+/// rolled arcs, two sections overridden.
+const Z_TUBE: &str = r#"[material]
+youngs_modulus = 193000000000.0
+shear_modulus = 74000000000.0
+density = 8000.0
+[fluid]
+density = 800.0
+mass_flow = 0.05
+viscosity = 0.002
+[section]
+outer_diameter = 0.02
+inner_diameter = 0.017
+[path]
+start = [0.1, -0.2, 0.3]
+direction = [0.0, 1.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+[[path.segment]]
+kind = "straight"
+length = 0.12
+elements = 3
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 90.0
+roll = 20.0
+elements = 6
+[[path.segment]]
+kind = "straight"
+length = 0.25
+elements = 5
+outer_diameter = 0.022
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 110.0
+roll = 160.0
+elements = 7
+[[path.segment]]
+kind = "straight"
+length = 0.18
+elements = 4
+[[path.segment]]
+kind = "arc"
+radius = 0.1
+angle = 45.0
+roll = -75.0
+elements = 4
+inner_diameter = 0.016
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 3
+[sensors]
+nodes = [5, 25]
+direction = [0.0, 0.0, 1.0]
+"#;
+
+/// [`Z_TUBE`] described from its outlet.
+const Z_TUBE_REVERSED: &str = r#"[material]
+youngs_modulus = 193000000000.0
+shear_modulus = 74000000000.0
+density = 8000.0
+[fluid]
+density = 800.0
+mass_flow = 0.05
+viscosity = 0.002
+[section]
+outer_diameter = 0.02
+inner_diameter = 0.017
+[path]
+start = [0.2621631721364484, 0.3181324928570083, 0.008366860942636653]
+direction = [0.6787853702655429, -0.33196775001290807, 0.6550174303519237]
+normal = [-0.06881107569579875, -0.9168142515933413, -0.39334039194688436]
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 3
+[[path.segment]]
+kind = "arc"
+radius = 0.1
+angle = 45.0
+roll = 0.0
+elements = 4
+inner_diameter = 0.016
+[[path.segment]]
+kind = "straight"
+length = 0.18
+elements = 4
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 110.0
+roll = -75.0
+elements = 7
+[[path.segment]]
+kind = "straight"
+length = 0.25
+elements = 5
+outer_diameter = 0.022
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 90.0
+roll = 160.0
+elements = 6
+[[path.segment]]
+kind = "straight"
+length = 0.12
+elements = 3
+[sensors]
+nodes = [27, 7]
+direction = [0.0, 0.0, 1.0]
+"#;
