@@ -137,7 +137,13 @@ pub enum ModeKind {
     AlongSensor,
     /// Non-planar tube: motion mostly across the sensor direction.
     AcrossSensor,
+    /// No translation to speak of (less than [`TORSION_SHARE`] of the modal mass moves): the
+    /// tube twists about its centreline, as a straight tube's torsion modes do.
+    Torsion,
 }
+
+/// The share of the modal mass in translation below which a mode is [`ModeKind::Torsion`].
+pub const TORSION_SHARE: f64 = 1e-6;
 
 impl ModeKind {
     /// Label used in reports and JSON.
@@ -147,6 +153,7 @@ impl ModeKind {
             ModeKind::InPlane => "in-plane",
             ModeKind::AlongSensor => "along-sensor",
             ModeKind::AcrossSensor => "across-sensor",
+            ModeKind::Torsion => "torsion",
         }
     }
 }
@@ -263,12 +270,21 @@ fn nodal_displacements(transfer: &Transfer<f64>, shape: &DVector<f64>) -> Vec<Ve
     transfer.nodal_motion(shape).iter().map(|u| u.fixed_rows::<3>(0).into_owned()).collect()
 }
 
-/// Summarize a mode of frequency `omega` by the share of its motion along `axis`.
-fn classify(omega: f64, displacements: Vec<Vector3<f64>>, axis: &Vector3<f64>, planar: bool) -> ModeSummary {
+/// Summarize a mode of frequency `omega` (at unit modal mass) by the share of its motion along
+/// `axis`, or as torsion where the masses `lumped` at the nodes (kg) hardly move.
+fn classify(
+    omega: f64,
+    displacements: Vec<Vector3<f64>>,
+    lumped: &[f64],
+    axis: &Vector3<f64>,
+    planar: bool,
+) -> ModeSummary {
     let total: f64 = displacements.iter().map(|u| u.norm_squared()).sum();
     let along: f64 = displacements.iter().map(|u| u.dot(axis).powi(2)).sum();
     let share = along / total;
+    let translating: f64 = displacements.iter().zip(lumped).map(|(u, m)| m * u.norm_squared()).sum();
     let kind = match (planar, share > 0.5) {
+        _ if translating < TORSION_SHARE => ModeKind::Torsion,
         (true, true) => ModeKind::OutOfPlane,
         (true, false) => ModeKind::InPlane,
         (false, true) => ModeKind::AlongSensor,
@@ -695,10 +711,18 @@ fn solve(
         Planarity::Planar(normal) => (true, normal),
         _ => (false, tube.sensors.direction),
     };
+    // Half of each element's mass (tube and fluid) at each of its nodes.
+    let mut lumped = vec![0.0; mesh.nodes.len()];
+    for (k, (section, element)) in mesh.sections.iter().zip(&elements).enumerate() {
+        let p = section.properties();
+        let half = 0.5 * (tube.material.density * p.area + tube.fluid.density * p.fluid_area) * element.initial_length;
+        lumped[k] += half;
+        lumped[k + 1] += half;
+    }
     let summaries = (0..options.mode_count.min(modes.omegas.len()))
         .map(|j| {
             let displacements = nodal_displacements(&transfer, &modes.shapes.column(j).into_owned());
-            classify(modes.omegas[j], displacements, &reference_axis, planar)
+            classify(modes.omegas[j], displacements, &lumped, &reference_axis, planar)
         })
         .collect();
 

@@ -50,3 +50,23 @@ fn sensitivity_is_the_same_for_every_direction_across_the_tube() {
         }
     }
 }
+
+/// The torsion mode of a straight tube moves no mass sideways: it is labelled `torsion` in both
+/// models (the share of its rounding-size translations along the sensor axis once labelled it
+/// `across-sensor` in one and `along-sensor` in the other), at the rod's `pi / L sqrt(G / rho)`
+/// (the fluid does not turn with the tube), and no bending mode is.
+#[test]
+fn the_torsion_mode_is_labelled_torsion_in_both_models() {
+    let length = 1.0;
+    let (material, _, _) = common::steel_and_water();
+    let expected = std::f64::consts::PI / length * (material.shear_modulus / material.density).sqrt();
+    for axial in [coriolis::Axial::Rigid, coriolis::Axial::Flexible] {
+        let mut tube = common::straight_tube(length, 64, Vector3::z());
+        tube.axial = axial;
+        let a = analyze(&tube, &Options { mode_count: 12 }).expect("analysis");
+        let torsion: Vec<f64> =
+            a.modes.iter().filter(|m| m.kind == coriolis::analysis::ModeKind::Torsion).map(|m| m.omega).collect();
+        assert_eq!(torsion.len(), 1, "{axial:?}: {:?}", a.modes.iter().map(|m| (m.omega, m.kind)).collect::<Vec<_>>());
+        assert!(common::relative(torsion[0], expected) < 1e-3, "{axial:?}: {} against {expected}", torsion[0]);
+    }
+}

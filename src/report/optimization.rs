@@ -147,7 +147,7 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         ("pressure drop (Pa)", |e| e.pressure_drop),
         ("sensor balance (1)", |e| e.sensors.balance),
         ("sensor amplitude (relative)", |e| e.sensors.relative_amplitude),
-        ("worst constraint (scaled)", |e| e.worst_violation()),
+        ("worst constraint (<= 1e-6 ok)", |e| e.worst_violation()),
     ] {
         let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial), pick(&r.last));
     }
