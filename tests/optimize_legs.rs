@@ -114,6 +114,39 @@ fn cobyla_reaches_the_same_legs_without_gradients() {
     assert!(kkt < 1e-4, "KKT residual {kkt:e}");
 }
 
+/// A run that analysed other designs but ends at its start says so: COBYLA with two analyses
+/// on the legs (its first trial step shortens them, which lowers the time lag) keeps the start,
+/// and the report's warnings name the stall; with its full budget it moves and does not.
+#[test]
+fn a_run_that_ends_at_its_start_is_warned_about() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(PROBLEM).expect("problem");
+    assert!(text.contains("max_evaluations = 100") && text.contains("tube = \""), "the fixture changed");
+    let text = text.replace("max_evaluations = 100", "max_evaluations = 2");
+    let short = dir.path().join("legs_two_analyses.toml");
+    std::fs::write(&short, text.replace("tube = \"", &format!("tube = \"{}/fixtures/", env!("CARGO_MANIFEST_DIR"))))
+        .expect("written");
+    let warnings = |problem: &std::path::Path| {
+        let report = coriolis_json(&[
+            "optimize".as_ref(),
+            problem.as_os_str(),
+            "--method=cobyla".as_ref(),
+            "--quiet".as_ref(),
+            "--json".as_ref(),
+        ]);
+        report["warnings"]
+            .as_array()
+            .expect("warnings")
+            .iter()
+            .map(|w| w.as_str().expect("text").to_string())
+            .collect::<Vec<_>>()
+    };
+    let stalled = warnings(&short);
+    assert!(stalled.iter().any(|w| w.contains("COBYLA ended at its start")), "{stalled:?}");
+    let full = warnings(std::path::Path::new(PROBLEM));
+    assert!(!full.iter().any(|w| w.contains("ended at its start")), "{full:?}");
+}
+
 #[test]
 fn optimized_tube_file_reanalysed_in_a_fresh_process_matches_the_report() {
     let (report, dir, output) = optimize_to_file(PROBLEM, "optimize");

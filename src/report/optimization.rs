@@ -89,7 +89,7 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
         "kkt_residual": kkt_residual(start, &r.last),
-        "warnings": r.last.sensors.warnings(),
+        "warnings": r.last.sensors.warnings().into_iter().chain(stalled(r)).collect::<Vec<_>>(),
     })
 }
 
@@ -178,6 +178,9 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     for warning in r.last.sensors.warnings() {
         let _ = writeln!(out, "WARNING: the optimized design: {warning}");
     }
+    if let Some(warning) = stalled(r) {
+        let _ = writeln!(out, "WARNING: {warning}");
+    }
     let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
     let _ = writeln!(
         out,
@@ -185,6 +188,19 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         kkt_residual(start, &r.last)
     );
     out
+}
+
+/// A run that ended where it started although it analysed other designs: none of them was a
+/// feasible improvement (for instance COBYLA's trial steps across an equality band).
+fn stalled(r: &OptimizationResult) -> Option<String> {
+    (r.evaluations > 1 && r.last.x == r.initial.x).then(|| {
+        format!(
+            "{} ended at its start: none of its {} other designs was a feasible improvement (status {})",
+            r.method.name(),
+            r.evaluations - 1,
+            r.status
+        )
+    })
 }
 
 /// The side-by-side comparison of methods on one problem, z relative to `reference` (the first
@@ -203,6 +219,9 @@ pub fn comparison_text(runs: &[(&str, &OptimizationResult)], reference: f64) -> 
             r.evaluations,
             r.seconds
         );
+    }
+    for warning in runs.iter().filter_map(|(_, r)| stalled(r)) {
+        let _ = writeln!(out, "WARNING: {warning}");
     }
     out
 }
