@@ -263,7 +263,19 @@ impl Check<'_> {
 /// for a syntax error) and the parser's message with line, column and source line, its huge or
 /// tiny numbers in exponent form.
 pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (Option<String>, String)> {
-    let message = |e: toml::de::Error| with_short_numbers(e.to_string().trim_end());
+    // The tables that hold a list, `[[name]]` per entry: written `[name]`, the parser reports a
+    // duplicate key at the second entry, or a map where a list belongs.
+    let single: Vec<&str> = ["path.segment", "shape.node", "variable"]
+        .into_iter()
+        .filter(|name| text.lines().any(|line| line.split('#').next().unwrap_or("").trim() == format!("[{name}]")))
+        .collect();
+    let message = |e: toml::de::Error| {
+        let hints: String = single
+            .iter()
+            .map(|name| format!("\n(`[{name}]` is one table: write each entry as `[[{name}]]`)"))
+            .collect();
+        with_short_numbers(e.to_string().trim_end()) + &hints
+    };
     let document = toml::Deserializer::parse(text).map_err(|e| (None, message(e)))?;
     serde_path_to_error::deserialize(document).map_err(|e| {
         let key = e.path().to_string();

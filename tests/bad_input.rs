@@ -240,6 +240,28 @@ fn unphysical_poisson_ratio() {
     let tube = parse_tube(&text, "auxetic.toml").expect("nu = -0.2 is accepted");
     assert!(tube.warnings().iter().any(|w| w.contains("Poisson")), "{:?}", tube.warnings());
     assert!(common::fixture().warnings().is_empty());
+    // nu a hair above -1 is accepted with a warning that does not round it to the excluded -1.
+    let text = common::fixture_text().replacen("youngs_modulus = 208e9", "youngs_modulus = 1e3", 1);
+    let tube = parse_tube(&text, "nearly -1.toml").expect("nu = -1 + 6e-9 is accepted");
+    let warning = tube.warnings().join("; ");
+    assert!(warning.contains("-0.99999999") && !warning.contains("-1.0000"), "{warning}");
+}
+
+#[test]
+fn a_list_table_written_with_single_brackets_gets_the_double_ones_named() {
+    for (from, to) in
+        [("[[path.segment]]           # outlet leg", "[path.segment]"), ("[[path.segment]]", "[path.segment]")]
+    {
+        let message = error_of(from, to);
+        assert_mentions(&message, &["bad.toml", "write each entry as `[[path.segment]]`"]);
+    }
+}
+
+#[test]
+fn a_range_without_a_unit_reads_without_stray_spaces() {
+    let message = error_of("density = 1000.0", "density = 1000.0\nprofile_factor = 3.0");
+    assert_mentions(&message, &["fluid.profile_factor", "3 is outside the accepted range 1 ..= 2"]);
+    assert!(!message.contains("  ") && !message.ends_with(' '), "{message:?}");
 }
 
 #[test]

@@ -182,6 +182,10 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("name = \"node.0.x\"\nlower = -0.1\nupper = 0.1", "node 0 is not a free node"),
         ("name = \"node.3.rot_z\"\nlower = -4.0\nupper = 0.1", "variable[0].lower"),
         ("name = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\nstep = 1", "step"),
+        (
+            "name = \"segment.0.length\"\nlower = 1e-300\nupper = 1.0",
+            "`segment.0.length` = 1e-300 (in the tube it is 0, the nominal value plus the change, rounded)",
+        ),
     ] {
         let file = dir.join("problem.toml");
         std::fs::write(&file, body(variable)).expect("write");

@@ -430,10 +430,22 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) ->
             // The variable alone must not leave the valid range of a tube (every limit is an
             // interval in one variable, so its two bounds decide).
             for (side, bound) in [("lower", lower), ("upper", upper)] {
-                if let Err(e) = parameter.shaped_tube(tube, bound - nominal).validate() {
+                let shaped = parameter.shaped_tube(tube, bound - nominal);
+                if let Err(e) = shaped.validate() {
+                    // A bound far below the nominal value's rounding reaches the tube as another
+                    // number (a length's lower bound 1e-300 as 0): say which.
+                    let reached = parameter.nominal(&shaped);
+                    let rounded = if reached == bound {
+                        String::new()
+                    } else {
+                        format!(
+                            " (in the tube it is {}, the nominal value plus the change, rounded)",
+                            shown(reached + shift)
+                        )
+                    };
                     return Err(invalid(
                         &format!("{key}.{side}"),
-                        format!("`{name}` = {} would make an invalid tube: {e}", shown(bound + shift)),
+                        format!("`{name}` = {}{rounded} would make an invalid tube: {e}", shown(bound + shift)),
                     ));
                 }
             }

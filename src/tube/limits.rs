@@ -74,12 +74,12 @@ impl Range {
             return fail(format!("must be positive, got {}", shown(value)));
         }
         if value < self.min || value > self.max {
+            let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
             return fail(format!(
-                "{} {unit} is outside the accepted range {} ..= {} {unit}",
+                "{}{unit} is outside the accepted range {} ..= {}{unit}",
                 shown(value),
                 shown(self.min),
                 shown(self.max),
-                unit = self.unit
             ));
         }
         Ok(value)
@@ -176,7 +176,7 @@ impl Tube<f64> {
             return Err(Invalid {
                 key: "material.shear_modulus".to_string(),
                 message: format!(
-                    "Poisson's ratio E / (2 G) - 1 = {poisson:.4} is outside (-1, 0.5]: no isotropic material has \
+                    "Poisson's ratio E / (2 G) - 1 = {poisson} is outside (-1, 0.5]: no isotropic material has \
                      E = {} Pa with G = {} Pa",
                     m.youngs_modulus, m.shear_modulus
                 ),
@@ -261,7 +261,7 @@ impl Tube<f64> {
             return Vec::new();
         }
         vec![format!(
-            "material: Poisson's ratio E / (2 G) - 1 = {poisson:.4} is outside (0, 0.5): auxetic or incompressible \
+            "material: Poisson's ratio E / (2 G) - 1 = {poisson} is outside (0, 0.5): auxetic or incompressible \
              walls are rare; check shear_modulus"
         )]
     }
