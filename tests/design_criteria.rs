@@ -72,6 +72,46 @@ fn a_strongly_turned_element_is_measured_and_warned_about() {
     assert!(!c.warnings().iter().any(|w| w.contains("turn by")), "{:?}", c.warnings());
 }
 
+/// A node moved across the tube without turning its triad makes S-curves of its two elements:
+/// their cubic centrelines (eq. 9) bend by `l^2 / (6 d)` at their ends for a small offset `d`,
+/// which the bend radius (the angle between the end tangents, parallel here) reads as straight;
+/// on the arc the centreline radius is the arc's. A larger offset kinks the tube, and is warned
+/// about.
+#[test]
+fn an_offset_node_bends_its_elements_into_s_curves() {
+    let shifted = |node: usize, offset: f64| {
+        let mut tube = common::fixture();
+        tube.path.node_shapes.push(coriolis::geometry::NodeShape {
+            index: node,
+            offset: Vector3::new(offset, 0.0, 0.0),
+            rotation: Vector3::zeros(),
+        });
+        let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+        let m = coriolis::design::measures::Measures::of(&a, &tube.fluid, tube.fluid.mass_flow);
+        (criteria(&tube, &a, tube.fluid.mass_flow), m)
+    };
+    let offset = 2e-3;
+    let (c, m) = shifted(1, offset);
+    let leg = 0.225f64.hypot(offset);
+    let expected = leg * leg / (6.0 * offset);
+    for e in 0..2 {
+        for radius in coriolis::design::criteria::centreline_radius(&m, e) {
+            assert!(common::relative(radius, expected) < 2e-3, "element {e}: {radius} against l^2/(6d) = {expected}");
+        }
+    }
+    for e in 2..14 {
+        for radius in coriolis::design::criteria::centreline_radius(&m, e) {
+            assert!((radius - 0.15).abs() < 1e-4, "arc element {e}: {radius}");
+        }
+    }
+    assert!((c.smallest_bend_radius - 0.15).abs() < 1e-4, "the bend radius sees the arc alone");
+    assert!(!c.warnings().iter().any(|w| w.contains("cubic centreline")), "{:?}", c.warnings());
+    // An arc node moved by 15 mm in the plane, across its 39 mm elements: a kink.
+    let (c, _) = shifted(5, 0.015);
+    assert!(c.smallest_centreline_radius.2 < 0.5, "{:?}", c.smallest_centreline_radius);
+    assert!(c.warnings().iter().any(|w| w.contains("cubic centreline (eq. 9) of element")), "{:?}", c.warnings());
+}
+
 #[test]
 fn straight_tube_has_no_bend_and_no_clearance() {
     let tube = common::straight_tube(1.0, 8, Vector3::z());

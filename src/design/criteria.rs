@@ -7,6 +7,7 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::Analysis;
+use crate::geometry::path::rotation_between;
 use crate::modal::measurement::along;
 use crate::tube::Tube;
 use nalgebra::Vector3;
@@ -122,6 +123,29 @@ impl SensorView {
     }
 }
 
+/// The radius of the cubic centreline of element `e` (eq. 9: the nodes with their tangents
+/// times `l^0`) at its start and its end, `l^0 / |4 a_near + 2 a_far|` with `a` the rotations from
+/// the node tangents onto the chord (small-angle form of the cubic's end curvature; exact on an
+/// arc, `l^0 / theta`; `l^2 / (6 d)` on the S-curve of a node moved by `d` across the tube, whose
+/// end tangents stay parallel); `+infinity` for a straight element.
+pub fn centreline_radius(m: &Measures<f64>, e: usize) -> [f64; 2] {
+    let step = super::measures::SAMPLES_PER_ELEMENT;
+    let chord = (m.samples[step * (e + 1)] - m.samples[step * e]).normalize();
+    let [start, finish] = [e, e + 1].map(|node| rotation_between(&m.tangents[node], &chord));
+    [(start, finish), (finish, start)].map(|(near, far)| m.lengths[e] / (near * 4.0 + far * 2.0).norm())
+}
+
+/// The smallest [`centreline_radius`] over the elements: radius (m), element, radius over the
+/// element's outer diameter.
+fn smallest_centreline_radius(m: &Measures<f64>) -> (f64, usize, f64) {
+    (0..m.lengths.len())
+        .map(|e| {
+            let radius = centreline_radius(m, e).into_iter().fold(f64::INFINITY, f64::min);
+            (radius, e, radius / m.diameters[e])
+        })
+        .fold((f64::INFINITY, 0, f64::INFINITY), |best, r| if r.0 < best.0 { r } else { best })
+}
+
 /// The design criteria of a tube (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Criteria {
@@ -134,6 +158,11 @@ pub struct Criteria {
     /// Smallest bend radius along the tube, `l^0 / angle(e_1^p, e_1^q)` over the elements (m;
     /// infinite for a straight tube).
     pub smallest_bend_radius: f64,
+    /// Smallest radius of the elements' cubic centrelines (eq. 9) at their ends, with the
+    /// element and the radius over its outer diameter ([`centreline_radius`]; m, infinite for
+    /// a straight tube): unlike the bend radius it sees the S-curve of a node moved across the
+    /// tube without its triad turning along.
+    pub smallest_centreline_radius: (f64, usize, f64),
     /// Smallest distance between parts of the centreline that are far apart along it: the least
     /// `|x(s) - x(t)|` over sample pairs with `|x(s) - x(t)| < |s - t| / 2`, i.e. where the tube
     /// comes back towards itself (no bend of a circle qualifies; m; infinite if none).
@@ -194,6 +223,15 @@ impl Criteria {
         if bend < 0.5 {
             out.push(format!(
                 "a bend radius of {bend:.3} outer diameters is below the tube's outer radius (0.5 diameters)"
+            ));
+        }
+        let (_, element, per_diameter) = self.smallest_centreline_radius;
+        if per_diameter < 0.5 && per_diameter < bend * (1.0 - 1e-6) {
+            out.push(format!(
+                "the cubic centreline (eq. 9) of element {element} bends with a radius of {per_diameter:.3} outer \
+                 diameters at an end, below the tube's outer radius: a kink that the bend radius (the angle between \
+                 the end tangents) does not see, made by a node moved across the tube without its triad turning \
+                 along (give the node a rotation, or move it less)"
             ));
         }
         out.extend(self.sensors.warnings());
@@ -303,6 +341,7 @@ pub fn criteria_under(tube: &Tube<f64>, analysis: &Analysis, selection: &Selecti
         envelope_min: Vector3::from_fn(|a, _| value(Criterion::EnvelopeMin(a))),
         envelope_max: Vector3::from_fn(|a, _| value(Criterion::EnvelopeMax(a))),
         smallest_bend_radius: value(Criterion::BendRadius),
+        smallest_centreline_radius: smallest_centreline_radius(&measures),
         smallest_clearance: value(Criterion::Clearance),
         coriolis_mode: selection.coriolis.map(|j| (j + 1, analysis.modes[j].omega)),
         frequency_ratio: finite(value(Criterion::FrequencyRatio)),

@@ -118,6 +118,21 @@ pub fn tangent_angle<T: Real>(p: &Vector3<T>, q: &Vector3<T>) -> T {
     sine2.sqrt().atan2(p.dot(q))
 }
 
+/// The rotation vector (rad) that turns the unit vector `p` onto the unit vector `q` about their
+/// common normal: `(p x q) atan2(|p x q|, p . q) / |p x q|`, smooth through parallel vectors,
+/// where it is 0 (the factor `atan2(s, c) / s` is even in `s`: `(1 - s^2 / (3 c^2)) / c` near 0).
+pub fn rotation_between<T: Real>(p: &Vector3<T>, q: &Vector3<T>) -> Vector3<T> {
+    let cross = p.cross(q);
+    let (sine2, cosine) = (cross.dot(&cross), p.dot(q));
+    let factor = if sine2.re() <= 1e-12 && cosine.re() > 0.0 {
+        (T::one() - sine2 / (T::c(3.0) * cosine * cosine)) / cosine
+    } else {
+        let sine = sine2.sqrt();
+        sine.atan2(cosine) / sine
+    };
+    cross * factor
+}
+
 impl<T: Real> Path<T> {
     /// The path frame (unit tangent, unit normal) at the start of every segment. After an arc of
     /// `angle` about the bend axis `t x n'` (`n'` the bend normal) the tangent is

@@ -162,6 +162,14 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         r if r.is_finite() => writeln!(out, "  smallest bend radius     {r:.6} m"),
         _ => writeln!(out, "  smallest bend radius     none ({})", Criterion::BendRadius.why_absent()),
     };
+    let (centreline, element, per_diameter) = c.smallest_centreline_radius;
+    if centreline.is_finite() {
+        let _ = writeln!(
+            out,
+            "  centreline radius        {centreline:.6} m ({per_diameter:.3} D, element {element}: the cubic centreline's \
+             radius at an element end, which also sees the S-curve of a node moved without turning)"
+        );
+    }
     let _ = match c.smallest_clearance {
         d if d.is_finite() => {
             writeln!(out, "  smallest clearance       {d:.6} m (between parts of the tube far apart along it)")
@@ -223,6 +231,10 @@ fn criteria_json(c: &Criteria) -> Value {
     let optional = [
         ("smallest_bend_radius_m", Some(c.smallest_bend_radius).filter(|r| *r != f64::INFINITY).map(|r| json!(r))),
         ("smallest_clearance_m", Some(c.smallest_clearance).filter(|r| *r != f64::INFINITY).map(|r| json!(r))),
+        (
+            "smallest_centreline_radius_m",
+            Some(c.smallest_centreline_radius.0).filter(|r| *r != f64::INFINITY).map(|r| json!(r)),
+        ),
         ("coriolis_mode", c.coriolis_mode.map(|(mode, _)| json!(mode))),
         ("coriolis_mode_omega_rad_s", c.coriolis_mode.map(|(_, omega)| json!(omega))),
         ("frequency_ratio", c.frequency_ratio.map(|r| json!(r))),
