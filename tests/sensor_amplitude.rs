@@ -163,3 +163,36 @@ fn gradcheck_and_sweep_warn_about_a_sensor_near_a_node() {
         }
     }
 }
+
+/// On the run-away design z changes by itself over some 1e-8 m of a diameter (a sensor almost
+/// at a node of the mode, z 940 times the start's), far below the difference step of 1e-6 m:
+/// `gradcheck` differences such rows again on the quantity's own scale and passes, where the
+/// differences at the parameter's step were 1000 times off.
+#[test]
+fn the_difference_step_follows_a_quantity_that_changes_fast() {
+    use coriolis::design::optimize::{optimize, Method};
+    use coriolis::sensitivity::finite_difference::step;
+    use coriolis::sensitivity::Parameter;
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
+    let problem = coriolis::design::problem::load_problem(std::path::Path::new(&format!(
+        "{fixtures}/optimize_rolled_omega.toml"
+    )))
+    .expect("problem");
+    let result = optimize(&problem, 0, Method::Slsqp, &|_, _, _| ()).expect("optimization");
+    let tube = result.tube;
+    assert!(result.last.z > 100.0 * result.initial.z, "the run-away design: z {}", result.last.z);
+    let parameters: Vec<Parameter> = ["segment.0.outer_diameter", "segment.0.length", "node.20.z"]
+        .iter()
+        .map(|name| Parameter::parse(name, &tube).expect("name"))
+        .collect();
+    let check = coriolis::verification::check::gradient_check(
+        &tube,
+        &parameters,
+        &[Criterion::Sensitivity, Criterion::TimeLag],
+        &mut |_| (),
+    )
+    .expect("check");
+    assert!(check.rows.iter().all(|r| r.pass), "{:?}", check.rows.iter().filter(|r| !r.pass).collect::<Vec<_>>());
+    let diameter = check.rows.iter().find(|r| r.parameter == "segment.0.outer_diameter").expect("row");
+    assert!(diameter.fd_step < 0.1 * step(&parameters[0], &tube), "refined: {:e}", diameter.fd_step);
+}

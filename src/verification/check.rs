@@ -5,7 +5,7 @@
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::rates::{dual_measures, HandRates};
 use crate::design::{Criterion, Measures, Selection};
-use crate::sensitivity::finite_difference::{central_difference, step};
+use crate::sensitivity::finite_difference::{central_difference, step, RELATIVE_STEP};
 use crate::sensitivity::parameter::{Diameter, Parameter};
 use crate::tube::Tube;
 
@@ -192,7 +192,10 @@ pub fn listed_modes(tube: &Tube<f64>) -> usize {
 }
 
 /// Run the three-way check of `criteria` for `parameters`, `progress` told after each parameter. A criterion that is the least or
-/// largest of several members is checked through its active member at the nominal design.
+/// largest of several members is checked through its active member at the nominal design. A
+/// row whose differences disagree, and whose quantity changes over a shorter scale than the
+/// parameter's step (`RELATIVE_STEP |value / rate|`), is differenced again on that scale, if
+/// their rounding there stays below the rate; its `fd_step` says which step it took.
 pub fn gradient_check(
     tube: &Tube<f64>,
     parameters: &[Parameter],
@@ -250,8 +253,8 @@ pub fn gradient_check(
                 *d = d.max((r - e).abs());
             }
         }
-        for (i, probe) in probes.iter().enumerate() {
-            let (d, f, hd) = (dual[i], fd[i], exact[i]);
+        let row = |i: usize, f: f64, h: f64| {
+            let (d, hd) = (dual[i], exact[i]);
             let (exact_floor, difference_floor) = floors(rounding[i], scatter[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
@@ -260,11 +263,11 @@ pub fn gradient_check(
             let pass = rel_hand_dual <= EXACT_TOLERANCE
                 && rel_hand_fd <= DIFFERENCE_TOLERANCE
                 && rel_dual_fd <= DIFFERENCE_TOLERANCE;
-            rows.push(CheckRow {
+            CheckRow {
                 parameter: parameter.name(),
                 unit: parameter.unit(),
-                quantity: probe.criterion.name(),
-                quantity_unit: probe.criterion.unit(),
+                quantity: probes[i].criterion.name(),
+                quantity_unit: probes[i].criterion.unit(),
                 hand: hd,
                 dual: d,
                 fd: f,
@@ -273,8 +276,26 @@ pub fn gradient_check(
                 rel_hand_fd,
                 rel_dual_fd,
                 pass,
-            });
+            }
+        };
+        let mut checked: Vec<CheckRow> = (0..probes.len()).map(|i| row(i, fd[i], h)).collect();
+        // A quantity that changes over a shorter scale than the parameter's step (z of a sensor
+        // near a node of the drive mode, which changes by itself over 1e-8 m of a diameter):
+        // differences again with the step on that scale, `RELATIVE_STEP |value / rate|` from the
+        // dual rate, where that is smaller, as long as their rounding stays below the rate itself.
+        let short = |i: usize| RELATIVE_STEP * (values[i] / dual[i]).abs();
+        let refine: Vec<usize> =
+            (0..probes.len()).filter(|&i| !checked[i].pass && dual[i] != 0.0 && short(i) < 0.5 * h).collect();
+        if let Some(finer) = refine.iter().map(|&i| short(i)).reduce(f64::min) {
+            let resolvable = |i: usize| floors(rounding[i], scatter[i], 1.0, finer).1 <= dual[i].abs();
+            let fd = central_difference(tube, parameter, finer, &options, &|a: &Analysis| {
+                probe_values(&probes, a, &selection, tube)
+            })?;
+            for &i in refine.iter().filter(|&&i| resolvable(i)) {
+                checked[i] = row(i, fd[i], finer);
+            }
         }
+        rows.extend(checked);
         progress(done + 1);
     }
     Ok(GradientCheck { nominal, skipped, rows })
