@@ -49,11 +49,11 @@ fn legs_grow_until_the_apex_meets_the_box() {
     }
     assert!(result.last.worst_violation() <= 1e-6, "violation {}", result.last.worst_violation());
     // A verified local optimum: the objective's gradient lies in the span of the active ones.
-    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last);
+    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last).expect("gradients");
     assert!(kkt < 1e-4, "KKT residual {kkt:e}");
     // ... which it does not at the start, where only the outlet is held and z/omega still grows
     // with both legs.
-    let start = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.initial);
+    let start = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.initial).expect("gradients");
     assert!(start > 0.1, "KKT residual at the start {start:e}");
     let lag = |e: &coriolis::design::optimize::Evaluation| e.z / e.omega;
     assert!(
@@ -88,7 +88,7 @@ fn an_interior_optimum_reads_a_small_kkt_residual() {
     }
     let gradient = result.last.gradient.iter().map(|g| g.abs()).fold(0.0, f64::max);
     assert!(gradient < 1e-6, "z is stationary there: gradient {gradient:e}");
-    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last);
+    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last).expect("gradients");
     assert!(kkt < 1e-6, "KKT residual {kkt:e}");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -110,7 +110,7 @@ fn cobyla_reaches_the_same_legs_without_gradients() {
         "the final design has them: {:?}",
         result.last.gradient
     );
-    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last);
+    let kkt = coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last).expect("gradients");
     assert!(kkt < 1e-4, "KKT residual {kkt:e}");
 }
 
@@ -321,4 +321,32 @@ fn benchmark_optimum_reanalysed_in_a_fresh_process_meets_every_constraint() {
     assert!(z > 1.5 * report["initial"]["sensitivity_rad_s_per_kg"].as_f64().expect("initial z"));
     assert!(named["wall_stress"].as_f64().is_some(), "the written tube carries the design pressure");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A straight tube's drive frequency is repeated (its two bending planes), so its mode has no
+/// derivatives: SLSQP refuses the start, naming the reason, while COBYLA, which needs none,
+/// optimizes it and reports no KKT residual.
+#[test]
+fn a_repeated_drive_frequency_leaves_cobyla_without_a_kkt_residual() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let tube = concat!(
+        "[material]\nyoungs_modulus = 2e11\nshear_modulus = 8e10\ndensity = 7800.0\n",
+        "[fluid]\ndensity = 1000.0\n[section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n",
+        "[path]\nstart = [0.0, 0.0, 0.0]\ndirection = [1.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\n",
+        "[[path.segment]]\nkind = \"straight\"\nlength = 1.0\nelements = 8\n",
+        "[sensors]\nnodes = [2, 6]\ndirection = [0.0, 0.0, 1.0]\n"
+    );
+    std::fs::write(dir.path().join("straight.toml"), tube).expect("tube written");
+    let problem = concat!(
+        "tube = \"straight.toml\"\nobjective = \"maximize omega\"\nmax_evaluations = 8\n",
+        "constraints = [\"length >= 0.9\"]\n[[variable]]\nname = \"segment.0.length\"\nlower = 0.8\nupper = 1.2\n"
+    );
+    let file = dir.path().join("problem.toml");
+    std::fs::write(&file, problem).expect("problem written");
+    let problem = load_problem(&file).expect("the start is analysed without derivatives");
+    let error = optimize(&problem, 0, Method::Slsqp, &|_, _, _| {}).expect_err("no derivatives").to_string();
+    assert!(error.contains("repeated"), "{error}");
+    let result = optimize(&problem, 0, Method::Cobyla, &|_, _, _| {}).expect("COBYLA runs");
+    assert!(result.last.x[0] < 1.0, "a shorter tube is stiffer: {:?}", result.last.x);
+    assert_eq!(coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last), None);
 }

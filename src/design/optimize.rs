@@ -14,7 +14,7 @@ use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
 use super::problem::{Constraint, Problem, Relation, Start};
 use super::rates::HandRates;
-use crate::analysis::{analyze_with_state, AnalysisError, Options};
+use crate::analysis::{analyze_mesh, analyze_with_state, AnalysisError, Options};
 use crate::tube::Tube;
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -58,6 +58,9 @@ pub struct Evaluation {
     pub pressure_drop: f64,
     /// How the sensors see the drive mode.
     pub sensors: SensorView,
+    /// Whether `gradient` and the constraints' gradients hold the rates (a derivative-free
+    /// evaluation leaves them zero).
+    pub has_gradients: bool,
 }
 
 impl Evaluation {
@@ -173,7 +176,14 @@ fn evaluate_scaled(
     gradients: bool,
 ) -> Result<Evaluation, AnalysisError> {
     let tube = start.tube_at(x);
-    let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())?;
+    // The rates need the solved state; a derivative-free evaluation takes the fast analysis,
+    // which also serves a repeated drive frequency (a straight tube), whose mode has no rates.
+    let (analysis, state) = if gradients {
+        let (analysis, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default())?;
+        (analysis, Some(state))
+    } else {
+        (analyze_mesh(&tube, tube.path.mesh(), &Options::default())?, None)
+    };
     let flow = problem.pressure_mass_flow;
     let n = x.len();
     let measures = Measures::of(&analysis, &tube.fluid, flow);
@@ -181,11 +191,12 @@ fn evaluate_scaled(
     // The objective's criterion, then each constraint's.
     let read: Vec<Criterion> =
         std::iter::once(problem.objective.criterion).chain(problem.constraints.iter().map(|c| c.criterion)).collect();
-    let mut tables = if gradients {
-        let parameters: Vec<_> = start.variables.iter().map(|v| v.parameter).collect();
-        HandRates::new(&tube, &analysis, &state, flow, &read)?.member_rates(&parameters, &read, &selection)
-    } else {
-        Vec::new()
+    let mut tables = match &state {
+        Some(state) => {
+            let parameters: Vec<_> = start.variables.iter().map(|v| v.parameter).collect();
+            HandRates::new(&tube, &analysis, state, flow, &read)?.member_rates(&parameters, &read, &selection)
+        }
+        None => Vec::new(),
     }
     .into_iter();
     let mut members = |c: &Criterion| Members::of(c, &measures, &selection, tables.next(), n);
@@ -214,6 +225,7 @@ fn evaluate_scaled(
         z: analysis.sensitivity,
         pressure_drop: measures.pressure_drop,
         sensors: SensorView::of(&tube, &analysis),
+        has_gradients: gradients,
     })
 }
 
@@ -507,12 +519,16 @@ pub fn optimize(
         _ => returned,
     };
     // A derivative-free run has no gradients: one more (uncounted) evaluation with them, so
-    // that the final design's KKT residual can be checked like that of a gradient-based run.
+    // that the final design's KKT residual can be checked like that of a gradient-based run;
+    // a design with a repeated drive frequency has none, and keeps its values alone.
     let last = if gradients {
         last
     } else {
-        evaluate_scaled(problem, origin, &last.x, scale, true)
-            .map_err(|cause| OptimizationError::Design { x: last.x.clone(), cause })?
+        match evaluate_scaled(problem, origin, &last.x, scale, true) {
+            Ok(with_rates) => with_rates,
+            Err(AnalysisError::RepeatedDriveFrequency) => last,
+            Err(cause) => return Err(OptimizationError::Design { x: last.x.clone(), cause }),
+        }
     };
     let evaluations = count.into_inner();
     Ok(OptimizationResult {
@@ -537,8 +553,12 @@ pub fn optimize(
 /// Relative to the gradient where that is at least the objective's start value per span, and
 /// absolute below, so that an interior optimum, where the gradient vanishes, reads near 0, not
 /// as the noise of a vanishing ratio. The non-negative least squares is solved exactly by
-/// Lawson and Hanson's active-set method. Needs the gradients (every final design has them).
-pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
+/// Lawson and Hanson's active-set method. `None` without gradients (a final design with a
+/// repeated drive frequency, whose mode has no rates).
+pub fn kkt_residual(start: &Start, e: &Evaluation) -> Option<f64> {
+    if !e.has_gradients {
+        return None;
+    }
     let n = e.x.len();
     let span: Vec<f64> = start.variables.iter().map(|v| v.upper - v.lower).collect();
     let mut columns: Vec<Vec<f64>> = e
@@ -559,11 +579,11 @@ pub fn kkt_residual(start: &Start, e: &Evaluation) -> f64 {
     let g = nalgebra::DVector::from_fn(n, |i, _| e.gradient[i] * span[i]);
     let scale = g.norm().max(1.0);
     if columns.is_empty() {
-        return g.norm() / scale;
+        return Some(g.norm() / scale);
     }
     let a = nalgebra::DMatrix::from_fn(n, columns.len(), |i, j| columns[j][i]);
     let mu = non_negative_least_squares(&a, &(-&g));
-    (&g + a * mu).norm() / scale
+    Some((&g + a * mu).norm() / scale)
 }
 
 /// `argmin |A x - b|` over `x >= 0`: Lawson and Hanson's active-set method ("Solving Least

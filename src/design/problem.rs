@@ -25,7 +25,7 @@
 
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
-use crate::analysis::{analyze_with_state, Options};
+use crate::analysis::{analyze_mesh, Options};
 use crate::input::{load_tube, InputError};
 
 use crate::sensitivity::{Parameter, ParameterError};
@@ -308,7 +308,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             format!("must be 1 ..= {MAX_EVALUATIONS} analyses, got {}", raw.max_evaluations),
         ));
     }
-    let (start, _) = analyze_with_state(tube, tube.path.mesh(), &Options::default())
+    let start = analyze_mesh(tube, tube.path.mesh(), &Options::default())
         .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
     let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
     let selection = Selection::of(&start);

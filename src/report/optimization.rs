@@ -74,7 +74,7 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
             })
         })
         .collect();
-    json!({
+    let mut report = json!({
         "method": r.method.name(),
         "status": r.status,
         "evaluations": r.evaluations,
@@ -88,9 +88,13 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
         "active_constraints": active(&r.last),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
-        "kkt_residual": kkt_residual(start, &r.last),
         "warnings": r.last.sensors.warnings().into_iter().chain(stalled(r)).collect::<Vec<_>>(),
-    })
+    });
+    // Left out where the final design has no derivatives (a repeated drive frequency).
+    if let Some(kkt) = kkt_residual(start, &r.last) {
+        report["kkt_residual"] = json!(kkt);
+    }
+    report
 }
 
 /// The readable optimization report: with several starts, a table of them, then the best
@@ -182,11 +186,13 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         let _ = writeln!(out, "WARNING: {warning}");
     }
     let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
-    let _ = writeln!(
-        out,
-        "KKT residual (projected gradient with the active constraints): {:.2e}",
-        kkt_residual(start, &r.last)
-    );
+    let _ = match kkt_residual(start, &r.last) {
+        Some(kkt) => writeln!(out, "KKT residual (projected gradient with the active constraints): {kkt:.2e}"),
+        None => writeln!(
+            out,
+            "KKT residual: none (the final design's drive frequency is repeated, so its mode has no derivatives)"
+        ),
+    };
     out
 }
 
