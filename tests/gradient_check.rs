@@ -255,3 +255,73 @@ fn differences_follow_the_scale_of_the_shape() {
         }
     }
 }
+
+/// A listed mode 0.02 % below one beyond the list (modes 6 and 7 of this random tube, 3039.98
+/// and 3040.56 rad/s) changes over a far shorter scale than a node's difference step: the check
+/// differences the row again at smaller steps and passes (hand and dual agree to 5e-9; at the
+/// step of 1e-4 m the differences were 11 % off).
+#[test]
+fn a_mode_close_to_one_beyond_the_list_is_differenced_at_a_smaller_step() {
+    let tube = coriolis::parse_tube(NEAR_CROSSING, "near crossing").expect("valid");
+    let parameter = coriolis::sensitivity::Parameter::parse("node.1.z", &tube).expect("name");
+    let criterion = coriolis::design::Criterion::parse("mode.6.omega", 6).expect("name");
+    let check =
+        coriolis::verification::check::gradient_check(&tube, &[parameter], &[criterion], &mut |_| ()).expect("check");
+    let row = &check.rows[0];
+    assert!(row.pass, "{row:?}");
+    let default = coriolis::sensitivity::finite_difference::step(&parameter, &tube);
+    assert!(row.fd_step < 0.1 * default, "step {:e} against {default:e}", row.fd_step);
+}
+
+/// The tube of [`a_mode_close_to_one_beyond_the_list_is_differenced_at_a_smaller_step`].
+const NEAR_CROSSING: &str = r#"# random tube seed 2014, 10 elements, titanium, mercury
+[material]
+youngs_modulus = 110000000000.0
+shear_modulus = 41000000000.0
+density = 4500.0
+
+[fluid]
+density = 13500.0
+viscosity = 0.0015
+mass_flow = 0.002597
+
+[section]
+outer_diameter = 0.0143323
+inner_diameter = 0.0124168
+
+[path]
+start = [0.275905729875, 0.891901820567, 0.023746326844]
+direction = [-0.518411770425, -0.664514308446, -0.538209968465]
+normal = [-0.833264337954, 0.533973063703, 0.143329377075]
+
+[[path.segment]]
+kind = "straight"
+length = 0.292087
+elements = 3
+outer_diameter = 0.0140386
+
+[[path.segment]]
+kind = "arc"
+radius = 0.1913
+angle = 77.4659
+roll = 53.5338
+elements = 6
+
+[[path.segment]]
+kind = "straight"
+length = 0.12197
+elements = 1
+inner_diameter = 0.012325
+
+[sensors]
+nodes = [3, 6]
+direction = [-0.708705638199, 0.315253659453, 0.631150892091]
+
+[model]
+axial = "flexible"
+
+[[shape.node]]
+index = 8
+offset = [-0.002368313724, -0.002601058299, -0.004160995242]
+rotation = [-0.063198558447, 0.009173294161, 0.070407719704]
+"#;

@@ -193,9 +193,9 @@ pub fn listed_modes(tube: &Tube<f64>) -> usize {
 
 /// Run the three-way check of `criteria` for `parameters`, `progress` told after each parameter. A criterion that is the least or
 /// largest of several members is checked through its active member at the nominal design. A
-/// row whose differences disagree, and whose quantity changes over a shorter scale than the
-/// parameter's step (`RELATIVE_STEP |value / rate|`), is differenced again on that scale, if
-/// their rounding there stays below the rate; its `fd_step` says which step it took.
+/// row whose exact rates agree and whose differences do not is differenced again at smaller
+/// steps (the quantity's own scale `RELATIVE_STEP |value / rate|`, then `h / 16`, `h / 256`)
+/// while their rounding stays below the rate; its `fd_step` says which step it took.
 pub fn gradient_check(
     tube: &Tube<f64>,
     parameters: &[Parameter],
@@ -279,19 +279,34 @@ pub fn gradient_check(
             }
         };
         let mut checked: Vec<CheckRow> = (0..probes.len()).map(|i| row(i, fd[i], h)).collect();
-        // A quantity that changes over a shorter scale than the parameter's step (z of a sensor
-        // near a node of the drive mode, which changes by itself over 1e-8 m of a diameter):
-        // differences again with the step on that scale, `RELATIVE_STEP |value / rate|` from the
-        // dual rate, where that is smaller, as long as their rounding stays below the rate itself.
+        // Rows whose exact rates agree but whose differences do not may see a quantity that
+        // changes over a far shorter scale than the parameter's step: z of a sensor near a node
+        // of the drive mode (1e-8 m of a diameter), a listed mode close to one beyond the list,
+        // a pressure drop whose bend losses set in at a microradian's turn of a straight element.
+        // They are differenced again at smaller steps, on the quantity's own scale
+        // `RELATIVE_STEP |value / rate|` (from the dual rate) where that is below the step, then
+        // at h / 16 and h / 256, each row only where the differences' rounding stays below its
+        // rate, until it agrees; `fd_step` says which step a row took.
         let short = |i: usize| RELATIVE_STEP * (values[i] / dual[i]).abs();
-        let refine: Vec<usize> =
-            (0..probes.len()).filter(|&i| !checked[i].pass && dual[i] != 0.0 && short(i) < 0.5 * h).collect();
-        if let Some(finer) = refine.iter().map(|&i| short(i)).reduce(f64::min) {
-            let resolvable = |i: usize| floors(rounding[i], scatter[i], 1.0, finer).1 <= dual[i].abs();
+        let retry = |checked: &[CheckRow]| -> Vec<usize> {
+            (0..probes.len())
+                .filter(|&i| !checked[i].pass && checked[i].rel_hand_dual <= EXACT_TOLERANCE && dual[i] != 0.0)
+                .collect()
+        };
+        let own = retry(&checked).iter().map(|&i| short(i)).filter(|&s| s < 0.5 * h).reduce(f64::min);
+        for finer in own.into_iter().chain([h / 16.0, h / 256.0]) {
+            let rows_left = retry(&checked);
+            let resolvable: Vec<usize> = rows_left
+                .into_iter()
+                .filter(|&i| floors(rounding[i], scatter[i], 1.0, finer).1 <= dual[i].abs())
+                .collect();
+            if resolvable.is_empty() {
+                continue;
+            }
             let fd = central_difference(tube, parameter, finer, &options, &|a: &Analysis| {
                 probe_values(&probes, a, &selection, tube)
             })?;
-            for &i in refine.iter().filter(|&&i| resolvable(i)) {
+            for i in resolvable {
                 checked[i] = row(i, fd[i], finer);
             }
         }
