@@ -350,3 +350,129 @@ fn a_repeated_drive_frequency_leaves_cobyla_without_a_kkt_residual() {
     assert!(result.last.x[0] < 1.0, "a shorter tube is stiffer: {:?}", result.last.x);
     assert_eq!(coriolis::design::optimize::kkt_residual(&problem.starts[0], &result.last), None);
 }
+
+/// A problem that no design meets (element 6 of this spatial tube turns by 0.369 rad whatever
+/// the variables do, against `element_turn <= 0.35`): the run reports the least infeasible
+/// design it saw, never one farther from feasibility than its start (SLSQP's last iterate, worst
+/// constraint 0.76 against the start's 0.052, was reported, and `--write-infeasible` wrote it).
+#[test]
+fn an_unreachable_problem_reports_its_least_infeasible_design() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("a1.toml"), UNREACHABLE_TUBE).expect("tube written");
+    let file = dir.path().join("unreachable.toml");
+    std::fs::write(&file, UNREACHABLE_PROBLEM).expect("problem written");
+    let problem = load_problem(&file).expect("problem");
+    for method in [Method::Slsqp, Method::Cobyla] {
+        let result = optimize(&problem, 0, method, &|_, _, _| {}).expect("runs");
+        let (start, last) = (result.initial.worst_violation(), result.last.worst_violation());
+        assert!(last > coriolis::design::optimize::FEASIBILITY_TOLERANCE, "{}: nothing is feasible", method.name());
+        assert!(last <= start, "{}: reported {last:e} against the start's {start:e}", method.name());
+    }
+}
+
+/// The tube of [`an_unreachable_problem_reports_its_least_infeasible_design`].
+const UNREACHABLE_TUBE: &str = r#"# spatial tube A1: straight, arc, rolled arc, straight
+[material]
+youngs_modulus = 193e9
+shear_modulus = 74e9
+density = 8000.0
+
+[fluid]
+density = 1000.0
+mass_flow = 0.05
+viscosity = 1e-3
+
+[section]
+outer_diameter = 0.0127
+inner_diameter = 0.0109
+
+[path]
+start = [0.0, 0.0, 0.0]
+direction = [0.0, 0.0, 1.0]
+normal = [1.0, 0.0, 0.0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.15
+elements = 3
+
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 120.0
+elements = 6
+
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 120.0
+roll = 60.0
+elements = 6
+
+[[path.segment]]
+kind = "straight"
+length = 0.15
+elements = 3
+
+[sensors]
+nodes = [5, 13]
+direction = [0.0, 1.0, 0.0]
+
+[[shape.node]]
+index = 7
+offset = [0.001, 0.0, -0.001]
+rotation = [0.0, 0.02, 0.0]
+"#;
+
+/// Its problem.
+const UNREACHABLE_PROBLEM: &str = r#"tube = "a1.toml"
+objective = "maximize z"
+max_evaluations = 60
+constraints = [
+  "omega >= 700",
+  "sensor_amplitude >= 0.8 * start",
+  "element_turn <= 0.35",
+  "bend_radius_per_diameter >= 3",
+  "pressure_drop <= 1.5 * start",
+  "length == start",
+  "outlet.z <= 0.5",
+  "mode_separation >= 0.1",
+]
+
+[[variable]]
+name = "segment.0.length"
+lower = 0.1
+upper = 0.25
+
+[[variable]]
+name = "segment.3.length"
+lower = 0.1
+upper = 0.25
+
+[[variable]]
+name = "segment.1.radius"
+lower = 0.04
+upper = 0.09
+
+[[variable]]
+name = "node.7.x"
+bounds = "position"
+lower = 0.0
+upper = 0.12
+
+[[variable]]
+name = "node.7.z"
+bounds = "position"
+lower = 0.15
+upper = 0.3
+
+[[variable]]
+name = "node.8.rot_*"
+lower = -0.2
+upper = 0.2
+
+[[variable]]
+name = "outer_diameter"
+lower = 0.0115
+upper = 0.014
+"#;

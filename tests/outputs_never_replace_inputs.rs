@@ -120,11 +120,15 @@ fn an_infeasible_optimization_exits_4_and_keeps_output_unwritten() {
     assert_eq!(out.status.code(), Some(4), "{}", stderr(&out));
     let written = coriolis::load_tube(&s.path("best.toml")).expect("the written tube reads back");
     assert!(written.path.segments.len() == 3);
-    // The feasible problem exits 0 and writes the tube.
+    let header = std::fs::read_to_string(s.path("best.toml")).expect("written");
+    assert!(header.lines().nth(1).is_some_and(|l| l.starts_with("# INFEASIBLE (written by --write-infeasible)")));
+    // The feasible problem exits 0 and writes the tube, its header naming the objective.
     let s = Scratch::new("feasible", "");
     let out = s.run(&["optimize", "problem.toml", "--quiet", "--output", "best.toml"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    assert!(s.path("best.toml").exists());
+    let header = std::fs::read_to_string(s.path("best.toml")).expect("written");
+    assert!(!header.contains("INFEASIBLE"), "{header}");
+    assert!(header.lines().next().is_some_and(|l| l.contains(": maximize z = ")), "{header}");
 }
 
 #[test]

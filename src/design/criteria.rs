@@ -230,8 +230,8 @@ impl Criteria {
             out.push(format!(
                 "the cubic centreline (eq. 9) of element {element} bends with a radius of {per_diameter:.3} outer \
                  diameters at an end, below the tube's outer radius: a kink that the bend radius (the angle between \
-                 the end tangents) does not see, made by a node moved across the tube without its triad turning \
-                 along (give the node a rotation, or move it less)"
+                 the end tangents) does not see, made by a node whose offset and rotation do not match (moved \
+                 across the tube without turning, or turned without moving)"
             ));
         }
         out.extend(self.sensors.warnings());

@@ -426,6 +426,8 @@ pub fn optimize(
     // and then hands back its start.
     let feasible = |e: &Evaluation| e.worst_violation() <= FEASIBILITY_TOLERANCE;
     let best: RefCell<Option<Evaluation>> = RefCell::new(feasible(&initial).then(|| initial.clone()));
+    // The least infeasible design seen, for a run that finds no feasible one.
+    let least = RefCell::new(initial.clone());
     observe(start, 1, &initial);
     let failed = RefCell::new(0usize);
     let evaluate = |y: &[f64]| -> Rc<Evaluation> {
@@ -455,6 +457,9 @@ pub fn optimize(
         observe(start, *count.borrow(), &e);
         if feasible(&e) && best.borrow().as_ref().is_none_or(|b| e.objective < b.objective) {
             *best.borrow_mut() = Some(e.clone());
+        }
+        if e.worst_violation() < least.borrow().worst_violation() {
+            *least.borrow_mut() = e.clone();
         }
         let e = Rc::new(e);
         *cache.borrow_mut() = Some(Rc::clone(&e));
@@ -514,8 +519,11 @@ pub fn optimize(
     let returned = to_si(&y);
     let returned = evaluate_scaled(problem, origin, &returned, scale, gradients)
         .map_err(|cause| OptimizationError::Design { x: returned, cause })?;
+    let least = least.into_inner();
     let last = match best.into_inner() {
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,
+        // Nothing feasible: the design closest to it, not the method's last iterate.
+        None if least.worst_violation() < returned.worst_violation() => least,
         _ => returned,
     };
     // A derivative-free run has no gradients: one more (uncounted) evaluation with them, so

@@ -35,14 +35,14 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     );
     let _ = writeln!(
         out,
-        "{:<32} {:<26} {:>14} {:>14} {:>14} {:>10} {:>9} {:>9} {:>9}  verdict",
+        "{:<32} {:<26} {:>17} {:>17} {:>17} {:>10} {:>9} {:>9} {:>9}  verdict",
         "parameter", "criterion", "hand", "dual", "fd", "fd step", "hand/dual", "hand/fd", "dual/fd"
     );
     for r in &check.rows {
         let [hand, dual, fd, step, hand_dual, hand_fd, dual_fd] = numbers(r);
         let _ = writeln!(
             out,
-            "{:<32} {:<26} {hand:>14.6e} {dual:>14.6e} {fd:>14.6e} {step:>10.2e} {hand_dual:>9.1e} {hand_fd:>9.1e} {dual_fd:>9.1e}  {}",
+            "{:<32} {:<26} {hand:>17.9e} {dual:>17.9e} {fd:>17.9e} {step:>10.2e} {hand_dual:>9.1e} {hand_fd:>9.1e} {dual_fd:>9.1e}  {}",
             format!("{} ({})", r.parameter, r.unit),
             r.quantity,
             if r.pass { "PASS" } else { "FAIL" }

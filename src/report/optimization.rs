@@ -153,7 +153,8 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         ("sensor amplitude (relative)", |e| e.sensors.relative_amplitude),
         ("worst constraint (<= 1e-6 ok)", |e| e.worst_violation()),
     ] {
-        let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial), pick(&r.last));
+        // `+ 0.0`: a worst constraint of -0 prints as 0.
+        let _ = writeln!(out, "{name:>28} {:>16.6e} {:>16.6e}", pick(&r.initial) + 0.0, pick(&r.last) + 0.0);
     }
     let shown_above = [Criterion::Omega, Criterion::Sensitivity, Criterion::TimeLag, Criterion::PressureDrop];
     for ((criterion, initial), (_, last)) in
@@ -221,7 +222,7 @@ pub fn comparison_text(runs: &[(&str, &OptimizationResult)], reference: f64) -> 
             out,
             "{name:<8} {:>14.4} {:>18.2e} {:>10} {:>10.3}",
             r.last.z / reference,
-            r.last.worst_violation(),
+            r.last.worst_violation() + 0.0,
             r.evaluations,
             r.seconds
         );
