@@ -105,6 +105,14 @@ fn an_offset_node_bends_its_elements_into_s_curves() {
         }
     }
     assert!((c.smallest_bend_radius - 0.15).abs() < 1e-4, "the bend radius sees the arc alone");
+    // The chord skew `a_p + a_q` of the two S-curves, 2 d / l about the plane normal; 0 on the arc.
+    let selection = coriolis::design::Selection::of(
+        &analyze_mesh(&common::fixture(), common::fixture().path.mesh(), &Options::default()).expect("analysis"),
+    );
+    let skews = coriolis::design::Criterion::ElementSkew.members(&m, &selection);
+    let expected = 2.0 * (offset / 0.225f64).atan();
+    assert!(common::relative(c.value(coriolis::design::Criterion::ElementSkew), expected) < 1e-9, "{skews:?}");
+    assert!(skews[12..].iter().all(|s| s.abs() < 1e-12), "the arc and the other leg are not skewed");
     assert!(!c.warnings().iter().any(|w| w.contains("cubic centreline")), "{:?}", c.warnings());
     // An arc node moved by 15 mm in the plane, across its 39 mm elements: a kink.
     let (c, _) = shifted(5, 0.015);

@@ -27,10 +27,14 @@ fn members_agree(tube: &Tube<f64>, names: &[&str]) {
             // Relative 1e-8, or 1e-12 of the largest member rate, or 1e-10 of the value over the
             // parameter's scale: an exact zero rate carries rounding of that size (a rigid turn
             // of the tube, which leaves the frequencies unchanged, sums large cancelling rates).
+            // An angle's value is taken as at least a radian: an arc's chord skew, 0 by geometry,
+            // is the rounding of positions (1e-16 rad), and so are its rates (1e-14 per m).
+            let natural = if criterion.unit() == "rad" { 1.0 } else { 0.0 };
             let largest = d.iter().filter(|x| x.re.is_finite()).fold(0.0_f64, |m, x| m.max(x.eps.abs()));
             for (k, (h, d)) in h.iter().zip(&d).enumerate().filter(|(_, (h, _))| h.re.is_finite()) {
                 assert!(
-                    (h.eps - d.eps).abs() <= 1e-8 * d.eps.abs() + (1e-12 * largest + 1e-10 * d.re.abs() / scale),
+                    (h.eps - d.eps).abs()
+                        <= 1e-8 * d.eps.abs() + (1e-12 * largest + 1e-10 * d.re.abs().max(natural) / scale),
                     "{name}: {} member {k}: hand {:e} vs dual {:e}",
                     criterion.name(),
                     h.eps,

@@ -192,11 +192,14 @@ fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
         // Relative 1e-5, or 1e-12 of the criterion's largest rate over the four parameters: a
         // rate that vanishes by symmetry is the rounding of its terms (~1e-34 for most; 1e-13
         // for sensor_balance, the difference of the two sensors' equal relative rates of ~80 /m
-        // on this symmetric U), and 1e-20 for a criterion without any rate here.
+        // on this symmetric U), and 1e-20 for a criterion without any rate here; an angle that
+        // is 0 by geometry (the chord skew of the U's elements) carries the rounding of positions,
+        // 1e-16 rad, and its rates 1e-14 per unit (1e-12 of a radian here).
         let largest = rows.iter().filter(|r| r["quantity"] == quantity).map(|r| dual(r).abs()).fold(0.0, f64::max);
+        let angle = if row["quantity_unit"] == "rad" { 1e-12 } else { 0.0 };
         let dual = dual(row);
         assert!(
-            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-12 * largest + 1e-20,
+            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-12 * largest + 1e-20 + angle,
             "{parameter} {quantity}: analyze {hand}, dual {dual}"
         );
     }

@@ -6,7 +6,7 @@
 //! a single smooth quantity. Its rate is the rate of its active member.
 
 use super::measures::{Measures, Selection};
-use crate::geometry::path::tangent_angle;
+use crate::geometry::path::{rotation_between, tangent_angle};
 use crate::scalar::Real;
 
 /// How a criterion is formed from its members.
@@ -69,6 +69,13 @@ pub enum Criterion {
     /// `element_turn`: the largest angle between the two node triads of an element, rad. Eq. (1)
     /// holds while it is small: its torsion and bending terms depend on the cosines of that turn.
     ElementTurn,
+    /// `element_skew`: the largest world-axis component of an element's chord skew against its
+    /// node tangents, `a_p + a_q` with `a` the rotations from the tangents onto the chord (rad):
+    /// 0 on arcs and straights, `2 d / l` on the S-curve of a node moved by `d` across the tube
+    /// without turning (the kink that `bend_radius` does not see). Its members are the
+    /// components with either sign, smooth through 0, so that a bound on it has rates at a
+    /// smooth start.
+    ElementSkew,
     /// `outlet.X`: the outlet clamp's position along axis X, m.
     Outlet(usize),
     /// `outlet_direction.X`: component X of the outlet clamp's tangent.
@@ -92,7 +99,7 @@ impl Criterion {
         for make in [EnvelopeMin, EnvelopeMax, Extent] {
             list.extend((0..3).map(make));
         }
-        list.extend([BendRadius, BendRadiusPerDiameter, Clearance, ClearancePerDiameter, ElementTurn]);
+        list.extend([BendRadius, BendRadiusPerDiameter, Clearance, ClearancePerDiameter, ElementTurn, ElementSkew]);
         list.extend((0..3).map(Outlet));
         list.extend((0..3).map(OutletDirection));
         list
@@ -121,6 +128,7 @@ impl Criterion {
             Clearance => "clearance".into(),
             ClearancePerDiameter => "clearance_per_diameter".into(),
             ElementTurn => "element_turn".into(),
+            ElementSkew => "element_skew".into(),
             Outlet(a) => format!("outlet.{}", AXES[a]),
             OutletDirection(a) => format!("outlet_direction.{}", AXES[a]),
         }
@@ -154,6 +162,7 @@ impl Criterion {
             ["clearance"] => Clearance,
             ["clearance_per_diameter"] => ClearancePerDiameter,
             ["element_turn"] => ElementTurn,
+            ["element_skew"] => ElementSkew,
             ["outlet", a] => Outlet(axis(a)?),
             ["outlet_direction", a] => OutletDirection(axis(a)?),
             _ => {
@@ -173,7 +182,7 @@ impl Criterion {
         match self {
             Omega | ModeOmega(_) => "rad/s",
             SensorAmplitude => "m/sqrt(kg)",
-            ElementTurn => "rad",
+            ElementTurn | ElementSkew => "rad",
             Sensitivity => "rad s/kg",
             TimeLag => "s^2/kg",
             PressureDrop | WallStress => "Pa",
@@ -219,7 +228,7 @@ impl Criterion {
             SensorAmplitude | SensorBalance | ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => {
                 Aggregate::Min
             }
-            EnvelopeMax(_) | ElementTurn | WallStress => Aggregate::Max,
+            EnvelopeMax(_) | ElementTurn | ElementSkew | WallStress => Aggregate::Max,
             _ => Aggregate::Single,
         }
     }
@@ -233,6 +242,7 @@ impl Criterion {
             EnvelopeMin(_) | EnvelopeMax(_) => m.samples.len(),
             BendRadius | BendRadiusPerDiameter => m.lengths.len(),
             ElementTurn => m.turns.len(),
+            ElementSkew => 6 * m.turns.len(),
             // Without a design pressure the tube has no wall stress to speak of: one member, none.
             WallStress if m.hoop_stresses.iter().all(|s| s.re() == 0.0) => 1,
             WallStress => m.hoop_stresses.len(),
@@ -288,6 +298,19 @@ impl Criterion {
                 }
             }),
             ElementTurn => m.turns[k],
+            ElementSkew => {
+                // Member 6 e + 2 axis + side: component `axis` of element e's skew, signed.
+                let (e, axis, side) = (k / 6, (k % 6) / 2, k % 2);
+                let step = super::measures::SAMPLES_PER_ELEMENT;
+                let chord = m.samples[step * (e + 1)] - m.samples[step * e];
+                let chord = chord / chord.norm();
+                let skew = rotation_between(&m.tangents[e], &chord) + rotation_between(&m.tangents[e + 1], &chord);
+                if side == 0 {
+                    skew[axis]
+                } else {
+                    -skew[axis]
+                }
+            }
             WallStress if m.hoop_stresses[k].re() == 0.0 => infinite(),
             WallStress => m.hoop_stresses[k],
             Outlet(a) => m.samples[m.samples.len() - 1][a],
@@ -312,6 +335,8 @@ impl Criterion {
             Extent(a) => samples(Some(s.extremes[a])),
             Clearance | ClearancePerDiameter => samples(s.clearance),
             BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => vec![k],
+            // The chord reads node k, the last sample of the element before.
+            ElementSkew => vec![(k / 6).saturating_sub(1), k / 6],
             Outlet(_) | OutletDirection(_) => vec![last],
         })
     }
@@ -327,6 +352,7 @@ impl Criterion {
         match self {
             EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
             BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => format!("element {k}"),
+            ElementSkew => format!("element {} {}{}", k / 6, ["+", "-"][k % 2], ["x", "y", "z"][(k % 6) / 2]),
             ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
             SensorAmplitude => format!("sensor {}", k + 1),
             SensorBalance => format!("sensor {} over sensor {}", k + 1, 2 - k),

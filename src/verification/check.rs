@@ -82,9 +82,28 @@ fn ulp_mesh(tube: &Tube<f64>, k: usize) -> crate::geometry::path::Mesh<f64> {
     parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * parameter.nominal(tube))
 }
 
+/// The tube turned rigidly by `k` times two units of the last digit (rad) about the axis
+/// `(1, 2, 3) / sqrt(14)`, with its sensor direction and free-form node changes: nothing
+/// physical changes but the rounding of every position, which moves the geometric measures
+/// built from differences of positions (an element's chord skew, 0 on an arc, by 1e-14 rad) as
+/// a re-meshed design does.
+fn turned_tube(tube: &Tube<f64>, k: usize) -> Tube<f64> {
+    let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::new(1.0, 2.0, 3.0));
+    let turn = nalgebra::Rotation3::from_axis_angle(&axis, k as f64 * 2.0 * f64::EPSILON);
+    let mut turned = tube.clone();
+    let path = &mut turned.path;
+    (path.direction, path.normal) = (turn * path.direction, turn * path.normal);
+    for shape in &mut path.node_shapes {
+        (shape.offset, shape.rotation) = (turn * shape.offset, turn * shape.rotation);
+    }
+    turned.sensors.direction = turn * turned.sensors.direction;
+    turned
+}
+
 /// Rounding level of each probed value: the largest change when the outer diameter moves by a
-/// few units of its last digit (far below any physical effect), at least 4 machine epsilons of
-/// the value's size (the tube's size for a position or length, 1 for a ratio).
+/// few units of its last digit (far below any physical effect) or the tube turns rigidly by as
+/// little ([`turned_tube`]), at least 4 machine epsilons of the value's size (the tube's size
+/// for a position or length, 1 for a ratio or an angle).
 fn rounding_of(
     tube: &Tube<f64>,
     probes: &[Probe],
@@ -98,16 +117,23 @@ fn rounding_of(
         .iter()
         .zip(&base)
         .map(|(p, v)| {
+            // An angle's natural size is a radian: a skew of 0 built from chords of positions
+            // carries their rounding, a few 1e-16 rad.
             let natural = match p.criterion.unit() {
                 "m" => size,
-                "1" => 1.0,
+                "1" | "rad" => 1.0,
                 _ => 0.0,
             };
             4.0 * f64::EPSILON * v.abs().max(natural)
         })
         .collect();
-    for k in 1..=8 {
-        let a = analyze_mesh(tube, ulp_mesh(tube, k), &options)?;
+    for k in 1..=12 {
+        let a = if k <= 8 {
+            analyze_mesh(tube, ulp_mesh(tube, k), &options)?
+        } else {
+            let turned = turned_tube(tube, k - 8);
+            analyze_mesh(&turned, turned.path.mesh(), &options)?
+        };
         for (d, (v, b)) in delta.iter_mut().zip(probe_values(probes, &a, selection, tube).iter().zip(&base)) {
             *d = d.max((v - b).abs());
         }
