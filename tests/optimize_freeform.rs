@@ -34,6 +34,9 @@ fn freeform_optimum_has_six_times_the_u_z_and_meets_every_constraint_when_reread
     let z = reread["sensitivity_rad_s_per_kg"].as_f64().expect("z");
     let z_u = u["sensitivity_rad_s_per_kg"].as_f64().expect("z");
     assert!(z >= 6.0 * z_u, "z = {z:e} is {:.2} x the U's", z / z_u);
+    // Smooth: no S-curve kink inside an element (the optimum without the skew bound had one).
+    let warnings = reread["criteria"]["warnings"].as_array().expect("warnings");
+    assert!(!warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains("cubic centreline"))), "{warnings:?}");
     let reported = report["final"]["sensitivity_rad_s_per_kg"].as_f64().expect("reported z");
     assert!((z - reported).abs() <= 1e-9 * z, "re-read {z:e} vs reported {reported:e}");
 
