@@ -199,7 +199,7 @@ pub struct Analysis {
     /// The mode the Coriolis forces excite (0-based in the mode list): among the listed modes
     /// other than the drive, the one with the largest share `|phi_j^T M Im(v)|` (M-orthonormal
     /// `phi_j`) of the flow-induced part of the drive mode `v`, if no mode left out of the list
-    /// can have a larger one ([`coriolis_mode`]); `None` if no other is listed, or if the modes
+    /// can have a larger one (`analysis::coriolis_mode`); `None` if no other is listed, or if the modes
     /// left out may hold it (list more modes).
     pub coriolis_mode: Option<usize>,
     /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
