@@ -220,3 +220,22 @@ fn overlapping_walls_and_too_tight_bends_are_warned_about() {
     assert!(warnings[0].contains("runs through itself") && warnings[0].contains("0.938"), "{}", warnings[0]);
     assert!(warnings[1].contains("0.469 outer diameters"), "{}", warnings[1]);
 }
+
+/// The chord-based criteria read the nodes relative to the inlet, as the element matrices do:
+/// the same U placed 1e9 m away keeps its arc's centreline radius and a skew of rounding (from
+/// the absolute centreline samples they read 8e-6 rad of skew there, noise of the placement).
+#[test]
+fn chord_criteria_do_not_depend_on_where_the_tube_is_placed() {
+    let here = common::fixture();
+    let text = common::fixture_text().replace("start = [-0.15, 0.0, 0.0]", "start = [1e9, -2e9, 3e9]");
+    let there = coriolis::parse_tube(&text, "far U").expect("valid");
+    let view = |tube: &coriolis::Tube<f64>| {
+        let a = analyze_mesh(tube, tube.path.mesh(), &Options::default()).expect("analysis");
+        criteria(tube, &a, tube.fluid.mass_flow)
+    };
+    let (near, far) = (view(&here), view(&there));
+    let skew = |c: &coriolis::design::Criteria| c.value(coriolis::design::Criterion::ElementSkew);
+    assert!(skew(&near) < 1e-13 && skew(&far) < 1e-13, "skew {:e} here, {:e} there", skew(&near), skew(&far));
+    let (a, b) = (near.smallest_centreline_radius.0, far.smallest_centreline_radius.0);
+    assert!(common::relative(a, b) < 1e-12, "centreline radius {a} here, {b} there");
+}

@@ -7,7 +7,6 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::Analysis;
-use crate::geometry::path::rotation_between;
 use crate::modal::measurement::along;
 use crate::tube::Tube;
 use nalgebra::Vector3;
@@ -129,10 +128,8 @@ impl SensorView {
 /// arc, `l^0 / theta`; `l^2 / (6 d)` on the S-curve of a node moved by `d` across the tube, whose
 /// end tangents stay parallel); `+infinity` for a straight element.
 pub fn centreline_radius(m: &Measures<f64>, e: usize) -> [f64; 2] {
-    let step = super::measures::SAMPLES_PER_ELEMENT;
-    let chord = (m.samples[step * (e + 1)] - m.samples[step * e]).normalize();
-    let [start, finish] = [e, e + 1].map(|node| rotation_between(&m.tangents[node], &chord));
-    [(start, finish), (finish, start)].map(|(near, far)| m.lengths[e] / (near * 4.0 + far * 2.0).norm())
+    let [start, end] = m.chord_turns(e);
+    [(start, end), (end, start)].map(|(near, far)| m.lengths[e] / (near * 4.0 + far * 2.0).norm())
 }
 
 /// The smallest [`centreline_radius`] over the elements: radius (m), element, radius over the

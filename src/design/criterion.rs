@@ -6,7 +6,7 @@
 //! a single smooth quantity. Its rate is the rate of its active member.
 
 use super::measures::{Measures, Selection};
-use crate::geometry::path::{rotation_between, tangent_angle};
+use crate::geometry::path::tangent_angle;
 use crate::scalar::Real;
 
 /// How a criterion is formed from its members.
@@ -301,10 +301,8 @@ impl Criterion {
             ElementSkew => {
                 // Member 6 e + 2 axis + side: component `axis` of element e's skew, signed.
                 let (e, axis, side) = (k / 6, (k % 6) / 2, k % 2);
-                let step = super::measures::SAMPLES_PER_ELEMENT;
-                let chord = m.samples[step * (e + 1)] - m.samples[step * e];
-                let chord = chord / chord.norm();
-                let skew = rotation_between(&m.tangents[e], &chord) + rotation_between(&m.tangents[e + 1], &chord);
+                let [start, end] = m.chord_turns(e);
+                let skew = start + end;
                 if side == 0 {
                     skew[axis]
                 } else {
@@ -335,8 +333,7 @@ impl Criterion {
             Extent(a) => samples(Some(s.extremes[a])),
             Clearance | ClearancePerDiameter => samples(s.clearance),
             BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => vec![k],
-            // The chord reads node k, the last sample of the element before.
-            ElementSkew => vec![(k / 6).saturating_sub(1), k / 6],
+            ElementSkew => vec![k / 6],
             Outlet(_) | OutletDirection(_) => vec![last],
         })
     }

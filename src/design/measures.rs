@@ -10,7 +10,7 @@ use super::pressure::pressure_drop_pascal;
 use crate::analysis::Analysis;
 use crate::element::inertia::hermite;
 use crate::geometry::euler::{tangent, turn_angle};
-use crate::geometry::path::Mesh;
+use crate::geometry::path::{rotation_between, Mesh};
 use crate::scalar::Real;
 use crate::tube::Fluid;
 use nalgebra::Vector3;
@@ -63,6 +63,9 @@ pub struct Measures<T> {
     pub turns: Vec<T>,
     /// Centreline samples (m): the inlet, then `SAMPLES_PER_ELEMENT` per element.
     pub samples: Vec<Vector3<T>>,
+    /// Each element's unit chord, from its nodes' positions relative to the inlet (as precise
+    /// wherever the tube is placed; the samples are absolute).
+    pub chords: Vec<Vector3<T>>,
     /// Each element's outer diameter (m).
     pub diameters: Vec<T>,
     /// Each element's hoop stress at the bore under the design pressure `p` (Pa): Lame's
@@ -93,6 +96,14 @@ impl<T: Real> Measures<T> {
         let tangents = mesh.nodes.iter().map(|n| tangent(&n.euler)).collect();
         let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
         let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
+        let chords = mesh
+            .nodes
+            .windows(2)
+            .map(|pair| {
+                let chord = pair[1].position - pair[0].position;
+                chord / chord.norm()
+            })
+            .collect();
         let diameters = mesh.sections.iter().map(|s| s.outer_diameter).collect();
         let hoop_stresses = mesh
             .sections
@@ -113,10 +124,18 @@ impl<T: Real> Measures<T> {
             tangents,
             turns,
             samples,
+            chords,
             diameters,
             hoop_stresses,
             pressure_drop,
         }
+    }
+
+    /// The rotations `a_p`, `a_q` from the two node tangents of element `e` onto its chord
+    /// ([`rotation_between`]): `+theta/2` and `-theta/2` about the bend axis on an arc of angle
+    /// `theta`, both `d / l` on the S-curve of a node moved by `d` across the tube.
+    pub fn chord_turns(&self, e: usize) -> [Vector3<T>; 2] {
+        [e, e + 1].map(|node| rotation_between(&self.tangents[node], &self.chords[e]))
     }
 }
 
@@ -135,6 +154,7 @@ impl<T: nalgebra::Scalar + Copy> Measures<T> {
             tangents: points(&self.tangents),
             turns: all(&self.turns),
             samples: points(&self.samples),
+            chords: points(&self.chords),
             diameters: all(&self.diameters),
             hoop_stresses: all(&self.hoop_stresses),
             pressure_drop: f(self.pressure_drop),

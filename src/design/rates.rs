@@ -214,8 +214,8 @@ impl HandRates<'_> {
     }
 }
 
-/// Copy the entries of the elements `window` (their lengths, turns, diameters and hoop stresses,
-/// their nodes' tangents, their centreline samples) into `m` from `source`, whose element 0 is
+/// Copy the entries of the elements `window` (their lengths, turns, chords, diameters and hoop
+/// stresses, their nodes' tangents, their centreline samples) into `m` from `source`, whose element 0 is
 /// element `offset` of `m`.
 fn splice(m: &mut Measures<Dual64>, source: &Measures<Dual64>, window: Range<usize>, offset: usize) {
     let (first, last) = (window.start, window.end);
@@ -224,6 +224,7 @@ fn splice(m: &mut Measures<Dual64>, source: &Measures<Dual64>, window: Range<usi
     m.turns[first..last].copy_from_slice(&source.turns[from..to]);
     m.diameters[first..last].copy_from_slice(&source.diameters[from..to]);
     m.hoop_stresses[first..last].copy_from_slice(&source.hoop_stresses[from..to]);
+    m.chords[first..last].copy_from_slice(&source.chords[from..to]);
     m.tangents[first..=last].copy_from_slice(&source.tangents[from..=to]);
     let k = SAMPLES_PER_ELEMENT;
     m.samples[k * first..=k * last].copy_from_slice(&source.samples[k * from..=k * to]);
