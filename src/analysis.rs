@@ -267,7 +267,12 @@ pub fn reduced_system<T: Real>(
 
 /// Nodal displacements (position rows of eq. 17) of a real DOF vector.
 fn nodal_displacements(transfer: &Transfer<f64>, shape: &DVector<f64>) -> Vec<Vector3<f64>> {
-    transfer.nodal_motion(shape).iter().map(|u| u.fixed_rows::<3>(0).into_owned()).collect()
+    positions(&transfer.nodal_motion(shape))
+}
+
+/// The position rows of nodal coordinate motions.
+fn positions(motion: &[nalgebra::SVector<f64, 7>]) -> Vec<Vector3<f64>> {
+    motion.iter().map(|u| u.fixed_rows::<3>(0).into_owned()).collect()
 }
 
 /// Summarize a mode of frequency `omega` (at unit modal mass) by the share of its motion along
@@ -719,25 +724,29 @@ fn solve(
         lumped[k] += half;
         lumped[k + 1] += half;
     }
+    // The drive mode's nodal motion at rest serves its summary and the v^2 estimate.
+    let drive = tube.drive_mode - 1;
+    let rest_motion = transfer.nodal_motion(&modes.shapes.column(drive).into_owned());
     let summaries = (0..options.mode_count.min(modes.omegas.len()))
         .map(|j| {
-            let displacements = nodal_displacements(&transfer, &modes.shapes.column(j).into_owned());
+            let displacements = if j == drive {
+                positions(&rest_motion)
+            } else {
+                nodal_displacements(&transfer, &modes.shapes.column(j).into_owned())
+            };
             classify(modes.omegas[j], displacements, &lumped, &reference_axis, planar)
         })
         .collect();
 
     let measured = Measurement::of(tube, &transfer, &solution.pair)?;
-    let others: Vec<usize> =
-        (0..options.mode_count.min(modes.omegas.len())).filter(|&j| j != tube.drive_mode - 1).collect();
-    let coriolis_mode = coriolis_mode(&chain, &solution, &others, tube.drive_mode - 1);
-    let drive = tube.drive_mode - 1;
+    let others: Vec<usize> = (0..options.mode_count.min(modes.omegas.len())).filter(|&j| j != drive).collect();
+    let coriolis_mode = coriolis_mode(&chain, &solution, &others, drive);
     let fluid = &tube.fluid;
     let compression: Vec<f64> = mesh
         .sections
         .iter()
         .map(|s| fluid.profile_factor * fluid.mass_flow.powi(2) / (fluid.density * s.properties().fluid_area))
         .collect();
-    let rest_motion = transfer.nodal_motion(&modes.shapes.column(drive).into_owned());
     let centrifugal_shift = centrifugal_shift(&mesh, &rest_motion, &compression, modes.omegas[drive]);
     let analysis = Analysis {
         omega: measured.omega,

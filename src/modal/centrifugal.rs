@@ -16,7 +16,7 @@ use nalgebra::{SVector, Vector3};
 
 /// `int_0^l |u'|^2 ds` of the cubic (Hermite) interpolation of the end displacements `a`, `b`
 /// and end slopes `alpha`, `beta` over a length `l`: the quadratic form of the beam element's
-/// geometric stiffness, `(36 |a - b|^2 - 6 l (a - b).(alpha + beta) + 4 l^2 (|alpha|^2 +
+/// geometric stiffness, `(36 |b - a|^2 - 6 l (b - a).(alpha + beta) + 4 l^2 (|alpha|^2 +
 /// |beta|^2) - 2 l^2 alpha.beta) / (30 l)`.
 pub fn slope_energy<T: Real>(a: &Vector3<T>, b: &Vector3<T>, alpha: &Vector3<T>, beta: &Vector3<T>, l: T) -> T {
     let jump = b - a;

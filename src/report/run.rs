@@ -127,14 +127,10 @@ fn solved_gradients(
     let present = |c: &Criterion| c.value(&measures, &selection).is_finite();
     let criteria = match criteria {
         None => Criterion::all(analysis.modes.len()).into_iter().filter(present).collect(),
-        Some(named) => {
-            let absent: Vec<String> =
-                named.iter().filter(|c| !present(c)).map(|c| format!("{} ({})", c.name(), c.why_absent())).collect();
-            if !absent.is_empty() {
-                return Err(RunError::Criterion(format!("this tube has no {}", absent.join(", "))));
-            }
-            named
-        }
+        Some(named) => match lacking(named.iter().filter(|c| !present(c))) {
+            Some(message) => return Err(RunError::Criterion(message)),
+            None => named,
+        },
     };
     let rates = HandRates::new(tube, &analysis, &state, flow, &criteria)?;
     let table = rates.criteria(&parameters, &criteria, &selection, progress);
@@ -182,15 +178,16 @@ fn first_repeated<T: PartialEq>(items: &[T]) -> Option<&T> {
 /// left out because the tube lacks them (with the reason); `all`, every criterion of any tube,
 /// leaves them out without a word.
 pub fn refuse_absent(check: &GradientCheck, criteria: &[Criterion], list: &str) -> Result<(), String> {
-    let absent: Vec<String> = criteria
-        .iter()
-        .filter(|c| check.skipped.contains(&c.name()))
-        .map(|c| format!("{} ({})", c.name(), c.why_absent()))
-        .collect();
-    if absent.is_empty() || list.trim() == "all" {
+    if list.trim() == "all" {
         return Ok(());
     }
-    Err(format!("this tube has no {}", absent.join(", ")))
+    lacking(criteria.iter().filter(|c| check.skipped.contains(&c.name()))).map_or(Ok(()), Err)
+}
+
+/// `this tube has no NAME (why), ...` for the criteria `absent`, if there are any.
+fn lacking<'a>(absent: impl Iterator<Item = &'a Criterion>) -> Option<String> {
+    let names: Vec<String> = absent.map(|c| format!("{} ({})", c.name(), c.why_absent())).collect();
+    (!names.is_empty()).then(|| format!("this tube has no {}", names.join(", ")))
 }
 
 /// The criteria named by a comma-separated list, or every criterion for `all` (the modes of a

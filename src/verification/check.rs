@@ -320,7 +320,13 @@ pub fn gradient_check(
                 .collect()
         };
         let own = retry(&checked).iter().map(|&i| short(i)).filter(|&s| s < 0.5 * h).reduce(f64::min);
+        let mut previous = h;
         for finer in own.into_iter().chain([h / 16.0, h / 256.0]) {
+            // Only ever smaller: a step the quantity's own scale already undercut gains nothing.
+            if finer >= previous {
+                continue;
+            }
+            previous = finer;
             let rows_left = retry(&checked);
             let resolvable: Vec<usize> = rows_left
                 .into_iter()
