@@ -163,11 +163,16 @@ impl<'a> HandRates<'a> {
         // The elements whose geometric measures an active member reads (every one for the
         // length and the pressure drop, whose rates every window gives anyway).
         let elements = values.lengths.len();
+        // Per criterion, the elements of its active member if it reads geometric measures alone
+        // (a window that misses them leaves its rate at exactly 0), else `None`.
+        let reads: Vec<Option<Vec<usize>>> = criteria
+            .iter()
+            .zip(&actives)
+            .map(|(c, k)| k.and_then(|k| c.member_elements(selection, k, elements)).filter(|e| !e.is_empty()))
+            .collect();
         let mut read = vec![false; elements];
-        for (c, k) in criteria.iter().zip(&actives).filter_map(|(c, k)| k.map(|k| (c, k))) {
-            for e in c.member_elements(selection, k, elements).unwrap_or_default() {
-                read[e] = true;
-            }
+        for e in reads.iter().flatten().flatten() {
+            read[*e] = true;
         }
         let mut work = self.nominal.clone();
         parameters
@@ -178,7 +183,12 @@ impl<'a> HandRates<'a> {
                 let row = criteria
                     .iter()
                     .zip(&actives)
-                    .map(|(c, active)| active.map_or(0.0, |k| c.member(&work, selection, k).eps))
+                    .zip(&reads)
+                    .map(|((c, active), reads)| match (active, reads) {
+                        (None, _) => 0.0,
+                        (Some(_), Some(e)) if !e.iter().any(|e| window.contains(e)) => 0.0,
+                        (Some(k), _) => c.member(&work, selection, *k).eps,
+                    })
                     .collect();
                 self.restore(&mut work, window);
                 progress(done + 1);
