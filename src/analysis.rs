@@ -115,8 +115,9 @@ pub const MAX_MODES: usize = 100;
 /// Options of [`analyze`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
-    /// How many of the lowest modes to list (the drive mode is computed regardless); at most
-    /// [`MAX_MODES`].
+    /// How many of the lowest modes to list; at most [`MAX_MODES`]. The list reaches the drive
+    /// mode regardless, and, if it holds more than one mode, the mode above the drive mode (the
+    /// neighbours that the mode separation compares).
     pub mode_count: usize,
 }
 
@@ -692,6 +693,9 @@ fn solve(
     if wanted > MAX_MODES {
         return Err(AnalysisError::TooManyModes { requested: wanted, limit: MAX_MODES });
     }
+    // The mode separation compares the drive frequency with its neighbours in the sorted list:
+    // a list of other modes at all reaches one mode past the drive mode.
+    let wanted = if wanted > 1 { wanted.max(tube.drive_mode + 1).min(MAX_MODES).min(available) } else { wanted };
     let fast = match path {
         Solver::Chain => match chain_solution(tube, &chain, wanted, 1, accuracy)? {
             Some(solution) => Some(solution),
@@ -727,7 +731,8 @@ fn solve(
     // The drive mode's nodal motion at rest serves its summary and the v^2 estimate.
     let drive = tube.drive_mode - 1;
     let rest_motion = transfer.nodal_motion(&modes.shapes.column(drive).into_owned());
-    let summaries = (0..options.mode_count.min(modes.omegas.len()))
+    let listed = wanted.min(modes.omegas.len());
+    let summaries = (0..listed)
         .map(|j| {
             let displacements = if j == drive {
                 positions(&rest_motion)
@@ -739,7 +744,7 @@ fn solve(
         .collect();
 
     let measured = Measurement::of(tube, &transfer, &solution.pair)?;
-    let others: Vec<usize> = (0..options.mode_count.min(modes.omegas.len())).filter(|&j| j != drive).collect();
+    let others: Vec<usize> = (0..listed).filter(|&j| j != drive).collect();
     let coriolis_mode = coriolis_mode(&chain, &solution, &others, drive);
     let fluid = &tube.fluid;
     let compression: Vec<f64> = mesh

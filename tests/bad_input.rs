@@ -186,6 +186,11 @@ fn bad_argument_values_exit_with_status_2_and_name_the_option() {
         ),
         (&["analyze", common::FIXTURE, "--modes", "0"], &["--modes"]),
         (
+            &["sweep", common::FIXTURE, "--param", "outer_diameter", "--from", "1.1", "--to", "0.9"],
+            &["--from 1.1", "from < to"],
+        ),
+        (&["sweep", common::FIXTURE, "--param", "segment.1.roll"], &["segment.1.roll", "nominal value is 0"]),
+        (
             &["gradcheck", common::FIXTURE, "--params", "outer_diameter", "--criteria", "wall_stress"],
             &["--criteria", "this tube has no wall_stress", "design pressure is 0 Pa"],
         ),
@@ -277,6 +282,27 @@ fn extra_array_entries() {
 #[test]
 fn arcs_past_a_full_turn() {
     assert_mentions(&error_of("angle = 180.0", "angle = 361.0"), &["path.segment[1].angle", "360"]);
+}
+
+/// An element's turn is read from its end triads modulo a full turn: one element of 300 degrees
+/// was analysed as a 60-degree turn (its length and z wrong, exit 0), one of 360 as straight.
+#[test]
+fn arc_elements_of_a_half_turn_or_more() {
+    // The bend in `elements` elements, the sensors where it meets the legs.
+    let coarse = |angle: &str, elements: usize| {
+        common::fixture_text()
+            .replacen("angle = 180.0\nelements = 12", &format!("angle = {angle}\nelements = {elements}"), 1)
+            .replacen("nodes = [2, 14]", &format!("nodes = [2, {}]", 2 + elements), 1)
+    };
+    for (angle, elements, per) in [("300.0", 1, "300"), ("360.0", 1, "360"), ("360.0", 2, "180")] {
+        let error = parse_tube(&coarse(angle, elements), "bad.toml").expect_err("refused").to_string();
+        assert_mentions(
+            &error,
+            &["path.segment[1].elements", &format!("turns {per} degrees per element"), "less than 180"],
+        );
+    }
+    // Just below a half turn per element is accepted (and warned of by the analysis).
+    assert!(parse_tube(&coarse("359.0", 2), "coarse.toml").is_ok());
 }
 
 #[test]
@@ -377,7 +403,7 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
         .output()
         .expect("runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(out.status.code(), Some(2), "a range the arguments give: {stderr}");
     assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid from factor 1 to"]);
 }
 

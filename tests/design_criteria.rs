@@ -47,6 +47,30 @@ fn the_coriolis_mode_is_never_one_the_flow_does_not_excite() {
     assert_eq!(coriolis(2), None);
 }
 
+/// The mode separation compares the drive frequency with both its neighbours, whatever the
+/// list's length: with the drive mode last in the list (mode 6 of 6), it left out mode 7, 0.4 %
+/// away, and reported 36 %; with one mode asked for and mode 3 driven, 66 % for 40 %, and the
+/// drive mode had no summary.
+#[test]
+fn the_mode_separation_sees_the_mode_above_the_drive_mode() {
+    let separation = |drive: usize, modes: usize| {
+        let mut tube = common::fixture();
+        tube.drive_mode = drive;
+        let a = analyze_mesh(&tube, tube.path.mesh(), &Options { mode_count: modes }).expect("analysis");
+        assert!(a.modes.len() > drive, "drive mode {drive} of {modes}: {} listed", a.modes.len());
+        criteria(&tube, &a, tube.fluid.mass_flow).nearest_mode_distance.expect("a separation")
+    };
+    for (drive, modes) in [(6, 6), (3, 1), (3, 3)] {
+        let (short, long) = (separation(drive, modes), separation(drive, 10));
+        assert!((short - long).abs() < 1e-12 * long, "drive {drive}, {modes} modes: {short} against {long}");
+    }
+    // The drive mode alone lists one mode and has no separation.
+    let tube = common::fixture();
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options { mode_count: 1 }).expect("analysis");
+    assert_eq!(a.modes.len(), 1);
+    assert!(criteria(&tube, &a, tube.fluid.mass_flow).nearest_mode_distance.is_none());
+}
+
 #[test]
 fn a_strongly_turned_element_is_measured_and_warned_about() {
     // Node 5 turned by 40 degrees in the plane: its elements turn by 15 +- 40 degrees.

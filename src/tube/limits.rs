@@ -125,6 +125,10 @@ pub struct Limits {
     pub relative_wall: f64,
 }
 
+/// The largest turn of one arc element (degrees, exclusive): its end triads meet again at a
+/// half turn, and eq. (1) and every turn measure read a larger turn as a smaller one.
+pub const MAX_ELEMENT_TURN: f64 = 180.0;
+
 /// The ranges in force.
 pub const LIMITS: Limits = Limits {
     length: Range { min: 1e-6, max: 1e3, unit: "m" },
@@ -208,6 +212,23 @@ impl Tube<f64> {
                     LIMITS.length.check(&format!("{key}.radius"), radius)?;
                     LIMITS.angle.check(&format!("{key}.angle"), degrees(angle))?;
                     LIMITS.roll.check(&format!("{key}.roll"), degrees(roll))?;
+                    // Eq. (1) reads an element's turn from its end triads, modulo a full turn:
+                    // 300 degrees in one element would pass for 60.
+                    let per_element = degrees(angle) / s.elements as f64;
+                    if per_element >= MAX_ELEMENT_TURN {
+                        return Err(Invalid {
+                            key: format!("{key}.elements"),
+                            message: format!(
+                                "an arc of {} degrees in {} element(s) turns {} degrees per element; an element \
+                                 must turn less than {MAX_ELEMENT_TURN} degrees (use at least {} elements, 30 \
+                                 degrees each, for the accuracy of eq. (1))",
+                                shown(degrees(angle)),
+                                s.elements,
+                                shown(per_element),
+                                (degrees(angle) / 30.0).ceil()
+                            ),
+                        });
+                    }
                 }
             }
         }

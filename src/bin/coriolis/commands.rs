@@ -222,10 +222,16 @@ pub fn sweep(
         )
     };
     let bar = output::progress_bar(steps as usize, "sweep", quiet);
-    let points = coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
+    use coriolis::sensitivity::sweep::SweepError;
+    let points = match coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
         bar.set_position(done as u64)
-    })
-    .with_context(failed)?;
+    }) {
+        Ok(points) => points,
+        // An analysis that fails is the tube's; a range, a factor or a parameter that cannot be
+        // swept is the arguments' (exit status 2).
+        Err(e @ SweepError::Analysis { .. }) => return Err(anyhow::Error::new(e).context(failed())),
+        Err(e) => return Err(anyhow::Error::new(e).context(BadArgument(failed()))),
+    };
     bar.finish_and_clear();
     let json_text = finite_json(&report::sweep_json(&parameter, &points)).with_context(failed)?;
     let drawing = outputs

@@ -46,7 +46,8 @@ enum Command {
         /// modal mass) and drive_mode_shape.csv (the drive mode's complex nodal displacement).
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
-        /// Number of lowest modes to list (at zero flow), 1 to 100.
+        /// Number of lowest modes to list (at zero flow), 1 to 100; the list reaches the drive mode
+        /// and, with more than one mode, the mode above it (for the mode separation).
         #[arg(long, value_name = "N", default_value_t = 6,
               value_parser = clap::value_parser!(u32).range(1..=coriolis::analysis::MAX_MODES as i64))]
         modes: u32,
