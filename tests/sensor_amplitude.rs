@@ -72,6 +72,16 @@ fn a_sensor_near_a_node_of_the_drive_mode_is_warned_about() {
         near.iter().any(|w| w.contains("sensor node 2 moves") && w.contains("sensor_amplitude")),
         "sensor next to the clamp: {near:?}"
     );
+    assert!(near.iter().all(|w| !w.contains("sensors.direction")), "{near:?}");
+    // Sensors at the quarter points measuring nearly along the tube (x): the mode moves them
+    // across their direction, not at a node, and z is finite (the direction's fault, said so).
+    tube.sensors = common::straight_tube(1.2, 64, Vector3::new(1.0, 0.0, 0.01)).sensors;
+    let along = warnings(&tube);
+    assert!(
+        along.iter().any(|w| w.contains("sensor node") && w.contains("check sensors.direction")),
+        "direction along the tube: {along:?}"
+    );
+    assert!(along.iter().all(|w| !w.contains("near a node")), "{along:?}");
 }
 
 /// `optimize --json` on `fixtures/optimize_rolled_omega.toml` (maximize z on

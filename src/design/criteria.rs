@@ -33,6 +33,9 @@ pub struct SensorView {
     pub relative_amplitude: f64,
     /// The node `k` of that largest translation.
     pub largest_at: usize,
+    /// The weaker sensor's whole translation `|v^(x)|` over that largest one: small at a node
+    /// of the mode, large where the mode moves the sensor across its direction.
+    pub relative_translation: f64,
     /// The largest `|Im(m) / Re(m)|` of the sensors' motions `m`: the tangent of the complex
     /// angle that eq. (18) takes for the angle itself.
     pub largest_tangent: f64,
@@ -62,6 +65,7 @@ impl SensorView {
             .map(|u| u.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt())
             .enumerate()
             .fold((0, 0.0), |best, (k, t)| if t > best.1 { (k, t) } else { best });
+        let translation = |node: usize| shape[node].iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
         let [x, y] = sensors.nodes.map(|node| {
             let m = along(&shape[node], &sensors.direction);
             m.im / m.re
@@ -72,6 +76,7 @@ impl SensorView {
             balance: a.min(b) / a.max(b),
             relative_amplitude: a.min(b) / largest,
             largest_at,
+            relative_translation: translation(weaker_first[0]) / largest,
             largest_tangent: x.abs().max(y.abs()),
             small_angle_error: ((x - y) - exact).abs() / exact.abs().max(f64::MIN_POSITIVE),
             mass_flow: tube.fluid.mass_flow,
@@ -88,10 +93,22 @@ impl SensorView {
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         if self.relative_amplitude < SENSOR_AMPLITUDE_WARNING {
+            // Near a node of the mode the whole translation is small; elsewhere the mode moves
+            // the sensor across its direction, and the phase stays finite.
+            let why = if self.relative_translation < 2.0 * SENSOR_AMPLITUDE_WARNING {
+                "it sits near a node of the mode, where its phase per unit flow, and z, grow without bound while \
+                 its signal vanishes; bound sensor_amplitude from below when optimizing z"
+                    .to_string()
+            } else {
+                format!(
+                    "the mode moves it {:.3e} times as far in all, nearly across the sensor direction: a sensor \
+                     along that direction would see almost no signal; check sensors.direction",
+                    self.relative_translation
+                )
+            };
             out.push(format!(
                 "sensor node {} moves {:.3e} times as far along the sensor direction as the drive mode's largest \
-                 translation (node {}): it sits near a node of the mode, where its phase per unit flow, and z, grow \
-                 without bound while its signal vanishes; bound sensor_amplitude from below when optimizing z",
+                 translation (node {}): {why}",
                 self.weaker_first[0], self.relative_amplitude, self.largest_at
             ));
         }

@@ -17,6 +17,17 @@ pub fn tidy(x: f64) -> f64 {
     }
 }
 
+/// `x` with `decimals` decimals where that shows it (0, and magnitudes from 1e-2 to 1e8), else
+/// in scientific notation with as many significant digits after the first (a tube of 1000 m
+/// legs has omega = 1.44e-7 rad/s, which six decimals print as 0).
+pub fn decimal(x: f64, decimals: usize) -> String {
+    if x == 0.0 || (1e-2..1e8).contains(&x.abs()) {
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.decimals$e}")
+    }
+}
+
 /// Role of a node for the node table.
 fn node_note(tube: &Tube<f64>, analysis: &Analysis, node: usize) -> &'static str {
     let last = analysis.mesh.nodes.len() - 1;
@@ -108,7 +119,7 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         a.modes.get(a.drive_mode - 1).map_or("", |s| s.kind.label()),
         if a.drive_repeated { ", a repeated frequency: the mode moving the sensors along their axis" } else { "" }
     );
-    let _ = writeln!(out, "  omega             {:.6} rad/s  ({:.6} Hz)", a.omega, a.frequency_hz());
+    let _ = writeln!(out, "  omega             {} rad/s  ({} Hz)", decimal(a.omega, 6), decimal(a.frequency_hz(), 6));
     let _ = writeln!(out, "  sensitivity z     {:.6e} rad s/kg  (phase difference per unit mass flow)", a.sensitivity);
     let _ = writeln!(out, "  time lag z/omega  {:.6e} s^2/kg  (sensor time lag per kg/s of flow)", a.time_lag());
     let _ = writeln!(
@@ -147,7 +158,8 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     for (i, mode) in a.modes.iter().enumerate() {
         let marker = if i + 1 == a.drive_mode { "  <- drive" } else { "" };
         let f = mode.omega / (2.0 * std::f64::consts::PI);
-        let _ = writeln!(out, "  {:>3} {:>14.4} {:>12.4}  {}{marker}", i + 1, mode.omega, f, mode.kind.label());
+        let (omega, f) = (decimal(mode.omega, 4), decimal(f, 4));
+        let _ = writeln!(out, "  {:>3} {omega:>14} {f:>12}  {}{marker}", i + 1, mode.kind.label());
     }
     let c = criteria;
     let (lo, hi, extent) = (c.envelope_min, c.envelope_max, c.envelope_extent());
@@ -176,6 +188,14 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         }
         _ => writeln!(out, "  smallest clearance       none ({})", Criterion::Clearance.why_absent()),
     };
+    let stress = c.value(Criterion::WallStress);
+    if stress.is_finite() {
+        let _ = writeln!(
+            out,
+            "  largest wall stress      {stress:.6e} Pa (hoop stress at the bore under the design pressure {:e} Pa)",
+            tube.fluid.design_pressure
+        );
+    }
     for warning in c.warnings() {
         let _ = writeln!(out, "  WARNING: {warning}");
     }
@@ -183,7 +203,8 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         (Some((mode, omega)), Some(ratio)) => {
             let _ = writeln!(
                 out,
-                "  Coriolis mode            {mode} at {omega:.4} rad/s, {ratio:.4} x the drive frequency"
+                "  Coriolis mode            {mode} at {} rad/s, {ratio:.4} x the drive frequency",
+                decimal(omega, 4)
             );
         }
         _ => {
@@ -429,4 +450,25 @@ pub fn csv_files(tube: &Tube<f64>, a: &Analysis) -> Vec<(&'static str, String)> 
             writeln!(drive, "{i},{:e},{:e},{:e},{:e},{:e},{:e}", u[0].re, u[1].re, u[2].re, u[0].im, u[1].im, u[2].im);
     }
     vec![("nodes.csv", nodes), ("modes.csv", modes), ("mode_shapes.csv", shapes), ("drive_mode_shape.csv", drive)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decimal;
+
+    /// Fixed decimals where they show the number, scientific notation where they would print
+    /// 0 or a string of digits (omega of 1.44e-7 rad/s printed as 0.000000).
+    #[test]
+    fn numbers_keep_their_digits_at_any_magnitude() {
+        let cases = [
+            (520.284342, 6, "520.284342"),
+            (0.0, 4, "0.0000"),
+            (1.443568e-7, 6, "1.443568e-7"),
+            (-0.05, 2, "-0.05"),
+            (1.661152e12, 4, "1.6612e12"),
+        ];
+        for (x, decimals, text) in cases {
+            assert_eq!(decimal(x, decimals), text);
+        }
+    }
 }
