@@ -486,3 +486,37 @@ fn the_axial_model_reads_back() {
     assert_eq!(back, tube);
     assert_eq!(parse_tube(&common::fixture_text(), "plain.toml").expect("fixture").axial, coriolis::Axial::Rigid);
 }
+
+/// A problem whose box holds invalid tubes (the inner diameter's range reaches past the outer's
+/// lower bound): the trial designs the model refuses are infeasible and say why; they were
+/// reported with the start's omega and z and a worst constraint of 0, which reads as feasible.
+#[test]
+fn refused_trial_designs_are_infeasible_and_say_why() {
+    use coriolis::design::optimize::{optimize, Method};
+    let dir = std::env::temp_dir().join(format!("coriolis-refused-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let problem = dir.join("overlap.toml");
+    let text = format!(
+        "tube = {:?}\nobjective = \"maximize z\"\nmax_evaluations = 12\n\
+         [[variable]]\nname = \"outer_diameter\"\nlower = 0.048\nupper = 0.06\n\
+         [[variable]]\nname = \"inner_diameter\"\nlower = 0.04\nupper = 0.05\n",
+        std::path::Path::new(common::FIXTURE).canonicalize().expect("fixture")
+    );
+    std::fs::write(&problem, text).expect("problem file");
+    let problem = coriolis::design::problem::load_problem(&problem).expect("problem");
+    let refused = std::sync::Mutex::new(Vec::new());
+    let result = optimize(&problem, 0, Method::Slsqp, &|_, _, e| {
+        if let Some(why) = &e.refused {
+            refused.lock().expect("lock").push((why.clone(), e.worst_violation()));
+        }
+    })
+    .expect("runs");
+    let refused = refused.into_inner().expect("lock");
+    assert!(!refused.is_empty(), "the run never left the valid tubes");
+    for (why, worst) in &refused {
+        assert!(why.contains("inner_diameter"), "{why}");
+        assert_eq!(*worst, f64::INFINITY);
+    }
+    assert!(result.tube.validate().is_ok(), "the best design is a valid tube");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -61,6 +61,9 @@ pub struct Evaluation {
     /// Whether `gradient` and the constraints' gradients hold the rates (a derivative-free
     /// evaluation leaves them zero).
     pub has_gradients: bool,
+    /// Why the model could not analyse this trial design, if it could not: the other fields are
+    /// then the start's, with a penalty objective and constraints, and the design is infeasible.
+    pub refused: Option<String>,
 }
 
 impl Evaluation {
@@ -70,8 +73,11 @@ impl Evaluation {
     }
 
     /// The largest constraint value (feasible when `<= 0`); 0 for a problem without constraints,
-    /// where nothing is violated.
+    /// where nothing is violated; infinite for a design the model refused.
     pub fn worst_violation(&self) -> f64 {
+        if self.refused.is_some() {
+            return f64::INFINITY;
+        }
         self.constraints.iter().map(|c| c.value).reduce(f64::max).unwrap_or(0.0)
     }
 }
@@ -226,6 +232,7 @@ fn evaluate_scaled(
         pressure_drop: measures.pressure_drop,
         sensors: SensorView::of(&tube, &analysis),
         has_gradients: gradients,
+        refused: None,
     })
 }
 
@@ -437,13 +444,14 @@ pub fn optimize(
         }
         let e = match evaluate_scaled(problem, origin, &x, scale, gradients) {
             Ok(e) => e,
-            Err(_) => {
+            Err(why) => {
                 // A design the model cannot analyse (e.g. a tube turned into a mechanism by a
                 // long trial step): worse than the start and violating everything, so that the
                 // line search steps back.
                 *failed.borrow_mut() += 1;
                 let mut bad = initial.clone();
                 bad.x = x.clone();
+                bad.refused = Some(why.to_string());
                 bad.objective = initial.objective.abs() * 1e3 + 1.0;
                 bad.gradient.iter_mut().for_each(|g| *g = 0.0);
                 for c in &mut bad.constraints {

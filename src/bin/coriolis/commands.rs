@@ -274,6 +274,10 @@ pub fn optimize(
     let observe = |start: usize, k: usize, e: &optimize::Evaluation| {
         if !quiet {
             let which = if several { format!("start {start}  ") } else { String::new() };
+            if let Some(why) = &e.refused {
+                note(&format!("{which}evaluation {k:>4}  not analysable (counted infeasible): {why}"));
+                return;
+            }
             note(&format!(
                 "{which}evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
                 e.objective,
