@@ -185,3 +185,43 @@ fn links_fifos_and_devices_are_written_through_not_replaced() {
         assert!(std::os::unix::fs::FileTypeExt::is_char_device(&kind), "the device was replaced");
     }
 }
+
+/// An output is written as the shell's `>` writes it: a hard-linked file keeps its links (a
+/// rename gave the name a new file and left the old drawing under the other name), a dangling
+/// symbolic link creates its target and stays a link (it was replaced by a file), and a
+/// read-only file is refused unless the user may write it anyway (root; it was replaced).
+#[cfg(unix)]
+#[test]
+fn outputs_keep_hard_links_dangling_links_and_permissions() {
+    use std::os::unix::fs::PermissionsExt;
+    let s = Scratch::new("identity", "");
+    std::fs::write(s.path("a.svg"), "old").expect("old drawing");
+    std::fs::hard_link(s.path("a.svg"), s.path("b.svg")).expect("hard link");
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "b.svg"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        std::fs::read_to_string(s.path("a.svg")).expect("a").starts_with("<svg"),
+        "the other link kept the old file"
+    );
+
+    std::os::unix::fs::symlink("later.svg", s.path("dangling.svg")).expect("symlink");
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "dangling.svg"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(std::fs::symlink_metadata(s.path("dangling.svg")).expect("link").file_type().is_symlink());
+    assert!(std::fs::read_to_string(s.path("later.svg")).expect("target").starts_with("<svg"));
+
+    let locked = s.path("locked.svg");
+    std::fs::write(&locked, "old").expect("locked drawing");
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o444)).expect("read-only");
+    let writable = std::fs::OpenOptions::new().write(true).open(&locked).is_ok();
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "locked.svg"]);
+    assert_eq!(out.status.success(), writable, "{}", stderr(&out));
+    let text = std::fs::read_to_string(&locked).expect("locked");
+    if writable {
+        assert!(text.starts_with("<svg"));
+    } else {
+        assert_eq!(text, "old");
+        assert!(stderr(&out).contains("may not be written"), "{}", stderr(&out));
+    }
+    assert_eq!(std::fs::metadata(&locked).expect("locked").permissions().mode() & 0o777, 0o444);
+}

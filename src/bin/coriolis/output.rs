@@ -2,7 +2,8 @@
 //! output quietly; standard error for progress and notes; and files, which are checked against
 //! the inputs before any work is done and written through a temporary file and a rename, so that
 //! neither a refused path nor an interrupted run leaves a half-written or overwritten file (a
-//! device or a FIFO is written through in place, and a symbolic link is followed, not replaced).
+//! device, a FIFO, a hard-linked file or another user's is written through in place, and a
+//! symbolic link is followed, not replaced).
 
 use anyhow::{bail, Context};
 use std::io::{ErrorKind, Write};
@@ -105,30 +106,33 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()>
     Ok(())
 }
 
-/// Write `contents` to `out`. A regular file (new, or reached through symbolic links, which
-/// stay as they are) is written through a temporary file in its directory and a rename: it is
-/// either the old one or complete; a new file gets mode 0644, a replaced one keeps its
-/// permissions. Anything else that exists (a device, a FIFO, a terminal) is written through in
-/// place, never replaced. A failed write (a full disk, `/dev/full`) is an error.
+/// Write `contents` to `out`, as the shell's `>` would, but whole or not at all where it can:
+/// symbolic links are followed (a dangling one creates its target), a file the user may not
+/// write is refused, and a regular file is written through a temporary file in its directory and
+/// a rename (the old file or the complete new one; a new file gets mode 0644, a replaced one
+/// keeps its permissions). A rename would give the file a new identity, so a file with other
+/// hard links or another owner or group is written in place instead, as is anything that is
+/// not a regular file (a device, a FIFO, a terminal). A failed write (a full disk,
+/// `/dev/full`) is an error.
 pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
     let failed = || format!("{} {}: cannot write the file", out.flag, out.path.display());
-    let existing = std::fs::metadata(out.path).ok();
-    if let Some(metadata) = existing.as_ref().filter(|m| !m.is_file()) {
+    let target = followed(out.path).with_context(failed)?;
+    let existing = std::fs::metadata(&target).ok();
+    if let Some(metadata) = &existing {
         if metadata.is_dir() {
             bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
         }
-        let mut file = std::fs::OpenOptions::new().write(true).open(out.path).with_context(failed)?;
-        file.write_all(contents.as_bytes()).and_then(|()| file.flush()).with_context(failed)?;
-        return Ok(());
+        if !metadata.is_file() {
+            return in_place(&target, contents).with_context(failed);
+        }
+        // Opened for writing, not truncated: refused where the shell's `>` would be refused.
+        std::fs::OpenOptions::new().write(true).open(&target).with_context(|| {
+            format!("{} {}: the file exists and may not be written (permission denied)", out.flag, out.path.display())
+        })?;
     }
-    // Through symbolic links to the file itself, so that the rename replaces the file, not a link.
-    let target = match existing {
-        Some(_) => std::fs::canonicalize(out.path).with_context(failed)?,
-        None => out.path.to_path_buf(),
-    };
     let mut builder = tempfile::Builder::new();
     builder.prefix(".coriolis-").suffix(".partial");
-    let permissions = match existing {
+    let permissions = match &existing {
         Some(metadata) => Some(metadata.permissions()),
         #[cfg(unix)]
         None => Some(std::os::unix::fs::PermissionsExt::from_mode(0o644)),
@@ -139,9 +143,50 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
         builder.permissions(permissions);
     }
     let mut file = builder.tempfile_in(directory(&target)).with_context(failed)?;
+    if let Some(metadata) = &existing {
+        if !renaming_keeps_identity(metadata, &file.as_file().metadata().with_context(failed)?) {
+            return in_place(&target, contents).with_context(failed);
+        }
+    }
     file.write_all(contents.as_bytes()).and_then(|()| file.as_file().sync_all()).with_context(failed)?;
     file.persist(&target).map_err(|e| e.error).with_context(failed)?;
     Ok(())
+}
+
+/// `path` with its symbolic links followed, to a file that may not exist yet (the target of a
+/// dangling link).
+fn followed(path: &Path) -> std::io::Result<PathBuf> {
+    let mut path = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&path)?;
+                path = if link.is_absolute() { link } else { directory(&path).join(link) };
+            }
+            _ => return Ok(path),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// Write `contents` into the existing `path`, truncating it.
+fn in_place(path: &Path, contents: &str) -> std::io::Result<()> {
+    let mut file = std::fs::OpenOptions::new().write(true).truncate(true).open(path)?;
+    file.write_all(contents.as_bytes())?;
+    file.flush()
+}
+
+/// Whether a new file (`fresh`, the temporary one) renamed over `existing` is the same file to
+/// its users: the only link to it, with the same owner and group.
+#[cfg(unix)]
+fn renaming_keeps_identity(existing: &std::fs::Metadata, fresh: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    existing.nlink() == 1 && existing.uid() == fresh.uid() && existing.gid() == fresh.gid()
+}
+
+#[cfg(not(unix))]
+fn renaming_keeps_identity(_: &std::fs::Metadata, _: &std::fs::Metadata) -> bool {
+    true
 }
 
 /// A progress bar on standard error for `total` steps of `what`, hidden with `quiet` or when
