@@ -21,7 +21,8 @@ use std::process::ExitCode;
     version,
     after_help = "Exit status: 0 done; 1 bad input or failed analysis (the message names the file and key); \
                   2 bad arguments (also a parameter or criterion the tube lacks); 3 gradcheck found a failed derivative check; \
-                  4 optimize found no feasible design."
+                  4 optimize found no feasible design.\n\nOutput files (--svg, --csv, --output) replace existing \
+                  files as the shell's `>` does (never an input of the run; a read-only file is refused)."
 )]
 struct Cli {
     #[command(subcommand)]
