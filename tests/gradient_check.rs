@@ -328,3 +328,25 @@ index = 8
 offset = [-0.002368313724, -0.002601058299, -0.004160995242]
 rotation = [-0.063198558447, 0.009173294161, 0.070407719704]
 "#;
+
+/// A 1 m tube bent by 2 degrees (radius 28.6 m): the arc's nodes are rebuilt from its radius,
+/// so a roll or a node turn moves the bend radius `l^0 / angle` by 1e-12 m of rounding, which
+/// at the difference step of 1e-3 rad reads as rates of 1e-9 m/rad where the exact rate is 0;
+/// the rounding of the differences' own samples (their fourth difference) is now the measure,
+/// and every row passes (7 failed).
+#[test]
+fn a_gently_curved_tube_passes() {
+    let text = "[material]\nyoungs_modulus = 200e9\nshear_modulus = 76.923076923e9\ndensity = 7850.0\n\
+                [fluid]\ndensity = 1000.0\nmass_flow = 0.01\n\
+                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+                [path]\nstart = [1.0, 2.0, 3.0]\ndirection = [0.0, 0.0, 1.0]\nnormal = [1.0, 0.0, 0.0]\n\
+                [[path.segment]]\nkind = \"arc\"\nradius = 28.64788975654116\nangle = 2.0\nelements = 16\n\
+                [sensors]\nnodes = [4, 12]\ndirection = [0.0, 1.0, 0.0]\n";
+    let tube = coriolis::parse_tube(text, "bent.toml").expect("valid");
+    let parameters = Parameter::all(&tube);
+    let check = gradient_check(&tube, &parameters, &Criterion::all(listed_modes(&tube)), &mut |_| ()).expect("check");
+    for row in &check.rows {
+        let (p, q) = (&row.parameter, &row.quantity);
+        assert!(row.pass, "{p} {q}: hand {} dual {} fd {} (step {})", row.hand, row.dual, row.fd, row.fd_step);
+    }
+}

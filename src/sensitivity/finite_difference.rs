@@ -32,17 +32,26 @@ pub fn step(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     }
 }
 
-/// Central difference `(f(p + h) - f(p - h)) / 2h` of the quantities `values` of the analysis.
-fn central(
-    tube: &Tube<f64>,
-    parameter: &Parameter,
-    h: f64,
-    options: &Options,
-    values: &dyn Fn(&Analysis) -> Vec<f64>,
-) -> Result<Vec<f64>, AnalysisError> {
-    let side = |delta: f64| analyze_mesh(tube, parameter.shaped_mesh(tube, delta), options).map(|a| values(&a));
-    let (plus, minus) = (side(h)?, side(-h)?);
-    Ok(plus.iter().zip(&minus).map(|(p, m)| (p - m) / (2.0 * h)).collect())
+/// A Richardson-extrapolated central difference and the samples it was formed from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Difference {
+    /// The derivatives `(4 D(h/2) - D(h)) / 3`, `D(s) = (f(p + s) - f(p - s)) / 2s`.
+    pub rates: Vec<f64>,
+    /// The values at `p - h`, `p - h/2`, `p + h/2` and `p + h`.
+    pub samples: [Vec<f64>; 4],
+}
+
+impl Difference {
+    /// The rounding of the samples, measured: the fourth difference with the values `base` at
+    /// `p`, `|f(p-h) - 4 f(p-h/2) + 6 f(p) - 4 f(p+h/2) + f(p+h)| / sqrt(70)`, is about the
+    /// rounding of one sample where that is independent from sample to sample (a re-meshed
+    /// arc), while a smooth `f` adds only `(h/2)^4 f''''` (1e-13 of `f` at the relative step
+    /// 1e-3); near a kink or a mode crossing within the step it is large, and the differences
+    /// resolve nothing there.
+    pub fn noise(&self, base: &[f64]) -> Vec<f64> {
+        let [a, b, c, d] = &self.samples;
+        (0..base.len()).map(|i| (a[i] - 4.0 * b[i] + 6.0 * base[i] - 4.0 * c[i] + d[i]).abs() / 70f64.sqrt()).collect()
+    }
 }
 
 /// Derivatives of the quantities `values` of the analysis (with `options`) by central
@@ -56,8 +65,43 @@ pub fn central_difference(
     h: f64,
     options: &Options,
     values: &dyn Fn(&Analysis) -> Vec<f64>,
-) -> Result<Vec<f64>, AnalysisError> {
-    let (coarse, fine) =
-        (central(tube, parameter, h, options, values)?, central(tube, parameter, 0.5 * h, options, values)?);
-    Ok(coarse.iter().zip(&fine).map(|(c, f)| (4.0 * f - c) / 3.0).collect())
+) -> Result<Difference, AnalysisError> {
+    let at = |delta: f64| analyze_mesh(tube, parameter.shaped_mesh(tube, delta), options).map(|a| values(&a));
+    let samples = [at(-h)?, at(-0.5 * h)?, at(0.5 * h)?, at(h)?];
+    let [a, b, c, d] = &samples;
+    let rates = (0..a.len())
+        .map(|i| {
+            let (coarse, fine) = ((d[i] - a[i]) / (2.0 * h), (c[i] - b[i]) / h);
+            (4.0 * fine - coarse) / 3.0
+        })
+        .collect();
+    Ok(Difference { rates, samples })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Difference;
+
+    /// The fourth difference measures the samples' rounding: on a smooth function only its
+    /// `(h/2)^4 f^(4) / sqrt(70)` (5e-15 for sin at h = 1e-3), their alternating error where they
+    /// carry one, and a kink within the step (which the differences cannot resolve) as large.
+    #[test]
+    fn the_noise_is_the_rounding_of_the_samples() {
+        let (x, h) = (0.7_f64, 1e-3);
+        let at = |f: &dyn Fn(f64) -> f64| Difference {
+            rates: Vec::new(),
+            samples: [-h, -0.5 * h, 0.5 * h, h].map(|s| vec![f(x + s)]),
+        };
+        let smooth = at(&|t: f64| t.sin()).noise(&[x.sin()])[0];
+        assert!(smooth < 1e-14, "smooth {smooth:e}");
+        let k = std::cell::Cell::new(0);
+        let noisy = at(&|t: f64| {
+            k.set(k.get() + 1);
+            t.sin() + 1e-12 * [1.0, -1.0][k.get() % 2]
+        })
+        .noise(&[x.sin() + 1e-12])[0];
+        assert!((5e-13..5e-12).contains(&noisy), "noisy {noisy:e}");
+        let kink = at(&|t: f64| (t - x - 0.2 * h).abs()).noise(&[0.2 * h])[0];
+        assert!(kink > 1e-5, "kink {kink:e}");
+    }
 }

@@ -268,9 +268,13 @@ pub fn gradient_check(
     let mut rows = Vec::new();
     for (done, parameter) in parameters.iter().enumerate() {
         let h = step(parameter, tube);
-        let fd = central_difference(tube, parameter, h, &options, &|a: &Analysis| {
+        let difference = central_difference(tube, parameter, h, &options, &|a: &Analysis| {
             probe_values(&probes, a, &selection, tube)
         })?;
+        // The rounding of the differences' own samples, measured (their fourth difference): an
+        // arc of radius 28.6 m rebuilt under a roll moves its bend radius `l^0 / angle` by
+        // 1e-12 m, 60 times what the rigid turns of the tube show.
+        let first: Vec<f64> = rounding.iter().zip(difference.noise(&values)).map(|(a, b)| a.max(b)).collect();
         let dual = rate_of(&dual_measures(tube, &analysis, &state, parameter, flow)?);
         let exact = rate_of(&hand.measures(parameter));
         let mut scatter = vec![0.0_f64; probes.len()];
@@ -279,9 +283,9 @@ pub fn gradient_check(
                 *d = d.max((r - e).abs());
             }
         }
-        let row = |i: usize, f: f64, h: f64| {
+        let row = |i: usize, f: f64, h: f64, rounding: f64| {
             let (d, hd) = (dual[i], exact[i]);
-            let (exact_floor, difference_floor) = floors(rounding[i], scatter[i], scale(parameter, tube), h);
+            let (exact_floor, difference_floor) = floors(rounding, scatter[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
             let rel_hand_fd = rel(hd, f, difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE));
@@ -304,7 +308,8 @@ pub fn gradient_check(
                 pass,
             }
         };
-        let mut checked: Vec<CheckRow> = (0..probes.len()).map(|i| row(i, fd[i], h)).collect();
+        let mut checked: Vec<CheckRow> =
+            (0..probes.len()).map(|i| row(i, difference.rates[i], h, rounding[i])).collect();
         // Rows whose exact rates agree but whose differences do not may see a quantity that
         // changes over a far shorter scale than the parameter's step: z of a sensor near a node
         // of the drive mode (1e-8 m of a diameter), a listed mode close to one beyond the list,
@@ -339,7 +344,17 @@ pub fn gradient_check(
                 probe_values(&probes, a, &selection, tube)
             })?;
             for i in resolvable {
-                checked[i] = row(i, fd[i], finer);
+                checked[i] = row(i, fd.rates[i], finer, rounding[i]);
+            }
+        }
+        // Rows the smaller steps did not settle meet the differences at the first step within
+        // the rounding its own samples carry.
+        let unsettled: Vec<usize> =
+            (0..probes.len()).filter(|&i| !checked[i].pass && checked[i].rel_hand_dual <= EXACT_TOLERANCE).collect();
+        for i in unsettled {
+            let measured = row(i, difference.rates[i], h, first[i]);
+            if measured.pass {
+                checked[i] = measured;
             }
         }
         rows.extend(checked);
