@@ -12,7 +12,9 @@ use std::process::Command;
 fn largest_gap(name: &str, from: f64, to: f64, steps: usize) -> (f64, f64) {
     let tube = common::fixture();
     let parameter = Parameter::parse(name, &tube).expect("name");
-    let points = sweep(&tube, &parameter, from, to, steps, &mut |_| ()).expect("sweep");
+    let swept = sweep(&tube, &parameter, from, to, steps, &mut |_| ()).expect("sweep");
+    assert!(swept.failures.is_empty(), "{:?}", swept.failures);
+    let points = swept.points;
     assert_eq!(points.len(), steps);
     let scale_omega = points.iter().map(|p| p.d_omega.abs()).fold(0.0, f64::max);
     let scale_z = points.iter().map(|p| p.d_z.abs()).fold(0.0, f64::max);
@@ -68,7 +70,8 @@ fn a_node_sweep_does_not_depend_on_where_the_tube_is_placed() {
     let apex_y = Parameter::parse("node.8.y", &tube).expect("name");
     let here = sweep(&tube, &apex_y, 0.99, 1.01, 3, &mut |_| ()).expect("sweep");
     let there = sweep(&moved, &apex_y, 0.99, 1.01, 3, &mut |_| ()).expect("sweep");
-    for (a, b) in here.iter().zip(&there) {
+    assert_eq!(here.points.len(), 3);
+    for (a, b) in here.points.iter().zip(&there.points) {
         assert!((a.value - b.value).abs() <= 1e-12, "swept value {} here, {} there", a.value, b.value);
         assert!((a.omega - b.omega).abs() <= 1e-9 * a.omega, "omega {} here, {} there", a.omega, b.omega);
         assert!((a.z - b.z).abs() <= 1e-9 * a.z, "z {:e} here, {:e} there", a.z, b.z);
@@ -105,4 +108,21 @@ fn sweep_command_writes_csv_and_svg() {
     assert!(table.starts_with("factor,value_m,omega_rad_s"));
     assert!(std::fs::read_to_string(&svg).expect("svg written").contains("<svg"));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A point whose analysis fails (the apex at 0.7 of its height, where a sensor stops moving
+/// along its direction) is reported with its cause, and the others are swept: the sweep printed
+/// nothing. The slopes next to it are left out, the others kept.
+#[test]
+fn a_failed_point_leaves_the_rest_of_the_sweep() {
+    let tube = common::fixture();
+    let apex = Parameter::parse("node.8.y", &tube).expect("name");
+    let swept = sweep(&tube, &apex, 0.7, 1.9, 7, &mut |_| ()).expect("sweep");
+    assert_eq!(swept.failures.len(), 1, "{:?}", swept.failures);
+    let failed = &swept.failures[0];
+    assert_eq!(failed.factor, 0.7);
+    assert!(failed.cause.to_string().contains("sensor node 2"), "{}", failed.cause);
+    assert_eq!(swept.points.len(), 6);
+    assert!(swept.points[0].d_omega_difference.is_none(), "no slope next to the failed point");
+    assert!(swept.points[1..5].iter().all(|p| p.d_omega_difference.is_some() && p.d_z_difference.is_some()));
 }

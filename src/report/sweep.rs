@@ -1,6 +1,6 @@
 //! The `sweep` report: omega, z and their slopes along one parameter (table, CSV, JSON).
 
-use crate::sensitivity::sweep::SweepPoint;
+use crate::sensitivity::sweep::Sweep;
 use crate::sensitivity::Parameter;
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -10,14 +10,15 @@ fn slope(x: Option<f64>) -> String {
     x.map_or_else(String::new, |v| format!("{v:e}"))
 }
 
-/// The sweep as CSV (SI units; the slopes are empty at the ends).
-pub fn sweep_csv(parameter: &Parameter, points: &[SweepPoint]) -> String {
+/// The sweep as CSV (SI units; the slopes are empty at the ends and next to a failed point,
+/// which has no row: [`sweep_json`] and the table name the failures).
+pub fn sweep_csv(parameter: &Parameter, sweep: &Sweep) -> String {
     let unit = parameter.unit();
     let mut out = format!(
         "factor,value_{unit},omega_rad_s,d_omega_rad_s_per_{unit},d_omega_difference_rad_s_per_{unit},z_rad_s_per_kg,\
          dz_rad_s_per_kg_per_{unit},dz_difference_rad_s_per_kg_per_{unit}\n"
     );
-    for p in points {
+    for p in &sweep.points {
         let _ = writeln!(
             out,
             "{},{:e},{:e},{:e},{},{:e},{:e},{}",
@@ -34,8 +35,8 @@ pub fn sweep_csv(parameter: &Parameter, points: &[SweepPoint]) -> String {
     out
 }
 
-/// The readable sweep table.
-pub fn sweep_text(file: &Path, parameter: &Parameter, points: &[SweepPoint]) -> String {
+/// The readable sweep table, a failed point in its place with the cause.
+pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
     let unit = parameter.unit();
     let mut out = format!("Sweep of {} ({unit}) on {}\n", parameter.name(), file.display());
     let _ = writeln!(
@@ -55,9 +56,13 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, points: &[SweepPoint]) -> 
         format!("rad s/kg/{unit}"),
         format!("rad s/kg/{unit}")
     );
-    for p in points {
-        let _ = writeln!(
-            out,
+    let mut rows: Vec<(f64, String)> = sweep
+        .failures
+        .iter()
+        .map(|f| (f.factor, format!("{:>7.4} {:>13.6e}  not analysed: {}", f.factor, f.value, f.cause)))
+        .collect();
+    for p in &sweep.points {
+        let row = format!(
             "{:>7.4} {:>13.6e} {:>12.4} {:>14.6e} {:>14} {:>13.6e} {:>14.6e} {:>14}",
             p.factor,
             p.value,
@@ -68,13 +73,20 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, points: &[SweepPoint]) -> 
             p.d_z,
             p.d_z_difference.map_or("-".to_string(), |v| format!("{v:.6e}"))
         );
+        rows.push((p.factor, row));
+    }
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, row) in rows {
+        let _ = writeln!(out, "{row}");
     }
     out
 }
 
-/// The sweep as JSON: the points, with `units` naming the unit of each of their keys.
-pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
-    let rows: Vec<Value> = points
+/// The sweep as JSON: the points, with `units` naming the unit of each of their keys, and the
+/// `failures` (factor, value, cause) of the points whose analysis failed.
+pub fn sweep_json(parameter: &Parameter, sweep: &Sweep) -> Value {
+    let rows: Vec<Value> = sweep
+        .points
         .iter()
         .map(|p| {
             let mut row = json!({
@@ -103,5 +115,10 @@ pub fn sweep_json(parameter: &Parameter, points: &[SweepPoint]) -> Value {
         "d_sensitivity": format!("rad s/kg/{unit}"),
         "d_sensitivity_difference": format!("rad s/kg/{unit}"),
     });
-    json!({ "parameter": parameter.name(), "unit": unit, "units": units, "points": rows })
+    let failures: Vec<Value> = sweep
+        .failures
+        .iter()
+        .map(|f| json!({ "factor": f.factor, "value": f.value, "cause": f.cause.to_string() }))
+        .collect();
+    json!({ "parameter": parameter.name(), "unit": unit, "units": units, "points": rows, "failures": failures })
 }

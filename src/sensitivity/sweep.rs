@@ -30,11 +30,31 @@ pub struct SweepPoint {
     pub d_z_difference: Option<f64>,
 }
 
+/// A point of a sweep whose analysis failed (the others are still swept).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepFailure {
+    /// The parameter value as a factor of its nominal value.
+    pub factor: f64,
+    /// The parameter value (m or rad).
+    pub value: f64,
+    /// Why the analysis failed there.
+    pub cause: AnalysisError,
+}
+
+/// A sweep: the points analysed, and those whose analysis failed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    /// The analysed points, in the order of the factors.
+    pub points: Vec<SweepPoint>,
+    /// The points whose analysis failed.
+    pub failures: Vec<SweepFailure>,
+}
+
 /// Why a sweep could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
-    /// The analysis failed at one point.
-    #[error("at {parameter} = {} (factor {}): {cause}", shown(*.value), shown(*.factor))]
+    /// The analysis failed at every point (the first failure).
+    #[error("at {parameter} = {} (factor {}), as at every other point: {cause}", shown(*.value), shown(*.factor))]
     Analysis {
         /// Parameter name.
         parameter: String,
@@ -130,8 +150,10 @@ pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
 }
 
 /// Sweep `parameter` over `steps` values from `from` to `to` times its [`swept_value`], `progress`
-/// told after each point. Every point
-/// is validated before the first analysis; an invalid one is refused with the valid edge named.
+/// told after each point. Every point is validated before the first analysis; an invalid one is
+/// refused with the valid edge named. A point whose analysis fails is reported among the
+/// failures and the others are swept (an error only if every point fails); the difference
+/// slopes are taken where both neighbours were analysed.
 pub fn sweep(
     tube: &Tube<f64>,
     parameter: &Parameter,
@@ -139,7 +161,7 @@ pub fn sweep(
     to: f64,
     steps: usize,
     progress: crate::Progress<'_>,
-) -> Result<Vec<SweepPoint>, SweepError> {
+) -> Result<Sweep, SweepError> {
     if !(3..=MAX_STEPS).contains(&steps) || !from.is_finite() || !to.is_finite() || from >= to {
         return Err(SweepError::BadRange { from, to, steps });
     }
@@ -167,32 +189,42 @@ pub fn sweep(
         })
         .collect::<Result<Vec<_>, _>>()?;
     let options = Options { mode_count: tube.drive_mode };
-    let mut points = Vec::with_capacity(steps);
+    let mut grid: Vec<Result<SweepPoint, SweepFailure>> = Vec::with_capacity(steps);
     for (done, (&factor, shaped)) in factors.iter().zip(shaped).enumerate() {
         let (value, delta) = (nominal * factor, nominal * (factor - 1.0));
-        let fail = |cause| SweepError::Analysis { parameter: parameter.name(), value, factor, cause };
-        let (analysis, state) =
-            analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).map_err(fail)?;
-        let hand =
-            HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum()).map_err(fail)?;
-        let (d_omega, d_z) = hand.derivative(parameter);
-        points.push(SweepPoint {
-            factor,
-            value,
-            omega: analysis.omega,
-            d_omega,
-            d_omega_difference: None,
-            z: analysis.sensitivity,
-            d_z,
-            d_z_difference: None,
-        });
+        let point =
+            analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).and_then(|(analysis, state)| {
+                let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum())?;
+                let (d_omega, d_z) = hand.derivative(parameter);
+                Ok(SweepPoint {
+                    factor,
+                    value,
+                    omega: analysis.omega,
+                    d_omega,
+                    d_omega_difference: None,
+                    z: analysis.sensitivity,
+                    d_z,
+                    d_z_difference: None,
+                })
+            });
+        grid.push(point.map_err(|cause| SweepFailure { factor, value, cause }));
         progress(done + 1);
     }
     for k in 1..steps - 1 {
-        let (before, after) = (points[k - 1], points[k + 1]);
-        let span = after.value - before.value;
-        points[k].d_omega_difference = Some((after.omega - before.omega) / span);
-        points[k].d_z_difference = Some((after.z - before.z) / span);
+        if let (Ok(before), Ok(after)) = (&grid[k - 1], &grid[k + 1]) {
+            let span = after.value - before.value;
+            let slopes = ((after.omega - before.omega) / span, (after.z - before.z) / span);
+            if let Ok(point) = &mut grid[k] {
+                (point.d_omega_difference, point.d_z_difference) = (Some(slopes.0), Some(slopes.1));
+            }
+        }
     }
-    Ok(points)
+    let (points, failures): (Vec<_>, Vec<_>) = grid.into_iter().partition(Result::is_ok);
+    let points: Vec<SweepPoint> = points.into_iter().flatten().collect();
+    let mut failures = failures.into_iter().filter_map(Result::err);
+    if points.is_empty() {
+        let SweepFailure { factor, value, cause } = failures.next().ok_or(SweepError::BadRange { from, to, steps })?;
+        return Err(SweepError::Analysis { parameter: parameter.name(), value, factor, cause });
+    }
+    Ok(Sweep { points, failures: failures.collect() })
 }

@@ -223,26 +223,36 @@ pub fn sweep(
     };
     let bar = output::progress_bar(steps as usize, "sweep", quiet);
     use coriolis::sensitivity::sweep::SweepError;
-    let points = match coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
+    let swept = match coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
         bar.set_position(done as u64)
     }) {
-        Ok(points) => points,
+        Ok(swept) => swept,
         // An analysis that fails is the tube's; a range, a factor or a parameter that cannot be
         // swept is the arguments' (exit status 2).
         Err(e @ SweepError::Analysis { .. }) => return Err(anyhow::Error::new(e).context(failed())),
         Err(e) => return Err(anyhow::Error::new(e).context(BadArgument(failed()))),
     };
     bar.finish_and_clear();
-    let json_text = finite_json(&report::sweep_json(&parameter, &points)).with_context(failed)?;
+    for f in &swept.failures {
+        note(&format!(
+            "warning: {}: {} = {} (factor {}) could not be analysed, the sweep goes on without it: {}",
+            file.display(),
+            parameter.name(),
+            shown(f.value),
+            shown(f.factor),
+            f.cause
+        ));
+    }
+    let json_text = finite_json(&report::sweep_json(&parameter, &swept)).with_context(failed)?;
     let drawing = outputs
         .iter()
         .map(|out| match out.flag {
-            "--csv" => Ok(report::sweep_csv(&parameter, &points)),
-            _ => svg::draw_sweep(&parameter, &points),
+            "--csv" => Ok(report::sweep_csv(&parameter, &swept)),
+            _ => svg::draw_sweep(&parameter, &swept.points),
         })
         .collect::<anyhow::Result<Vec<_>>>()
         .with_context(failed)?;
-    print(&if json { format!("{json_text}\n") } else { report::sweep_text(file, &parameter, &points) })?;
+    print(&if json { format!("{json_text}\n") } else { report::sweep_text(file, &parameter, &swept) })?;
     for (out, contents) in outputs.iter().zip(drawing) {
         output::write(out, &contents).with_context(about(file))?;
     }
