@@ -203,7 +203,7 @@ pub struct Analysis {
     /// can have a larger one (`analysis::coriolis_mode`); `None` if no other is listed, or if the modes
     /// left out may hold it (list more modes).
     pub coriolis_mode: Option<usize>,
-    /// Nodal displacement of the drive mode (complex, per node, m per unit modal amplitude).
+    /// Nodal displacement of the drive mode (complex, per node, at `v^T M v = 1`: m/sqrt(kg)).
     pub drive_shape: Vec<Vector3<Complex<f64>>>,
     /// The mesh that was analysed.
     pub mesh: Mesh<f64>,

@@ -30,19 +30,20 @@ fn analyze_csv_files_hold_what_the_json_holds() {
             let (re, im): (f64, f64) = (row[1 + k].parse().expect("number"), row[4 + k].parse().expect("number"));
             // (serde_json's parser may miss the last digit; the files and the JSON agree to it.)
             let same = |a: f64, b: f64| (a - b).abs() <= 1e-15 * a.abs().max(b.abs());
-            assert!(same(re, entry["real_m"][k].as_f64().expect("re")), "node {}", row[0]);
-            assert!(same(im, entry["imaginary_m"][k].as_f64().expect("im")), "node {}", row[0]);
+            assert!(same(re, entry["real_m_per_sqrt_kg"][k].as_f64().expect("re")), "node {}", row[0]);
+            assert!(same(im, entry["imaginary_m_per_sqrt_kg"][k].as_f64().expect("im")), "node {}", row[0]);
         }
     }
     // The sensor's flow-induced (imaginary) motion is what the phase of eq. (18) divides.
     let sensor = &json_drive[2];
-    let phase = sensor["imaginary_m"][2].as_f64().expect("im") / sensor["real_m"][2].as_f64().expect("re");
+    let phase = sensor["imaginary_m_per_sqrt_kg"][2].as_f64().expect("im")
+        / sensor["real_m_per_sqrt_kg"][2].as_f64().expect("re");
     assert!(phase.abs() > 0.0 && phase.abs() < 1e-3, "{phase}");
     let modes = rows(&read("modes.csv"));
     assert_eq!(modes.len(), 6);
     let shapes = rows(&read("mode_shapes.csv"));
     assert_eq!(shapes.len(), 6 * 17);
-    let first = value["modes"][0]["shape_m"][8][2].as_f64().expect("apex motion of mode 1");
+    let first = value["modes"][0]["shape_m_per_sqrt_kg"][8][2].as_f64().expect("apex motion of mode 1");
     let csv_value = shapes[8][4].parse::<f64>().expect("number");
     assert!((csv_value - first).abs() <= 1e-15 * first.abs(), "{csv_value} vs {first}");
     assert!(first.abs() > 0.0, "mode 1 moves the apex out of the plane");

@@ -189,6 +189,9 @@ fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
         let (parameter, quantity) = (row["parameter"].as_str().expect("name"), row["quantity"].as_str().expect("name"));
         let entry = gradients.iter().find(|g| g["parameter"] == parameter).expect("parameter listed");
         let hand = entry["derivatives"][quantity].as_f64().unwrap_or_else(|| panic!("{parameter}: {quantity} missing"));
+        // Each derivative's unit: the criterion's per the parameter's, as gradcheck names them.
+        let unit = format!("{}/{}", row["quantity_unit"].as_str().expect("unit"), row["unit"].as_str().expect("unit"));
+        assert_eq!(entry["derivative_units"][quantity], unit, "{parameter} {quantity}");
         // Relative 1e-5, or 1e-12 of the criterion's largest rate over the four parameters: a
         // rate that vanishes by symmetry is the rounding of its terms (~1e-34 for most; 1e-13
         // for sensor_balance, the difference of the two sensors' equal relative rates of ~80 /m

@@ -47,16 +47,17 @@ def analyze(tube: Tube, *, modes: int = 6, mass_flow: float | None = None, accur
 
     ``mass_flow`` is the flow (kg/s) of the reported pressure drop (``--pressure-flow``; default:
     the tube's ``fluid.mass_flow``); ``accuracy`` adds the discretization error estimate
-    (``--accuracy``). Numpy arrays: ``node_positions_m`` (nodes x 3, m), each mode's ``shape_m``
-    (nodes x 3, m, unit modal mass) and ``drive_mode_shape`` (nodes x 3, complex, m).
+    (``--accuracy``). Numpy arrays: ``node_positions_m`` (nodes x 3, m), each mode's ``shape_m_per_sqrt_kg``
+    (nodes x 3, m/sqrt(kg): at unit modal mass) and ``drive_mode_shape`` (nodes x 3, complex,
+    m/sqrt(kg)).
     """
     kind, text = _source(tube)
     result = json.loads(_core.analyze(kind, text, int(modes), mass_flow, bool(accuracy)))
     result["node_positions_m"] = _vectors([n["position_m"] for n in result["nodes"]])
     for mode in result["modes"]:
-        mode["shape_m"] = _vectors(mode["shape_m"])
+        mode["shape_m_per_sqrt_kg"] = _vectors(mode["shape_m_per_sqrt_kg"])
     shape = result["drive_mode_shape"]
-    result["drive_mode_shape"] = _vectors([n["real_m"] for n in shape]) + 1j * _vectors([n["imaginary_m"] for n in shape])
+    result["drive_mode_shape"] = _vectors([n["real_m_per_sqrt_kg"] for n in shape]) + 1j * _vectors([n["imaginary_m_per_sqrt_kg"] for n in shape])
     return result
 
 

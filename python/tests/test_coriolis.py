@@ -37,7 +37,7 @@ def test_analyze_prints_the_cli_values():
     assert set(reference) <= set(result), "every key of analyze --json"
     assert result["node_positions_m"].shape == (17, 3)
     assert np.allclose(result["node_positions_m"], [n["position_m"] for n in reference["nodes"]], rtol=0, atol=0)
-    assert result["modes"][0]["shape_m"].shape == (17, 3)
+    assert result["modes"][0]["shape_m_per_sqrt_kg"].shape == (17, 3)
     drive = result["drive_mode_shape"]
     assert drive.dtype == complex and drive.shape == (17, 3)
     # The phase of eq. (18) from the exported shape: theta = Im/Re at sensor 0 minus at sensor 1.

@@ -306,7 +306,7 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
                 "frequency_hz": m.omega / (2.0 * std::f64::consts::PI),
                 "kind": m.kind.label(),
                 "axis_share": m.axis_share,
-                "shape_m": m.shape.iter().map(|u| [u[0], u[1], u[2]]).collect::<Vec<_>>(),
+                "shape_m_per_sqrt_kg": m.shape.iter().map(|u| [u[0], u[1], u[2]]).collect::<Vec<_>>(),
             })
         })
         .collect();
@@ -340,8 +340,8 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "nodes": nodes,
         "drive_mode_shape": a.drive_shape.iter().enumerate().map(|(i, u)| json!({
             "index": i,
-            "real_m": [u[0].re, u[1].re, u[2].re],
-            "imaginary_m": [u[0].im, u[1].im, u[2].im],
+            "real_m_per_sqrt_kg": [u[0].re, u[1].re, u[2].re],
+            "imaginary_m_per_sqrt_kg": [u[0].im, u[1].im, u[2].im],
         })).collect::<Vec<_>>(),
         "elements": elements,
         "dofs": a.dofs,
@@ -436,7 +436,7 @@ pub fn csv_files(tube: &Tube<f64>, a: &Analysis) -> Vec<(&'static str, String)> 
         let _ = writeln!(nodes, "{i},{:e},{:e},{:e},{}", p[0], p[1], p[2], node_note(tube, a, i));
     }
     let mut modes = String::from("mode,omega_rad_s,frequency_hz,kind,axis_share\n");
-    let mut shapes = String::from("mode,node,ux_m,uy_m,uz_m\n");
+    let mut shapes = String::from("mode,node,ux_m_per_sqrt_kg,uy_m_per_sqrt_kg,uz_m_per_sqrt_kg\n");
     for (j, m) in a.modes.iter().enumerate() {
         let hz = m.omega / (2.0 * std::f64::consts::PI);
         let _ = writeln!(modes, "{},{:e},{:e},{},{:e}", j + 1, m.omega, hz, m.kind.label(), m.axis_share);
@@ -444,7 +444,7 @@ pub fn csv_files(tube: &Tube<f64>, a: &Analysis) -> Vec<(&'static str, String)> 
             let _ = writeln!(shapes, "{},{i},{:e},{:e},{:e}", j + 1, u[0], u[1], u[2]);
         }
     }
-    let mut drive = String::from("node,re_ux_m,re_uy_m,re_uz_m,im_ux_m,im_uy_m,im_uz_m\n");
+    let mut drive = String::from("node,re_ux_m_per_sqrt_kg,re_uy_m_per_sqrt_kg,re_uz_m_per_sqrt_kg,im_ux_m_per_sqrt_kg,im_uy_m_per_sqrt_kg,im_uz_m_per_sqrt_kg\n");
     for (i, u) in a.drive_shape.iter().enumerate() {
         let _ =
             writeln!(drive, "{i},{:e},{:e},{:e},{:e},{:e},{:e}", u[0].re, u[1].re, u[2].re, u[0].im, u[1].im, u[2].im);

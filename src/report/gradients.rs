@@ -96,7 +96,9 @@ pub fn gradients_text(g: &Gradients) -> String {
     out
 }
 
-/// The gradients as JSON: a list of `{parameter, unit, derivatives: {criterion: value}}`.
+/// The gradients as JSON: a list of `{parameter, unit, derivatives: {criterion: value},
+/// derivative_units: {criterion: unit}}` (a derivative's unit: the criterion's per the
+/// parameter's, e.g. `rad/s/m`).
 pub fn gradients_json(g: &Gradients) -> Value {
     let rows: Vec<Value> = g
         .parameters
@@ -105,7 +107,9 @@ pub fn gradients_json(g: &Gradients) -> Value {
         .map(|(p, row)| {
             let derivatives: serde_json::Map<String, Value> =
                 g.criteria.iter().zip(row).map(|(c, d)| (c.name(), json!(d))).collect();
-            json!({ "parameter": p.name(), "unit": p.unit(), "derivatives": derivatives })
+            let units: serde_json::Map<String, Value> =
+                g.criteria.iter().map(|c| (c.name(), json!(format!("{}/{}", c.unit(), p.unit())))).collect();
+            json!({ "parameter": p.name(), "unit": p.unit(), "derivatives": derivatives, "derivative_units": units })
         })
         .collect();
     json!(rows)

@@ -43,8 +43,8 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
         /// Also write CSV files into this folder (made if missing): nodes.csv (positions, m),
-        /// modes.csv (listed modes), mode_shapes.csv (their nodal displacements, m, at unit
-        /// modal mass) and drive_mode_shape.csv (the drive mode's complex nodal displacement).
+        /// modes.csv (listed modes), mode_shapes.csv (their nodal displacements at unit modal
+        /// mass, m/sqrt(kg)) and drive_mode_shape.csv (the drive mode's complex one).
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
         /// Number of lowest modes to list (at zero flow), 1 to 100; the list reaches the drive mode
