@@ -404,7 +404,10 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
         .expect("runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "a range the arguments give: {stderr}");
-    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid from factor 1 to"]);
+    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid between factors"]);
+    // The edge, named to 6 digits on the valid side: where the wall reaches 1e-4 of the outer
+    // diameter, 0.0472 / (1 - 1e-4) / 0.0508 = 0.92922677... (rounded up, into the valid range).
+    assert_mentions(&stderr, &["between factors 0.929227 and 1"]);
 }
 
 /// The error message for the fixture with `entries` (`[[shape.node]]` tables) appended.
@@ -519,4 +522,19 @@ fn refused_trial_designs_are_infeasible_and_say_why() {
     }
     assert!(result.tube.validate().is_ok(), "the best design is a valid tube");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// More modes asked for than the mesh has degrees of freedom: all of them are listed, and a
+/// note says so (the list was silently shorter).
+#[test]
+fn more_modes_than_degrees_of_freedom_are_noted() {
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", common::FIXTURE, "--modes", "100", "--json"])
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_mentions(&stderr, &["--modes 100", "75 degrees of freedom", "75 modes are listed"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(json["modes"].as_array().expect("modes").len(), 75);
 }

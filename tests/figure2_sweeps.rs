@@ -43,17 +43,17 @@ fn derivatives_match_the_slopes_and_refining_the_grid_closes_the_gap() {
 fn bad_sweeps_are_refused_with_a_reason() {
     let tube = common::fixture();
     let rotation = Parameter::parse("node.8.rot_z", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
+    assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
     // A node coordinate is measured from the inlet clamp: the first leg's nodes are level with
     // it in x ...
     let leg_x = Parameter::parse("node.1.x", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
+    assert!(matches!(sweep(&tube, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
     // ... and, on a U whose legs lean by 1e-12, 2e-13 m from it: zero all the same.
     let text = common::fixture_text().replace("direction = [0.0, 1.0, 0.0]", "direction = [1e-12, 1.0, 0.0]");
     let leaning = coriolis::parse_tube(&text, "leaning U").expect("valid");
     let x = coriolis::sensitivity::sweep::swept_value(&leaning, &leg_x);
     assert!(x != 0.0 && x.abs() < 1e-12, "the test wants a rounding-level coordinate: {x:e}");
-    assert!(matches!(sweep(&leaning, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(_))));
+    assert!(matches!(sweep(&leaning, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
     let diameter = Parameter::parse("outer_diameter", &tube).expect("name");
     assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9, &mut |_| ()), Err(SweepError::BadRange { .. })));
     assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2, &mut |_| ()), Err(SweepError::BadRange { .. })));

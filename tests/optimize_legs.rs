@@ -184,7 +184,7 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("name = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\nstep = 1", "step"),
         (
             "name = \"segment.0.length\"\nlower = 1e-300\nupper = 1.0",
-            "`segment.0.length` = 1e-300 (in the tube it is 0, the nominal value plus the change, rounded)",
+            "`segment.0.length` = 1e-300 m (in the tube it is 0, the nominal value plus the change, rounded)",
         ),
     ] {
         let file = dir.join("problem.toml");

@@ -445,7 +445,11 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) ->
                     };
                     return Err(invalid(
                         &format!("{key}.{side}"),
-                        format!("`{name}` = {}{rounded} would make an invalid tube: {e}", shown(bound + shift)),
+                        format!(
+                            "`{name}` = {} {}{rounded} would make an invalid tube: {e}",
+                            shown(bound + shift),
+                            parameter.unit()
+                        ),
                     ));
                 }
             }

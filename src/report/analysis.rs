@@ -321,7 +321,7 @@ pub fn json(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
         "centrifugal_shift_relative": a.centrifugal_shift,
         "leading_sensor": a.leading_sensor,
         "sensor_amplitudes_m_per_sqrt_kg": a.sensor_amplitudes,
-        "sensors": { "nodes": tube.sensors.nodes, "direction": [tube.sensors.direction[0], tube.sensors.direction[1], tube.sensors.direction[2]] },
+        "sensors": { "nodes": tube.sensors.nodes, "direction": tube.sensors.direction.map(|x| x + 0.0).as_slice() },
         "drive_mode": a.drive_mode,
         "drive_repeated": a.drive_repeated,
         "planar": a.planar,

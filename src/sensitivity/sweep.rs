@@ -67,19 +67,18 @@ pub enum SweepError {
     },
     /// The parameter's nominal value is zero (a node coordinate: level with the inlet clamp,
     /// within 1e-9 of the tube's size), so factors of it are meaningless.
-    #[error(
-        "{0}: its nominal value is 0 (to rounding; a node coordinate is measured from the inlet clamp), so it \
-         cannot be swept by factors of it"
-    )]
-    ZeroNominal(String),
+    #[error("{0}: its nominal value is 0{1}, so it cannot be swept by factors of it")]
+    ZeroNominal(String, &'static str),
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
     #[error(
-        "at factor {} ({parameter} = {}) {cause}; the tube stays valid from factor 1 to {}",
-        shown(*.factor), shown(*.value), shown(*.edge)
+        "at factor {} ({parameter} = {} {unit}) {cause}; the tube stays valid between factors {} and {}",
+        shown(*.factor), shown(significant(*.value)), shown(toward_one(*.edge).min(1.0)), shown(toward_one(*.edge).max(1.0))
     )]
     Invalid {
         /// Parameter name.
         parameter: String,
+        /// Its unit (m or rad).
+        unit: &'static str,
         /// The first invalid factor.
         factor: f64,
         /// The parameter value there.
@@ -102,6 +101,25 @@ pub enum SweepError {
         /// Requested number of points.
         steps: usize,
     },
+}
+
+/// `x` to 6 significant digits, for messages.
+fn significant(x: f64) -> f64 {
+    format!("{x:.5e}").parse().unwrap_or(x)
+}
+
+/// A factor at the edge of the valid range to 6 significant digits, rounded toward 1 (the
+/// valid side), so that the factor a message names is valid itself.
+fn toward_one(edge: f64) -> f64 {
+    let rounded = significant(edge);
+    let step = 10f64.powi(edge.abs().log10().floor() as i32 - 5);
+    match rounded.partial_cmp(&edge) {
+        Some(std::cmp::Ordering::Less) if edge > 1.0 => rounded,
+        Some(std::cmp::Ordering::Less) => rounded + step,
+        Some(std::cmp::Ordering::Greater) if edge < 1.0 => rounded,
+        Some(std::cmp::Ordering::Greater) => rounded - step,
+        _ => rounded,
+    }
 }
 
 /// The value a sweep scales: the parameter's nominal value, except for a node's offset
@@ -173,7 +191,11 @@ pub fn sweep(
         _ => 0.0,
     };
     if nominal.abs() <= rounding {
-        return Err(SweepError::ZeroNominal(parameter.name()));
+        let why = match parameter {
+            Parameter::NodePosition { .. } => " (to rounding; a node coordinate is measured from the inlet clamp)",
+            _ => "",
+        };
+        return Err(SweepError::ZeroNominal(parameter.name(), why));
     }
     let factors: Vec<f64> = (0..steps).map(|k| from + (to - from) * k as f64 / (steps - 1) as f64).collect();
     let shaped = factors
@@ -181,6 +203,7 @@ pub fn sweep(
         .map(|&factor| {
             shaped_at(tube, parameter, factor).map_err(|cause| SweepError::Invalid {
                 parameter: parameter.name(),
+                unit: parameter.unit(),
                 factor,
                 value: nominal * factor,
                 cause,

@@ -106,8 +106,16 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
             ));
         }
     }
-    let value = result.json(file, &tube);
     let analysis = &result.analysis;
+    if analysis.modes.len() < modes as usize {
+        note(&format!(
+            "note: {}: --modes {modes}: the mesh has {} degrees of freedom, so {} modes are listed",
+            file.display(),
+            analysis.dofs,
+            analysis.modes.len()
+        ));
+    }
+    let value = result.json(file, &tube);
     let json_text = finite_json(&value).with_context(failed)?;
     let drawing = svg_out.as_ref().map(|_| svg::draw(&tube, analysis)).transpose().with_context(failed)?;
     if json {
