@@ -2,8 +2,8 @@
 
     python examples/python/plot_modes.py [OUTPUT.png]
 
-Each mode's nodal displacements (`analyze(...)["modes"][j]["shape_m"]`, m at unit modal mass)
-are scaled to a tenth of the tube's size and added to the node positions.
+Each mode's nodal displacements (`analyze(...)["modes"][j]["shape_m_per_sqrt_kg"]`, m/sqrt(kg):
+at unit modal mass) are scaled to a tenth of the tube's size and added to the node positions.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def main(output: str = "utube_modes.png", modes: int = 4) -> None:
     for ax, (i, j), title in zip(axes, [(0, 1), (1, 2)], ["plan (x, y)", "side (y, z)"]):
         ax.plot(x[:, i], x[:, j], "k-o", lw=2, ms=3, label="tube at rest")
         for k, mode in enumerate(result["modes"]):
-            u = mode["shape_m"]
+            u = mode["shape_m_per_sqrt_kg"]
             scaled = x + u * (0.1 * size / max(float(abs(u).max()), 1e-300))
             label = f"mode {k + 1}: {mode['omega_rad_s']:.0f} rad/s, {mode['kind']}"
             ax.plot(scaled[:, i], scaled[:, j], "-", lw=1.2, label=label)
