@@ -6,7 +6,9 @@
 //! - `fast`: the analysis to omega and z (`mode_count = 1`);
 //! - `stateful`: the analysis the sensitivities start from (6 listed modes and their shapes);
 //! - `gradient`: `analyze --gradients`: the analysis, the criteria and the gradient of every
-//!   criterion to every parameter (the bench's `gradient_all_criteria/all_parameters`).
+//!   criterion to every parameter (the bench's `gradient_all_criteria/all_parameters`);
+//! - `gradient1`: the same with one mode listed (`--modes 1`, the fast analysis's options): no
+//!   listed frequencies, frequency ratio or mode separation among the criteria.
 //!
 //! `cargo run --release --example gradient_cost -- FACTOR JOB REPS`
 
@@ -16,7 +18,7 @@ use coriolis::report::run::{analyze_report, AnalyzeRequest};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [factor, job, reps] = args.as_slice() else {
-        return Err("usage: gradient_cost FACTOR none|fast|stateful|gradient REPS".into());
+        return Err("usage: gradient_cost FACTOR none|fast|stateful|gradient|gradient1 REPS".into());
     };
     let (factor, reps): (usize, usize) = (factor.parse()?, reps.parse()?);
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
@@ -28,7 +30,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "fast" => drop(analyze(&tube, &Options { mode_count: 1 })?),
             "stateful" => drop(analyze_with_state(&tube, tube.path.mesh(), &Options::default())?),
             "gradient" => drop(analyze_report(&tube, &gradients, &mut |_| ())?),
-            other => return Err(format!("unknown job `{other}`: none, fast, stateful or gradient").into()),
+            "gradient1" => drop(analyze_report(&tube, &AnalyzeRequest { modes: 1, ..gradients }, &mut |_| ())?),
+            other => return Err(format!("unknown job `{other}`: none, fast, stateful, gradient or gradient1").into()),
         }
     }
     Ok(())
