@@ -507,6 +507,12 @@ fn refused_trial_designs_are_infeasible_and_say_why() {
     );
     std::fs::write(&problem, text).expect("problem file");
     let problem = coriolis::design::problem::load_problem(&problem).expect("problem");
+    // Said when the problem is read (each variable alone keeps the tube valid).
+    let warning = problem.starts[0].box_warning().expect("a warning");
+    assert!(warning.contains("box holds invalid tubes") && warning.contains("inner_diameter"), "{warning}");
+    let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_utube.toml");
+    let sound = coriolis::design::problem::load_problem(std::path::Path::new(fixture)).expect("fixture");
+    assert_eq!(sound.starts[0].box_warning(), None);
     let refused = std::sync::Mutex::new(Vec::new());
     let result = optimize(&problem, 0, Method::Slsqp, &|_, _, e| {
         if let Some(why) = &e.refused {

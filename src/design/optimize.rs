@@ -95,6 +95,37 @@ impl Start {
     pub fn x0(&self) -> Vec<f64> {
         self.variables.iter().map(|v| v.parameter.nominal(&self.tube)).collect()
     }
+
+    /// Why the variables' box holds tubes the model refuses, if it does where the bounds of
+    /// several variables meet (each variable alone keeps the tube valid, the problem checks): the
+    /// wall at every inner diameter's upper bound and every outer diameter's lower bound. Trial
+    /// designs there are refused and counted infeasible.
+    pub fn box_warning(&self) -> Option<String> {
+        use crate::sensitivity::{Diameter, Parameter};
+        let mut moved = false;
+        let corner: Vec<f64> = self
+            .variables
+            .iter()
+            .map(|v| match v.parameter {
+                Parameter::Section { diameter: Diameter::Inner, .. } => {
+                    moved = true;
+                    v.upper
+                }
+                Parameter::Section { diameter: Diameter::Outer, .. } => {
+                    moved = true;
+                    v.lower
+                }
+                _ => v.parameter.nominal(&self.tube),
+            })
+            .collect();
+        let invalid = self.tube_at(&corner).validate().err()?;
+        moved.then(|| {
+            format!(
+                "the variables' box holds invalid tubes: with every inner diameter at its upper bound and every \
+                 outer diameter at its lower bound, {invalid}; trial designs there are refused (counted infeasible)"
+            )
+        })
+    }
 }
 
 /// A criterion's members at a design, with their gradients over the variables (zero without

@@ -283,6 +283,9 @@ pub fn optimize(
     let problem = coriolis::design::problem::load_problem(file)?;
     for start in &problem.starts {
         warn(&start.tube_file, &start.tube);
+        if let Some(warning) = start.box_warning() {
+            note(&format!("warning: {}: {warning}", file.display()));
+        }
     }
     let inputs: Vec<&Path> =
         std::iter::once(file).chain(problem.starts.iter().map(|s| s.tube_file.as_path())).collect();
