@@ -100,7 +100,7 @@ fn outputs_are_written_whole_and_nothing_else_is_left() {
     // `--csv` names a folder: a file there is refused as such.
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "u.svg"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    assert!(stderr(&out).contains("the directory u.svg is not a directory"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--csv u.svg: exists and is not a folder"), "{}", stderr(&out));
     // A failed analysis writes nothing.
     std::fs::write(s.path("bad.toml"), common::fixture_text().replacen("radius = 0.15", "radius = -1", 1))
         .expect("bad tube");

@@ -78,7 +78,13 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
     if let Some(dir) = csv {
         if !dir.exists() {
             std::fs::create_dir_all(dir)
-                .with_context(|| format!("--csv {}: cannot create the folder", dir.display()))?;
+                .with_context(|| format!("{}: --csv {}: cannot create the folder", file.display(), dir.display()))?;
+        } else if !dir.is_dir() {
+            anyhow::bail!(
+                "{}: --csv {}: exists and is not a folder (--csv names the folder for the CSV files)",
+                file.display(),
+                dir.display()
+            );
         }
     }
     let csv_paths: Vec<std::path::PathBuf> = csv
