@@ -353,3 +353,28 @@ fn a_gently_curved_tube_passes() {
         assert!(row.pass, "{p} {q}: hand {} dual {} fd {} (step {})", row.hand, row.dual, row.fd, row.fd_step);
     }
 }
+
+/// The check keeps its teeth where the differences resolve nothing: on a 1 m tube bent by
+/// 0.06 degrees (radius 955 m, the axial model), the two bending modes 3 and 4 change places
+/// within the difference step of a node's axial offset, so each difference is the other mode's
+/// rate. The hand-derived and dual rates agree, yet the row stays a FAIL: the samples' rounding
+/// is not rounding there (their fourth difference is the swap itself).
+#[test]
+fn modes_that_change_places_within_the_step_stay_unconfirmed() {
+    let text = "[material]\nyoungs_modulus = 200e9\nshear_modulus = 76.923076923e9\ndensity = 7850.0\n\
+                [fluid]\ndensity = 1000.0\nmass_flow = 0.01\n\
+                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+                [path]\nstart = [1.0, 2.0, 3.0]\ndirection = [0.0, 0.0, 1.0]\nnormal = [1.0, 0.0, 0.0]\n\
+                [[path.segment]]\nkind = \"arc\"\nradius = 954.9296585513721\nangle = 0.06\nelements = 16\n\
+                [sensors]\nnodes = [4, 12]\ndirection = [0.0, 1.0, 0.0]\n[model]\naxial = \"flexible\"\n";
+    let tube = coriolis::parse_tube(text, "nearly straight").expect("valid");
+    let parameter = Parameter::parse("node.1.x", &tube).expect("name");
+    let criteria = [3, 4].map(|j| Criterion::parse(&format!("mode.{j}.omega"), 6).expect("name"));
+    let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check");
+    let [three, four] = [&check.rows[0], &check.rows[1]];
+    for row in [three, four] {
+        assert!(row.rel_hand_dual <= 1e-7 && !row.pass, "{row:?}");
+    }
+    // Each difference is the other mode's exact rate.
+    assert!((three.fd - four.hand).abs() < 1e-6 * four.hand.abs(), "{three:?} {four:?}");
+}

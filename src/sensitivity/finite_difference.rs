@@ -42,15 +42,24 @@ pub struct Difference {
 }
 
 impl Difference {
-    /// The rounding of the samples, measured: the fourth difference with the values `base` at
-    /// `p`, `|f(p-h) - 4 f(p-h/2) + 6 f(p) - 4 f(p+h/2) + f(p+h)| / sqrt(70)`, is about the
-    /// rounding of one sample where that is independent from sample to sample (a re-meshed
-    /// arc), while a smooth `f` adds only `(h/2)^4 f''''` (1e-13 of `f` at the relative step
-    /// 1e-3); near a kink or a mode crossing within the step it is large, and the differences
-    /// resolve nothing there.
+    /// The rounding of the samples, measured two ways, the smaller taken: the fourth difference
+    /// with the values `base` at `p`, `|f(p-h) - 4 f(p-h/2) + 6 f(p) - 4 f(p+h/2) + f(p+h)| /
+    /// sqrt(70)`, and the odd part's third difference, `|f(p+h) - f(p-h) - 2 (f(p+h/2) -
+    /// f(p-h/2))| / sqrt(10)`. Each is about the rounding of one sample where that is
+    /// independent from sample to sample (a re-meshed arc); a smooth `f` adds only `(h/2)^4` times
+    /// its fourth derivative to the first (1e-13 of `f` at the relative step 1e-3) and `h^3 / 4`
+    /// times its third to the second (nothing where `f` is even about `p`, as a rate that is 0
+    /// by symmetry has it); near a kink or a mode crossing within the step both are large, and
+    /// the differences resolve nothing there.
     pub fn noise(&self, base: &[f64]) -> Vec<f64> {
         let [a, b, c, d] = &self.samples;
-        (0..base.len()).map(|i| (a[i] - 4.0 * b[i] + 6.0 * base[i] - 4.0 * c[i] + d[i]).abs() / 70f64.sqrt()).collect()
+        (0..base.len())
+            .map(|i| {
+                let even = (a[i] - 4.0 * b[i] + 6.0 * base[i] - 4.0 * c[i] + d[i]).abs() / 70f64.sqrt();
+                let odd = (d[i] - a[i] - 2.0 * (c[i] - b[i])).abs() / 10f64.sqrt();
+                even.min(odd)
+            })
+            .collect()
     }
 }
 
@@ -82,9 +91,10 @@ pub fn central_difference(
 mod tests {
     use super::Difference;
 
-    /// The fourth difference measures the samples' rounding: on a smooth function only its
-    /// `(h/2)^4 f^(4) / sqrt(70)` (5e-15 for sin at h = 1e-3), their alternating error where they
-    /// carry one, and a kink within the step (which the differences cannot resolve) as large.
+    /// The samples' rounding as measured: on a smooth function only a little of its curvature
+    /// (5e-15 for sin at h = 1e-3), their alternating error where they carry one, a kink within
+    /// the step (which the differences cannot resolve) as large, and on a function even about
+    /// the point (strongly curved on the step's scale) its rounding alone.
     #[test]
     fn the_noise_is_the_rounding_of_the_samples() {
         let (x, h) = (0.7_f64, 1e-3);
@@ -103,5 +113,9 @@ mod tests {
         assert!((5e-13..5e-12).contains(&noisy), "noisy {noisy:e}");
         let kink = at(&|t: f64| (t - x - 0.2 * h).abs()).noise(&[0.2 * h])[0];
         assert!(kink > 1e-5, "kink {kink:e}");
+        // Even about the point (a rate that is 0 by symmetry): curved on the step's scale, yet
+        // only its rounding counts, through the odd part.
+        let even = at(&|t: f64| 1.0 / (1e-6 + (t - x).powi(2))).noise(&[1e6])[0];
+        assert!(even < 1e-9 * 1e6, "even {even:e}");
     }
 }

@@ -100,6 +100,23 @@ fn turned_tube(tube: &Tube<f64>, k: usize) -> Tube<f64> {
     turned
 }
 
+/// The size below which a criterion's value is rounding whatever the value: the tube's `size`
+/// for a position or length, a radian for an angle (a skew of 0 built from chords of positions
+/// carries their rounding, a few 1e-16 rad), 1 for a ratio, none for the rest.
+fn natural_size(criterion: Criterion, size: f64) -> f64 {
+    match criterion.unit() {
+        "m" => size,
+        "1" | "rad" => 1.0,
+        _ => 0.0,
+    }
+}
+
+/// The largest rounding, relative to a value's size, that the fourth difference of the
+/// differences' samples may show and still count as rounding: above it the samples see the
+/// quantity itself change within the step (a kink, a mode that changes places, a step as long as
+/// the shape it changes), which the differences cannot resolve, and the row stays a FAIL.
+const SAMPLED_ROUNDING_LIMIT: f64 = 1e-10;
+
 /// Rounding level of each probed value: the largest change when the outer diameter moves by a
 /// few units of its last digit (far below any physical effect) or the tube turns rigidly by as
 /// little ([`turned_tube`]), at least 4 machine epsilons of the value's size (the tube's size
@@ -116,16 +133,7 @@ fn rounding_of(
     let mut delta: Vec<f64> = probes
         .iter()
         .zip(&base)
-        .map(|(p, v)| {
-            // An angle's natural size is a radian: a skew of 0 built from chords of positions
-            // carries their rounding, a few 1e-16 rad.
-            let natural = match p.criterion.unit() {
-                "m" => size,
-                "1" | "rad" => 1.0,
-                _ => 0.0,
-            };
-            4.0 * f64::EPSILON * v.abs().max(natural)
-        })
+        .map(|(p, v)| 4.0 * f64::EPSILON * v.abs().max(natural_size(p.criterion, size)))
         .collect();
     for k in 1..=12 {
         let a = if k <= 8 {
@@ -274,7 +282,14 @@ pub fn gradient_check(
         // The rounding of the differences' own samples, measured (their fourth difference): an
         // arc of radius 28.6 m rebuilt under a roll moves its bend radius `l^0 / angle` by
         // 1e-12 m, 60 times what the rigid turns of the tube show.
-        let first: Vec<f64> = rounding.iter().zip(difference.noise(&values)).map(|(a, b)| a.max(b)).collect();
+        // It counts only while it looks like rounding ([`SAMPLED_ROUNDING_LIMIT`]).
+        let first: Vec<Option<f64>> = (0..probes.len())
+            .zip(difference.noise(&values))
+            .map(|(i, noise)| {
+                let magnitude = values[i].abs().max(natural_size(probes[i].criterion, size));
+                (noise <= SAMPLED_ROUNDING_LIMIT * magnitude).then_some(rounding[i].max(noise))
+            })
+            .collect();
         let dual = rate_of(&dual_measures(tube, &analysis, &state, parameter, flow)?);
         let exact = rate_of(&hand.measures(parameter));
         let mut scatter = vec![0.0_f64; probes.len()];
@@ -348,11 +363,13 @@ pub fn gradient_check(
             }
         }
         // Rows the smaller steps did not settle meet the differences at the first step within
-        // the rounding its own samples carry.
-        let unsettled: Vec<usize> =
-            (0..probes.len()).filter(|&i| !checked[i].pass && checked[i].rel_hand_dual <= EXACT_TOLERANCE).collect();
-        for i in unsettled {
-            let measured = row(i, difference.rates[i], h, first[i]);
+        // the rounding its own samples carry, where that is rounding.
+        let unsettled: Vec<(usize, f64)> = (0..probes.len())
+            .filter(|&i| !checked[i].pass && checked[i].rel_hand_dual <= EXACT_TOLERANCE)
+            .filter_map(|i| first[i].map(|sampled| (i, sampled)))
+            .collect();
+        for (i, sampled) in unsettled {
+            let measured = row(i, difference.rates[i], h, sampled);
             if measured.pass {
                 checked[i] = measured;
             }
