@@ -224,4 +224,15 @@ fn outputs_keep_hard_links_dangling_links_and_permissions() {
         assert!(stderr(&out).contains("may not be written"), "{}", stderr(&out));
     }
     assert_eq!(std::fs::metadata(&locked).expect("locked").permissions().mode() & 0o777, 0o444);
+
+    // A read-only file among the CSV files is refused before any of them is written (nodes.csv
+    // was replaced before modes.csv was refused).
+    std::fs::create_dir_all(s.path("tables")).expect("folder");
+    std::fs::write(s.path("tables/nodes.csv"), "old").expect("nodes");
+    std::fs::write(s.path("tables/modes.csv"), "old").expect("modes");
+    std::fs::set_permissions(s.path("tables/modes.csv"), std::fs::Permissions::from_mode(0o444)).expect("read-only");
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "tables"]);
+    assert_eq!(out.status.success(), writable, "{}", stderr(&out));
+    let nodes = std::fs::read_to_string(s.path("tables/nodes.csv")).expect("nodes");
+    assert_eq!(nodes == "old", !writable, "{nodes:.40}");
 }

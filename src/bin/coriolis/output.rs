@@ -97,11 +97,14 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()>
         if out.path.is_dir() {
             bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
         }
-        let dir = directory(out.path);
+        // The folder the file will be in: that of a symbolic link's target.
+        let target = followed(out.path)?;
+        let dir = directory(&target);
         if !dir.is_dir() {
             let why = if dir.exists() { "is not a directory" } else { "does not exist" };
             bail!("{} {}: the directory {} {why}", out.flag, out.path.display(), dir.display());
         }
+        writable(out)?;
     }
     Ok(())
 }
@@ -125,10 +128,7 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
         if !metadata.is_file() {
             return in_place(&target, contents).with_context(failed);
         }
-        // Opened for writing, not truncated: refused where the shell's `>` would be refused.
-        std::fs::OpenOptions::new().write(true).open(&target).with_context(|| {
-            format!("{} {}: the file exists and may not be written (permission denied)", out.flag, out.path.display())
-        })?;
+        writable(out)?;
     }
     let mut builder = tempfile::Builder::new();
     builder.prefix(".coriolis-").suffix(".partial");
@@ -142,14 +142,34 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
     if let Some(permissions) = permissions {
         builder.permissions(permissions);
     }
-    let mut file = builder.tempfile_in(directory(&target)).with_context(failed)?;
+    let mut file = match builder.tempfile_in(directory(&target)) {
+        Ok(file) => file,
+        // A folder the user may not write holds a file they may: written in place, as `>` does.
+        Err(_) if existing.is_some() => return in_place(&target, contents).with_context(failed),
+        Err(e) => return Err(e).with_context(failed),
+    };
+    file.write_all(contents.as_bytes()).and_then(|()| file.as_file().sync_all()).with_context(failed)?;
     if let Some(metadata) = &existing {
         if !renaming_keeps_identity(metadata, &file.as_file().metadata().with_context(failed)?) {
-            return in_place(&target, contents).with_context(failed);
+            // In place, the complete new contents kept beside it until the copy is done (an
+            // interrupted copy leaves them in the `.coriolis-*.partial` file).
+            in_place(&target, contents).with_context(failed)?;
+            return file.close().with_context(failed);
         }
     }
-    file.write_all(contents.as_bytes()).and_then(|()| file.as_file().sync_all()).with_context(failed)?;
     file.persist(&target).map_err(|e| e.error).with_context(failed)?;
+    Ok(())
+}
+
+/// Refuse an existing regular output file that the user may not write, as the shell's `>`
+/// refuses it (opened for writing, not truncated).
+fn writable(out: &Output) -> anyhow::Result<()> {
+    let target = followed(out.path)?;
+    if std::fs::metadata(&target).is_ok_and(|m| m.is_file()) {
+        if let Err(e) = std::fs::OpenOptions::new().write(true).open(&target) {
+            bail!("{} {}: the file exists and may not be written ({e})", out.flag, out.path.display());
+        }
+    }
     Ok(())
 }
 
