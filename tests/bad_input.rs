@@ -404,10 +404,10 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
         .expect("runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "a range the arguments give: {stderr}");
-    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid between factors"]);
+    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid down to factor"]);
     // The edge, named to 6 digits on the valid side: where the wall reaches 1e-4 of the outer
     // diameter, 0.0472 / (1 - 1e-4) / 0.0508 = 0.92922677... (rounded up, into the valid range).
-    assert_mentions(&stderr, &["between factors 0.929227 and 1"]);
+    assert_mentions(&stderr, &["from factor 1 the tube stays valid down to factor 0.929227"]);
 }
 
 /// The error message for the fixture with `entries` (`[[shape.node]]` tables) appended.

@@ -186,8 +186,18 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     if let Some(warning) = stalled(r) {
         let _ = writeln!(out, "WARNING: {warning}");
     }
-    let _ = writeln!(out, "active constraints: {}", active(&r.last).join(", "));
+    let active = active(&r.last);
+    let _ =
+        writeln!(out, "active constraints: {}", if active.is_empty() { "none".to_string() } else { active.join(", ") });
+    let feasible = violated(&r.last).is_empty();
     let _ = match kkt_residual(start, &r.last) {
+        // Stationarity says nothing of a design that violates a constraint.
+        Some(kkt) if !feasible => {
+            writeln!(
+                out,
+                "KKT residual (projected gradient with the active constraints): {kkt:.2e} (of an infeasible design)"
+            )
+        }
         Some(kkt) => writeln!(out, "KKT residual (projected gradient with the active constraints): {kkt:.2e}"),
         None => writeln!(
             out,

@@ -71,8 +71,8 @@ pub enum SweepError {
     ZeroNominal(String, &'static str),
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
     #[error(
-        "at factor {} ({parameter} = {} {unit}) {cause}; the tube stays valid between factors {} and {}",
-        shown(*.factor), shown(significant(*.value)), shown(toward_one(*.edge).min(1.0)), shown(toward_one(*.edge).max(1.0))
+        "at factor {} ({parameter} = {} {unit}) {cause}; from factor 1 the tube stays valid {} factor {}",
+        shown(*.factor), shown(significant(*.value)), if *.edge < 1.0 { "down to" } else { "up to" }, shown(toward_one(*.edge))
     )]
     Invalid {
         /// Parameter name.
