@@ -83,12 +83,12 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     };
     let _ = writeln!(
         out,
-        "  {} segments, {} elements, {} nodes, {} DOFs, centreline length {:.6} m, {plane}",
+        "  {} segments, {} elements, {} nodes, {} DOFs, centreline length {} m, {plane}",
         tube.path.segments.len(),
         a.element_lengths.len(),
         a.mesh.nodes.len(),
         a.dofs,
-        centreline_length(a)
+        decimal(centreline_length(a), 6)
     );
     let _ = writeln!(out, "  model: axial = \"{}\" ({})", tube.axial.name(), axial_meaning(tube.axial));
     for (i, s) in tube.path.segments.iter().enumerate() {
@@ -164,27 +164,41 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     let c = criteria;
     let (lo, hi, extent) = (c.envelope_min, c.envelope_max, c.envelope_extent());
     let _ = writeln!(out, "\nDesign criteria");
-    let _ = writeln!(out, "  centreline length        {:.6} m", c.centreline_length);
+    let _ = writeln!(out, "  centreline length        {} m", decimal(c.centreline_length, 6));
+    let l = |x: f64| decimal(tidy(x), 4);
     let _ = writeln!(
         out,
-        "  envelope                 x {:.4}..{:.4}, y {:.4}..{:.4}, z {:.4}..{:.4} m (extent {:.4} x {:.4} x {:.4} m)",
-        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], extent[0], extent[1], extent[2]
+        "  envelope                 x {}..{}, y {}..{}, z {}..{} m (extent {} x {} x {} m)",
+        l(lo[0]),
+        l(hi[0]),
+        l(lo[1]),
+        l(hi[1]),
+        l(lo[2]),
+        l(hi[2]),
+        l(extent[0]),
+        l(extent[1]),
+        l(extent[2])
     );
     let _ = match c.smallest_bend_radius {
-        r if r.is_finite() => writeln!(out, "  smallest bend radius     {r:.6} m"),
+        r if r.is_finite() => writeln!(out, "  smallest bend radius     {} m", decimal(r, 6)),
         _ => writeln!(out, "  smallest bend radius     none ({})", Criterion::BendRadius.why_absent()),
     };
     let (centreline, element, per_diameter) = c.smallest_centreline_radius;
     if centreline.is_finite() {
         let _ = writeln!(
             out,
-            "  centreline radius        {centreline:.6} m ({per_diameter:.3} D, element {element}: the cubic centreline's \
-             radius at an element end, which also sees the S-curve of a node moved without turning)"
+            "  centreline radius        {} m ({per_diameter:.3} D, element {element}: the cubic centreline's \
+             radius at an element end, which also sees the S-curve of a node moved without turning)",
+            decimal(centreline, 6)
         );
     }
     let _ = match c.smallest_clearance {
         d if d.is_finite() => {
-            writeln!(out, "  smallest clearance       {d:.6} m (between parts of the tube far apart along it)")
+            writeln!(
+                out,
+                "  smallest clearance       {} m (between parts of the tube far apart along it)",
+                decimal(d, 6)
+            )
         }
         _ => writeln!(out, "  smallest clearance       none ({})", Criterion::Clearance.why_absent()),
     };
