@@ -96,6 +96,25 @@ fn a_strongly_turned_element_is_measured_and_warned_about() {
     assert!(!c.warnings().iter().any(|w| w.contains("turn by")), "{:?}", c.warnings());
 }
 
+/// A node rotation that, with its element's arc, may turn the element's triads by a half turn or
+/// more is warned of when the tube is read: the element turn reads such a turn modulo a full
+/// turn (90 degrees of arc and 172 of rotation read as 98, with no other word).
+#[test]
+fn a_node_rotation_past_a_half_turn_is_warned_of() {
+    let mut tube = common::fixture();
+    assert!(tube.warnings().is_empty(), "{:?}", tube.warnings());
+    // The U's bend turns 15 degrees per element; node 5 rotated by 170 degrees about z.
+    tube.path.node_shapes.push(coriolis::geometry::NodeShape {
+        index: 5,
+        offset: Vector3::zeros(),
+        rotation: Vector3::new(0.0, 0.0, 170f64.to_radians()),
+    });
+    let warnings = tube.warnings();
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    assert!(warnings[0].starts_with("element 4:") && warnings[0].contains("up to 185.0 degrees"), "{warnings:?}");
+    assert!(warnings[1].starts_with("element 5:"), "{warnings:?}");
+}
+
 /// A node moved across the tube without turning its triad makes S-curves of its two elements:
 /// their cubic centrelines (eq. 9) bend by `l^2 / (6 d)` at their ends for a small offset `d`,
 /// which the bend radius (the angle between the end tangents, parallel here) reads as straight;

@@ -275,16 +275,42 @@ impl Tube<f64> {
         self.material.youngs_modulus / (2.0 * self.material.shear_modulus) - 1.0
     }
 
-    /// Warnings about values that are valid but unusual: a Poisson's ratio outside (0, 0.5).
+    /// Warnings about values that are valid but unusual: a Poisson's ratio outside (0, 0.5), and
+    /// an element whose arc and node rotations may turn its end triads by a half turn or more,
+    /// which eq. (1) and the element turn read modulo a full turn ([`MAX_ELEMENT_TURN`]).
     pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
         let poisson = self.poisson_ratio();
-        if poisson > 0.0 && poisson < 0.5 {
-            return Vec::new();
+        if !(poisson > 0.0 && poisson < 0.5) {
+            out.push(format!(
+                "material: Poisson's ratio E / (2 G) - 1 = {poisson} is outside (0, 0.5): auxetic or incompressible \
+                 walls are rare; check shear_modulus"
+            ));
         }
-        vec![format!(
-            "material: Poisson's ratio E / (2 G) - 1 = {poisson} is outside (0, 0.5): auxetic or incompressible \
-             walls are rare; check shear_modulus"
-        )]
+        // Per node, the angle of its rotation (degrees); per element, its arc's turn.
+        let rotation = |node: usize| {
+            self.path.node_shapes.iter().find(|s| s.index == node).map_or(0.0, |s| s.rotation.norm().to_degrees())
+        };
+        let arcs = self.path.segments.iter().flat_map(|s| {
+            let turn = match s.shape {
+                SegmentShape::Arc { angle, .. } => degrees(angle) / s.elements as f64,
+                SegmentShape::Straight { .. } => 0.0,
+            };
+            std::iter::repeat_n(turn, s.elements)
+        });
+        for (e, arc) in arcs.enumerate() {
+            let (p, q) = (rotation(e), rotation(e + 1));
+            if p + q > 0.0 && arc + p + q >= MAX_ELEMENT_TURN {
+                out.push(format!(
+                    "element {e}: its arc's {arc:.1} degrees and its nodes' rotations ({p:.1} and {q:.1} degrees) may \
+                     turn its end triads by up to {:.1} degrees, past the half turn that eq. (1) tells apart (a larger \
+                     turn reads as a smaller one): check the rotations of nodes {e} and {}",
+                    arc + p + q,
+                    e + 1
+                ));
+            }
+        }
+        out
     }
 }
 
