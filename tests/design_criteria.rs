@@ -96,6 +96,27 @@ fn a_strongly_turned_element_is_measured_and_warned_about() {
     assert!(!c.warnings().iter().any(|w| w.contains("turn by")), "{:?}", c.warnings());
 }
 
+/// A nearly repeated drive frequency is warned of: a 1 m straight tube whose node 16 is moved
+/// 0.1 mm across it has its two bending planes 5e-6 apart, where the drive mode, z and their
+/// rates change on that scale; the exactly straight tube (a repeated frequency, reported as
+/// such) and the U are not.
+#[test]
+fn a_nearly_repeated_drive_frequency_is_warned_of() {
+    let near = |tube: &coriolis::Tube<f64>| {
+        let a = analyze_mesh(tube, tube.path.mesh(), &Options::default()).expect("analysis");
+        criteria(tube, &a, tube.fluid.mass_flow).warnings().iter().any(|w| w.contains("nearest other mode is"))
+    };
+    let mut tube = common::straight_tube(1.0, 32, Vector3::new(0.0, 1.0, 0.2));
+    assert!(!near(&tube), "exactly repeated");
+    tube.path.node_shapes.push(coriolis::geometry::NodeShape {
+        index: 16,
+        offset: Vector3::new(0.0, 1e-4, 0.0),
+        rotation: Vector3::zeros(),
+    });
+    assert!(near(&tube), "5e-6 apart");
+    assert!(!near(&common::fixture()));
+}
+
 /// A node rotation that, with its element's arc, may turn the element's triads by a half turn or
 /// more is warned of when the tube is read: the element turn reads such a turn modulo a full
 /// turn (90 degrees of arc and 172 of rotation read as 98, with no other word).

@@ -248,10 +248,27 @@ impl Criteria {
                  across the tube without turning, or turned without moving)"
             ));
         }
+        // Nearly repeated (an exact repeat, a straight tube's two planes, is reported as such).
+        if let Some(distance) =
+            self.nearest_mode_distance.filter(|d| (NEAR_REPEAT_FLOOR..NEAR_REPEAT_WARNING).contains(d))
+        {
+            out.push(format!(
+                "the nearest other mode is {distance:.1e} of the drive frequency away: the drive mode, z and their \
+                 rates change on that scale (the rates grow as its inverse, a flow that couples the two modes makes \
+                 the drive mode whirl, and differences over a shape step may see the modes change places)"
+            ));
+        }
         out.extend(self.sensors.warnings());
         out
     }
 }
+
+/// The mode separation below which the drive frequency counts as nearly repeated and is warned
+/// of ([`Criteria::warnings`]).
+pub const NEAR_REPEAT_WARNING: f64 = 1e-4;
+/// The separation below which it is the rounding of an exact repeat, reported as a repeated
+/// drive frequency instead.
+const NEAR_REPEAT_FLOOR: f64 = 1e-9;
 
 /// Consecutive samples per chunk, and chunks per group, of [`clearance_pair`]'s search.
 const CHUNK: usize = 16;
