@@ -332,6 +332,21 @@ offset = [-0.002368313724, -0.002601058299, -0.004160995242]
 rotation = [-0.063198558447, 0.009173294161, 0.070407719704]
 "#;
 
+/// A steel tube (20/18 mm, water at 0.01 kg/s) of 1 m bent into one arc of `degrees` in 16
+/// elements, sensors at nodes 4 and 12 measuring across the arc's plane, in the `axial` model.
+fn metre_arc(degrees: f64, axial: &str) -> Tube<f64> {
+    let text = format!(
+        "[material]\nyoungs_modulus = 200e9\nshear_modulus = 76.923076923e9\ndensity = 7850.0\n\
+         [fluid]\ndensity = 1000.0\nmass_flow = 0.01\n\
+         [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+         [path]\nstart = [1.0, 2.0, 3.0]\ndirection = [0.0, 0.0, 1.0]\nnormal = [1.0, 0.0, 0.0]\n\
+         [[path.segment]]\nkind = \"arc\"\nradius = {}\nangle = {degrees}\nelements = 16\n\
+         [sensors]\nnodes = [4, 12]\ndirection = [0.0, 1.0, 0.0]\n[model]\naxial = \"{axial}\"\n",
+        1.0 / degrees.to_radians()
+    );
+    coriolis::parse_tube(&text, "metre arc").expect("valid")
+}
+
 /// A 1 m tube bent by 2 degrees (radius 28.6 m): the arc's nodes are rebuilt from its radius,
 /// so a roll or a node turn moves the bend radius `l^0 / angle` by 1e-12 m of rounding, which
 /// at the difference step of 1e-3 rad reads as rates of 1e-9 m/rad where the exact rate is 0;
@@ -339,13 +354,7 @@ rotation = [-0.063198558447, 0.009173294161, 0.070407719704]
 /// and every row passes (7 failed).
 #[test]
 fn a_gently_curved_tube_passes() {
-    let text = "[material]\nyoungs_modulus = 200e9\nshear_modulus = 76.923076923e9\ndensity = 7850.0\n\
-                [fluid]\ndensity = 1000.0\nmass_flow = 0.01\n\
-                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
-                [path]\nstart = [1.0, 2.0, 3.0]\ndirection = [0.0, 0.0, 1.0]\nnormal = [1.0, 0.0, 0.0]\n\
-                [[path.segment]]\nkind = \"arc\"\nradius = 28.64788975654116\nangle = 2.0\nelements = 16\n\
-                [sensors]\nnodes = [4, 12]\ndirection = [0.0, 1.0, 0.0]\n";
-    let tube = coriolis::parse_tube(text, "bent.toml").expect("valid");
+    let tube = metre_arc(2.0, "rigid");
     let parameters = Parameter::all(&tube);
     let check = gradient_check(&tube, &parameters, &Criterion::all(listed_modes(&tube)), &mut |_| ()).expect("check");
     for row in &check.rows {
@@ -361,13 +370,7 @@ fn a_gently_curved_tube_passes() {
 /// is not rounding there (their fourth difference is the swap itself).
 #[test]
 fn modes_that_change_places_within_the_step_stay_unconfirmed() {
-    let text = "[material]\nyoungs_modulus = 200e9\nshear_modulus = 76.923076923e9\ndensity = 7850.0\n\
-                [fluid]\ndensity = 1000.0\nmass_flow = 0.01\n\
-                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
-                [path]\nstart = [1.0, 2.0, 3.0]\ndirection = [0.0, 0.0, 1.0]\nnormal = [1.0, 0.0, 0.0]\n\
-                [[path.segment]]\nkind = \"arc\"\nradius = 954.9296585513721\nangle = 0.06\nelements = 16\n\
-                [sensors]\nnodes = [4, 12]\ndirection = [0.0, 1.0, 0.0]\n[model]\naxial = \"flexible\"\n";
-    let tube = coriolis::parse_tube(text, "nearly straight").expect("valid");
+    let tube = metre_arc(0.06, "flexible");
     let parameter = Parameter::parse("node.1.x", &tube).expect("name");
     let criteria = [3, 4].map(|j| Criterion::parse(&format!("mode.{j}.omega"), 6).expect("name"));
     let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check");
