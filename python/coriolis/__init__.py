@@ -4,13 +4,20 @@ Optimization"), from Python.
 
 The functions mirror the command line: each returns the dictionary that the matching command
 prints with ``--json`` (the keys and SI units of the README), with node positions and mode shapes
-as numpy arrays. A tube is a tube file's path, its TOML text, or a dictionary with the tube-file
-schema. Every error is a ``ValueError`` carrying the command line's message (file and key named).
+as numpy arrays. A tube is a tube file's path (``str`` or ``os.PathLike``), its TOML text, or a
+dictionary with the tube-file schema (numbers may be numpy scalars or arrays).
+
+Errors: a ``ValueError`` carrying the command line's message (file and key named) for a value the
+model refuses, a ``TypeError`` for an argument of the wrong type. Each computation runs off the
+Python thread: other threads go on meanwhile, and Ctrl-C (KeyboardInterrupt) returns at once, the
+computation finishing in the background, its result dropped.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import numbers
 import os
 from typing import Any, Mapping, Union
 
@@ -24,18 +31,68 @@ __version__ = _core.__version__
 Tube = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
 
+def _plain(value: Any, key: str) -> Any:
+    """``value`` with numpy scalars and arrays as Python numbers and lists, mappings as dicts;
+    a non-finite number or a value of another type is a ValueError naming its ``key``."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v, f"{key}.{k}" if key else str(k)) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        if not math.isfinite(value):
+            raise ValueError(f"<tube>: {key}: must be a finite number, got {value}")
+        return float(value)
+    raise ValueError(f"<tube>: {key}: expected a number, a string, a list or a table, got {type(value).__name__}")
+
+
 def _source(tube: Tube) -> tuple[str, str]:
     """The tube as (kind, text) for the native module: a path, TOML text or JSON of a dict."""
     if isinstance(tube, Mapping):
-        return "json", json.dumps(tube)
+        return "json", json.dumps(_plain(tube, ""))
     if isinstance(tube, os.PathLike):
         return "path", os.fspath(tube)
     if isinstance(tube, str):
-        # A TOML text has a table or a key; a path has neither a newline nor an `=`.
-        if "\n" in tube or "=" in tube:
-            return "toml", tube
-        return "path", tube
-    raise ValueError(f"tube: expected a path, a TOML string or a dict, got {type(tube).__name__}")
+        # An existing file is a path (its name may hold an `=`); else a TOML text has a table or a
+        # key, and a path neither a newline nor an `=`.
+        if os.path.isfile(tube) or not ("\n" in tube or "=" in tube):
+            return "path", tube
+        return "toml", tube
+    raise TypeError(f"tube: expected a path, a TOML string or a dict, got {type(tube).__name__}")
+
+
+def _count(name: str, value: Any) -> int:
+    """An integer argument (not a bool, not a float)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}: expected an integer, got {type(value).__name__} {value!r}")
+    if value < 1:
+        raise ValueError(f"{name}: must be 1 or more, got {value}")
+    return int(value)
+
+
+def _flag(name: str, value: Any) -> bool:
+    """A boolean argument (`"no"` is not False)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected True or False, got {type(value).__name__} {value!r}")
+    return bool(value)
+
+
+def _flow(value: Any) -> float | None:
+    """A mass flow argument (kg/s) or None."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"mass_flow: expected a number (kg/s) or None, got {type(value).__name__}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"mass_flow: must be a positive finite flow (kg/s), got {value}")
+    return float(value)
 
 
 def _vectors(rows: list) -> np.ndarray:
@@ -45,48 +102,88 @@ def _vectors(rows: list) -> np.ndarray:
 def analyze(tube: Tube, *, modes: int = 6, mass_flow: float | None = None, accuracy: bool = False) -> dict:
     """``coriolis analyze --json``: omega (rad/s), z (rad s/kg), the listed modes, the criteria.
 
-    ``mass_flow`` is the flow (kg/s) of the reported pressure drop (``--pressure-flow``; default:
-    the tube's ``fluid.mass_flow``); ``accuracy`` adds the discretization error estimate
-    (``--accuracy``). Numpy arrays: ``node_positions_m`` (nodes x 3, m), each mode's ``shape_m_per_sqrt_kg``
-    (nodes x 3, m/sqrt(kg): at unit modal mass) and ``drive_mode_shape`` (nodes x 3, complex,
-    m/sqrt(kg)).
+    ``modes`` is the number of modes to list (``--modes``, 1 to 100; the list reaches the drive
+    mode and the mode above it); ``mass_flow`` is the flow (kg/s) of the reported pressure drop
+    (``--pressure-flow``; default: the tube's ``fluid.mass_flow``); ``accuracy`` adds the
+    discretization error estimate (``--accuracy``). Numpy arrays: ``node_positions_m`` (nodes x
+    3, m), each mode's ``shape_m_per_sqrt_kg`` (nodes x 3, m/sqrt(kg): at unit modal mass) and
+    ``drive_mode_shape`` (nodes x 3, complex, m/sqrt(kg)).
+
+    Raises ValueError for a tube the model refuses (file and key named), TypeError for an
+    argument of the wrong type.
     """
     kind, text = _source(tube)
-    result = json.loads(_core.analyze(kind, text, int(modes), mass_flow, bool(accuracy)))
+    raw = _core.analyze(kind, text, _count("modes", modes), _flow(mass_flow), _flag("accuracy", accuracy))
+    result = json.loads(raw)
     result["node_positions_m"] = _vectors([n["position_m"] for n in result["nodes"]])
     for mode in result["modes"]:
         mode["shape_m_per_sqrt_kg"] = _vectors(mode["shape_m_per_sqrt_kg"])
     shape = result["drive_mode_shape"]
-    result["drive_mode_shape"] = _vectors([n["real_m_per_sqrt_kg"] for n in shape]) + 1j * _vectors([n["imaginary_m_per_sqrt_kg"] for n in shape])
+    real = _vectors([n["real_m_per_sqrt_kg"] for n in shape])
+    result["drive_mode_shape"] = real + 1j * _vectors([n["imaginary_m_per_sqrt_kg"] for n in shape])
     return result
 
 
-def _names(names: Union[str, list]) -> str:
-    return names if isinstance(names, str) else ",".join(names)
+def _names(label: str, names: Union[str, list, tuple]) -> str:
+    """A comma-separated list of names, from a string or a list of strings."""
+    if isinstance(names, str):
+        return names
+    if isinstance(names, (list, tuple)) and names and all(isinstance(n, str) for n in names):
+        return ",".join(names)
+    raise TypeError(f"{label}: expected \"all\", a comma-separated string or a non-empty list of names, got {names!r}")
 
 
-def gradients(tube: Tube, params: Union[str, list] = "all", criteria: Union[str, list] = "all") -> dict:
+def gradients(
+    tube: Tube,
+    params: Union[str, list] = "all",
+    criteria: Union[str, list] = "all",
+    *,
+    modes: int = 6,
+    mass_flow: float | None = None,
+) -> dict:
     """The hand-derived gradients of ``analyze --gradients``: ``parameters`` and ``criteria``
     (name lists, with ``parameter_units`` and ``criterion_units``) and ``jacobian``, a numpy
-    array (criteria x parameters) in SI units of the criterion per SI unit of the parameter."""
+    array (criteria x parameters) in SI units of the criterion per SI unit of the parameter.
+
+    ``params`` and ``criteria`` are ``"all"``, a comma-separated string or a list of names
+    (``outer_diameter``, ``segment.1.angle``, ``node.8.y``; ``omega``, ``z``, ``mode.2.omega``, as
+    ``gradcheck --help`` lists them); ``modes`` and ``mass_flow`` are ``analyze``'s (``--modes``,
+    ``--pressure-flow``: the pressure drop's rates at that flow). Raises ValueError for a name
+    or a tube the model refuses, TypeError for an argument of the wrong type.
+    """
     kind, text = _source(tube)
-    result = json.loads(_core.gradients(kind, text, _names(params), _names(criteria)))
-    result["jacobian"] = np.asarray(result["jacobian"], dtype=float).reshape(len(result["criteria"]), len(result["parameters"]))
+    raw = _core.gradients(
+        kind, text, _names("params", params), _names("criteria", criteria), _count("modes", modes), _flow(mass_flow)
+    )
+    result = json.loads(raw)
+    shape = (len(result["criteria"]), len(result["parameters"]))
+    result["jacobian"] = np.asarray(result["jacobian"], dtype=float).reshape(shape)
     return result
 
 
 def gradcheck(tube: Tube, params: Union[str, list] = "all", criteria: Union[str, list] = "all") -> dict:
     """``coriolis gradcheck --json``: hand-derived, dual-number and finite-difference derivatives
-    of each criterion to each parameter, row by row, with ``all_pass``."""
+    of each criterion to each parameter, row by row (``parameter``, ``unit``, ``quantity``,
+    ``quantity_unit``, ``hand``, ``dual``, ``fd``, ``fd_step``, the relative differences and
+    ``pass``), with ``all_pass``. A failed check is a result (``all_pass`` False), not an
+    exception (the command line exits 3). Names as for ``gradients``.
+    """
     kind, text = _source(tube)
-    return json.loads(_core.gradcheck(kind, text, _names(params), _names(criteria)))
+    return json.loads(_core.gradcheck(kind, text, _names("params", params), _names("criteria", criteria)))
 
 
 def optimize(problem: Union[str, "os.PathLike[str]"], *, method: str = "slsqp", compare: bool = False) -> dict:
-    """``coriolis optimize PROBLEM --json`` (``--compare`` with ``compare``), plus ``tube_file``:
-    the optimized tube file's text (of the best start, by the first method), as ``--output``
-    would write it."""
-    report, tube = _core.optimize(os.fspath(problem), method, bool(compare))
+    """``coriolis optimize PROBLEM --json`` for a problem file (``method`` ``"slsqp"`` or
+    ``"cobyla"``; both with ``compare``, as ``--compare``), plus ``tube_file``: the optimized
+    tube file's text (of the best start, by the first method). With no feasible design the
+    result says so (``feasible`` False) and ``tube_file`` is the least infeasible design seen,
+    which the command line writes only with ``--write-infeasible``; no exception is raised.
+    """
+    if not isinstance(problem, (str, os.PathLike)):
+        raise TypeError(f"problem: expected the path of a problem file, got {type(problem).__name__}")
+    if not isinstance(method, str):
+        raise TypeError(f"method: expected \"slsqp\" or \"cobyla\", got {method!r}")
+    report, tube = _core.optimize(os.fspath(problem), method, _flag("compare", compare))
     result = json.loads(report)
     result["tube_file"] = tube
     return result

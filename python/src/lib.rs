@@ -1,15 +1,47 @@
 //! The Python module `coriolis._core`: the command line's computations ([`coriolis::report`])
 //! behind four functions that take a tube (a file, a TOML text or its JSON form) or a problem
 //! file and return the JSON text of the matching command; `coriolis/__init__.py` turns it into
-//! dictionaries with numpy arrays. Every error is a `ValueError` with the command line's message.
+//! dictionaries with numpy arrays. An error is a `ValueError` with the command line's message.
+//! Each computation runs off the Python thread ([`interruptible`]): other Python threads go on
+//! meanwhile, and Ctrl-C returns at once.
 
 use coriolis::design::optimize::Method;
 use coriolis::design::problem::load_problem;
 use coriolis::report::{self, run};
 use coriolis::Tube;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::Path;
+use std::sync::mpsc::{channel, RecvTimeoutError};
+use std::time::Duration;
+
+/// How often a waiting call looks for a signal (Ctrl-C) from Python.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Run `job` on a thread of its own while the calling Python thread waits without the GIL,
+/// looking for signals: other Python threads run meanwhile, and a KeyboardInterrupt (or any
+/// signal handler's exception) is raised at once, the job left to finish in the background and
+/// its result dropped. A job that panics gives a `RuntimeError`, not a crash.
+fn interruptible<T: Send + 'static>(py: Python<'_>, job: impl FnOnce() -> PyResult<T> + Send + 'static) -> PyResult<T> {
+    let (sender, mut receiver) = channel();
+    std::thread::spawn(move || {
+        let _ = sender.send(job());
+    });
+    loop {
+        let (back, received) = py.detach(move || {
+            let received = receiver.recv_timeout(SIGNAL_POLL);
+            (receiver, received)
+        });
+        receiver = back;
+        match received {
+            Ok(result) => return result,
+            Err(RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(PyRuntimeError::new_err("the computation stopped without a result (an internal error)"))
+            }
+        }
+    }
+}
 
 /// A tube given as `kind` `"path"` (a tube file), `"toml"` (its text) or `"json"` (its JSON form,
 /// the tube-file schema as a dictionary), with the label its errors name.
@@ -36,77 +68,108 @@ fn text_of(label: &str, value: &serde_json::Value) -> PyResult<String> {
     serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
+/// `modes` in the range the command line accepts.
+fn checked_modes(modes: usize) -> PyResult<usize> {
+    if (1..=coriolis::analysis::MAX_MODES).contains(&modes) {
+        Ok(modes)
+    } else {
+        Err(PyValueError::new_err(format!("modes: must be 1 ..= {}, got {modes}", coriolis::analysis::MAX_MODES)))
+    }
+}
+
 /// `analyze`: the JSON of `coriolis analyze --json` (with `accuracy` if asked); `mass_flow` is
 /// the flow of the pressure drop (kg/s, `--pressure-flow`).
 #[pyfunction]
 #[pyo3(signature = (kind, source, modes, mass_flow, accuracy))]
-fn analyze(kind: &str, source: &str, modes: usize, mass_flow: Option<f64>, accuracy: bool) -> PyResult<String> {
-    let (tube, label) = tube_of(kind, source)?;
-    if !(1..=coriolis::analysis::MAX_MODES).contains(&modes) {
-        return Err(PyValueError::new_err(format!(
-            "modes: must be 1 ..= {}, got {modes}",
-            coriolis::analysis::MAX_MODES
-        )));
-    }
-    let request = run::AnalyzeRequest { modes, pressure_flow: mass_flow, gradients: false, accuracy };
-    let result = run::analyze_report(&tube, &request, &mut |_| ())
-        .map_err(|e| PyValueError::new_err(format!("{label}: analysis failed: {e}")))?;
-    text_of(&label, &result.json(Path::new(&label), &tube))
+fn analyze(
+    py: Python<'_>,
+    kind: String,
+    source: String,
+    modes: usize,
+    mass_flow: Option<f64>,
+    accuracy: bool,
+) -> PyResult<String> {
+    let modes = checked_modes(modes)?;
+    interruptible(py, move || {
+        let (tube, label) = tube_of(&kind, &source)?;
+        let request = run::AnalyzeRequest { modes, pressure_flow: mass_flow, gradients: false, accuracy };
+        let result = run::analyze_report(&tube, &request, &mut |_| ())
+            .map_err(|e| PyValueError::new_err(format!("{label}: analysis failed: {e}")))?;
+        text_of(&label, &result.json(Path::new(&label), &tube))
+    })
 }
 
 /// `gradients`: `{parameters, parameter_units, criteria, criterion_units, jacobian}` with
-/// `jacobian[criterion][parameter]` (SI per SI), the values of `analyze --gradients`.
+/// `jacobian[criterion][parameter]` (SI per SI), the values of `analyze --gradients` with
+/// `--modes` and `--pressure-flow`.
 #[pyfunction]
-fn gradients(kind: &str, source: &str, params: &str, criteria: &str) -> PyResult<String> {
-    let (tube, label) = tube_of(kind, source)?;
-    let g = run::gradients_report(&tube, params, criteria, &mut |_| ())
-        .map_err(|e| PyValueError::new_err(format!("{label}: gradients failed: {e}")))?;
-    let jacobian: Vec<Vec<f64>> = (0..g.criteria.len()).map(|c| g.table.iter().map(|row| row[c]).collect()).collect();
-    let value = serde_json::json!({
-        "parameters": g.parameters.iter().map(|p| p.name()).collect::<Vec<_>>(),
-        "parameter_units": g.parameters.iter().map(|p| p.unit()).collect::<Vec<_>>(),
-        "criteria": g.criteria.iter().map(|c| c.name()).collect::<Vec<_>>(),
-        "criterion_units": g.criteria.iter().map(|c| c.unit()).collect::<Vec<_>>(),
-        "jacobian": jacobian,
-    });
-    text_of(&label, &value)
+#[pyo3(signature = (kind, source, params, criteria, modes, mass_flow))]
+fn gradients(
+    py: Python<'_>,
+    kind: String,
+    source: String,
+    params: String,
+    criteria: String,
+    modes: usize,
+    mass_flow: Option<f64>,
+) -> PyResult<String> {
+    let modes = checked_modes(modes)?;
+    interruptible(py, move || {
+        let (tube, label) = tube_of(&kind, &source)?;
+        let g = run::gradients_report(&tube, &params, &criteria, modes, mass_flow, &mut |_| ())
+            .map_err(|e| PyValueError::new_err(format!("{label}: gradients failed: {e}")))?;
+        let jacobian: Vec<Vec<f64>> =
+            (0..g.criteria.len()).map(|c| g.table.iter().map(|row| row[c]).collect()).collect();
+        let value = serde_json::json!({
+            "parameters": g.parameters.iter().map(|p| p.name()).collect::<Vec<_>>(),
+            "parameter_units": g.parameters.iter().map(|p| p.unit()).collect::<Vec<_>>(),
+            "criteria": g.criteria.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "criterion_units": g.criteria.iter().map(|c| c.unit()).collect::<Vec<_>>(),
+            "jacobian": jacobian,
+        });
+        text_of(&label, &value)
+    })
 }
 
 /// `gradcheck`: the JSON of `coriolis gradcheck --json`.
 #[pyfunction]
-fn gradcheck(kind: &str, source: &str, params: &str, criteria_list: &str) -> PyResult<String> {
-    let (tube, label) = tube_of(kind, source)?;
-    let fail = |e: String| PyValueError::new_err(format!("{label}: gradient check: {e}"));
-    let parameters = run::parameters_named(&tube, params).map_err(|e| fail(e.to_string()))?;
-    let criteria = run::criteria_named(&tube, criteria_list).map_err(fail)?;
-    let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |_| ())
-        .map_err(|e| fail(e.to_string()))?;
-    run::refuse_absent(&check, &criteria, criteria_list).map_err(fail)?;
-    text_of(&label, &report::gradcheck_json(&check))
+fn gradcheck(py: Python<'_>, kind: String, source: String, params: String, criteria_list: String) -> PyResult<String> {
+    interruptible(py, move || {
+        let (tube, label) = tube_of(&kind, &source)?;
+        let fail = |e: String| PyValueError::new_err(format!("{label}: gradient check: {e}"));
+        let parameters = run::parameters_named(&tube, &params).map_err(|e| fail(e.to_string()))?;
+        let criteria = run::criteria_named(&tube, &criteria_list).map_err(fail)?;
+        let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |_| ())
+            .map_err(|e| fail(e.to_string()))?;
+        run::refuse_absent(&check, &criteria, &criteria_list).map_err(fail)?;
+        text_of(&label, &report::gradcheck_json(&check))
+    })
 }
 
 /// `optimize`: the JSON of `coriolis optimize PROBLEM --json` (`method` `slsqp` or `cobyla`,
 /// or both with `compare`), and the optimized tube file's text (the best start's, of the first
 /// method).
 #[pyfunction]
-fn optimize(problem: &str, method: &str, compare: bool) -> PyResult<(String, String)> {
-    let parsed = load_problem(Path::new(problem)).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let first = match method {
+fn optimize(py: Python<'_>, problem: String, method: String, compare: bool) -> PyResult<(String, String)> {
+    let first = match method.as_str() {
         "slsqp" => Method::Slsqp,
         "cobyla" => Method::Cobyla,
         other => return Err(PyValueError::new_err(format!("method: `{other}`: write \"slsqp\" or \"cobyla\""))),
     };
-    let methods = if compare {
-        vec![first, if first == Method::Slsqp { Method::Cobyla } else { Method::Slsqp }]
-    } else {
-        vec![first]
-    };
-    let runs = run::optimize_report(&parsed, &methods, &|_, _, _| ())
-        .map_err(|e| PyValueError::new_err(format!("{problem}: optimization: {e}")))?;
-    let best = coriolis::design::optimize::best(&parsed, &runs[0].1)
-        .ok_or_else(|| PyValueError::new_err(format!("{problem}: optimization: no result")))?;
-    let tube = coriolis::input::tube_file_text(&best.tube);
-    Ok((text_of(problem, &report::optimize_runs_json(&parsed, &runs))?, tube))
+    interruptible(py, move || {
+        let parsed = load_problem(Path::new(&problem)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let methods = if compare {
+            vec![first, if first == Method::Slsqp { Method::Cobyla } else { Method::Slsqp }]
+        } else {
+            vec![first]
+        };
+        let runs = run::optimize_report(&parsed, &methods, &|_, _, _| ())
+            .map_err(|e| PyValueError::new_err(format!("{problem}: optimization: {e}")))?;
+        let best = coriolis::design::optimize::best(&parsed, &runs[0].1)
+            .ok_or_else(|| PyValueError::new_err(format!("{problem}: optimization: no result")))?;
+        let tube = coriolis::input::tube_file_text(&best.tube);
+        Ok((text_of(&problem, &report::optimize_runs_json(&parsed, &runs))?, tube))
+    })
 }
 
 /// The native part of the `coriolis` Python package.

@@ -144,10 +144,79 @@ def test_bad_arguments_are_value_errors():
         coriolis.gradcheck(FIXTURE, params="outer_diameter", criteria="wall_stress")
     with pytest.raises(ValueError, match="method"):
         coriolis.optimize(ROOT / "fixtures" / "optimize_legs.toml", method="newton")
-    with pytest.raises(ValueError, match="expected a path"):
-        coriolis.analyze(42)
     with pytest.raises(ValueError, match="cannot read"):
         coriolis.analyze("no_such_tube.toml")
+    with pytest.raises(ValueError, match="mass_flow"):
+        coriolis.analyze(FIXTURE, mass_flow=0.0)
+    # A NaN in a dictionary is named by its key (the JSON parser's column was).
+    tube = tomllib.loads(FIXTURE.read_text())
+    tube["path"]["segment"][0]["length"] = float("nan")
+    with pytest.raises(ValueError, match=r"path\.segment\[0\]\.length: must be a finite number"):
+        coriolis.analyze(tube)
+
+
+def test_arguments_of_the_wrong_type_are_type_errors():
+    """`accuracy="no"` turned the estimate on, `modes=2.7` listed 2 modes, `modes=-1` was an
+    OverflowError: a wrong type is a TypeError naming the argument."""
+    for call, name in [
+        (lambda: coriolis.analyze(42), "tube"),
+        (lambda: coriolis.analyze(FIXTURE, accuracy="no"), "accuracy"),
+        (lambda: coriolis.analyze(FIXTURE, modes=2.7), "modes"),
+        (lambda: coriolis.analyze(FIXTURE, modes=True), "modes"),
+        (lambda: coriolis.gradients(FIXTURE, params=None), "params"),
+        (lambda: coriolis.gradients(FIXTURE, params=[]), "params"),
+        (lambda: coriolis.optimize(ROOT / "fixtures" / "optimize_legs.toml", compare="no"), "compare"),
+    ]:
+        with pytest.raises(TypeError, match=name):
+            call()
+    with pytest.raises(ValueError, match="modes"):
+        coriolis.analyze(FIXTURE, modes=-1)
+
+
+def test_dictionaries_take_numpy_values_and_keep_every_bit(tmp_path):
+    """numpy scalars and arrays in a tube dictionary are numbers (np.float32 was a TypeError
+    naming no key), a float keeps its last bit (0.44999999999999996 became 0.45), and a path
+    whose folder has an `=` is a path (it was read as TOML text)."""
+    text = FIXTURE.read_text()
+    tube = tomllib.loads(text)
+    tube["path"]["start"] = np.array(tube["path"]["start"])
+    tube["path"]["segment"][0]["elements"] = np.int64(2)
+    tube["section"]["outer_diameter"] = np.float64(tube["section"]["outer_diameter"])
+    assert coriolis.analyze(tube)["omega_rad_s"] == coriolis.analyze(FIXTURE)["omega_rad_s"]
+    odd = text.replace("length = 0.45", "length = 0.44999999999999996", 1)
+    as_dict = tomllib.loads(odd)
+    assert coriolis.analyze(as_dict)["omega_rad_s"] == coriolis.analyze(odd)["omega_rad_s"]
+    folder = tmp_path / "run=3"
+    folder.mkdir()
+    (folder / "tube.toml").write_text(text)
+    assert coriolis.analyze(str(folder / "tube.toml"))["omega_rad_s"] == coriolis.analyze(FIXTURE)["omega_rad_s"]
+
+
+def test_gradients_take_the_modes_and_the_pressure_flow():
+    """`gradients` has `analyze --gradients`'s `--modes` and `--pressure-flow`: the pressure drop's
+    rates at that flow (they were always at the tube's), and `mode.7.omega` with 8 modes."""
+    g = coriolis.gradients(FIXTURE, "segment.0.length", "pressure_drop,mode.7.omega", modes=8, mass_flow=1.0)
+    expected = cli("analyze", str(FIXTURE), "--gradients", "--json", "--modes", "8", "--pressure-flow", "1")
+    row = next(r for r in expected["gradients"] if r["parameter"] == "segment.0.length")
+    assert g["jacobian"][0, 0] == row["derivatives"]["pressure_drop"]
+    assert g["jacobian"][1, 0] == row["derivatives"]["mode.7.omega"]
+
+
+def test_a_long_call_lets_other_threads_run():
+    """A call runs without the GIL: another Python thread goes on meanwhile (a gradient check
+    of the U held every other thread for its whole second)."""
+    import threading
+    import time
+
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (coriolis.gradcheck(FIXTURE), done.set()))
+    worker.start()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    worker.join()
+    assert ticks > 20, f"the main thread ran {ticks} times during the check"
 
 
 def test_the_modes_example_draws(tmp_path):

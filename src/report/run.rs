@@ -138,22 +138,26 @@ fn solved_gradients(
 }
 
 /// The hand-derived gradients of the named criteria over the named parameters (lists or
-/// `all`; `all` criteria are those of `analyze --gradients`, with its default 6 modes), the
-/// pressure drop at the tube's mass flow.
+/// `all`; `all` criteria are those of `analyze --gradients`) with `modes` listed modes, the
+/// pressure drop at `pressure_flow` (kg/s; the tube's mass flow if `None`), as
+/// `analyze --gradients --modes --pressure-flow` computes them.
 pub fn gradients_report(
     tube: &Tube<f64>,
     parameters: &str,
     criteria: &str,
+    modes: usize,
+    pressure_flow: Option<f64>,
     progress: crate::Progress<'_>,
 ) -> Result<Gradients, RunError> {
-    let options = Options::default();
+    let options = Options { mode_count: modes };
     let parameters = parameters_named(tube, parameters)?;
     let criteria = if criteria.trim() == "all" {
         None
     } else {
-        Some(criteria_named(tube, criteria).map_err(RunError::Criterion)?)
+        Some(criteria_listed(criteria, modes.max(tube.drive_mode)).map_err(RunError::Criterion)?)
     };
-    Ok(solved_gradients(tube, &options, parameters, criteria, tube.fluid.mass_flow, progress)?.2)
+    let flow = pressure_flow.unwrap_or(tube.fluid.mass_flow);
+    Ok(solved_gradients(tube, &options, parameters, criteria, flow, progress)?.2)
 }
 
 /// The parameters named by a comma-separated list, or every parameter for `all`.
@@ -193,7 +197,12 @@ fn lacking<'a>(absent: impl Iterator<Item = &'a Criterion>) -> Option<String> {
 /// The criteria named by a comma-separated list, or every criterion for `all` (the modes of a
 /// gradient check listed).
 pub fn criteria_named(tube: &Tube<f64>, list: &str) -> Result<Vec<Criterion>, String> {
-    let modes = listed_modes(tube);
+    criteria_listed(list, listed_modes(tube))
+}
+
+/// The criteria named by a comma-separated list, or every criterion for `all`, with `modes`
+/// listed modes (`mode.J.omega` for J up to it).
+fn criteria_listed(list: &str, modes: usize) -> Result<Vec<Criterion>, String> {
     if list.trim() == "all" {
         return Ok(Criterion::all(modes));
     }

@@ -277,7 +277,7 @@ impl Tube<f64> {
 
     /// Warnings about values that are valid but unusual: a Poisson's ratio outside (0, 0.5), and
     /// an element whose arc and node rotations may turn its end triads by a half turn or more,
-    /// which eq. (1) and the element turn read modulo a full turn ([`MAX_ELEMENT_TURN`]).
+    /// which eq. (1) and the element turn read modulo a full turn.
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         let poisson = self.poisson_ratio();
