@@ -111,10 +111,11 @@ fn natural_size(criterion: Criterion, size: f64) -> f64 {
     }
 }
 
-/// The largest rounding, relative to a value's size, that the fourth difference of the
-/// differences' samples may show and still count as rounding: above it the samples see the
-/// quantity itself change within the step (a kink, a mode that changes places, a step as long as
-/// the shape it changes), which the differences cannot resolve, and the row stays a FAIL.
+/// The largest rounding, relative to a value's size, that the differences' samples may show
+/// ([`Difference::noise`](crate::sensitivity::finite_difference::Difference::noise)) and still
+/// count as rounding: above it the samples see the quantity itself change within the step (a
+/// kink, a mode that changes places, a step as long as the shape it changes), which the
+/// differences cannot resolve, and the row stays a FAIL.
 const SAMPLED_ROUNDING_LIMIT: f64 = 1e-10;
 
 /// Rounding level of each probed value: the largest change when the outer diameter moves by a
@@ -279,10 +280,10 @@ pub fn gradient_check(
         let difference = central_difference(tube, parameter, h, &options, &|a: &Analysis| {
             probe_values(&probes, a, &selection, tube)
         })?;
-        // The rounding of the differences' own samples, measured (their fourth difference): an
-        // arc of radius 28.6 m rebuilt under a roll moves its bend radius `l^0 / angle` by
-        // 1e-12 m, 60 times what the rigid turns of the tube show.
-        // It counts only while it looks like rounding ([`SAMPLED_ROUNDING_LIMIT`]).
+        // The rounding of the differences' own samples, measured (`Difference::noise`): an arc
+        // of radius 28.6 m rebuilt under a roll moves its bend radius `l^0 / angle` by 1e-12 m,
+        // 60 times what the rigid turns of the tube show. It counts only while it looks like
+        // rounding ([`SAMPLED_ROUNDING_LIMIT`]).
         let first: Vec<Option<f64>> = (0..probes.len())
             .zip(difference.noise(&values))
             .map(|(i, noise)| {
