@@ -489,7 +489,10 @@ fn chain_solution(
         z.iter().zip(c.iter()).fold(y, |y, (z, &c)| y - z * c)
     };
     let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow, moved: &moved, shift };
-    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
+    // The other modes found, and the next Ritz frequency beyond them, for a failure's message.
+    let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w).chain([next.sqrt()]);
+    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))
+        .map_err(|e| e.with_nearest(omega0, others.filter(|w| w.is_finite())))?;
     let modes = aligned(modes, index, &rest_shape, &partners);
     Ok(Some(Solution { modes, pair, partners, shapes_converged }))
 }
@@ -565,7 +568,9 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
         DVector::from_fn(n, |i, _| y[(i, 0)])
     };
     let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
-    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))?;
+    let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w);
+    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))
+        .map_err(|e| e.with_nearest(omega0, others))?;
     Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners, shapes_converged: Vec::new() })
 }
 

@@ -544,3 +544,24 @@ fn more_modes_than_degrees_of_freedom_are_noted() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(json["modes"].as_array().expect("modes").len(), 75);
 }
+
+/// A nearly straight tube (node 16 moved 0.1 mm across, node 8 0.03 mm) at 0.5 kg/s: its two
+/// bending planes are 4.8e-6 apart and the flow couples them more strongly, so the drive
+/// iteration does not converge; the refusal names how close the nearest mode is, the likely
+/// cause it gives.
+#[test]
+fn a_drive_mode_the_flow_mixes_with_a_close_one_is_refused_with_the_distance() {
+    let text = "[material]\nyoungs_modulus = 208e9\nshear_modulus = 80e9\ndensity = 8027.0\n\
+                [fluid]\ndensity = 1000.0\nmass_flow = 0.5\nviscosity = 0.001\n\
+                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+                [path]\nstart = [0, 0, 0]\ndirection = [0, 0, 1]\nnormal = [1, 0, 0]\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 1.0\nelements = 32\n\
+                [sensors]\nnodes = [8, 24]\ndirection = [1, 0.2, 0]\n\
+                [[shape.node]]\nindex = 16\noffset = [0.0001, 0, 0]\n\
+                [[shape.node]]\nindex = 8\noffset = [0.0, 3.125e-5, 0.0]\n";
+    let tube = parse_tube(text, "imperfect.toml").expect("valid");
+    for modes in [1, 6] {
+        let error = analyze(&tube, &Options { mode_count: modes }).expect_err("refused").to_string();
+        assert_mentions(&error, &["did not converge", "nearest other mode found is 4.8e-6"]);
+    }
+}

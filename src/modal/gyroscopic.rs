@@ -81,7 +81,12 @@ pub fn refine<T: Real>(
         converged = settled(value_step, vector_step, previous_step);
         previous_step = vector_step;
     }
-    Err(ModalError::NewtonDidNotConverge { iteration: "full Newton", iterations: MAX_ITERATIONS, step: previous_step })
+    Err(ModalError::NewtonDidNotConverge {
+        iteration: "full Newton",
+        iterations: MAX_ITERATIONS,
+        step: previous_step,
+        nearest: None,
+    })
 }
 
 /// Most DOFs for which the full-Newton fallback of [`drive_eigenpair`] forms the dense matrices
@@ -218,6 +223,7 @@ pub fn drive_eigenpair(
             iteration: "the simplified Newton iteration",
             iterations,
             step: previous_step,
+            nearest: None,
         });
     };
     let vector = a.zip_map(&b, Complex::new);

@@ -26,7 +26,8 @@ pub enum ModalError {
     #[error(
         "the drive eigenpair did not converge: {iteration} stopped after {iterations} iterations at a relative \
          step of {step:.1e}; likely a frequency repeated or very close to the drive frequency, which the flow \
-         couples to it, or the rounding floor of a very fine mesh"
+         couples to it, or the rounding floor of a very fine mesh{}",
+        nearest.map_or(String::new(), |d| format!(" (the nearest other mode found is {d:.1e} of the drive frequency away)"))
     )]
     NewtonDidNotConverge {
         /// Which iteration: the simplified Newton iteration on the chain, or full Newton.
@@ -35,5 +36,22 @@ pub enum ModalError {
         iterations: usize,
         /// The last relative step of the eigenvector.
         step: f64,
+        /// `min |omega_j / omega - 1|` over the other modes found, if the caller knows them.
+        nearest: Option<f64>,
     },
+}
+
+impl ModalError {
+    /// The error with the distance of the nearest other mode found, `min |omega_j / omega - 1|`
+    /// over `others` (rad/s) from the drive frequency `omega`, where it says the iteration did not
+    /// converge.
+    pub fn with_nearest(self, omega: f64, others: impl Iterator<Item = f64>) -> Self {
+        match self {
+            ModalError::NewtonDidNotConverge { iteration, iterations, step, .. } => {
+                let nearest = others.map(|w| (w / omega - 1.0).abs()).reduce(f64::min);
+                ModalError::NewtonDidNotConverge { iteration, iterations, step, nearest }
+            }
+            other => other,
+        }
+    }
 }
