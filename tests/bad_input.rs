@@ -279,6 +279,16 @@ fn extra_array_entries() {
     assert_mentions(&error_of("start = [-0.15, 0.0, 0.0]", "start = [-0.15, 0.0]"), &["path.start", "3"]);
 }
 
+/// A number below the smallest double reads as 0: the refusal says so (`got 0` alone read as
+/// if the file said 0).
+#[test]
+fn a_number_too_small_to_represent_is_named_as_read_as_zero() {
+    assert_mentions(
+        &error_of("outer_diameter = 0.0508", "outer_diameter = 1e-400"),
+        &["outer_diameter", "must be positive, got 0", "reads as 0"],
+    );
+}
+
 #[test]
 fn arcs_past_a_full_turn() {
     assert_mentions(&error_of("angle = 180.0", "angle = 361.0"), &["path.segment[1].angle", "360"]);

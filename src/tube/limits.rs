@@ -71,7 +71,9 @@ impl Range {
             return fail(format!("must be a finite number, got {value}"));
         }
         if self.min > 0.0 && value <= 0.0 {
-            return fail(format!("must be positive, got {}", shown(value)));
+            // A number written below the smallest double (1e-400) is read as 0.
+            let read = if value == 0.0 { " (a number below about 5e-324 reads as 0)" } else { "" };
+            return fail(format!("must be positive, got {}{read}", shown(value)));
         }
         if value < self.min || value > self.max {
             let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
