@@ -85,13 +85,12 @@ def _flag(name: str, value: Any) -> bool:
 
 
 def _flow(value: Any) -> float | None:
-    """A mass flow argument (kg/s) or None."""
+    """A mass flow argument (kg/s) or None; its range is checked by the command line's layer
+    (its messages name it ``--pressure-flow``)."""
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"mass_flow: expected a number (kg/s) or None, got {type(value).__name__}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"mass_flow: must be a positive finite flow (kg/s), got {value}")
     return float(value)
 
 

@@ -146,8 +146,9 @@ def test_bad_arguments_are_value_errors():
         coriolis.optimize(ROOT / "fixtures" / "optimize_legs.toml", method="newton")
     with pytest.raises(ValueError, match="cannot read"):
         coriolis.analyze("no_such_tube.toml")
-    with pytest.raises(ValueError, match="mass_flow"):
-        coriolis.analyze(FIXTURE, mass_flow=0.0)
+    for call in [lambda: coriolis.analyze(FIXTURE, mass_flow=0.0), lambda: coriolis.gradients(FIXTURE, mass_flow=1e300)]:
+        with pytest.raises(ValueError, match="--pressure-flow"):
+            call()
     # A NaN in a dictionary is named by its key (the JSON parser's column was).
     tube = tomllib.loads(FIXTURE.read_text())
     tube["path"]["segment"][0]["length"] = float("nan")

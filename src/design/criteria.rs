@@ -254,8 +254,8 @@ impl Criteria {
         {
             out.push(format!(
                 "the nearest other mode is {distance:.1e} of the drive frequency away: the drive mode, z and their \
-                 rates change on that scale (the rates grow as its inverse, a flow that couples the two modes makes \
-                 the drive mode whirl, and differences over a shape step may see the modes change places)"
+                 rates change on that scale (the rates grow as its inverse, a flow that couples the two modes can mix \
+                 them into a gyroscopic pair, and differences over a shape step may see the modes change places)"
             ));
         }
         out.extend(self.sensors.warnings());

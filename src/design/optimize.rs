@@ -102,29 +102,23 @@ impl Start {
     /// designs there are refused and counted infeasible.
     pub fn box_warning(&self) -> Option<String> {
         use crate::sensitivity::{Diameter, Parameter};
-        let mut moved = false;
+        if !self.variables.iter().any(|v| matches!(v.parameter, Parameter::Section { .. })) {
+            return None;
+        }
         let corner: Vec<f64> = self
             .variables
             .iter()
             .map(|v| match v.parameter {
-                Parameter::Section { diameter: Diameter::Inner, .. } => {
-                    moved = true;
-                    v.upper
-                }
-                Parameter::Section { diameter: Diameter::Outer, .. } => {
-                    moved = true;
-                    v.lower
-                }
+                Parameter::Section { diameter: Diameter::Inner, .. } => v.upper,
+                Parameter::Section { diameter: Diameter::Outer, .. } => v.lower,
                 _ => v.parameter.nominal(&self.tube),
             })
             .collect();
         let invalid = self.tube_at(&corner).validate().err()?;
-        moved.then(|| {
-            format!(
-                "the variables' box holds invalid tubes: with every inner diameter at its upper bound and every \
-                 outer diameter at its lower bound, {invalid}; trial designs there are refused (counted infeasible)"
-            )
-        })
+        Some(format!(
+            "the variables' box holds invalid tubes: with every inner diameter at its upper bound and every outer \
+             diameter at its lower bound, {invalid}; trial designs there are refused (counted infeasible)"
+        ))
     }
 }
 

@@ -82,16 +82,22 @@ pub struct AnalyzeReport {
     pub accuracy: Option<Accuracy>,
 }
 
+/// The mass flow of the pressure drop (kg/s): `given` (`--pressure-flow`) in the range a tube
+/// file accepts, or the tube's.
+fn checked_flow(tube: &Tube<f64>, given: Option<f64>) -> Result<f64, RunError> {
+    Ok(match given {
+        Some(flow) => LIMITS.mass_flow.check("--pressure-flow", flow)?,
+        None => tube.fluid.mass_flow,
+    })
+}
+
 /// Run `analyze` on `tube`; `progress` is told after each parameter of the gradients.
 pub fn analyze_report(
     tube: &Tube<f64>,
     request: &AnalyzeRequest,
     progress: crate::Progress<'_>,
 ) -> Result<AnalyzeReport, RunError> {
-    let flow = match request.pressure_flow {
-        Some(flow) => LIMITS.mass_flow.check("--pressure-flow", flow)?,
-        None => tube.fluid.mass_flow,
-    };
+    let flow = checked_flow(tube, request.pressure_flow)?;
     let options = Options { mode_count: request.modes };
     let (analysis, selection, gradients) = if request.gradients {
         // Every criterion the report lists, to every parameter.
@@ -156,7 +162,7 @@ pub fn gradients_report(
     } else {
         Some(criteria_listed(criteria, modes.max(tube.drive_mode)).map_err(RunError::Criterion)?)
     };
-    let flow = pressure_flow.unwrap_or(tube.fluid.mass_flow);
+    let flow = checked_flow(tube, pressure_flow)?;
     Ok(solved_gradients(tube, &options, parameters, criteria, flow, progress)?.2)
 }
 

@@ -111,15 +111,9 @@ fn significant(x: f64) -> f64 {
 /// A factor at the edge of the valid range to 6 significant digits, rounded toward 1 (the
 /// valid side), so that the factor a message names is valid itself.
 fn toward_one(edge: f64) -> f64 {
-    let rounded = significant(edge);
-    let step = 10f64.powi(edge.abs().log10().floor() as i32 - 5);
-    match rounded.partial_cmp(&edge) {
-        Some(std::cmp::Ordering::Less) if edge > 1.0 => rounded,
-        Some(std::cmp::Ordering::Less) => rounded + step,
-        Some(std::cmp::Ordering::Greater) if edge < 1.0 => rounded,
-        Some(std::cmp::Ordering::Greater) => rounded - step,
-        _ => rounded,
-    }
+    let scale = 10f64.powi(5 - edge.abs().log10().floor() as i32);
+    let round = if edge < 1.0 { f64::ceil } else { f64::floor };
+    round(edge * scale) / scale
 }
 
 /// The value a sweep scales: the parameter's nominal value, except for a node's offset

@@ -98,13 +98,13 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()>
             bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
         }
         // The folder the file will be in: that of a symbolic link's target.
-        let target = followed(out.path)?;
+        let target = followed(out.path).with_context(|| format!("{} {}", out.flag, out.path.display()))?;
         let dir = directory(&target);
         if !dir.is_dir() {
             let why = if dir.exists() { "is not a directory" } else { "does not exist" };
             bail!("{} {}: the directory {} {why}", out.flag, out.path.display(), dir.display());
         }
-        writable(out)?;
+        writable(out, &target)?;
     }
     Ok(())
 }
@@ -128,7 +128,7 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
         if !metadata.is_file() {
             return in_place(&target, contents).with_context(failed);
         }
-        writable(out)?;
+        writable(out, &target)?;
     }
     let mut builder = tempfile::Builder::new();
     builder.prefix(".coriolis-").suffix(".partial");
@@ -161,12 +161,11 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Refuse an existing regular output file that the user may not write, as the shell's `>`
-/// refuses it (opened for writing, not truncated).
-fn writable(out: &Output) -> anyhow::Result<()> {
-    let target = followed(out.path)?;
-    if std::fs::metadata(&target).is_ok_and(|m| m.is_file()) {
-        if let Err(e) = std::fs::OpenOptions::new().write(true).open(&target) {
+/// Refuse `target`, the file `out` names (its links followed), if it is an existing regular file
+/// that the user may not write, as the shell's `>` refuses it (opened for writing, not truncated).
+fn writable(out: &Output, target: &Path) -> anyhow::Result<()> {
+    if std::fs::metadata(target).is_ok_and(|m| m.is_file()) {
+        if let Err(e) = std::fs::OpenOptions::new().write(true).open(target) {
             bail!("{} {}: the file exists and may not be written ({e})", out.flag, out.path.display());
         }
     }
