@@ -4,8 +4,8 @@
 use crate::design::Criterion;
 use crate::sensitivity::Parameter;
 use crate::verification::check::{
-    GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_SCATTER_MARGIN,
-    EXACT_TOLERANCE,
+    CheckRow, GradientCheck, DIFFERENCE_NOISE_MARGIN, DIFFERENCE_TOLERANCE, EXACT_NOISE_MARGIN, EXACT_SCATTER_MARGIN,
+    EXACT_TOLERANCE, HAND_ROUNDING_NOTE,
 };
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -46,6 +46,19 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
             format!("{} ({})", r.parameter, r.unit),
             r.quantity,
             if r.pass { "PASS" } else { "FAIL" }
+        );
+    }
+    let imprecise: Vec<_> = check.rows.iter().filter(|r| r.imprecise).collect();
+    if let Some(worst) = imprecise.iter().max_by(|a, b| relative_rounding(a).total_cmp(&relative_rounding(b))) {
+        let _ = writeln!(
+            out,
+            "note: {} row(s) carry a measured rounding of the hand-derived rate above {DIFFERENCE_TOLERANCE:e} of \
+             the rate (largest {:.1e} relative: {} {}); they are checked within it, and the hand-derived number is \
+             good to about that much: {HAND_ROUNDING_NOTE}",
+            imprecise.len(),
+            relative_rounding(worst),
+            worst.parameter,
+            worst.quantity
         );
     }
     let failed = check.rows.iter().filter(|r| !r.pass).count();
@@ -115,7 +128,8 @@ pub fn gradients_json(g: &Gradients) -> Value {
     json!(rows)
 }
 
-/// The gradient check as JSON: `{"criteria": [...], "skipped", "rows": [...], "all_pass"}`.
+/// The gradient check as JSON: `{"criteria": [...], "skipped", "rows": [...], "all_pass", "imprecise_rows"}`
+/// (each row with its `hand_rounding`, in the derivative's unit, and whether it is `imprecise`).
 pub fn gradcheck_json(check: &GradientCheck) -> Value {
     let rows: Vec<Value> = check
         .rows
@@ -134,6 +148,8 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
                 "rel_hand_fd": r.rel_hand_fd,
                 "rel_dual_fd": r.rel_dual_fd,
                 "pass": r.pass,
+                "hand_rounding": r.hand_rounding,
+                "imprecise": r.imprecise,
             })
         })
         .collect();
@@ -147,31 +163,39 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
         "skipped": check.skipped,
         "rows": rows,
         "all_pass": check.rows.iter().all(|r| r.pass),
+        "imprecise_rows": check.rows.iter().filter(|r| r.imprecise).count(),
     })
 }
 
 /// The gradient check's rows as CSV (`gradcheck --csv FILE`), one per parameter and criterion.
 pub fn gradcheck_csv(check: &GradientCheck) -> String {
     let mut out = String::from(
-        "parameter,parameter_unit,criterion,criterion_unit,hand,dual,fd,fd_step,rel_hand_dual,rel_hand_fd,rel_dual_fd,pass\n",
+        "parameter,parameter_unit,criterion,criterion_unit,hand,dual,fd,fd_step,rel_hand_dual,rel_hand_fd,rel_dual_fd,pass,hand_rounding,imprecise\n",
     );
     for r in &check.rows {
         let values: Vec<String> = numbers(r).iter().map(|x| format!("{x:e}")).collect();
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{:e},{}",
             r.parameter,
             r.unit,
             r.quantity,
             r.quantity_unit,
             values.join(","),
-            r.pass
+            r.pass,
+            r.hand_rounding,
+            r.imprecise
         );
     }
     out
 }
 
+/// The measured rounding of a row's hand-derived rate relative to the rate (dual numbers').
+fn relative_rounding(r: &CheckRow) -> f64 {
+    r.hand_rounding / r.dual.abs()
+}
+
 /// A row's numbers in table order: hand, dual, fd, the fd step and the three disagreements.
-fn numbers(r: &crate::verification::check::CheckRow) -> [f64; 7] {
+fn numbers(r: &CheckRow) -> [f64; 7] {
     [r.hand, r.dual, r.fd, r.fd_step, r.rel_hand_dual, r.rel_hand_fd, r.rel_dual_fd]
 }

@@ -185,7 +185,27 @@ pub struct CheckRow {
     pub rel_dual_fd: f64,
     /// All available comparisons within tolerance.
     pub pass: bool,
+    /// The measured rounding of the hand-derived rate (its unit): its largest change when the
+    /// outer diameter moves by a few units of its last digit, which changes nothing physical.
+    pub hand_rounding: f64,
+    /// Whether that rounding exceeds [`DIFFERENCE_TOLERANCE`] of a rate above the rounding of
+    /// an exact derivative ([`EXACT_NOISE_MARGIN`] `delta / scale`, see `floors`): the row can pass only within it, and the hand-derived number is good to that
+    /// rounding alone. On fine meshes the loop's closure amplifies rounding (see
+    /// [`HAND_ROUNDING_NOTE`]).
+    pub imprecise: bool,
 }
+
+/// Why a hand-derived rate can carry more rounding than its value: the reduced coordinates
+/// (eq. 11-14) close the loop through the last element, and a parameter that moves the nodes
+/// downstream (a segment's length, radius or angle) at fixed deformations opens the loop by
+/// lever arms the last, stiff element must take up; the rates of the reduced matrices then
+/// hold terms growing with the element count (`|dK v| / |v^T dK v|` is 1e6 at 64 elements of
+/// the U and 2.5e11 at 1024) that cancel in the rate, and their rounding stays. Measured on the
+/// U-tube's `d z / d(inlet leg length)`: 3e-7 relative at 256 elements, 1e-4 at 1024, 2e-3 at 2000;
+/// on a spatial tube of 2000 elements `d z` along node offsets too, up to 2e-2.
+pub const HAND_ROUNDING_NOTE: &str = "on fine meshes the loop's closure through the last element amplifies \
+    rounding in the hand-derived rates, most in those of z and of parameters that move the nodes downstream \
+    (segment dimensions), growing about as the fourth power of the element count";
 
 /// A checked criterion at the nominal design.
 #[derive(Clone, Debug, PartialEq)]
@@ -322,6 +342,9 @@ pub fn gradient_check(
                 rel_hand_fd,
                 rel_dual_fd,
                 pass,
+                hand_rounding: scatter[i],
+                imprecise: scatter[i] > DIFFERENCE_TOLERANCE * d.abs()
+                    && d.abs() > EXACT_NOISE_MARGIN * rounding / scale(parameter, tube),
             }
         };
         let mut checked: Vec<CheckRow> =
