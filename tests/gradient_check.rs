@@ -240,9 +240,10 @@ fn fine_meshes_pass_on_the_chain() {
 /// The rounding that the loop's closure puts into the hand-derived rates on fine meshes
 /// (`HAND_ROUNDING_NOTE`) is measured and said, not hidden in a relative measure: on the
 /// 2000-element U, `d z / d(inlet leg length)` by hand is 2.2e-3 off the differences (dual
-/// numbers 5e-6) and `d z / d x` of node 700 2.7e-4 off the dual numbers: their rows are marked
-/// imprecise, their measured rounding covers what they miss, and the report says so; the rate
-/// along the diameter, which scales every element alike, stays precise.
+/// numbers 5e-6): its row is marked imprecise, its measured rounding covers what it misses, and
+/// the report says so. `d z / d x` of node 700, 2.7e-4 off the dual numbers, is a rate of 3e-7 of
+/// z per element length, negligible (`SIGNIFICANT_RATE`), and not marked; the rate along the
+/// diameter, which scales every element alike, stays precise.
 #[test]
 fn rounding_of_hand_rates_on_fine_meshes_is_measured_and_said() {
     let tube = common::refined_utube(125);
@@ -252,18 +253,17 @@ fn rounding_of_hand_rates_on_fine_meshes_is_measured_and_said() {
         .collect();
     let check = gradient_check(&tube, &parameters, &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
     let [leg, node, diameter] = [&check.rows[0], &check.rows[1], &check.rows[2]];
-    for row in [leg, node] {
-        assert!(row.imprecise && row.hand_rounding > 1e-4 * row.dual.abs(), "{row:?}");
-        assert!((row.hand - row.dual).abs() <= 10.0 * row.hand_rounding, "{row:?}");
-    }
+    assert!(leg.imprecise && leg.hand_rounding > 1e-4 * leg.dual.abs(), "{leg:?}");
+    assert!((leg.hand - leg.fd).abs() <= 10.0 * leg.hand_rounding, "{leg:?}");
     assert!((leg.hand - leg.fd).abs() > 1e-3 * leg.fd.abs(), "the case shows the loss: {leg:?}");
     assert!((leg.dual - leg.fd).abs() <= 1e-4 * leg.fd.abs(), "{leg:?}");
+    assert!(node.hand_rounding > 1e-4 * node.dual.abs() && !node.imprecise, "{node:?}");
     assert!(
         !diameter.imprecise && diameter.pass && diameter.hand_rounding <= 1e-7 * diameter.dual.abs(),
         "{diameter:?}"
     );
     let text = coriolis::report::gradcheck_text(std::path::Path::new("u.toml"), &check);
-    assert!(text.contains("note: 2 row(s) carry a measured rounding"), "{text}");
+    assert!(text.contains("note: 1 row(s) carry a measured rounding"), "{text}");
 }
 
 /// The differences' step follows the scale on which the shape changes, so that neither rounding

@@ -174,7 +174,11 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("name = \"segment.0.length\"\nlower = 1.0\nupper = 0.3", "lower < upper"),
         ("name = \"segment.0.length\"\nlower = 0.6\nupper = 1.0", "infeasible start"),
         ("name = \"node.8.y\"\nlower = 0.5\nupper = 0.7", "infeasible start: `node.8.y` = 0"),
-        ("name = \"node.8.y\"\nbounds = \"position\"\nlower = 0.7\nupper = 0.9", "`node.8.y` = 0.6 is outside 0.7..0.9"),
+        ("name = \"node.8.y\"\nbounds = \"position\"\nlower = 0.7\nupper = 0.9", "`node.8.y` = 0.6 m is outside 0.7..0.9 m"),
+        (
+            "name = \"segment.1.angle\"\nlower = 150\nupper = 200",
+            "`segment.1.angle` = 3.141592653589793 rad (180.000000 deg; bounds are in rad, tube files in degrees) is outside 150..200 rad",
+        ),
         ("name = \"node.*.w\"\nlower = -0.1\nupper = 0.1", "variable[0].name: `node.*.w` matches no parameter"),
         ("name = \"segment.0.length\"\nbounds = \"position\"\nlower = 0.3\nupper = 1.0", "variable[0].bounds"),
         ("name = \"node.3.x\"\nbounds = \"world\"\nlower = -0.1\nupper = 0.1", "`world`: write \"offset\""),
@@ -476,3 +480,19 @@ name = "outer_diameter"
 lower = 0.0115
 upper = 0.014
 "#;
+
+/// The optimized design carries what `analyze` would warn of, not the sensors' warnings alone:
+/// a U whose bend turns each of its 4 elements by 45 degrees is warned of as an optimum would
+/// be (optimize printed no warning for a final design whose elements turned by 40 degrees).
+#[test]
+fn the_final_design_has_the_warnings_of_its_analysis() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+    let nominal = coriolis::load_tube(std::path::Path::new(file)).expect("fixture");
+    let mut coarse = nominal.clone();
+    coarse.path.segments[1].elements = 4;
+    coarse.sensors.nodes = [2, 6];
+    let warnings = coriolis::design::optimize::final_warnings(&coarse, 1e-3);
+    assert!(warnings.iter().any(|w| w.contains("turn by 45.0 deg")), "{warnings:?}");
+    let fine = coriolis::design::optimize::final_warnings(&nominal, 1e-3);
+    assert!(fine.is_empty(), "{fine:?}");
+}

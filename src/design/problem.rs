@@ -417,10 +417,17 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) ->
             }
             let nominal = parameter.nominal(tube);
             if nominal < lower || nominal > upper {
+                let unit = parameter.unit();
+                // Tube files give angles in degrees, problem bounds in SI (rad).
+                let degrees = if unit == "rad" {
+                    format!(" ({:.6} deg; bounds are in rad, tube files in degrees)", nominal.to_degrees())
+                } else {
+                    String::new()
+                };
                 return Err(invalid(
                     &key,
                     format!(
-                        "infeasible start: `{name}` = {} is outside {}..{}",
+                        "infeasible start: `{name}` = {} {unit}{degrees} is outside {}..{} {unit}",
                         shown(nominal + shift),
                         shown(v.lower),
                         shown(v.upper)

@@ -88,7 +88,7 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
         "active_constraints": active(&r.last),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
-        "warnings": r.last.sensors.warnings().into_iter().chain(stalled(r)).collect::<Vec<_>>(),
+        "warnings": r.warnings.iter().cloned().chain(stalled(r)).collect::<Vec<_>>(),
     });
     // Left out where the final design has no derivatives (a repeated drive frequency).
     if let Some(kkt) = kkt_residual(start, &r.last) {
@@ -180,7 +180,7 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     if !violated(&r.last).is_empty() {
         let _ = writeln!(out, "NO FEASIBLE DESIGN FOUND; still violated: {}", violated(&r.last).join(", "));
     }
-    for warning in r.last.sensors.warnings() {
+    for warning in &r.warnings {
         let _ = writeln!(out, "WARNING: the optimized design: {warning}");
     }
     if let Some(warning) = stalled(r) {

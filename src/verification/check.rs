@@ -188,12 +188,19 @@ pub struct CheckRow {
     /// The measured rounding of the hand-derived rate (its unit): its largest change when the
     /// outer diameter moves by a few units of its last digit, which changes nothing physical.
     pub hand_rounding: f64,
-    /// Whether that rounding exceeds [`DIFFERENCE_TOLERANCE`] of a rate above the rounding of
-    /// an exact derivative ([`EXACT_NOISE_MARGIN`] `delta / scale`, see `floors`): the row can pass only within it, and the hand-derived number is good to that
+    /// Whether that rounding exceeds [`DIFFERENCE_TOLERANCE`] of a rate that is not negligible
+    /// ([`SIGNIFICANT_RATE`]): the row can pass only within it, and the hand-derived number is good to that
     /// rounding alone. On fine meshes the loop's closure amplifies rounding (see
     /// [`HAND_ROUNDING_NOTE`]).
     pub imprecise: bool,
 }
+
+/// A rate below this fraction of its criterion's value (or natural size) per the parameter's
+/// scale is negligible for [`CheckRow::imprecise`]: moving the parameter by its whole scale
+/// changes the criterion by less than this fraction of itself. Such near-symmetric rates (a
+/// node's move along the free-form loop changes `omega` by 1e-5 rad/s per m, 3e-9 of 238 rad/s
+/// per element length) carry rounding of 1e-4 to 1e-3 of themselves, which matters to no design.
+pub const SIGNIFICANT_RATE: f64 = 1e-6;
 
 /// Why a hand-derived rate can carry more rounding than its value: the reduced coordinates
 /// (eq. 11-14) close the loop through the last element, and a parameter that moves the nodes
@@ -344,7 +351,9 @@ pub fn gradient_check(
                 pass,
                 hand_rounding: scatter[i],
                 imprecise: scatter[i] > DIFFERENCE_TOLERANCE * d.abs()
-                    && d.abs() > EXACT_NOISE_MARGIN * rounding / scale(parameter, tube),
+                    && d.abs()
+                        > SIGNIFICANT_RATE * values[i].abs().max(natural_size(probes[i].criterion, size))
+                            / scale(parameter, tube),
             }
         };
         let mut checked: Vec<CheckRow> =
