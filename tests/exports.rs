@@ -60,7 +60,14 @@ fn gradcheck_csv_has_a_row_per_json_row_and_outputs_never_replace_the_tube() {
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let text = std::fs::read_to_string(&file).expect("written");
     assert_eq!(text.lines().count() - 1, value["rows"].as_array().expect("rows").len());
-    assert!(text.lines().skip(1).all(|l| l.ends_with(",true")));
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (pass, imprecise) = (column("pass"), column("imprecise"));
+    for line in text.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{line}");
+        assert_eq!((cells[pass], cells[imprecise]), ("true", "false"), "{line}");
+    }
     let refused = coriolis(&["gradcheck", common::FIXTURE, "--params", "outer_diameter", "--csv", common::FIXTURE]);
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--csv"), "{}", String::from_utf8_lossy(&refused.stderr));
