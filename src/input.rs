@@ -279,7 +279,13 @@ pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T,
     let document = toml::Deserializer::parse(text).map_err(|e| (None, message(e)))?;
     serde_path_to_error::deserialize(document).map_err(|e| {
         let key = e.path().to_string();
-        ((key != ".").then_some(key), message(e.into_inner()))
+        let inner = e.into_inner();
+        // A required key that is absent: named as the key, without the parser's caret at 1:1.
+        if let Some(field) = inner.message().strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+            let full = if key == "." { field.to_string() } else { format!("{key}.{field}") };
+            return (Some(full), "required, but missing".to_string());
+        }
+        ((key != ".").then_some(key), message(inner))
     })
 }
 

@@ -22,7 +22,10 @@ fn assert_mentions(message: &str, parts: &[&str]) {
 
 #[test]
 fn missing_key() {
-    assert_mentions(&error_of("density = 8027.0", ""), &["bad.toml", "missing field `density`"]);
+    // Named by its key, without the parser's caret at line 1, column 1.
+    let message = error_of("density = 8027.0", "");
+    assert_mentions(&message, &["bad.toml", "material.density: required, but missing"]);
+    assert!(!message.contains("column 1"), "{message}");
 }
 
 #[test]

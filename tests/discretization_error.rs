@@ -13,6 +13,7 @@ fn check(name: &str, tube: &Tube<f64>) {
     let options = Options { mode_count: 1 };
     let (coarse, fine) =
         (analyze(tube, &options).expect("coarse"), analyze(&tube.refined(16), &options).expect("fine"));
+    assert!(estimate.z_settled, "{name}: z's differences shrink with one sign");
     for (quantity, estimated, actual) in [
         ("omega", estimate.omega_relative_error, common::relative(coarse.omega, fine.omega)),
         ("z", estimate.z_relative_error, common::relative(coarse.sensitivity, fine.sensitivity)),
@@ -128,3 +129,79 @@ fn analyze_reports_the_estimate_and_warns_about_a_coarse_mesh() {
     let fine = run(std::path::Path::new(common::FIXTURE));
     assert!(!String::from_utf8_lossy(&fine.stderr).contains("warning"), "{}", String::from_utf8_lossy(&fine.stderr));
 }
+
+/// A planar Omega on a coarse mesh whose z does not converge monotonically (1x, 2x, 4x:
+/// 3.51249e-2, 3.51218e-2, 3.51251e-2; its estimate read 0.63 of the error against the mesh
+/// refined 32 times): the estimate says z is not settled, in the report and as a warning.
+#[test]
+fn a_z_that_converges_unevenly_is_said_to_be_unsettled() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("omega.toml");
+    std::fs::write(&file, UNEVEN_OMEGA).expect("write");
+    let tube = coriolis::load_tube(&file).expect("valid");
+    let estimate = accuracy(&tube).expect("estimate");
+    assert!(!estimate.z_settled, "{estimate:?}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", "--accuracy"])
+        .arg(&file)
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("do not shrink with one sign"), "{stdout}");
+    assert!(stderr.contains("z's differences between the meshes"), "{stderr}");
+}
+
+/// [`a_z_that_converges_unevenly_is_said_to_be_unsettled`]'s tube.
+const UNEVEN_OMEGA: &str = r#"
+[material]
+youngs_modulus = 200e9
+shear_modulus = 77e9
+density = 7900
+
+[fluid]
+density = 998
+mass_flow = 0.1
+
+[section]
+outer_diameter = 0.012
+inner_diameter = 0.010
+
+[path]
+start = [0, 0, 0]
+direction = [0, 1, 0]
+normal = [-1, 0, 0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 1
+
+[[path.segment]]
+kind = "arc"
+radius = 0.05
+angle = 60
+elements = 2
+
+[[path.segment]]
+kind = "arc"
+radius = 0.07
+angle = 300
+roll = 180
+elements = 10
+
+[[path.segment]]
+kind = "arc"
+radius = 0.05
+angle = 60
+roll = 180
+elements = 2
+
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 1
+
+[sensors]
+nodes = [3, 13]
+"#;

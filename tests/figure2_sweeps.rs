@@ -126,3 +126,27 @@ fn a_failed_point_leaves_the_rest_of_the_sweep() {
     assert!(swept.points[0].d_omega_difference.is_none(), "no slope next to the failed point");
     assert!(swept.points[1..5].iter().all(|p| p.d_omega_difference.is_some() && p.d_z_difference.is_some()));
 }
+
+/// A sweep that passes through designs the model misstates says so at those points: the top of
+/// the inlet leg lowered below its middle node turns the first element back on itself (walls
+/// that overlap, a kinked centreline), which the sweep ran through without a word; the nominal
+/// design's points are not warned of, and a small factor reads as itself (1e-7 printed 0.0000).
+#[test]
+fn a_sweep_through_an_inverted_element_warns_at_those_points() {
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["sweep", common::FIXTURE, "--param", "node.2.y", "--from", "0.3", "--to", "1.1", "--steps", "9"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stderr.contains("at node.2.y = 0.135 (factor 0.3): the tube runs through itself"), "{stderr}");
+    assert!(stderr.contains("(factor 0.4): the tube runs through itself"), "{stderr}");
+    assert!(!stderr.contains("(factor 1)") && !stderr.contains("(factor 0.9)"), "{stderr}");
+    let small = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["sweep", common::FIXTURE, "--param", "segment.1.angle", "--from", "1e-7", "--to", "1", "--steps", "3"])
+        .output()
+        .expect("runs");
+    let table = String::from_utf8_lossy(&small.stdout);
+    assert!(table.contains("1.0000e-7"), "{table}{}", String::from_utf8_lossy(&small.stderr));
+    assert!(stdout.lines().count() > 9, "{stdout}");
+}

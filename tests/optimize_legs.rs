@@ -196,6 +196,10 @@ fn bad_problem_files_are_refused_with_the_key() {
         let error = load_problem(&file).expect_err(expected).to_string();
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }
+    let file = dir.join("no_variables.toml");
+    std::fs::write(&file, format!("tube = \"{tube}\"\nobjective = \"maximize z\"\n")).expect("write");
+    let error = load_problem(&file).expect_err("no variables").to_string();
+    assert!(error.contains("no_variables.toml") && error.contains("variable: required, but missing"), "{error}");
     let variable = "[[variable]]\nname = \"segment.0.length\"\nlower = 0.3\nupper = 1.0\n";
     let goal = "objective = \"maximize z\"\n";
     // `starts` and `tube` together, and neither; a start that cannot be read is named by its key;
@@ -491,8 +495,8 @@ fn the_final_design_has_the_warnings_of_its_analysis() {
     let mut coarse = nominal.clone();
     coarse.path.segments[1].elements = 4;
     coarse.sensors.nodes = [2, 6];
-    let warnings = coriolis::design::optimize::final_warnings(&coarse, 1e-3);
+    let warnings = coriolis::design::criteria::design_warnings(&coarse, 1e-3);
     assert!(warnings.iter().any(|w| w.contains("turn by 45.0 deg")), "{warnings:?}");
-    let fine = coriolis::design::optimize::final_warnings(&nominal, 1e-3);
+    let fine = coriolis::design::criteria::design_warnings(&nominal, 1e-3);
     assert!(fine.is_empty(), "{fine:?}");
 }

@@ -6,7 +6,7 @@
 use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
-use crate::analysis::Analysis;
+use crate::analysis::{analyze_mesh, Analysis, Options};
 use crate::modal::measurement::along;
 use crate::tube::Tube;
 use nalgebra::Vector3;
@@ -381,6 +381,21 @@ pub fn criteria_under(tube: &Tube<f64>, analysis: &Analysis, selection: &Selecti
         sensors: SensorView::of(tube, analysis),
         named: Criterion::all(analysis.modes.len()).into_iter().map(|c| (c, value(c))).collect(),
     }
+}
+
+/// The warnings of `tube` (its file's, [`Tube::warnings`]) and of its analysis with the default
+/// mode list (geometry no tube can have, strongly turned elements, a kink, a nearly repeated
+/// drive frequency, the sensors': [`Criteria::warnings`]), the pressure drop at
+/// `mass_flow`: what `analyze` would say of it, so that an optimizer that ends on a design the
+/// model misstates, or a sweep that passes through one, says so.
+pub fn design_warnings(tube: &Tube<f64>, mass_flow: f64) -> Vec<String> {
+    let mut out = tube.warnings();
+    let options = Options { mode_count: Options::default().mode_count.max(tube.drive_mode) };
+    match analyze_mesh(tube, tube.path.mesh(), &options) {
+        Ok(analysis) => out.extend(criteria(tube, &analysis, mass_flow).warnings()),
+        Err(cause) => out.push(format!("the design's analysis with the default mode list failed: {cause}")),
+    }
+    out
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 //! inequality each (every curved element's bend radius, every centreline sample); otherwise it
 //! applies to the active member.
 
-use super::criteria::{criteria, SensorView};
+use super::criteria::{design_warnings, SensorView};
 use super::criterion::{Aggregate, Criterion};
 use super::measures::{Measures, Selection};
 use super::problem::{Constraint, Problem, Relation, Start};
@@ -282,23 +282,8 @@ pub struct OptimizationResult {
     pub failed: usize,
     /// Wall time of the run (s).
     pub seconds: f64,
-    /// What `analyze` warns of on the optimized tube ([`final_warnings`]).
+    /// What `analyze` warns of on the optimized tube ([`design_warnings`]).
     pub warnings: Vec<String>,
-}
-
-/// The warnings of `tube` (its file's, [`Tube::warnings`]) and of its analysis with the default
-/// mode list (geometry no tube can have, strongly turned elements, a kink, a nearly repeated
-/// drive frequency, the sensors': [`super::criteria::Criteria::warnings`]), the pressure drop at
-/// `mass_flow`: what `analyze` would say of it, so that an optimizer that ends on a design the
-/// model misstates says so.
-pub fn final_warnings(tube: &Tube<f64>, mass_flow: f64) -> Vec<String> {
-    let mut out = tube.warnings();
-    let options = Options { mode_count: Options::default().mode_count.max(tube.drive_mode) };
-    match analyze_mesh(tube, tube.path.mesh(), &options) {
-        Ok(analysis) => out.extend(criteria(tube, &analysis, mass_flow).warnings()),
-        Err(cause) => out.push(format!("the optimized design's analysis with the default mode list failed: {cause}")),
-    }
-    out
 }
 
 /// The most memory SLSQP's dense subproblem may take (bytes), with the constraint gradients
@@ -590,7 +575,7 @@ pub fn optimize(
     };
     let evaluations = count.into_inner();
     let tube = origin.tube_at(&last.x);
-    let warnings = final_warnings(&tube, problem.pressure_mass_flow);
+    let warnings = design_warnings(&tube, problem.pressure_mass_flow);
     Ok(OptimizationResult {
         start,
         method,

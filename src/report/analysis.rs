@@ -381,6 +381,7 @@ pub fn accuracy_json(e: &Accuracy) -> Value {
         "omega_relative_error": e.omega_relative_error,
         "z_relative_error": e.z_relative_error,
         "observed_order": e.observed_order,
+        "z_settled": e.z_settled,
     })
 }
 
@@ -403,6 +404,13 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
         "  z      extrapolated {:.6e} rad s/kg, relative error of this mesh {:.2e}",
         e.z_extrapolated, e.z_relative_error
     );
+    if !e.z_settled {
+        let _ = writeln!(
+            out,
+            "  WARNING: z's differences from mesh to mesh do not shrink with one sign (z has not reached its \
+             asymptotic range on these meshes): its error estimate is a rough guide; refine the mesh and rerun"
+        );
+    }
     let model = match axial {
         Axial::Rigid => {
             "the axially rigid elements of the paper's model are not refined away: compare [model] axial = \"flexible\""

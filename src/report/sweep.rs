@@ -1,5 +1,6 @@
 //! The `sweep` report: omega, z and their slopes along one parameter (table, CSV, JSON).
 
+use super::analysis::decimal;
 use crate::sensitivity::sweep::Sweep;
 use crate::sensitivity::Parameter;
 use serde_json::{json, Value};
@@ -41,12 +42,12 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
     let mut out = format!("Sweep of {} ({unit}) on {}\n", parameter.name(), file.display());
     let _ = writeln!(
         out,
-        "{:>7} {:>13} {:>12} {:>14} {:>14} {:>13} {:>14} {:>14}",
+        "{:>10} {:>13} {:>12} {:>14} {:>14} {:>13} {:>14} {:>14}",
         "factor", "value", "omega", "domega/dp", "difference", "z", "dz/dp", "difference"
     );
     let _ = writeln!(
         out,
-        "{:>7} {:>13} {:>12} {:>14} {:>14} {:>13} {:>14} {:>14}",
+        "{:>10} {:>13} {:>12} {:>14} {:>14} {:>13} {:>14} {:>14}",
         "",
         unit,
         "rad/s",
@@ -59,12 +60,12 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
     let mut rows: Vec<(f64, String)> = sweep
         .failures
         .iter()
-        .map(|f| (f.factor, format!("{:>7.4} {:>13.6e}  not analysed: {}", f.factor, f.value, f.cause)))
+        .map(|f| (f.factor, format!("{:>10} {:>13.6e}  not analysed: {}", decimal(f.factor, 4), f.value, f.cause)))
         .collect();
     for p in &sweep.points {
         let row = format!(
-            "{:>7.4} {:>13.6e} {:>12.4} {:>14.6e} {:>14} {:>13.6e} {:>14.6e} {:>14}",
-            p.factor,
+            "{:>10} {:>13.6e} {:>12.4} {:>14.6e} {:>14} {:>13.6e} {:>14.6e} {:>14}",
+            decimal(p.factor, 4),
             p.value,
             p.omega,
             p.d_omega,

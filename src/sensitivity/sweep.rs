@@ -131,7 +131,7 @@ pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
 }
 
 /// The tube with `parameter` at `factor` times its swept value, validated.
-fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
+pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
     let shaped = parameter.shaped_tube(tube, swept_value(tube, parameter) * (factor - 1.0));
     shaped.validate()?;
     Ok(shaped)

@@ -4,7 +4,8 @@
 //! With `f_1, f_2, f_4` on the meshes of `n`, `2n` and `4n` elements, the observed order is
 //! `p = log2((f_1 - f_2) / (f_2 - f_4))` (of omega, the smoother of the two), the extrapolated
 //! value `f* = f_4 + (f_4 - f_2) / (2^p - 1)` and the relative error of the unrefined result
-//! `|f_1 - f*| / |f*|`. This is the mesh error only: the model's own assumptions (in the
+//! `|f_1 - f*| / |f*|`; z's differences are checked to shrink likewise ([`Accuracy::z_settled`]).
+//! This is the mesh error only: the model's own assumptions (in the
 //! default `[model] axial = "rigid"`, axially rigid elements, section 3.3) are not refined away.
 
 use crate::analysis::{analyze, AnalysisError, Options};
@@ -25,6 +26,11 @@ pub struct Accuracy {
     /// The observed order of convergence of omega, used for both extrapolations (2, the
     /// element's order, when the differences are at rounding level or not monotone).
     pub observed_order: f64,
+    /// Whether z's own differences `z_1 - z_2`, `z_2 - z_4` shrink with one sign, as the
+    /// extrapolation assumes (or stand at rounding level). Where they do not, z has not reached
+    /// its asymptotic range on these meshes (its sensors' phase converges unevenly), and
+    /// `z_relative_error` is a rough guide: two tubes read 0.62 of the real error so.
+    pub z_settled: bool,
 }
 
 /// The order assumed when the observed one is undetermined: the element converges at order 2.
@@ -53,6 +59,14 @@ fn order(f: [f64; 3]) -> Option<f64> {
     (0.5..=8.0).contains(&p).then_some(p)
 }
 
+/// Whether the differences of `f_1, f_2, f_4` shrink with one sign (or are at rounding level,
+/// `1e-12` relative): the premise of [`extrapolate`].
+fn settled(f: [f64; 3]) -> bool {
+    let (d1, d2) = (f[0] - f[1], f[1] - f[2]);
+    let noise = 1e-12 * f[2].abs();
+    (d1.abs() <= noise && d2.abs() <= noise) || (d1.signum() == d2.signum() && d2.abs() < d1.abs())
+}
+
 /// Richardson's extrapolation of `f_1, f_2, f_4` at order `p`, and the relative error of `f_1`.
 fn extrapolate(f: [f64; 3], p: f64) -> (f64, f64) {
     let limit = f[2] + (f[2] - f[1]) / (2f64.powf(p) - 1.0);
@@ -75,5 +89,12 @@ pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
     let p = order(omega).unwrap_or(DEFAULT_ORDER);
     let (omega_extrapolated, omega_relative_error) = extrapolate(omega, p);
     let (z_extrapolated, z_relative_error) = extrapolate(z, p);
-    Ok(Accuracy { omega_extrapolated, z_extrapolated, omega_relative_error, z_relative_error, observed_order: p })
+    Ok(Accuracy {
+        omega_extrapolated,
+        z_extrapolated,
+        omega_relative_error,
+        z_relative_error,
+        observed_order: p,
+        z_settled: settled(z),
+    })
 }

@@ -111,6 +111,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
                 e.z_relative_error
             ));
         }
+        if !e.z_settled {
+            note(&format!(
+                "warning: {}: z's differences between the meshes refined 1, 2 and 4 times do not shrink with one \
+                 sign: its error estimate {:.1e} is a rough guide; refine the segments' elements and rerun",
+                file.display(),
+                e.z_relative_error
+            ));
+        }
     }
     let analysis = &result.analysis;
     if analysis.modes.len() < modes as usize {
@@ -253,9 +261,29 @@ pub fn sweep(
             file.display(),
             parameter.name(),
             shown(f.value),
-            shown(f.factor),
+            factor_shown(f.factor),
             f.cause
         ));
+    }
+    // What `analyze` would warn of at a point and not at the nominal design (an element that
+    // inverts, walls that overlap, a kink): the sweep's rates there belong to such a design. A
+    // warning is the nominal's kind if its text agrees up to its first number.
+    let kind = |w: &str| w.split(|c: char| c.is_ascii_digit()).next().unwrap_or("").to_string();
+    let nominal: Vec<String> =
+        coriolis::design::criteria::design_warnings(&tube, tube.fluid.mass_flow).iter().map(|w| kind(w)).collect();
+    for p in &swept.points {
+        let Ok(shaped) = coriolis::sensitivity::sweep::shaped_at(&tube, &parameter, p.factor) else { continue };
+        for warning in coriolis::design::criteria::design_warnings(&shaped, tube.fluid.mass_flow) {
+            if !nominal.contains(&kind(&warning)) {
+                note(&format!(
+                    "warning: {}: at {} = {} (factor {}): {warning}",
+                    file.display(),
+                    parameter.name(),
+                    shown(p.value),
+                    factor_shown(p.factor)
+                ));
+            }
+        }
     }
     let json_text = finite_json(&report::sweep_json(&parameter, &swept)).with_context(failed)?;
     let drawing = outputs
@@ -271,6 +299,12 @@ pub fn sweep(
         output::write(out, &contents).with_context(about(file))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A sweep's factor to 12 digits (`from + (to - from) k / (steps - 1)` makes 0.4 read
+/// 0.39999999999999997).
+fn factor_shown(factor: f64) -> f64 {
+    (factor * 1e12).round() / 1e12
 }
 
 /// `coriolis optimize`: the problem file's optimization; exit status 4 without a feasible design.
@@ -364,14 +398,15 @@ pub fn optimize(
             let goal = problem.objective.criterion;
             let (start, end) = (best.initial.objective_value(), best.last.objective_value());
             let header = format!(
-                "# Optimized by `coriolis optimize {}` ({}) from {}: {} {} = {:e} {} ({:.4} x the start's){}.{}{}\n\n",
+                "# Optimized by `coriolis optimize {}` ({}) from {}: {} {} = {:e}{} ({:.4} x the start's){}.{}{}\n\n",
                 file.display(),
                 best.method.name(),
                 origin.display(),
                 if problem.objective.maximize { "maximize" } else { "minimize" },
                 goal.name(),
                 end,
-                goal.unit(),
+                // A ratio has unit "1": no unit printed.
+                if goal.unit() == "1" { String::new() } else { format!(" {}", goal.unit()) },
                 end / start,
                 if goal == coriolis::design::Criterion::Sensitivity {
                     String::new()
