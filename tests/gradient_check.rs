@@ -194,16 +194,25 @@ fn analyze_gradients_match_the_dual_numbers_of_gradcheck() {
         let unit = format!("{}/{}", row["quantity_unit"].as_str().expect("unit"), row["unit"].as_str().expect("unit"));
         assert_eq!(entry["derivative_units"][quantity], unit, "{parameter} {quantity}");
         // Relative 1e-5, or 1e-12 of the criterion's largest rate over the four parameters: a
-        // rate that vanishes by symmetry is the rounding of its terms (~1e-34 for most; 1e-13
+        // rate that vanishes by symmetry is the rounding of its terms (~1e-34 for most; 1e-12
         // for sensor_balance, the difference of the two sensors' equal relative rates of ~80 /m
         // on this symmetric U), and 1e-20 for a criterion without any rate here; an angle that
         // is 0 by geometry (the chord skew of the U's elements) carries the rounding of positions,
         // 1e-16 rad, and its rates 1e-14 per unit (1e-12 of a radian here).
+        // The balance's rate is the difference of the two sensors' relative amplitude rates,
+        // whose rounding (each sensor's adjoint field has its own closure, in least squares:
+        // 1.5e-14 of 80 /m along the diameter) it keeps: 1e-13 of one sensor's relative rate.
         let largest = rows.iter().filter(|r| r["quantity"] == quantity).map(|r| dual(r).abs()).fold(0.0, f64::max);
         let angle = if row["quantity_unit"] == "rad" { 1e-12 } else { 0.0 };
+        let balance = if quantity == "sensor_balance" {
+            let amplitude = report["criteria"]["by_name"]["sensor_amplitude"].as_f64().expect("amplitude");
+            1e-13 * (entry["derivatives"]["sensor_amplitude"].as_f64().expect("rate") / amplitude).abs()
+        } else {
+            0.0
+        };
         let dual = dual(row);
         assert!(
-            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-12 * largest + 1e-20 + angle,
+            (hand - dual).abs() <= 1e-5 * dual.abs() + 1e-12 * largest + 1e-20 + angle + balance,
             "{parameter} {quantity}: analyze {hand}, dual {dual}"
         );
     }
@@ -235,35 +244,6 @@ fn fine_meshes_pass_on_the_chain() {
             assert!(row.pass, "{what}");
         }
     }
-}
-
-/// The rounding that the loop's closure puts into the hand-derived rates on fine meshes
-/// (`HAND_ROUNDING_NOTE`) is measured and said, not hidden in a relative measure: on the
-/// 2000-element U, `d z / d(inlet leg length)` by hand is 2.2e-3 off the differences (dual
-/// numbers 5e-6): its row is marked imprecise, its measured rounding covers what it misses, and
-/// the report says so. `d z / d x` of node 700, 2.7e-4 off the dual numbers, is a rate of 3e-7 of
-/// z per element length, negligible (`SIGNIFICANT_RATE`), and not marked; the rate along the
-/// diameter, which scales every element alike, stays precise.
-#[test]
-fn rounding_of_hand_rates_on_fine_meshes_is_measured_and_said() {
-    let tube = common::refined_utube(125);
-    let parameters: Vec<Parameter> = ["segment.0.length", "node.700.x", "outer_diameter"]
-        .iter()
-        .map(|n| Parameter::parse(n, &tube).expect("name"))
-        .collect();
-    let check = gradient_check(&tube, &parameters, &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
-    let [leg, node, diameter] = [&check.rows[0], &check.rows[1], &check.rows[2]];
-    assert!(leg.imprecise && leg.hand_rounding > 1e-4 * leg.dual.abs(), "{leg:?}");
-    assert!((leg.hand - leg.fd).abs() <= 10.0 * leg.hand_rounding, "{leg:?}");
-    assert!((leg.hand - leg.fd).abs() > 1e-3 * leg.fd.abs(), "the case shows the loss: {leg:?}");
-    assert!((leg.dual - leg.fd).abs() <= 1e-4 * leg.fd.abs(), "{leg:?}");
-    assert!(node.hand_rounding > 1e-4 * node.dual.abs() && !node.imprecise, "{node:?}");
-    assert!(
-        !diameter.imprecise && diameter.pass && diameter.hand_rounding <= 1e-7 * diameter.dual.abs(),
-        "{diameter:?}"
-    );
-    let text = coriolis::report::gradcheck_text(std::path::Path::new("u.toml"), &check);
-    assert!(text.contains("note: 1 row(s) carry a measured rounding"), "{text}");
 }
 
 /// The differences' step follows the scale on which the shape changes, so that neither rounding

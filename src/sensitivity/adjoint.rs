@@ -22,6 +22,7 @@
 //! along its 17 inputs (two nodes, `l^0`, two diameters), from the same directional rates as
 //! the forward path ([`super::system_rates`]), and `l^0` is carried to the nodes by eq. (2).
 
+use super::nelson::Closure;
 use super::shape_rates::ShapeRate;
 use super::system_rates::Operator;
 use crate::assembly::ChainSystem;
@@ -167,6 +168,9 @@ pub struct Variation {
 struct Field {
     dofs: DMatrix<f64>,
     nodal: Vec<Pair7>,
+    /// The last element's deformation where known more precisely than `P x_{n-1}` from the
+    /// nodal motion ([`Adjoint::set_closure`]).
+    closure: Option<Closure>,
 }
 
 /// The fields of the outputs on one analysed tube, and the pull-back of their variations.
@@ -217,8 +221,21 @@ impl<'a> Adjoint<'a> {
         let (re, im) = (x.map(|c| c.re), x.map(|c| c.im));
         let (u_re, u_im) = (self.system.transfer.nodal_motion(&re), self.system.transfer.nodal_motion(&im));
         let nodal = u_re.iter().zip(&u_im).map(|(a, b)| Pair7::from_columns(&[*a, *b])).collect();
-        self.fields.push(Field { dofs: DMatrix::from_columns(&[re, im]), nodal });
+        self.fields.push(Field { dofs: DMatrix::from_columns(&[re, im]), nodal, closure: None });
         self.fields.len() - 1
+    }
+
+    /// Take `closure` as the last element's deformation of `field` in the stiffness terms, in
+    /// place of `P x_{n-1}` from its nodal motion (a sum along the whole chain that cancels to
+    /// the small deformation of the stiff closure: [`crate::sensitivity::nelson::EigenDerivative::left_closure`]).
+    pub fn set_closure(&mut self, field: usize, closure: Closure) {
+        self.fields[field].closure = Some(closure);
+    }
+
+    /// The last element's deformation of `field`: its [`Adjoint::set_closure`], else
+    /// `P x_{n-1}`.
+    fn closure_of(&self, field: &Field, p: &SMatrix<f64, 6, 7>) -> Closure {
+        field.closure.unwrap_or_else(|| p * field.nodal[self.system.elements.len() - 1])
     }
 
     /// The nodal motion of `field` at `node`: `(re, im)` columns.
@@ -294,11 +311,12 @@ impl<'a> Adjoint<'a> {
         let last = nodes - 2;
         for t in &variation.terms {
             let q = weight(t.coefficient);
-            let (a, b) = (&self.fields[t.left].nodal, &self.fields[t.right].nodal);
+            let (a, b) = (&self.fields[t.left], &self.fields[t.right]);
             match t.operator {
                 Operator::Stiffness => {
-                    add(t.left, last, p.transpose() * k * p * b[last] * q.transpose());
-                    add(t.right, last, p.transpose() * k.transpose() * p * a[last] * q);
+                    let (pa, pb) = (self.closure_of(a, &p), self.closure_of(b, &p));
+                    add(t.left, last, p.transpose() * k * pb * q.transpose());
+                    add(t.right, last, p.transpose() * k.transpose() * pa * q);
                 }
                 op => {
                     for (j, y) in self.cached_product(cache, op, t.left, true).iter().enumerate() {
@@ -346,7 +364,7 @@ impl<'a> Adjoint<'a> {
                 }
                 Operator::Stiffness => {
                     let (an, bn) = (a.nodal[e], b.nodal[e]);
-                    let (pa, pb) = (p * an, p * bn);
+                    let (pa, pb) = (self.closure_of(a, &p), self.closure_of(b, &p));
                     w.stiffness += pa * q * pb.transpose();
                     let mut closure = w.jacobian.fixed_columns_mut::<7>(0);
                     closure += k * pb * (an * q).transpose() + k.transpose() * pa * q * bn.transpose();

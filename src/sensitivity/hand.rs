@@ -3,9 +3,13 @@
 //! the reduced matrices applied to the eigenvector (section 3.3.2, [`super::system_rates`]), of
 //! the eigenpair by Nelson's method (section 3.4.2, [`super::nelson`]), of the nodal mode
 //! (eq. 17: `dv^(x) = dDF v + DF dv`), of the phase difference (eq. 20) and of `z` (eq. 19).
-//! [`HandSensitivity::derivative`] pushes one parameter's rates forward (O(n) each);
+//! [`HandSensitivity::derivative`] pushes one parameter's rates forward (O(n) each; the
+//! independent form the tests and the benchmark compare with);
 //! [`HandSensitivity::mesh_gradients`] pulls the same first variations back to a gradient over
-//! the mesh ([`super::adjoint`]), after which every parameter costs a dot product.
+//! the mesh ([`super::adjoint`]), after which every parameter costs a dot product: the
+//! production form, whose sensors' adjoint fields take the loop's closure from the balance on
+//! long chains ([`EigenDerivative::left_closure`]; the forward form's z rates keep the chain's
+//! sum, 1e-4 off at 1024 elements).
 
 use super::adjoint::{Adjoint, MeshGradient, Motion, Term, Variation};
 use super::nelson::{EigenDerivative, Functionals};
@@ -138,15 +142,24 @@ impl HandSensitivity<'_> {
         axis.fixed_rows_mut::<3>(0).copy_from(d);
         // Per sensor: its node, the field l, r^T v and its motion m.
         let lefts = self.eigen.functional_lefts(&self.sensors);
+        // Their closures from the equilibrium, not from the chain's sum of lever arms: the
+        // rounding of that sum, amplified by the closure's rate, put z's rates on fine meshes
+        // 1e-4 off (`EigenDerivative::left_closure`).
+        let closures = self.eigen.left_closures(&self.sensors, &lefts);
         let seen: Vec<(usize, usize, Complex<f64>, Complex<f64>)> = tube
             .sensors
             .nodes
             .iter()
             .zip(lefts)
-            .map(|(&node, (left, r_v))| {
+            .zip(closures)
+            .map(|((&node, (left, r_v)), closure)| {
                 let at = adjoint.motion(v_field, node);
                 let motion = Complex::new(axis.dot(&at.column(0)), axis.dot(&at.column(1)));
-                (node, adjoint.field(&left), r_v, motion)
+                let field = adjoint.field(&left);
+                if let Some(closure) = closure {
+                    adjoint.set_closure(field, closure);
+                }
+                (node, field, r_v, motion)
             })
             .collect();
         // The variation of sum Re(gamma_i d(m_i)) over the sensors i that have a coefficient.

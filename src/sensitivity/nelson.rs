@@ -17,10 +17,19 @@
 
 use crate::assembly::{ChainFactor, ChainSystem};
 use crate::modal::gyroscopic::Eigenpair;
-use nalgebra::{Complex, DVector};
+use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 use std::cell::{Cell, OnceCell};
 
 type C64 = Complex<f64>;
+
+/// The last element's deformations of a complex field, as `(re, im)` columns.
+pub type Closure = SMatrix<f64, 6, 2>;
+
+/// The element count from which [`EigenDerivative::left_closure`] takes a left field's closure
+/// from the balance: the chain's sum carries rounding growing about as `n^4` (z's rates on the
+/// U: 2e-13 relative at 16 elements, 2e-7 at 256, 1e-4 at 1024), the balance about 1e-9 to
+/// 1e-8 at any length (on a 7-element tube the two were 2e-9 apart).
+pub const CLOSURE_BY_BALANCE: usize = 128;
 
 /// Why the eigenpair derivatives cannot be prepared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -184,7 +193,7 @@ impl<'a> EigenDerivative<'a> {
         let m_v = complex_product(|y| self.chain.mass_times(y), v);
         let adjoint =
             rows.iter().chain(std::iter::once(&m_v)).map(|r| self.reduced.solve(&r.conjugate()).conjugate()).collect();
-        Functionals { along_mode: rows.iter().map(|r| r.dot(v)).collect(), adjoint }
+        Functionals { along_mode: rows.iter().map(|r| r.dot(v)).collect(), adjoint, rows: rows.to_vec() }
     }
     /// `(ds, [r_i^T dv])` of one parameter for prepared `functionals`.
     pub fn functional_rates(
@@ -227,8 +236,62 @@ impl EigenDerivative<'_> {
     }
 }
 
+impl EigenDerivative<'_> {
+    /// The closures ([`EigenDerivative::left_closure`]) of the left fields `lefts` of
+    /// [`EigenDerivative::functional_lefts`]: `A^T l = -r + (r^T v) M v` off the pivot row.
+    pub fn left_closures(&self, functionals: &Functionals, lefts: &[(DVector<C64>, C64)]) -> Vec<Option<Closure>> {
+        let m_v = complex_product(|y| self.chain.mass_times(y), &self.pair.vector);
+        functionals.rows.iter().zip(lefts).map(|(r, (l, r_v))| self.left_closure(l, &(&m_v * *r_v - r))).collect()
+    }
+
+    /// The last element's deformation `eps = Z^T x` (`Z^T`: [`crate::assembly::Transfer::last_element`])
+    /// of a left field `x` with `A(s)^T x = load` off the pivot row, from the equilibrium of
+    /// every other row, `Z K_last eps = load - (K_own - omega^2 M - i omega Q C1) x`
+    /// (`A^T = K - omega^2 M - i omega Q C1` at `s = i omega`, `C1` skew; `K_own` the free
+    /// elements' own blocks), in least squares. `Z^T x` itself sums the whole chain's lever arms
+    /// down to the small deformation that the stiff closure leaves, and its rounding, growing
+    /// about as `n^4`, reaches z's rates through the closure's rate: on the U at 1024 elements
+    /// z's rate along the inlet leg was 1.1e-4 off the differences with it, 2.4e-8 with this
+    /// (`tests/fine_mesh_precision.rs`). `None` on chains shorter than [`CLOSURE_BY_BALANCE`],
+    /// where the sum is the more precise, and where the rows do not determine it.
+    pub fn left_closure(&self, x: &DVector<C64>, load: &DVector<C64>) -> Option<Closure> {
+        let chain = &self.chain;
+        let d = chain.transfer.axial.dofs_per_element();
+        let pivot = self.reduced.pivot;
+        if chain.elements.len() < CLOSURE_BY_BALANCE {
+            return None;
+        }
+        let rows: Vec<usize> = (0..x.len()).filter(|&i| i != pivot).collect();
+        let omega = self.pair.eigenvalue.im;
+        let m_x = complex_product(|y| chain.mass_times(y), x);
+        let c_x = complex_product(|y| chain.coriolis_per_flow_times(y), x);
+        let coupling = C64::new(0.0, omega * self.reduced.mass_flow);
+        let balance = |row: usize| {
+            let (element, local) = (row / d, row % d);
+            let stiffness = &chain.elements[element].stiffness;
+            let own: C64 = (0..d).map(|j| x[d * element + j] * stiffness[(6 - d + local, 6 - d + j)]).sum();
+            load[row] + m_x[row] * (omega * omega) + c_x[row] * coupling - own
+        };
+        let balance: Vec<C64> = rows.iter().map(|&row| balance(row)).collect();
+        let z = &chain.transfer.last_element;
+        let svd = DMatrix::from_fn(rows.len(), 6, |i, j| z[(j, rows[i])]).svd(true, true);
+        let (largest, smallest) = (svd.singular_values.max(), svd.singular_values.min());
+        if smallest <= 1e-12 * largest {
+            return None;
+        }
+        let flexibility = chain.elements[chain.elements.len() - 1].stiffness.try_inverse()?;
+        let part = |f: fn(&C64) -> f64| -> Option<nalgebra::Vector6<f64>> {
+            let force = svd.solve(&DVector::from_iterator(rows.len(), balance.iter().map(f)), 0.0).ok()?;
+            Some(flexibility * nalgebra::Vector6::from_iterator(force.iter().copied()))
+        };
+        Some(Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]))
+    }
+}
+
 /// Linear functionals of the eigenvector rate prepared by [`EigenDerivative::functionals`].
 pub struct Functionals {
+    /// The rows `r_i`.
+    rows: Vec<DVector<C64>>,
     /// `r_i^T v`.
     along_mode: Vec<C64>,
     /// `y_i` with `A_r^T y_i = r_i` (zero at the pivot), then `y_Mv` last.

@@ -3,6 +3,7 @@
 
 use super::hand::HandSensitivity;
 use super::parameter::Parameter;
+use super::shape_rates::ShapeRate;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::{shown, Invalid, Tube};
 
@@ -212,7 +213,11 @@ pub fn sweep(
         let point =
             analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).and_then(|(analysis, state)| {
                 let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum())?;
-                let (d_omega, d_z) = hand.derivative(parameter);
+                // The production (adjoint) form, whose sensors' fields take the closure from the
+                // balance on long chains (the forward form's z rates lose 1e-4 at 1024 elements).
+                let gradients = hand.mesh_gradients(&[], false);
+                let shape = ShapeRate::new(&shaped, &analysis.mesh, parameter);
+                let (d_omega, d_z) = (gradients.omega.along(&shape), gradients.z.along(&shape));
                 Ok(SweepPoint {
                     factor,
                     value,

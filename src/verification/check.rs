@@ -207,12 +207,14 @@ pub const SIGNIFICANT_RATE: f64 = 1e-6;
 /// downstream (a segment's length, radius or angle) at fixed deformations opens the loop by
 /// lever arms the last, stiff element must take up; the rates of the reduced matrices then
 /// hold terms growing with the element count (`|dK v| / |v^T dK v|` is 1e6 at 64 elements of
-/// the U and 2.5e11 at 1024) that cancel in the rate, and their rounding stays. Measured on the
-/// U-tube's `d z / d(inlet leg length)`: 3e-7 relative at 256 elements, 1e-4 at 1024, 2e-3 at 2000;
-/// on a spatial tube of 2000 elements `d z` along node offsets too, up to 2e-2.
+/// the U and 2.5e11 at 1024) that multiply the rounding of each field's closure `Z^T x`. The
+/// sensors' adjoint fields take theirs from the equilibrium
+/// ([`crate::sensitivity::nelson::EigenDerivative::left_closure`]; z by the U's inlet leg at
+/// 2000 elements: 2.4e-5 relative, 2.2e-3 before); the drive mode's is still the chain's sum,
+/// which leaves omega's rates on a spatial tube of 2000 elements 1e-5 to 4e-4 off.
 pub const HAND_ROUNDING_NOTE: &str = "on fine meshes the loop's closure through the last element amplifies \
-    rounding in the hand-derived rates, most in those of z and of parameters that move the nodes downstream \
-    (segment dimensions), growing about as the fourth power of the element count";
+    rounding in the hand-derived rates of parameters that move the nodes downstream (segment dimensions), \
+    growing about as the fourth power of the element count";
 
 /// A checked criterion at the nominal design.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,0 +1,126 @@
+//! The hand-derived rates on fine meshes. The reduced coordinates close the loop through the
+//! last element, and the last element's deformation of a field, summed along the whole chain,
+//! cancels to the small value the stiff closure leaves; its rounding grows about as `n^4` and,
+//! through the closure's rate under a parameter that moves the nodes downstream, reached z's
+//! rates: on the 2000-element U `d z / d(inlet leg length)` was 2.2e-3 off the differences (1.1e-4
+//! at 1024 elements). The sensors' adjoint fields now take their closure from the equilibrium
+//! (`EigenDerivative::left_closure`). What rounding is left, `gradcheck` measures and says.
+
+mod common;
+use coriolis::design::Criterion;
+use coriolis::sensitivity::Parameter;
+use coriolis::verification::check::gradient_check;
+
+/// The issue's check: on the U at 1024 and 2000 elements the hand-derived rates of z and omega
+/// along segment and section parameters meet central differences of the analysis to 1e-4 of
+/// themselves (the largest seen: 2.4e-5, z by the inlet leg at 2000 elements), and at 1024
+/// elements z's to 1e-6 (1.2e-7; 1.1e-4 before); no row carries rounding above 1e-4 of itself.
+#[test]
+fn segment_and_section_rates_of_a_fine_u_meet_the_differences() {
+    let names = ["segment.0.length", "segment.1.radius", "segment.1.angle", "segment.2.length", "outer_diameter"];
+    for (factor, z_tolerance) in [(64, 1e-6), (125, 1e-4)] {
+        let tube = common::refined_utube(factor);
+        let parameters: Vec<Parameter> = names.iter().map(|n| Parameter::parse(n, &tube).expect("name")).collect();
+        let check = gradient_check(&tube, &parameters, &[Criterion::Omega, Criterion::Sensitivity], &mut |_| ())
+            .expect("check runs");
+        for row in &check.rows {
+            let tolerance = if row.quantity == "z" { z_tolerance } else { 1e-4 };
+            let off = (row.hand - row.fd).abs() / row.fd.abs();
+            assert!(off <= tolerance && row.pass && !row.imprecise, "x{factor} {}: {off:e} {row:?}", row.quantity);
+        }
+    }
+}
+
+/// Where rounding is left (a spatial tube of 2000 elements with moved and turned nodes), it is
+/// measured and said: `d z / d(inlet leg length)` by hand carries 5e-4 of itself and meets the
+/// differences to 1e-4, and the report closes with the note. The dual numbers, whose
+/// eigenvector rate still takes the closure from the chain's sum, are 2e-3 off there: the row
+/// fails on them, the one check that cannot confirm it.
+#[test]
+fn the_rounding_left_is_measured_and_said() {
+    let tube = coriolis::parse_tube(SPATIAL_2000, "spatial.toml").expect("valid");
+    let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
+    let check = gradient_check(&tube, &[parameter], &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
+    let row = &check.rows[0];
+    assert!(row.imprecise && row.hand_rounding > 1e-4 * row.dual.abs(), "{row:?}");
+    assert!((row.hand - row.fd).abs() <= 10.0 * row.hand_rounding, "{row:?}");
+    assert!((row.hand - row.fd).abs() <= 1e-4 * row.fd.abs(), "{row:?}");
+    let text = coriolis::report::gradcheck_text(std::path::Path::new("spatial.toml"), &check);
+    assert!(text.contains("note: 1 row(s) carry a measured rounding"), "{text}");
+}
+
+/// [`the_rounding_left_is_measured_and_said`]'s tube: rolled arcs, a segment of its own
+/// diameter, three moved and turned nodes, 2000 elements.
+const SPATIAL_2000: &str = r#"
+[material]
+youngs_modulus = 193000000000.0
+shear_modulus = 74000000000.0
+density = 8000.0
+
+[fluid]
+density = 1000.0
+mass_flow = 0.2
+
+[section]
+outer_diameter = 0.0127
+inner_diameter = 0.0109
+
+[path]
+start = [0.0, 0.0, 0.0]
+direction = [0.0, 0.0, 1.0]
+normal = [1.0, 0.0, 0.0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.12
+elements = 389
+
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 120.0
+roll = 30.0
+elements = 407
+
+[[path.segment]]
+kind = "straight"
+length = 0.08
+elements = 259
+
+[[path.segment]]
+kind = "arc"
+radius = 0.04
+angle = 75.0
+roll = -60.0
+outer_diameter = 0.0135
+elements = 170
+
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 100.0
+roll = 135.0
+elements = 452
+
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 323
+
+[sensors]
+nodes = [333, 1667]
+direction = [0.0, 1.0, 0.0]
+
+[[shape.node]]
+index = 600
+offset = [3.08824961931484e-05, -1.54412480965742e-05, 2.470599695451872e-05]
+rotation = [0.01, -0.02, 0.015]
+
+[[shape.node]]
+index = 1100
+rotation = [0.0, 0.0, -0.02]
+
+[[shape.node]]
+index = 1400
+offset = [-3.08824961931484e-05, 0.0, 0.0]
+"#;
