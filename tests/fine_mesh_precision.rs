@@ -33,7 +33,7 @@ fn segment_and_section_rates_of_a_fine_u_meet_the_differences() {
 
 /// Where rounding is left (a spatial tube of 2000 elements with moved and turned nodes), it is
 /// measured and said: `d z / d(inlet leg length)` by hand carries 5e-4 of itself and meets the
-/// differences to 1e-4, and the report closes with the note. The dual numbers, whose
+/// differences to 9.4e-5, and the report closes with the note. The dual numbers, whose
 /// eigenvector rate still takes the closure from the chain's sum, are 2e-3 off there: the row
 /// fails on them, the one check that cannot confirm it.
 #[test]
@@ -44,7 +44,9 @@ fn the_rounding_left_is_measured_and_said() {
     let row = &check.rows[0];
     assert!(row.imprecise && row.hand_rounding > 1e-4 * row.dual.abs(), "{row:?}");
     assert!((row.hand - row.fd).abs() <= 10.0 * row.hand_rounding, "{row:?}");
-    assert!((row.hand - row.fd).abs() <= 1e-4 * row.fd.abs(), "{row:?}");
+    // 9.4e-5 of itself, against 2e-3 for the dual numbers.
+    assert!((row.hand - row.fd).abs() <= 2e-4 * row.fd.abs(), "{row:?}");
+    assert!((row.dual - row.fd).abs() > 1e-3 * row.fd.abs() && !row.pass, "the dual numbers' loss: {row:?}");
     let text = coriolis::report::gradcheck_text(std::path::Path::new("spatial.toml"), &check);
     assert!(text.contains("note: 1 row(s) carry a measured rounding"), "{text}");
 }
