@@ -126,3 +126,84 @@ rotation = [0.0, 0.0, -0.02]
 index = 1400
 offset = [-3.08824961931484e-05, 0.0, 0.0]
 "#;
+
+/// Not the element count alone: a chain of 112 elements, 0.5 mm ones at the clamps next to
+/// 125 mm ones in the legs, had z's rate along the first segment's length 20 % off the
+/// differences by the chain's sum (hand 5.811e-4, dual 7.312e-4, differences 7.313e-4); its
+/// closure parts from the balance by 1e-6, which takes over: 1.3e-4.
+#[test]
+fn elements_of_very_different_lengths_take_the_closure_from_the_balance() {
+    let tube = coriolis::parse_tube(SHORT_AND_LONG, "short_and_long.toml").expect("valid");
+    let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
+    let check = gradient_check(&tube, &[parameter], &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
+    let row = &check.rows[0];
+    assert!((row.hand - row.fd).abs() <= 1e-3 * row.fd.abs() && row.pass, "{row:?}");
+}
+
+/// [`elements_of_very_different_lengths_take_the_closure_from_the_balance`]'s tube.
+const SHORT_AND_LONG: &str = r#"
+[material]
+youngs_modulus = 208000000000.0
+shear_modulus = 80000000000.0
+density = 8027.0
+
+[fluid]
+density = 1000.0
+mass_flow = 0.2
+viscosity = 0.001
+
+[section]
+outer_diameter = 0.0254
+inner_diameter = 0.0224
+
+[path]
+start = [0, 0, 0]
+direction = [0, 1, 0]
+normal = [1, 0, 0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.004
+elements = 8
+
+[[path.segment]]
+kind = "straight"
+length = 0.5
+elements = 4
+
+[[path.segment]]
+kind = "arc"
+radius = 0.12
+angle = 90.0
+roll = 0.0
+elements = 40
+
+[[path.segment]]
+kind = "straight"
+length = 0.3
+elements = 6
+
+[[path.segment]]
+kind = "arc"
+radius = 0.12
+angle = 90.0
+roll = 30.0
+elements = 40
+
+[[path.segment]]
+kind = "straight"
+length = 0.5
+elements = 6
+
+[[path.segment]]
+kind = "straight"
+length = 0.004
+elements = 8
+
+[sensors]
+nodes = [10, 102]
+direction = [0, 0, 1]
+
+[drive]
+mode = 1
+"#;

@@ -17,7 +17,8 @@
 //! `sum_k <G_k, [dD_k X_e; d lambda_{k+1}^T X_{k+1}]>` (eq. 11 differentiated: the propagator
 //! rates act on the motion through the element's Jacobian rate and the normalization row). For
 //! `K^(q)`: the own blocks `<a_e Q, dK_e b_e>` of the elements but the last, and the last
-//! element through the loop, `eps_last = P X_{n-1}` (`P = D_p`), by the product rule over
+//! element through the loop, `eps_last = P X_{n-1}` (`P = D_p`; or a field's closure from the
+//! balance where that is more precise, [`Adjoint::set_closure`]), by the product rule over
 //! `(P A)^T K (P B)`. Each element's weights `W` then meet the element's partial derivatives
 //! along its 17 inputs (two nodes, `l^0`, two diameters), from the same directional rates as
 //! the forward path ([`super::system_rates`]), and `l^0` is carried to the nodes by eq. (2).

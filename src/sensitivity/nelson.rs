@@ -25,11 +25,17 @@ type C64 = Complex<f64>;
 /// The last element's deformations of a complex field, as `(re, im)` columns.
 pub type Closure = SMatrix<f64, 6, 2>;
 
-/// The element count from which [`EigenDerivative::left_closure`] takes a left field's closure
-/// from the balance: the chain's sum carries rounding growing about as `n^4` (z's rates on the
-/// U: 2e-13 relative at 16 elements, 2e-7 at 256, 1e-4 at 1024), the balance about 1e-9 to
-/// 1e-8 at any length (on a 7-element tube the two were 2e-9 apart).
-pub const CLOSURE_BY_BALANCE: usize = 128;
+/// How far (relative) a left field's closure from the balance may be from the chain's sum and
+/// the sum still be kept ([`EigenDerivative::left_closure`]): they part by 1e-14 on the U at 16
+/// elements, 2e-12 at 64 and 3e-11 at 256, where the sum serves; by 5e-8 at 1024 and 2e-7 at
+/// 2000, and 1e-6 on a chain of 0.5 mm elements next to 125 mm ones (112 elements), where the
+/// sum has lost digits to its cancellation and z's rates with them (1e-4, 2e-3 and 20 %).
+pub const CLOSURE_AGREEMENT: f64 = 1e-10;
+
+/// Chains shorter than this keep the sum whatever the parting: its rounding is small there, and
+/// the balance's own can be the larger (a 7-element tube with 98-degree elements: the two part
+/// by 2e-9, and the sum meets the dual numbers to 2e-11).
+pub const CLOSURE_MIN_ELEMENTS: usize = 64;
 
 /// Why the eigenpair derivatives cannot be prepared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -252,13 +258,14 @@ impl EigenDerivative<'_> {
     /// down to the small deformation that the stiff closure leaves, and its rounding, growing
     /// about as `n^4`, reaches z's rates through the closure's rate: on the U at 1024 elements
     /// z's rate along the inlet leg was 1.1e-4 off the differences with it, 2.4e-8 with this
-    /// (`tests/fine_mesh_precision.rs`). `None` on chains shorter than [`CLOSURE_BY_BALANCE`],
-    /// where the sum is the more precise, and where the rows do not determine it.
+    /// (`tests/fine_mesh_precision.rs`). `None` (the sum kept) where the two agree to
+    /// [`CLOSURE_AGREEMENT`], on chains shorter than [`CLOSURE_MIN_ELEMENTS`], and where the
+    /// rows do not determine it.
     pub fn left_closure(&self, x: &DVector<C64>, load: &DVector<C64>) -> Option<Closure> {
         let chain = &self.chain;
         let d = chain.transfer.axial.dofs_per_element();
         let pivot = self.reduced.pivot;
-        if chain.elements.len() < CLOSURE_BY_BALANCE {
+        if chain.elements.len() < CLOSURE_MIN_ELEMENTS {
             return None;
         }
         let rows: Vec<usize> = (0..x.len()).filter(|&i| i != pivot).collect();
@@ -284,7 +291,10 @@ impl EigenDerivative<'_> {
             let force = svd.solve(&DVector::from_iterator(rows.len(), balance.iter().map(f)), 0.0).ok()?;
             Some(flexibility * nalgebra::Vector6::from_iterator(force.iter().copied()))
         };
-        Some(Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]))
+        let balanced = Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]);
+        let sum = |f: fn(&C64) -> f64| nalgebra::Vector6::from_iterator((z * x.map(|c| f(&c))).iter().copied());
+        let summed = Closure::from_columns(&[sum(|c| c.re), sum(|c| c.im)]);
+        ((balanced - summed).norm() > CLOSURE_AGREEMENT * summed.norm()).then_some(balanced)
     }
 }
 
