@@ -21,9 +21,10 @@ pub const DIFFERENCE_TOLERANCE: f64 = 1e-4;
 /// cancelling rates of the stiff element matrices, and their hand-derived rates were seen to
 /// carry up to about 400 times `delta / scale` on random tubes.
 pub const EXACT_NOISE_MARGIN: f64 = 1000.0;
-/// Allowance for the measured scatter of the hand-derived derivative itself: its largest change
-/// when the outer diameter moves by a few units of its last digit (far below any physical
-/// effect, so only rounding changes it). Rates that sum large cancelling terms (a node's rotation
+/// Allowance for the measured scatter of the exact derivatives themselves: the hand-derived
+/// rate's largest change when the outer diameter moves by a few units of its last digit (far
+/// below any physical effect, so only rounding changes it), or the dual numbers' there, the
+/// larger (their eigenvector rate keeps the rounding of the loop's closure on long chains). Rates that sum large cancelling terms (a node's rotation
 /// by 1 rad turns its elements' stiff matrices strongly, yet leaves a mode separation almost
 /// unchanged) carry more rounding than the value's own, up to a few thousand times it.
 pub const EXACT_SCATTER_MARGIN: f64 = 10.0;
@@ -44,7 +45,8 @@ pub const DIFFERENCE_NOISE_MARGIN: f64 = 30.0;
 /// value, the shorter element next to a node for node positions, or 1 rad) and a central
 /// difference of step `h` about `delta / (2 h)`:
 /// `exact floor = max(EXACT_NOISE_MARGIN delta / scale, EXACT_SCATTER_MARGIN scatter) / EXACT_TOLERANCE`
-/// with the measured scatter of the hand-derived rate ([`EXACT_SCATTER_MARGIN`]),
+/// with the measured scatter of the exact rates, the larger of the hand-derived and the dual
+/// ([`EXACT_SCATTER_MARGIN`]),
 /// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`. The
 /// hand-derived rate meets the differences with both allowances, each in the other's units
 /// (`max(difference floor, exact floor EXACT_TOLERANCE / DIFFERENCE_TOLERANCE)`): a rate of
@@ -300,6 +302,12 @@ pub fn gradient_check(
         (1..=4).map(|k| analyze_with_state(tube, ulp_mesh(tube, k), &options)).collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
         perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow, &checked)).collect::<Result<Vec<_>, _>>()?;
+    // And the dual numbers' at one such design: on long chains their eigenvector rate carries
+    // the rounding of the loop's closure (`sensitivity::dual`), which the hand-derived rates no
+    // longer do; the exact rates are compared within the larger scatter of the two.
+    let outer = Parameter::Section { diameter: Diameter::Outer, segment: None };
+    let ulp_tube = outer.shaped_tube(tube, 2.0 * f64::EPSILON * outer.nominal(tube));
+    let (ulp_analysis, ulp_state) = analyze_with_state(&ulp_tube, ulp_tube.path.mesh(), &options)?;
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
@@ -328,9 +336,12 @@ pub fn gradient_check(
                 *d = d.max((r - e).abs());
             }
         }
+        let ulp_dual = rate_of(&dual_measures(&ulp_tube, &ulp_analysis, &ulp_state, parameter, flow)?);
+        let exact_scatter: Vec<f64> =
+            scatter.iter().zip(ulp_dual.iter().zip(&dual)).map(|(s, (u, d))| s.max((u - d).abs())).collect();
         let row = |i: usize, f: f64, h: f64, rounding: f64| {
             let (d, hd) = (dual[i], exact[i]);
-            let (exact_floor, difference_floor) = floors(rounding, scatter[i], scale(parameter, tube), h);
+            let (exact_floor, difference_floor) = floors(rounding, exact_scatter[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
             let rel_hand_fd = rel(hd, f, difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE));
@@ -385,7 +396,7 @@ pub fn gradient_check(
             let rows_left = retry(&checked);
             let resolvable: Vec<usize> = rows_left
                 .into_iter()
-                .filter(|&i| floors(rounding[i], scatter[i], 1.0, finer).1 <= dual[i].abs())
+                .filter(|&i| floors(rounding[i], exact_scatter[i], 1.0, finer).1 <= dual[i].abs())
                 .collect();
             if resolvable.is_empty() {
                 continue;
