@@ -227,6 +227,22 @@ impl Check<'_> {
             outer_diameter: s.outer_diameter.unwrap_or(default.outer_diameter),
             inner_diameter: s.inner_diameter.unwrap_or(default.inner_diameter),
         };
+        // A segment that sets one diameter takes the other from [section]: a wall that fails
+        // then names both.
+        if s.outer_diameter.is_some() != s.inner_diameter.is_some() {
+            if let Err(e) = section.validate(&key) {
+                let (given, inherited) =
+                    if s.outer_diameter.is_some() { ("outer", "inner") } else { ("inner", "outer") };
+                return self.fail(
+                    &field(&format!("{given}_diameter")),
+                    format!(
+                        "{}: with [section]'s {inherited}_diameter, which this segment takes (give its own \
+                         {inherited}_diameter too)",
+                        e.message
+                    ),
+                );
+            }
+        }
         let shape = match s.kind {
             SegmentKind::Straight => {
                 for (name, value) in [("radius", s.radius), ("angle", s.angle), ("roll", s.roll)] {

@@ -578,3 +578,15 @@ fn a_drive_mode_the_flow_mixes_with_a_close_one_is_refused_with_the_distance() {
         assert_mentions(&error, &["did not converge", "nearest other mode found is 4.8e-6"]);
     }
 }
+
+/// A segment that sets its own outer diameter below [section]'s inner one is named by the key it
+/// gave, with the diameter it took from [section] (it was blamed on
+/// `path.segment[0].inner_diameter`, a key the file does not have).
+#[test]
+fn a_segment_diameter_against_the_sections_other_is_named_by_both() {
+    let message = error_of("length = 0.45\nelements = 2", "length = 0.45\nelements = 2\nouter_diameter = 0.04");
+    assert_mentions(
+        &message,
+        &["bad.toml", "path.segment[0].outer_diameter", "must be smaller", "[section]'s inner_diameter"],
+    );
+}
