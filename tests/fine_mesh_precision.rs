@@ -4,7 +4,8 @@
 //! through the closure's rate under a parameter that moves the nodes downstream, reached z's
 //! rates: on the 2000-element U `d z / d(inlet leg length)` was 2.2e-3 off the differences (1.1e-4
 //! at 1024 elements). The sensors' adjoint fields now take their closure from the equilibrium
-//! (`EigenDerivative::left_closure`). What rounding is left, `gradcheck` measures and says.
+//! (`EigenDerivative::left_closure`), and so does the drive mode (`EigenDerivative::mode_closure`).
+//! What rounding is left, `gradcheck` measures and says.
 
 mod common;
 use coriolis::design::Criterion;
@@ -31,27 +32,54 @@ fn segment_and_section_rates_of_a_fine_u_meet_the_differences() {
     }
 }
 
-/// Where rounding is left (a spatial tube of 2000 elements with moved and turned nodes), it is
-/// measured and said: `d z / d(inlet leg length)` by hand carries 5e-4 of itself and meets the
-/// differences to 9.4e-5, and the report closes with the note. The dual numbers, whose
-/// eigenvector rate still takes the closure from the chain's sum, are 2e-3 off there: the row
-/// fails on them, the one check that cannot confirm it.
+/// A spatial tube of 2000 elements with moved and turned nodes: the hand-derived rates meet the
+/// differences (`d z / d(inlet leg length)` to 1.2e-5, 9.4e-5 with the drive mode's closure from
+/// the chain's sum, 4.6e-2 with the sensors' too; `d omega` to 4e-11), and carry no rounding above
+/// 1e-4 of themselves. The dual numbers, whose eigenvector rate still takes the closure from the
+/// chain's sum, are 2e-3 off there: the row fails on them, the one check that cannot confirm it.
 #[test]
-fn the_rounding_left_is_measured_and_said() {
+fn a_fine_spatial_tube_meets_the_differences_where_the_dual_numbers_cannot() {
     let tube = coriolis::parse_tube(SPATIAL_2000, "spatial.toml").expect("valid");
     let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
-    let check = gradient_check(&tube, &[parameter], &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
-    let row = &check.rows[0];
-    assert!(row.imprecise && row.hand_rounding > 1e-4 * row.dual.abs(), "{row:?}");
-    assert!((row.hand - row.fd).abs() <= 10.0 * row.hand_rounding, "{row:?}");
-    // 9.4e-5 of itself, against 2e-3 for the dual numbers.
-    assert!((row.hand - row.fd).abs() <= 2e-4 * row.fd.abs(), "{row:?}");
-    assert!((row.dual - row.fd).abs() > 1e-3 * row.fd.abs() && !row.pass, "the dual numbers' loss: {row:?}");
-    let text = coriolis::report::gradcheck_text(std::path::Path::new("spatial.toml"), &check);
-    assert!(text.contains("note: 1 row(s) carry a measured rounding"), "{text}");
+    let criteria = [Criterion::Sensitivity, Criterion::Omega];
+    let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
+    let (z, omega) = (&check.rows[0], &check.rows[1]);
+    assert!((z.hand - z.fd).abs() <= 1e-4 * z.fd.abs() && !z.imprecise, "{z:?}");
+    assert!((z.dual - z.fd).abs() > 1e-3 * z.fd.abs() && !z.pass, "the dual numbers' loss: {z:?}");
+    assert!((omega.hand - omega.fd).abs() <= 1e-8 * omega.fd.abs() && omega.pass, "{omega:?}");
 }
 
-/// [`the_rounding_left_is_measured_and_said`]'s tube: rolled arcs, a segment of its own
+/// A row whose hand-derived rate carries more rounding than 1e-4 of itself is said, with the worst
+/// named, in the report's closing note.
+#[test]
+fn imprecise_rows_are_said() {
+    let row = |parameter: &str, dual: f64, hand_rounding: f64| coriolis::verification::check::CheckRow {
+        parameter: parameter.to_string(),
+        unit: "m",
+        quantity: "z".to_string(),
+        quantity_unit: "rad s/kg",
+        hand: dual,
+        dual,
+        fd: dual,
+        fd_step: 1e-4,
+        rel_hand_dual: 0.0,
+        rel_hand_fd: 0.0,
+        rel_dual_fd: 0.0,
+        pass: true,
+        hand_rounding,
+        imprecise: hand_rounding > 1e-4 * dual.abs(),
+    };
+    let rows =
+        vec![row("segment.0.length", 1e-4, 2e-7), row("segment.1.radius", 1e-3, 5e-7), row("node.3.x", 1e-3, 1e-9)];
+    let check = coriolis::verification::check::GradientCheck { nominal: Vec::new(), skipped: Vec::new(), rows };
+    let text = coriolis::report::gradcheck_text(std::path::Path::new("t.toml"), &check);
+    assert!(text.contains("note: 2 row(s) carry a measured rounding"), "{text}");
+    assert!(text.contains("largest 2.0e-3 relative: segment.0.length z"), "{text}");
+    let json = coriolis::report::gradcheck_json(&check);
+    assert_eq!(json["imprecise_rows"], 2);
+}
+
+/// [`a_fine_spatial_tube_meets_the_differences_where_the_dual_numbers_cannot`]'s tube: rolled arcs, a segment of its own
 /// diameter, three moved and turned nodes, 2000 elements.
 const SPATIAL_2000: &str = r#"
 [material]

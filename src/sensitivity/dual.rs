@@ -78,7 +78,15 @@ pub fn dual_drive(
     let da_v = DVector::from_fn(v.len(), |i, _| Complex::new(re[i].eps, im[i].eps));
     let dm_v = rate_of(|x| chain.mass_times(x), v);
     let eigen = EigenDerivative::new(real, flow, &pair).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
-    let (ds, dv) = eigen.derivative(&dm_v, &da_v);
+    let (_, dv) = eigen.derivative(&dm_v, &da_v);
+    // The closure's share of `dA v` at the balance's closure of `v` where that takes over, as the
+    // hand-derived rates take it (`EigenDerivative::eigenvalue_rate_closed`).
+    let last = elements.len() - 1;
+    let (eps_re, eps_im) = (&transfer.last_element * &a, &transfer.last_element * &b);
+    let eps: [Complex<f64>; 6] = std::array::from_fn(|k| Complex::new(eps_re[k].re, eps_im[k].re));
+    let d_eps: [Complex<f64>; 6] = std::array::from_fn(|k| Complex::new(eps_re[k].eps, eps_im[k].eps));
+    let dk = elements[last].stiffness.map(|x| x.eps);
+    let ds = eigen.eigenvalue_rate_closed(&da_v, &eps, &d_eps, &dk);
     let moving =
         DVector::from_fn(v.len(), |i, _| Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im)));
     let shape = nodal_mode(&transfer, &moving);

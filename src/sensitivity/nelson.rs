@@ -262,6 +262,19 @@ impl EigenDerivative<'_> {
     /// [`CLOSURE_AGREEMENT`], on chains shorter than [`CLOSURE_MIN_ELEMENTS`], and where the
     /// rows do not determine it.
     pub fn left_closure(&self, x: &DVector<C64>, load: &DVector<C64>) -> Option<Closure> {
+        self.closure_from_balance(x, load, 1.0)
+    }
+
+    /// The drive eigenvector's closure from its balance `A(s) v = 0` (`K v = omega^2 M v -
+    /// i omega Q C1 v`), as [`EigenDerivative::left_closure`] takes a left field's.
+    pub fn mode_closure(&self) -> Option<Closure> {
+        let v = &self.pair.vector;
+        self.closure_from_balance(v, &DVector::zeros(v.len()), -1.0)
+    }
+
+    /// The closure of `x` from the balance with the Coriolis term's sign `flow_sign` (`+1`: the
+    /// transposed system of a left field, `-1`: the system of the eigenvector).
+    fn closure_from_balance(&self, x: &DVector<C64>, load: &DVector<C64>, flow_sign: f64) -> Option<Closure> {
         let chain = &self.chain;
         let d = chain.transfer.axial.dofs_per_element();
         let pivot = self.reduced.pivot;
@@ -272,7 +285,7 @@ impl EigenDerivative<'_> {
         let omega = self.pair.eigenvalue.im;
         let m_x = complex_product(|y| chain.mass_times(y), x);
         let c_x = complex_product(|y| chain.coriolis_per_flow_times(y), x);
-        let coupling = C64::new(0.0, omega * self.reduced.mass_flow);
+        let coupling = C64::new(0.0, flow_sign * omega * self.reduced.mass_flow);
         let balance = |row: usize| {
             let (element, local) = (row / d, row % d);
             let stiffness = &chain.elements[element].stiffness;
@@ -295,6 +308,31 @@ impl EigenDerivative<'_> {
         let sum = |f: fn(&C64) -> f64| nalgebra::Vector6::from_iterator((z * x.map(|c| f(&c))).iter().copied());
         let summed = Closure::from_columns(&[sum(|c| c.re), sum(|c| c.im)]);
         ((balanced - summed).norm() > CLOSURE_AGREEMENT * summed.norm()).then_some(balanced)
+    }
+}
+
+impl EigenDerivative<'_> {
+    /// `ds` with the drive eigenvector's closure from its balance ([`EigenDerivative::mode_closure`])
+    /// where that takes over, for the dual numbers' `dA v` (whose closure term holds the chain's
+    /// sum): with `eps = Z^T v` (the sum), `d_eps = dZ^T v` and `dK` the last element's stiffness
+    /// rate, `u^T dA v` holds `conj(d_eps)^T K eps + conj(eps)^T dK eps + conj(eps)^T K d_eps`
+    /// (`u = conj(v)`, whose closure is `conj(eps)`), which is taken again at the balance's `eps`.
+    pub fn eigenvalue_rate_closed(
+        &self,
+        da_v: &DVector<C64>,
+        eps: &[C64; 6],
+        d_eps: &[C64; 6],
+        dk: &nalgebra::Matrix6<f64>,
+    ) -> C64 {
+        let (ds, _) = self.eigenvalue_rate(da_v);
+        let Some(balanced) = self.mode_closure() else { return ds };
+        let hat: [C64; 6] = std::array::from_fn(|k| C64::new(balanced[(k, 0)], balanced[(k, 1)]));
+        let k = &self.chain.elements[self.chain.elements.len() - 1].stiffness;
+        let form = |m: &nalgebra::Matrix6<f64>, a: &[C64; 6], b: &[C64; 6]| -> C64 {
+            (0..6).map(|i| (0..6).map(|j| a[i].conj() * b[j] * m[(i, j)]).sum::<C64>()).sum()
+        };
+        let closure_term = |e: &[C64; 6]| form(k, d_eps, e) + form(dk, e, e) + form(k, e, d_eps);
+        ds - (closure_term(&hat) - closure_term(eps)) / self.denominator
     }
 }
 

@@ -210,10 +210,9 @@ pub const SIGNIFICANT_RATE: f64 = 1e-6;
 /// lever arms the last, stiff element must take up; the rates of the reduced matrices then
 /// hold terms growing with the element count (`|dK v| / |v^T dK v|` is 1e6 at 64 elements of
 /// the U and 2.5e11 at 1024) that multiply the rounding of each field's closure `Z^T x`. The
-/// sensors' adjoint fields take theirs from the equilibrium
+/// sensors' adjoint fields and the drive mode take theirs from the equilibrium
 /// ([`crate::sensitivity::nelson::EigenDerivative::left_closure`]; z by the U's inlet leg at
-/// 2000 elements: 2.4e-5 relative, 2.2e-3 before); the drive mode's is still the chain's sum,
-/// which leaves omega's rates on a spatial tube of 2000 elements 1e-5 to 4e-4 off.
+/// 2000 elements: 1.9e-7 relative, 2.2e-3 before) where it takes over; what is left shows here.
 pub const HAND_ROUNDING_NOTE: &str = "on fine meshes the loop's closure through the last element amplifies \
     rounding in the hand-derived rates of parameters that move the nodes downstream (segment dimensions), \
     growing about as the fourth power of the element count";
