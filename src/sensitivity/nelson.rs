@@ -54,6 +54,17 @@ pub struct EigenDerivative<'a> {
     /// `A(s)` without row and column `pivot`, the largest component of `v` among the first
     /// element's DOFs, ready to solve on the chain.
     reduced: Reduced<'a>,
+    /// The least-squares solver of the closures' balances, formed at the first
+    /// ([`EigenDerivative::left_closure`]; `None`: the rows do not determine a closure).
+    closure_solver: OnceCell<Option<ClosureSolver>>,
+}
+
+/// The closure's balance rows (every row but the pivot), the singular value decomposition of
+/// `Z` on them and the last element's flexibility.
+struct ClosureSolver {
+    rows: Vec<usize>,
+    svd: nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::U6>,
+    flexibility: nalgebra::Matrix6<f64>,
 }
 
 /// Most iterations of [`Reduced::split_iterate`].
@@ -168,7 +179,7 @@ impl<'a> EigenDerivative<'a> {
         let first = v.len().min(chain.transfer.axial.dofs_per_element());
         let pivot = (0..first).fold(0, |best, i| if v[i].norm() > v[best].norm() { i } else { best });
         let reduced = Reduced::new(chain, s.im, mass_flow, pivot).ok_or(SingularNelsonSystem)?;
-        Ok(EigenDerivative { chain, pair: pair.clone(), tangent, denominator, reduced })
+        Ok(EigenDerivative { chain, pair: pair.clone(), tangent, denominator, reduced, closure_solver: OnceCell::new() })
     }
 
     /// `ds` and the right-hand side `f = -(dA + ds (2 s M + C)) v` of `A(s) dv = f`.
@@ -276,12 +287,11 @@ impl EigenDerivative<'_> {
     /// transposed system of a left field, `-1`: the system of the eigenvector).
     fn closure_from_balance(&self, x: &DVector<C64>, load: &DVector<C64>, flow_sign: f64) -> Option<Closure> {
         let chain = &self.chain;
-        let d = chain.transfer.axial.dofs_per_element();
-        let pivot = self.reduced.pivot;
         if chain.elements.len() < CLOSURE_MIN_ELEMENTS {
             return None;
         }
-        let rows: Vec<usize> = (0..x.len()).filter(|&i| i != pivot).collect();
+        let solver = self.closure_solver.get_or_init(|| self.closure_solver()).as_ref()?;
+        let d = chain.transfer.axial.dofs_per_element();
         let omega = self.pair.eigenvalue.im;
         let m_x = complex_product(|y| chain.mass_times(y), x);
         let c_x = complex_product(|y| chain.coriolis_per_flow_times(y), x);
@@ -292,22 +302,30 @@ impl EigenDerivative<'_> {
             let own: C64 = (0..d).map(|j| x[d * element + j] * stiffness[(6 - d + local, 6 - d + j)]).sum();
             load[row] + m_x[row] * (omega * omega) + c_x[row] * coupling - own
         };
-        let balance: Vec<C64> = rows.iter().map(|&row| balance(row)).collect();
+        let balance: Vec<C64> = solver.rows.iter().map(|&row| balance(row)).collect();
+        let part = |f: fn(&C64) -> f64| -> Option<nalgebra::Vector6<f64>> {
+            let force = solver.svd.solve(&DVector::from_iterator(balance.len(), balance.iter().map(f)), 0.0).ok()?;
+            Some(solver.flexibility * nalgebra::Vector6::from_iterator(force.iter().copied()))
+        };
+        let balanced = Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]);
         let z = &chain.transfer.last_element;
-        let svd = DMatrix::from_fn(rows.len(), 6, |i, j| z[(j, rows[i])]).svd(true, true);
+        let sum = |f: fn(&C64) -> f64| nalgebra::Vector6::from_iterator((z * x.map(|c| f(&c))).iter().copied());
+        let summed = Closure::from_columns(&[sum(|c| c.re), sum(|c| c.im)]);
+        ((balanced - summed).norm() > CLOSURE_AGREEMENT * summed.norm()).then_some(balanced)
+    }
+
+    /// The [`ClosureSolver`] of this chain, `None` where `Z` on the rows is (nearly) singular.
+    fn closure_solver(&self) -> Option<ClosureSolver> {
+        let chain = &self.chain;
+        let rows: Vec<usize> = (0..self.pair.vector.len()).filter(|&i| i != self.reduced.pivot).collect();
+        let z = &chain.transfer.last_element;
+        let svd = DMatrix::from_fn(rows.len(), 6, |i, j| z[(j, rows[i])]).fixed_columns::<6>(0).into_owned().svd(true, true);
         let (largest, smallest) = (svd.singular_values.max(), svd.singular_values.min());
         if smallest <= 1e-12 * largest {
             return None;
         }
         let flexibility = chain.elements[chain.elements.len() - 1].stiffness.try_inverse()?;
-        let part = |f: fn(&C64) -> f64| -> Option<nalgebra::Vector6<f64>> {
-            let force = svd.solve(&DVector::from_iterator(rows.len(), balance.iter().map(f)), 0.0).ok()?;
-            Some(flexibility * nalgebra::Vector6::from_iterator(force.iter().copied()))
-        };
-        let balanced = Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]);
-        let sum = |f: fn(&C64) -> f64| nalgebra::Vector6::from_iterator((z * x.map(|c| f(&c))).iter().copied());
-        let summed = Closure::from_columns(&[sum(|c| c.re), sum(|c| c.im)]);
-        ((balanced - summed).norm() > CLOSURE_AGREEMENT * summed.norm()).then_some(balanced)
+        Some(ClosureSolver { rows, svd, flexibility })
     }
 }
 
