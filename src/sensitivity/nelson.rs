@@ -179,7 +179,14 @@ impl<'a> EigenDerivative<'a> {
         let first = v.len().min(chain.transfer.axial.dofs_per_element());
         let pivot = (0..first).fold(0, |best, i| if v[i].norm() > v[best].norm() { i } else { best });
         let reduced = Reduced::new(chain, s.im, mass_flow, pivot).ok_or(SingularNelsonSystem)?;
-        Ok(EigenDerivative { chain, pair: pair.clone(), tangent, denominator, reduced, closure_solver: OnceCell::new() })
+        Ok(EigenDerivative {
+            chain,
+            pair: pair.clone(),
+            tangent,
+            denominator,
+            reduced,
+            closure_solver: OnceCell::new(),
+        })
     }
 
     /// `ds` and the right-hand side `f = -(dA + ds (2 s M + C)) v` of `A(s) dv = f`.
@@ -319,7 +326,8 @@ impl EigenDerivative<'_> {
         let chain = &self.chain;
         let rows: Vec<usize> = (0..self.pair.vector.len()).filter(|&i| i != self.reduced.pivot).collect();
         let z = &chain.transfer.last_element;
-        let svd = DMatrix::from_fn(rows.len(), 6, |i, j| z[(j, rows[i])]).fixed_columns::<6>(0).into_owned().svd(true, true);
+        let svd =
+            DMatrix::from_fn(rows.len(), 6, |i, j| z[(j, rows[i])]).fixed_columns::<6>(0).into_owned().svd(true, true);
         let (largest, smallest) = (svd.singular_values.max(), svd.singular_values.min());
         if smallest <= 1e-12 * largest {
             return None;
