@@ -130,14 +130,11 @@ impl HandSensitivity<'_> {
         let flow = tube.fluid.mass_flow;
         let mut adjoint = Adjoint::new(tube, &self.analysis.mesh, self.state.chain());
         let v_field = adjoint.field(v);
-        let w = self.eigen.eigenvalue_left();
-        let w_field = adjoint.field(&w);
+        let w_field = adjoint.field(&self.eigen.eigenvalue_left());
         // The drive mode's closure (and its left field's) from the balance too, where it takes over.
         if let Some(closure) = self.eigen.mode_closure() {
             adjoint.set_closure(v_field, closure);
-        }
-        if let Some(closure) = self.eigen.left_closure(&w, &DVector::zeros(w.len())) {
-            adjoint.set_closure(w_field, closure);
+            adjoint.set_closure(w_field, self.eigen.eigenvalue_left_closure(&closure));
         }
         // Re(c l^T dA v), dA = s^2 dM + s Q d(C/Q) + dK.
         let rate_of_a = |left: usize, c: Complex<f64>| {

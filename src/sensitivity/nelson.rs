@@ -290,6 +290,19 @@ impl EigenDerivative<'_> {
         self.closure_from_balance(v, &DVector::zeros(v.len()), -1.0)
     }
 
+    /// The closure of the eigenvalue's left field `w = -conj(v) / u^T t`
+    /// ([`EigenDerivative::eigenvalue_left`]) from the eigenvector's: the balance of `conj(v)` in
+    /// the transposed system is that of `v` conjugated, and the closure is linear in it.
+    pub fn eigenvalue_left_closure(&self, closure: &Closure) -> Closure {
+        let scale = -1.0 / self.denominator;
+        let mut out = Closure::zeros();
+        for k in 0..6 {
+            let c = C64::new(closure[(k, 0)], -closure[(k, 1)]) * scale;
+            (out[(k, 0)], out[(k, 1)]) = (c.re, c.im);
+        }
+        out
+    }
+
     /// The closure of `x` from the balance with the Coriolis term's sign `flow_sign` (`+1`: the
     /// transposed system of a left field, `-1`: the system of the eigenvector).
     fn closure_from_balance(&self, x: &DVector<C64>, load: &DVector<C64>, flow_sign: f64) -> Option<Closure> {

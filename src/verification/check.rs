@@ -24,9 +24,10 @@ pub const EXACT_NOISE_MARGIN: f64 = 1000.0;
 /// Allowance for the measured scatter of the exact derivatives themselves: the hand-derived
 /// rate's largest change when the outer diameter moves by a few units of its last digit (far
 /// below any physical effect, so only rounding changes it), or the dual numbers' there, the
-/// larger (their eigenvector rate keeps the rounding of the loop's closure on long chains). Rates that sum large cancelling terms (a node's rotation
-/// by 1 rad turns its elements' stiff matrices strongly, yet leaves a mode separation almost
-/// unchanged) carry more rounding than the value's own, up to a few thousand times it.
+/// larger (their eigenvector rate keeps the rounding of the loop's closure on long chains).
+/// Rates that sum large cancelling terms (a node's rotation by 1 rad turns its elements' stiff
+/// matrices strongly, yet leaves a mode separation almost unchanged) carry more rounding than
+/// the value's own, up to a few thousand times it.
 pub const EXACT_SCATTER_MARGIN: f64 = 10.0;
 /// Allowance for the rounding of central differences, in units of `delta / (2 h)`: the
 /// Richardson combination carries about `3 delta / (2 h)`, and `delta` sampled at a few points
@@ -77,11 +78,11 @@ fn check_options(tube: &Tube<f64>) -> Options {
     Options { mode_count: Options::default().mode_count.max(tube.drive_mode) }
 }
 
-/// The outer diameter moved by `k` times two units of its last digit: the perturbation behind
-/// the rounding levels.
-fn ulp_mesh(tube: &Tube<f64>, k: usize) -> crate::geometry::path::Mesh<f64> {
+/// The tube with its outer diameter moved by `k` times two units of its last digit: the
+/// perturbation behind the rounding levels and the scatter of the exact rates.
+fn ulp_tube(tube: &Tube<f64>, k: usize) -> Tube<f64> {
     let parameter = Parameter::Section { diameter: Diameter::Outer, segment: None };
-    parameter.shaped_mesh(tube, k as f64 * 2.0 * f64::EPSILON * parameter.nominal(tube))
+    parameter.shaped_tube(tube, k as f64 * 2.0 * f64::EPSILON * parameter.nominal(tube))
 }
 
 /// The tube turned rigidly by `k` times two units of the last digit (rad) about the axis
@@ -140,7 +141,7 @@ fn rounding_of(
         .collect();
     for k in 1..=12 {
         let a = if k <= 8 {
-            analyze_mesh(tube, ulp_mesh(tube, k), &options)?
+            analyze_mesh(tube, ulp_tube(tube, k).path.mesh(), &options)?
         } else {
             let turned = turned_tube(tube, k - 8);
             analyze_mesh(&turned, turned.path.mesh(), &options)?
@@ -297,16 +298,17 @@ pub fn gradient_check(
     let checked: Vec<Criterion> = probes.iter().map(|p| p.criterion).collect();
     let hand = HandRates::new(tube, &analysis, &state, flow, &checked)?;
     // The same at 4 designs a few units of the last digit away, for the scatter of the rates.
-    let perturbed =
-        (1..=4).map(|k| analyze_with_state(tube, ulp_mesh(tube, k), &options)).collect::<Result<Vec<_>, _>>()?;
+    let perturbed_tubes: Vec<Tube<f64>> = (1..=4).map(|k| ulp_tube(tube, k)).collect();
+    let perturbed = perturbed_tubes
+        .iter()
+        .map(|t| analyze_with_state(tube, t.path.mesh(), &options))
+        .collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
         perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow, &checked)).collect::<Result<Vec<_>, _>>()?;
-    // And the dual numbers' at one such design: on long chains their eigenvector rate carries
-    // the rounding of the loop's closure (`sensitivity::dual`), which the hand-derived rates no
-    // longer do; the exact rates are compared within the larger scatter of the two.
-    let outer = Parameter::Section { diameter: Diameter::Outer, segment: None };
-    let ulp_tube = outer.shaped_tube(tube, 2.0 * f64::EPSILON * outer.nominal(tube));
-    let (ulp_analysis, ulp_state) = analyze_with_state(&ulp_tube, ulp_tube.path.mesh(), &options)?;
+    // And the dual numbers' at the first such design: on long chains their eigenvector rate
+    // carries the rounding of the loop's closure (`sensitivity::dual`), which the hand-derived
+    // rates no longer do; the exact rates are compared within the larger scatter of the two.
+    let (ulp_tube, (ulp_analysis, ulp_state)) = (&perturbed_tubes[0], &perturbed[0]);
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
@@ -335,7 +337,7 @@ pub fn gradient_check(
                 *d = d.max((r - e).abs());
             }
         }
-        let ulp_dual = rate_of(&dual_measures(&ulp_tube, &ulp_analysis, &ulp_state, parameter, flow)?);
+        let ulp_dual = rate_of(&dual_measures(ulp_tube, ulp_analysis, ulp_state, parameter, flow)?);
         let exact_scatter: Vec<f64> =
             scatter.iter().zip(ulp_dual.iter().zip(&dual)).map(|(s, (u, d))| s.max((u - d).abs())).collect();
         let row = |i: usize, f: f64, h: f64, rounding: f64| {
