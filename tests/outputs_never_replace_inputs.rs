@@ -189,7 +189,7 @@ fn links_fifos_and_devices_are_written_through_not_replaced() {
 /// An output is written as the shell's `>` writes it: a hard-linked file keeps its links (a
 /// rename gave the name a new file and left the old drawing under the other name), a dangling
 /// symbolic link creates its target and stays a link (it was replaced by a file), and a
-/// read-only file is refused unless the user may write it anyway (root; it was replaced).
+/// read-only file is refused, to root too (whom the shell lets replace it: it was replaced).
 #[cfg(unix)]
 #[test]
 fn outputs_keep_hard_links_dangling_links_and_permissions() {
@@ -213,16 +213,10 @@ fn outputs_keep_hard_links_dangling_links_and_permissions() {
     let locked = s.path("locked.svg");
     std::fs::write(&locked, "old").expect("locked drawing");
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o444)).expect("read-only");
-    let writable = std::fs::OpenOptions::new().write(true).open(&locked).is_ok();
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "locked.svg"]);
-    assert_eq!(out.status.success(), writable, "{}", stderr(&out));
-    let text = std::fs::read_to_string(&locked).expect("locked");
-    if writable {
-        assert!(text.starts_with("<svg"));
-    } else {
-        assert_eq!(text, "old");
-        assert!(stderr(&out).contains("may not be written"), "{}", stderr(&out));
-    }
+    assert!(!out.status.success(), "a read-only file was written: {}", stderr(&out));
+    assert_eq!(std::fs::read_to_string(&locked).expect("locked"), "old");
+    assert!(stderr(&out).contains("locked.svg: the file exists and is read-only"), "{}", stderr(&out));
     assert_eq!(std::fs::metadata(&locked).expect("locked").permissions().mode() & 0o777, 0o444);
 
     // A read-only file among the CSV files is refused before any of them is written (nodes.csv
@@ -232,7 +226,7 @@ fn outputs_keep_hard_links_dangling_links_and_permissions() {
     std::fs::write(s.path("tables/modes.csv"), "old").expect("modes");
     std::fs::set_permissions(s.path("tables/modes.csv"), std::fs::Permissions::from_mode(0o444)).expect("read-only");
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "tables"]);
-    assert_eq!(out.status.success(), writable, "{}", stderr(&out));
+    assert!(!out.status.success() && stderr(&out).contains("modes.csv"), "{}", stderr(&out));
     let nodes = std::fs::read_to_string(s.path("tables/nodes.csv")).expect("nodes");
-    assert_eq!(nodes == "old", !writable, "{nodes:.40}");
+    assert_eq!(nodes, "old");
 }

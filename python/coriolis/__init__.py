@@ -9,8 +9,10 @@ dictionary with the tube-file schema (numbers may be numpy scalars or arrays).
 
 Errors: a ``ValueError`` carrying the command line's message (file and key named) for a value the
 model refuses, a ``TypeError`` for an argument of the wrong type. Each computation runs off the
-Python thread: other threads go on meanwhile, and Ctrl-C (KeyboardInterrupt) returns at once, the
-computation finishing in the background, its result dropped.
+Python thread: other threads go on meanwhile, and Ctrl-C (KeyboardInterrupt) returns at once and
+stops the computation at its next progress report (within one parameter of a gradient check or of
+gradients, one iteration of an optimization; a plain analysis finishes in the background, its
+result dropped).
 """
 
 from __future__ import annotations

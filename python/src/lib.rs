@@ -3,7 +3,7 @@
 //! file and return the JSON text of the matching command; `coriolis/__init__.py` turns it into
 //! dictionaries with numpy arrays. An error is a `ValueError` with the command line's message.
 //! Each computation runs off the Python thread ([`interruptible`]): other Python threads go on
-//! meanwhile, and Ctrl-C returns at once.
+//! meanwhile, and Ctrl-C returns at once and stops the computation.
 
 use coriolis::design::optimize::Method;
 use coriolis::design::problem::load_problem;
@@ -12,20 +12,47 @@ use coriolis::Tube;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, RecvTimeoutError};
+use std::sync::Arc;
 use std::time::Duration;
 
 /// How often a waiting call looks for a signal (Ctrl-C) from Python.
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
+/// Set when the Python call waiting for a job was interrupted: the job stops at its next
+/// progress report ([`Cancel::check`]).
+#[derive(Clone, Default)]
+struct Cancel(Arc<AtomicBool>);
+
+/// The payload a cancelled job unwinds with.
+struct Cancelled;
+
+impl Cancel {
+    /// Stop the job if its call was interrupted: its thread unwinds (no panic message, nothing
+    /// written anywhere) and the result nobody waits for is never computed.
+    fn check(&self) {
+        if self.0.load(Ordering::Relaxed) {
+            std::panic::resume_unwind(Box::new(Cancelled));
+        }
+    }
+}
+
 /// Run `job` on a thread of its own while the calling Python thread waits without the GIL,
 /// looking for signals: other Python threads run meanwhile, and a KeyboardInterrupt (or any
-/// signal handler's exception) is raised at once, the job left to finish in the background and
-/// its result dropped. A job that panics gives a `RuntimeError`, not a crash.
-fn interruptible<T: Send + 'static>(py: Python<'_>, job: impl FnOnce() -> PyResult<T> + Send + 'static) -> PyResult<T> {
+/// signal handler's exception) is raised at once, the job told to stop at its next progress
+/// report ([`Cancel`]; a gradient check or an optimization stops within one parameter or one
+/// iteration, a plain analysis runs to its end). A job that panics gives a `RuntimeError`, not
+/// a crash.
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    job: impl FnOnce(Cancel) -> PyResult<T> + Send + 'static,
+) -> PyResult<T> {
     let (sender, mut receiver) = channel();
+    let cancel = Cancel::default();
+    let token = cancel.clone();
     std::thread::spawn(move || {
-        let _ = sender.send(job());
+        let _ = sender.send(job(token));
     });
     loop {
         let (back, received) = py.detach(move || {
@@ -35,7 +62,12 @@ fn interruptible<T: Send + 'static>(py: Python<'_>, job: impl FnOnce() -> PyResu
         receiver = back;
         match received {
             Ok(result) => return result,
-            Err(RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(RecvTimeoutError::Timeout) => {
+                if let Err(signal) = py.check_signals() {
+                    cancel.0.store(true, Ordering::Relaxed);
+                    return Err(signal);
+                }
+            }
             Err(RecvTimeoutError::Disconnected) => {
                 return Err(PyRuntimeError::new_err("the computation stopped without a result (an internal error)"))
             }
@@ -90,10 +122,10 @@ fn analyze(
     accuracy: bool,
 ) -> PyResult<String> {
     let modes = checked_modes(modes)?;
-    interruptible(py, move || {
+    interruptible(py, move |cancel| {
         let (tube, label) = tube_of(&kind, &source)?;
         let request = run::AnalyzeRequest { modes, pressure_flow: mass_flow, gradients: false, accuracy };
-        let result = run::analyze_report(&tube, &request, &mut |_| ())
+        let result = run::analyze_report(&tube, &request, &mut |_| cancel.check())
             .map_err(|e| PyValueError::new_err(format!("{label}: analysis failed: {e}")))?;
         text_of(&label, &result.json(Path::new(&label), &tube))
     })
@@ -114,9 +146,9 @@ fn gradients(
     mass_flow: Option<f64>,
 ) -> PyResult<String> {
     let modes = checked_modes(modes)?;
-    interruptible(py, move || {
+    interruptible(py, move |cancel| {
         let (tube, label) = tube_of(&kind, &source)?;
-        let g = run::gradients_report(&tube, &params, &criteria, modes, mass_flow, &mut |_| ())
+        let g = run::gradients_report(&tube, &params, &criteria, modes, mass_flow, &mut |_| cancel.check())
             .map_err(|e| PyValueError::new_err(format!("{label}: gradients failed: {e}")))?;
         let jacobian: Vec<Vec<f64>> =
             (0..g.criteria.len()).map(|c| g.table.iter().map(|row| row[c]).collect()).collect();
@@ -134,13 +166,14 @@ fn gradients(
 /// `gradcheck`: the JSON of `coriolis gradcheck --json`.
 #[pyfunction]
 fn gradcheck(py: Python<'_>, kind: String, source: String, params: String, criteria_list: String) -> PyResult<String> {
-    interruptible(py, move || {
+    interruptible(py, move |cancel| {
         let (tube, label) = tube_of(&kind, &source)?;
         let fail = |e: String| PyValueError::new_err(format!("{label}: gradient check: {e}"));
         let parameters = run::parameters_named(&tube, &params).map_err(|e| fail(e.to_string()))?;
         let criteria = run::criteria_named(&tube, &criteria_list).map_err(fail)?;
-        let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |_| ())
-            .map_err(|e| fail(e.to_string()))?;
+        let check =
+            coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |_| cancel.check())
+                .map_err(|e| fail(e.to_string()))?;
         run::refuse_absent(&check, &criteria, &criteria_list).map_err(fail)?;
         text_of(&label, &report::gradcheck_json(&check))
     })
@@ -156,14 +189,14 @@ fn optimize(py: Python<'_>, problem: String, method: String, compare: bool) -> P
         "cobyla" => Method::Cobyla,
         other => return Err(PyValueError::new_err(format!("method: `{other}`: write \"slsqp\" or \"cobyla\""))),
     };
-    interruptible(py, move || {
+    interruptible(py, move |cancel| {
         let parsed = load_problem(Path::new(&problem)).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let methods = if compare {
             vec![first, if first == Method::Slsqp { Method::Cobyla } else { Method::Slsqp }]
         } else {
             vec![first]
         };
-        let runs = run::optimize_report(&parsed, &methods, &|_, _, _| ())
+        let runs = run::optimize_report(&parsed, &methods, &|_, _, _| cancel.check())
             .map_err(|e| PyValueError::new_err(format!("{problem}: optimization: {e}")))?;
         let best = coriolis::design::optimize::best(&parsed, &runs[0].1)
             .ok_or_else(|| PyValueError::new_err(format!("{problem}: optimization: no result")))?;

@@ -220,6 +220,31 @@ def test_a_long_call_lets_other_threads_run():
     assert ticks > 20, f"the main thread ran {ticks} times during the check"
 
 
+def test_an_interrupted_call_stops_its_computation():
+    """Ctrl-C returns at once and stops the computation: its thread ends within a parameter's
+    check (it went on for the whole check in the background, a minute of this one)."""
+    import _thread
+    import threading
+    import time
+
+    fine = tomllib.loads(FIXTURE.read_text())
+    counts = [16, 96, 16]
+    for segment, count in zip(fine["path"]["segment"], counts):
+        segment["elements"] = count
+    fine["sensors"]["nodes"] = [16, 112]
+    threads = lambda: len(os.listdir("/proc/self/task"))
+    before = threads()
+    threading.Timer(0.5, _thread.interrupt_main).start()
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        coriolis.gradcheck(fine)
+    assert time.monotonic() - started < 5.0, "the interrupt did not return at once"
+    deadline = time.monotonic() + 5.0
+    while threads() > before and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert threads() == before, "the interrupted computation's thread is still running"
+
+
 def test_the_modes_example_draws(tmp_path):
     pytest.importorskip("matplotlib")
     sys.path.insert(0, str(ROOT / "examples" / "python"))

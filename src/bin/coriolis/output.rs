@@ -162,9 +162,18 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
 }
 
 /// Refuse `target`, the file `out` names (its links followed), if it is an existing regular file
-/// that the user may not write, as the shell's `>` refuses it (opened for writing, not truncated).
+/// that is read-only (no write permission for anyone: refused even to root, whom the shell's `>`
+/// lets replace it) or that the user may not write, as the shell's `>` refuses it (opened for
+/// writing, not truncated).
 fn writable(out: &Output, target: &Path) -> anyhow::Result<()> {
-    if std::fs::metadata(target).is_ok_and(|m| m.is_file()) {
+    if let Some(metadata) = std::fs::metadata(target).ok().filter(|m| m.is_file()) {
+        if metadata.permissions().readonly() {
+            bail!(
+                "{} {}: the file exists and is read-only (no one may write it); make it writable or name another file",
+                out.flag,
+                out.path.display()
+            );
+        }
         if let Err(e) = std::fs::OpenOptions::new().write(true).open(target) {
             bail!("{} {}: the file exists and may not be written ({e})", out.flag, out.path.display());
         }
