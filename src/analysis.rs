@@ -639,6 +639,16 @@ pub fn analyze_mesh(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Res
     solve(tube, mesh, options, Solver::Chain, Accuracy::Frequencies).map(|solved| solved.analysis)
 }
 
+/// [`analyze_mesh`] with the listed modes converged to their shapes ([`Accuracy::Shapes`], as
+/// [`analyze_with_state`] takes them), for finite differences: [`analyze_mesh`] stops Lanczos at
+/// a residual relative to the lowest mode, which leaves a high mode's frequency off by about the
+/// square of its shape's error, an error that moves smoothly with the design (the sixth mode of
+/// an optimized U, 45195 rad/s, 1.1e-9 rad/s apart between its two mirror images), so that
+/// differences over a small step read it as a rate (1.2e-5 rad/s per m where the rate is 0).
+pub fn analyze_mesh_converged(tube: &Tube<f64>, mesh: Mesh<f64>, options: &Options) -> Result<Analysis, AnalysisError> {
+    solve(tube, mesh, options, Solver::Chain, Accuracy::Shapes).map(|solved| solved.analysis)
+}
+
 /// Analyse a given mesh of the tube and keep the solved drive problem for the sensitivity
 /// analysis, on the chain solver where it confirms its modes (else the dense fallback). A
 /// repeated drive frequency has no derivatives, so it is an error here, for every command.

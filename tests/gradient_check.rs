@@ -391,3 +391,133 @@ fn modes_that_change_places_within_the_step_stay_unconfirmed() {
     // Each difference is the other mode's exact rate.
     assert!((three.fd - four.hand).abs() < 1e-6 * four.hand.abs(), "{three:?} {four:?}");
 }
+
+/// A rate that is 0 by symmetry passes on a high mode: on this optimized planar U, moving node 6
+/// out of the plane cannot change the sixth mode's frequency (45195 rad/s) to first order, yet
+/// the differences read 1.2e-5 rad/s per m and the row failed, because the analysis stopped
+/// Lanczos at a residual relative to the lowest mode, leaving that frequency off by the square of
+/// its shape's error (1.1e-9 rad/s between the design's two mirror images). The differences now
+/// take the modes converged to their shapes (`analyze_mesh_converged`).
+#[test]
+fn a_rate_zero_by_symmetry_passes_on_a_high_mode() {
+    use coriolis::analysis::{analyze_mesh, analyze_mesh_converged, Analysis, AnalysisError, Options};
+    use coriolis::geometry::path::Mesh;
+    let tube = coriolis::parse_tube(OPTIMIZED_PLANAR_U, "optimized_u.toml").expect("valid");
+    let parameter = Parameter::parse("node.6.z", &tube).expect("name");
+    let options = Options::default();
+    type Analyze = fn(&Tube<f64>, Mesh<f64>, &Options) -> Result<Analysis, AnalysisError>;
+    let sixth = |analyze: Analyze, delta: f64| -> f64 {
+        analyze(&tube, parameter.shaped_mesh(&tube, delta), &options).expect("analysis").modes[5].omega
+    };
+    let h = 5.1435e-5;
+    let apart = |analyze: Analyze| (sixth(analyze, h) - sixth(analyze, -h)).abs() / sixth(analyze, 0.0);
+    assert!(apart(analyze_mesh) > 1e-14, "the mirror images part as the cause says: {:e}", apart(analyze_mesh));
+    assert!(apart(analyze_mesh_converged) < 2e-15, "converged: {:e}", apart(analyze_mesh_converged));
+    let check = gradient_check(&tube, &[parameter], &[Criterion::ModeOmega(5)], &mut |_| ()).expect("check runs");
+    let row = &check.rows[0];
+    assert!(row.pass, "{row:?}");
+}
+
+/// [`a_rate_zero_by_symmetry_passes_on_a_high_mode`]'s tube: the output of an optimization of a
+/// planar U's node offsets for the pressure drop.
+const OPTIMIZED_PLANAR_U: &str = r#"
+[material]
+youngs_modulus = 208000000000.0
+shear_modulus = 80000000000.0
+density = 8027.0
+
+[fluid]
+density = 1000.0
+profile_factor = 1.0
+mass_flow = 0.05
+viscosity = 0.001
+design_pressure = 0.0
+bend_losses = true
+
+[section]
+outer_diameter = 0.0254
+inner_diameter = 0.02349999999999447
+
+[path]
+start = [0.0, 0.0, 0.0]
+direction = [0.0, 1.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.3
+elements = 2
+outer_diameter = 0.0254
+inner_diameter = 0.02349999999999447
+
+[[path.segment]]
+kind = "arc"
+radius = 0.10000001658895659
+angle = 180.0
+roll = 0.0
+elements = 6
+outer_diameter = 0.0254
+inner_diameter = 0.02349999999999447
+
+[[path.segment]]
+kind = "straight"
+length = 0.3
+elements = 2
+outer_diameter = 0.0254
+inner_diameter = 0.02349999999999447
+
+[[shape.node]]
+index = 1
+offset = [0.0, -0.13958357652005848, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 2
+offset = [0.0, -0.2889185279311212, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 3
+offset = [0.0, -0.2834027487279854, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 4
+offset = [0.0, -0.2838052246297128, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 5
+offset = [0.0, -0.28513633141301525, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 6
+offset = [0.0, -0.28380522462807084, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 7
+offset = [0.0, -0.28343380747678054, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 8
+offset = [0.0, -0.2889495866162349, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[[shape.node]]
+index = 9
+offset = [0.0, -0.13896724173045344, 0.0]
+rotation = [0.0, 0.0, 0.0]
+
+[sensors]
+nodes = [2, 8]
+direction = [-0.0, -0.0, 1.0]
+
+[drive]
+mode = 1
+
+[model]
+axial = "rigid"
+"#;

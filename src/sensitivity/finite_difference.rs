@@ -1,6 +1,6 @@
 //! Central finite differences of the production f64 analysis, the third, formula-free check.
 
-use crate::analysis::{analyze_mesh, Analysis, AnalysisError, Options};
+use crate::analysis::{analyze_mesh_converged, Analysis, AnalysisError, Options};
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
 
@@ -63,7 +63,8 @@ impl Difference {
     }
 }
 
-/// Derivatives of the quantities `values` of the analysis (with `options`) by central
+/// Derivatives of the quantities `values` of the analysis (with `options`, its modes converged
+/// to their shapes: [`analyze_mesh_converged`]) by central
 /// differences with steps `h` and `h/2`, Richardson-extrapolated (`(4 D(h/2) - D(h)) / 3`): the
 /// truncation error drops from `O(h^2)` to `O(h^4)`, which matters near mode crossings, where
 /// the curvature is large; the rounding grows to about three times that of one difference,
@@ -75,7 +76,7 @@ pub fn central_difference(
     options: &Options,
     values: &dyn Fn(&Analysis) -> Vec<f64>,
 ) -> Result<Difference, AnalysisError> {
-    let at = |delta: f64| analyze_mesh(tube, parameter.shaped_mesh(tube, delta), options).map(|a| values(&a));
+    let at = |delta: f64| analyze_mesh_converged(tube, parameter.shaped_mesh(tube, delta), options).map(|a| values(&a));
     let samples = [at(-h)?, at(-0.5 * h)?, at(0.5 * h)?, at(h)?];
     let [a, b, c, d] = &samples;
     let rates = (0..a.len())

@@ -2,7 +2,7 @@
 //! of [`crate::design::criterion`]), the hand-derived, the dual and the central-difference
 //! derivative, their relative disagreements and a verdict.
 
-use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
+use crate::analysis::{analyze_mesh_converged, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::rates::{dual_measures, HandRates};
 use crate::design::{Criterion, Measures, Selection};
 use crate::sensitivity::finite_difference::{central_difference, step, RELATIVE_STEP};
@@ -132,7 +132,7 @@ fn rounding_of(
     size: f64,
 ) -> Result<Vec<f64>, AnalysisError> {
     let options = check_options(tube);
-    let base = analyze_mesh(tube, tube.path.mesh(), &options)?;
+    let base = analyze_mesh_converged(tube, tube.path.mesh(), &options)?;
     let base = probe_values(probes, &base, selection, tube);
     let mut delta: Vec<f64> = probes
         .iter()
@@ -141,10 +141,10 @@ fn rounding_of(
         .collect();
     for k in 1..=12 {
         let a = if k <= 8 {
-            analyze_mesh(tube, ulp_tube(tube, k).path.mesh(), &options)?
+            analyze_mesh_converged(tube, ulp_tube(tube, k).path.mesh(), &options)?
         } else {
             let turned = turned_tube(tube, k - 8);
-            analyze_mesh(&turned, turned.path.mesh(), &options)?
+            analyze_mesh_converged(&turned, turned.path.mesh(), &options)?
         };
         for (d, (v, b)) in delta.iter_mut().zip(probe_values(probes, &a, selection, tube).iter().zip(&base)) {
             *d = d.max((v - b).abs());
@@ -155,7 +155,7 @@ fn rounding_of(
 
 /// Rounding level `(delta_omega, delta_z)` of the analysis of `tube` (see `rounding_of`).
 pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
-    let analysis = analyze_mesh(tube, tube.path.mesh(), &check_options(tube))?;
+    let analysis = analyze_mesh_converged(tube, tube.path.mesh(), &check_options(tube))?;
     let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
     let delta = rounding_of(tube, &probes, &Selection::of(&analysis), 1.0)?;
     Ok((delta[0], delta[1]))
