@@ -235,3 +235,86 @@ direction = [0, 0, 1]
 [drive]
 mode = 1
 "#;
+
+/// The listed undamped modes take their closures from the balance `K phi = omega_j^2 M phi` as
+/// the drive mode does (`EigenDerivative::undamped_closure`): on this rolled spatial tube of 1024
+/// elements (an audit's, not a fixture) `d mode.1.omega / d segment.2.roll` was 1.4e-3 off the
+/// differences by the chain's sum (hand -1.27267, differences -1.27083), and the dual numbers'
+/// Rayleigh quotient 1.6e-4; both now meet them (hand to 1e-6, dual within the check).
+#[test]
+fn listed_modes_of_a_fine_rolled_tube_meet_the_differences() {
+    let tube = coriolis::parse_tube(ROLLED_1024, "rolled.toml").expect("valid");
+    let parameter = Parameter::parse("segment.2.roll", &tube).expect("name");
+    let criteria = [Criterion::ModeOmega(0), Criterion::ModeOmega(1), Criterion::ModeOmega(3)];
+    let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
+    for row in &check.rows {
+        assert!((row.hand - row.fd).abs() <= 1e-6 * row.fd.abs(), "{row:?}");
+        assert!(row.pass, "{row:?}");
+    }
+}
+
+/// [`listed_modes_of_a_fine_rolled_tube_meet_the_differences`]'s tube: titanium, oil, three
+/// rolled arcs, 1024 elements.
+const ROLLED_1024: &str = r#"
+[material]
+youngs_modulus = 110000000000.0
+shear_modulus = 42000000000.0
+density = 4430.0
+
+[fluid]
+density = 850.0
+mass_flow = 0.05
+viscosity = 0.002
+
+[section]
+outer_diameter = 0.01
+inner_diameter = 0.008
+
+[path]
+start = [0.0, 0.0, 0.0]
+direction = [0.0, 1.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.12
+elements = 176
+
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 90.0
+roll = 45.0
+elements = 139
+
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 120.0
+roll = -30.0
+elements = 246
+
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 147
+
+[[path.segment]]
+kind = "arc"
+radius = 0.06
+angle = 90.0
+roll = 60.0
+elements = 139
+
+[[path.segment]]
+kind = "straight"
+length = 0.12
+elements = 177
+
+[sensors]
+nodes = [176, 847]
+direction = [0.0, 0.0, 1.0]
+
+[drive]
+mode = 1
+"#;

@@ -93,10 +93,24 @@ pub fn dual_drive(
     let [p, q] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
     let (z, sensor_amplitudes) = (phase_difference(p, q) * Dual64::from(sign / flow), [p, q].map(amplitude));
     let undamped = sharpened(&real, &state.undamped, &[]);
+    let k_last = &real_elements[last].stiffness;
     let modes = (0..undamped.omegas.len())
         .map(|j| {
-            let phi = lift(undamped.shapes.column(j).into_owned());
-            nalgebra::ComplexField::sqrt(phi.dot(&chain.stiffness_times(&phi)) / phi.dot(&chain.mass_times(&phi)))
+            let shape = undamped.shapes.column(j).into_owned();
+            let phi = lift(shape.clone());
+            let (k, m) = (phi.dot(&chain.stiffness_times(&phi)), phi.dot(&chain.mass_times(&phi)));
+            let omega = nalgebra::ComplexField::sqrt(k / m);
+            // The closure's share of `phi^T dK phi`, `2 d_eps^T K eps + eps^T dK eps`, taken again
+            // at the balance's `eps` where that takes over (as the hand-derived rate takes it).
+            let closed = eigen.undamped_closure(omega.re, &shape.map(|x| Complex::new(x, 0.0)));
+            let Some(balanced) = closed else { return omega };
+            let closure = &transfer.last_element * &phi;
+            let (e, d_e) = (closure.map(|x| x.re), closure.map(|x| x.eps));
+            let hat = nalgebra::Vector6::from_fn(|i, _| balanced[(i, 0)]);
+            let e = nalgebra::Vector6::from_iterator(e.iter().copied());
+            let d_e = nalgebra::Vector6::from_iterator(d_e.iter().copied());
+            let share = |e: &nalgebra::Vector6<f64>| 2.0 * d_e.dot(&(k_last * e)) + e.dot(&(dk * e));
+            omega + Dual64::new(0.0, (share(&hat) - share(&e)) / (2.0 * omega.re * m.re))
         })
         .collect();
     Ok(DualDrive { mesh, elements, omega: Dual64::new(s.im, ds.im), z, sensor_amplitudes, modes })

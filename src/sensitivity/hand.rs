@@ -193,7 +193,12 @@ impl HandSensitivity<'_> {
             variations.push(of_motions(&|i, m| (i == s).then(|| m.conj() / m.norm())));
         }
         for (omega_j, phi) in modes {
-            let f = adjoint.field(&phi.map(|x| Complex::new(x, 0.0)));
+            let phi = phi.map(|x| Complex::new(x, 0.0));
+            let f = adjoint.field(&phi);
+            // The mode's closure from its balance too, where that takes over.
+            if let Some(closure) = self.eigen.undamped_closure(*omega_j, &phi) {
+                adjoint.set_closure(f, closure);
+            }
             let term = |operator, c: f64| Term { left: f, operator, right: f, coefficient: Complex::new(c, 0.0) };
             variations.push(Variation {
                 terms: vec![term(Operator::Stiffness, 0.5 / omega_j), term(Operator::Mass, -0.5 * omega_j)],

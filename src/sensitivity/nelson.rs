@@ -303,19 +303,37 @@ impl EigenDerivative<'_> {
         out
     }
 
+    /// The closure of an undamped mode `phi` of frequency `omega` (rad/s) from its balance
+    /// `K phi = omega^2 M phi`, as [`EigenDerivative::left_closure`] takes a left field's: the
+    /// rates of the listed frequencies, `phi^T (dK - omega^2 dM) phi / (2 omega)`, meet the
+    /// closure's rate as z's do (a rolled spatial tube's `mode.1.omega` by a roll was 1.4e-3
+    /// off the differences at 1024 elements with the chain's sum).
+    pub fn undamped_closure(&self, omega: f64, phi: &DVector<C64>) -> Option<Closure> {
+        self.balance_closure(phi, &DVector::zeros(phi.len()), omega, C64::new(0.0, 0.0))
+    }
+
     /// The closure of `x` from the balance with the Coriolis term's sign `flow_sign` (`+1`: the
     /// transposed system of a left field, `-1`: the system of the eigenvector).
     fn closure_from_balance(&self, x: &DVector<C64>, load: &DVector<C64>, flow_sign: f64) -> Option<Closure> {
+        let omega = self.pair.eigenvalue.im;
+        self.balance_closure(x, load, omega, C64::new(0.0, flow_sign * omega * self.reduced.mass_flow))
+    }
+
+    /// The closure of `x` from `Z K_last eps = load + omega^2 M x + coupling C1 x - K_own x` off
+    /// the pivot row (`coupling`: `+/- i omega Q`, or 0 for an undamped mode).
+    fn balance_closure(&self, x: &DVector<C64>, load: &DVector<C64>, omega: f64, coupling: C64) -> Option<Closure> {
         let chain = &self.chain;
         if chain.elements.len() < CLOSURE_MIN_ELEMENTS {
             return None;
         }
         let solver = self.closure_solver.get_or_init(|| self.closure_solver()).as_ref()?;
         let d = chain.transfer.axial.dofs_per_element();
-        let omega = self.pair.eigenvalue.im;
         let m_x = complex_product(|y| chain.mass_times(y), x);
-        let c_x = complex_product(|y| chain.coriolis_per_flow_times(y), x);
-        let coupling = C64::new(0.0, flow_sign * omega * self.reduced.mass_flow);
+        let c_x = if coupling == C64::new(0.0, 0.0) {
+            DVector::zeros(x.len())
+        } else {
+            complex_product(|y| chain.coriolis_per_flow_times(y), x)
+        };
         let balance = |row: usize| {
             let (element, local) = (row / d, row % d);
             let stiffness = &chain.elements[element].stiffness;
