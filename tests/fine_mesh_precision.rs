@@ -35,17 +35,19 @@ fn segment_and_section_rates_of_a_fine_u_meet_the_differences() {
 /// A spatial tube of 2000 elements with moved and turned nodes: the hand-derived rates meet the
 /// differences (`d z / d(inlet leg length)` to 1.2e-5, 9.4e-5 with the drive mode's closure from
 /// the chain's sum, 4.6e-2 with the sensors' too; `d omega` to 4e-11), and carry no rounding above
-/// 1e-4 of themselves. The dual numbers, whose eigenvector rate still takes the closure from the
-/// chain's sum, are 2e-3 off there: the row fails on them, the one check that cannot confirm it.
+/// 1e-4 of themselves. So do the dual numbers' (3e-5), whose sensor motions take the adjoint form
+/// with the balances' closures on long chains (`sensitivity::dual`); with their forward
+/// bordered solve, which carries the closure's sum into the eigenvector's rate, they were 2e-3
+/// off and the row failed.
 #[test]
-fn a_fine_spatial_tube_meets_the_differences_where_the_dual_numbers_cannot() {
+fn a_fine_spatial_tube_meets_the_differences() {
     let tube = coriolis::parse_tube(SPATIAL_2000, "spatial.toml").expect("valid");
     let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
     let criteria = [Criterion::Sensitivity, Criterion::Omega];
     let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
     let (z, omega) = (&check.rows[0], &check.rows[1]);
     assert!((z.hand - z.fd).abs() <= 1e-4 * z.fd.abs() && !z.imprecise, "{z:?}");
-    assert!((z.dual - z.fd).abs() > 1e-3 * z.fd.abs() && !z.pass, "the dual numbers' loss: {z:?}");
+    assert!((z.dual - z.fd).abs() <= 1e-4 * z.fd.abs() && z.pass, "{z:?}");
     assert!((omega.hand - omega.fd).abs() <= 1e-8 * omega.fd.abs() && omega.pass, "{omega:?}");
 }
 
@@ -79,7 +81,7 @@ fn imprecise_rows_are_said() {
     assert_eq!(json["imprecise_rows"], 2);
 }
 
-/// [`a_fine_spatial_tube_meets_the_differences_where_the_dual_numbers_cannot`]'s tube: rolled arcs, a segment of its own
+/// [`a_fine_spatial_tube_meets_the_differences`]'s tube: rolled arcs, a segment of its own
 /// diameter, three moved and turned nodes, 2000 elements.
 const SPATIAL_2000: &str = r#"
 [material]

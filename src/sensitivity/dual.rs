@@ -4,7 +4,11 @@
 //! ([`super::system_rates`]); from them the drive eigenpair's rate follows by one bordered solve
 //! (the first-order Newton step from the converged pair, Nelson's system, [`super::nelson`]),
 //! and each undamped mode's frequency rate by the stationary Rayleigh quotient
-//! `omega_j^2 = phi^T K phi / phi^T M phi`. Everything is O(n).
+//! `omega_j^2 = phi^T K phi / phi^T M phi`. Everything is O(n). On long chains, where the loop's
+//! closure comes from its balance, the sensors' motions take the adjoint form instead
+//! (`balanced_sensor_motions`; the bordered solve carries the closure's rounding into the
+//! eigenvector's rate), and the closures' shares of the eigenvalue's and the modes' rates are
+//! taken at the balances' closures.
 //!
 //! Both formulas are exact only at an exact eigenpair of the system whose rates they take. The
 //! value parts of the dual system are not bit for bit the f64 system of the analysis (num-dual
@@ -17,7 +21,7 @@
 //! (`tests/intermediate_derivatives.rs` checks the eigenpair step itself against full Newton
 //! iterations on the dense dual matrices.)
 
-use super::nelson::EigenDerivative;
+use super::nelson::{Closure, EigenDerivative};
 use crate::analysis::{elements, AnalysisError, DriveState};
 use crate::assembly::{transfer, ChainSystem, Transfer};
 use crate::element::Element;
@@ -89,8 +93,15 @@ pub fn dual_drive(
     let ds = eigen.eigenvalue_rate_closed(&da_v, &eps, &d_eps, &dk);
     let moving =
         DVector::from_fn(v.len(), |i, _| Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im)));
-    let shape = nodal_mode(&transfer, &moving);
-    let [p, q] = tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction));
+    let rates = OperatorRates { mode: v, transfer: &transfer, real_transfer: &real_transfer, da_v: &da_v, dm_v: &dm_v };
+    let closure = ClosureRates { stiffness: real_elements[last].stiffness, stiffness_rate: dk, eps, d_eps };
+    let [p, q] = match balanced_sensor_motions(tube, &eigen, &rates, &closure) {
+        Some(motions) => motions,
+        None => {
+            let shape = nodal_mode(&transfer, &moving);
+            tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction))
+        }
+    };
     let (z, sensor_amplitudes) = (phase_difference(p, q) * Dual64::from(sign / flow), [p, q].map(amplitude));
     let undamped = sharpened(&real, &state.undamped, &[]);
     let k_last = &real_elements[last].stiffness;
@@ -114,6 +125,79 @@ pub fn dual_drive(
         })
         .collect();
     Ok(DualDrive { mesh, elements, omega: Dual64::new(s.im, ds.im), z, sensor_amplitudes, modes })
+}
+
+/// The dual numbers' rates of the operators at the drive mode `v`: `dA v`, `dM v`, and the
+/// transfer functions (value and rate).
+struct OperatorRates<'a> {
+    mode: &'a DVector<Complex<f64>>,
+    transfer: &'a Transfer<Dual64>,
+    real_transfer: &'a Transfer<f64>,
+    da_v: &'a DVector<Complex<f64>>,
+    dm_v: &'a DVector<Complex<f64>>,
+}
+
+/// The last element's stiffness `K` and its rate, and the drive mode's closure `eps = Z v` (the
+/// chain's sum) with its rate at fixed `v`, `d_eps = dZ v`.
+struct ClosureRates {
+    stiffness: nalgebra::Matrix6<f64>,
+    stiffness_rate: nalgebra::Matrix6<f64>,
+    eps: [Complex<f64>; 6],
+    d_eps: [Complex<f64>; 6],
+}
+
+/// The sensors' motions along the sensor direction with their rates, on long chains where the
+/// drive mode's closure comes from its balance ([`EigenDerivative::mode_closure`]; `None`
+/// elsewhere): by the adjoint form of Nelson's method ([`EigenDerivative::functional_lefts`],
+/// the left fields' closures from their balances), `d(m) = d . (dDF v) + l^T dA v - (r^T v)/2
+/// v^T dM v` on the dual numbers' operator rates, with the closure's share of `l^T dA v`,
+/// `(Z l) . (dK eps + K d_eps) + (dZ l) . K eps`, taken at the balances' closures of `l` and `v`.
+/// The forward bordered solve carries the rounding of the closure's sum into the eigenvector's
+/// rate: on a rolled spatial tube of 2000 elements z's rate by the inlet leg was 2.6e-3 off the
+/// differences with it, 2.5e-4 with this (the hand-derived one 4e-8). The left fields are those
+/// of the hand-derived rates; the operator rates, the bulk of what is checked, stay the dual
+/// numbers' own.
+fn balanced_sensor_motions(
+    tube: &Tube<f64>,
+    eigen: &EigenDerivative<'_>,
+    rates: &OperatorRates<'_>,
+    closure: &ClosureRates,
+) -> Option<[Complex<Dual64>; 2]> {
+    use nalgebra::Vector6;
+    let v_hat = eigen.mode_closure()?;
+    let (v, d) = (rates.mode, &tube.sensors.direction);
+    let lifted = v.map(|c| Complex::new(Dual64::from(c.re), Dual64::from(c.im)));
+    let fixed = nodal_mode(rates.transfer, &lifted);
+    let nodes = fixed.len();
+    let rows: Vec<DVector<Complex<f64>>> = tube
+        .sensors
+        .nodes
+        .iter()
+        .map(|&node| {
+            let mut y = vec![nalgebra::SVector::<f64, 7>::zeros(); nodes];
+            y[node].fixed_rows_mut::<3>(0).copy_from(d);
+            rates.real_transfer.adjoint(&y).map(|x| Complex::new(x, 0.0))
+        })
+        .collect();
+    let functionals = eigen.functionals(&rows);
+    let lefts = eigen.functional_lefts(&functionals);
+    let closures = eigen.left_closures(&functionals, &lefts);
+    let (k, dk) = (closure.stiffness.cast::<Complex<f64>>(), closure.stiffness_rate.cast::<Complex<f64>>());
+    let (e, de) = (Vector6::from(closure.eps), Vector6::from(closure.d_eps));
+    let z = rates.real_transfer.last_element.map(|x| Complex::new(x, 0.0));
+    let dz = rates.transfer.last_element.map(|x| Complex::new(x.eps, 0.0));
+    let six = |x: DVector<Complex<f64>>| Vector6::from_iterator(x.iter().copied());
+    let complex_closure = |c: &Closure| Vector6::from_fn(|i, _| Complex::new(c[(i, 0)], c[(i, 1)]));
+    let e_hat = complex_closure(&v_hat);
+    let mut motions = tube.sensors.nodes.iter().zip(&lefts).zip(&closures).map(|((&node, (l, r_v)), l_hat)| {
+        let (zl, dzl) = (six(&z * l), six(&dz * l));
+        let zl_hat = l_hat.as_ref().map_or(zl, complex_closure);
+        let share = zl_hat.dot(&(dk * e_hat + k * de)) - zl.dot(&(dk * e + k * de)) + dzl.dot(&(k * (e_hat - e)));
+        let rate = l.dot(rates.da_v) - *r_v * 0.5 * v.dot(rates.dm_v) + share;
+        let at = along(&fixed[node], d);
+        Complex::new(Dual64::new(at.re.re, at.re.eps + rate.re), Dual64::new(at.im.re, at.im.eps + rate.im))
+    });
+    Some([motions.next()?, motions.next()?])
 }
 
 /// The drive eigenpair `start` refined on `system` by the production iteration (simplified

@@ -24,7 +24,7 @@ pub const EXACT_NOISE_MARGIN: f64 = 1000.0;
 /// Allowance for the measured scatter of the exact derivatives themselves: the hand-derived
 /// rate's largest change when the outer diameter moves by a few units of its last digit (far
 /// below any physical effect, so only rounding changes it), or the dual numbers' there, the
-/// larger (their eigenvector rate keeps the rounding of the loop's closure on long chains).
+/// larger (on long chains their rates can keep more of the rounding of the loop's closure).
 /// Rates that sum large cancelling terms (a node's rotation by 1 rad turns its elements' stiff
 /// matrices strongly, yet leaves a mode separation almost unchanged) carry more rounding than
 /// the value's own, up to a few thousand times it.
@@ -305,9 +305,9 @@ pub fn gradient_check(
         .collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
         perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow, &checked)).collect::<Result<Vec<_>, _>>()?;
-    // And the dual numbers' at the first such design: on long chains their eigenvector rate
-    // carries the rounding of the loop's closure (`sensitivity::dual`), which the hand-derived
-    // rates no longer do; the exact rates are compared within the larger scatter of the two.
+    // And the dual numbers' at the first such design: on long chains their rates can carry more
+    // of the rounding of the loop's closure than the hand-derived ones (`sensitivity::dual`);
+    // the exact rates are compared within the larger scatter of the two.
     let (ulp_tube, (ulp_analysis, ulp_state)) = (&perturbed_tubes[0], &perturbed[0]);
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
