@@ -521,3 +521,25 @@ mode = 1
 [model]
 axial = "rigid"
 "#;
+
+/// `gradcheck` says of the nominal design what `analyze` says (a kink in an element's cubic
+/// centreline here, the U's arc node 5 moved 15 mm across its 39 mm elements); it named only the
+/// sensors' warnings.
+#[test]
+fn gradcheck_warns_of_the_design_as_analyze_does() {
+    let text = std::fs::read_to_string(common::FIXTURE).expect("fixture")
+        + "\n[[shape.node]]\nindex = 5\noffset = [0.015, 0.0, 0.0]\n";
+    let file = std::env::temp_dir().join(format!("coriolis-kinked-{}.toml", std::process::id()));
+    std::fs::write(&file, text).expect("tube file");
+    let run = |command: &str, more: &[&str]| {
+        let out =
+            Command::new(env!("CARGO_BIN_EXE_coriolis")).arg(command).arg(&file).args(more).output().expect("runs");
+        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout)
+    };
+    let analyze = run("analyze", &[]);
+    let check = run("gradcheck", &["--params", "outer_diameter", "--criteria", "omega", "--quiet"]);
+    std::fs::remove_file(&file).expect("clean up");
+    let kink = "cubic centreline (eq. 9) of element";
+    assert!(analyze.contains(kink), "{analyze}");
+    assert!(check.contains(&format!("warning: {}: the {kink}", file.display())), "{check}");
+}

@@ -30,8 +30,10 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
         out,
         "tolerances: |hand - dual| <= {EXACT_TOLERANCE:e} relative (or {EXACT_NOISE_MARGIN} x the rounding of an exact \
          derivative, or {EXACT_SCATTER_MARGIN} x the measured scatter of the hand-derived or dual one), |hand or dual - fd| <= {DIFFERENCE_TOLERANCE:e} relative (or {DIFFERENCE_NOISE_MARGIN} x the rounding \
-         of the difference); derivatives in the criterion's unit per SI unit of the parameter; a least or largest \
-         value is differentiated through its active member"
+         of the difference); the columns hand/dual, hand/fd and dual/fd are the checked ratios |a - b| / max(|b|, \
+         floor), the floor being that allowance (not the plain relative difference where a floor takes over); \
+         derivatives in the criterion's unit per SI unit of the parameter; a least or largest value is \
+         differentiated through its active member"
     );
     let _ = writeln!(
         out,

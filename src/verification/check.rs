@@ -214,9 +214,13 @@ pub const SIGNIFICANT_RATE: f64 = 1e-6;
 /// sensors' adjoint fields and the drive mode take theirs from the equilibrium
 /// ([`crate::sensitivity::nelson::EigenDerivative::left_closure`]; z by the U's inlet leg at
 /// 2000 elements: 1.9e-7 relative, 2.2e-3 before) where it takes over; what is left shows here.
+/// A node's rotation changes its elements' stiff matrices by large terms that cancel in the
+/// rate ([`EXACT_SCATTER_MARGIN`]): an audit's imprecise rows on a spatial tube of 1024 elements
+/// were node rotations' rates of the listed frequencies.
 pub const HAND_ROUNDING_NOTE: &str = "on fine meshes the loop's closure through the last element amplifies \
     rounding in the hand-derived rates of parameters that move the nodes downstream (segment dimensions), \
-    growing about as the fourth power of the element count";
+    growing about as the fourth power of the element count, and a node's rotation turns its elements' stiff \
+    matrices strongly while their sum barely changes (large cancelling terms)";
 
 /// A checked criterion at the nominal design.
 #[derive(Clone, Debug, PartialEq)]

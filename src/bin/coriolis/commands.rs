@@ -34,13 +34,15 @@ fn warn(file: &Path, tube: &coriolis::Tube<f64>) {
     }
 }
 
-/// The sensors' warnings of the nominal design (a sensor near a node of the drive mode, sensor
-/// angles too large for eq. (18)), noted on standard error for the commands whose reports do
-/// not list them; an analysis that fails is left to the command to report.
-fn warn_sensors(file: &Path, tube: &coriolis::Tube<f64>) {
-    let options = coriolis::Options { mode_count: tube.drive_mode };
+/// The warnings `analyze` gives of the nominal design beyond its file's own (strongly turned
+/// elements, a kink, overlapping walls, a nearly repeated frequency, a sensor near a node of the
+/// drive mode: [`Criteria::warnings`](coriolis::design::criteria::Criteria::warnings) of an
+/// analysis with the default mode list), noted on standard error for the commands whose reports
+/// do not list them; an analysis that fails is left to the command to report.
+fn warn_design(file: &Path, tube: &coriolis::Tube<f64>) {
+    let options = coriolis::Options { mode_count: coriolis::Options::default().mode_count.max(tube.drive_mode) };
     if let Ok(analysis) = coriolis::analyze(tube, &options) {
-        for warning in coriolis::design::criteria::SensorView::of(tube, &analysis).warnings() {
+        for warning in coriolis::design::criteria::criteria(tube, &analysis, tube.fluid.mass_flow).warnings() {
             note(&format!("warning: {}: {warning}", file.display()));
         }
     }
@@ -169,7 +171,7 @@ pub fn gradcheck(
     let criteria = run::criteria_named(&tube, criteria_list)
         .map_err(anyhow::Error::msg)
         .with_context(|| BadArgument(format!("{}: --criteria", file.display())))?;
-    warn_sensors(file, &tube);
+    warn_design(file, &tube);
     let failed = || format!("{}: gradient check", file.display());
     let bar = output::progress_bar(parameters.len(), "gradcheck", quiet);
     let check = coriolis::verification::check::gradient_check(&tube, &parameters, &criteria, &mut |done| {
@@ -216,7 +218,7 @@ pub fn sweep(
     let tube = load_tube(file)?;
     let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
         .with_context(|| BadArgument(format!("{}: --param", file.display())))?;
-    warn_sensors(file, &tube);
+    warn_design(file, &tube);
     // A default end is moved in to the edge of the valid range; a given one is kept.
     let end = |given: Option<f64>, default: f64, flag: &str| {
         given.unwrap_or_else(|| {
