@@ -320,3 +320,92 @@ direction = [0.0, 0.0, 1.0]
 [drive]
 mode = 1
 "#;
+
+/// A roll of the arc that follows the inlet straight turns the rest of the tube rigidly about
+/// the straight's axis: every frequency's rate is 0. On this 2000-element tube (an audit's) the
+/// hand-derived rates are 1e-9 rad/s per rad, the dual numbers' rounding up to 1e-3, and the rows
+/// failed on the dual numbers alone while their scatter was measured at one design and not
+/// counted against the differences; both exact rates now meet the differences within their own
+/// measured scatter, as the hand-derived ones did.
+#[test]
+fn a_roll_that_turns_the_tube_rigidly_passes_on_both_exact_rates() {
+    let tube = coriolis::parse_tube(HELIX_2000, "helix.toml").expect("valid");
+    let parameter = Parameter::parse("segment.1.roll", &tube).expect("name");
+    let criteria = [Criterion::Omega, Criterion::ModeOmega(0), Criterion::ModeOmega(4)];
+    let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
+    for row in &check.rows {
+        assert!(row.hand.abs() < 1e-7, "the hand-derived rate is rounding: {row:?}");
+        assert!(row.fd.abs() < 1e-4, "so are the differences: {row:?}");
+        assert!(row.pass, "{row:?}");
+    }
+}
+
+/// [`a_roll_that_turns_the_tube_rigidly_passes_on_both_exact_rates`]'s tube: a straight, four
+/// arcs of 90 degrees each rolled 20 degrees, a straight; titanium, 2000 elements.
+const HELIX_2000: &str = r#"
+[material]
+youngs_modulus = 110000000000.0
+shear_modulus = 42000000000.0
+density = 4430.0
+
+[fluid]
+density = 1000.0
+mass_flow = 0.3
+viscosity = 0.001
+
+[section]
+outer_diameter = 0.016
+inner_diameter = 0.013
+
+[path]
+start = [0.0, 0.0, 0.0]
+direction = [0.0, 1.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 284
+
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 90.0
+roll = 20.0
+elements = 358
+
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 90.0
+roll = 20.0
+inner_diameter = 0.012
+elements = 358
+
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 90.0
+roll = 20.0
+inner_diameter = 0.012
+elements = 358
+
+[[path.segment]]
+kind = "arc"
+radius = 0.08
+angle = 90.0
+roll = 20.0
+elements = 358
+
+[[path.segment]]
+kind = "straight"
+length = 0.1
+elements = 284
+
+[sensors]
+nodes = [642, 1358]
+direction = [1.0, 0.0, 0.0]
+
+[drive]
+mode = 1
+"#;

@@ -49,10 +49,11 @@ pub const DIFFERENCE_NOISE_MARGIN: f64 = 30.0;
 /// with the measured scatter of the exact rates, the larger of the hand-derived and the dual
 /// ([`EXACT_SCATTER_MARGIN`]),
 /// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`. The
-/// hand-derived rate meets the differences with both allowances, each in the other's units
+/// exact rates meet the differences with both allowances, each in the other's units
 /// (`max(difference floor, exact floor EXACT_TOLERANCE / DIFFERENCE_TOLERANCE)`): a rate of
-/// pure rounding (the roll of an arc of a planar tube, 4e-7 rad/s per rad on a 256-element U)
-/// may be as far from the differences as from the dual numbers.
+/// pure rounding (the roll of an arc of a planar tube, 4e-7 rad/s per rad on a 256-element U;
+/// on the dual numbers 1e-3 rad/s per rad for a roll that turns a 2000-element tube downstream
+/// rigidly) may be as far from the differences as the two exact rates are from each other.
 fn floors(delta: f64, scatter: f64, scale: f64, h: f64) -> (f64, f64) {
     (
         (EXACT_NOISE_MARGIN * delta / scale).max(EXACT_SCATTER_MARGIN * scatter) / EXACT_TOLERANCE,
@@ -309,10 +310,11 @@ pub fn gradient_check(
         .collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
         perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow, &checked)).collect::<Result<Vec<_>, _>>()?;
-    // And the dual numbers' at the first such design: on long chains their rates can carry more
-    // of the rounding of the loop's closure than the hand-derived ones (`sensitivity::dual`);
-    // the exact rates are compared within the larger scatter of the two.
-    let (ulp_tube, (ulp_analysis, ulp_state)) = (&perturbed_tubes[0], &perturbed[0]);
+    // And the dual numbers' at the same designs: on long chains their rates can carry more of
+    // the rounding of the loop's closure than the hand-derived ones (`sensitivity::dual`), and a
+    // rate that is pure rounding (a roll that turns the tube downstream rigidly) scatters as
+    // much on them (at one design only, such rows of a 2000-element tube failed on the dual
+    // numbers alone); the exact rates are compared within the larger scatter of the two.
     let rate_of = |m: &Measures<num_dual::Dual64>| -> Vec<f64> {
         probes.iter().map(|p| p.criterion.members(m, &selection)[p.member].eps).collect()
     };
@@ -341,16 +343,21 @@ pub fn gradient_check(
                 *d = d.max((r - e).abs());
             }
         }
-        let ulp_dual = rate_of(&dual_measures(ulp_tube, ulp_analysis, ulp_state, parameter, flow)?);
-        let exact_scatter: Vec<f64> =
-            scatter.iter().zip(ulp_dual.iter().zip(&dual)).map(|(s, (u, d))| s.max((u - d).abs())).collect();
+        let mut exact_scatter = scatter.clone();
+        for (t, (a, s)) in perturbed_tubes.iter().zip(&perturbed) {
+            let ulp_dual = rate_of(&dual_measures(t, a, s, parameter, flow)?);
+            for (e, (u, d)) in exact_scatter.iter_mut().zip(ulp_dual.iter().zip(&dual)) {
+                *e = e.max((u - d).abs());
+            }
+        }
         let row = |i: usize, f: f64, h: f64, rounding: f64| {
             let (d, hd) = (dual[i], exact[i]);
             let (exact_floor, difference_floor) = floors(rounding, exact_scatter[i], scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
             let rel_hand_dual = rel(hd, d, exact_floor);
-            let rel_hand_fd = rel(hd, f, difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE));
-            let rel_dual_fd = rel(d, f, difference_floor);
+            // Each exact rate meets the differences with both allowances (its scatter included).
+            let both = difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE);
+            let (rel_hand_fd, rel_dual_fd) = (rel(hd, f, both), rel(d, f, both));
             let pass = rel_hand_dual <= EXACT_TOLERANCE
                 && rel_hand_fd <= DIFFERENCE_TOLERANCE
                 && rel_dual_fd <= DIFFERENCE_TOLERANCE;
