@@ -21,10 +21,11 @@ pub const DIFFERENCE_TOLERANCE: f64 = 1e-4;
 /// cancelling rates of the stiff element matrices, and their hand-derived rates were seen to
 /// carry up to about 400 times `delta / scale` on random tubes.
 pub const EXACT_NOISE_MARGIN: f64 = 1000.0;
-/// Allowance for the measured scatter of the exact derivatives themselves: the hand-derived
-/// rate's largest change when the outer diameter moves by a few units of its last digit (far
-/// below any physical effect, so only rounding changes it), or the dual numbers' there, the
-/// larger (on long chains their rates can keep more of the rounding of the loop's closure).
+/// Allowance for the measured scatter of the exact derivatives themselves: each rate's (the
+/// hand-derived and the dual) largest change when the outer diameter moves by a few units of its
+/// last digit (far below any physical effect, so only rounding changes it); the larger of the two
+/// where they are compared with each other (on long chains the dual numbers' rates can keep more
+/// of the rounding of the loop's closure), each its own against the differences.
 /// Rates that sum large cancelling terms (a node's rotation by 1 rad turns its elements' stiff
 /// matrices strongly, yet leaves a mode separation almost unchanged) carry more rounding than
 /// the value's own, up to a few thousand times it.
@@ -46,14 +47,14 @@ pub const DIFFERENCE_NOISE_MARGIN: f64 = 30.0;
 /// value, the shorter element next to a node for node positions, or 1 rad) and a central
 /// difference of step `h` about `delta / (2 h)`:
 /// `exact floor = max(EXACT_NOISE_MARGIN delta / scale, EXACT_SCATTER_MARGIN scatter) / EXACT_TOLERANCE`
-/// with the measured scatter of the exact rates, the larger of the hand-derived and the dual
-/// ([`EXACT_SCATTER_MARGIN`]),
+/// with the measured scatter of the exact rates ([`EXACT_SCATTER_MARGIN`]),
 /// `difference floor = DIFFERENCE_NOISE_MARGIN delta / (2 h) / DIFFERENCE_TOLERANCE`. The
-/// exact rates meet the differences with both allowances, each in the other's units
+/// exact rates agree within the larger of their scatters, and each meets the differences with
+/// both allowances, its own scatter's and the differences', each in the other's units
 /// (`max(difference floor, exact floor EXACT_TOLERANCE / DIFFERENCE_TOLERANCE)`): a rate of
 /// pure rounding (the roll of an arc of a planar tube, 4e-7 rad/s per rad on a 256-element U;
 /// on the dual numbers 1e-3 rad/s per rad for a roll that turns a 2000-element tube downstream
-/// rigidly) may be as far from the differences as the two exact rates are from each other.
+/// rigidly) may be as far from the differences as it scatters.
 fn floors(delta: f64, scatter: f64, scale: f64, h: f64) -> (f64, f64) {
     (
         (EXACT_NOISE_MARGIN * delta / scale).max(EXACT_SCATTER_MARGIN * scatter) / EXACT_TOLERANCE,
@@ -343,21 +344,27 @@ pub fn gradient_check(
                 *d = d.max((r - e).abs());
             }
         }
-        let mut exact_scatter = scatter.clone();
+        let mut dual_scatter = vec![0.0_f64; probes.len()];
         for (t, (a, s)) in perturbed_tubes.iter().zip(&perturbed) {
             let ulp_dual = rate_of(&dual_measures(t, a, s, parameter, flow)?);
-            for (e, (u, d)) in exact_scatter.iter_mut().zip(ulp_dual.iter().zip(&dual)) {
+            for (e, (u, d)) in dual_scatter.iter_mut().zip(ulp_dual.iter().zip(&dual)) {
                 *e = e.max((u - d).abs());
             }
         }
+        let exact_scatter: Vec<f64> = scatter.iter().zip(&dual_scatter).map(|(h, d)| h.max(*d)).collect();
         let row = |i: usize, f: f64, h: f64, rounding: f64| {
             let (d, hd) = (dual[i], exact[i]);
-            let (exact_floor, difference_floor) = floors(rounding, exact_scatter[i], scale(parameter, tube), h);
+            let floors_at = |scatter: f64| floors(rounding, scatter, scale(parameter, tube), h);
             let rel = |a: f64, b: f64, floor: f64| (a - b).abs() / b.abs().max(floor);
-            let rel_hand_dual = rel(hd, d, exact_floor);
-            // Each exact rate meets the differences with both allowances (its scatter included).
-            let both = difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE);
-            let (rel_hand_fd, rel_dual_fd) = (rel(hd, f, both), rel(d, f, both));
+            // The two exact rates agree within the larger scatter; each meets the differences
+            // with both allowances, the differences' and its own scatter's.
+            let rel_hand_dual = rel(hd, d, floors_at(exact_scatter[i]).0);
+            let against_differences = |scatter: f64| {
+                let (exact_floor, difference_floor) = floors_at(scatter);
+                difference_floor.max(exact_floor * EXACT_TOLERANCE / DIFFERENCE_TOLERANCE)
+            };
+            let rel_hand_fd = rel(hd, f, against_differences(scatter[i]));
+            let rel_dual_fd = rel(d, f, against_differences(dual_scatter[i]));
             let pass = rel_hand_dual <= EXACT_TOLERANCE
                 && rel_hand_fd <= DIFFERENCE_TOLERANCE
                 && rel_dual_fd <= DIFFERENCE_TOLERANCE;
