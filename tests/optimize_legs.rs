@@ -500,3 +500,33 @@ fn the_final_design_has_the_warnings_of_its_analysis() {
     let fine = coriolis::design::criteria::design_warnings(&nominal, 1e-3);
     assert!(fine.is_empty(), "{fine:?}");
 }
+
+/// A criterion that the optimized design no longer has is reported as absent, not refused:
+/// shortening the U's legs until nothing comes back towards another part leaves no clearance,
+/// and the run, feasible under `clearance_per_diameter >= 2`, ended in exit 1 ("the result
+/// holds a non-finite number at /final/criteria/clearance_per_diameter") with nothing written.
+#[test]
+fn a_criterion_the_optimum_lacks_is_reported_absent() {
+    let dir = std::env::temp_dir().join(format!("coriolis-absent-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let problem = dir.join("shorter.toml");
+    let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+    let text = format!(
+        "tube = {tube:?}\nobjective = \"minimize length\"\nmax_evaluations = 30\n\
+         constraints = [\"clearance_per_diameter >= 2\", \"outlet == start\"]\n\
+         [[variable]]\nname = \"segment.0.length\"\nlower = 0.02\nupper = 0.6\n\
+         [[variable]]\nname = \"segment.2.length\"\nlower = 0.02\nupper = 0.6\n"
+    );
+    std::fs::write(&problem, text).expect("problem");
+    let (report, _, output) = optimize_to_file(problem.to_str().expect("path"), "absent-run");
+    assert!(report["initial"]["criteria"]["clearance_per_diameter"].is_number(), "{}", report["initial"]);
+    assert!(report["final"]["criteria"].get("clearance_per_diameter").is_none(), "{}", report["final"]);
+    assert!(output.exists(), "the optimized tube was written");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize".as_ref(), problem.as_os_str(), "--quiet".as_ref()])
+        .output()
+        .expect("runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("the optimized design has none"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -18,8 +18,24 @@ fn summary(e: &Evaluation) -> Value {
         "sensor_balance": e.sensors.balance,
         "sensor_relative_amplitude": e.sensors.relative_amplitude,
         "worst_constraint": e.worst_violation(),
-        "criteria": e.criteria.iter().map(|(c, value)| (c.name(), json!(value))).collect::<serde_json::Map<_, _>>(),
+        // A criterion the design does not have (no clearance once nothing comes back towards
+        // another part) is left out, as `analyze --json` leaves it out: its value is not finite.
+        "criteria": e
+            .criteria
+            .iter()
+            .filter(|(_, value)| value.is_finite())
+            .map(|(c, value)| (c.name(), json!(value)))
+            .collect::<serde_json::Map<_, _>>(),
     })
+}
+
+/// A criterion's value for the text report: `none` where the design does not have it.
+fn shown(value: f64) -> String {
+    if value.is_finite() {
+        format!("{value:>16.6e}")
+    } else {
+        format!("{:>16}", "none")
+    }
 }
 
 /// Constraints within the feasibility tolerance of their bound at the final design (an
@@ -161,7 +177,10 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         r.initial.criteria.iter().zip(&r.last.criteria).filter(|((c, _), _)| !shown_above.contains(c))
     {
         let label = format!("{} ({})", criterion.name(), criterion.unit());
-        let _ = writeln!(out, "{label:>28} {initial:>16.6e} {last:>16.6e}");
+        let _ = writeln!(out, "{label:>28} {} {}", shown(*initial), shown(*last));
+        if !last.is_finite() {
+            let _ = writeln!(out, "{:>28} (the optimized design has none: {})", "", criterion.why_absent());
+        }
     }
     for (i, v) in start.variables.iter().enumerate() {
         let label = format!("{} ({})", v.parameter.name(), v.parameter.unit());
