@@ -293,6 +293,15 @@ fn an_infeasible_start_is_reported_and_left() {
     assert_eq!(report["initially_violated"], serde_json::json!(["omega >= 600"]));
     assert_eq!(report["feasible"], true);
     assert!(report["final"]["omega_rad_s"].as_f64().expect("omega") >= 600.0 * (1.0 - 1e-6));
+    // The progress names the violated constraint of each infeasible trial design (it gave only
+    // its value, so a run that kept failing one could not say which).
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize".as_ref(), file.as_os_str(), "--json".as_ref()])
+        .output()
+        .expect("runs");
+    let progress = String::from_utf8_lossy(&out.stderr);
+    let first = progress.lines().find(|l| l.starts_with("evaluation    1")).expect("the start's line");
+    assert!(first.ends_with("(omega >= 600)"), "{first}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

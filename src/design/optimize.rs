@@ -78,7 +78,12 @@ impl Evaluation {
         if self.refused.is_some() {
             return f64::INFINITY;
         }
-        self.constraints.iter().map(|c| c.value).reduce(f64::max).unwrap_or(0.0)
+        self.worst_constraint().map_or(0.0, |c| c.value)
+    }
+
+    /// The constraint of the largest value ([`Evaluation::worst_violation`]), if any.
+    pub fn worst_constraint(&self) -> Option<&ConstraintValue> {
+        self.constraints.iter().reduce(|a, b| if b.value > a.value { b } else { a })
     }
 }
 

@@ -341,8 +341,13 @@ pub fn optimize(
                 note(&format!("{which}evaluation {k:>4}  not analysable (counted infeasible): {why}"));
                 return;
             }
+            // A violated constraint is named, so that a run that keeps failing one says which.
+            let violated = e
+                .worst_constraint()
+                .filter(|c| c.value > optimize::FEASIBILITY_TOLERANCE)
+                .map_or(String::new(), |c| format!("  ({})", c.name));
             note(&format!(
-                "{which}evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s",
+                "{which}evaluation {k:>4}  objective {:>14.8}  worst constraint {:>10.2e}  z {:.6e} rad s/kg  omega {:.3} rad/s{violated}",
                 e.objective,
                 e.worst_violation(),
                 e.z,
