@@ -539,3 +539,22 @@ fn a_criterion_the_optimum_lacks_is_reported_absent() {
     assert!(out.status.success() && text.contains("the optimized design has none"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--compare` sets the methods side by side by the objective's final value over the start's
+/// (it showed z for every problem: a pressure-drop minimization read 1.07 on the worse method).
+#[test]
+fn compare_ranks_the_methods_by_the_objective() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize", PROBLEM, "--compare", "--quiet"])
+        .output()
+        .expect("runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("final time_lag / start"), "{text}");
+    let report = coriolis_json(&["optimize".as_ref(), PROBLEM.as_ref(), "--compare".as_ref(), "--json".as_ref()]);
+    for method in ["slsqp", "cobyla"] {
+        let lag = |at: &str| report[method][at]["time_lag_s2_per_kg"].as_f64().expect("time lag");
+        let row = text.lines().find(|l| l.starts_with(method) && l.split_whitespace().count() == 5).expect("row");
+        let shown: f64 = row.split_whitespace().nth(1).expect("ratio").parse().expect("number");
+        assert!((shown - lag("final") / lag("initial")).abs() < 1e-4, "{method}: {row}");
+    }
+}

@@ -239,18 +239,18 @@ fn stalled(r: &OptimizationResult) -> Option<String> {
     })
 }
 
-/// The side-by-side comparison of methods on one problem, z relative to `reference` (the first
-/// start's).
-pub fn comparison_text(runs: &[(&str, &OptimizationResult)], reference: f64) -> String {
-    let mut out = format!(
-        "\n{:<8} {:>14} {:>18} {:>10} {:>10}\n",
-        "method", "final z / z0", "worst constraint", "analyses", "time (s)"
-    );
+/// The side-by-side comparison of methods on one problem: the objective's final value relative
+/// to the first start's.
+pub fn comparison_text(problem: &Problem, runs: &[(&str, &OptimizationResult)], reference: f64) -> String {
+    let ratio = format!("final {0} / start", problem.objective.criterion.name());
+    let width = ratio.len().max(14);
+    let mut out =
+        format!("\n{:<8} {ratio:>width$} {:>18} {:>10} {:>10}\n", "method", "worst constraint", "analyses", "time (s)");
     for (name, r) in runs {
         let _ = writeln!(
             out,
-            "{name:<8} {:>14.4} {:>18.2e} {:>10} {:>10.3}",
-            r.last.z / reference,
+            "{name:<8} {:>width$.4} {:>18.2e} {:>10} {:>10.3}",
+            r.last.objective_value() / reference,
             r.last.worst_violation() + 0.0,
             r.evaluations,
             r.seconds

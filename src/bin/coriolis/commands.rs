@@ -388,10 +388,11 @@ pub fn optimize(
             .map(|((_, results), (_, b))| report::optimize_text(file, &problem, results, b))
             .collect();
         if runs.len() > 1 {
-            let first = runs[0].1.iter().find(|r| r.start == 0).map_or(best.initial.z, |r| r.initial.z);
+            let of_first = |r: &optimize::OptimizationResult| r.initial.objective_value();
+            let first = runs[0].1.iter().find(|r| r.start == 0).map_or(of_first(best), of_first);
             let labels: Vec<String> = bests.iter().map(|(m, _)| label(*m)).collect();
             let pairs: Vec<_> = labels.iter().zip(&bests).map(|(l, (_, r))| (l.as_str(), *r)).collect();
-            text += &report::comparison_text(&pairs, first);
+            text += &report::comparison_text(&problem, &pairs, first);
         }
         print(&text)?;
     }
