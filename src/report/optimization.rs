@@ -38,13 +38,14 @@ fn shown(value: f64) -> String {
     }
 }
 
-/// Constraints within the feasibility tolerance of their bound at the final design (an
-/// equality, two inequalities inside the optimizer, once).
+/// Constraints at their bound at the final design, within the feasibility tolerance (an
+/// equality, two inequalities inside the optimizer, once); a violated one is not active, it is
+/// reported as violated.
 fn active(e: &Evaluation) -> Vec<String> {
     let mut names: Vec<String> = e
         .constraints
         .iter()
-        .filter(|c| c.value > -1e3 * FEASIBILITY_TOLERANCE)
+        .filter(|c| c.value > -1e3 * FEASIBILITY_TOLERANCE && c.value <= FEASIBILITY_TOLERANCE)
         .map(|c| match c.name.rsplit_once(" (") {
             // An equality's two sides, `NAME (upper)` and `NAME (lower)`, are one constraint.
             Some((name, _)) if c.equality => name.to_string(),
@@ -54,6 +55,29 @@ fn active(e: &Evaluation) -> Vec<String> {
     names.dedup();
     names
 }
+
+/// Constraint names for the text report, the members of one constraint (`NAME [member]`) given
+/// as their count where more than [`LISTED_MEMBERS`] of them are named (every element's wall
+/// stress at its bound is one entry, not 512); the JSON keeps every name.
+fn grouped(names: &[String]) -> Vec<String> {
+    let base = |name: &str| name.split_once(" [").map_or(name.to_string(), |(b, _)| b.to_string());
+    let mut out: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < names.len() {
+        let b = base(&names[k]);
+        let run = names[k..].iter().take_while(|n| base(n) == b).count();
+        if run > LISTED_MEMBERS {
+            out.push(format!("{b} ({run} members)"));
+        } else {
+            out.extend(names[k..k + run].iter().cloned());
+        }
+        k += run;
+    }
+    out
+}
+
+/// The most members of one constraint that the text report names one by one.
+const LISTED_MEMBERS: usize = 4;
 
 /// One row per start: its file, final objective and z, feasibility, analyses, wall time.
 fn starts_json(problem: &Problem, results: &[OptimizationResult]) -> Vec<Value> {
@@ -205,7 +229,7 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     if let Some(warning) = stalled(r) {
         let _ = writeln!(out, "WARNING: {warning}");
     }
-    let active = active(&r.last);
+    let active = grouped(&active(&r.last));
     let _ =
         writeln!(out, "active constraints: {}", if active.is_empty() { "none".to_string() } else { active.join(", ") });
     let feasible = violated(&r.last).is_empty();
@@ -279,5 +303,28 @@ pub fn optimize_runs_json(
     match &reports.values().collect::<Vec<_>>()[..] {
         [single] => (*single).clone(),
         _ => Value::Object(reports.clone()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grouped;
+
+    /// Many members of one constraint are counted, a few are named, and the order is kept.
+    #[test]
+    fn many_members_of_one_constraint_are_counted() {
+        let mut names = vec!["z >= start".to_string()];
+        names.extend((0..6).map(|e| format!("wall_stress <= 6e7 [element {e}]")));
+        names.extend((0..2).map(|s| format!("envelope.max.y <= 0.9 [sample {s}]")));
+        let shown = grouped(&names);
+        assert_eq!(
+            shown,
+            [
+                "z >= start",
+                "wall_stress <= 6e7 (6 members)",
+                "envelope.max.y <= 0.9 [sample 0]",
+                "envelope.max.y <= 0.9 [sample 1]"
+            ]
+        );
     }
 }
