@@ -409,3 +409,78 @@ direction = [1.0, 0.0, 0.0]
 [drive]
 mode = 1
 "#;
+
+/// The closures come from the balance on every chain of 64 elements or more, not only where the
+/// balance and the chain's sum part by more than 1e-10: on this planar omega of 1024 elements (an
+/// audit's) the drive mode's two parted by 9e-11, the sum was kept, and omega's rate by the inlet
+/// leg was 5.9e-7 off the differences and z's 2.2e-6 (1.2e-9 and 2.7e-10 with the balance).
+#[test]
+fn a_small_parting_of_the_closures_still_takes_the_balance() {
+    let tube = coriolis::parse_tube(OMEGA_1024, "omega.toml").expect("valid");
+    let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
+    let criteria = [Criterion::Omega, Criterion::Sensitivity];
+    let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
+    for row in &check.rows {
+        assert!((row.hand - row.fd).abs() <= 1e-7 * row.fd.abs() && row.pass, "{row:?}");
+    }
+}
+
+/// [`a_small_parting_of_the_closures_still_takes_the_balance`]'s tube: a planar omega of
+/// stainless steel, 6 mm tube, 1024 elements.
+const OMEGA_1024: &str = r#"
+[material]
+youngs_modulus = 193000000000.0
+shear_modulus = 74000000000.0
+density = 8000.0
+
+[fluid]
+density = 1000.0
+mass_flow = 0.0001
+viscosity = 0.001
+
+[section]
+outer_diameter = 0.006
+inner_diameter = 0.005
+
+[path]
+start = [0.0, 0.0, 0.0]
+direction = [0.0, 1.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+
+[[path.segment]]
+kind = "straight"
+length = 0.04
+elements = 101
+
+[[path.segment]]
+kind = "arc"
+radius = 0.03
+angle = 60.0
+roll = 180.0
+elements = 79
+
+[[path.segment]]
+kind = "arc"
+radius = 0.05
+angle = 300.0
+roll = 180.0
+elements = 663
+
+[[path.segment]]
+kind = "arc"
+radius = 0.03
+angle = 60.0
+roll = 180.0
+elements = 80
+
+[[path.segment]]
+kind = "straight"
+length = 0.04
+elements = 101
+
+[sensors]
+nodes = [180, 843]
+
+[drive]
+mode = 1
+"#;

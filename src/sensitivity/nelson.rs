@@ -25,16 +25,15 @@ type C64 = Complex<f64>;
 /// The last element's deformations of a complex field, as `(re, im)` columns.
 pub type Closure = SMatrix<f64, 6, 2>;
 
-/// How far (relative) a left field's closure from the balance may be from the chain's sum and
-/// the sum still be kept ([`EigenDerivative::left_closure`]): they part by 1e-14 on the U at 16
-/// elements, 2e-12 at 64 and 3e-11 at 256, where the sum serves; by 5e-8 at 1024 and 2e-7 at
-/// 2000, and 1e-6 on a chain of 0.5 mm elements next to 125 mm ones (112 elements), where the
-/// sum has lost digits to its cancellation and z's rates with them (1e-4, 2e-3 and 20 %).
-pub const CLOSURE_AGREEMENT: f64 = 1e-10;
-
-/// Chains shorter than this keep the sum whatever the parting: its rounding is small there, and
-/// the balance's own can be the larger (a 7-element tube with 98-degree elements: the two part
-/// by 2e-9, and the sum meets the dual numbers to 2e-11).
+/// Chains shorter than this keep the chain's sum for the closures: its rounding is small there,
+/// and the balance's own can be the larger (a 7-element tube with 98-degree elements: the two
+/// part by 2e-9, and the sum meets the dual numbers to 2e-11). From this length on the balance
+/// serves (on the U the two part by 2e-12 at 64 elements, 3e-11 at 256, 5e-8 at 1024 and 2e-7 at
+/// 2000, and 1e-6 on a chain of 0.5 mm elements next to 125 mm ones, 112 elements, where the sum
+/// had lost z's rates to 1e-4, 2e-3 and 20 %). A parting as small as 9e-11 still costs digits:
+/// on a planar omega of 1024 elements the drive mode's sum, kept while the two parted by less
+/// than 1e-10, put omega's rate by the inlet leg 5.9e-7 off the differences and z's 2.2e-6
+/// (1.2e-9 and 2.7e-10 with the balance).
 pub const CLOSURE_MIN_ELEMENTS: usize = 64;
 
 /// Why the eigenpair derivatives cannot be prepared.
@@ -276,9 +275,8 @@ impl EigenDerivative<'_> {
     /// down to the small deformation that the stiff closure leaves, and its rounding, growing
     /// about as `n^4`, reaches z's rates through the closure's rate: on the U at 1024 elements
     /// z's rate along the inlet leg was 1.1e-4 off the differences with it, 2.4e-8 with this
-    /// (`tests/fine_mesh_precision.rs`). `None` (the sum kept) where the two agree to
-    /// [`CLOSURE_AGREEMENT`], on chains shorter than [`CLOSURE_MIN_ELEMENTS`], and where the
-    /// rows do not determine it.
+    /// (`tests/fine_mesh_precision.rs`). `None` (the sum kept) on chains shorter than
+    /// [`CLOSURE_MIN_ELEMENTS`], and where the rows do not determine it.
     pub fn left_closure(&self, x: &DVector<C64>, load: &DVector<C64>) -> Option<Closure> {
         self.closure_from_balance(x, load, 1.0)
     }
@@ -345,11 +343,7 @@ impl EigenDerivative<'_> {
             let force = solver.svd.solve(&DVector::from_iterator(balance.len(), balance.iter().map(f)), 0.0).ok()?;
             Some(solver.flexibility * nalgebra::Vector6::from_iterator(force.iter().copied()))
         };
-        let balanced = Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]);
-        let z = &chain.transfer.last_element;
-        let sum = |f: fn(&C64) -> f64| nalgebra::Vector6::from_iterator((z * x.map(|c| f(&c))).iter().copied());
-        let summed = Closure::from_columns(&[sum(|c| c.re), sum(|c| c.im)]);
-        ((balanced - summed).norm() > CLOSURE_AGREEMENT * summed.norm()).then_some(balanced)
+        Some(Closure::from_columns(&[part(|c| c.re)?, part(|c| c.im)?]))
     }
 
     /// The [`ClosureSolver`] of this chain, `None` where `Z` on the rows is (nearly) singular.
