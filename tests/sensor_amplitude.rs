@@ -175,7 +175,7 @@ fn gradcheck_and_sweep_warn_about_a_sensor_near_a_node() {
 }
 
 /// On the run-away design z changes by itself over some 1e-8 m of a diameter (a sensor almost
-/// at a node of the mode, z 1230 times the start's), far below the difference step of 1e-6 m:
+/// at a node of the mode, z some 800 times the start's), far below the difference step of 1e-6 m:
 /// `gradcheck` differences such rows again on the quantity's own scale and passes, where the
 /// differences at the parameter's step were 1000 times off.
 #[test]
