@@ -21,6 +21,7 @@
 //! (`tests/intermediate_derivatives.rs` checks the eigenpair step itself against full Newton
 //! iterations on the dense dual matrices.)
 
+use super::hand::sensor_rows;
 use super::nelson::{Closure, EigenDerivative};
 use crate::analysis::{elements, AnalysisError, DriveState};
 use crate::assembly::{transfer, ChainSystem, Transfer};
@@ -168,18 +169,7 @@ fn balanced_sensor_motions(
     let (v, d) = (rates.mode, &tube.sensors.direction);
     let lifted = v.map(|c| Complex::new(Dual64::from(c.re), Dual64::from(c.im)));
     let fixed = nodal_mode(rates.transfer, &lifted);
-    let nodes = fixed.len();
-    let rows: Vec<DVector<Complex<f64>>> = tube
-        .sensors
-        .nodes
-        .iter()
-        .map(|&node| {
-            let mut y = vec![nalgebra::SVector::<f64, 7>::zeros(); nodes];
-            y[node].fixed_rows_mut::<3>(0).copy_from(d);
-            rates.real_transfer.adjoint(&y).map(|x| Complex::new(x, 0.0))
-        })
-        .collect();
-    let functionals = eigen.functionals(&rows);
+    let functionals = eigen.functionals(&sensor_rows(tube, rates.real_transfer, fixed.len()));
     let lefts = eigen.functional_lefts(&functionals);
     let closures = eigen.left_closures(&functionals, &lefts);
     let (k, dk) = (closure.stiffness.cast::<Complex<f64>>(), closure.stiffness_rate.cast::<Complex<f64>>());

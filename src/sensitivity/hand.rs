@@ -18,6 +18,7 @@ use super::shape_rates::ShapeRate;
 use super::system_rates::Operator;
 use super::system_rates::SystemRate;
 use crate::analysis::{Analysis, AnalysisError, DriveState};
+use crate::assembly::Transfer;
 use crate::tube::Tube;
 use nalgebra::{Complex, DVector, SVector};
 
@@ -46,19 +47,7 @@ impl<'a> HandSensitivity<'a> {
     ) -> Result<Self, AnalysisError> {
         let eigen = EigenDerivative::new(state.chain(), tube.fluid.mass_flow, &state.pair)
             .map_err(|_| AnalysisError::SingularDerivativeSystem)?;
-        // Row of the sensor motion d . (DF q)_node: the adjoint sweep of d at the node.
-        let transfer = &state.transfer;
-        let rows: Vec<DVector<Complex<f64>>> = tube
-            .sensors
-            .nodes
-            .iter()
-            .map(|&node| {
-                let mut y = vec![SVector::<f64, 7>::zeros(); analysis.mesh.nodes.len()];
-                y[node].fixed_rows_mut::<3>(0).copy_from(&tube.sensors.direction);
-                transfer.adjoint(&y).map(|x| Complex::new(x, 0.0))
-            })
-            .collect();
-        let sensors = eigen.functionals(&rows);
+        let sensors = eigen.functionals(&sensor_rows(tube, &state.transfer, analysis.mesh.nodes.len()));
         Ok(HandSensitivity { tube, analysis, state, eigen, sensors, sign })
     }
 
@@ -212,6 +201,18 @@ impl HandSensitivity<'_> {
         let z = gradients.swap_remove(1);
         ModalGradients { omega: gradients.swap_remove(0), z, sensor_amplitudes, modes }
     }
+}
+
+/// Each sensor's row `r` of its motion along the sensor direction, `r^T q = d . (DF q)_node`
+/// for the reduced coordinates `q` of a tube of `nodes` nodes: the adjoint sweep of `d` at the
+/// node (eq. 17).
+pub fn sensor_rows(tube: &Tube<f64>, transfer: &Transfer<f64>, nodes: usize) -> Vec<DVector<Complex<f64>>> {
+    let rows = tube.sensors.nodes.iter().map(|&node| {
+        let mut y = vec![SVector::<f64, 7>::zeros(); nodes];
+        y[node].fixed_rows_mut::<3>(0).copy_from(&tube.sensors.direction);
+        transfer.adjoint(&y).map(|x| Complex::new(x, 0.0))
+    });
+    rows.collect()
 }
 
 /// One sensor's term of eq. (20): `d(Im v / Re v) = Im(dv)/Re(v) - Im(v)/Re(v)^2 Re(dv)`.
