@@ -22,7 +22,7 @@
 //! iterations on the dense dual matrices.)
 
 use super::hand::sensor_rows;
-use super::nelson::{Closure, EigenDerivative};
+use super::nelson::{complex_closure, EigenDerivative};
 use crate::analysis::{elements, AnalysisError, DriveState};
 use crate::assembly::{transfer, ChainSystem, Transfer};
 use crate::element::Element;
@@ -83,7 +83,6 @@ pub fn dual_drive(
     let da_v = DVector::from_fn(v.len(), |i, _| Complex::new(re[i].eps, im[i].eps));
     let dm_v = rate_of(|x| chain.mass_times(x), v);
     let eigen = EigenDerivative::new(real, flow, &pair).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
-    let (_, dv) = eigen.derivative(&dm_v, &da_v);
     // The closure's share of `dA v` at the balance's closure of `v` where that takes over, as the
     // hand-derived rates take it (`EigenDerivative::eigenvalue_rate_closed`).
     let last = elements.len() - 1;
@@ -92,13 +91,16 @@ pub fn dual_drive(
     let d_eps: [Complex<f64>; 6] = std::array::from_fn(|k| Complex::new(eps_re[k].eps, eps_im[k].eps));
     let dk = elements[last].stiffness.map(|x| x.eps);
     let ds = eigen.eigenvalue_rate_closed(&da_v, &eps, &d_eps, &dk);
-    let moving =
-        DVector::from_fn(v.len(), |i, _| Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im)));
     let rates = OperatorRates { mode: v, transfer: &transfer, real_transfer: &real_transfer, da_v: &da_v, dm_v: &dm_v };
     let closure = ClosureRates { stiffness: real_elements[last].stiffness, stiffness_rate: dk, eps, d_eps };
     let [p, q] = match balanced_sensor_motions(tube, &eigen, &rates, &closure) {
         Some(motions) => motions,
         None => {
+            // The eigenvector's rate by the bordered solve.
+            let (_, dv) = eigen.derivative(&dm_v, &da_v);
+            let moving = DVector::from_fn(v.len(), |i, _| {
+                Complex::new(Dual64::new(v[i].re, dv[i].re), Dual64::new(v[i].im, dv[i].im))
+            });
             let shape = nodal_mode(&transfer, &moving);
             tube.sensors.nodes.map(|node| along(&shape[node], &tube.sensors.direction))
         }
@@ -177,7 +179,6 @@ fn balanced_sensor_motions(
     let z = rates.real_transfer.last_element.map(|x| Complex::new(x, 0.0));
     let dz = rates.transfer.last_element.map(|x| Complex::new(x.eps, 0.0));
     let six = |x: DVector<Complex<f64>>| Vector6::from_iterator(x.iter().copied());
-    let complex_closure = |c: &Closure| Vector6::from_fn(|i, _| Complex::new(c[(i, 0)], c[(i, 1)]));
     let e_hat = complex_closure(&v_hat);
     let mut motions = tube.sensors.nodes.iter().zip(&lefts).zip(&closures).map(|((&node, (l, r_v)), l_hat)| {
         let (zl, dzl) = (six(&z * l), six(&dz * l));

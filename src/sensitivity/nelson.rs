@@ -25,6 +25,11 @@ type C64 = Complex<f64>;
 /// The last element's deformations of a complex field, as `(re, im)` columns.
 pub type Closure = SMatrix<f64, 6, 2>;
 
+/// A [`Closure`] as a complex 6-vector.
+pub fn complex_closure(closure: &Closure) -> nalgebra::Vector6<C64> {
+    nalgebra::Vector6::from_fn(|k, _| C64::new(closure[(k, 0)], closure[(k, 1)]))
+}
+
 /// Chains shorter than this keep the chain's sum for the closures: its rounding is small there,
 /// and the balance's own can be the larger (a 7-element tube with 98-degree elements: the two
 /// part by 2e-9, and the sum meets the dual numbers to 2e-11). From this length on the balance
@@ -56,6 +61,9 @@ pub struct EigenDerivative<'a> {
     /// The least-squares solver of the closures' balances, formed at the first
     /// ([`EigenDerivative::left_closure`]; `None`: the rows do not determine a closure).
     closure_solver: OnceCell<Option<ClosureSolver>>,
+    /// The drive eigenvector's closure from its balance, formed at the first
+    /// [`EigenDerivative::mode_closure`].
+    mode_closure: OnceCell<Option<Closure>>,
 }
 
 /// The closure's balance rows (every row but the pivot), the singular value decomposition of
@@ -185,6 +193,7 @@ impl<'a> EigenDerivative<'a> {
             denominator,
             reduced,
             closure_solver: OnceCell::new(),
+            mode_closure: OnceCell::new(),
         })
     }
 
@@ -285,7 +294,7 @@ impl EigenDerivative<'_> {
     /// i omega Q C1 v`), as [`EigenDerivative::left_closure`] takes a left field's.
     pub fn mode_closure(&self) -> Option<Closure> {
         let v = &self.pair.vector;
-        self.closure_from_balance(v, &DVector::zeros(v.len()), -1.0)
+        *self.mode_closure.get_or_init(|| self.closure_from_balance(v, &DVector::zeros(v.len()), -1.0))
     }
 
     /// The closure of the eigenvalue's left field `w = -conj(v) / u^T t`
@@ -377,7 +386,7 @@ impl EigenDerivative<'_> {
     ) -> C64 {
         let (ds, _) = self.eigenvalue_rate(da_v);
         let Some(balanced) = self.mode_closure() else { return ds };
-        let hat: [C64; 6] = std::array::from_fn(|k| C64::new(balanced[(k, 0)], balanced[(k, 1)]));
+        let hat: [C64; 6] = complex_closure(&balanced).into();
         let k = &self.chain.elements[self.chain.elements.len() - 1].stiffness;
         let form = |m: &nalgebra::Matrix6<f64>, a: &[C64; 6], b: &[C64; 6]| -> C64 {
             (0..6).map(|i| (0..6).map(|j| a[i].conj() * b[j] * m[(i, j)]).sum::<C64>()).sum()

@@ -338,18 +338,19 @@ pub fn gradient_check(
             .collect();
         let dual = rate_of(&dual_measures(tube, &analysis, &state, parameter, flow)?);
         let exact = rate_of(&hand.measures(parameter));
-        let mut scatter = vec![0.0_f64; probes.len()];
-        for h in &perturbed_hands {
-            for (d, (r, e)) in scatter.iter_mut().zip(rate_of(&h.measures(parameter)).iter().zip(&exact)) {
+        // The largest change of each rate from its nominal value over the perturbed designs.
+        let widen = |scatter: &mut Vec<f64>, rates: Vec<f64>, nominal: &[f64]| {
+            for (d, (r, e)) in scatter.iter_mut().zip(rates.iter().zip(nominal)) {
                 *d = d.max((r - e).abs());
             }
+        };
+        let mut scatter = vec![0.0_f64; probes.len()];
+        for h in &perturbed_hands {
+            widen(&mut scatter, rate_of(&h.measures(parameter)), &exact);
         }
         let mut dual_scatter = vec![0.0_f64; probes.len()];
         for (t, (a, s)) in perturbed_tubes.iter().zip(&perturbed) {
-            let ulp_dual = rate_of(&dual_measures(t, a, s, parameter, flow)?);
-            for (e, (u, d)) in dual_scatter.iter_mut().zip(ulp_dual.iter().zip(&dual)) {
-                *e = e.max((u - d).abs());
-            }
+            widen(&mut dual_scatter, rate_of(&dual_measures(t, a, s, parameter, flow)?), &dual);
         }
         let exact_scatter: Vec<f64> = scatter.iter().zip(&dual_scatter).map(|(h, d)| h.max(*d)).collect();
         let row = |i: usize, f: f64, h: f64, rounding: f64| {
