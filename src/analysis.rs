@@ -5,7 +5,7 @@ use crate::assembly::{self, Axial, ChainSystem, SystemMatrices, Transfer, Transf
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::centrifugal::centrifugal_shift;
-use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair};
+use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair, Moved};
 use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed, Accuracy, RitzModes};
 use crate::modal::measurement::{along, amplitude, nodal_mode, phase_difference, sensitivity};
 use crate::modal::undamped::{undamped_modes, UndampedModes};
@@ -475,19 +475,10 @@ fn chain_solution(
     };
     let shift = partner_shift(omega0);
     let moved: Vec<DVector<f64>> = partners.iter().map(|w| chain.mass_times(w)).collect();
-    // (A + shift U U^T)^-1 f = y - Z (I / shift + U^T Z)^-1 U^T y, y = A^-1 f, Z = A^-1 U.
-    let z: Vec<DVector<f64>> = moved.iter().map(|u| solver.solve(u)).collect();
-    let p = moved.len();
-    let Some(capacitance) =
-        DMatrix::from_fn(p, p, |i, j| moved[i].dot(&z[j]) + if i == j { shift.recip() } else { 0.0 }).try_inverse()
-    else {
+    let Some(moved_solver) = Moved::new(|f: &DVector<f64>| solver.solve(f), &moved, shift) else {
         return Ok(None);
     };
-    let solve = |f: &DVector<f64>| {
-        let y = solver.solve(f);
-        let c = &capacitance * DVector::from_fn(p, |i, _| moved[i].dot(&y));
-        z.iter().zip(c.iter()).fold(y, |y, (z, &c)| y - z * c)
-    };
+    let solve = |f: &DVector<f64>| moved_solver.solve(f);
     let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow, moved: &moved, shift };
     // The other modes found, and the next Ritz frequency beyond them, for a failure's message.
     let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w).chain([next.sqrt()]);

@@ -559,11 +559,12 @@ fn more_modes_than_degrees_of_freedom_are_noted() {
 }
 
 /// A nearly straight tube (node 16 moved 0.1 mm across, node 8 0.03 mm) at 0.5 kg/s: its two
-/// bending planes are 4.8e-6 apart and the flow couples them more strongly, so the drive
-/// iteration does not converge; the refusal names how close the nearest mode is, the likely
-/// cause it gives.
+/// bending planes are 5e-6 to 9e-6 apart. It was refused ("the drive eigenpair did not
+/// converge"): full Newton had converged, but its steps stayed at the eigenvector's rounding floor
+/// (`gyroscopic_exactness::a_close_partner_mode_leaves_full_newton_at_its_rounding_floor`). It is
+/// analysed now, and the report warns of the close mode with its distance, in both outputs.
 #[test]
-fn a_drive_mode_the_flow_mixes_with_a_close_one_is_refused_with_the_distance() {
+fn a_drive_mode_with_a_close_partner_is_analysed_with_the_distance_warned_of() {
     let text = "[material]\nyoungs_modulus = 208e9\nshear_modulus = 80e9\ndensity = 8027.0\n\
                 [fluid]\ndensity = 1000.0\nmass_flow = 0.5\nviscosity = 0.001\n\
                 [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
@@ -572,11 +573,23 @@ fn a_drive_mode_the_flow_mixes_with_a_close_one_is_refused_with_the_distance() {
                 [sensors]\nnodes = [8, 24]\ndirection = [1, 0.2, 0]\n\
                 [[shape.node]]\nindex = 16\noffset = [0.0001, 0, 0]\n\
                 [[shape.node]]\nindex = 8\noffset = [0.0, 3.125e-5, 0.0]\n";
-    let tube = parse_tube(text, "imperfect.toml").expect("valid");
-    for modes in [1, 6] {
-        let error = analyze(&tube, &Options { mode_count: modes }).expect_err("refused").to_string();
-        assert_mentions(&error, &["did not converge", "nearest other mode found is 4.8e-6"]);
+    let dir = std::env::temp_dir().join(format!("coriolis-close-partner-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("imperfect.toml");
+    std::fs::write(&file, text).expect("write");
+    for json in [false, true] {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_coriolis"));
+        command.arg("analyze").arg(&file);
+        if json {
+            command.arg("--json");
+        }
+        let out = command.output().expect("runs");
+        let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "json {json}: {stderr}");
+        let warned = format!("{stdout}{stderr}");
+        assert_mentions(&warned, &["the nearest other mode is", "of the drive frequency away"]);
     }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A segment that sets its own outer diameter below [section]'s inner one is named by the key it

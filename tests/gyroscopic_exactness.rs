@@ -132,3 +132,52 @@ fn a_flow_that_loses_the_drive_mode_is_refused() {
         other => panic!("2000 kg/s: expected the drive mode to be refused, got {other:?}"),
     }
 }
+
+/// An imperfect straight tube (its middle node 0.1 mm off the line, its quarter node 0.03 mm
+/// across it) has its two bending planes 5e-6 to 9e-6 of the frequency apart. At 0.3 kg/s the
+/// simplified iteration stops contracting, and full Newton's steps stay at 1e-8 after it has
+/// converged: the rounding of the matrices, amplified by the eigenvector's condition, with a
+/// backward error of 1e-16. That iterate is taken (it used to be refused as "did not converge"),
+/// on the chain operators, also beyond the 400 elements up to which the dense matrices could be
+/// formed: omega is the lowest frequency of the dense Hermitian solve (at 32 elements), and z
+/// continues the small-flow values as `z0 + a Q^2` (at 32 and 512 elements).
+#[test]
+fn a_close_partner_mode_leaves_full_newton_at_its_rounding_floor() {
+    let text = |elements: usize, flow: f64| {
+        let (quarter, middle) = (elements / 4, elements / 2);
+        format!(
+            "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+             [fluid]\ndensity = 1000.0\nmass_flow = {flow:e}\n\
+             [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+             [path]\nstart = [0, 0, 0]\ndirection = [0, 0, 1]\nnormal = [1, 0, 0]\n\
+             [[path.segment]]\nkind = \"straight\"\nlength = 1.0\nelements = {elements}\n\
+             [sensors]\nnodes = [{quarter}, {}]\ndirection = [1, 0.2, 0]\n\
+             [[shape.node]]\nindex = {middle}\noffset = [1e-4, 0, 0]\n\
+             [[shape.node]]\nindex = {quarter}\noffset = [0, 3.125e-5, 0]\n",
+            3 * quarter
+        )
+    };
+    let solve = |elements: usize, flow: f64| {
+        let tube = coriolis::parse_tube(&text(elements, flow), "imperfect_straight.toml").expect("valid tube");
+        let result = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 2 })
+            .unwrap_or_else(|e| panic!("{elements} elements, {flow} kg/s: {e}"));
+        (tube, result)
+    };
+    for elements in [32, 512] {
+        let (tube, large) = solve(elements, 0.3);
+        let apart = common::relative(large.modes[1].omega, large.modes[0].omega);
+        assert!(apart < 1e-5, "{elements} elements: the test needs a close partner mode: {apart:e} apart");
+        if elements <= 32 {
+            let s = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial).expect("reduction");
+            let m = s.matrices;
+            let lowest = hermitian_frequencies(&m.mass, &(&m.coriolis_per_flow * 0.3), &m.stiffness)[0];
+            assert!(common::relative(large.omega, lowest) < 1e-11, "{} vs {lowest}", large.omega);
+        }
+        let [z0, z1, z3] = [0.001, 0.1, 0.3].map(|flow| solve(elements, flow).1.sensitivity);
+        // z - z0 grows as Q^2 (to 1e-4 at these flows): 9 times from 0.1 to 0.3 kg/s.
+        let (rise, predicted) = (z3 - z0, 9.0 * (z1 - z0));
+        assert!(predicted.abs() > 1e-7 * z0, "{elements} elements: the flow must move z: {predicted:e}");
+        let off = (rise - predicted).abs() / predicted.abs();
+        assert!(off < 1e-2, "{elements} elements: z rises {rise:e}, Q^2 predicts {predicted:e}");
+    }
+}

@@ -153,13 +153,14 @@ impl<'a, T: Real> ChainSystem<'a, T> {
     }
 
     /// Factor the gyroscopic operator `A(i omega) = K^(q) - omega^2 M^(q) + i omega Q C1^(q)` of
-    /// eq. (15) (Hermitian: `C1` is skew) for Nelson's method at its eigenvalue: the DOF `pivot`
-    /// of the first element is removed, so that the factor solves the regular system of `A`
-    /// without row and column `pivot`, and its solution is zero there. At an eigenvalue only
-    /// the last pivot of the elimination, the first element's `H_0`, is singular (it is the
-    /// Schur complement of all the others), so this is the same system as Nelson's with its
-    /// pivot in `H_0`. `None` if a pivot is singular all the same.
-    pub fn gyroscopic(&self, omega: T, mass_flow: T, pivot: usize) -> Option<ChainFactor<Complex<T>>> {
+    /// eq. (15) (Hermitian: `C1` is skew), whole (`pivot` `None`, for full Newton near the
+    /// eigenvalue), or for Nelson's method at its eigenvalue: the DOF `pivot` of the first
+    /// element is removed, so that the factor solves the regular system of `A` without row and
+    /// column `pivot`, and its solution is zero there. At an eigenvalue only the last pivot of
+    /// the elimination, the first element's `H_0`, is singular (it is the Schur complement of
+    /// all the others), so this is the same system as Nelson's with its pivot in `H_0`. `None`
+    /// if a pivot is singular all the same.
+    pub fn gyroscopic(&self, omega: T, mass_flow: T, pivot: Option<usize>) -> Option<ChainFactor<Complex<T>>> {
         let (w2, wq) = (omega * omega, omega * mass_flow);
         self.eliminate(
             |e: &Element<T>| {
@@ -167,7 +168,7 @@ impl<'a, T: Real> ChainSystem<'a, T> {
                     Complex::new(-w2 * e.mass[(i, j)], wq * e.coriolis_per_flow[(i, j)])
                 }))
             },
-            Some(pivot),
+            pivot,
             false,
         )
         .map(|(factor, _)| factor)

@@ -8,9 +8,14 @@
 //! of the result are the exact derivatives of the eigenpair.
 
 use super::ModalError;
-use crate::assembly::{system_matrices, ChainSystem};
+use crate::assembly::ChainSystem;
 use crate::scalar::Real;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, ComplexField, DMatrix, DVector};
+
+type C64 = Complex<f64>;
+
+/// A solver of a complex system `A x = f`, `f` to `x`.
+pub type ComplexSolver<'a> = Box<dyn Fn(&DVector<C64>) -> DVector<C64> + 'a>;
 
 /// A complex eigenpair of the gyroscopic problem.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,6 +32,12 @@ const MAX_ITERATIONS: usize = 30;
 const STEP_TOLERANCE: f64 = 1e-13;
 /// Relative step below which a step that no longer shrinks counts as converged (rounding noise).
 const STALL_LEVEL: f64 = 1e-9;
+/// Normwise backward error `||A(s) v|| / ((||K|| + |s| ||C|| + |s|^2 ||M||) ||v||)` (infinity
+/// norms) at which full Newton's iterate is an exact eigenpair of matrices perturbed by this
+/// relative amount: when its steps stop shrinking there, they are rounding noise amplified by
+/// the eigenvector's condition (a mode a few 1e-6 of the frequency away moves it by 1e-8 per
+/// ulp of the matrices), and no iteration in f64 would do better.
+const BACKWARD_TOLERANCE: f64 = 1e-13;
 
 /// `|z|` of the value part.
 fn modulus<T: Real>(z: &Complex<T>) -> f64 {
@@ -44,7 +55,21 @@ fn complexify<T: Real>(m: &DMatrix<T>) -> DMatrix<Complex<T>> {
     m.map(|x| Complex::new(x, T::zero()))
 }
 
+/// The infinity norm (largest row sum of moduli) of the value part.
+fn infinity_norm<T: Real>(m: &DMatrix<Complex<T>>) -> f64 {
+    m.row_iter().map(|row| row.iter().map(modulus).sum::<f64>()).fold(0.0, f64::max)
+}
+
+/// The largest modulus of the value part.
+fn largest<'a, T: Real>(x: impl Iterator<Item = &'a Complex<T>>) -> f64 {
+    x.map(modulus).fold(0.0, f64::max)
+}
+
 /// Refine `guess` to the eigenpair of `(s^2 M + s C + K) v = 0` nearest to it.
+///
+/// Converged: relative steps at rounding level, or steps that stop shrinking either below
+/// `STALL_LEVEL` or from an iterate whose backward error is at most `BACKWARD_TOLERANCE` (the
+/// rounding floor of an ill-conditioned eigenvector, a close partner mode).
 pub fn refine<T: Real>(
     mass: &DMatrix<T>,
     damping: &DMatrix<T>,
@@ -54,6 +79,7 @@ pub fn refine<T: Real>(
     let n = mass.nrows();
     let (m, c, k) = (complexify(mass), complexify(damping), complexify(stiffness));
     let two = Complex::new(T::c(2.0), T::zero());
+    let [norm_m, norm_c, norm_k] = [&m, &c, &k].map(infinity_norm);
     let Eigenpair { eigenvalue: mut s, vector: mut v } = guess;
     let mut converged = false;
     let mut previous_step = f64::INFINITY;
@@ -68,6 +94,8 @@ pub fn refine<T: Real>(
         let mut rhs = DVector::<Complex<T>>::zeros(n + 1);
         rhs.rows_mut(0, n).copy_from(&(-(&a * &v)));
         rhs[n] = Complex::new(T::one(), T::zero()) - v.dot(&mv);
+        let scale = (norm_k + modulus(&s) * norm_c + modulus(&s).powi(2) * norm_m) * largest(v.iter());
+        let backward = largest(rhs.rows(0, n).iter()) / scale.max(f64::MIN_POSITIVE);
         let step = jac.lu().solve(&rhs).ok_or(ModalError::SingularNewtonSystem)?;
         v += step.rows(0, n);
         s += step[n];
@@ -75,10 +103,10 @@ pub fn refine<T: Real>(
             // One extra step after the values converged settles derivative (dual) parts.
             return Ok(Eigenpair { eigenvalue: s, vector: v });
         }
-        let largest = |x: &mut dyn Iterator<Item = &Complex<T>>| x.map(modulus).fold(0.0, f64::max);
-        let vector_step = largest(&mut step.rows(0, n).iter()) / largest(&mut v.iter()).max(f64::MIN_POSITIVE);
+        let vector_step = largest(step.rows(0, n).iter()) / largest(v.iter()).max(f64::MIN_POSITIVE);
         let value_step = modulus(&step[n]) / modulus(&s).max(f64::MIN_POSITIVE);
-        converged = settled(value_step, vector_step, previous_step);
+        let at_floor = backward <= BACKWARD_TOLERANCE && vector_step > 0.5 * previous_step;
+        converged = settled(value_step, vector_step, previous_step) || at_floor;
         previous_step = vector_step;
     }
     Err(ModalError::NewtonDidNotConverge {
@@ -88,10 +116,6 @@ pub fn refine<T: Real>(
         nearest: None,
     })
 }
-
-/// Most DOFs for which the full-Newton fallback of [`drive_eigenpair`] forms the dense matrices
-/// (400 elements; its memory grows as n^2).
-pub const DENSE_NEWTON_DOFS: usize = 2000;
 
 /// Largest number of simplified-Newton iterations of [`drive_eigenpair`].
 const SIMPLIFIED_ITERATIONS: usize = 60;
@@ -115,9 +139,30 @@ pub trait ReducedOperators {
     fn damping(&self, x: &DVector<f64>) -> DVector<f64>;
     /// `K^(q) x`.
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64>;
-    /// The dense `M^(q)`, `C^(q)`, `K^(q)`, for the full-Newton fallback of [`drive_eigenpair`];
-    /// `None` above [`DENSE_NEWTON_DOFS`], where they would not fit.
-    fn dense(&self) -> Option<[DMatrix<f64>; 3]>;
+    /// A solver of `A(i w) x = f`, `A(i w) = K^(q) - w^2 M^(q) + i w C^(q)` (complex Hermitian),
+    /// for the full-Newton fallback of [`drive_eigenpair`]; `None` if it is singular.
+    fn gyroscopic_solver(&self, w: f64) -> Option<ComplexSolver<'_>>;
+
+    /// Estimates of `||M^(q)||_2`, `||C^(q)||_2`, `||K^(q)||_2` of `dofs` DOFs, by
+    /// [`NORM_ITERATIONS`] power iterations each (from below, within a factor of a few), for the
+    /// backward error of [`full_newton`].
+    fn norms(&self, dofs: usize) -> [f64; 3] {
+        let start = DVector::from_fn(dofs, |i, _| 1.0 + (i as f64 * 0.618_034).fract());
+        let power = |product: &dyn Fn(&DVector<f64>) -> DVector<f64>| {
+            let mut x = start.normalize();
+            let mut norm = 0.0;
+            for _ in 0..NORM_ITERATIONS {
+                let y = product(&x);
+                norm = y.norm();
+                if norm == 0.0 {
+                    break;
+                }
+                x = y / norm;
+            }
+            norm
+        };
+        [power(&|x| self.mass(x)), power(&|x| self.damping(x)), power(&|x| self.stiffness(x))]
+    }
 
     /// The residual `F = (-w^2 M + i w C + K)(a + i b)` of eq. (15) at `s = i w`, `w` real, as its
     /// real and imaginary parts, and the products `a^T M a`, `b^T M b`, `a^T M b` of eq. (16).
@@ -150,8 +195,15 @@ impl ReducedOperators for DenseOperators<'_> {
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
         self.stiffness * x
     }
-    fn dense(&self) -> Option<[DMatrix<f64>; 3]> {
-        Some([self.mass.clone(), self.damping.clone(), self.stiffness.clone()])
+    fn gyroscopic_solver(&self, w: f64) -> Option<ComplexSolver<'_>> {
+        let a = DMatrix::from_fn(self.mass.nrows(), self.mass.ncols(), |i, j| {
+            Complex::new(self.stiffness[(i, j)] - w * w * self.mass[(i, j)], w * self.damping[(i, j)])
+        });
+        let lu = a.lu();
+        // An invertible factor always solves; NaN (never reached) would fail the iteration.
+        let nan = Complex::new(f64::NAN, f64::NAN);
+        lu.is_invertible()
+            .then(|| Box::new(move |f: &DVector<C64>| lu.solve(f).unwrap_or_else(|| f.map(|_| nan))) as Box<_>)
     }
 }
 
@@ -164,8 +216,9 @@ impl ReducedOperators for DenseOperators<'_> {
 /// From a real start, a first step on the imaginary column alone gives the flow-induced part.
 /// The residual keeps the full complex `(s^2 M + s C + K) v` with `s = i w`, so the fixed point is
 /// the exact eigenpair of `operators`; the convergence rate is of the order of the flow coupling
-/// and `delta`, so small flows converge in a few steps. Should it stall (a large flow), full
-/// Newton ([`refine`]) takes over from the last iterate.
+/// and `delta`, so small flows converge in a few steps. Should it stall (a large flow, or a
+/// mode close to the drive mode), full Newton on the same operators ([`full_newton`]) takes
+/// over from the last iterate.
 pub fn drive_eigenpair(
     operators: &impl ReducedOperators,
     shifted_solve: impl Fn(&DVector<f64>) -> DVector<f64>,
@@ -194,9 +247,8 @@ pub fn drive_eigenpair(
         // flow-induced part of v to first order at the cost of one product and one solve.
         b = bordered(-operators.damping(&a) * w, 0.0).0;
     }
-    let (mut previous_step, mut iterations) = (f64::INFINITY, 0);
+    let mut previous_step = f64::INFINITY;
     for _ in 0..SIMPLIFIED_ITERATIONS {
-        iterations += 1;
         let ([f_re, f_im], [ama, bmb, amb]) = operators.residual(&a, &b, w);
         let (da, dw) = bordered(-f_re, -(ama - bmb - 1.0));
         // The system is conservative (M, K symmetric positive definite, C skew), so s = i w
@@ -218,16 +270,95 @@ pub fn drive_eigenpair(
         }
         previous_step = vector_step;
     }
-    let Some([mass, damping, stiffness]) = operators.dense() else {
-        return Err(ModalError::NewtonDidNotConverge {
-            iteration: "the simplified Newton iteration",
-            iterations,
-            step: previous_step,
-            nearest: None,
-        });
-    };
-    let vector = a.zip_map(&b, Complex::new);
-    refine(&mass, &damping, &stiffness, Eigenpair { eigenvalue: Complex::new(0.0, w), vector })
+    full_newton(operators, a.zip_map(&b, Complex::new), w)
+}
+
+/// Power iterations of [`ReducedOperators::norms`].
+pub const NORM_ITERATIONS: usize = 12;
+
+/// Relative offset of the frequency at which [`full_newton`] factors `A(i w)` from its iterate:
+/// at the eigenvalue `A` is singular; this far from it the factor is regular and the iteration
+/// still contracts by about this offset over the relative gap to the nearest other mode.
+const FACTOR_OFFSET: f64 = 1e-9;
+
+/// Newton's method on the bordered equations of [`refine`] with the chain operators: each step
+/// factors the complex `A(i w)` (at `w (1 + FACTOR_OFFSET)`) and eliminates the border,
+/// `A y = -F`, `A u = t`, `t = (2 i w M + C) v`, `ds = (2 (M v)^T y + g) / (2 (M v)^T u)`,
+/// `dv = y - u ds` (`g = v^T M v - 1`); `w` takes `Im(ds)` (the system is conservative). O(n)
+/// per step; converged as [`refine`], its backward error with the norms of
+/// [`ReducedOperators::norms`]. The fallback of [`drive_eigenpair`] where the simplified
+/// iteration stops contracting: a large flow, or a mode close to the drive mode.
+pub fn full_newton(
+    operators: &impl ReducedOperators,
+    start: DVector<C64>,
+    w: f64,
+) -> Result<Eigenpair<f64>, ModalError> {
+    let (mut v, mut w) = (start, w);
+    let [norm_m, norm_c, norm_k] = operators.norms(v.len());
+    let mut previous_step = f64::INFINITY;
+    for _ in 0..MAX_ITERATIONS {
+        let (a, b) = (v.map(|c| c.re), v.map(|c| c.im));
+        let ([f_re, f_im], [ama, bmb, amb]) = operators.residual(&a, &b, w);
+        let residual = f_re.zip_map(&f_im, Complex::new);
+        let scale = (norm_k + w.abs() * norm_c + w * w * norm_m) * largest(v.iter());
+        let backward = largest(residual.iter()) / scale.max(f64::MIN_POSITIVE);
+        let solve = operators.gyroscopic_solver(w * (1.0 + FACTOR_OFFSET)).ok_or(ModalError::SingularNewtonSystem)?;
+        let (ma, mb) = (operators.mass(&a), operators.mass(&b));
+        let (ca, cb) = (operators.damping(&a), operators.damping(&b));
+        // t = (2 i w M + C) v and M v, with v = a + i b.
+        let t = (&ca - &mb * (2.0 * w)).zip_map(&(&cb + &ma * (2.0 * w)), Complex::new);
+        let mv = ma.zip_map(&mb, Complex::new);
+        let g = Complex::new(ama - bmb - 1.0, 2.0 * amb);
+        let (y, u) = (solve(&-residual), solve(&t));
+        let ds = (mv.dot(&y) * 2.0 + g) / (mv.dot(&u) * 2.0);
+        let dv = y - u * ds;
+        v += &dv;
+        w += ds.im;
+        let vector_step = largest(dv.iter()) / largest(v.iter()).max(f64::MIN_POSITIVE);
+        let at_floor = backward <= BACKWARD_TOLERANCE && vector_step > 0.5 * previous_step;
+        if settled(ds.im.abs() / w.abs(), vector_step, previous_step) || at_floor {
+            return Ok(Eigenpair { eigenvalue: Complex::new(0.0, w), vector: v });
+        }
+        previous_step = vector_step;
+    }
+    Err(ModalError::NewtonDidNotConverge {
+        iteration: "full Newton",
+        iterations: MAX_ITERATIONS,
+        step: previous_step,
+        nearest: None,
+    })
+}
+
+/// `(A + shift sum_i u_i u_i^T)^-1 f` from a solver of `A`, by the Woodbury identity
+/// `y - Z (I / shift + U^T Z)^-1 U^T y`, `y = A^-1 f`, `Z = A^-1 U` (real `u_i`, plain
+/// products): the operators with the repeated partners of the drive mode moved away.
+pub struct Moved<N: ComplexField, S> {
+    solve: S,
+    moved: Vec<DVector<N>>,
+    z: Vec<DVector<N>>,
+    capacitance: DMatrix<N>,
+}
+
+impl<N: ComplexField<RealField = f64> + Copy, S: Fn(&DVector<N>) -> DVector<N>> Moved<N, S> {
+    /// The corrected solver for `A = solve^-1` and the `u_i` (`moved`); `None` if the
+    /// capacitance matrix `I / shift + U^T Z` is singular.
+    pub fn new(solve: S, moved: &[DVector<f64>], shift: f64) -> Option<Self> {
+        let moved: Vec<DVector<N>> = moved.iter().map(|u| u.map(N::from_real)).collect();
+        let z: Vec<DVector<N>> = moved.iter().map(&solve).collect();
+        let p = moved.len();
+        let capacitance = DMatrix::from_fn(p, p, |i, j| {
+            moved[i].dot(&z[j]) + if i == j { N::from_real(shift.recip()) } else { N::zero() }
+        })
+        .try_inverse()?;
+        Some(Moved { solve, moved, z, capacitance })
+    }
+
+    /// `(A + shift U U^T)^-1 f`.
+    pub fn solve(&self, f: &DVector<N>) -> DVector<N> {
+        let y = (self.solve)(f);
+        let c = &self.capacitance * DVector::from_fn(self.moved.len(), |i, _| self.moved[i].dot(&y));
+        self.z.iter().zip(c.iter()).fold(y, |y, (z, &c)| y - z * c)
+    }
 }
 
 /// The chain operators of [`crate::assembly::chain`] at a mass flow, as [`ReducedOperators`],
@@ -262,13 +393,10 @@ impl ReducedOperators for ChainOperators<'_> {
     fn stiffness(&self, x: &DVector<f64>) -> DVector<f64> {
         self.chain.stiffness_times(x) + self.moved_times(x)
     }
-    fn dense(&self) -> Option<[DMatrix<f64>; 3]> {
-        if self.chain.dofs() > DENSE_NEWTON_DOFS {
-            return None;
-        }
-        let m = system_matrices(self.chain.elements, self.chain.transfer);
-        let moved = self.moved.iter().fold(m.stiffness, |k, u| k + u * u.transpose() * self.shift);
-        Some([m.mass, m.coriolis_per_flow * self.mass_flow, moved])
+    fn gyroscopic_solver(&self, w: f64) -> Option<ComplexSolver<'_>> {
+        let factor = self.chain.gyroscopic(w, self.mass_flow, None)?;
+        let moved = Moved::new(move |f: &DVector<C64>| factor.solve(f), self.moved, self.shift)?;
+        Some(Box::new(move |f: &DVector<C64>| moved.solve(f)))
     }
     fn residual(&self, a: &DVector<f64>, b: &DVector<f64>, w: f64) -> ([DVector<f64>; 2], [f64; 3]) {
         let ([re, im], forms) = self.chain.gyroscopic_residual(a, b, w, self.mass_flow);

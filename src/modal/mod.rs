@@ -55,3 +55,22 @@ impl ModalError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::ModalError;
+
+    /// A drive iteration that fails says which iteration, how far it got, and how close the
+    /// nearest other mode is: the closest of those given, relative to the drive frequency.
+    #[test]
+    fn a_failed_drive_iteration_names_its_step_and_the_nearest_mode() {
+        let error =
+            ModalError::NewtonDidNotConverge { iteration: "full Newton", iterations: 30, step: 2.5e-7, nearest: None };
+        let message = error.with_nearest(100.0, [150.0, 100.0005, 99.0].into_iter()).to_string();
+        for part in
+            ["full Newton stopped after 30 iterations", "relative step of 2.5e-7", "nearest other mode found is 5.0e-6"]
+        {
+            assert!(message.contains(part), "{part:?} missing from: {message}");
+        }
+    }
+}

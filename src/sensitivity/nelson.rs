@@ -111,7 +111,7 @@ impl<'a> Reduced<'a> {
     }
 
     fn complex_factor(&self) -> Option<&ChainFactor<C64>> {
-        self.complex.get_or_init(|| self.chain.gyroscopic(self.omega, self.mass_flow, self.pivot)).as_ref()
+        self.complex.get_or_init(|| self.chain.gyroscopic(self.omega, self.mass_flow, Some(self.pivot))).as_ref()
     }
 
     /// `x` with `A_r x = f` (zero at the pivot).
@@ -425,7 +425,7 @@ mod tests {
             let chain = state.chain();
             let omega = state.pair.eigenvalue.im;
             let reduced = Reduced::new(chain, omega, flow, 0).expect("regular");
-            let complex = chain.gyroscopic(omega, flow, 0).expect("regular");
+            let complex = chain.gyroscopic(omega, flow, Some(0)).expect("regular");
             let n = chain.dofs();
             let f = DVector::from_fn(n, |i, _| Complex::new((i as f64 * 0.7).sin(), (i as f64 * 1.3).cos()));
             // The residual of A_r x = f (the pivot row aside), relative to f: the two solutions
