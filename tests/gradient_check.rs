@@ -543,3 +543,27 @@ fn gradcheck_warns_of_the_design_as_analyze_does() {
     assert!(analyze.contains(kink), "{analyze}");
     assert!(check.contains(&format!("warning: {}: the {kink}", file.display())), "{check}");
 }
+
+/// A chord skew of rounding passes on a fine planar U: the skew of a circular arc is 0, its
+/// chords carry the rounding of its nodes' positions over the element length (1.3e-13 rad at 512
+/// elements of a 1.3 m U, where the floor of 4 machine epsilons of a radian is 9e-16), and the
+/// differences by the bend radius read that rounding as a rate of 1.1e-10 rad/m: the row failed
+/// with both exact rates at 2e-13. The skew's rounding scale is now the tube's size over its
+/// shortest element.
+#[test]
+fn a_chord_skew_of_rounding_passes_on_a_fine_planar_tube() {
+    let text = common::fixture_text()
+        .replacen("elements = 2\n", "elements = 76\n", 1)
+        .replacen("radius = 0.15", "radius = 0.3", 1)
+        .replacen("elements = 12", "elements = 360", 1)
+        .replacen("length = 0.45", "length = 0.2", 2)
+        .replacen("elements = 2\n", "elements = 76\n", 1)
+        .replacen("nodes = [2, 14]", "nodes = [76, 436]", 1);
+    let tube = coriolis::parse_tube(&text, "wide_u_512.toml").expect("valid");
+    assert_eq!(tube.path.mesh().nodes.len(), 513, "the tube of the audit");
+    let parameter = Parameter::parse("segment.1.radius", &tube).expect("name");
+    let check = gradient_check(&tube, &[parameter], &[Criterion::ElementSkew], &mut |_| ()).expect("check runs");
+    let row = &check.rows[0];
+    assert!(check.nominal[0].value.abs() < 1e-11, "the skew is rounding: {:?}", check.nominal[0]);
+    assert!(row.pass, "{row:?}");
+}

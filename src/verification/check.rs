@@ -105,14 +105,35 @@ fn turned_tube(tube: &Tube<f64>, k: usize) -> Tube<f64> {
     turned
 }
 
-/// The size below which a criterion's value is rounding whatever the value: the tube's `size`
-/// for a position or length, a radian for an angle (a skew of 0 built from chords of positions
-/// carries their rounding, a few 1e-16 rad), 1 for a ratio, none for the rest.
-fn natural_size(criterion: Criterion, size: f64) -> f64 {
-    match criterion.unit() {
-        "m" => size,
-        "1" | "rad" => 1.0,
-        _ => 0.0,
+/// The sizes below which a criterion's value is rounding whatever the value.
+#[derive(Clone, Copy, Debug)]
+struct Scales {
+    /// The tube's size (m): a position's or a length's.
+    size: f64,
+    /// The tube's size over its shortest element (rad): an angle built from the difference of
+    /// two positions over an element, an element's chord skew (0 on an arc), carries the
+    /// positions' rounding over the element's length (1e-13 rad on a 512-element U of 1.3 m).
+    chord_angle: f64,
+}
+
+impl Scales {
+    /// The scales of an analysed mesh.
+    fn of(analysis: &Analysis) -> Self {
+        let size = analysis.mesh.size();
+        let shortest = analysis.element_lengths.iter().copied().fold(f64::INFINITY, f64::min);
+        Scales { size, chord_angle: (size / shortest).max(1.0) }
+    }
+
+    /// The size below which `criterion`'s value is rounding: the tube's size for a position or
+    /// length, [`Scales::chord_angle`] for the chord skew, a radian for another angle (the
+    /// triads' turn), 1 for a ratio, none for the rest.
+    fn natural(&self, criterion: Criterion) -> f64 {
+        match (criterion, criterion.unit()) {
+            (Criterion::ElementSkew, _) => self.chord_angle,
+            (_, "m") => self.size,
+            (_, "1" | "rad") => 1.0,
+            _ => 0.0,
+        }
     }
 }
 
@@ -131,16 +152,13 @@ fn rounding_of(
     tube: &Tube<f64>,
     probes: &[Probe],
     selection: &Selection,
-    size: f64,
+    scales: Scales,
 ) -> Result<Vec<f64>, AnalysisError> {
     let options = check_options(tube);
     let base = analyze_mesh_converged(tube, tube.path.mesh(), &options)?;
     let base = probe_values(probes, &base, selection, tube);
-    let mut delta: Vec<f64> = probes
-        .iter()
-        .zip(&base)
-        .map(|(p, v)| 4.0 * f64::EPSILON * v.abs().max(natural_size(p.criterion, size)))
-        .collect();
+    let mut delta: Vec<f64> =
+        probes.iter().zip(&base).map(|(p, v)| 4.0 * f64::EPSILON * v.abs().max(scales.natural(p.criterion))).collect();
     for k in 1..=12 {
         let a = if k <= 8 {
             analyze_mesh_converged(tube, ulp_tube(tube, k).path.mesh(), &options)?
@@ -159,7 +177,7 @@ fn rounding_of(
 pub fn rounding_level(tube: &Tube<f64>) -> Result<(f64, f64), AnalysisError> {
     let analysis = analyze_mesh_converged(tube, tube.path.mesh(), &check_options(tube))?;
     let probes = [Criterion::Omega, Criterion::Sensitivity].map(|criterion| Probe { criterion, member: 0 });
-    let delta = rounding_of(tube, &probes, &Selection::of(&analysis), 1.0)?;
+    let delta = rounding_of(tube, &probes, &Selection::of(&analysis), Scales { size: 1.0, chord_angle: 1.0 })?;
     Ok((delta[0], delta[1]))
 }
 
@@ -288,8 +306,8 @@ pub fn gradient_check(
             _ => skipped.push(criterion.name()),
         }
     }
-    let size = analysis.mesh.size();
-    let rounding = rounding_of(tube, &probes, &selection, size)?;
+    let scales = Scales::of(&analysis);
+    let rounding = rounding_of(tube, &probes, &selection, scales)?;
     let values = probe_values(&probes, &analysis, &selection, tube);
     let nominal = probes
         .iter()
@@ -332,7 +350,7 @@ pub fn gradient_check(
         let first: Vec<Option<f64>> = (0..probes.len())
             .zip(difference.noise(&values))
             .map(|(i, noise)| {
-                let magnitude = values[i].abs().max(natural_size(probes[i].criterion, size));
+                let magnitude = values[i].abs().max(scales.natural(probes[i].criterion));
                 (noise <= SAMPLED_ROUNDING_LIMIT * magnitude).then_some(rounding[i].max(noise))
             })
             .collect();
@@ -385,7 +403,7 @@ pub fn gradient_check(
                 hand_rounding: scatter[i],
                 imprecise: scatter[i] > DIFFERENCE_TOLERANCE * d.abs()
                     && d.abs()
-                        > SIGNIFICANT_RATE * values[i].abs().max(natural_size(probes[i].criterion, size))
+                        > SIGNIFICANT_RATE * values[i].abs().max(scales.natural(probes[i].criterion))
                             / scale(parameter, tube),
             }
         };
