@@ -32,8 +32,10 @@ const MAX_ITERATIONS: usize = 30;
 const STEP_TOLERANCE: f64 = 1e-13;
 /// Relative step below which a step that no longer shrinks counts as converged (rounding noise).
 const STALL_LEVEL: f64 = 1e-9;
-/// Normwise backward error `||A(s) v|| / ((||K|| + |s| ||C|| + |s|^2 ||M||) ||v||)` (infinity
-/// norms) at which full Newton's iterate is an exact eigenpair of matrices perturbed by this
+/// Normwise backward error `||A(s) v|| / ((||K|| + |s| ||C|| + |s|^2 ||M||) ||v||)` (largest
+/// moduli of the vectors; the matrices' infinity norms in [`refine`], their 2-norm estimates of
+/// [`ReducedOperators::norms`] in [`full_newton`]) at which an iterate is an exact eigenpair of
+/// matrices perturbed by about this
 /// relative amount: when its steps stop shrinking there, they are rounding noise amplified by
 /// the eigenvector's condition (a mode a few 1e-6 of the frequency away moves it by 1e-8 per
 /// ulp of the matrices), and no iteration in f64 would do better.
