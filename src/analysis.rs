@@ -482,7 +482,9 @@ fn chain_solution(
     let operators = ChainOperators { chain: *chain, mass_flow: tube.fluid.mass_flow, moved: &moved, shift };
     // The other modes found, and the next Ritz frequency beyond them, for a failure's message.
     let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w).chain([next.sqrt()]);
-    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))
+    let start = at_rest(omega0, &rest_shape);
+    let iterated = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start);
+    let pair = counted_if_failed(tube, chain, &partners, &start, iterated)
         .map_err(|e| e.with_nearest(omega0, others.filter(|w| w.is_finite())))?;
     let modes = aligned(modes, index, &rest_shape, &partners);
     Ok(Some(Solution { modes, pair, partners, shapes_converged }))
@@ -496,8 +498,10 @@ const DRIVE_ORDER_SHIFT: f64 = 1e-6;
 /// Confirm that the drive pair is drive mode `J` of the flowing tube, the `J`-th of its
 /// frequencies (the gyroscopic Sturm count finds `J - 1` below it), once the flow has shifted
 /// it by more than [`DRIVE_ORDER_SHIFT`]: a flow that couples the modes strongly can take the
-/// iteration from the undamped mode to another eigenpair. Not counted with a repeated drive
-/// frequency, whose iteration runs on the operators with the partners moved away.
+/// iteration from the undamped mode to another eigenpair. With a repeated drive frequency, whose
+/// iteration runs on the operators with its `p` partners moved away (a straight tube, whose
+/// planes the flow does not couple: the repeated frequency stays repeated), `J - 1 - p` to
+/// `J - 1 + p` below it.
 fn confirm_drive_order(
     tube: &Tube<f64>,
     chain: &ChainSystem<'_, f64>,
@@ -505,12 +509,16 @@ fn confirm_drive_order(
 ) -> Result<(), AnalysisError> {
     let mode = tube.drive_mode;
     let (start, omega) = (solution.modes.omegas[mode - 1], solution.pair.eigenvalue.im.abs());
-    if !solution.partners.is_empty() || (omega / start - 1.0).abs() <= DRIVE_ORDER_SHIFT {
+    if (omega / start - 1.0).abs() <= DRIVE_ORDER_SHIFT {
         return Ok(());
     }
     let mass_flow = tube.fluid.mass_flow;
+    let p = solution.partners.len();
+    let expected = (mode - 1).saturating_sub(p)..=mode - 1 + p;
     match chain.gyroscopic_frequencies_below(omega * (1.0 - 1e-9), mass_flow) {
-        Some(below) if below != mode - 1 => Err(AnalysisError::DriveModeLost { mass_flow, mode, start, omega, below }),
+        Some(below) if !expected.contains(&below) => {
+            Err(AnalysisError::DriveModeLost { mass_flow, mode, start, omega, below })
+        }
         _ => Ok(()),
     }
 }
@@ -532,6 +540,27 @@ fn coriolis_mode(chain: &ChainSystem<'_, f64>, solution: &Solution, others: &[us
     let left_out = b.dot(&m_b) - listed;
     let best = others.iter().copied().max_by(|&a, &c| share(a).total_cmp(&share(c)))?;
     (share(best) >= left_out).then_some(best)
+}
+
+/// The drive iteration's pair, or, where it failed and the drive frequency is not repeated,
+/// the drive mode's pair by counting ([`gyroscopic::counted_drive_eigenpair`] from `start`);
+/// the iteration's error if that fails too.
+fn counted_if_failed(
+    tube: &Tube<f64>,
+    chain: &ChainSystem<'_, f64>,
+    partners: &[DVector<f64>],
+    start: &Eigenpair<f64>,
+    iterated: Result<Eigenpair<f64>, ModalError>,
+) -> Result<Eigenpair<f64>, ModalError> {
+    match iterated {
+        Err(failure) if partners.is_empty() => {
+            match gyroscopic::counted_drive_eigenpair(chain, tube.fluid.mass_flow, tube.drive_mode, start) {
+                Some(Ok(pair)) => Ok(pair),
+                _ => Err(failure),
+            }
+        }
+        iterated => iterated,
+    }
 }
 
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
@@ -560,8 +589,10 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     };
     let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
     let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w);
-    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &at_rest(omega0, &rest_shape))
-        .map_err(|e| e.with_nearest(omega0, others))?;
+    let start = at_rest(omega0, &rest_shape);
+    let iterated = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start);
+    let pair =
+        counted_if_failed(tube, chain, &partners, &start, iterated).map_err(|e| e.with_nearest(omega0, others))?;
     Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners, shapes_converged: Vec::new() })
 }
 
@@ -720,7 +751,21 @@ fn solve(
         }
         None => (Solver::Dense, dense_solution(tube, &chain, wanted)?),
     };
-    confirm_drive_order(tube, &chain, &solution)?;
+    let mut solution = solution;
+    if let Err(lost) = confirm_drive_order(tube, &chain, &solution) {
+        // The iteration from rest ended on another eigenpair: count to the drive mode instead.
+        let mode = tube.drive_mode;
+        let start = at_rest(solution.modes.omegas[mode - 1], &solution.modes.shapes.column(mode - 1).into_owned());
+        let counted = solution
+            .partners
+            .is_empty()
+            .then(|| gyroscopic::counted_drive_eigenpair(&chain, tube.fluid.mass_flow, mode, &start));
+        match counted.flatten() {
+            Some(Ok(pair)) => solution.pair = pair,
+            _ => return Err(lost),
+        }
+        confirm_drive_order(tube, &chain, &solution)?;
+    }
     let modes = &solution.modes;
     let (planar, reference_axis) = match mesh.planarity() {
         Planarity::Planar(normal) => (true, normal),

@@ -25,7 +25,7 @@ fn utube_size_bend_clearance_and_mode_separation() {
     assert!((1500.0..1560.0).contains(&omega));
     assert!(common::relative(c.frequency_ratio.expect("ratio"), omega / a.omega) < 1e-12);
     let nearest = c.nearest_mode_distance.expect("distance");
-    assert!(common::relative(nearest, (a.modes[1].omega - a.omega) / a.omega) < 1e-12);
+    assert!(common::relative(nearest, (a.modes[1].omega - a.modes[0].omega) / a.modes[0].omega) < 1e-12);
     // Each of the bend's 12 elements turns its triads by 180/12 = 15 degrees; the legs by none.
     let turn = c.value(coriolis::design::Criterion::ElementTurn);
     assert!((turn - 15f64.to_radians()).abs() < 1e-14, "element turn {turn}");
@@ -69,6 +69,21 @@ fn the_mode_separation_sees_the_mode_above_the_drive_mode() {
     let a = analyze_mesh(&tube, tube.path.mesh(), &Options { mode_count: 1 }).expect("analysis");
     assert_eq!(a.modes.len(), 1);
     assert!(criteria(&tube, &a, tube.fluid.mass_flow).nearest_mode_distance.is_none());
+}
+
+/// The mode separation is the distance of the undamped modes, whatever the flow: at 300 kg/s
+/// the U's drive frequency has fallen 4 % below its undamped one, and the separation from the
+/// flowing frequency read 4 % too much (a nearly straight tube whose planes are 4e-6 apart
+/// showed 1.7 % and no warning at such a flow).
+#[test]
+fn the_mode_separation_is_the_undamped_modes_distance_at_any_flow() {
+    let mut tube = common::fixture();
+    tube.fluid.mass_flow = 300.0;
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let rest = a.modes[0].omega;
+    assert!(common::relative(a.omega, rest) > 1e-2, "the flow must move omega: {} against {rest}", a.omega);
+    let nearest = criteria(&tube, &a, tube.fluid.mass_flow).nearest_mode_distance.expect("distance");
+    assert!(common::relative(nearest, (a.modes[1].omega - rest) / rest) < 1e-12, "{nearest}");
 }
 
 #[test]

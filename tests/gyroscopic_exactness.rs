@@ -9,7 +9,7 @@ use coriolis::assembly::ChainSystem;
 use coriolis::modal::gyroscopic::{drive_eigenpair, drive_shift, refine, ChainOperators, DenseOperators, Eigenpair};
 use coriolis::modal::undamped::undamped_modes;
 use faer::{c64, Mat, Side};
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, Vector3};
 
 /// All |omega| of the gyroscopic problem, ascending, by a dense Hermitian eigen solve.
 fn hermitian_frequencies(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -> Vec<f64> {
@@ -113,24 +113,74 @@ fn the_gyroscopic_sturm_count_numbers_the_frequencies_of_the_flowing_tube() {
 }
 
 /// Past the flow at which the drive iteration from the undamped mode still finds the drive
-/// mode, `analyze` refuses the pair it found (another mode of the flowing tube, above the
-/// first) instead of reporting it as the drive mode; below it, the drive frequency is the
-/// lowest of the dense Hermitian solve.
+/// mode, the iteration ends on another eigenpair of the flowing tube (above the first at
+/// 2000 kg/s); the drive mode is then found by counting (the gyroscopic Sturm count brackets the
+/// lowest frequency, inverse iteration and full Newton give its pair): at 1000 kg/s, where the
+/// iteration still finds it, and at 2000 kg/s, where it used to be refused, omega is the lowest
+/// frequency of the dense Hermitian solve.
 #[test]
-fn a_flow_that_loses_the_drive_mode_is_refused() {
+fn a_flow_that_loses_the_drive_mode_is_counted_to_it() {
     let mut tube = common::fixture();
-    tube.fluid.mass_flow = 1000.0;
-    let found = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 1 }).expect("1000 kg/s");
-    let s = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial).expect("reduction").matrices;
-    let lowest = hermitian_frequencies(&s.mass, &(&s.coriolis_per_flow * 1000.0), &s.stiffness)[0];
-    assert!(common::relative(found.omega, lowest) < 1e-10, "{} vs {lowest}", found.omega);
-    tube.fluid.mass_flow = 2000.0;
-    match coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 1 }) {
-        Err(coriolis::analysis::AnalysisError::DriveModeLost { mode: 1, below, omega, .. }) => {
-            assert!(below > 0, "{below} frequencies below {omega}");
-        }
-        other => panic!("2000 kg/s: expected the drive mode to be refused, got {other:?}"),
+    for flow in [1000.0, 2000.0] {
+        tube.fluid.mass_flow = flow;
+        let found = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 1 })
+            .unwrap_or_else(|e| panic!("{flow} kg/s: {e}"));
+        let s = reduced_system(&tube.path.mesh(), &tube.material, &tube.fluid, tube.axial).expect("reduction");
+        let m = s.matrices;
+        let lowest = hermitian_frequencies(&m.mass, &(&m.coriolis_per_flow * flow), &m.stiffness)[0];
+        assert!(common::relative(found.omega, lowest) < 1e-10, "{flow} kg/s: {} vs {lowest}", found.omega);
     }
+}
+
+/// A nearly straight planar tube (0.4 m straights about a 0.02-degree arc) whose out-of-plane and
+/// in-plane modes are 4.4e-6 apart and exactly decoupled: at 40 kg/s the iteration from rest
+/// ended on the in-plane mode, and the tube was refused, while its mirror image gave the drive
+/// mode. Counted to it, both give the same pair.
+#[test]
+fn a_planar_tube_and_its_mirror_image_give_the_same_drive_mode_at_a_large_flow() {
+    let text = |normal: &str| {
+        format!(
+            "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+             [fluid]\ndensity = 1000.0\nmass_flow = 40.0\n\
+             [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+             [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = {normal}\n\
+             [[path.segment]]\nkind = \"straight\"\nlength = 0.4\nelements = 6\n\
+             [[path.segment]]\nkind = \"arc\"\nradius = 10.0\nangle = 0.02\nelements = 4\n\
+             [[path.segment]]\nkind = \"straight\"\nlength = 0.4\nelements = 6\n\
+             [sensors]\nnodes = [3, 13]\ndirection = [0, 0, 1]\n[model]\naxial = \"flexible\"\n"
+        )
+    };
+    let drive = |normal: &str| {
+        let tube = coriolis::parse_tube(&text(normal), "nearly_straight.toml").expect("valid tube");
+        let a = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default())
+            .unwrap_or_else(|e| panic!("normal {normal}: {e}"));
+        let apart = common::relative(a.modes[1].omega, a.modes[0].omega);
+        assert!(apart < 1e-5, "the test needs two close modes: {apart:e}");
+        (a.omega, a.sensitivity)
+    };
+    let ((omega, z), (mirrored_omega, mirrored_z)) = (drive("[1, 0, 0]"), drive("[-1, 0, 0]"));
+    assert!(common::relative(omega, mirrored_omega) < 1e-12, "{omega} against the mirror's {mirrored_omega}");
+    assert!(common::relative(z, mirrored_z) < 1e-9, "{z} against the mirror's {mirrored_z}");
+}
+
+/// A straight tube's repeated drive frequency at a flow far beyond any meter's (398 kg/s through
+/// 18 mm): the iteration from rest ended at 53955 rad/s, on a mode with 29 frequencies below it,
+/// and that was printed as the drive mode, because the count that confirms the drive mode was
+/// skipped for a repeated frequency. It is counted now (the partner plane may lie on either
+/// side), and the pair refused.
+#[test]
+fn a_repeated_drive_frequency_lost_by_the_flow_is_refused() {
+    let mut tube = common::straight_tube(1.0, 16, Vector3::y());
+    tube.fluid.mass_flow = 398.1072;
+    match coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default()) {
+        Err(coriolis::analysis::AnalysisError::DriveModeLost { below, omega, .. }) => {
+            assert!(below > 1, "{below} frequencies below {omega}");
+        }
+        other => panic!("expected the lost drive mode to be refused, got {other:?}"),
+    }
+    tube.fluid.mass_flow = 1.0;
+    let a = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default()).expect("1 kg/s");
+    assert!(a.drive_repeated, "the test needs a repeated drive frequency");
 }
 
 /// An imperfect straight tube (its middle node 0.1 mm off the line, its quarter node 0.03 mm
@@ -180,4 +230,44 @@ fn a_close_partner_mode_leaves_full_newton_at_its_rounding_floor() {
         let off = (rise - predicted).abs() / predicted.abs();
         assert!(off < 1e-2, "{elements} elements: z rises {rise:e}, Q^2 predicts {predicted:e}");
     }
+}
+
+/// A nearly straight spatial tube (two 0.01-degree arcs of 1 km radius, the second rolled by 90
+/// degrees) has its two lowest modes 1.4e-6 apart, and at 50 kg/s the flow mixes them: full
+/// Newton's steps halve from order 1 for a dozen iterations. On 640 elements the backward error
+/// was already below its tolerance there (the norm of `K` grows as the elements shorten), and
+/// an iterate far from any eigenpair was printed: z = 0.23 rad s/kg against 8.05e-3. The
+/// rounding floor is now taken only at steps below 1e-4; 80 and 640 elements agree.
+#[test]
+fn a_fine_mesh_does_not_pass_off_a_mixture_of_two_close_modes_as_the_drive_mode() {
+    let text = |per_segment: usize| {
+        let straight = format!("[[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = {per_segment}\n");
+        let arc = |roll: f64| {
+            format!(
+                "[[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = {roll}\nelements = {per_segment}\n"
+            )
+        };
+        format!(
+            "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+             [fluid]\ndensity = 1000.0\nmass_flow = 50.0\n\
+             [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+             [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
+             {straight}{}{straight}{}{straight}\
+             [sensors]\nnodes = [{per_segment}, {}]\ndirection = [1, 0, 0]\n[model]\naxial = \"flexible\"\n",
+            arc(0.0),
+            arc(90.0),
+            4 * per_segment
+        )
+    };
+    let drive = |per_segment: usize| {
+        let tube = coriolis::parse_tube(&text(per_segment), "nearly_straight_spatial.toml").expect("valid tube");
+        coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 2 })
+            .unwrap_or_else(|e| panic!("{per_segment} elements a segment: {e}"))
+    };
+    let (coarse, fine) = (drive(16), drive(128));
+    let apart = common::relative(coarse.modes[1].omega, coarse.modes[0].omega);
+    assert!(apart < 1e-5, "the test needs two close modes: {apart:e}");
+    assert!(common::relative(fine.omega, coarse.omega) < 1e-7, "omega {} against {}", fine.omega, coarse.omega);
+    let z = common::relative(fine.sensitivity, coarse.sensitivity);
+    assert!(z < 1e-6, "z {} against {}: {z:e} apart", fine.sensitivity, coarse.sensitivity);
 }

@@ -45,7 +45,9 @@ pub enum Criterion {
     ModeOmega(usize),
     /// `frequency_ratio`: the Coriolis mode's frequency over the drive frequency.
     FrequencyRatio,
-    /// `mode_separation`: `min |omega_j / omega - 1|` over the other listed modes.
+    /// `mode_separation`: `min |omega_j / omega_d - 1|` over the other listed modes, `omega_d`
+    /// the drive mode's own undamped frequency (the others' are undamped too: at a large flow the
+    /// drive frequency `omega` moves away from them while the modes keep their distance).
     ModeSeparation,
     /// `envelope.min.X`: least centreline coordinate along axis X, m.
     EnvelopeMin(usize),
@@ -270,7 +272,7 @@ impl Criterion {
             FrequencyRatio => s.coriolis.map_or_else(infinite, |j| m.modes[j] / m.omega),
             ModeSeparation => {
                 let j = if k < s.drive { k } else { k + 1 };
-                (m.modes[j] / m.omega - T::one()).abs()
+                (m.modes[j] / m.modes[s.drive] - T::one()).abs()
             }
             EnvelopeMin(a) | EnvelopeMax(a) => m.samples[k][a],
             Extent(a) => {

@@ -26,8 +26,9 @@ pub struct Eigenpair<T: Real> {
     pub vector: DVector<Complex<T>>,
 }
 
-/// Largest number of Newton iterations before giving up.
-const MAX_ITERATIONS: usize = 30;
+/// Largest number of Newton iterations before giving up (near a nearly double root full Newton
+/// can wander for 25 before it converges).
+const MAX_ITERATIONS: usize = 50;
 /// Relative step size below which the iteration has converged.
 const STEP_TOLERANCE: f64 = 1e-13;
 /// Relative step below which a step that no longer shrinks counts as converged (rounding noise).
@@ -40,6 +41,21 @@ const STALL_LEVEL: f64 = 1e-9;
 /// the eigenvector's condition (a mode a few 1e-6 of the frequency away moves it by 1e-8 per
 /// ulp of the matrices), and no iteration in f64 would do better.
 const BACKWARD_TOLERANCE: f64 = 1e-13;
+
+/// Largest relative step of the eigenvector that [`at_rounding_floor`] accepts: above the floors
+/// seen (1e-8 on a 1 m tube of 32 elements whose two bending planes are 5e-6 apart, 1e-6 on a
+/// nearly straight tube of 2000 elements whose planes are 1.4e-6 apart), and far below the steps
+/// of an iteration still on its way (near a nearly double root, where the flow mixes two close
+/// modes, full Newton's steps halve from order 1, or wander at 1e-2 and more, at a backward
+/// error that on a fine mesh is already below [`BACKWARD_TOLERANCE`]: the norms of `K` grow as
+/// the elements shorten).
+const FLOOR_STEP: f64 = 1e-4;
+
+/// Whether a Newton iteration has reached its rounding floor: a step below [`FLOOR_STEP`] that
+/// no longer shrinks, from an iterate whose backward error is at most [`BACKWARD_TOLERANCE`].
+fn at_rounding_floor(backward: f64, vector_step: f64, previous_step: f64) -> bool {
+    backward <= BACKWARD_TOLERANCE && vector_step <= FLOOR_STEP && vector_step > 0.5 * previous_step
+}
 
 /// `|z|` of the value part.
 fn modulus<T: Real>(z: &Complex<T>) -> f64 {
@@ -70,8 +86,8 @@ fn largest<'a, T: Real>(x: impl Iterator<Item = &'a Complex<T>>) -> f64 {
 /// Refine `guess` to the eigenpair of `(s^2 M + s C + K) v = 0` nearest to it.
 ///
 /// Converged: relative steps at rounding level, or steps that stop shrinking either below
-/// `STALL_LEVEL` or from an iterate whose backward error is at most `BACKWARD_TOLERANCE` (the
-/// rounding floor of an ill-conditioned eigenvector, a close partner mode).
+/// `STALL_LEVEL` or at [`at_rounding_floor`] (the rounding floor of an ill-conditioned
+/// eigenvector, a close partner mode).
 pub fn refine<T: Real>(
     mass: &DMatrix<T>,
     damping: &DMatrix<T>,
@@ -107,8 +123,8 @@ pub fn refine<T: Real>(
         }
         let vector_step = largest(step.rows(0, n).iter()) / largest(v.iter()).max(f64::MIN_POSITIVE);
         let value_step = modulus(&step[n]) / modulus(&s).max(f64::MIN_POSITIVE);
-        let at_floor = backward <= BACKWARD_TOLERANCE && vector_step > 0.5 * previous_step;
-        converged = settled(value_step, vector_step, previous_step) || at_floor;
+        converged =
+            settled(value_step, vector_step, previous_step) || at_rounding_floor(backward, vector_step, previous_step);
         previous_step = vector_step;
     }
     Err(ModalError::NewtonDidNotConverge {
@@ -317,8 +333,8 @@ pub fn full_newton(
         v += &dv;
         w += ds.im;
         let vector_step = largest(dv.iter()) / largest(v.iter()).max(f64::MIN_POSITIVE);
-        let at_floor = backward <= BACKWARD_TOLERANCE && vector_step > 0.5 * previous_step;
-        if settled(ds.im.abs() / w.abs(), vector_step, previous_step) || at_floor {
+        let value_step = ds.im.abs() / w.abs();
+        if settled(value_step, vector_step, previous_step) || at_rounding_floor(backward, vector_step, previous_step) {
             return Ok(Eigenpair { eigenvalue: Complex::new(0.0, w), vector: v });
         }
         previous_step = vector_step;
@@ -329,6 +345,71 @@ pub fn full_newton(
         step: previous_step,
         nearest: None,
     })
+}
+
+/// Relative width to which [`counted_drive_eigenpair`] brackets the frequency.
+const BRACKET_WIDTH: f64 = 1e-13;
+
+/// Relative offset of the inverse iteration's shift from the bracketed frequency in
+/// [`counted_drive_eigenpair`]: it keeps `A(i w)` regular and still damps a mode `d` away (relative)
+/// by `offset / d` per solve (1e-5 per solve for two bending planes 1e-6 apart).
+const INVERSE_OFFSET: f64 = 1e-11;
+
+/// The eigenpair of the `mode`-th frequency of the flowing tube (eq. 15, `s = i w`), found by
+/// counting rather than by following a mode from rest: the frequency is bracketed by the
+/// gyroscopic Sturm count ([`ChainSystem::gyroscopic_frequencies_below`], exact for a
+/// conservative system) and bisected to `BRACKET_WIDTH`, its eigenvector follows by two solves of
+/// inverse iteration from `M phi` (`phi` the real part of `start`, the mode at rest) at a shift
+/// `INVERSE_OFFSET` away, normalized to `v^T M v = 1` (eq. 16), and [`full_newton`] polishes the
+/// pair. O(n) per count; the fallback where the iteration from rest ends on another eigenpair (a
+/// close mode that the flow moves past the drive mode, or a Newton path that wanders between two
+/// close modes). `None` if no bracket is found or a count meets a singular pivot.
+pub fn counted_drive_eigenpair(
+    chain: &ChainSystem<'_, f64>,
+    mass_flow: f64,
+    mode: usize,
+    start: &Eigenpair<f64>,
+) -> Option<Result<Eigenpair<f64>, ModalError>> {
+    let below = |w: f64| chain.gyroscopic_frequencies_below(w, mass_flow);
+    let w0 = start.eigenvalue.im.abs();
+    let (mut lo, mut hi) = (w0, w0);
+    for _ in 0..200 {
+        if below(lo)? < mode {
+            break;
+        }
+        lo *= 0.9;
+    }
+    for _ in 0..200 {
+        if below(hi)? >= mode {
+            break;
+        }
+        hi *= 1.1;
+    }
+    if below(lo)? >= mode || below(hi)? < mode {
+        return None;
+    }
+    while hi - lo > BRACKET_WIDTH * hi {
+        let middle = 0.5 * (lo + hi);
+        if below(middle)? >= mode {
+            hi = middle;
+        } else {
+            lo = middle;
+        }
+    }
+    let w = 0.5 * (lo + hi);
+    let operators = ChainOperators { chain: *chain, mass_flow, moved: &[], shift: 0.0 };
+    let solve = operators.gyroscopic_solver(w * (1.0 + INVERSE_OFFSET))?;
+    let mass = |x: &DVector<C64>| {
+        let (re, im) = (operators.mass(&x.map(|c| c.re)), operators.mass(&x.map(|c| c.im)));
+        re.zip_map(&im, Complex::new)
+    };
+    let mut v = start.vector.map(|c| Complex::new(c.re, 0.0));
+    for _ in 0..2 {
+        let scale = largest(v.iter());
+        v = solve(&mass(&v.unscale(scale)));
+    }
+    let norm = v.dot(&mass(&v)).sqrt();
+    Some(full_newton(&operators, v.map(|c| c / norm), w))
 }
 
 /// `(A + shift sum_i u_i u_i^T)^-1 f` from a solver of `A`, by the Woodbury identity

@@ -25,9 +25,9 @@ pub enum ModalError {
     /// The drive eigenpair iteration did not converge.
     #[error(
         "the drive eigenpair did not converge: {iteration} stopped after {iterations} iterations at a relative \
-         step of {step:.1e}; likely a frequency repeated or very close to the drive frequency, which the flow \
-         couples to it, or the rounding floor of a very fine mesh{}",
-        nearest.map_or(String::new(), |d| format!(" (the nearest other mode found is {d:.1e} of the drive frequency away)"))
+         step of {step:.1e} (and, unless the drive frequency is repeated, counting to the drive mode's frequency did \
+         not find it either); {}",
+        likely_cause(*nearest)
     )]
     NewtonDidNotConverge {
         /// Which iteration: the simplified Newton iteration on the chain, or full Newton.
@@ -39,6 +39,28 @@ pub enum ModalError {
         /// `min |omega_j / omega - 1|` over the other modes found, if the caller knows them.
         nearest: Option<f64>,
     },
+}
+
+/// Below this distance of the nearest other mode (relative), a failed drive iteration is put
+/// down to that mode.
+const CLOSE_MODE: f64 = 1e-3;
+
+/// The likely cause of a failed drive iteration, from the distance of the nearest other mode.
+fn likely_cause(nearest: Option<f64>) -> String {
+    match nearest {
+        Some(d) if d < CLOSE_MODE => format!(
+            "likely the mode {d:.1e} of the drive frequency away, which the flow couples to it (a gyroscopic pair), \
+             or the rounding floor of a very fine mesh"
+        ),
+        Some(d) => format!(
+            "the nearest other mode found is {d:.1e} of the drive frequency away, so likely a flow that couples the \
+             modes far more than the small-flow model allows (see its `v^2 term dropped` estimate), or the \
+             rounding floor of a very fine mesh"
+        ),
+        None => "likely a frequency very close to the drive frequency, which the flow couples to it, a flow far \
+                 beyond the small-flow model, or the rounding floor of a very fine mesh"
+            .into(),
+    }
 }
 
 impl ModalError {
@@ -66,11 +88,17 @@ mod tests {
     fn a_failed_drive_iteration_names_its_step_and_the_nearest_mode() {
         let error =
             ModalError::NewtonDidNotConverge { iteration: "full Newton", iterations: 30, step: 2.5e-7, nearest: None };
-        let message = error.with_nearest(100.0, [150.0, 100.0005, 99.0].into_iter()).to_string();
+        let message = error.clone().with_nearest(100.0, [150.0, 100.0005, 99.0].into_iter()).to_string();
         for part in
-            ["full Newton stopped after 30 iterations", "relative step of 2.5e-7", "nearest other mode found is 5.0e-6"]
+            ["full Newton stopped after 30 iterations", "relative step of 2.5e-7", "the mode 5.0e-6 of the drive"]
         {
             assert!(message.contains(part), "{part:?} missing from: {message}");
         }
+        // A mode 77 % away is no close partner: the flow is named instead.
+        let message = error.with_nearest(100.0, [177.0].into_iter()).to_string();
+        for part in ["nearest other mode found is 7.7e-1", "small-flow model"] {
+            assert!(message.contains(part), "{part:?} missing from: {message}");
+        }
+        assert!(!message.contains("gyroscopic pair"), "{message}");
     }
 }
