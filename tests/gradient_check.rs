@@ -567,3 +567,28 @@ fn a_chord_skew_of_rounding_passes_on_a_fine_planar_tube() {
     assert!(check.nominal[0].value.abs() < 1e-11, "the skew is rounding: {:?}", check.nominal[0]);
     assert!(row.pass, "{row:?}");
 }
+
+/// The differences by an arc's angle step a thousandth of the angle where it is below 1 rad: a
+/// nearly straight tube's arc of 0.01 degrees (1.7e-4 rad) was stepped by 1e-3 rad, through
+/// zero, and its bend radius and chord skew failed against the exact rates (by 6 times).
+#[test]
+fn a_tiny_arc_angle_is_differenced_on_its_own_scale() {
+    let text = "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+                [fluid]\ndensity = 1000.0\nmass_flow = 0.1\n\
+                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+                [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
+                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nelements = 4\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
+                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = 90.0\nelements = 4\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
+                [sensors]\nnodes = [4, 16]\ndirection = [1, 0, 0]\n";
+    let tube = coriolis::parse_tube(text, "nearly_straight.toml").expect("valid");
+    let parameter = Parameter::parse("segment.1.angle", &tube).expect("name");
+    let criteria = [Criterion::BendRadius, Criterion::ElementSkew, Criterion::Omega];
+    let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
+    assert!(check.rows[0].fd_step < 1e-6, "the step is the angle's: {}", check.rows[0].fd_step);
+    for row in &check.rows {
+        assert!(row.pass, "{row:?}");
+    }
+}

@@ -1,7 +1,7 @@
 //! Central finite differences of the production f64 analysis, the third, formula-free check.
 
 use crate::analysis::{analyze_mesh_converged, Analysis, AnalysisError, Options};
-use crate::sensitivity::Parameter;
+use crate::sensitivity::{Dimension, Parameter};
 use crate::tube::Tube;
 
 /// Relative step of the central differences. With the Richardson extrapolation of
@@ -16,10 +16,14 @@ pub const RELATIVE_STEP: f64 = 1e-3;
 /// The step used for a parameter: `RELATIVE_STEP` times the scale over which the shape changes
 /// with it: the shorter of its two elements for a node position, the wall `d_o - d_i` (or the
 /// diameter, if smaller) for a diameter (a thin wall's area and stiffness change on the scale
-/// of the wall, not of the diameter), the value for lengths and radii, and 1 rad for angles
-/// and rotations.
+/// of the wall, not of the diameter), the value for lengths and radii, 1 rad for rolls and
+/// rotations, and the smaller of the angle and 1 rad for an arc's angle (a step of 1e-3 rad
+/// on an arc of 1e-4 rad would take it through zero).
 pub fn step(parameter: &Parameter, tube: &Tube<f64>) -> f64 {
     match *parameter {
+        Parameter::Segment { dimension: Dimension::Angle, .. } => {
+            RELATIVE_STEP * parameter.nominal(tube).abs().min(1.0)
+        }
         Parameter::NodePosition { node, .. } => RELATIVE_STEP * tube.path.mesh().shorter_chord_at(node),
         Parameter::Section { segment, .. } => {
             let segments = &tube.path.segments;
