@@ -44,6 +44,15 @@ pub enum AnalysisError {
     /// The eigen analysis failed.
     #[error(transparent)]
     Modal(#[from] ModalError),
+    /// The analysis of a design near the tube's, formed by a check (a sample of a difference
+    /// quotient, a rounding probe), failed: the tube's own analysis did not.
+    #[error("{design} could not be analysed (the tube itself could): {source}")]
+    NearbyDesign {
+        /// Which design: the parameter and the step.
+        design: String,
+        /// Why its analysis failed.
+        source: Box<AnalysisError>,
+    },
     /// The dense solver was needed for a mesh larger than [`DENSE_ELEMENT_LIMIT`].
     #[error("{elements} elements: {why} takes the dense solver, which is limited to {limit} elements (its memory grows as n^2); use a coarser mesh")]
     TooLargeForDense {
@@ -63,7 +72,9 @@ pub enum AnalysisError {
     #[error(
         "at the mass flow of {mass_flow:e} kg/s the drive iteration, started from undamped mode {mode} at \
          {start:.4} rad/s, converged to a mode at {omega:.4} rad/s that has {below} frequencies of the flowing \
-         tube below it, so it is not mode {mode}: the flow couples the modes too strongly to follow the drive \
+         tube below it, so it is not mode {mode}, and counting did not reach mode {mode} either (a repeated drive \
+         frequency, which its partner plane shares, is not counted to): the flow couples the modes too strongly to \
+         follow the drive \
          mode from rest (the model is for flows that shift the frequencies little); lower [fluid] mass_flow"
     )]
     DriveModeLost {

@@ -105,6 +105,11 @@ fn turned_tube(tube: &Tube<f64>, k: usize) -> Tube<f64> {
     turned
 }
 
+/// Wrap the failed analysis of a design near the tube's, named by `design`.
+fn nearby(design: impl FnOnce() -> String) -> impl FnOnce(AnalysisError) -> AnalysisError {
+    move |source| AnalysisError::NearbyDesign { design: design(), source: Box::new(source) }
+}
+
 /// The sizes below which a criterion's value is rounding whatever the value.
 #[derive(Clone, Copy, Debug)]
 struct Scales {
@@ -161,10 +166,14 @@ fn rounding_of(
         probes.iter().zip(&base).map(|(p, v)| 4.0 * f64::EPSILON * v.abs().max(scales.natural(p.criterion))).collect();
     for k in 1..=12 {
         let a = if k <= 8 {
-            analyze_mesh_converged(tube, ulp_tube(tube, k).path.mesh(), &options)?
+            analyze_mesh_converged(tube, ulp_tube(tube, k).path.mesh(), &options).map_err(nearby(|| {
+                format!("the rounding probe with the outer diameter {} units of its last digit up", 2 * k)
+            }))?
         } else {
             let turned = turned_tube(tube, k - 8);
-            analyze_mesh_converged(&turned, turned.path.mesh(), &options)?
+            analyze_mesh_converged(&turned, turned.path.mesh(), &options).map_err(nearby(|| {
+                format!("the rounding probe turned rigidly by {} units of the last digit", 2 * (k - 8))
+            }))?
         };
         for (d, (v, b)) in delta.iter_mut().zip(probe_values(probes, &a, selection, tube).iter().zip(&base)) {
             *d = d.max((v - b).abs());
@@ -323,9 +332,11 @@ pub fn gradient_check(
     let hand = HandRates::new(tube, &analysis, &state, flow, &checked)?;
     // The same at 4 designs a few units of the last digit away, for the scatter of the rates.
     let perturbed_tubes: Vec<Tube<f64>> = (1..=4).map(|k| ulp_tube(tube, k)).collect();
+    let scatter_design = |k: usize| move || format!("the scatter design {k} units of the last digit from the tube's");
     let perturbed = perturbed_tubes
         .iter()
-        .map(|t| analyze_with_state(tube, t.path.mesh(), &options))
+        .zip(1..)
+        .map(|(t, k)| analyze_with_state(tube, t.path.mesh(), &options).map_err(nearby(scatter_design(2 * k))))
         .collect::<Result<Vec<_>, _>>()?;
     let perturbed_hands =
         perturbed.iter().map(|(a, s)| HandRates::new(tube, a, s, flow, &checked)).collect::<Result<Vec<_>, _>>()?;
@@ -340,9 +351,13 @@ pub fn gradient_check(
     let mut rows = Vec::new();
     for (done, parameter) in parameters.iter().enumerate() {
         let h = step(parameter, tube);
+        let sample = |h: f64| {
+            move || format!("a sample of the differences along {} at +-{h:e} {}", parameter.name(), parameter.unit())
+        };
         let difference = central_difference(tube, parameter, h, &options, &|a: &Analysis| {
             probe_values(&probes, a, &selection, tube)
-        })?;
+        })
+        .map_err(nearby(sample(h)))?;
         // The rounding of the differences' own samples, measured (`Difference::noise`): an arc
         // of radius 28.6 m rebuilt under a roll moves its bend radius `l^0 / angle` by 1e-12 m,
         // 60 times what the rigid turns of the tube show. It counts only while it looks like
@@ -441,7 +456,8 @@ pub fn gradient_check(
             }
             let fd = central_difference(tube, parameter, finer, &options, &|a: &Analysis| {
                 probe_values(&probes, a, &selection, tube)
-            })?;
+            })
+            .map_err(nearby(sample(finer)))?;
             for i in resolvable {
                 checked[i] = row(i, fd.rates[i], finer, rounding[i]);
             }
@@ -462,4 +478,21 @@ pub fn gradient_check(
         progress(done + 1);
     }
     Ok(GradientCheck { nominal, skipped, rows })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A failed analysis of a design the check formed names that design and says that the tube
+    /// itself was analysed, then gives the cause (it read as if the tube had failed, with a
+    /// frequency the tube does not have).
+    #[test]
+    fn a_nearby_design_that_fails_is_named_as_such() {
+        let cause = AnalysisError::SensorAtRest { node: 4, mode: 1 };
+        let message = nearby(|| "a sample of the differences along node.4.x at +-1e-5 m".into())(cause).to_string();
+        for part in ["a sample of the differences along node.4.x", "(the tube itself could)", "node 4"] {
+            assert!(message.contains(part), "{part:?} missing from: {message}");
+        }
+    }
 }
