@@ -85,9 +85,9 @@ fn largest<'a, T: Real>(x: impl Iterator<Item = &'a Complex<T>>) -> f64 {
 
 /// Refine `guess` to the eigenpair of `(s^2 M + s C + K) v = 0` nearest to it.
 ///
-/// Converged: relative steps at rounding level, or steps that stop shrinking either below
-/// `STALL_LEVEL` or at [`at_rounding_floor`] (the rounding floor of an ill-conditioned
-/// eigenvector, a close partner mode).
+/// Converged: relative steps at rounding level, or steps that stop shrinking, either below
+/// `STALL_LEVEL` or at the rounding floor of an ill-conditioned eigenvector (a close partner
+/// mode: steps below 1e-4 at a backward error of at most 1e-13).
 pub fn refine<T: Real>(
     mass: &DMatrix<T>,
     damping: &DMatrix<T>,
