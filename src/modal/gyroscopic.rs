@@ -57,6 +57,16 @@ fn at_rounding_floor(backward: f64, vector_step: f64, previous_step: f64) -> boo
     backward <= BACKWARD_TOLERANCE && vector_step <= FLOOR_STEP && vector_step > 0.5 * previous_step
 }
 
+/// Convergence test of both full-Newton iterations: [`settled`] or [`at_rounding_floor`].
+fn newton_settled(value_step: f64, vector_step: f64, previous_step: f64, backward: f64) -> bool {
+    settled(value_step, vector_step, previous_step) || at_rounding_floor(backward, vector_step, previous_step)
+}
+
+/// The error of a full-Newton iteration that did not settle, at its last relative step.
+fn full_newton_stopped(step: f64) -> ModalError {
+    ModalError::NewtonDidNotConverge { iteration: "full Newton", iterations: MAX_ITERATIONS, step, nearest: None }
+}
+
 /// `|z|` of the value part.
 fn modulus<T: Real>(z: &Complex<T>) -> f64 {
     z.re.re().hypot(z.im.re())
@@ -123,16 +133,10 @@ pub fn refine<T: Real>(
         }
         let vector_step = largest(step.rows(0, n).iter()) / largest(v.iter()).max(f64::MIN_POSITIVE);
         let value_step = modulus(&step[n]) / modulus(&s).max(f64::MIN_POSITIVE);
-        converged =
-            settled(value_step, vector_step, previous_step) || at_rounding_floor(backward, vector_step, previous_step);
+        converged = newton_settled(value_step, vector_step, previous_step, backward);
         previous_step = vector_step;
     }
-    Err(ModalError::NewtonDidNotConverge {
-        iteration: "full Newton",
-        iterations: MAX_ITERATIONS,
-        step: previous_step,
-        nearest: None,
-    })
+    Err(full_newton_stopped(previous_step))
 }
 
 /// Largest number of simplified-Newton iterations of [`drive_eigenpair`].
@@ -334,17 +338,12 @@ pub fn full_newton(
         w += ds.im;
         let vector_step = largest(dv.iter()) / largest(v.iter()).max(f64::MIN_POSITIVE);
         let value_step = ds.im.abs() / w.abs();
-        if settled(value_step, vector_step, previous_step) || at_rounding_floor(backward, vector_step, previous_step) {
+        if newton_settled(value_step, vector_step, previous_step, backward) {
             return Ok(Eigenpair { eigenvalue: Complex::new(0.0, w), vector: v });
         }
         previous_step = vector_step;
     }
-    Err(ModalError::NewtonDidNotConverge {
-        iteration: "full Newton",
-        iterations: MAX_ITERATIONS,
-        step: previous_step,
-        nearest: None,
-    })
+    Err(full_newton_stopped(previous_step))
 }
 
 /// Relative width to which [`counted_drive_eigenpair`] brackets the frequency.
