@@ -511,8 +511,8 @@ const DRIVE_ORDER_SHIFT: f64 = 1e-6;
 /// it by more than [`DRIVE_ORDER_SHIFT`]: a flow that couples the modes strongly can take the
 /// iteration from the undamped mode to another eigenpair. With a repeated drive frequency, whose
 /// iteration runs on the operators with its `p` partners moved away (a straight tube, whose
-/// planes the flow does not couple: the repeated frequency stays repeated), `J - 1 - p` to
-/// `J - 1 + p` below it.
+/// planes the flow does not couple: the repeated frequency stays repeated), the modes below the
+/// repeated set and at most its `p` partners below it (`J - 1` without partners).
 fn confirm_drive_order(
     tube: &Tube<f64>,
     chain: &ChainSystem<'_, f64>,
@@ -524,8 +524,11 @@ fn confirm_drive_order(
         return Ok(());
     }
     let mass_flow = tube.fluid.mass_flow;
-    let p = solution.partners.len();
-    let expected = (mode - 1).saturating_sub(p)..=mode - 1 + p;
+    // The repeated set's first member: the modes below it lie below the set at any flow, and
+    // of the set itself at most the partners can (a split below REPEATED_FREQUENCY_TOLERANCE
+    // that the flow moves).
+    let first = solution.modes.omegas.iter().filter(|&&w| w < start * (1.0 - REPEATED_FREQUENCY_TOLERANCE)).count();
+    let expected = first..=first + solution.partners.len();
     match chain.gyroscopic_frequencies_below(omega * (1.0 - 1e-9), mass_flow) {
         Some(below) if !expected.contains(&below) => {
             Err(AnalysisError::DriveModeLost { mass_flow, mode, start, omega, below })

@@ -9,7 +9,7 @@ use coriolis::assembly::ChainSystem;
 use coriolis::modal::gyroscopic::{drive_eigenpair, drive_shift, refine, ChainOperators, DenseOperators, Eigenpair};
 use coriolis::modal::undamped::undamped_modes;
 use faer::{c64, Mat, Side};
-use nalgebra::{Complex, DMatrix, Vector3};
+use nalgebra::{Complex, DMatrix};
 
 /// All |omega| of the gyroscopic problem, ascending, by a dense Hermitian eigen solve.
 fn hermitian_frequencies(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -> Vec<f64> {
@@ -163,24 +163,39 @@ fn a_planar_tube_and_its_mirror_image_give_the_same_drive_mode_at_a_large_flow()
     assert!(common::relative(z, mirrored_z) < 1e-9, "{z} against the mirror's {mirrored_z}");
 }
 
-/// A straight tube's repeated drive frequency at a flow far beyond any meter's (398 kg/s through
-/// 18 mm): the iteration from rest ended at 53955 rad/s, on a mode with 29 frequencies below it,
-/// and that was printed as the drive mode, because the count that confirms the drive mode was
-/// skipped for a repeated frequency. It is counted now (the partner plane may lie on either
-/// side), and the pair refused.
+/// A straight tube's repeated drive frequency at a flow far beyond any meter's: with drive mode
+/// 1 at 398 kg/s through 18 mm the iteration from rest ended at 53955 rad/s, on a mode with 29
+/// frequencies below it, and with drive mode 2 at 293 kg/s at 1495 rad/s (the second bending
+/// pair), and both were printed as the drive mode, because the count that confirms the drive
+/// mode was skipped for a repeated frequency (and then allowed the partner above the pair as
+/// well as below). It is counted now, the modes below the pair and at most its partner below the
+/// pair found, and such a pair refused; at 100 kg/s, where omega has fallen 13 %, both members
+/// are still accepted.
 #[test]
 fn a_repeated_drive_frequency_lost_by_the_flow_is_refused() {
-    let mut tube = common::straight_tube(1.0, 16, Vector3::y());
-    tube.fluid.mass_flow = 398.1072;
-    match coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default()) {
-        Err(coriolis::analysis::AnalysisError::DriveModeLost { below, omega, .. }) => {
-            assert!(below > 1, "{below} frequencies below {omega}");
+    let text = |mode: usize, flow: f64| {
+        format!(
+            "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+             [fluid]\ndensity = 1000.0\nmass_flow = {flow:e}\n\
+             [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+             [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
+             [[path.segment]]\nkind = \"straight\"\nlength = 1.0\nelements = 16\n\
+             [sensors]\nnodes = [4, 12]\ndirection = [1, 0, 0]\n[drive]\nmode = {mode}\n"
+        )
+    };
+    for (mode, lost) in [(1, 398.1072), (2, 292.86)] {
+        let mut tube = coriolis::parse_tube(&text(mode, lost), "straight.toml").expect("valid tube");
+        match coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default()) {
+            Err(coriolis::analysis::AnalysisError::DriveModeLost { below, omega, .. }) => {
+                assert!(below > 1, "mode {mode}: {below} frequencies below {omega}");
+            }
+            other => panic!("mode {mode}: expected the lost drive mode to be refused, got {other:?}"),
         }
-        other => panic!("expected the lost drive mode to be refused, got {other:?}"),
+        tube.fluid.mass_flow = 100.0;
+        let a = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default()).expect("100 kg/s");
+        assert!(a.drive_repeated, "the test needs a repeated drive frequency");
+        assert!(common::relative(a.omega, a.modes[0].omega) > 0.1, "the flow must move omega: {}", a.omega);
     }
-    tube.fluid.mass_flow = 1.0;
-    let a = coriolis::analysis::analyze(&tube, &coriolis::analysis::Options::default()).expect("1 kg/s");
-    assert!(a.drive_repeated, "the test needs a repeated drive frequency");
 }
 
 /// An imperfect straight tube (its middle node 0.1 mm off the line, its quarter node 0.03 mm

@@ -45,9 +45,18 @@ pub enum ModalError {
 /// down to that mode.
 const CLOSE_MODE: f64 = 1e-3;
 
+/// Below this distance the nearest mode is the drive frequency's repeated partner (the
+/// analysis's `REPEATED_FREQUENCY_TOLERANCE`).
+const REPEATED: f64 = 1e-6;
+
 /// The likely cause of a failed drive iteration, from the distance of the nearest other mode.
 fn likely_cause(nearest: Option<f64>) -> String {
     match nearest {
+        Some(d) if d < REPEATED => format!(
+            "the drive frequency is repeated (its partner {d:.1e} of it away, as in a straight tube's two planes), \
+             and a repeated drive frequency is not counted to: the flow is likely far beyond the small-flow model \
+             (see its `v^2 term dropped` estimate)"
+        ),
         Some(d) if d < CLOSE_MODE => format!(
             "likely the mode {d:.1e} of the drive frequency away, which the flow couples to it (a gyroscopic pair), \
              or the rounding floor of a very fine mesh"
