@@ -592,3 +592,30 @@ fn a_tiny_arc_angle_is_differenced_on_its_own_scale() {
         assert!(row.pass, "{row:?}");
     }
 }
+
+/// The hand-derived rates take the closures from the balance on a short chain too when a mode
+/// lies close to the drive mode: on a nearly straight spatial tube of 20 elements whose two planes
+/// are 1.4e-6 apart, the chain's sum put z's rate by the first leg's length 1.5e-5 off the dual
+/// numbers and the differences (which agree to 2e-10), and the row passed only within the floor
+/// of the rate's scatter; with the balance the three agree to 1e-8.
+#[test]
+fn a_close_partner_mode_takes_the_closures_from_the_balance_on_a_short_chain() {
+    let text = "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+                [fluid]\ndensity = 1000.0\nmass_flow = 1e-3\n\
+                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+                [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
+                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nelements = 4\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
+                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = 90.0\nelements = 4\n\
+                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
+                [sensors]\nnodes = [4, 16]\ndirection = [1, 0, 0]\n[model]\naxial = \"flexible\"\n";
+    let tube = coriolis::parse_tube(text, "nearly_straight.toml").expect("valid");
+    let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
+    let check = gradient_check(&tube, &[parameter], &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
+    let row = &check.rows[0];
+    let relative = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(relative(row.dual, row.fd) < 1e-8, "the dual numbers and the differences agree: {row:?}");
+    assert!(relative(row.hand, row.fd) < 1e-7, "hand {} against the differences {}", row.hand, row.fd);
+    assert!(row.pass, "{row:?}");
+}

@@ -65,7 +65,7 @@ fn nelson_eigenpair_rates_match_dual_newton() {
     let (_, state) = analyze_with_state(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
     let flow = tube.fluid.mass_flow;
     // Nelson's method on the chain operators; the dual numbers run on the dense matrices.
-    let nelson = EigenDerivative::new(state.chain(), flow, &state.pair).expect("regular");
+    let nelson = EigenDerivative::new(state.chain(), flow, &state.pair, false).expect("regular");
     for name in PARAMETERS {
         let parameter = Parameter::parse(name, &tube).expect("name");
         let dual = dual_system(&tube, &parameter);

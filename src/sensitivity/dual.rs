@@ -22,7 +22,7 @@
 //! iterations on the dense dual matrices.)
 
 use super::hand::sensor_rows;
-use super::nelson::{complex_closure, EigenDerivative};
+use super::nelson::{closes_by_balance, complex_closure, EigenDerivative};
 use crate::analysis::{elements, AnalysisError, DriveState};
 use crate::assembly::{transfer, ChainSystem, Transfer};
 use crate::element::Element;
@@ -82,7 +82,11 @@ pub fn dual_drive(
     let ([re, im], _) = chain.gyroscopic_residual(&a, &b, Dual64::from(s.im), Dual64::from(flow));
     let da_v = DVector::from_fn(v.len(), |i, _| Complex::new(re[i].eps, im[i].eps));
     let dm_v = rate_of(|x| chain.mass_times(x), v);
-    let eigen = EigenDerivative::new(real, flow, &pair).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
+    // The chain's length alone decides (the bordered solve of short chains stays independent of
+    // the balance that the hand-derived rates take for a close partner).
+    let by_balance = closes_by_balance(elements.len(), None);
+    let eigen =
+        EigenDerivative::new(real, flow, &pair, by_balance).map_err(|_| AnalysisError::SingularDerivativeSystem)?;
     // The closure's share of `dA v` at the balance's closure of `v` where that takes over, as the
     // hand-derived rates take it (`EigenDerivative::eigenvalue_rate_closed`).
     let last = elements.len() - 1;

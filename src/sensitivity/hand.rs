@@ -12,7 +12,7 @@
 //! sum, 1e-4 off at 1024 elements).
 
 use super::adjoint::{Adjoint, MeshGradient, Motion, Term, Variation};
-use super::nelson::{EigenDerivative, Functionals};
+use super::nelson::{closes_by_balance, EigenDerivative, Functionals};
 use super::parameter::Parameter;
 use super::shape_rates::ShapeRate;
 use super::system_rates::Operator;
@@ -45,7 +45,13 @@ impl<'a> HandSensitivity<'a> {
         state: &'a DriveState,
         sign: f64,
     ) -> Result<Self, AnalysisError> {
-        let eigen = EigenDerivative::new(state.chain(), tube.fluid.mass_flow, &state.pair)
+        let drive = analysis.modes[analysis.drive_mode - 1].omega;
+        let separation = (analysis.modes.iter().enumerate())
+            .filter(|&(j, _)| j + 1 != analysis.drive_mode)
+            .map(|(_, m)| (m.omega / drive - 1.0).abs())
+            .reduce(f64::min);
+        let by_balance = closes_by_balance(analysis.element_lengths.len(), separation);
+        let eigen = EigenDerivative::new(state.chain(), tube.fluid.mass_flow, &state.pair, by_balance)
             .map_err(|_| AnalysisError::SingularDerivativeSystem)?;
         let sensors = eigen.functionals(&sensor_rows(tube, &state.transfer, analysis.mesh.nodes.len()));
         Ok(HandSensitivity { tube, analysis, state, eigen, sensors, sign })

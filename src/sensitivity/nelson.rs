@@ -41,6 +41,20 @@ pub fn complex_closure(closure: &Closure) -> nalgebra::Vector6<C64> {
 /// (1.2e-9 and 2.7e-10 with the balance).
 pub const CLOSURE_MIN_ELEMENTS: usize = 64;
 
+/// Relative distance of the nearest other mode below which the hand-derived rates take the
+/// closures from the balance on a chain of any length: the sum's rounding reaches z's rate
+/// through the eigenvector's rate, which grows as the inverse of that distance (a nearly
+/// straight spatial tube of 20 elements whose two planes are 1.4e-6 apart: z's rate by a leg's
+/// length 1.5e-5 off the differences with the sum, 3e-9 with the balance).
+pub const CLOSE_PARTNER: f64 = 1e-4;
+
+/// Whether the closures come from the balance ([`EigenDerivative::left_closure`]) on a chain of
+/// `elements` elements: from [`CLOSURE_MIN_ELEMENTS`] on, or with a mode within
+/// [`CLOSE_PARTNER`] of the drive frequency (`separation`, `min |omega_j / omega_d - 1|`).
+pub fn closes_by_balance(elements: usize, separation: Option<f64>) -> bool {
+    elements >= CLOSURE_MIN_ELEMENTS || separation.is_some_and(|d| d < CLOSE_PARTNER)
+}
+
 /// Why the eigenpair derivatives cannot be prepared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("the eigenpair derivative system is singular beyond the drive mode (a repeated drive frequency, or a part of the chain resonating at it)")]
@@ -64,6 +78,8 @@ pub struct EigenDerivative<'a> {
     /// The drive eigenvector's closure from its balance, formed at the first
     /// [`EigenDerivative::mode_closure`].
     mode_closure: OnceCell<Option<Closure>>,
+    /// Whether the closures come from the balance ([`closes_by_balance`]; else the chain's sum).
+    by_balance: bool,
 }
 
 /// The closure's balance rows (every row but the pivot), the singular value decomposition of
@@ -173,11 +189,13 @@ fn complex_product(x: impl Fn(&DVector<f64>) -> DVector<f64>, v: &DVector<C64>) 
 
 impl<'a> EigenDerivative<'a> {
     /// Prepare the derivatives of `pair`, an eigenpair of `(s^2 M + s C + K) v = 0` with
-    /// `C = Q C1`, `Q = mass_flow`, on the chain operators of `chain`.
+    /// `C = Q C1`, `Q = mass_flow`, on the chain operators of `chain`, the closures from the
+    /// balance where `by_balance` ([`closes_by_balance`]).
     pub fn new(
         chain: ChainSystem<'a, f64>,
         mass_flow: f64,
         pair: &Eigenpair<f64>,
+        by_balance: bool,
     ) -> Result<Self, SingularNelsonSystem> {
         let (s, v) = (pair.eigenvalue, &pair.vector);
         let tangent = complex_product(|x| chain.mass_times(x), v) * (s * 2.0)
@@ -194,6 +212,7 @@ impl<'a> EigenDerivative<'a> {
             reduced,
             closure_solver: OnceCell::new(),
             mode_closure: OnceCell::new(),
+            by_balance,
         })
     }
 
@@ -284,8 +303,8 @@ impl EigenDerivative<'_> {
     /// down to the small deformation that the stiff closure leaves, and its rounding, growing
     /// about as `n^4`, reaches z's rates through the closure's rate: on the U at 1024 elements
     /// z's rate along the inlet leg was 1.1e-4 off the differences with it, 2.4e-8 with this
-    /// (`tests/fine_mesh_precision.rs`). `None` (the sum kept) on chains shorter than
-    /// [`CLOSURE_MIN_ELEMENTS`], and where the rows do not determine it.
+    /// (`tests/fine_mesh_precision.rs`). `None` (the sum kept) where [`closes_by_balance`] says
+    /// no, and where the rows do not determine it.
     pub fn left_closure(&self, x: &DVector<C64>, load: &DVector<C64>) -> Option<Closure> {
         self.closure_from_balance(x, load, 1.0)
     }
@@ -330,7 +349,7 @@ impl EigenDerivative<'_> {
     /// the pivot row (`coupling`: `+/- i omega Q`, or 0 for an undamped mode).
     fn balance_closure(&self, x: &DVector<C64>, load: &DVector<C64>, omega: f64, coupling: C64) -> Option<Closure> {
         let chain = &self.chain;
-        if chain.elements.len() < CLOSURE_MIN_ELEMENTS {
+        if !self.by_balance {
             return None;
         }
         let solver = self.closure_solver.get_or_init(|| self.closure_solver()).as_ref()?;
