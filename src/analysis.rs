@@ -5,6 +5,7 @@ use crate::assembly::{self, Axial, ChainSystem, SystemMatrices, Transfer, Transf
 use crate::element::Element;
 use crate::geometry::path::{Mesh, Planarity};
 use crate::modal::centrifugal::centrifugal_shift;
+use crate::modal::counted;
 use crate::modal::gyroscopic::{self, drive_shift, ChainOperators, DenseOperators, Eigenpair, Moved};
 use crate::modal::lanczos::{self, lanczos_modes, lowest_confirmed, Accuracy, RitzModes};
 use crate::modal::measurement::{along, amplitude, nodal_mode, phase_difference, sensitivity};
@@ -557,7 +558,7 @@ fn coriolis_mode(chain: &ChainSystem<'_, f64>, solution: &Solution, others: &[us
 }
 
 /// The drive iteration's pair, or, where it failed and the drive frequency is not repeated,
-/// the drive mode's pair by counting ([`gyroscopic::counted_drive_eigenpair`] from `start`);
+/// the drive mode's pair by counting ([`counted::counted_drive_eigenpair`] from `start`);
 /// the iteration's error if that fails too.
 fn counted_if_failed(
     tube: &Tube<f64>,
@@ -568,7 +569,7 @@ fn counted_if_failed(
 ) -> Result<Eigenpair<f64>, ModalError> {
     match iterated {
         Err(failure) if partners.is_empty() => {
-            match gyroscopic::counted_drive_eigenpair(chain, tube.fluid.mass_flow, tube.drive_mode, start) {
+            match counted::counted_drive_eigenpair(chain, tube.fluid.mass_flow, tube.drive_mode, start) {
                 Some(Ok(pair)) => Ok(pair),
                 _ => Err(failure),
             }
@@ -773,7 +774,7 @@ fn solve(
         let counted = solution
             .partners
             .is_empty()
-            .then(|| gyroscopic::counted_drive_eigenpair(&chain, tube.fluid.mass_flow, mode, &start));
+            .then(|| counted::counted_drive_eigenpair(&chain, tube.fluid.mass_flow, mode, &start));
         match counted.flatten() {
             Some(Ok(pair)) => solution.pair = pair,
             _ => return Err(lost),

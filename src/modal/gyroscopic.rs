@@ -89,7 +89,7 @@ fn infinity_norm<T: Real>(m: &DMatrix<Complex<T>>) -> f64 {
 }
 
 /// The largest modulus of the value part.
-fn largest<'a, T: Real>(x: impl Iterator<Item = &'a Complex<T>>) -> f64 {
+pub(crate) fn largest<'a, T: Real>(x: impl Iterator<Item = &'a Complex<T>>) -> f64 {
     x.map(modulus).fold(0.0, f64::max)
 }
 
@@ -344,71 +344,6 @@ pub fn full_newton(
         previous_step = vector_step;
     }
     Err(full_newton_stopped(previous_step))
-}
-
-/// Relative width to which [`counted_drive_eigenpair`] brackets the frequency.
-const BRACKET_WIDTH: f64 = 1e-13;
-
-/// Relative offset of the inverse iteration's shift from the bracketed frequency in
-/// [`counted_drive_eigenpair`]: it keeps `A(i w)` regular and still damps a mode `d` away (relative)
-/// by `offset / d` per solve (1e-5 per solve for two bending planes 1e-6 apart).
-const INVERSE_OFFSET: f64 = 1e-11;
-
-/// The eigenpair of the `mode`-th frequency of the flowing tube (eq. 15, `s = i w`), found by
-/// counting rather than by following a mode from rest: the frequency is bracketed by the
-/// gyroscopic Sturm count ([`ChainSystem::gyroscopic_frequencies_below`], exact for a
-/// conservative system) and bisected to `BRACKET_WIDTH`, its eigenvector follows by two solves of
-/// inverse iteration from `M phi` (`phi` the real part of `start`, the mode at rest) at a shift
-/// `INVERSE_OFFSET` away, normalized to `v^T M v = 1` (eq. 16), and [`full_newton`] polishes the
-/// pair. O(n) per count; the fallback where the iteration from rest ends on another eigenpair (a
-/// close mode that the flow moves past the drive mode, or a Newton path that wanders between two
-/// close modes). `None` if no bracket is found or a count meets a singular pivot.
-pub fn counted_drive_eigenpair(
-    chain: &ChainSystem<'_, f64>,
-    mass_flow: f64,
-    mode: usize,
-    start: &Eigenpair<f64>,
-) -> Option<Result<Eigenpair<f64>, ModalError>> {
-    let below = |w: f64| chain.gyroscopic_frequencies_below(w, mass_flow);
-    let w0 = start.eigenvalue.im.abs();
-    let (mut lo, mut hi) = (w0, w0);
-    for _ in 0..200 {
-        if below(lo)? < mode {
-            break;
-        }
-        lo *= 0.9;
-    }
-    for _ in 0..200 {
-        if below(hi)? >= mode {
-            break;
-        }
-        hi *= 1.1;
-    }
-    if below(lo)? >= mode || below(hi)? < mode {
-        return None;
-    }
-    while hi - lo > BRACKET_WIDTH * hi {
-        let middle = 0.5 * (lo + hi);
-        if below(middle)? >= mode {
-            hi = middle;
-        } else {
-            lo = middle;
-        }
-    }
-    let w = 0.5 * (lo + hi);
-    let operators = ChainOperators { chain: *chain, mass_flow, moved: &[], shift: 0.0 };
-    let solve = operators.gyroscopic_solver(w * (1.0 + INVERSE_OFFSET))?;
-    let mass = |x: &DVector<C64>| {
-        let (re, im) = (operators.mass(&x.map(|c| c.re)), operators.mass(&x.map(|c| c.im)));
-        re.zip_map(&im, Complex::new)
-    };
-    let mut v = start.vector.map(|c| Complex::new(c.re, 0.0));
-    for _ in 0..2 {
-        let scale = largest(v.iter());
-        v = solve(&mass(&v.unscale(scale)));
-    }
-    let norm = v.dot(&mass(&v)).sqrt();
-    Some(full_newton(&operators, v.map(|c| c / norm), w))
 }
 
 /// `(A + shift sum_i u_i u_i^T)^-1 f` from a solver of `A`, by the Woodbury identity

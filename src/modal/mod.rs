@@ -2,6 +2,7 @@
 //! measurement sensitivity (section 3.5).
 
 pub mod centrifugal;
+pub mod counted;
 pub mod gyroscopic;
 pub mod lanczos;
 pub mod measurement;
