@@ -755,7 +755,7 @@ fn solve(
         },
         Solver::Dense => None,
     };
-    let (solver, solution) = match fast {
+    let (solver, mut solution) = match fast {
         Some(solution) => (Solver::Chain, solution),
         None if elements.len() > DENSE_ELEMENT_LIMIT => {
             let why = match path {
@@ -766,7 +766,6 @@ fn solve(
         }
         None => (Solver::Dense, dense_solution(tube, &chain, wanted)?),
     };
-    let mut solution = solution;
     if let Err(lost) = confirm_drive_order(tube, &chain, &solution) {
         // The iteration from rest ended on another eigenpair: count to the drive mode instead.
         let mode = tube.drive_mode;
