@@ -390,6 +390,14 @@ fn modes_that_change_places_within_the_step_stay_unconfirmed() {
     }
     // Each difference is the other mode's exact rate.
     assert!((three.fd - four.hand).abs() < 1e-6 * four.hand.abs(), "{three:?} {four:?}");
+    // The report says what such rows mean.
+    let text = coriolis::report::gradcheck_text(std::path::Path::new("arc.toml"), &check);
+    assert!(
+        text.contains(
+            "note: 2 failed row(s) (first: node.1.x mode.3.omega) have hand-derived and dual rates that agree"
+        ),
+        "{text}"
+    );
 }
 
 /// A rate that is 0 by symmetry passes on a high mode: on this optimized planar U, moving node 6

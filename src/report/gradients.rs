@@ -11,6 +11,13 @@ use serde_json::{json, Value};
 use std::fmt::Write;
 use std::path::Path;
 
+/// What a failed row whose two exact rates agree means (the table's note on such rows).
+const UNRESOLVED_NOTE: &str = "the differences do not resolve the quantity at the steps tried (smaller \
+    ones too, where their rounding allowed): a mode that changes places with a close one within the step (see the nearest \
+    mode's distance, or two listed modes close together), a kink, or a quantity that changes over a far \
+    shorter scale than the shape; the two independent exact rates are then likely right, but the differences \
+    do not confirm them, and the row stays a FAIL";
+
 /// The readable gradient-check table.
 pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     let mut out = format!("Gradient check of {}\n", file.display());
@@ -61,6 +68,17 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
             relative_rounding(worst),
             worst.parameter,
             worst.quantity
+        );
+    }
+    let unresolved: Vec<_> = check.rows.iter().filter(|r| !r.pass && r.rel_hand_dual <= EXACT_TOLERANCE).collect();
+    if let Some(first) = unresolved.first() {
+        let _ = writeln!(
+            out,
+            "note: {} failed row(s) (first: {} {}) have hand-derived and dual rates that agree and differences \
+             that do not: {UNRESOLVED_NOTE}",
+            unresolved.len(),
+            first.parameter,
+            first.quantity
         );
     }
     let failed = check.rows.iter().filter(|r| !r.pass).count();
