@@ -495,8 +495,8 @@ fn chain_solution(
     // The other modes found, and the next Ritz frequency beyond them, for a failure's message.
     let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w).chain([next.sqrt()]);
     let start = at_rest(omega0, &rest_shape);
-    let iterated = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start);
-    let pair = counted_if_failed(tube, chain, &partners, &start, iterated)
+    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start)
+        .or_else(|failure| counted_pair(tube, chain, &partners, &start).ok_or(failure))
         .map_err(|e| e.with_nearest(omega0, others.filter(|w| w.is_finite())))?;
     let modes = aligned(modes, index, &rest_shape, &partners);
     Ok(Some(Solution { modes, pair, partners, shapes_converged }))
@@ -557,25 +557,18 @@ fn coriolis_mode(chain: &ChainSystem<'_, f64>, solution: &Solution, others: &[us
     (share(best) >= left_out).then_some(best)
 }
 
-/// The drive iteration's pair, or, where it failed and the drive frequency is not repeated,
-/// the drive mode's pair by counting ([`counted::counted_drive_eigenpair`] from `start`);
-/// the iteration's error if that fails too.
-fn counted_if_failed(
+/// The drive mode's pair by counting ([`counted::counted_drive_eigenpair`] from `start`), where
+/// the drive frequency is not repeated (no `partners`) and counting finds it.
+fn counted_pair(
     tube: &Tube<f64>,
     chain: &ChainSystem<'_, f64>,
     partners: &[DVector<f64>],
     start: &Eigenpair<f64>,
-    iterated: Result<Eigenpair<f64>, ModalError>,
-) -> Result<Eigenpair<f64>, ModalError> {
-    match iterated {
-        Err(failure) if partners.is_empty() => {
-            match counted::counted_drive_eigenpair(chain, tube.fluid.mass_flow, tube.drive_mode, start) {
-                Some(Ok(pair)) => Ok(pair),
-                _ => Err(failure),
-            }
-        }
-        iterated => iterated,
+) -> Option<Eigenpair<f64>> {
+    if !partners.is_empty() {
+        return None;
     }
+    counted::counted_drive_eigenpair(chain, tube.fluid.mass_flow, tube.drive_mode, start)?.ok()
 }
 
 /// The undamped mode `(i omega0, phi)` as the start of the drive iteration.
@@ -605,9 +598,9 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     let operators = DenseOperators { mass, damping: &dense.damping, stiffness };
     let others = modes.omegas.iter().enumerate().filter(|&(j, _)| j != index).map(|(_, w)| *w);
     let start = at_rest(omega0, &rest_shape);
-    let iterated = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start);
-    let pair =
-        counted_if_failed(tube, chain, &partners, &start, iterated).map_err(|e| e.with_nearest(omega0, others))?;
+    let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start)
+        .or_else(|failure| counted_pair(tube, chain, &partners, &start).ok_or(failure))
+        .map_err(|e| e.with_nearest(omega0, others))?;
     Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners, shapes_converged: Vec::new() })
 }
 
@@ -770,14 +763,7 @@ fn solve(
         // The iteration from rest ended on another eigenpair: count to the drive mode instead.
         let mode = tube.drive_mode;
         let start = at_rest(solution.modes.omegas[mode - 1], &solution.modes.shapes.column(mode - 1).into_owned());
-        let counted = solution
-            .partners
-            .is_empty()
-            .then(|| counted::counted_drive_eigenpair(&chain, tube.fluid.mass_flow, mode, &start));
-        match counted.flatten() {
-            Some(Ok(pair)) => solution.pair = pair,
-            _ => return Err(lost),
-        }
+        solution.pair = counted_pair(tube, &chain, &solution.partners, &start).ok_or(lost)?;
         confirm_drive_order(tube, &chain, &solution)?;
     }
     let modes = &solution.modes;

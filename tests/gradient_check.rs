@@ -581,17 +581,7 @@ fn a_chord_skew_of_rounding_passes_on_a_fine_planar_tube() {
 /// zero, and its bend radius and chord skew failed against the exact rates (by 6 times).
 #[test]
 fn a_tiny_arc_angle_is_differenced_on_its_own_scale() {
-    let text = "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
-                [fluid]\ndensity = 1000.0\nmass_flow = 0.1\n\
-                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
-                [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
-                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
-                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nelements = 4\n\
-                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
-                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = 90.0\nelements = 4\n\
-                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
-                [sensors]\nnodes = [4, 16]\ndirection = [1, 0, 0]\n";
-    let tube = coriolis::parse_tube(text, "nearly_straight.toml").expect("valid");
+    let tube = common::nearly_straight_spatial(4, 0.1, "rigid");
     let parameter = Parameter::parse("segment.1.angle", &tube).expect("name");
     let criteria = [Criterion::BendRadius, Criterion::ElementSkew, Criterion::Omega];
     let check = gradient_check(&tube, &[parameter], &criteria, &mut |_| ()).expect("check runs");
@@ -608,17 +598,7 @@ fn a_tiny_arc_angle_is_differenced_on_its_own_scale() {
 /// of the rate's scatter; with the balance the three agree to 1e-8.
 #[test]
 fn a_close_partner_mode_takes_the_closures_from_the_balance_on_a_short_chain() {
-    let text = "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
-                [fluid]\ndensity = 1000.0\nmass_flow = 1e-3\n\
-                [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
-                [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
-                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
-                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nelements = 4\n\
-                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
-                [[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = 90.0\nelements = 4\n\
-                [[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = 4\n\
-                [sensors]\nnodes = [4, 16]\ndirection = [1, 0, 0]\n[model]\naxial = \"flexible\"\n";
-    let tube = coriolis::parse_tube(text, "nearly_straight.toml").expect("valid");
+    let tube = common::nearly_straight_spatial(4, 1e-3, "flexible");
     let parameter = Parameter::parse("segment.0.length", &tube).expect("name");
     let check = gradient_check(&tube, &[parameter], &[Criterion::Sensitivity], &mut |_| ()).expect("check runs");
     let row = &check.rows[0];

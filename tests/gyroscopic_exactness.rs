@@ -255,27 +255,8 @@ fn a_close_partner_mode_leaves_full_newton_at_its_rounding_floor() {
 /// rounding floor is now taken only at steps below 1e-4; 80 and 640 elements agree.
 #[test]
 fn a_fine_mesh_does_not_pass_off_a_mixture_of_two_close_modes_as_the_drive_mode() {
-    let text = |per_segment: usize| {
-        let straight = format!("[[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = {per_segment}\n");
-        let arc = |roll: f64| {
-            format!(
-                "[[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = {roll}\nelements = {per_segment}\n"
-            )
-        };
-        format!(
-            "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
-             [fluid]\ndensity = 1000.0\nmass_flow = 50.0\n\
-             [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
-             [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
-             {straight}{}{straight}{}{straight}\
-             [sensors]\nnodes = [{per_segment}, {}]\ndirection = [1, 0, 0]\n[model]\naxial = \"flexible\"\n",
-            arc(0.0),
-            arc(90.0),
-            4 * per_segment
-        )
-    };
     let drive = |per_segment: usize| {
-        let tube = coriolis::parse_tube(&text(per_segment), "nearly_straight_spatial.toml").expect("valid tube");
+        let tube = common::nearly_straight_spatial(per_segment, 50.0, "flexible");
         coriolis::analysis::analyze(&tube, &coriolis::analysis::Options { mode_count: 2 })
             .unwrap_or_else(|e| panic!("{per_segment} elements a segment: {e}"))
     };

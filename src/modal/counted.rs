@@ -35,22 +35,18 @@ pub fn counted_drive_eigenpair(
 ) -> Option<Result<Eigenpair<f64>, ModalError>> {
     let below = |w: f64| chain.gyroscopic_frequencies_below(w, mass_flow);
     let w0 = start.eigenvalue.im.abs();
-    let (mut lo, mut hi) = (w0, w0);
-    for _ in 0..200 {
-        if below(lo)? < mode {
-            break;
+    // The first of 200 frequencies from w0 on, each `factor` times the last, whose count is `done`.
+    let bracket = |factor: f64, done: &dyn Fn(usize) -> bool| {
+        let mut w = w0;
+        for _ in 0..200 {
+            if done(below(w)?) {
+                return Some(w);
+            }
+            w *= factor;
         }
-        lo *= 0.9;
-    }
-    for _ in 0..200 {
-        if below(hi)? >= mode {
-            break;
-        }
-        hi *= 1.1;
-    }
-    if below(lo)? >= mode || below(hi)? < mode {
-        return None;
-    }
+        None
+    };
+    let (mut lo, mut hi) = (bracket(0.9, &|n| n < mode)?, bracket(1.1, &|n| n >= mode)?);
     while hi - lo > BRACKET_WIDTH * hi {
         let middle = 0.5 * (lo + hi);
         if below(middle)? >= mode {

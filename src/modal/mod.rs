@@ -73,6 +73,12 @@ fn likely_cause(nearest: Option<f64>) -> String {
     }
 }
 
+/// `min |omega_j / omega - 1|` over `others` (rad/s): how close the nearest of them is to
+/// `omega`, relative; `None` without others.
+pub fn nearest_distance(omega: f64, others: impl Iterator<Item = f64>) -> Option<f64> {
+    others.map(|w| (w / omega - 1.0).abs()).reduce(f64::min)
+}
+
 impl ModalError {
     /// The error with the distance of the nearest other mode found, `min |omega_j / omega - 1|`
     /// over `others` (rad/s) from the drive frequency `omega`, where it says the iteration did not
@@ -80,7 +86,7 @@ impl ModalError {
     pub fn with_nearest(self, omega: f64, others: impl Iterator<Item = f64>) -> Self {
         match self {
             ModalError::NewtonDidNotConverge { iteration, iterations, step, .. } => {
-                let nearest = others.map(|w| (w / omega - 1.0).abs()).reduce(f64::min);
+                let nearest = nearest_distance(omega, others);
                 ModalError::NewtonDidNotConverge { iteration, iterations, step, nearest }
             }
             other => other,

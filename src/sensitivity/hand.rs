@@ -19,6 +19,7 @@ use super::system_rates::Operator;
 use super::system_rates::SystemRate;
 use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::assembly::Transfer;
+use crate::modal::nearest_distance;
 use crate::tube::Tube;
 use nalgebra::{Complex, DVector, SVector};
 
@@ -46,10 +47,8 @@ impl<'a> HandSensitivity<'a> {
         sign: f64,
     ) -> Result<Self, AnalysisError> {
         let drive = analysis.modes[analysis.drive_mode - 1].omega;
-        let separation = (analysis.modes.iter().enumerate())
-            .filter(|&(j, _)| j + 1 != analysis.drive_mode)
-            .map(|(_, m)| (m.omega / drive - 1.0).abs())
-            .reduce(f64::min);
+        let others = analysis.modes.iter().enumerate().filter(|&(j, _)| j + 1 != analysis.drive_mode);
+        let separation = nearest_distance(drive, others.map(|(_, m)| m.omega));
         let by_balance = closes_by_balance(analysis.element_lengths.len(), separation);
         let eigen = EigenDerivative::new(state.chain(), tube.fluid.mass_flow, &state.pair, by_balance)
             .map_err(|_| AnalysisError::SingularDerivativeSystem)?;

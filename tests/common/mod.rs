@@ -144,3 +144,27 @@ pub fn adjoint_matches_forward(tube: &Tube<f64>) {
         }
     }
 }
+
+/// A nearly straight spatial steel tube (20 / 18 mm, water): three 0.2 m straights joined by two
+/// 0.01-degree arcs of 1 km radius, the second rolled by 90 degrees, `per_segment` elements in
+/// each of the five segments, sensors where the first and last straights meet the arcs measuring
+/// along x, at `mass_flow` (kg/s) and `[model] axial` = `axial`. Its two lowest modes are 1.4e-6
+/// of the frequency apart.
+pub fn nearly_straight_spatial(per_segment: usize, mass_flow: f64, axial: &str) -> Tube<f64> {
+    let straight = format!("[[path.segment]]\nkind = \"straight\"\nlength = 0.2\nelements = {per_segment}\n");
+    let arc = |roll: f64| {
+        format!("[[path.segment]]\nkind = \"arc\"\nradius = 1000.0\nangle = 0.01\nroll = {roll}\nelements = {per_segment}\n")
+    };
+    let text = format!(
+        "[material]\nyoungs_modulus = 2.08e11\nshear_modulus = 8.0e10\ndensity = 8027.0\n\
+         [fluid]\ndensity = 1000.0\nmass_flow = {mass_flow:e}\n\
+         [section]\nouter_diameter = 0.02\ninner_diameter = 0.018\n\
+         [path]\nstart = [0, 0, 0]\ndirection = [0, 1, 0]\nnormal = [1, 0, 0]\n\
+         {straight}{}{straight}{}{straight}\
+         [sensors]\nnodes = [{per_segment}, {}]\ndirection = [1, 0, 0]\n[model]\naxial = \"{axial}\"\n",
+        arc(0.0),
+        arc(90.0),
+        4 * per_segment
+    );
+    coriolis::parse_tube(&text, "nearly_straight_spatial.toml").expect("valid tube")
+}
