@@ -8,6 +8,7 @@ pub mod optimize;
 pub mod pressure;
 pub mod problem;
 pub mod rates;
+pub mod sums;
 
 pub use criteria::{criteria, Criteria};
 pub use criterion::Criterion;

@@ -109,27 +109,33 @@ pub fn curved_friction_factor<T: Real>(reynolds: T, ratio: T) -> T {
     }
 }
 
-/// The curvature ratio `r / R` of element `e`: its inner radius over its bend radius
-/// `l^0 / angle(e_1^p, e_1^q)`; 0 for a straight element.
-fn curvature_ratio<T: Real>(mesh: &Mesh<T>, lengths: &[T], e: usize) -> T {
-    let angle = tangent_angle(&tangent(&mesh.nodes[e].euler), &tangent(&mesh.nodes[e + 1].euler));
-    mesh.sections[e].inner_diameter * T::c(0.5) * angle / lengths[e]
+/// The turn of element `e` of `mesh`: the angle between its node tangents `e_1^p`, `e_1^q`.
+pub fn element_turn<T: Real>(mesh: &Mesh<T>, e: usize) -> T {
+    tangent_angle(&tangent(&mesh.nodes[e].euler), &tangent(&mesh.nodes[e + 1].euler))
+}
+
+/// The pressure drop (Pa) of `mass_flow` (kg/s) through one element of initial length `length`,
+/// inner diameter `d` and turn `angle` (rad, [`element_turn`]; unread with `fluid.bend_losses`
+/// off): `f(Re, r/R) (l / d) rho v^2 / 2`, `v = Q / (rho pi d^2 / 4)`, `Re = 4 Q / (pi d mu)`,
+/// the friction factor of [`curved_friction_factor`] at the curvature ratio
+/// `r / R = (d / 2) angle / l` (0 for a straight element, or with bend losses off).
+pub fn element_pressure_drop<T: Real>(length: T, d: T, angle: T, fluid: &Fluid, mass_flow: f64) -> T {
+    let (rho, q) = (T::c(fluid.density), T::c(mass_flow));
+    let area = T::pi() * d * d / T::c(4.0);
+    let velocity = q / (rho * area);
+    let re = rho * velocity * d / T::c(fluid.viscosity);
+    let ratio = if fluid.bend_losses { d * T::c(0.5) * angle / length } else { T::zero() };
+    curved_friction_factor(re, ratio) * length / d * rho * velocity * velocity / T::c(2.0)
 }
 
 /// The pressure drop (Pa) of `mass_flow` (kg/s) through a mesh with element lengths `lengths`:
-/// `sum_e f(Re_e, r_e/R_e) (l_e / d_e) rho v_e^2 / 2`, `v_e = Q / (rho pi d_e^2 / 4)`,
-/// `Re_e = 4 Q / (pi d_e mu)`, the friction factor of [`curved_friction_factor`] (straight with
-/// `fluid.bend_losses` off). For straight laminar flow this is Hagen-Poiseuille,
-/// `128 mu l Q / (pi rho d^4)`. Generic, so that dual numbers give its rates.
+/// the sum of [`element_pressure_drop`] over its elements. For straight laminar flow this is
+/// Hagen-Poiseuille, `128 mu l Q / (pi rho d^4)`. Generic, so that dual numbers give its rates.
 pub fn pressure_drop_pascal<T: Real>(mesh: &Mesh<T>, lengths: &[T], fluid: &Fluid, mass_flow: f64) -> T {
-    let (rho, q) = (T::c(fluid.density), T::c(mass_flow));
-    mesh.sections.iter().zip(lengths).enumerate().fold(T::zero(), |total, (e, (section, &length))| {
-        let d = section.inner_diameter;
-        let area = T::pi() * d * d / T::c(4.0);
-        let velocity = q / (rho * area);
-        let re = rho * velocity * d / T::c(fluid.viscosity);
-        let ratio = if fluid.bend_losses { curvature_ratio(mesh, lengths, e) } else { T::zero() };
-        total + curved_friction_factor(re, ratio) * length / d * rho * velocity * velocity / T::c(2.0)
+    let each = mesh.sections.iter().zip(lengths).enumerate();
+    each.fold(T::zero(), |total, (e, (section, &length))| {
+        let angle = if fluid.bend_losses { element_turn(mesh, e) } else { T::zero() };
+        total + element_pressure_drop(length, section.inner_diameter, angle, fluid, mass_flow)
     })
 }
 

@@ -14,17 +14,20 @@
 use super::criterion::Criterion;
 use super::measures::{Measures, Modal, Selection, SAMPLES_PER_ELEMENT};
 use super::pressure::pressure_drop_pascal;
+use super::sums::{sum_gradients, SumGradients};
 use crate::analysis::{Analysis, AnalysisError, DriveState};
 use crate::element::deformation::initial_length_derivative;
 use crate::geometry::path::{Mesh, Node};
 use crate::geometry::section::Section;
+use crate::scalar::Real;
+use crate::sensitivity::adjoint::MeshGradient;
 use crate::sensitivity::dual::{dual_drive, DualDrive};
 use crate::sensitivity::hand::{HandSensitivity, ModalGradients};
 use crate::sensitivity::shape_rates::ShapeRate;
 use crate::sensitivity::Parameter;
 use crate::tube::Tube;
-use nalgebra::DVector;
-use num_dual::Dual64;
+use nalgebra::{DVector, Vector3, Vector4};
+use num_dual::{Derivative, Dual64, DualSVec64};
 use std::ops::Range;
 
 /// The hand-derived rates of the measures of an analysed tube, prepared once for any number of
@@ -35,9 +38,10 @@ pub struct HandRates<'a> {
     tube: &'a Tube<f64>,
     analysis: &'a Analysis,
     gradients: ModalGradients,
+    /// Of the length and the pressure drop.
+    sums: SumGradients,
     /// The measures' values, with zero rates.
     nominal: Measures<Dual64>,
-    mass_flow: f64,
 }
 
 impl<'a> HandRates<'a> {
@@ -57,40 +61,44 @@ impl<'a> HandRates<'a> {
             (0..listed).map(|j| (state.undamped.omegas[j], state.undamped.shapes.column(j).into_owned())).collect();
         let gradients = hand.mesh_gradients(&modes, criteria.iter().any(Criterion::reads_sensors));
         let nominal = Measures::of(analysis, &tube.fluid, mass_flow).map(Dual64::from);
-        Ok(HandRates { tube, analysis, gradients, nominal, mass_flow })
+        let sums = sum_gradients(&analysis.mesh, &analysis.element_lengths, &tube.fluid, mass_flow);
+        Ok(HandRates { tube, analysis, gradients, sums, nominal })
     }
 
-    /// The part of the mesh of the elements `window` (and their nodes) moving along `shape` at
-    /// the hand-derived node, section and `l^0` rates (section 3.1.2), and its `l^0`.
-    fn part(&self, shape: &ShapeRate, window: Range<usize>) -> (Mesh<Dual64>, Vec<Dual64>) {
-        let mesh = &self.analysis.mesh;
-        let lift = |x: f64, dx: f64| Dual64::new(x, dx);
+    /// The part of the mesh of the elements `window` (and their nodes) moving along each of
+    /// `shapes` at the hand-derived node, section and `l^0` rates (section 3.1.2), and its `l^0`.
+    fn part<D: Directions>(&self, shapes: &[ShapeRate], window: Range<usize>) -> (Mesh<D>, Vec<D>) {
+        let (mesh, n) = (&self.analysis.mesh, shapes.len());
         let nodes = (window.start..=window.end)
             .map(|j| {
-                let (node, rate) = (&mesh.nodes[j], shape.node(j));
+                let (node, rates) = (&mesh.nodes[j], shapes.iter().map(|s| s.node(j)).collect::<Vec<_>>());
                 Node {
-                    position: node.position.zip_map(&rate.position, lift),
-                    euler: node.euler.zip_map(&rate.euler, lift),
+                    position: Vector3::from_fn(|c, _| D::lift(n, node.position[c], |i| rates[i].position[c])),
+                    euler: Vector4::from_fn(|c, _| D::lift(n, node.euler[c], |i| rates[i].euler[c])),
                 }
             })
             .collect();
         let sections = window
             .clone()
             .map(|e| {
-                let (s, (outer, inner)) = (&mesh.sections[e], shape.diameter(e));
-                Section { outer_diameter: lift(s.outer_diameter, outer), inner_diameter: lift(s.inner_diameter, inner) }
+                let (s, rates) = (&mesh.sections[e], shapes.iter().map(|s| s.diameter(e)).collect::<Vec<_>>());
+                Section {
+                    outer_diameter: D::lift(n, s.outer_diameter, |i| rates[i].0),
+                    inner_diameter: D::lift(n, s.inner_diameter, |i| rates[i].1),
+                }
             })
             .collect();
         let lengths = window
             .clone()
             .map(|e| {
-                let nodes = &mesh.nodes;
-                let rate = initial_length_derivative(&nodes[e], &nodes[e + 1], &shape.node(e), &shape.node(e + 1));
-                lift(self.analysis.element_lengths[e], rate)
+                let (p, q) = (&mesh.nodes[e], &mesh.nodes[e + 1]);
+                D::lift(n, self.analysis.element_lengths[e], |i| {
+                    initial_length_derivative(p, q, &shapes[i].node(e), &shapes[i].node(e + 1))
+                })
             })
             .collect();
         let part = Mesh {
-            origin: mesh.origin.map(Dual64::from),
+            origin: mesh.origin.map(D::c),
             nodes,
             sections,
             segment_of_element: mesh.segment_of_element[window].to_vec(),
@@ -98,53 +106,74 @@ impl<'a> HandRates<'a> {
         (part, lengths)
     }
 
-    /// Write the rates along `shape` into `m` (the nominal measures, or a copy): the modal ones
-    /// from the mesh gradients, the length and the pressure drop from the window of the mesh
-    /// the shape changes, and the geometric measures of that window's elements (the generic
-    /// formulas on [`HandRates::part`]) if it has one of `read` (all if `None`). Returns the
-    /// elements whose measures were written.
-    fn patch(&self, m: &mut Measures<Dual64>, shape: &ShapeRate, read: Option<&[bool]>) -> Range<usize> {
-        m.omega.eps = self.gradients.omega.along(shape);
-        m.z.eps = self.gradients.z.along(shape);
+    /// Write the rates along each of `shapes` (at most [`Directions::COUNT`]) into `m` (the
+    /// nominal measures, or a copy): the modal ones, the length and the pressure drop from
+    /// their mesh gradients, and the geometric measures of the elements the shapes change that
+    /// are `read` (all if `None`), by the generic formulas on [`HandRates::part`]. Returns the
+    /// runs of consecutive elements whose measures were written.
+    fn patch<D: Directions>(
+        &self,
+        m: &mut Measures<D>,
+        shapes: &[ShapeRate],
+        read: Option<&[bool]>,
+    ) -> Vec<Range<usize>> {
+        let n = shapes.len();
+        let along = |x: &mut D, gradient: &MeshGradient| *x = D::lift(n, x.re(), |i| gradient.along(&shapes[i]));
+        along(&mut m.omega, &self.gradients.omega);
+        along(&mut m.z, &self.gradients.z);
         for (mode, gradient) in m.modes.iter_mut().zip(&self.gradients.modes) {
-            mode.eps = gradient.along(shape);
+            along(mode, gradient);
         }
         for (amplitude, gradient) in m.sensor_amplitudes.iter_mut().zip(&self.gradients.sensor_amplitudes) {
-            amplitude.eps = gradient.along(shape);
+            along(amplitude, gradient);
         }
-        let window = shape.elements(m.lengths.len());
-        if window.is_empty() {
-            return window;
+        along(&mut m.length, &self.sums.length);
+        along(&mut m.pressure_drop, &self.sums.pressure_drop);
+        let elements = m.lengths.len();
+        let changed = shapes.iter().map(|s| s.elements(elements)).filter(|w| !w.is_empty());
+        let Some(window) = changed.reduce(|a, b| a.start.min(b.start)..a.end.max(b.end)) else {
+            return Vec::new();
+        };
+        let mut runs: Vec<Range<usize>> = Vec::new();
+        for e in window.filter(|&e| read.is_none_or(|read| read[e])) {
+            match runs.last_mut() {
+                Some(run) if run.end == e => run.end += 1,
+                _ => runs.push(e..e + 1),
+            }
         }
-        let (part, lengths) = self.part(shape, window.clone());
-        m.pressure_drop.eps = pressure_drop_pascal(&part, &lengths, &self.tube.fluid, self.mass_flow).eps;
-        m.length.eps = lengths.iter().map(|l| l.eps).sum();
-        if read.is_some_and(|read| !read[window.clone()].contains(&true)) {
-            return window.start..window.start;
+        let zero = D::zero();
+        for run in &runs {
+            let (part, lengths) = self.part::<D>(shapes, run.clone());
+            let modal = Modal { omega: zero, z: zero, sensor_amplitudes: [zero; 2], modes: Vec::new() };
+            let local = Measures::new(&part, lengths, modal, zero, self.tube.fluid.design_pressure);
+            splice(m, &local, run.clone(), run.start);
         }
-        let (zero, pressure) = (Dual64::from(0.0), m.pressure_drop);
-        let modal = Modal { omega: zero, z: zero, sensor_amplitudes: [zero; 2], modes: Vec::new() };
-        let local = Measures::new(&part, lengths, modal, pressure, self.tube.fluid.design_pressure);
-        splice(m, &local, window.clone(), window.start);
-        window
-    }
-
-    /// Undo [`HandRates::patch`] of the elements `window`.
-    fn restore(&self, m: &mut Measures<Dual64>, window: Range<usize>) {
-        let nominal = &self.nominal;
-        (m.omega, m.z, m.sensor_amplitudes) = (nominal.omega, nominal.z, nominal.sensor_amplitudes);
-        (m.length, m.pressure_drop) = (nominal.length, nominal.pressure_drop);
-        m.modes.copy_from_slice(&nominal.modes);
-        if !window.is_empty() {
-            splice(m, nominal, window, 0);
-        }
+        runs
     }
 
     /// The rates of all measures along `parameter` (a whole copy of the measures: O(n)).
     pub fn measures(&self, parameter: &Parameter) -> Measures<Dual64> {
         let mut m = self.nominal.clone();
-        self.patch(&mut m, &ShapeRate::new(self.tube, &self.analysis.mesh, parameter), None);
+        self.patch(&mut m, &[ShapeRate::new(self.tube, &self.analysis.mesh, parameter)], None);
         m
+    }
+
+    /// Each of `parameters` with its shape rate, in groups of at most [`Group::COUNT`]
+    /// consecutive ones that change the same elements (the six of a node, the dimensions of an
+    /// arc), whose rates one pass over their window carries at once.
+    fn groups(&self, parameters: &[Parameter]) -> Vec<Vec<ShapeRate>> {
+        let elements = self.analysis.element_lengths.len();
+        let mut groups: Vec<Vec<ShapeRate>> = Vec::new();
+        for p in parameters {
+            let shape = ShapeRate::new(self.tube, &self.analysis.mesh, p);
+            match groups.last_mut() {
+                Some(g) if g.len() < Group::COUNT && g[0].elements(elements) == shape.elements(elements) => {
+                    g.push(shape)
+                }
+                _ => groups.push(vec![shape]),
+            }
+        }
+        groups
     }
 
     /// The rates of `criteria` along each of `parameters` (`[parameter][criterion]`), each
@@ -174,60 +203,169 @@ impl<'a> HandRates<'a> {
         for e in reads.iter().flatten().flatten() {
             read[*e] = true;
         }
-        let mut work = self.nominal.clone();
-        parameters
-            .iter()
-            .enumerate()
-            .map(|(done, p)| {
-                let window = self.patch(&mut work, &ShapeRate::new(self.tube, &self.analysis.mesh, p), Some(&read));
-                let row = criteria
-                    .iter()
-                    .zip(&actives)
-                    .zip(&reads)
-                    .map(|((c, active), reads)| match (active, reads) {
-                        (None, _) => 0.0,
-                        (Some(_), Some(e)) if !e.iter().any(|e| window.contains(e)) => 0.0,
-                        (Some(k), _) => c.member(&work, selection, *k).eps,
-                    })
-                    .collect();
-                self.restore(&mut work, window);
-                progress(done + 1);
-                row
-            })
-            .collect()
+        let actives = Actives { criteria, actives, reads, selection };
+        self.table(parameters, Some(&read), &actives, progress)
     }
-}
 
-impl HandRates<'_> {
     /// The rates of every member of each of `criteria` ([`Criterion::member`] under
-    /// `selection`) along each of `parameters`: `[criterion][member][parameter]`, through one
-    /// working copy of the measures, so that the memory is that of the table.
+    /// `selection`) along each of `parameters`: `[criterion][member][parameter]`.
     pub fn member_rates(
         &self,
         parameters: &[Parameter],
         criteria: &[Criterion],
         selection: &Selection,
     ) -> Vec<Vec<Vec<f64>>> {
-        let mut work = self.nominal.clone();
-        let mut table: Vec<Vec<Vec<f64>>> =
-            criteria.iter().map(|c| vec![vec![0.0; parameters.len()]; c.member_count(&work, selection)]).collect();
-        for (i, p) in parameters.iter().enumerate() {
-            let window = self.patch(&mut work, &ShapeRate::new(self.tube, &self.analysis.mesh, p), None);
-            for (c, rows) in criteria.iter().zip(&mut table) {
-                for (k, row) in rows.iter_mut().enumerate() {
-                    row[i] = c.member(&work, selection, k).eps;
+        let counts: Vec<usize> = criteria.iter().map(|c| c.member_count(&self.nominal, selection)).collect();
+        let rows = self.table(parameters, None, &Members { criteria, counts: &counts, selection }, &mut |_| ());
+        let mut flat = 0;
+        counts
+            .iter()
+            .map(|&count| {
+                let criterion = (flat..flat + count).map(|k| rows.iter().map(|row| row[k]).collect()).collect();
+                flat += count;
+                criterion
+            })
+            .collect()
+    }
+
+    /// The rates of the numbers `reader` takes from the measures along each of `parameters`
+    /// (`[parameter][number]`), the measures patched with `read` ([`HandRates::patch`]): the
+    /// parameters of a group ([`HandRates::groups`]) of more than two at once, on [`Group`]
+    /// numbers, the others one by one on [`Dual64`] (a group's numbers cost more than twice a
+    /// single rate's over a long window); `progress` is told after each group.
+    fn table(
+        &self,
+        parameters: &[Parameter],
+        read: Option<&[bool]>,
+        reader: &impl ReadOut,
+        progress: crate::Progress<'_>,
+    ) -> Vec<Vec<f64>> {
+        let single = self.nominal.clone();
+        let group = self.nominal.map(|x| Group::c(x.re));
+        let (mut single_work, mut group_work) = (single.clone(), group.clone());
+        let mut rows = Vec::with_capacity(parameters.len());
+        for shapes in self.groups(parameters) {
+            if shapes.len() > 2 {
+                rows.extend(self.rates_along(&mut group_work, &group, &shapes, read, reader));
+            } else {
+                for shape in shapes {
+                    rows.extend(self.rates_along(&mut single_work, &single, &[shape], read, reader));
                 }
             }
-            self.restore(&mut work, window);
+            progress(rows.len());
         }
-        table
+        rows
+    }
+
+    /// Along each of `shapes`, the rates of the numbers `reader` takes from `work` patched
+    /// along them (`[shape][number]`); `work` is `nominal` again after.
+    fn rates_along<D: Directions>(
+        &self,
+        work: &mut Measures<D>,
+        nominal: &Measures<D>,
+        shapes: &[ShapeRate],
+        read: Option<&[bool]>,
+        reader: &impl ReadOut,
+    ) -> Vec<Vec<f64>> {
+        let runs = self.patch(work, shapes, read);
+        let numbers = reader.numbers(work, &runs);
+        restore(work, nominal, &runs);
+        (0..shapes.len()).map(|i| numbers.iter().map(|x| x.rate(i)).collect()).collect()
+    }
+}
+
+/// What [`HandRates::table`] takes from the patched measures.
+trait ReadOut {
+    /// The numbers of `m`, whose geometric measures were patched over `runs` of elements.
+    fn numbers<D: Directions>(&self, m: &Measures<D>, runs: &[Range<usize>]) -> Vec<D>;
+}
+
+/// The active member of each criterion (zero where it has none, or where it reads only
+/// elements outside the window).
+struct Actives<'c> {
+    criteria: &'c [Criterion],
+    actives: Vec<Option<usize>>,
+    reads: Vec<Option<Vec<usize>>>,
+    selection: &'c Selection,
+}
+
+impl ReadOut for Actives<'_> {
+    fn numbers<D: Directions>(&self, m: &Measures<D>, runs: &[Range<usize>]) -> Vec<D> {
+        let each = self.criteria.iter().zip(&self.actives).zip(&self.reads);
+        let patched = |e: &usize| runs.iter().any(|run| run.contains(e));
+        each.map(|((c, active), reads)| match (active, reads) {
+            (None, _) => D::zero(),
+            (Some(_), Some(e)) if !e.iter().any(patched) => D::zero(),
+            (Some(k), _) => c.member(m, self.selection, *k),
+        })
+        .collect()
+    }
+}
+
+/// Every member of each criterion, criterion by criterion.
+struct Members<'c> {
+    criteria: &'c [Criterion],
+    counts: &'c [usize],
+    selection: &'c Selection,
+}
+
+impl ReadOut for Members<'_> {
+    fn numbers<D: Directions>(&self, m: &Measures<D>, _: &[Range<usize>]) -> Vec<D> {
+        let each = self.criteria.iter().zip(self.counts);
+        each.flat_map(|(c, &count)| (0..count).map(move |k| c.member(m, self.selection, k))).collect()
+    }
+}
+
+/// Undo [`HandRates::patch`] of the `runs` of elements: `m` back to `nominal`.
+fn restore<D: Copy>(m: &mut Measures<D>, nominal: &Measures<D>, runs: &[Range<usize>]) {
+    (m.omega, m.z, m.sensor_amplitudes) = (nominal.omega, nominal.z, nominal.sensor_amplitudes);
+    (m.length, m.pressure_drop) = (nominal.length, nominal.pressure_drop);
+    m.modes.copy_from_slice(&nominal.modes);
+    for run in runs {
+        splice(m, nominal, run.clone(), 0);
+    }
+}
+
+/// The dual numbers the hand-derived rates are carried on: rates along up to `COUNT`
+/// parameters at once.
+trait Directions: Real {
+    /// How many rates a number carries.
+    const COUNT: usize;
+    /// The number of value `value` and rates `rate(i)` for `i < count` (`count <= COUNT`; the
+    /// others 0).
+    fn lift(count: usize, value: f64, rate: impl Fn(usize) -> f64) -> Self;
+    /// Its rate `i`.
+    fn rate(&self, i: usize) -> f64;
+}
+
+impl Directions for Dual64 {
+    const COUNT: usize = 1;
+    fn lift(count: usize, value: f64, rate: impl Fn(usize) -> f64) -> Self {
+        Dual64::new(value, if count > 0 { rate(0) } else { 0.0 })
+    }
+    fn rate(&self, i: usize) -> f64 {
+        debug_assert_eq!(i, 0);
+        self.eps
+    }
+}
+
+/// The rates of a group of parameters (the six of a node).
+type Group = DualSVec64<6>;
+
+impl Directions for Group {
+    const COUNT: usize = 6;
+    fn lift(count: usize, value: f64, rate: impl Fn(usize) -> f64) -> Self {
+        Group::new(value, Derivative::some(nalgebra::SVector::from_fn(|i, _| if i < count { rate(i) } else { 0.0 })))
+    }
+    fn rate(&self, i: usize) -> f64 {
+        self.eps.0.as_ref().map_or(0.0, |eps| eps[i])
     }
 }
 
 /// Copy the entries of the elements `window` (their lengths, turns, chords, diameters and hoop
 /// stresses, their nodes' tangents, their centreline samples) into `m` from `source`, whose element 0 is
 /// element `offset` of `m`.
-fn splice(m: &mut Measures<Dual64>, source: &Measures<Dual64>, window: Range<usize>, offset: usize) {
+fn splice<D: Copy>(m: &mut Measures<D>, source: &Measures<D>, window: Range<usize>, offset: usize) {
     let (first, last) = (window.start, window.end);
     let (from, to) = (first - offset, last - offset);
     m.lengths[first..last].copy_from_slice(&source.lengths[from..to]);

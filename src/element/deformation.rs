@@ -141,6 +141,30 @@ pub fn initial_length_derivative<T: Real>(p: &Node<T>, q: &Node<T>, dp: &Node<T>
     length_rate(&chord, &ChordRate::new(&chord, &turn_jacobians(p, q), dp, dq))
 }
 
+/// The gradient of [`initial_length`] (eq. 2) to the 14 coordinates of the two nodes
+/// (`x^p`, `lambda^p`, `x^q`, `lambda^q`): [`initial_length_derivative`] along each unit
+/// direction, the chord and the turns' Jacobians formed once (`l^0` reads the positions
+/// through `x^q - x^p`: the rates along `x^p` are those along `x^q` negated).
+pub fn initial_length_gradient(p: &Node<f64>, q: &Node<f64>) -> [f64; ELEMENT_COORDINATES] {
+    let (chord, turns) = (Chord::new(p, q), turn_jacobians(p, q));
+    let still = Node { position: Vector3::zeros(), euler: nalgebra::Vector4::zeros() };
+    let mut gradient = [0.0; ELEMENT_COORDINATES];
+    for i in 3..ELEMENT_COORDINATES {
+        let (mut dp, mut dq) = (still, still);
+        let (node, c) = if i < 7 { (&mut dp, i) } else { (&mut dq, i - 7) };
+        if c < 3 {
+            node.position[c] = 1.0;
+        } else {
+            node.euler[c - 3] = 1.0;
+        }
+        gradient[i] = length_rate(&chord, &ChordRate::new(&chord, &turns, &dp, &dq));
+    }
+    for c in 0..3 {
+        gradient[c] = -gradient[7 + c];
+    }
+    gradient
+}
+
 /// The formula of [`initial_length_derivative`] from the chord and its rates.
 fn length_rate<T: Real>(chord: &Chord<T>, rate: &ChordRate<T>) -> T {
     let [c3, c4, c5, c6] = chord.bending_ratios();
@@ -411,6 +435,9 @@ mod tests {
         let l0 = initial_length(&pd, &qd);
         let hand_dl0 = initial_length_derivative(&p, &q, &dp, &dq);
         assert_relative_eq!(hand_dl0, l0.eps, max_relative = 1e-12);
+        // The gradient to the 14 coordinates along the same rates.
+        let gradient: f64 = initial_length_gradient(&p, &q).iter().zip(&t).map(|(g, r)| g * r).sum();
+        assert_relative_eq!(gradient, l0.eps, max_relative = 1e-12);
         // The Jacobian's rate with l^0 following the coordinates (section 3.3.2) ...
         let dual = deformation_jacobian(&pd, &qd, l0);
         let kinematics = Kinematics::new(&p, &q, l0.re);

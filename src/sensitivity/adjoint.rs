@@ -113,7 +113,8 @@ pub struct MeshGradient {
 }
 
 impl MeshGradient {
-    fn zeros(elements: usize) -> Self {
+    /// The zero gradient over a mesh of `elements` elements.
+    pub fn zeros(elements: usize) -> Self {
         let still = Node { position: Vector3::zeros(), euler: Vector4::zeros() };
         MeshGradient { nodes: vec![still; elements + 1], diameters: vec![(0.0, 0.0); elements] }
     }
@@ -404,10 +405,10 @@ impl<'a> Adjoint<'a> {
         let per_length = |s: &SectionProperties<f64>| (s.area * rho + s.fluid_area * rho_f, s.polar_inertia * rho);
         let still = Node { position: Vector3::zeros(), euler: Vector4::zeros() };
         let kinematics = deformation::Kinematics::new(p, q, l0);
-        let (mut jacobian, mut stiffness_rates, mut length) =
-            ([Matrix6x14::zeros(); JACOBIAN_DIRECTIONS], [Matrix6::zeros(); 3], [0.0; 14]);
-        // D_e and l^0 depend on the positions through x^q - x^p (eq. 1): the rates along x^p
-        // are those along x^q negated ([`Partials::contract`]).
+        let (mut jacobian, mut stiffness_rates) = ([Matrix6x14::zeros(); JACOBIAN_DIRECTIONS], [Matrix6::zeros(); 3]);
+        let length = deformation::initial_length_gradient(p, q);
+        // D_e depends on the positions through x^q - x^p (eq. 1): the rates along x^p are those
+        // along x^q negated ([`Partials::contract`]).
         for (i, slot) in jacobian[..JACOBIAN_DIRECTIONS - 1].iter_mut().enumerate() {
             let (mut dp, mut dq) = (still, still);
             let (node, c) = if i < 4 { (&mut dp, i + 3) } else { (&mut dq, i - 4) };
@@ -416,11 +417,7 @@ impl<'a> Adjoint<'a> {
             } else {
                 node.euler[c - 3] = 1.0;
             }
-            length[i + 3] = kinematics.initial_length_rate(&dp, &dq);
             *slot = kinematics.jacobian_rate(&dp, &dq, 0.0);
-        }
-        for c in 0..3 {
-            length[c] = -length[7 + c];
         }
         jacobian[JACOBIAN_DIRECTIONS - 1] = kinematics.jacobian_rate(&still, &still, 1.0);
         let zero = SectionProperties::zero();
