@@ -149,7 +149,7 @@ pub fn initial_length_gradient(p: &Node<f64>, q: &Node<f64>) -> [f64; ELEMENT_CO
     let (chord, turns) = (Chord::new(p, q), turn_jacobians(p, q));
     let still = Node { position: Vector3::zeros(), euler: nalgebra::Vector4::zeros() };
     let mut gradient = [0.0; ELEMENT_COORDINATES];
-    for i in 3..ELEMENT_COORDINATES {
+    for (i, slot) in gradient.iter_mut().enumerate().skip(3) {
         let (mut dp, mut dq) = (still, still);
         let (node, c) = if i < 7 { (&mut dp, i) } else { (&mut dq, i - 7) };
         if c < 3 {
@@ -157,7 +157,7 @@ pub fn initial_length_gradient(p: &Node<f64>, q: &Node<f64>) -> [f64; ELEMENT_CO
         } else {
             node.euler[c - 3] = 1.0;
         }
-        gradient[i] = length_rate(&chord, &ChordRate::new(&chord, &turns, &dp, &dq));
+        *slot = length_rate(&chord, &ChordRate::new(&chord, &turns, &dp, &dq));
     }
     for c in 0..3 {
         gradient[c] = -gradient[7 + c];
