@@ -221,7 +221,12 @@ impl<'a> Adjoint<'a> {
     /// Add the DOF vector `x` as a field; returns its index.
     pub fn field(&mut self, x: &DVector<C64>) -> usize {
         let (re, im) = (x.map(|c| c.re), x.map(|c| c.im));
-        let (u_re, u_im) = (self.system.transfer.nodal_motion(&re), self.system.transfer.nodal_motion(&im));
+        let motion = |y: &DVector<f64>| match y.iter().all(|&c| c == 0.0) {
+            // A real field (an undamped mode): its imaginary part moves nothing.
+            true => vec![SVector::<f64, 7>::zeros(); self.mesh.nodes.len()],
+            false => self.system.transfer.nodal_motion(y),
+        };
+        let (u_re, u_im) = (motion(&re), motion(&im));
         let nodal = u_re.iter().zip(&u_im).map(|(a, b)| Pair7::from_columns(&[*a, *b])).collect();
         self.fields.push(Field { dofs: DMatrix::from_columns(&[re, im]), nodal, closure: None });
         self.fields.len() - 1

@@ -65,6 +65,8 @@ pub struct SingularNelsonSystem;
 pub struct EigenDerivative<'a> {
     chain: ChainSystem<'a, f64>,
     pair: Eigenpair<f64>,
+    /// `M v`.
+    mass_v: DVector<C64>,
     /// `(2 s M + C) v`.
     tangent: DVector<C64>,
     /// `u^T (2 s M + C) v` with `u = conj(v)`.
@@ -181,9 +183,14 @@ impl<'a> Reduced<'a> {
     }
 }
 
-/// `X v` for a real chain operator `X` (`M^(q)` or `C^(q)/Q`) and a complex `v`.
+/// `X v` for a real chain operator `X` (`M^(q)` or `C^(q)/Q`) and a complex `v` (one product
+/// for a real `v`, an undamped mode's).
 fn complex_product(x: impl Fn(&DVector<f64>) -> DVector<f64>, v: &DVector<C64>) -> DVector<C64> {
-    let (re, im) = (x(&v.map(|c| c.re)), x(&v.map(|c| c.im)));
+    let re = x(&v.map(|c| c.re));
+    if v.iter().all(|c| c.im == 0.0) {
+        return re.map(|r| Complex::new(r, 0.0));
+    }
+    let im = x(&v.map(|c| c.im));
     DVector::from_fn(v.len(), |i, _| Complex::new(re[i], im[i]))
 }
 
@@ -198,7 +205,8 @@ impl<'a> EigenDerivative<'a> {
         by_balance: bool,
     ) -> Result<Self, SingularNelsonSystem> {
         let (s, v) = (pair.eigenvalue, &pair.vector);
-        let tangent = complex_product(|x| chain.mass_times(x), v) * (s * 2.0)
+        let mass_v = complex_product(|x| chain.mass_times(x), v);
+        let tangent = &mass_v * (s * 2.0)
             + complex_product(|x| chain.coriolis_per_flow_times(x), v) * Complex::new(mass_flow, 0.0);
         let denominator = v.iter().zip(tangent.iter()).map(|(a, b)| a.conj() * b).sum();
         let first = v.len().min(chain.transfer.axial.dofs_per_element());
@@ -207,6 +215,7 @@ impl<'a> EigenDerivative<'a> {
         Ok(EigenDerivative {
             chain,
             pair: pair.clone(),
+            mass_v,
             tangent,
             denominator,
             reduced,
@@ -241,9 +250,11 @@ impl<'a> EigenDerivative<'a> {
     /// `A` is Hermitian at `s = i omega`, so `A_r^T = conj(A_r)` and `y = conj(A_r^-1 conj(r))`.
     pub fn functionals(&self, rows: &[DVector<C64>]) -> Functionals {
         let v = &self.pair.vector;
-        let m_v = complex_product(|y| self.chain.mass_times(y), v);
-        let adjoint =
-            rows.iter().chain(std::iter::once(&m_v)).map(|r| self.reduced.solve(&r.conjugate()).conjugate()).collect();
+        let adjoint = rows
+            .iter()
+            .chain(std::iter::once(&self.mass_v))
+            .map(|r| self.reduced.solve(&r.conjugate()).conjugate())
+            .collect();
         Functionals { along_mode: rows.iter().map(|r| r.dot(v)).collect(), adjoint, rows: rows.to_vec() }
     }
     /// `(ds, [r_i^T dv])` of one parameter for prepared `functionals`.
@@ -291,8 +302,8 @@ impl EigenDerivative<'_> {
     /// The closures ([`EigenDerivative::left_closure`]) of the left fields `lefts` of
     /// [`EigenDerivative::functional_lefts`]: `A^T l = -r + (r^T v) M v` off the pivot row.
     pub fn left_closures(&self, functionals: &Functionals, lefts: &[(DVector<C64>, C64)]) -> Vec<Option<Closure>> {
-        let m_v = complex_product(|y| self.chain.mass_times(y), &self.pair.vector);
-        functionals.rows.iter().zip(lefts).map(|(r, (l, r_v))| self.left_closure(l, &(&m_v * *r_v - r))).collect()
+        let m_v = &self.mass_v;
+        functionals.rows.iter().zip(lefts).map(|(r, (l, r_v))| self.left_closure(l, &(m_v * *r_v - r))).collect()
     }
 
     /// The last element's deformation `eps = Z^T x` (`Z^T`: [`crate::assembly::Transfer::last_element`])
@@ -306,14 +317,16 @@ impl EigenDerivative<'_> {
     /// (`tests/fine_mesh_precision.rs`). `None` (the sum kept) where [`closes_by_balance`] says
     /// no, and where the rows do not determine it.
     pub fn left_closure(&self, x: &DVector<C64>, load: &DVector<C64>) -> Option<Closure> {
-        self.closure_from_balance(x, load, 1.0)
+        self.closure_from_balance(x, None, load, 1.0)
     }
 
     /// The drive eigenvector's closure from its balance `A(s) v = 0` (`K v = omega^2 M v -
     /// i omega Q C1 v`), as [`EigenDerivative::left_closure`] takes a left field's.
     pub fn mode_closure(&self) -> Option<Closure> {
         let v = &self.pair.vector;
-        *self.mode_closure.get_or_init(|| self.closure_from_balance(v, &DVector::zeros(v.len()), -1.0))
+        *self
+            .mode_closure
+            .get_or_init(|| self.closure_from_balance(v, Some(&self.mass_v), &DVector::zeros(v.len()), -1.0))
     }
 
     /// The closure of the eigenvalue's left field `w = -conj(v) / u^T t`
@@ -335,26 +348,48 @@ impl EigenDerivative<'_> {
     /// closure's rate as z's do (a rolled spatial tube's `mode.1.omega` by a roll was 1.4e-3
     /// off the differences at 1024 elements with the chain's sum).
     pub fn undamped_closure(&self, omega: f64, phi: &DVector<C64>) -> Option<Closure> {
-        self.balance_closure(phi, &DVector::zeros(phi.len()), omega, C64::new(0.0, 0.0))
+        self.balance_closure(phi, None, &DVector::zeros(phi.len()), omega, C64::new(0.0, 0.0))
     }
 
-    /// The closure of `x` from the balance with the Coriolis term's sign `flow_sign` (`+1`: the
-    /// transposed system of a left field, `-1`: the system of the eigenvector).
-    fn closure_from_balance(&self, x: &DVector<C64>, load: &DVector<C64>, flow_sign: f64) -> Option<Closure> {
+    /// The closure of `x` (`M x` if known) from the balance with the Coriolis term's sign
+    /// `flow_sign` (`+1`: the transposed system of a left field, `-1`: the system of the
+    /// eigenvector).
+    fn closure_from_balance(
+        &self,
+        x: &DVector<C64>,
+        m_x: Option<&DVector<C64>>,
+        load: &DVector<C64>,
+        flow_sign: f64,
+    ) -> Option<Closure> {
         let omega = self.pair.eigenvalue.im;
-        self.balance_closure(x, load, omega, C64::new(0.0, flow_sign * omega * self.reduced.mass_flow))
+        self.balance_closure(x, m_x, load, omega, C64::new(0.0, flow_sign * omega * self.reduced.mass_flow))
     }
 
     /// The closure of `x` from `Z K_last eps = load + omega^2 M x + coupling C1 x - K_own x` off
-    /// the pivot row (`coupling`: `+/- i omega Q`, or 0 for an undamped mode).
-    fn balance_closure(&self, x: &DVector<C64>, load: &DVector<C64>, omega: f64, coupling: C64) -> Option<Closure> {
+    /// the pivot row (`coupling`: `+/- i omega Q`, or 0 for an undamped mode; `M x` formed here
+    /// unless given).
+    fn balance_closure(
+        &self,
+        x: &DVector<C64>,
+        m_x: Option<&DVector<C64>>,
+        load: &DVector<C64>,
+        omega: f64,
+        coupling: C64,
+    ) -> Option<Closure> {
         let chain = &self.chain;
         if !self.by_balance {
             return None;
         }
         let solver = self.closure_solver.get_or_init(|| self.closure_solver()).as_ref()?;
         let d = chain.transfer.axial.dofs_per_element();
-        let m_x = complex_product(|y| chain.mass_times(y), x);
+        let formed;
+        let m_x = match m_x {
+            Some(m_x) => m_x,
+            None => {
+                formed = complex_product(|y| chain.mass_times(y), x);
+                &formed
+            }
+        };
         let c_x = if coupling == C64::new(0.0, 0.0) {
             DVector::zeros(x.len())
         } else {
