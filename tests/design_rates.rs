@@ -135,3 +135,41 @@ fn the_gradient_table_is_the_rate_of_every_active_member() {
         table_matches_the_measures(&coriolis::load_tube(&path).expect("fixture"));
     }
 }
+
+/// The optimizer's table of every member ([`HandRates::member_rates`]) evaluates a member only
+/// where it reads an element the parameter moves (or no element's measures), and carries the six
+/// parameters of a node at once: every entry must be the member's rate on the whole measures
+/// along the parameter alone ([`HandRates::measures`]).
+fn member_table_matches_the_measures(tube: &Tube<f64>) {
+    let (a, state) = analyze_with_state(tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let (flow, criteria) = (0.5, Criterion::all(a.modes.len()));
+    let parameters = Parameter::all(tube);
+    let hand = HandRates::new(tube, &a, &state, flow, &criteria).expect("derivatives");
+    let selection = Selection::of(&a);
+    let table = hand.member_rates(&parameters, &criteria, &selection);
+    let mut nonzero = 0;
+    for (p, parameter) in parameters.iter().enumerate() {
+        let whole = hand.measures(parameter);
+        for (criterion, members) in criteria.iter().zip(&table) {
+            for (k, rates) in members.iter().enumerate() {
+                let expected = criterion.member(&whole, &selection, k).eps;
+                nonzero += usize::from(expected != 0.0);
+                assert!(
+                    (rates[p] - expected).abs() <= 1e-12 * expected.abs(),
+                    "{} -> {} member {k}: table {:e}, measures {expected:e}",
+                    parameter.name(),
+                    criterion.name(),
+                    rates[p]
+                );
+            }
+        }
+    }
+    assert!(nonzero > 10 * parameters.len(), "the members have rates ({nonzero})");
+}
+
+#[test]
+fn the_member_table_is_the_rate_of_every_member() {
+    member_table_matches_the_measures(&common::fixture());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/shaped_utube.toml");
+    member_table_matches_the_measures(&coriolis::load_tube(&path).expect("fixture"));
+}

@@ -203,116 +203,144 @@ impl<'a> HandRates<'a> {
         for e in reads.iter().flatten().flatten() {
             read[*e] = true;
         }
-        let actives = Actives { criteria, actives, reads, selection };
-        self.table(parameters, Some(&read), &actives, progress)
+        let mut actives = Actives { criteria, actives, reads, selection, rows: Vec::with_capacity(parameters.len()) };
+        self.each_group(parameters, Some(&read), &mut actives, progress);
+        actives.rows
     }
 
     /// The rates of every member of each of `criteria` ([`Criterion::member`] under
-    /// `selection`) along each of `parameters`: `[criterion][member][parameter]`.
+    /// `selection`) along each of `parameters`: `[criterion][member][parameter]`. A member that
+    /// reads the geometric measures of elements a parameter leaves as they are keeps a rate of
+    /// exactly 0 without being evaluated, so that a node parameter costs the members of its two
+    /// elements (and the modal ones), not every member.
     pub fn member_rates(
         &self,
         parameters: &[Parameter],
         criteria: &[Criterion],
         selection: &Selection,
     ) -> Vec<Vec<Vec<f64>>> {
-        let counts: Vec<usize> = criteria.iter().map(|c| c.member_count(&self.nominal, selection)).collect();
-        let rows = self.table(parameters, None, &Members { criteria, counts: &counts, selection }, &mut |_| ());
-        let mut flat = 0;
-        counts
-            .iter()
-            .map(|&count| {
-                let criterion = (flat..flat + count).map(|k| rows.iter().map(|row| row[k]).collect()).collect();
-                flat += count;
-                criterion
-            })
-            .collect()
+        let elements = self.analysis.element_lengths.len();
+        let mut members = Members {
+            criteria,
+            selection,
+            by_element: vec![Vec::new(); elements],
+            everywhere: Vec::new(),
+            table: Vec::with_capacity(criteria.len()),
+        };
+        for (c, criterion) in criteria.iter().enumerate() {
+            let count = criterion.member_count(&self.nominal, selection);
+            for k in 0..count {
+                match criterion.member_elements(selection, k, elements) {
+                    Some(read) if !read.is_empty() => read.into_iter().for_each(|e| members.by_element[e].push((c, k))),
+                    _ => members.everywhere.push((c, k)),
+                }
+            }
+            members.table.push(vec![vec![0.0; parameters.len()]; count]);
+        }
+        self.each_group(parameters, None, &mut members, &mut |_| ());
+        members.table
     }
 
-    /// The rates of the numbers `reader` takes from the measures along each of `parameters`
-    /// (`[parameter][number]`), the measures patched with `read` ([`HandRates::patch`]): the
-    /// parameters of a group ([`HandRates::groups`]) of more than two at once, on [`Group`]
-    /// numbers, the others one by one on [`Dual64`] (a group's numbers cost more than twice a
-    /// single rate's over a long window); `progress` is told after each group.
-    fn table(
+    /// Patch the measures along each group of `parameters` ([`HandRates::groups`], with
+    /// `read`, [`HandRates::patch`]) and let `reader` take their rates: a group of more than two
+    /// at once, on [`Group`] numbers, the others one by one on [`Dual64`] (a group's numbers
+    /// cost more than twice a single rate's over a long window); `progress` is told after each
+    /// group.
+    fn each_group(
         &self,
         parameters: &[Parameter],
         read: Option<&[bool]>,
-        reader: &impl ReadOut,
+        reader: &mut impl Reader,
         progress: crate::Progress<'_>,
-    ) -> Vec<Vec<f64>> {
+    ) {
         let single = self.nominal.clone();
         let group = self.nominal.map(|x| Group::c(x.re));
         let (mut single_work, mut group_work) = (single.clone(), group.clone());
-        let mut rows = Vec::with_capacity(parameters.len());
+        let mut first = 0;
         for shapes in self.groups(parameters) {
             if shapes.len() > 2 {
-                rows.extend(self.rates_along(&mut group_work, &group, &shapes, read, reader));
+                self.read_along(&mut group_work, &group, &shapes, first, read, reader);
             } else {
-                for shape in shapes {
-                    rows.extend(self.rates_along(&mut single_work, &single, &[shape], read, reader));
+                for (i, shape) in shapes.iter().enumerate() {
+                    self.read_along(&mut single_work, &single, std::slice::from_ref(shape), first + i, read, reader);
                 }
             }
-            progress(rows.len());
+            first += shapes.len();
+            progress(first);
         }
-        rows
     }
 
-    /// Along each of `shapes`, the rates of the numbers `reader` takes from `work` patched
-    /// along them (`[shape][number]`); `work` is `nominal` again after.
-    fn rates_along<D: Directions>(
+    /// Patch `work` along `shapes`, the parameters `first..`, let `reader` take their rates,
+    /// and restore `work` to `nominal`.
+    fn read_along<D: Directions>(
         &self,
         work: &mut Measures<D>,
         nominal: &Measures<D>,
         shapes: &[ShapeRate],
+        first: usize,
         read: Option<&[bool]>,
-        reader: &impl ReadOut,
-    ) -> Vec<Vec<f64>> {
+        reader: &mut impl Reader,
+    ) {
         let runs = self.patch(work, shapes, read);
-        let numbers = reader.numbers(work, &runs);
+        reader.read(work, &runs, first..first + shapes.len());
         restore(work, nominal, &runs);
-        (0..shapes.len()).map(|i| numbers.iter().map(|x| x.rate(i)).collect()).collect()
     }
 }
 
-/// What [`HandRates::table`] takes from the patched measures.
-trait ReadOut {
-    /// The numbers of `m`, whose geometric measures were patched over `runs` of elements.
-    fn numbers<D: Directions>(&self, m: &Measures<D>, runs: &[Range<usize>]) -> Vec<D>;
+/// What [`HandRates::each_group`] takes from the measures patched along a group of parameters.
+trait Reader {
+    /// Take the rates along the `parameters` (indices into the list, in the order of the
+    /// directions of `m`'s numbers) from `m`, whose geometric measures were patched over `runs`
+    /// of elements.
+    fn read<D: Directions>(&mut self, m: &Measures<D>, runs: &[Range<usize>], parameters: Range<usize>);
 }
 
 /// The active member of each criterion (zero where it has none, or where it reads only
-/// elements outside the window).
+/// elements outside the window), a row per parameter.
 struct Actives<'c> {
     criteria: &'c [Criterion],
     actives: Vec<Option<usize>>,
     reads: Vec<Option<Vec<usize>>>,
     selection: &'c Selection,
+    rows: Vec<Vec<f64>>,
 }
 
-impl ReadOut for Actives<'_> {
-    fn numbers<D: Directions>(&self, m: &Measures<D>, runs: &[Range<usize>]) -> Vec<D> {
+impl Reader for Actives<'_> {
+    fn read<D: Directions>(&mut self, m: &Measures<D>, runs: &[Range<usize>], parameters: Range<usize>) {
         let each = self.criteria.iter().zip(&self.actives).zip(&self.reads);
         let patched = |e: &usize| runs.iter().any(|run| run.contains(e));
-        each.map(|((c, active), reads)| match (active, reads) {
-            (None, _) => D::zero(),
-            (Some(_), Some(e)) if !e.iter().any(patched) => D::zero(),
-            (Some(k), _) => c.member(m, self.selection, *k),
-        })
-        .collect()
+        let rates: Vec<D> = each
+            .map(|((c, active), reads)| match (active, reads) {
+                (None, _) => D::zero(),
+                (Some(_), Some(e)) if !e.iter().any(patched) => D::zero(),
+                (Some(k), _) => c.member(m, self.selection, *k),
+            })
+            .collect();
+        self.rows.extend((0..parameters.len()).map(|i| rates.iter().map(|r| r.rate(i)).collect()));
     }
 }
 
-/// Every member of each criterion, criterion by criterion.
+/// Every member of each criterion (`table[criterion][member][parameter]`), evaluated where it
+/// reads a patched element or reads no element's (the modal members, the sums).
 struct Members<'c> {
     criteria: &'c [Criterion],
-    counts: &'c [usize],
     selection: &'c Selection,
+    /// Per element, the `(criterion, member)` pairs that read its geometric measures.
+    by_element: Vec<Vec<(usize, usize)>>,
+    /// The pairs that read none (every parameter may move them).
+    everywhere: Vec<(usize, usize)>,
+    table: Vec<Vec<Vec<f64>>>,
 }
 
-impl ReadOut for Members<'_> {
-    fn numbers<D: Directions>(&self, m: &Measures<D>, _: &[Range<usize>]) -> Vec<D> {
-        let each = self.criteria.iter().zip(self.counts);
-        each.flat_map(|(c, &count)| (0..count).map(move |k| c.member(m, self.selection, k))).collect()
+impl Reader for Members<'_> {
+    fn read<D: Directions>(&mut self, m: &Measures<D>, runs: &[Range<usize>], parameters: Range<usize>) {
+        let patched = runs.iter().flat_map(|run| run.clone()).flat_map(|e| &self.by_element[e]);
+        for &(c, k) in self.everywhere.iter().chain(patched) {
+            let member = self.criteria[c].member(m, self.selection, k);
+            for (i, p) in parameters.clone().enumerate() {
+                self.table[c][k][p] = member.rate(i);
+            }
+        }
     }
 }
 
