@@ -355,6 +355,8 @@ impl<'a> Adjoint<'a> {
             turn: Vector4::zeros(),
         };
         let (p, k) = self.closure();
+        // Per operator and right field, the sum of the left fields' nodal motions times `Q`.
+        let mut lefts: Vec<(Operator, usize, Pair14)> = Vec::with_capacity(4);
         for t in &prepared.variation.terms {
             let q = weight(t.coefficient);
             let (a, b) = (&self.fields[t.left], &self.fields[t.right]);
@@ -376,15 +378,23 @@ impl<'a> Adjoint<'a> {
                     let mut closure = w.jacobian.fixed_columns_mut::<7>(0);
                     closure += k * pb * (an * q).transpose() + k.transpose() * pa * q * bn.transpose();
                 }
+                // Terms on the same operator and right field share one outer product.
                 op => {
-                    let (ae, be) = (stack(&a.nodal[e], &a.nodal[e + 1]), stack(&b.nodal[e], &b.nodal[e + 1]));
-                    let target = match op {
-                        Operator::Mass => &mut w.mass,
-                        _ => w.coriolis.get_or_insert_with(Matrix14::zeros),
-                    };
-                    add_outer(target, &(ae * q), &be);
+                    let left = stack(&a.nodal[e], &a.nodal[e + 1]) * q;
+                    match lefts.iter_mut().find(|(o, right, _)| *o == op && *right == t.right) {
+                        Some((_, _, sum)) => *sum += left,
+                        None => lefts.push((op, t.right, left)),
+                    }
                 }
             }
+        }
+        for (op, right, left) in &lefts {
+            let b = &self.fields[*right].nodal;
+            let target = match op {
+                Operator::Mass => &mut w.mass,
+                _ => w.coriolis.get_or_insert_with(Matrix14::zeros),
+            };
+            add_outer(target, left, &stack(&b[e], &b[e + 1]));
         }
         if e + 1 < n {
             for (f, g) in &prepared.propagators {
