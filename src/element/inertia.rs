@@ -243,9 +243,25 @@ pub struct InertiaPullback {
     units: [SMatrix<f64, 3, 4>; 4],
 }
 
-/// `(Phi (x) I_3) D` for a block pattern `phi`.
+/// `(Phi (x) I_3) D` for a block pattern `phi` and `D` shaped like `d mu/d u`: block `a` of
+/// the product is `sum_b Phi[a][b] D_b`, each block `D_b` non-zero only in the columns
+/// `BLOCK_COLUMNS[b]`.
 fn pattern_times(phi: &[[f64; 4]; 4], d: &Matrix12x14<f64>) -> Matrix12x14<f64> {
-    SMatrix::<f64, 12, 12>::from_fn(|r, c| if r % 3 == c % 3 { phi[r / 3][c / 3] } else { 0.0 }) * d
+    let mut out = Matrix12x14::zeros();
+    for (a, row) in phi.iter().enumerate() {
+        for (b, &(first, count)) in BLOCK_COLUMNS.iter().enumerate() {
+            if row[b] == 0.0 {
+                continue;
+            }
+            let mut block = out.fixed_rows_mut::<3>(3 * a);
+            for c in first..first + count {
+                for r in 0..3 {
+                    block[(r, c)] += row[b] * d[(3 * b + r, c)];
+                }
+            }
+        }
+    }
+    out
 }
 
 impl InertiaPullback {
@@ -260,7 +276,7 @@ impl InertiaPullback {
             l0,
             mass_per_length,
             polar_inertia_per_length,
-            translational: d.tr_mul(&pd),
+            translational: block_bilinear_forms(&d, &d, [&PHI])[0],
             products: [pd, pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
             polar,
             tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
