@@ -247,16 +247,17 @@ pub struct InertiaPullback {
 /// the product is `sum_b Phi[a][b] D_b`, each block `D_b` non-zero only in the columns
 /// `BLOCK_COLUMNS[b]`.
 fn pattern_times(phi: &[[f64; 4]; 4], d: &Matrix12x14<f64>) -> Matrix12x14<f64> {
-    let mut out = Matrix12x14::zeros();
+    // Column-major slices (12 rows per column).
+    let (mut out, d_values) = (Matrix12x14::zeros(), d.as_slice());
+    let out_values = out.as_mut_slice();
     for (a, row) in phi.iter().enumerate() {
         for (b, &(first, count)) in BLOCK_COLUMNS.iter().enumerate() {
             if row[b] == 0.0 {
                 continue;
             }
-            let mut block = out.fixed_rows_mut::<3>(3 * a);
             for c in first..first + count {
                 for r in 0..3 {
-                    block[(r, c)] += row[b] * d[(3 * b + r, c)];
+                    out_values[12 * c + 3 * a + r] += row[b] * d_values[12 * c + 3 * b + r];
                 }
             }
         }
@@ -276,7 +277,7 @@ impl InertiaPullback {
             l0,
             mass_per_length,
             polar_inertia_per_length,
-            translational: block_bilinear_forms(&d, &d, [&PHI])[0],
+            translational: d.tr_mul(&pd),
             products: [pd, pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
             polar,
             tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
