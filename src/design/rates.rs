@@ -5,9 +5,11 @@
 //! - [`HandRates`]: the hand-derived rates: `d omega`, `d z` and the listed frequencies'
 //!   `d omega_j = phi_j^T (dK - omega_j^2 dM) phi_j / (2 omega_j)` (`phi_j^T M phi_j = 1`) from
 //!   their mesh gradients (the adjoint form, [`HandSensitivity::mesh_gradients`]) along the
-//!   shape rate of the nodes and sections, and the centreline, the tangents and the pressure
-//!   drop through their generic formulas on the part of the mesh that moves, at the
-//!   hand-derived node rates and `dl^0` (section 3.1.2).
+//!   shape rate of the nodes and sections, the length and the pressure drop likewise from theirs
+//!   ([`super::sums`]), and the centreline, the tangents and the other geometric measures
+//!   through their generic formulas on the elements that move (those an active member reads),
+//!   at the hand-derived node rates and `dl^0` (section 3.1.2); the parameters of a node at once
+//!   on 6-direction dual numbers.
 //! - [`dual_measures`]: the generic element and transfer code on dual numbers seeded on the
 //!   parameter, with the chain operators in dual arithmetic ([`dual_drive`]).
 
