@@ -180,8 +180,9 @@ impl<'a> HandRates<'a> {
 
     /// The rates of `criteria` along each of `parameters` (`[parameter][criterion]`), each
     /// through its active member at this design under `selection` (the analysis's,
-    /// [`Selection::of`]; zero for a criterion the tube does not have); `progress` is told after
-    /// each parameter. A node parameter costs O(1).
+    /// [`Selection::of`]; zero for a criterion the tube does not have); `progress` is told the
+    /// parameters done after each group of them (one, or up to a node's six). A
+    /// node parameter costs O(1).
     pub fn criteria(
         &self,
         parameters: &[Parameter],
@@ -410,7 +411,7 @@ fn splice<D: Copy>(m: &mut Measures<D>, source: &Measures<D>, window: Range<usiz
 
 /// The hand-derived gradient of each of `criteria` over `parameters` (`[parameter][criterion]`,
 /// SI units of the criterion per SI unit of the parameter), the pressure drop at `mass_flow`;
-/// `progress` is told after each parameter. O(n) in all for the node parameters
+/// `progress` is told the parameters done after each group of them. O(n) in all for the node parameters
 /// ([`HandRates::criteria`], under the analysis's [`Selection::of`]).
 ///
 /// ```

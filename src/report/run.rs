@@ -91,7 +91,8 @@ fn checked_flow(tube: &Tube<f64>, given: Option<f64>) -> Result<f64, RunError> {
     })
 }
 
-/// Run `analyze` on `tube`; `progress` is told after each parameter of the gradients.
+/// Run `analyze` on `tube`; `progress` is told the gradients' parameters done, after each
+/// parameter or a node's six.
 pub fn analyze_report(
     tube: &Tube<f64>,
     request: &AnalyzeRequest,
