@@ -4,7 +4,7 @@
 use crate::geometry::euler::rotated_vector_jacobian;
 use crate::geometry::path::Node;
 use crate::scalar::Real;
-use nalgebra::{Matrix4, SMatrix, Vector3, Vector4};
+use nalgebra::{Matrix4, RowVector4, SMatrix, Vector3, Vector4};
 
 type Matrix14<T> = SMatrix<T, 14, 14>;
 type Matrix12x14<T> = SMatrix<T, 12, 14>;
@@ -220,27 +220,42 @@ pub struct InertiaGradient {
     pub polar_inertia_per_length: f64,
 }
 
-/// The reverse form of [`mass_matrix_derivative`] and [`coriolis_matrix_per_flow_derivative`]:
-/// the gradient of `f = <W_M, M> + <W_G, G>` for any weights, with
-/// `M = m l^0 D^T P D + 2 j l^0 L^T L`, `G = 2 D^T P' D`, `P = Phi (x) I_3`, `P' = Phi' (x) I_3`:
-/// `df/dD = m l^0 P D (W_M + W_M^T) + 2 (P' D W_G^T + P'^T D W_G)`, of which only the tangent
-/// blocks `l^0 d(R e_1)/d lambda` depend on `lambda` and `l^0` (eq. 9, linear in `lambda`), and
-/// `df/dL = 2 j l^0 L (W_M + W_M^T)`, `L` linear in `lambda` (eq. 10). The products of `D` are
-/// formed once per element and serve every output's weights.
+/// The reverse form of [`mass_matrix_derivative`] and [`coriolis_matrix_per_flow_derivative`]
+/// for weights of low rank: the gradient of `f = sum <A, M B> + sum <A', G B'>` over pairs of
+/// `(re, im)` column pairs (`<W, X>` with `W = A B^T`), with
+/// `M = m l^0 D^T P D + 2 j l^0 L^T L`, `G = 2 D^T P' D`, `P = Phi (x) I_3`, `P' = Phi' (x) I_3`.
+/// Only the tangent blocks `l^0 d(R e_1)/d lambda` of `D` depend on `lambda` and `l^0` (eq. 9,
+/// linear in `lambda`), and `L` is linear in `lambda` (eq. 10), so along node `b`'s tangent block
+/// `df/dD_b = m l^0 ((P D A)_b B_b^T + (P D B)_b A_b^T) + 2 ((P' D B)_b A_b^T + (P'^T D A)_b B_b^T)`
+/// (rows of the block, Euler-parameter columns of node `b`), `df/dL_b = 2 j l^0 L_b (A_b B_b^T +
+/// B_b A_b^T)` and `df/dm = l^0 <D A, P D B>`: no 14 x 14 weight is formed. The products of `D`
+/// are formed once per element, those of a right field `B` once per element ([`RightField`]),
+/// and serve every output's pairs.
 pub struct InertiaPullback {
     l0: f64,
     mass_per_length: f64,
     polar_inertia_per_length: f64,
     /// `P D`, `P' D`, `P'^T D`.
     products: [Matrix12x14<f64>; 3],
-    /// `D^T P D`.
-    translational: Matrix14<f64>,
     /// `L`.
     polar: SMatrix<f64, 2, 14>,
     /// `d(R e_1)/d lambda` at each node.
     tangents: [SMatrix<f64, 3, 4>; 2],
     /// `d(R e_1)/d lambda` at the unit `lambda = e_c`, `c = 0..4`: its rate along `d lambda_c`.
     units: [SMatrix<f64, 3, 4>; 4],
+}
+
+/// An element's nodal field `B` as `(re, im)` columns (both nodes' 7 coordinates).
+pub type Pair14 = SMatrix<f64, 14, 2>;
+
+/// A right field `B` of [`InertiaPullback`] with the products every output's pairs on it share:
+/// `P D B` and, at each node's tangent rows, `P' D B`.
+pub struct RightField {
+    field: Pair14,
+    /// `P D B`.
+    pattern: SMatrix<f64, 12, 2>,
+    /// `(P' D B)` at the rows of each node's tangent block.
+    coriolis: [SMatrix<f64, 3, 2>; 2],
 }
 
 /// `(Phi (x) I_3) D` for a block pattern `phi` and `D` shaped like `d mu/d u`: block `a` of
@@ -265,55 +280,87 @@ fn pattern_times(phi: &[[f64; 4]; 4], d: &Matrix12x14<f64>) -> Matrix12x14<f64> 
     out
 }
 
+/// The rows of node `b`'s tangent block in `d mu/d u` and the columns of its Euler parameters.
+fn tangent_block(b: usize) -> (usize, usize) {
+    (6 * b + 3, 7 * b + 3)
+}
+
 impl InertiaPullback {
     /// At nodes `p`, `q`, initial length `l0`, mass and polar inertia per length `m`, `j`.
     pub fn new(p: &Node<f64>, q: &Node<f64>, l0: f64, mass_per_length: f64, polar_inertia_per_length: f64) -> Self {
         let d = interpolation_jacobian(p, q, l0);
         let phi_prime_t: [[f64; 4]; 4] = std::array::from_fn(|a| std::array::from_fn(|b| PHI_PRIME[b][a]));
         let x = Vector3::x();
-        let polar = polar_selector(p, q);
-        let pd = pattern_times(&PHI, &d);
         InertiaPullback {
             l0,
             mass_per_length,
             polar_inertia_per_length,
-            translational: d.tr_mul(&pd),
-            products: [pd, pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
-            polar,
+            products: [pattern_times(&PHI, &d), pattern_times(&PHI_PRIME, &d), pattern_times(&phi_prime_t, &d)],
+            polar: polar_selector(p, q),
             tangents: [rotated_vector_jacobian(&p.euler, &x), rotated_vector_jacobian(&q.euler, &x)],
             units: std::array::from_fn(|c| rotated_vector_jacobian(&Vector4::from_fn(|i, _| f64::from(i == c)), &x)),
         }
     }
 
-    /// The gradient of `<w_mass, M> + <w_coriolis, G>` (no `G` term without `w_coriolis`).
-    pub fn gradient(&self, w_mass: &Matrix14<f64>, w_coriolis: Option<&Matrix14<f64>>) -> InertiaGradient {
+    /// The products of the right field `field` that its pairs share.
+    pub fn right(&self, field: &Pair14) -> RightField {
+        let [pd, ppd, _] = &self.products;
+        RightField {
+            field: *field,
+            pattern: pd * field,
+            coriolis: [0, 1].map(|b| ppd.fixed_rows::<3>(tangent_block(b).0) * field),
+        }
+    }
+
+    /// `D A`, from the identity and tangent blocks of `D` (eq. 9).
+    fn interpolated(&self, a: &Pair14) -> SMatrix<f64, 12, 2> {
+        let mut out = SMatrix::<f64, 12, 2>::zeros();
+        for (b, tangent) in self.tangents.iter().enumerate() {
+            let (row, col) = tangent_block(b);
+            out.fixed_rows_mut::<3>(row - 3).copy_from(&a.fixed_rows::<3>(col - 3));
+            out.fixed_rows_mut::<3>(row).copy_from(&(tangent * a.fixed_rows::<4>(col) * self.l0));
+        }
+        out
+    }
+
+    /// The gradient of `sum <A, M B>` over `mass` and `sum <A, G B>` over `coriolis`, each a
+    /// list of pairs `(A, B)`.
+    pub fn gradient(&self, mass: &[(&Pair14, &RightField)], coriolis: &[(&Pair14, &RightField)]) -> InertiaGradient {
         let (l0, m, j) = (self.l0, self.mass_per_length, self.polar_inertia_per_length);
-        let symmetric = w_mass + w_mass.transpose();
-        let [pd, ppd, pptd] = &self.products;
+        let [pd, _, pptd] = &self.products;
         let mut euler = [Vector4::zeros(); 2];
-        let (mut initial_length, mut rotary) = (0.0, 0.0);
+        let (mut initial_length, mut rotary, mut translational) = (0.0, 0.0, 0.0);
+        for &(a, right) in mass {
+            translational += self.interpolated(a).dot(&right.pattern);
+        }
         for (b, slot) in euler.iter_mut().enumerate() {
-            let (row, col) = (6 * b + 3, 7 * b + 3);
-            let mut block = pd.fixed_rows::<3>(row) * symmetric.fixed_columns::<4>(col) * (m * l0);
-            if let Some(w) = w_coriolis {
-                block += (ppd.fixed_rows::<3>(row) * w.fixed_rows::<4>(col).transpose()
-                    + pptd.fixed_rows::<3>(row) * w.fixed_columns::<4>(col))
-                    * 2.0;
+            let (row, col) = tangent_block(b);
+            let mut block = SMatrix::<f64, 3, 4>::zeros();
+            let mut l_s = RowVector4::zeros();
+            let l_b = self.polar.fixed_view::<1, 4>(b, col);
+            for &(a, right) in mass {
+                let (a_b, b_b) = (a.fixed_rows::<4>(col), right.field.fixed_rows::<4>(col));
+                block += ((pd.fixed_rows::<3>(row) * a) * b_b.transpose()
+                    + right.pattern.fixed_rows::<3>(row) * a_b.transpose())
+                    * (m * l0);
+                // Row b of L is zero but for L[b, col..col + 4] = (-l1, l0, l3, -l2) of the
+                // node's Euler parameters: l_b (A_b B_b^T + B_b A_b^T).
+                l_s += (l_b * a_b) * b_b.transpose() + (l_b * b_b) * a_b.transpose();
+            }
+            for &(a, right) in coriolis {
+                let (a_b, b_b) = (a.fixed_rows::<4>(col), right.field.fixed_rows::<4>(col));
+                block +=
+                    (right.coriolis[b] * a_b.transpose() + (pptd.fixed_rows::<3>(row) * a) * b_b.transpose()) * 2.0;
             }
             for (value, unit) in slot.iter_mut().zip(&self.units) {
                 *value = l0 * block.dot(unit);
             }
             initial_length += block.dot(&self.tangents[b]);
-            // Row b of L is zero but for L[b, col..col + 4] = (-l1, l0, l3, -l2) of the node's
-            // Euler parameters: only those meet row b of df/dL = 2 j l^0 L (W_M + W_M^T), and
             // <W_M, L^T L> is the sum over b of l_b W_M[col.., col..] l_b^T.
-            let l_b = self.polar.fixed_view::<1, 4>(b, col);
-            let l_s = l_b * symmetric.fixed_view::<4, 4>(col, col);
             rotary += 0.5 * l_s.dot(&l_b);
             let g = l_s * (2.0 * j * l0);
             *slot += Vector4::new(g[1], -g[0], -g[3], g[2]);
         }
-        let translational = w_mass.dot(&self.translational);
         InertiaGradient {
             euler,
             initial_length: initial_length + m * translational + 2.0 * j * rotary,
@@ -408,12 +455,17 @@ mod tests {
         let dp = Node { position: Vector3::zeros(), euler: Vector4::new(0.1, -0.3, 0.2, 0.05) };
         let dq = Node { position: Vector3::zeros(), euler: Vector4::new(-0.2, 0.1, 0.3, -0.1) };
         let (l0, dl0, m, dm, j, dj) = (0.25, 0.03, 3.0, 0.2, 0.01, -0.002);
-        let w_mass = Matrix14::<f64>::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 - 5.0);
-        let w_coriolis = Matrix14::<f64>::from_fn(|r, c| ((r * 5 + c * 13) % 7) as f64 - 3.0);
+        // Two mass pairs on two right fields and one Coriolis pair: W = sum A B^T.
+        let field = |seed: usize| Pair14::from_fn(|r, c| (((r + 3) * (seed + 7) + c * 13) % 11) as f64 - 5.0);
+        let (a1, a2, a3, b1, b2) = (field(0), field(1), field(2), field(3), field(4));
+        let w_mass = a1 * b1.transpose() + a2 * b2.transpose();
+        let w_coriolis = a3 * b1.transpose();
         let k = InertiaKinematics::new(&p, &q, l0, &dp, &dq, dl0);
         let directional = w_mass.dot(&mass_matrix_derivative(&k, m, j, dm, dj))
             + w_coriolis.dot(&coriolis_matrix_per_flow_derivative(&k));
-        let g = InertiaPullback::new(&p, &q, l0, m, j).gradient(&w_mass, Some(&w_coriolis));
+        let pullback = InertiaPullback::new(&p, &q, l0, m, j);
+        let (r1, r2) = (pullback.right(&b1), pullback.right(&b2));
+        let g = pullback.gradient(&[(&a1, &r1), (&a2, &r2)], &[(&a3, &r1)]);
         let reverse = g.euler[0].dot(&dp.euler)
             + g.euler[1].dot(&dq.euler)
             + g.initial_length * dl0

@@ -27,6 +27,7 @@ use super::nelson::Closure;
 use super::shape_rates::ShapeRate;
 use super::system_rates::Operator;
 use crate::assembly::ChainSystem;
+use crate::element::inertia::{Pair14, RightField};
 use crate::element::{deformation, inertia, stiffness};
 use crate::geometry::path::{Mesh, Node};
 use crate::geometry::section::SectionProperties;
@@ -35,7 +36,6 @@ use nalgebra::{Complex, DMatrix, DVector, Matrix2, Matrix6, RowVector2, SMatrix,
 
 type C64 = Complex<f64>;
 type Pair7 = SMatrix<f64, 7, 2>;
-type Pair14 = SMatrix<f64, 14, 2>;
 type Matrix14 = SMatrix<f64, 14, 14>;
 type Matrix6x14 = SMatrix<f64, 6, 14>;
 
@@ -47,13 +47,14 @@ const INPUTS: usize = 17;
 const JACOBIAN_DIRECTIONS: usize = 12;
 
 /// One output's weights on the matrices of one element: `Re` of its first variation is
-/// `<stiffness, dK_e> + <jacobian, dD_e> + <mass, dM_e> + <coriolis, dG_e> + turn . d lambda`
-/// (of node `e + 1`, the normalization row of `A_e`).
+/// `<stiffness, dK_e> + <jacobian, dD_e> + sum <A, dX_e B> + turn . d lambda` (of node `e + 1`,
+/// the normalization row of `A_e`), the last sum over the `inertia` pairs `(X, B, A)`: `X` the
+/// mass or the Coriolis matrix, `B` a right field's index, `A` the sum of its left fields'
+/// element motions times `Q` (of rank 2: [`inertia::InertiaPullback`]).
 struct Weights {
     stiffness: Matrix6<f64>,
     jacobian: Matrix6x14,
-    mass: Matrix14,
-    coriolis: Option<Matrix14>,
+    inertia: Vec<(Operator, usize, Pair14)>,
     turn: Vector4<f64>,
 }
 
@@ -192,18 +193,6 @@ fn stack(a: &Pair7, b: &Pair7) -> Pair14 {
     out.fixed_rows_mut::<7>(0).copy_from(a);
     out.fixed_rows_mut::<7>(7).copy_from(b);
     out
-}
-
-/// `out += a b^T` for two `(re, im)` column pairs, column by column of `out` (contiguous, so
-/// that the compiler keeps them in vector registers).
-fn add_outer(out: &mut Matrix14, a: &Pair14, b: &Pair14) {
-    let (a0, a1) = (a.column(0), a.column(1));
-    for c in 0..14 {
-        let (b0, b1) = (b[(c, 0)], b[(c, 1)]);
-        for (r, x) in out.column_mut(c).iter_mut().enumerate() {
-            *x += a0[r] * b0 + a1[r] * b1;
-        }
-    }
 }
 
 /// Per output, the sweeps done: the motion weights `G_k` of every seeded field.
@@ -350,13 +339,10 @@ impl<'a> Adjoint<'a> {
         let mut w = Weights {
             stiffness: Matrix6::zeros(),
             jacobian: Matrix6x14::zeros(),
-            mass: Matrix14::zeros(),
-            coriolis: None,
+            inertia: Vec::with_capacity(4),
             turn: Vector4::zeros(),
         };
         let (p, k) = self.closure();
-        // Per operator and right field, the sum of the left fields' nodal motions times `Q`.
-        let mut lefts: Vec<(Operator, usize, Pair14)> = Vec::with_capacity(4);
         for t in &prepared.variation.terms {
             let q = weight(t.coefficient);
             let (a, b) = (&self.fields[t.left], &self.fields[t.right]);
@@ -378,23 +364,15 @@ impl<'a> Adjoint<'a> {
                     let mut closure = w.jacobian.fixed_columns_mut::<7>(0);
                     closure += k * pb * (an * q).transpose() + k.transpose() * pa * q * bn.transpose();
                 }
-                // Terms on the same operator and right field share one outer product.
+                // Terms on the same operator and right field share one pair.
                 op => {
                     let left = stack(&a.nodal[e], &a.nodal[e + 1]) * q;
-                    match lefts.iter_mut().find(|(o, right, _)| *o == op && *right == t.right) {
+                    match w.inertia.iter_mut().find(|(o, right, _)| *o == op && *right == t.right) {
                         Some((_, _, sum)) => *sum += left,
-                        None => lefts.push((op, t.right, left)),
+                        None => w.inertia.push((op, t.right, left)),
                     }
                 }
             }
-        }
-        for (op, right, left) in &lefts {
-            let b = &self.fields[*right].nodal;
-            let target = match op {
-                Operator::Mass => &mut w.mass,
-                _ => w.coriolis.get_or_insert_with(Matrix14::zeros),
-            };
-            add_outer(target, left, &stack(&b[e], &b[e + 1]));
         }
         if e + 1 < n {
             for (f, g) in &prepared.propagators {
@@ -454,13 +432,33 @@ impl<'a> Adjoint<'a> {
         let mut cache = vec![None; 4 * self.fields.len()];
         let prepared: Vec<Prepared> = variations.iter().map(|v| self.prepare(v, &mut cache)).collect();
         drop(cache);
+        // The right fields of the inertia terms, whose products each element forms once.
+        let mut right_fields: Vec<usize> = variations
+            .iter()
+            .flat_map(|v| v.terms.iter().filter(|t| t.operator != Operator::Stiffness).map(|t| t.right))
+            .collect();
+        right_fields.sort_unstable();
+        right_fields.dedup();
         let mut gradients = vec![MeshGradient::zeros(n); variations.len()];
         for e in 0..n {
             let partials = self.partials(e);
             let (length, section_rates) = (partials.length, partials.section_rates);
+            let rights: Vec<(usize, RightField)> = right_fields
+                .iter()
+                .map(|&f| (f, partials.pullback.right(&stack(&self.fields[f].nodal[e], &self.fields[f].nodal[e + 1]))))
+                .collect();
+            let right = |f: usize| rights.iter().find(|(g, _)| *g == f).map(|(_, r)| r);
             for (gradient, p) in gradients.iter_mut().zip(&prepared) {
                 let weights = self.element_weights(p, e);
-                let inertia = partials.pullback.gradient(&weights.mass, weights.coriolis.as_ref());
+                let (mut mass, mut coriolis) = (Vec::with_capacity(2), Vec::with_capacity(2));
+                for (op, f, left) in &weights.inertia {
+                    let Some(r) = right(*f) else { unreachable!("every right field of an inertia term is formed") };
+                    match op {
+                        Operator::Mass => mass.push((left, r)),
+                        _ => coriolis.push((left, r)),
+                    }
+                }
+                let inertia = partials.pullback.gradient(&mass, &coriolis);
                 let turn = weights.turn;
                 let mut g = partials.contract(&weights);
                 for (b, euler) in inertia.euler.iter().enumerate() {
