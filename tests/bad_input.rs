@@ -466,9 +466,16 @@ fn node_shapes_move_and_turn_the_node_and_read_back() {
     let (before, after) = (plain.path.mesh(), shaped.path.mesh());
     let moved = after.nodes[5].position - before.nodes[5].position;
     assert!((moved - nalgebra::Vector3::new(0.01, -0.02, 0.005)).norm() < 1e-15, "{moved}");
-    let turn: f64 = coriolis::geometry::euler::turn_angle(&before.nodes[5].euler, &after.nodes[5].euler);
-    let angle = nalgebra::Vector3::<f64>::new(0.05, -0.1, 0.2).norm();
-    assert!((turn - angle).abs() < 1e-14, "{turn}");
+    // The tangent turns as the rotation turns it, and the triad by the swing alone: by the angle
+    // between the two tangents, with no roll about them.
+    use coriolis::geometry::euler;
+    let q = euler::from_rotation_vector(&nalgebra::Vector3::new(0.05, -0.1, 0.2));
+    let tangent = euler::tangent(&before.nodes[5].euler);
+    let turned = euler::rotation_matrix(&q) * tangent;
+    assert!((euler::tangent(&after.nodes[5].euler) - turned).norm() < 1e-15);
+    let turn: f64 = euler::turn_angle(&before.nodes[5].euler, &after.nodes[5].euler);
+    let angle = tangent.cross(&turned).norm().atan2(tangent.dot(&turned));
+    assert!((turn - angle).abs() < 1e-14, "{turn} vs {angle}");
     assert!(after.nodes.iter().enumerate().filter(|(i, _)| *i != 5).all(|(i, n)| *n == before.nodes[i]));
     let back = parse_tube(&coriolis::input::tube_file_text(&shaped), "back.toml").expect("written file");
     assert_eq!(back, shaped);

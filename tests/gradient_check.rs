@@ -106,6 +106,25 @@ fn repeated_drive_frequency_is_reported_not_differentiated() {
     ));
 }
 
+/// `analyze --gradients` on a straight tube names the gradients as what cannot be had, not the
+/// analysis, which holds without them.
+#[test]
+fn a_straight_tube_refuses_its_gradients_but_not_its_analysis() {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let file = dir.path().join("straight.toml");
+    let text = coriolis::input::tube_file_text(&common::straight_tube(1.2, 16, Vector3::z()));
+    std::fs::write(&file, text).expect("written");
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_coriolis")).arg("analyze").arg(&file).args(extra).output().expect("runs")
+    };
+    assert!(run(&[]).status.success());
+    let with_gradients = run(&["--gradients"]);
+    let stderr = String::from_utf8_lossy(&with_gradients.stderr);
+    assert_eq!(with_gradients.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("--gradients: the drive frequency is repeated"), "{stderr}");
+    assert!(stderr.contains("without --gradients") && !stderr.contains("analysis failed"), "{stderr}");
+}
+
 #[test]
 fn unknown_parameters_are_named_in_the_error() {
     let tube = common::fixture();

@@ -7,12 +7,19 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::{analyze_mesh, Analysis, Options};
+use crate::element::deformation;
+use crate::geometry::euler::rotation_matrix;
+use crate::geometry::path::Mesh;
 use crate::modal::measurement::along;
 use crate::tube::Tube;
 use nalgebra::Vector3;
 
 /// The element turn (rad) above which `analyze` warns: 30 degrees.
 pub const ELEMENT_TURN_WARNING: f64 = std::f64::consts::PI / 6.0;
+
+/// The roll of an element's end triads against each other (rad) above which `analyze` warns:
+/// 1 degree ([`Criteria::largest_element_roll`]).
+pub const ELEMENT_ROLL_WARNING: f64 = std::f64::consts::PI / 180.0;
 
 /// The relative sensor amplitude below which `analyze` warns: a sensor moves less than a tenth
 /// as far along the sensor direction as the drive mode's largest nodal translation.
@@ -160,6 +167,16 @@ fn smallest_centreline_radius(m: &Measures<f64>) -> (f64, usize, f64) {
         .fold((f64::INFINITY, 0, f64::INFINITY), |best, r| if r.0 < best.0 { r } else { best })
 }
 
+/// The largest [`Criteria::largest_element_roll`] over the elements of `mesh`, and its element.
+fn largest_element_roll(mesh: &Mesh<f64>) -> (f64, usize) {
+    let triads: Vec<_> = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler)).collect();
+    triads
+        .windows(2)
+        .map(|t| deformation::torsion_ratio(&t[0], &t[1]).clamp(-1.0, 1.0).asin().abs())
+        .enumerate()
+        .fold((0.0, 0), |best, (e, roll)| if roll > best.0 { (roll, e) } else { best })
+}
+
 /// The design criteria of a tube (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Criteria {
@@ -177,6 +194,12 @@ pub struct Criteria {
     /// a straight tube): unlike the bend radius it sees the S-curve of a node moved across the
     /// tube without its triad turning along.
     pub smallest_centreline_radius: (f64, usize, f64),
+    /// The largest roll of an element's end triads against each other about its axis (rad)
+    /// and its element: `asin` of eq. (1)'s stress-free torsion over `l^0`
+    /// ([`deformation::torsion_ratio`]). Zero on a path's own mesh; a node's rotation turns its
+    /// triad without roll about its tangent, and what is left is the second-order roll of
+    /// neighbouring nodes turned about different axes.
+    pub largest_element_roll: (f64, usize),
     /// Smallest distance between parts of the centreline that are far apart along it: the least
     /// `|x(s) - x(t)|` over sample pairs with `|x(s) - x(t)| < |s - t| / 2`, i.e. where the tube
     /// comes back towards itself (no bend of a circle qualifies; m; infinite if none).
@@ -225,6 +248,16 @@ impl Criteria {
                  strongly turned elements; refine the mesh or keep element_turn smaller",
                 turn.to_degrees(),
                 ELEMENT_TURN_WARNING.to_degrees()
+            ));
+        }
+        let (roll, element) = self.largest_element_roll;
+        if roll > ELEMENT_ROLL_WARNING {
+            out.push(format!(
+                "the end triads of element {element} are rolled against each other by {:.2} deg about its axis: eq. (1) \
+                 reads such a torsion of the stress-free shape into the bending of the element's two ends (a roll of \
+                 0.1 rad on the U's 0.225 m leg elements moved z by 2e-3, growing as the roll squared and with the \
+                 element's length); turn neighbouring nodes about parallel axes, or refine the mesh",
+                roll.to_degrees()
             ));
         }
         let clearance = self.value(Criterion::ClearancePerDiameter);
@@ -373,6 +406,7 @@ pub fn criteria_under(tube: &Tube<f64>, analysis: &Analysis, selection: &Selecti
         envelope_max: Vector3::from_fn(|a, _| value(Criterion::EnvelopeMax(a))),
         smallest_bend_radius: value(Criterion::BendRadius),
         smallest_centreline_radius: smallest_centreline_radius(&measures),
+        largest_element_roll: largest_element_roll(&analysis.mesh),
         smallest_clearance: value(Criterion::Clearance),
         coriolis_mode: selection.coriolis.map(|j| (j + 1, analysis.modes[j].omega)),
         frequency_ratio: finite(value(Criterion::FrequencyRatio)),

@@ -46,10 +46,16 @@ impl<T: Real> Chord<T> {
     /// The first-order deformations `ebar_1..ebar_6` of eq. (1).
     fn first_order(&self, l0: T) -> Vector6<T> {
         let (p, q) = (&self.triad_p, &self.triad_q);
-        let torsion = (p.column(2).dot(&q.column(1)) - p.column(1).dot(&q.column(2))) * l0 * T::c(0.5);
+        let torsion = torsion_ratio(p, q) * l0;
         let c = self.bending_ratios();
         Vector6::new(self.length - l0, torsion, c[0] * l0, c[1] * l0, c[2] * l0, c[3] * l0)
     }
+}
+
+/// `ebar_2 / l^0 = (e_3^p . e_2^q - e_2^p . e_3^q) / 2` of eq. (1) for the triads `p`, `q`
+/// (columns `e_1, e_2, e_3`): the sine of their relative roll about `e_1^p`, zero for a pure bend.
+pub fn torsion_ratio<T: Real>(p: &Matrix3<T>, q: &Matrix3<T>) -> T {
+    (p.column(2).dot(&q.column(1)) - p.column(1).dot(&q.column(2))) * T::c(0.5)
 }
 
 /// `S = 2 c3^2 + c3 c4 + 2 c4^2 + 2 c5^2 + c5 c6 + 2 c6^2`, the quadratic form of `eps_1` in eq. (1).

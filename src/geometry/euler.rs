@@ -2,7 +2,7 @@
 //! orient a node's triad `e_1, e_2, e_3` (section 3.1.1).
 
 use crate::scalar::Real;
-use nalgebra::{Matrix3, Matrix3x4, Matrix4x3, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix3x4, Vector3, Vector4};
 
 /// Rotation matrix `R(lambda) = (l0^2 - lv.lv) I + 2 lv lv^T + 2 l0 [lv]x`, whose columns are the
 /// node triad `e_1, e_2, e_3`.
@@ -50,6 +50,20 @@ pub fn conjugate<T: Real>(l: &Vector4<T>) -> Vector4<T> {
     Vector4::new(l[0], -l[1], -l[2], -l[3])
 }
 
+/// The swing of the rotation `q` about the unit `axis`: `q = swing * twist`, `twist` a rotation
+/// about `axis` and `swing` one about an axis across it (the swing-twist decomposition, with
+/// `twist = (q_0, (q_v . axis) axis) / |(q_0, q_v . axis)|`). Both `q` and its swing turn `axis`
+/// alike; a half turn about an axis across `axis` is all swing.
+pub fn swing<T: Real>(q: &Vector4<T>, axis: &Vector3<T>) -> Vector4<T> {
+    let along = q[1] * axis[0] + q[2] * axis[1] + q[3] * axis[2];
+    let norm = (q[0] * q[0] + along * along).sqrt();
+    if norm.re() == 0.0 {
+        return *q;
+    }
+    let twist = Vector4::new(q[0], axis[0] * along, axis[1] * along, axis[2] * along) / norm;
+    multiply(q, &conjugate(&twist))
+}
+
 /// Euler parameters of a rotation by `angle` (rad) about the unit `axis`.
 pub fn from_axis_angle<T: Real>(axis: &Vector3<T>, angle: T) -> Vector4<T> {
     let half = angle * T::c(0.5);
@@ -80,19 +94,6 @@ fn half_angle_factors<T: Real>(theta2: T) -> (T, T) {
 pub fn from_rotation_vector<T: Real>(r: &Vector3<T>) -> Vector4<T> {
     let (c, s) = half_angle_factors(r.dot(r));
     Vector4::new(c, r[0] * s, r[1] * s, r[2] * s)
-}
-
-/// The Jacobian `dq/dr` (4 x 3) of [`from_rotation_vector`]: with `s = sin(theta/2)/theta`,
-/// `c = cos(theta/2)`, `dq_0/dr = -(s/2) r^T` and `dq_v/dr = s I + ((c/2 - s)/theta^2) r r^T`
-/// (the last factor `-1/24 + theta^2/960` near 0).
-pub fn rotation_vector_jacobian(r: &Vector3<f64>) -> Matrix4x3<f64> {
-    let theta2 = r.dot(r);
-    let (c, s) = half_angle_factors(theta2);
-    let bend = if theta2 < SERIES_BELOW { -1.0 / 24.0 + theta2 / 960.0 } else { (0.5 * c - s) / theta2 };
-    let mut j = Matrix4x3::zeros();
-    j.set_row(0, &(r.transpose() * (-0.5 * s)));
-    j.fixed_view_mut::<3, 3>(1, 0).copy_from(&(Matrix3::identity() * s + r * r.transpose() * bend));
-    j
 }
 
 /// The angle (rad, in `[0, pi]`) of the rotation between two triads, `R(q) = R(p) R_rel`:
@@ -189,21 +190,6 @@ mod tests {
         for angle in [0.0, 1e-5, 0.3, 2.5] {
             let q = from_rotation_vector(&(axis * angle));
             assert_relative_eq!(q, from_axis_angle(&axis, angle), epsilon = 1e-15);
-        }
-    }
-
-    #[test]
-    fn rotation_vector_jacobian_matches_dual_numbers_on_both_branches() {
-        for r in [Vector3::zeros(), Vector3::new(1e-3, -4e-3, 2e-3), Vector3::new(0.4, -1.1, 0.7)] {
-            let j = rotation_vector_jacobian(&r);
-            for c in 0..3 {
-                let rd: Vector3<Dual64> =
-                    Vector3::from_fn(|i, _| if i == c { Dual64::new(r[i], 1.0) } else { Dual64::from(r[i]) });
-                let q = from_rotation_vector(&rd);
-                for row in 0..4 {
-                    assert_relative_eq!(j[(row, c)], q[row].eps, epsilon = 1e-14);
-                }
-            }
         }
     }
 

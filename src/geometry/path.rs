@@ -54,26 +54,30 @@ pub struct Path<T> {
 }
 
 /// A free-form change of one mesh node (the tube file's `[[shape.node]]`): its position moves
-/// by `offset` and its triad turns by the rotation vector `rotation` in world axes,
-/// `R = exp([rotation]x) R_path`. The pre-curvature of the node's two elements follows from the
-/// moved node through eq. (1) and `l^0`.
+/// by `offset` and its triad turns by the swing of the rotation vector `rotation` (world axes)
+/// about the node's tangent on the path, `R = S R_path` with `exp([rotation]x) = S T`, `T` a
+/// twist about the path's tangent ([`euler::swing`]): the tangent turns as `exp([rotation]x)`
+/// turns it, and the triad does not roll against its neighbours. A round tube has no roll, and
+/// a triad rolled against its neighbour inside an element is a torsion of the stress-free shape
+/// that eq. (1) reads into the bending of its two ends (z 2e-3 off for 0.1 rad on the U's legs).
+/// The pre-curvature of the node's two elements follows from the moved node through eq. (1) and
+/// `l^0`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NodeShape<T> {
     /// The node (1 ..= elements - 1: a free node).
     pub index: usize,
     /// Added to the node's position on the path (m).
     pub offset: Vector3<T>,
-    /// Rotation vector applied to the node's triad (rad, world axes).
+    /// Rotation vector whose swing about the path's tangent turns the node's triad (rad, world
+    /// axes).
     pub rotation: Vector3<T>,
 }
 
 impl<T: Real> NodeShape<T> {
     /// Apply the change to `node`, the node as the path places it.
     pub fn apply(&self, node: &Node<T>) -> Node<T> {
-        Node {
-            position: node.position + self.offset,
-            euler: euler::multiply(&euler::from_rotation_vector(&self.rotation), &node.euler),
-        }
+        let turn = euler::swing(&euler::from_rotation_vector(&self.rotation), &euler::tangent(&node.euler));
+        Node { position: node.position + self.offset, euler: euler::multiply(&turn, &node.euler) }
     }
 }
 

@@ -2,21 +2,23 @@
 //! (position and Euler parameters) and `d(section)/dp` of every element.
 //!
 //! A node parameter moves one node: an offset component translates it, a rotation component
-//! `r_a` turns its Euler parameters `lambda = q(r) * lambda_path` at
-//! `d lambda = (dq/dr_a) * lambda_path` (the rotation vector's Jacobian,
-//! [`euler::rotation_vector_jacobian`]). A path parameter moves every node downstream of its
+//! `r_a` turns its Euler parameters `lambda = S(r, t) * lambda_path`, `S` the swing of `q(r)`
+//! about the path's tangent `t` ([`NodeShape::apply`]), at the rate of that small map along
+//! `r_a`, taken on dual numbers. A path parameter moves every node downstream of its
 //! segment's start: a straight's length or an arc's radius translates them, an arc's angle
 //! turns them rigidly about the bend axis through the arc's end, and an arc's roll turns them
 //! about the tangent through the arc's start, each triad then untwisted about its own `e_1`
 //! (`d lambda = (0, t)/2 * lambda - lambda * (0, x)/2`), as the mesh builds them; a node's
-//! offset rides along and its rotation turns the rate: `d lambda = q(r) * d lambda_path`.
+//! offset rides along and its rotation turns the rate, the swing with the path's tangent:
+//! `d lambda = d(S(r, t(lambda_path)) * lambda_path)`, on dual numbers too.
 
 use super::parameter::{Diameter, Dimension, Parameter};
 use crate::geometry::euler;
-use crate::geometry::path::{bend_normal, Mesh, Node, SegmentShape};
+use crate::geometry::path::{bend_normal, Mesh, Node, NodeShape, SegmentShape};
 use crate::geometry::section::SectionProperties;
 use crate::tube::Tube;
 use nalgebra::{Vector3, Vector4};
+use num_dual::Dual64;
 use std::borrow::Cow;
 
 /// Rate of the initial shape along one parameter, stored over the window it changes (one node
@@ -36,6 +38,24 @@ pub struct ShapeRate {
 /// `(0, w)/2 * lambda`: the rate of Euler parameters under a world angular velocity `w`.
 fn spun(w: &Vector3<f64>, lambda: &Vector4<f64>) -> Vector4<f64> {
     euler::multiply(&Vector4::new(0.0, w[0], w[1], w[2]), lambda) * 0.5
+}
+
+/// The rate of a shaped node's Euler parameters `S(r, t(lambda_path)) * lambda_path`
+/// ([`NodeShape::apply`]) along `d_rotation` of its rotation vector and `d_path` of its triad on
+/// the path, forward on dual numbers.
+fn turned_rate(
+    shape: &NodeShape<f64>,
+    path: &Vector4<f64>,
+    d_rotation: &Vector3<f64>,
+    d_path: &Vector4<f64>,
+) -> Vector4<f64> {
+    let shape = NodeShape {
+        index: shape.index,
+        offset: Vector3::zeros(),
+        rotation: Vector3::from_fn(|i, _| Dual64::new(shape.rotation[i], d_rotation[i])),
+    };
+    let node = Node { position: Vector3::zeros(), euler: Vector4::from_fn(|i, _| Dual64::new(path[i], d_path[i])) };
+    shape.apply(&node).euler.map(|x| x.eps)
 }
 
 fn still() -> Node<f64> {
@@ -104,11 +124,17 @@ impl ShapeRate {
             }
             Parameter::NodeRotation { node, axis } => {
                 let rotation = shape_of(node).map_or(Vector3::zeros(), |s| s.rotation);
-                let dq = euler::rotation_vector_jacobian(&rotation).column(axis).into_owned();
-                // The node's triad on the path: lambda_path = conj(q(r)) * lambda.
-                let turn = euler::conjugate(&euler::from_rotation_vector(&rotation));
-                let on_path = euler::multiply(&turn, &mesh.nodes[node].euler);
-                one(node, Node { position: Vector3::zeros(), euler: euler::multiply(&dq, &on_path) })
+                // The node's triad on the path, lambda_path = conj(S) * lambda: S turns the
+                // path's tangent t as q(r) does, so t = q(r)^-1 e_1(lambda).
+                let q = euler::from_rotation_vector(&rotation);
+                let lambda = mesh.nodes[node].euler;
+                let tangent = euler::rotation_matrix(&q).transpose() * euler::tangent(&lambda);
+                let on_path = euler::multiply(&euler::conjugate(&euler::swing(&q, &tangent)), &lambda);
+                let mut d_rotation = Vector3::zeros();
+                d_rotation[axis] = 1.0;
+                let shape = NodeShape { index: node, offset: Vector3::zeros(), rotation };
+                let euler = turned_rate(&shape, &on_path, &d_rotation, &Vector4::zeros());
+                one(node, Node { position: Vector3::zeros(), euler })
             }
             Parameter::Segment { segment, dimension } => {
                 // The path's own nodes, before the node shapes: the ones the path parameters move.
@@ -154,7 +180,7 @@ impl ShapeRate {
                         },
                     };
                     if let Some(shape) = shape_of(j) {
-                        rate.euler = euler::multiply(&euler::from_rotation_vector(&shape.rotation), &rate.euler);
+                        rate.euler = turned_rate(shape, &node.euler, &Vector3::zeros(), &rate.euler);
                     }
                 }
                 ShapeRate { first_node: first + 1, moving, first_element: 0, diameters: Vec::new() }

@@ -102,7 +102,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
     let bar = output::progress_bar(parameters, "gradients", quiet);
     let result = run::analyze_report(&tube, &request, &mut |done| bar.set_position(done as u64));
     bar.finish_and_clear();
-    let result = result.with_context(failed)?;
+    let result = result.map_err(|e| match e {
+        // The analysis holds; only its derivatives do not exist.
+        run::RunError::Analysis(coriolis::AnalysisError::RepeatedDriveFrequency) if gradients => anyhow::anyhow!(
+            "{}: --gradients: {e} (without --gradients, analyze gives omega, z and the modes)",
+            file.display()
+        ),
+        e => anyhow::Error::new(e).context(failed()),
+    })?;
     if let Some(e) = &result.accuracy {
         let worst = e.omega_relative_error.max(e.z_relative_error);
         if worst > ACCURACY_WARNING {

@@ -48,7 +48,8 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
         /// Number of lowest modes to list (at zero flow), 1 to 100; the list reaches the drive mode
-        /// and, with more than one mode, the mode above it (for the mode separation).
+        /// and, when it then holds more than one mode (N > 1, or a drive mode above the first),
+        /// the mode above it (for the mode separation).
         #[arg(long, value_name = "N", default_value_t = 6,
               value_parser = clap::value_parser!(u32).range(1..=coriolis::analysis::MAX_MODES as i64))]
         modes: u32,
