@@ -1,12 +1,12 @@
 //! The discretization error estimate of `analyze --accuracy` (Richardson extrapolation from the
 //! mesh refined 2 and 4 times) against the error measured on a much finer mesh (16 times), on
 //! the fixture, a rolled 3D tube, a tube with free-form nodes and a planar S: within a factor
-//! of 3, or both below 1e-6.
+//! of 3, or both below 1e-6; and the axial model's cost it reports beside the mesh error.
 
 mod common;
 use coriolis::analysis::{analyze, Options};
 use coriolis::verification::accuracy::accuracy;
-use coriolis::Tube;
+use coriolis::{Axial, Tube};
 
 fn check(name: &str, tube: &Tube<f64>) {
     let estimate = accuracy(tube).expect("estimate");
@@ -205,3 +205,30 @@ elements = 1
 [sensors]
 nodes = [3, 13]
 "#;
+
+/// The estimate tells the model error of the axially rigid reduction apart from the mesh error:
+/// nothing on the planar U, whose out-of-plane drive mode does not stretch it, but -2.9e-3 of z
+/// on a spatial tube whose drive mode does (which `analyze` warns of); a flexible tube has no
+/// such cost.
+#[test]
+fn the_estimate_reports_the_axial_models_cost_apart_from_the_mesh_error() {
+    let u = accuracy(&common::fixture()).expect("estimate");
+    let (omega, z) = u.rigid_over_flexible.expect("a rigid tube");
+    assert!(omega.abs() < 1e-12 && z.abs() < 1e-12, "{omega} {z}");
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/two_rolled_arcs.toml");
+    let spatial = coriolis::load_tube(std::path::Path::new(file)).expect("fixture");
+    let (omega, z) = accuracy(&spatial).expect("estimate").rigid_over_flexible.expect("a rigid tube");
+    let flexible = Tube { axial: Axial::Flexible, ..spatial.clone() };
+    let (rigid, classical) = (analyze(&spatial, &Options::default()), analyze(&flexible, &Options::default()));
+    let (rigid, classical) = (rigid.expect("rigid"), classical.expect("flexible"));
+    assert!((omega - (rigid.omega / classical.omega - 1.0)).abs() < 1e-12, "{omega}");
+    assert!((z - (rigid.sensitivity / classical.sensitivity - 1.0)).abs() < 1e-12, "{z}");
+    assert!(z < -1e-3 && omega.abs() < 1e-4, "{omega} {z}");
+    assert_eq!(accuracy(&flexible).expect("estimate").rigid_over_flexible, None);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", "--accuracy", file])
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("a model error, which refining does not remove"), "{stderr}");
+}

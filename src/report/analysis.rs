@@ -383,6 +383,10 @@ pub fn accuracy_json(e: &Accuracy) -> Value {
         "z_relative_error": e.z_relative_error,
         "observed_order": e.observed_order,
         "z_settled": e.z_settled,
+        "rigid_over_flexible": e.rigid_over_flexible.map(|(omega, z)| json!({
+            "omega_relative": omega,
+            "z_relative": z,
+        })),
     })
 }
 
@@ -412,13 +416,18 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
              asymptotic range on these meshes): its error estimate is a rough guide; refine the mesh and rerun"
         );
     }
-    let model = match axial {
-        Axial::Rigid => {
-            "the axially rigid elements of the paper's model are not refined away: compare [model] axial = \"flexible\""
+    match (axial, e.rigid_over_flexible) {
+        (Axial::Rigid, Some((omega, z))) => {
+            let _ = writeln!(
+                out,
+                "  (the mesh error only) the axially rigid elements' model error, on this mesh against \
+                 [model] axial = \"flexible\": omega {omega:+.2e}, z {z:+.2e} (refining does not remove it)"
+            );
         }
-        Axial::Flexible => "its limit is the classical, axially flexible beam",
-    };
-    let _ = writeln!(out, "  (the mesh error only; {model})");
+        _ => {
+            let _ = writeln!(out, "  (the mesh error only; its limit is the classical, axially flexible beam)");
+        }
+    }
     out
 }
 

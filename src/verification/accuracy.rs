@@ -7,8 +7,12 @@
 //! `|f_1 - f*| / |f*|`; z's differences are checked to shrink likewise ([`Accuracy::z_settled`]).
 //! This is the mesh error only: the model's own assumptions (in the
 //! default `[model] axial = "rigid"`, axially rigid elements, section 3.3) are not refined away.
+//! For a rigid tube the estimate also reports what that assumption costs on the tube's mesh: the
+//! relative difference of omega and z from the axially flexible model's
+//! ([`Accuracy::rigid_over_flexible`], one more analysis), which converges to the classical beam.
 
 use crate::analysis::{analyze, AnalysisError, Options};
+use crate::assembly::Axial;
 use crate::input::MAX_ELEMENTS;
 use crate::tube::Tube;
 
@@ -31,6 +35,11 @@ pub struct Accuracy {
     /// its asymptotic range on these meshes (its sensors' phase converges unevenly), and
     /// `z_relative_error` is a rough guide: two tubes read 0.62 of the real error so.
     pub z_settled: bool,
+    /// For `[model] axial = "rigid"`: the model error of that reduction on this mesh,
+    /// `(omega_rigid / omega_flexible - 1, z_rigid / z_flexible - 1)` against the axially
+    /// flexible model on the same mesh (which refining the rigid model does not remove; none for
+    /// a flexible tube).
+    pub rigid_over_flexible: Option<(f64, f64)>,
 }
 
 /// The order assumed when the observed one is undetermined: the element converges at order 2.
@@ -73,7 +82,8 @@ fn extrapolate(f: [f64; 3], p: f64) -> (f64, f64) {
     (limit, (f[0] - limit).abs() / limit.abs())
 }
 
-/// Estimate the discretization error of `tube`'s omega and z (three analyses: 1x, 2x, 4x).
+/// Estimate the discretization error of `tube`'s omega and z (three analyses: 1x, 2x, 4x), and
+/// for a rigid tube the axial model's cost (a fourth, flexible, on the tube's mesh).
 pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
     let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
     if 4 * elements > MAX_ELEMENTS {
@@ -86,6 +96,13 @@ pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
         let a = analyze(&tube.refined(factor), &options)?;
         (omega[k], z[k]) = (a.omega, a.sensitivity);
     }
+    let rigid_over_flexible = match tube.axial {
+        Axial::Rigid => {
+            let flexible = analyze(&Tube { axial: Axial::Flexible, ..tube.clone() }, &options)?;
+            Some((omega[0] / flexible.omega - 1.0, z[0] / flexible.sensitivity - 1.0))
+        }
+        Axial::Flexible => None,
+    };
     let p = order(omega).unwrap_or(DEFAULT_ORDER);
     let (omega_extrapolated, omega_relative_error) = extrapolate(omega, p);
     let (z_extrapolated, z_relative_error) = extrapolate(z, p);
@@ -96,5 +113,6 @@ pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
         z_relative_error,
         observed_order: p,
         z_settled: settled(z),
+        rigid_over_flexible,
     })
 }

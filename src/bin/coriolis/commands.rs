@@ -120,6 +120,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
                 e.z_relative_error
             ));
         }
+        if let Some((omega, z)) = e.rigid_over_flexible.filter(|(w, z)| w.abs().max(z.abs()) > ACCURACY_WARNING) {
+            note(&format!(
+                "warning: {}: the axially rigid elements (the paper's reduction) move omega by {omega:+.1e} and z by \
+                 {z:+.1e} against [model] axial = \"flexible\" on this mesh: a model error, which refining does not \
+                 remove",
+                file.display()
+            ));
+        }
         if !e.z_settled {
             note(&format!(
                 "warning: {}: z's differences between the meshes refined 1, 2 and 4 times do not shrink with one \

@@ -67,7 +67,9 @@ enum Command {
         gradients: bool,
         /// Also estimate the mesh's discretization error of omega and z: Richardson
         /// extrapolation from the mesh refined 2 and 4 times (two more analyses of 2n and 4n
-        /// elements; JSON key `accuracy`); warns above 1e-3 relative.
+        /// elements; JSON key `accuracy`), and for axially rigid elements (the default) their
+        /// model error against `[model] axial = "flexible"` on the same mesh (one more
+        /// analysis); warns of either above 1e-3 relative.
         #[arg(long)]
         accuracy: bool,
     },
