@@ -65,6 +65,17 @@ fn the_roll_left_by_nodes_turned_about_crossed_axes_is_warned_of() {
     assert!(roll > ELEMENT_ROLL_WARNING && warned, "{roll}");
 }
 
+#[test]
+fn a_half_turn_about_the_tangent_is_not_warned_of_as_a_turn() {
+    let base = common::fixture();
+    let half_turn = |tube: &Tube<f64>| tube.warnings().iter().any(|w| w.contains("past the half turn"));
+    let tangent = path_tangent(&base, 8);
+    // 3.1 rad about the tangent turns nothing; about an axis across it, the triad turns by 3.1.
+    assert!(!half_turn(&turned(&base, 8, tangent * 3.1)));
+    let across = tangent.cross(&Vector3::z()).normalize();
+    assert!(half_turn(&turned(&base, 8, across * 3.1)));
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(16))]
     #[test]

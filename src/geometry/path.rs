@@ -81,6 +81,21 @@ impl<T: Real> NodeShape<T> {
     }
 }
 
+impl NodeShape<f64> {
+    /// The rotation vector of the swing that turns the triad of `node` (the node as the path
+    /// places it; [`NodeShape::apply`]): the smallest rotation from its tangent to the turned
+    /// one, which turns the triad the same. Where the tangent turns by a half turn, and the
+    /// smallest rotation is not unique, the rotation itself.
+    pub fn swing_vector(&self, node: &Node<f64>) -> Vector3<f64> {
+        let tangent = euler::tangent(&node.euler);
+        let turned = euler::rotation_matrix(&euler::from_rotation_vector(&self.rotation)) * tangent;
+        if tangent.dot(&turned) < -1.0 + 1e-12 {
+            return self.rotation;
+        }
+        rotation_between(&tangent, &turned)
+    }
+}
+
 /// A node of the mesh in its initial (stress-free) configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Node<T> {

@@ -271,6 +271,7 @@ fn criteria_json(c: &Criteria) -> Value {
             Some(c.smallest_centreline_radius.0).filter(|r| *r != f64::INFINITY).map(|r| json!(r)),
         ),
         ("largest_element_roll_rad", Some(json!(c.largest_element_roll.0))),
+        ("largest_element_roll_element", Some(json!(c.largest_element_roll.1))),
         ("coriolis_mode", c.coriolis_mode.map(|(mode, _)| json!(mode))),
         ("coriolis_mode_omega_rad_s", c.coriolis_mode.map(|(_, omega)| json!(omega))),
         ("frequency_ratio", c.frequency_ratio.map(|r| json!(r))),

@@ -8,21 +8,21 @@ use nalgebra::Vector3;
 impl Tube<f64> {
     /// The same tube on a mesh `factor` times finer: every segment's element count multiplied,
     /// so that node `j` becomes node `factor * j` (the sensors too). A `[[shape.node]]` entry
-    /// moves to its node's new number; the nodes in between take offsets and rotation vectors
-    /// interpolated linearly between their two old neighbours (zero at the clamps and at nodes
-    /// without an entry), so the refined shape follows the coarse one.
+    /// moves to its node's new number, its rotation replaced by the swing that turns its triad
+    /// ([`NodeShape::swing_vector`]: the same node, without the roll that does not turn it); the
+    /// nodes in between take offsets and rotation vectors interpolated linearly between their two
+    /// old neighbours (zero at the clamps and at nodes without an entry), so the refined shape
+    /// follows the coarse one, and a roll about a tangent, which changes nothing, stays so.
     pub fn refined(&self, factor: usize) -> Tube<f64> {
         let mut tube = self.clone();
         for segment in &mut tube.path.segments {
             segment.elements *= factor;
         }
         tube.sensors.nodes = self.sensors.nodes.map(|n| n * factor);
-        let coarse = |node: usize| {
-            self.path
-                .node_shapes
-                .iter()
-                .find(|s| s.index == node)
-                .map_or((Vector3::zeros(), Vector3::zeros()), |s| (s.offset, s.rotation))
+        let path = if self.path.node_shapes.is_empty() { None } else { Some(self.path.centreline_mesh()) };
+        let coarse = |node: usize| match (&path, self.path.node_shapes.iter().find(|s| s.index == node)) {
+            (Some(path), Some(s)) => (s.offset, s.swing_vector(&path.nodes[node])),
+            _ => (Vector3::zeros(), Vector3::zeros()),
         };
         let nodes: usize = self.path.segments.iter().map(|s| s.elements).sum();
         let mut shapes = Vec::new();
@@ -68,5 +68,22 @@ mod tests {
         assert_eq!(half(9), Vector3::new(0.0, 0.002, 0.0));
         assert_eq!(half(11), Vector3::new(0.0, 0.002, 0.0));
         assert_eq!(fine.path.node_shapes.len(), 3);
+    }
+
+    #[test]
+    fn a_roll_about_the_tangent_refines_to_the_plain_tube() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml"))
+            .expect("fixture");
+        let plain = crate::input::parse_tube(&text, "fixture").expect("fixture");
+        let tangent = crate::geometry::euler::tangent(&plain.path.mesh().nodes[5].euler);
+        let mut rolled = plain.clone();
+        rolled.path.node_shapes = vec![NodeShape { index: 5, offset: Vector3::zeros(), rotation: tangent * 1.2 }];
+        // Interpolated as it was given, the roll would turn the new nodes 9 and 11 across their
+        // own tangents.
+        let (a, b) = (plain.refined(2).path.mesh(), rolled.refined(2).path.mesh());
+        for (j, (p, q)) in a.nodes.iter().zip(&b.nodes).enumerate() {
+            assert!((p.position - q.position).norm() < 1e-15, "node {j}");
+            assert!((p.euler - q.euler).norm() < 1e-14 || (p.euler + q.euler).norm() < 1e-14, "node {j}");
+        }
     }
 }
