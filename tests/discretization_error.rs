@@ -231,4 +231,17 @@ fn the_estimate_reports_the_axial_models_cost_apart_from_the_mesh_error() {
         .expect("runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("a model error, which refining does not remove"), "{stderr}");
+    // A flexible tube has no such cost: the key is absent, and the run succeeds.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let flexible_file = dir.path().join("flexible.toml");
+    let text = std::fs::read_to_string(file).expect("fixture") + "\n[model]\naxial = \"flexible\"\n";
+    std::fs::write(&flexible_file, text).expect("write");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["analyze", "--accuracy", "--json"])
+        .arg(&flexible_file)
+        .output()
+        .expect("runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(value["accuracy"]["z_relative_error"].is_f64() && value["accuracy"].get("rigid_over_flexible").is_none());
 }

@@ -375,20 +375,21 @@ fn axial_meaning(axial: Axial) -> &'static str {
     }
 }
 
-/// The discretization error estimate as JSON (the `accuracy` key).
+/// The discretization error estimate as JSON (the `accuracy` key; `rigid_over_flexible` only for
+/// axially rigid elements).
 pub fn accuracy_json(e: &Accuracy) -> Value {
-    json!({
+    let mut out = json!({
         "omega_rad_s_extrapolated": e.omega_extrapolated,
         "z_extrapolated": e.z_extrapolated,
         "omega_relative_error": e.omega_relative_error,
         "z_relative_error": e.z_relative_error,
         "observed_order": e.observed_order,
         "z_settled": e.z_settled,
-        "rigid_over_flexible": e.rigid_over_flexible.map(|(omega, z)| json!({
-            "omega_relative": omega,
-            "z_relative": z,
-        })),
-    })
+    });
+    if let Some((omega, z)) = e.rigid_over_flexible {
+        out["rigid_over_flexible"] = json!({ "omega_relative": omega, "z_relative": z });
+    }
+    out
 }
 
 /// The readable discretization error estimate of a mesh of `elements` elements in the axial
@@ -421,8 +422,9 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
         (Axial::Rigid, Some((omega, z))) => {
             let _ = writeln!(
                 out,
-                "  (the mesh error only) the axially rigid elements' model error, on this mesh against \
-                 [model] axial = \"flexible\": omega {omega:+.2e}, z {z:+.2e} (refining does not remove it)"
+                "  (the mesh error only; the model error of the axially rigid elements, rigid / flexible - 1 on \
+                 this mesh against [model] axial = \"flexible\", which refining does not remove: omega \
+                 {omega:+.2e}, z {z:+.2e})"
             );
         }
         _ => {
