@@ -63,6 +63,20 @@ fn the_roll_left_by_nodes_turned_about_crossed_axes_is_warned_of() {
     let crossed = turned(&turned(&base, 4, Vector3::new(0.4, 0.0, 0.0)), 5, Vector3::new(0.0, 0.0, 0.4));
     let (roll, warned) = rolls(&crossed);
     assert!(roll > ELEMENT_ROLL_WARNING && warned, "{roll}");
+    // The text report shows the roll where there is one.
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let report = |tube: &Tube<f64>| {
+        let file = dir.path().join("tube.toml");
+        std::fs::write(&file, coriolis::input::tube_file_text(tube)).expect("written");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .arg("analyze")
+            .arg(&file)
+            .output()
+            .expect("runs");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    assert!(report(&crossed).contains("largest element roll     2.786 deg (element 3"), "{}", report(&crossed));
+    assert!(!report(&base).contains("largest element roll"));
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! The `analyze` report: tube summary, node table, drive mode, mode list and design criteria.
 
+use crate::design::criteria::ELEMENT_ROLL_WARNING;
 use crate::design::{Criteria, Criterion};
 use crate::geometry::SegmentShape;
 use crate::verification::accuracy::Accuracy;
@@ -190,6 +191,17 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
             "  centreline radius        {} m ({per_diameter:.3} D, element {element}: the cubic centreline's \
              radius at an element end, which also sees the S-curve of a node moved without turning)",
             decimal(centreline, 6)
+        );
+    }
+    // Shown where a node's rotations leave one (zero to rounding on a path's own mesh).
+    let (roll, element) = c.largest_element_roll;
+    if roll > 1e-9 {
+        let _ = writeln!(
+            out,
+            "  largest element roll     {:.3} deg (element {element}: its end triads rolled against each other about \
+             its axis, which eq. (1) reads as torsion; warned above {:.0} deg)",
+            roll.to_degrees(),
+            ELEMENT_ROLL_WARNING.to_degrees()
         );
     }
     let _ = match c.smallest_clearance {
