@@ -86,13 +86,28 @@ impl NodeShape<f64> {
     /// places it; [`NodeShape::apply`]): the smallest rotation from its tangent to the turned
     /// one, which turns the triad the same. Where the tangent turns by a half turn, and the
     /// smallest rotation is not unique, the rotation itself.
-    pub fn swing_vector(&self, node: &Node<f64>) -> Vector3<f64> {
+    fn swing_vector(&self, node: &Node<f64>) -> Vector3<f64> {
         let tangent = euler::tangent(&node.euler);
         let turned = euler::rotation_matrix(&euler::from_rotation_vector(&self.rotation)) * tangent;
         if tangent.dot(&turned) < -1.0 + 1e-12 {
             return self.rotation;
         }
         rotation_between(&tangent, &turned)
+    }
+}
+
+impl Path<f64> {
+    /// The node shapes with each rotation replaced by the swing that turns its node's triad (the
+    /// smallest rotation from its tangent to the turned one): the same mesh, without the roll
+    /// about a tangent that turns nothing, so that their rotation vectors measure the turn and
+    /// can be interpolated.
+    pub fn swung_node_shapes(&self) -> Vec<NodeShape<f64>> {
+        if self.node_shapes.is_empty() {
+            return Vec::new();
+        }
+        let path = self.centreline_mesh();
+        let swung = |s: &NodeShape<f64>| NodeShape { rotation: s.swing_vector(&path.nodes[s.index]), ..*s };
+        self.node_shapes.iter().map(swung).collect()
     }
 }
 

@@ -404,9 +404,9 @@ pub fn accuracy_json(e: &Accuracy) -> Value {
     out
 }
 
-/// The readable discretization error estimate of a mesh of `elements` elements in the axial
-/// model `axial`.
-pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
+/// The readable discretization error estimate of a mesh of `elements` elements (with the axial
+/// model's error for axially rigid elements).
+pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
     let mut out = format!(
         "\nDiscretization error (Richardson extrapolation from {elements}, {} and {} elements, observed order {:.2})\n",
         2 * elements,
@@ -430,8 +430,8 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
              asymptotic range on these meshes): its error estimate is a rough guide; refine the mesh and rerun"
         );
     }
-    match (axial, e.rigid_over_flexible) {
-        (Axial::Rigid, Some((omega, z))) => {
+    match e.rigid_over_flexible {
+        Some((omega, z)) => {
             let _ = writeln!(
                 out,
                 "  (the mesh error only; the model error of the axially rigid elements, rigid / flexible - 1 on \
@@ -439,7 +439,7 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, axial: Axial) -> String {
                  {omega:+.2e}, z {z:+.2e})"
             );
         }
-        _ => {
+        None => {
             let _ = writeln!(out, "  (the mesh error only; its limit is the classical, axially flexible beam)");
         }
     }
@@ -467,7 +467,7 @@ impl super::run::AnalyzeReport {
             out += &super::gradients_text(g);
         }
         if let Some(e) = &self.accuracy {
-            out += &accuracy_text(e, self.analysis.element_lengths.len(), tube.axial);
+            out += &accuracy_text(e, self.analysis.element_lengths.len());
         }
         out
     }

@@ -290,12 +290,10 @@ impl Tube<f64> {
             ));
         }
         // Per node, the angle by which its rotation turns its triad (degrees: its swing's,
-        // NodeShape::swing_vector); per element, its arc's turn.
-        let path = if self.path.node_shapes.is_empty() { None } else { Some(self.path.centreline_mesh()) };
-        let rotation = |node: usize| match (&path, self.path.node_shapes.iter().find(|s| s.index == node)) {
-            (Some(path), Some(s)) => s.swing_vector(&path.nodes[node]).norm().to_degrees(),
-            _ => 0.0,
-        };
+        // Path::swung_node_shapes); per element, its arc's turn.
+        let swung = self.path.swung_node_shapes();
+        let rotation =
+            |node: usize| swung.iter().find(|s| s.index == node).map_or(0.0, |s| s.rotation.norm().to_degrees());
         let arcs = self.path.segments.iter().flat_map(|s| {
             let turn = match s.shape {
                 SegmentShape::Arc { angle, .. } => degrees(angle) / s.elements as f64,

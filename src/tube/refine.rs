@@ -9,7 +9,8 @@ impl Tube<f64> {
     /// The same tube on a mesh `factor` times finer: every segment's element count multiplied,
     /// so that node `j` becomes node `factor * j` (the sensors too). A `[[shape.node]]` entry
     /// moves to its node's new number, its rotation replaced by the swing that turns its triad
-    /// ([`NodeShape::swing_vector`]: the same node, without the roll that does not turn it); the
+    /// ([`crate::geometry::Path::swung_node_shapes`]: the same node, without the roll that does
+    /// not turn it); the
     /// nodes in between take offsets and rotation vectors interpolated linearly between their two
     /// old neighbours (zero at the clamps and at nodes without an entry), so the refined shape
     /// follows the coarse one, and a roll about a tangent, which changes nothing, stays so.
@@ -19,10 +20,12 @@ impl Tube<f64> {
             segment.elements *= factor;
         }
         tube.sensors.nodes = self.sensors.nodes.map(|n| n * factor);
-        let path = if self.path.node_shapes.is_empty() { None } else { Some(self.path.centreline_mesh()) };
-        let coarse = |node: usize| match (&path, self.path.node_shapes.iter().find(|s| s.index == node)) {
-            (Some(path), Some(s)) => (s.offset, s.swing_vector(&path.nodes[node])),
-            _ => (Vector3::zeros(), Vector3::zeros()),
+        let swung = self.path.swung_node_shapes();
+        let coarse = |node: usize| {
+            swung
+                .iter()
+                .find(|s| s.index == node)
+                .map_or((Vector3::zeros(), Vector3::zeros()), |s| (s.offset, s.rotation))
         };
         let nodes: usize = self.path.segments.iter().map(|s| s.elements).sum();
         let mut shapes = Vec::new();
