@@ -72,26 +72,34 @@ fn a_planar_s_tube() {
 }
 
 #[test]
+fn a_mesh_at_the_input_limit_has_its_estimate() {
+    // The fixture's legs and bend refined to 1000 and to 2000 elements (the input's limit): the
+    // finest meshes analysed are 4000 and 8000 elements. At order 2 the two estimates of the
+    // error differ by 2^2, and both extrapolate to the same limit.
+    let estimate_at = |factor: usize| {
+        let mut tube = common::fixture();
+        for (segment, elements) in tube.path.segments.iter_mut().zip([125, 750, 125]) {
+            segment.elements = elements * factor;
+        }
+        tube.sensors.nodes = [125 * factor, 875 * factor];
+        accuracy(&tube).expect("estimate")
+    };
+    let (coarse, fine) = (estimate_at(1), estimate_at(2));
+    for estimate in [&coarse, &fine] {
+        assert!((estimate.observed_order - 2.0).abs() < 0.1, "order {}", estimate.observed_order);
+    }
+    let ratio = coarse.omega_relative_error / fine.omega_relative_error;
+    assert!((ratio - 4.0).abs() < 0.4, "omega's error from 1000 to 2000 elements shrinks by {ratio}");
+    assert!(common::relative(coarse.omega_extrapolated, fine.omega_extrapolated) < 1e-11);
+    assert!(common::relative(coarse.z_extrapolated, fine.z_extrapolated) < 1e-9);
+}
+
+#[test]
 fn too_fine_a_mesh_is_refused_with_the_limit() {
-    let tube = common::straight_tube(1.0, 600, nalgebra::Vector3::z());
-    let error = accuracy(&tube).expect_err("4 x 600 elements").to_string();
-    assert!(error.contains("2400 elements") && error.contains("2000"), "{error}");
-    // On the command line the reason is said once (it was printed twice, as message and source).
-    let dir = tempfile::tempdir().expect("temp dir");
-    let fine = dir.path().join("fine.toml");
-    let text = common::fixture_text().replacen("elements = 12", "elements = 596", 1).replacen(
-        "nodes = [2, 14]",
-        "nodes = [2, 598]",
-        1,
-    );
-    std::fs::write(&fine, text).expect("write");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
-        .args(["analyze", "--accuracy"])
-        .arg(&fine)
-        .output()
-        .expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(stderr.matches("above the limit of 2000").count(), 1, "{stderr}");
+    // Beyond the input's limit (a tube built in code): the 4x mesh would exceed 8000 elements.
+    let tube = common::straight_tube(1.0, 2100, nalgebra::Vector3::z());
+    let error = accuracy(&tube).expect_err("4 x 2100 elements").to_string();
+    assert!(error.contains("8400 elements") && error.contains("8000"), "{error}");
 }
 
 #[test]

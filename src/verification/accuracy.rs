@@ -45,11 +45,17 @@ pub struct Accuracy {
 /// The order assumed when the observed one is undetermined: the element converges at order 2.
 pub const DEFAULT_ORDER: f64 = 2.0;
 
+/// The most elements of the finest mesh the estimate analyses: 4 times the input's limit
+/// ([`MAX_ELEMENTS`]), so that every tube a file may describe has its estimate. The estimate
+/// takes analyses only (omega and z, O(n) on the chain: some 0.2 s at 8000 elements), not the
+/// derivatives whose memory the input's limit bounds.
+pub const MAX_REFINED_ELEMENTS: usize = 4 * MAX_ELEMENTS;
+
 /// Why no estimate can be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AccuracyError {
-    /// The 4x finer mesh would exceed the element limit.
-    #[error("the error estimate analyses the mesh refined 4 times, {0} elements, above the limit of {MAX_ELEMENTS}")]
+    /// The 4x finer mesh would exceed [`MAX_REFINED_ELEMENTS`].
+    #[error("the error estimate analyses the mesh refined 4 times, {0} elements, above the limit of {MAX_REFINED_ELEMENTS}")]
     TooFine(usize),
     /// An analysis failed.
     #[error(transparent)]
@@ -86,7 +92,7 @@ fn extrapolate(f: [f64; 3], p: f64) -> (f64, f64) {
 /// for a rigid tube the axial model's cost (a fourth, flexible, on the tube's mesh).
 pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
     let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
-    if 4 * elements > MAX_ELEMENTS {
+    if 4 * elements > MAX_REFINED_ELEMENTS {
         return Err(AccuracyError::TooFine(4 * elements));
     }
     let options = Options { mode_count: tube.drive_mode };
