@@ -356,22 +356,28 @@ fn drive_shape_at_rest(
 
 /// The undamped modes with a repeated drive frequency's set rewritten in the basis of
 /// [`drive_shape_at_rest`]: the drive combination at the drive mode's place, its partners at the
-/// others, so that the mode list labels the set the same way whichever solver found it.
+/// others, so that the mode list labels the set the same way whichever solver found it. Each
+/// member's frequency is then its own shape's Rayleigh quotient `sqrt(phi^T K phi / phi^T M phi)`
+/// on `chain`: a set split below the tolerance (a straight tube with a node moved 3e-5 of its
+/// length, 4.3e-7 apart) would otherwise list the drive combination, the other member's shape,
+/// at the lower frequency, and the drive frequency at its partner.
 fn aligned(
     mut modes: UndampedModes,
     index: usize,
     rest_shape: &DVector<f64>,
     partners: &[DVector<f64>],
+    chain: &ChainSystem<'_, f64>,
 ) -> UndampedModes {
     if partners.is_empty() {
         return modes;
     }
     let omega = modes.omegas[index];
-    let others = (0..modes.omegas.len())
-        .filter(|&j| j != index && (modes.omegas[j] - omega).abs() <= REPEATED_FREQUENCY_TOLERANCE * omega);
-    modes.shapes.set_column(index, rest_shape);
-    for (j, w) in others.zip(partners) {
-        modes.shapes.set_column(j, w);
+    let others: Vec<usize> = (0..modes.omegas.len())
+        .filter(|&j| j != index && (modes.omegas[j] - omega).abs() <= REPEATED_FREQUENCY_TOLERANCE * omega)
+        .collect();
+    for (j, phi) in [(index, rest_shape)].into_iter().chain(others.into_iter().zip(partners)) {
+        modes.omegas[j] = (phi.dot(&chain.stiffness_times(phi)) / phi.dot(&chain.mass_times(phi))).sqrt();
+        modes.shapes.set_column(j, phi);
     }
     modes
 }
@@ -498,7 +504,7 @@ fn chain_solution(
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start)
         .or_else(|failure| counted_pair(tube, chain, &partners, &start).ok_or(failure))
         .map_err(|e| e.with_nearest(omega0, others.filter(|w| w.is_finite())))?;
-    let modes = aligned(modes, index, &rest_shape, &partners);
+    let modes = aligned(modes, index, &rest_shape, &partners, chain);
     Ok(Some(Solution { modes, pair, partners, shapes_converged }))
 }
 
@@ -601,7 +607,7 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start)
         .or_else(|failure| counted_pair(tube, chain, &partners, &start).ok_or(failure))
         .map_err(|e| e.with_nearest(omega0, others))?;
-    Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners), pair, partners, shapes_converged: Vec::new() })
+    Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners, chain), pair, partners, shapes_converged: Vec::new() })
 }
 
 /// What the sensors see of a drive eigenpair (eqs. 17-19).

@@ -28,6 +28,9 @@ fn first_frequency_is_euler_bernoulli() {
         );
         assert!(a.drive_repeated, "{elements}: the two bending planes share the frequency");
         assert_eq!(a.solver, Solver::Chain, "{elements}: no dense fallback");
+        // Warned of like a nearly repeated one (it was not: only the header said so).
+        let warnings = coriolis::design::criteria::criteria(&tube, &a, tube.fluid.mass_flow).warnings();
+        assert!(warnings.iter().any(|w| w.contains("drive frequency is repeated")), "{elements}: {warnings:?}");
     }
 }
 
@@ -69,4 +72,39 @@ fn the_torsion_mode_is_labelled_torsion_in_both_models() {
         assert_eq!(torsion.len(), 1, "{axial:?}: {:?}", a.modes.iter().map(|m| (m.omega, m.kind)).collect::<Vec<_>>());
         assert!(common::relative(torsion[0], expected) < 1e-3, "{axial:?}: {} against {expected}", torsion[0]);
     }
+}
+
+/// A straight tube whose middle node is moved 3e-5 of its length across it: its two bending
+/// frequencies split by 4.3e-7, below the repeated-frequency tolerance, so the drive mode is the
+/// member of the set that moves the sensors along their axis. The mode list must give that
+/// member at its own frequency, the drive's (it listed the drive combination at the lower
+/// frequency, the other plane's, and the other plane's shape at the drive's), and the other
+/// member at the other frequency, for sensors along either plane.
+#[test]
+fn a_nearly_repeated_drive_frequency_is_listed_with_its_own_shape() {
+    let frequencies: Vec<f64> = [Vector3::y(), Vector3::z()]
+        .into_iter()
+        .map(|direction| {
+            let mut tube = common::straight_tube(1.0, 32, direction);
+            tube.path.node_shapes.push(coriolis::geometry::NodeShape {
+                index: 16,
+                offset: Vector3::new(0.0, 3e-5, 0.0),
+                rotation: Vector3::zeros(),
+            });
+            let a = analyze(&tube, &Options::default()).expect("analysis");
+            assert!(a.drive_repeated, "{direction:?}: split below the tolerance");
+            let (drive, other) = (&a.modes[0], &a.modes[1]);
+            assert!(common::relative(drive.omega, a.omega) < 1e-10, "{direction:?}: listed {} against {}", drive.omega, a.omega);
+            assert!(common::relative(other.omega, a.omega) > 1e-7, "{direction:?}: the other member at the other frequency");
+            // The drive member moves along the sensor direction, the other across it.
+            let along = |m: &coriolis::analysis::ModeSummary| {
+                let motion: f64 = m.shape.iter().map(|u| u.dot(&direction).powi(2)).sum();
+                motion / m.shape.iter().map(|u| u.norm_squared()).sum::<f64>()
+            };
+            assert!(along(drive) > 0.99 && along(other) < 0.01, "{direction:?}: {} {}", along(drive), along(other));
+            a.omega
+        })
+        .collect();
+    // The node moved in y stiffens bending in the x-y plane: sensors along y drive the higher.
+    assert!(frequencies[0] > frequencies[1] * (1.0 + 1e-7), "{frequencies:?}");
 }

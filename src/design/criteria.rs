@@ -281,15 +281,20 @@ impl Criteria {
                  across the tube without turning, or turned without moving)"
             ));
         }
-        // Nearly repeated (an exact repeat, a straight tube's two planes, is reported as such).
-        if let Some(distance) =
-            self.nearest_mode_distance.filter(|d| (NEAR_REPEAT_FLOOR..NEAR_REPEAT_WARNING).contains(d))
-        {
-            out.push(format!(
+        match self.nearest_mode_distance {
+            // An exact repeat, at rounding: a straight tube's two planes.
+            Some(distance) if distance < NEAR_REPEAT_FLOOR => out.push(format!(
+                "the drive frequency is repeated (the nearest other mode {distance:.1e} of it away, as on a tube \
+                 symmetric about its axis): the drive mode is the member of the set that moves the sensors along \
+                 their axis, a real tube's smallest asymmetry decides which member is driven, and z has no \
+                 derivatives (--gradients, gradcheck, sweep and optimize refuse it)"
+            )),
+            Some(distance) if distance < NEAR_REPEAT_WARNING => out.push(format!(
                 "the nearest other mode is {distance:.1e} of the drive frequency away: the drive mode, z and their \
                  rates change on that scale (the rates grow as its inverse, a flow that couples the two modes can mix \
                  them into a gyroscopic pair, and differences over a shape step may see the modes change places)"
-            ));
+            )),
+            _ => {}
         }
         out.extend(self.sensors.warnings());
         out
@@ -299,8 +304,8 @@ impl Criteria {
 /// The mode separation below which the drive frequency counts as nearly repeated and is warned
 /// of ([`Criteria::warnings`]).
 pub const NEAR_REPEAT_WARNING: f64 = 1e-4;
-/// The separation below which it is the rounding of an exact repeat, reported as a repeated
-/// drive frequency instead.
+/// The separation below which it is the rounding of an exact repeat, warned of as a repeated
+/// drive frequency.
 const NEAR_REPEAT_FLOOR: f64 = 1e-9;
 
 /// Consecutive samples per chunk, and chunks per group, of [`clearance_pair`]'s search.
