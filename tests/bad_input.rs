@@ -357,6 +357,30 @@ fn translation_invariance_far_from_the_origin() {
 }
 
 #[test]
+fn geometric_criteria_keep_their_digits_far_from_the_origin() {
+    // The clearance and the extents are differences of centreline samples taken relative to
+    // the inlet (absolute samples 1e12 m out gave a clearance of 0.300049 m for 0.3); the
+    // envelope and the outlet carry the offset.
+    use coriolis::design::criteria::criteria;
+    use coriolis::design::Criterion;
+    let text = common::fixture_text().replacen("start = [-0.15, 0.0, 0.0]", "start = [1e12, -3e11, 7e10]", 1);
+    let moved_tube = parse_tube(&text, "moved.toml").expect("accepted");
+    let fixture_tube = common::fixture();
+    let (moved, fixture) = analyses_of("start = [-0.15, 0.0, 0.0]", "start = [1e12, -3e11, 7e10]");
+    let (moved, fixture) = (
+        criteria(&moved_tube, &moved, moved_tube.fluid.mass_flow),
+        criteria(&fixture_tube, &fixture, fixture_tube.fluid.mass_flow),
+    );
+    for criterion in [Criterion::Clearance, Criterion::Extent(0), Criterion::Extent(1), Criterion::Length] {
+        let (a, b) = (moved.value(criterion), fixture.value(criterion));
+        assert!((a - b).abs() <= 1e-13 * b.abs().max(1.0), "{criterion:?}: {a} far out, {b} at the fixture's place");
+    }
+    let shift = 1e12 + 0.15;
+    assert_eq!(moved.value(Criterion::EnvelopeMin(0)), shift + fixture.value(Criterion::EnvelopeMin(0)));
+    assert_eq!(moved.value(Criterion::Outlet(1)), -3e11 + fixture.value(Criterion::Outlet(1)));
+}
+
+#[test]
 fn problem_file_with_an_empty_tube_names_the_file_and_key() {
     let dir = std::env::temp_dir().join(format!("coriolis-empty-tube-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");

@@ -274,7 +274,7 @@ impl Criterion {
                 let j = if k < s.drive { k } else { k + 1 };
                 (m.modes[j] / m.modes[s.drive] - T::one()).abs()
             }
-            EnvelopeMin(a) | EnvelopeMax(a) => m.samples[k][a],
+            EnvelopeMin(a) | EnvelopeMax(a) => m.origin[a] + m.samples[k][a],
             Extent(a) => {
                 let (least, largest) = s.extremes[a];
                 m.samples[largest][a] - m.samples[least][a]
@@ -313,7 +313,7 @@ impl Criterion {
             }
             WallStress if m.hoop_stresses[k].re() == 0.0 => infinite(),
             WallStress => m.hoop_stresses[k],
-            Outlet(a) => m.samples[m.samples.len() - 1][a],
+            Outlet(a) => m.origin[a] + m.samples[m.samples.len() - 1][a],
             OutletDirection(a) => m.tangents[m.tangents.len() - 1][a],
         }
     }

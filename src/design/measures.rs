@@ -61,10 +61,13 @@ pub struct Measures<T> {
     pub tangents: Vec<Vector3<T>>,
     /// Each element's turn: the angle between its two node triads (rad).
     pub turns: Vec<T>,
-    /// Centreline samples (m): the inlet, then `SAMPLES_PER_ELEMENT` per element.
+    /// The inlet point (m), [`Mesh::origin`].
+    pub origin: Vector3<T>,
+    /// Centreline samples relative to the inlet (m): the inlet, then `SAMPLES_PER_ELEMENT` per
+    /// element. Relative, so that the clearance keeps its digits wherever the tube is placed
+    /// (absolute samples 1e6 m out lost 1e-10 m of it); the envelope adds [`Measures::origin`].
     pub samples: Vec<Vector3<T>>,
-    /// Each element's unit chord, from its nodes' positions relative to the inlet (as precise
-    /// wherever the tube is placed; the samples are absolute).
+    /// Each element's unit chord, from its nodes' positions relative to the inlet.
     pub chords: Vec<Vector3<T>>,
     /// Each element's outer diameter (m).
     pub diameters: Vec<T>,
@@ -95,7 +98,7 @@ impl<T: Real> Measures<T> {
         let Modal { omega, z, sensor_amplitudes, modes } = modal;
         let tangents = mesh.nodes.iter().map(|n| tangent(&n.euler)).collect();
         let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
-        let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| mesh.origin + x).collect();
+        let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| x).collect();
         let chords = mesh
             .nodes
             .windows(2)
@@ -123,6 +126,7 @@ impl<T: Real> Measures<T> {
             length,
             tangents,
             turns,
+            origin: mesh.origin,
             samples,
             chords,
             diameters,
@@ -153,6 +157,7 @@ impl<T: nalgebra::Scalar + Copy> Measures<T> {
             length: f(self.length),
             tangents: points(&self.tangents),
             turns: all(&self.turns),
+            origin: self.origin.map(&f),
             samples: points(&self.samples),
             chords: points(&self.chords),
             diameters: all(&self.diameters),

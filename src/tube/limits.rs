@@ -111,8 +111,8 @@ pub struct Limits {
     /// The velocity profile factor `k~` of eq. (8): 1 (uniform) to 2 (laminar, on the
     /// momentum-flux definition).
     pub profile_factor: Range,
-    /// Each coordinate of the inlet point (m); the numerics work relative to it, so only the
-    /// printed positions carry the offset.
+    /// Each coordinate of the inlet point (m); the numerics, the clearance and the extents work
+    /// relative to it, so only the printed positions, the envelope and the outlet carry the offset.
     pub coordinate: Range,
     /// Bend angle of an arc (degrees).
     pub angle: Range,
