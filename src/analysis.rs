@@ -27,7 +27,7 @@ pub const DENSE_ELEMENT_LIMIT: usize = 400;
 pub enum AnalysisError {
     /// A value of the tube is outside its valid range ([`crate::tube::LIMITS`]).
     #[error("the tube is invalid: {0}")]
-    Invalid(#[from] Invalid),
+    Invalid(Invalid),
     /// The analysis produced a number that is not finite: the tube lies outside what the
     /// numerics can resolve.
     #[error(
@@ -117,6 +117,14 @@ pub enum AnalysisError {
         /// The 1-based drive mode.
         mode: usize,
     },
+}
+
+/// Not `#[from]`, which would also make the value the error's source: `{error:#}` would print
+/// its message twice.
+impl From<Invalid> for AnalysisError {
+    fn from(invalid: Invalid) -> Self {
+        AnalysisError::Invalid(invalid)
+    }
 }
 
 /// Most modes a run lists or drives: each one costs Lanczos steps and a larger Rayleigh-Ritz
@@ -607,7 +615,12 @@ fn dense_solution(tube: &Tube<f64>, chain: &ChainSystem<'_, f64>, wanted: usize)
     let pair = gyroscopic::drive_eigenpair(&operators, solve, omega0, &start)
         .or_else(|failure| counted_pair(tube, chain, &partners, &start).ok_or(failure))
         .map_err(|e| e.with_nearest(omega0, others))?;
-    Ok(Solution { modes: aligned(modes, index, &rest_shape, &partners, chain), pair, partners, shapes_converged: Vec::new() })
+    Ok(Solution {
+        modes: aligned(modes, index, &rest_shape, &partners, chain),
+        pair,
+        partners,
+        shapes_converged: Vec::new(),
+    })
 }
 
 /// What the sensors see of a drive eigenpair (eqs. 17-19).
@@ -733,6 +746,7 @@ fn solve(
     accuracy: Accuracy,
 ) -> Result<Solved, AnalysisError> {
     tube.validate()?;
+    tube.validate_mesh(&mesh)?;
     let elements = elements(&mesh, &tube.material, &tube.fluid);
     let transfer = assembly::transfer(&mesh.nodes, &elements, tube.axial)?;
     let available = transfer.dofs();

@@ -394,6 +394,7 @@ pub fn parse_tube(text: &str, file: &str) -> Result<Tube<f64>, InputError> {
         drive_mode: raw.drive.mode as usize,
     };
     tube.validate().map_err(|e| check.invalid(e))?;
+    tube.validate_mesh(&tube.path.mesh()).map_err(|e| check.invalid(e))?;
     tube.sensors.direction = match &raw.sensors.direction {
         Some(d) => check.unit("sensors.direction", d)?,
         None => match tube.path.mesh().planarity() {

@@ -474,9 +474,31 @@ fn node_shapes_on_clamps_twice_beyond_the_mesh_or_not_finite_are_refused() {
         (shape("4", "rotation = [0.0, 0.0, 4.0]"), &["shape.node[0].rotation", "outside the accepted range"]),
         (shape("4", "offset = [0.0, 2e3, 0.0]"), &["shape.node[0].offset.y", "outside the accepted range"]),
         (shape("4", "spin = 1.0"), &["bad.toml", "unknown field `spin`"]),
+        // Offsets that bring an element's nodes together (the first leg is 0.225 m along y):
+        // it was a "mechanism" error naming nothing, or, at 1e-8 m, analysed without a word.
+        (
+            shape("1", "offset = [0.0, -0.225, 0.0]"),
+            &["bad.toml", "shape.node[0].offset", "element 0 (nodes 0 and 1) is 0.000e0 m long", "1e-6 m"],
+        ),
+        (shape("3", "") + &shape("1", "offset = [0.0, -0.22499999, 0.0]"), &["shape.node[1].offset", "1.000e-8 m"]),
     ] {
         assert_mentions(&node_shape_error(&entries), parts);
     }
+}
+
+#[test]
+fn an_element_collapsed_in_code_is_refused_by_the_analysis_once() {
+    let mut tube = common::fixture();
+    let node_1 = tube.path.centreline_mesh().nodes[1].position;
+    let node_0 = tube.path.centreline_mesh().nodes[0].position;
+    tube.path.node_shapes.push(coriolis::geometry::NodeShape {
+        index: 1,
+        offset: node_0 - node_1,
+        rotation: nalgebra::Vector3::zeros(),
+    });
+    let error = analyze(&tube, &Options::default()).expect_err("collapsed element");
+    let message = format!("{:#}", anyhow::Error::new(error));
+    assert_eq!(message.matches("element 0 (nodes 0 and 1)").count(), 1, "{message}");
 }
 
 #[test]

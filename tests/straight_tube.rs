@@ -94,8 +94,16 @@ fn a_nearly_repeated_drive_frequency_is_listed_with_its_own_shape() {
             let a = analyze(&tube, &Options::default()).expect("analysis");
             assert!(a.drive_repeated, "{direction:?}: split below the tolerance");
             let (drive, other) = (&a.modes[0], &a.modes[1]);
-            assert!(common::relative(drive.omega, a.omega) < 1e-10, "{direction:?}: listed {} against {}", drive.omega, a.omega);
-            assert!(common::relative(other.omega, a.omega) > 1e-7, "{direction:?}: the other member at the other frequency");
+            assert!(
+                common::relative(drive.omega, a.omega) < 1e-10,
+                "{direction:?}: listed {} against {}",
+                drive.omega,
+                a.omega
+            );
+            assert!(
+                common::relative(other.omega, a.omega) > 1e-7,
+                "{direction:?}: the other member at the other frequency"
+            );
             // The drive member moves along the sensor direction, the other across it.
             let along = |m: &coriolis::analysis::ModeSummary| {
                 let motion: f64 = m.shape.iter().map(|u| u.dot(&direction).powi(2)).sum();

@@ -8,7 +8,7 @@
 //! and `tests/bad_input.rs` probe its edges); a value outside it is refused with the limit named.
 
 use super::Tube;
-use crate::geometry::path::SegmentShape;
+use crate::geometry::path::{Mesh, SegmentShape};
 use crate::geometry::section::Section;
 
 /// A value outside its valid range: the tube-file key it comes from and what is wrong.
@@ -268,6 +268,31 @@ impl Tube<f64> {
                 return fail("rotation", format!("must have finite entries, got {x}"));
             }
             LIMITS.node_rotation.check(&format!("{key}.rotation (its length)"), shape.rotation.norm())?;
+        }
+        Ok(())
+    }
+
+    /// Check the shaped mesh (`self.path.mesh()`): every element's chord at least the smallest
+    /// length (1e-6 m). Node offsets can bring two nodes together, which no value's own range
+    /// rules out (the valid offsets of a node are not an interval, so this is not part of
+    /// [`Tube::validate`], which bounds each variable of a problem alone); the error names the
+    /// element and the `[[shape.node]]` entry that moved one of its nodes.
+    pub fn validate_mesh(&self, mesh: &Mesh<f64>) -> Result<(), Invalid> {
+        for (e, pair) in mesh.nodes.windows(2).enumerate() {
+            let chord = (pair[1].position - pair[0].position).norm();
+            if chord >= LIMITS.length.min {
+                continue;
+            }
+            let entry = self.path.node_shapes.iter().position(|s| s.index == e || s.index == e + 1);
+            return Err(Invalid {
+                key: entry.map_or_else(|| "path.segment".to_string(), |k| format!("shape.node[{k}].offset")),
+                message: format!(
+                    "element {e} (nodes {e} and {}) is {chord:.3e} m long once the nodes are moved, below the \
+                     smallest length of {} m: the offsets bring its two nodes together",
+                    e + 1,
+                    shown(LIMITS.length.min)
+                ),
+            });
         }
         Ok(())
     }

@@ -55,7 +55,9 @@ pub const MAX_REFINED_ELEMENTS: usize = 4 * MAX_ELEMENTS;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AccuracyError {
     /// The 4x finer mesh would exceed [`MAX_REFINED_ELEMENTS`].
-    #[error("the error estimate analyses the mesh refined 4 times, {0} elements, above the limit of {MAX_REFINED_ELEMENTS}")]
+    #[error(
+        "the error estimate analyses the mesh refined 4 times, {0} elements, above the limit of {MAX_REFINED_ELEMENTS}"
+    )]
     TooFine(usize),
     /// An analysis failed.
     #[error(transparent)]
