@@ -95,11 +95,23 @@ fn a_mesh_at_the_input_limit_has_its_estimate() {
 }
 
 #[test]
-fn too_fine_a_mesh_is_refused_with_the_limit() {
+fn an_estimate_that_cannot_be_made_leaves_the_analysis_and_says_why() {
     // Beyond the input's limit (a tube built in code): the 4x mesh would exceed 8000 elements.
+    // The report keeps the analysis and gives the reason (the whole run failed before).
+    use coriolis::report::run::{analyze_report, AnalyzeRequest};
     let tube = common::straight_tube(1.0, 2100, nalgebra::Vector3::z());
-    let error = accuracy(&tube).expect_err("4 x 2100 elements").to_string();
+    let request = AnalyzeRequest { accuracy: true, ..AnalyzeRequest::default() };
+    let report = analyze_report(&tube, &request, &mut |_| ()).expect("the analysis holds");
+    let error = match &report.accuracy {
+        Some(Err(e)) => e.to_string(),
+        other => panic!("no estimate expected: {other:?}"),
+    };
     assert!(error.contains("8400 elements") && error.contains("8000"), "{error}");
+    assert!(report.analysis.omega > 0.0);
+    let file = std::path::Path::new("straight.toml");
+    let json = report.json(file, &tube);
+    assert!(json.get("accuracy").is_none() && json["accuracy_error"] == error.as_str(), "{json}");
+    assert!(report.text(file, &tube).contains(&format!("not estimated: {error}")));
 }
 
 #[test]

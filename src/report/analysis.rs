@@ -448,14 +448,16 @@ pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
 
 impl super::run::AnalyzeReport {
     /// The report as JSON (`analyze --json`): [`fn@json`], with `gradients` and `accuracy` when
-    /// computed.
+    /// computed (`accuracy_error`, the reason, where the estimate failed).
     pub fn json(&self, file: &Path, tube: &Tube<f64>) -> Value {
         let mut value = json(file, tube, &self.analysis, &self.criteria);
         if let Some(g) = &self.gradients {
             value["gradients"] = super::gradients_json(g);
         }
-        if let Some(e) = &self.accuracy {
-            value["accuracy"] = accuracy_json(e);
+        match &self.accuracy {
+            Some(Ok(e)) => value["accuracy"] = accuracy_json(e),
+            Some(Err(why)) => value["accuracy_error"] = Value::from(why.to_string()),
+            None => {}
         }
         value
     }
@@ -466,8 +468,10 @@ impl super::run::AnalyzeReport {
         if let Some(g) = &self.gradients {
             out += &super::gradients_text(g);
         }
-        if let Some(e) = &self.accuracy {
-            out += &accuracy_text(e, self.analysis.element_lengths.len());
+        match &self.accuracy {
+            Some(Ok(e)) => out += &accuracy_text(e, self.analysis.element_lengths.len()),
+            Some(Err(why)) => out += &format!("\nDiscretization error: not estimated: {why}\n"),
+            None => {}
         }
         out
     }

@@ -35,12 +35,6 @@ impl Default for AnalyzeRequest {
     }
 }
 
-impl From<AccuracyError> for RunError {
-    fn from(e: AccuracyError) -> Self {
-        RunError::Accuracy(e)
-    }
-}
-
 /// Why a command's computation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
@@ -50,9 +44,6 @@ pub enum RunError {
     /// The analysis failed.
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
-    /// The error estimate failed (not a `source`: the message holds it once).
-    #[error("accuracy: {0}")]
-    Accuracy(AccuracyError),
     /// A parameter name is bad.
     #[error(transparent)]
     Parameter(#[from] ParameterError),
@@ -78,8 +69,9 @@ pub struct AnalyzeReport {
     pub criteria: Criteria,
     /// Every criterion's gradient, if requested.
     pub gradients: Option<Gradients>,
-    /// The discretization error estimate, if requested.
-    pub accuracy: Option<Accuracy>,
+    /// The discretization error estimate, if requested; the reason it could not be made (a
+    /// refined mesh's analysis failed) is reported beside the analysis, which holds.
+    pub accuracy: Option<Result<Accuracy, AccuracyError>>,
 }
 
 /// The mass flow of the pressure drop (kg/s): `given` (`--pressure-flow`) in the range a tube
@@ -111,7 +103,7 @@ pub fn analyze_report(
         (analysis, selection, None)
     };
     let criteria = criteria_under(tube, &analysis, &selection, flow);
-    let accuracy = request.accuracy.then(|| accuracy(tube)).transpose()?;
+    let accuracy = request.accuracy.then(|| accuracy(tube));
     Ok(AnalyzeReport { analysis, criteria, gradients, accuracy })
 }
 

@@ -110,7 +110,10 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
         ),
         e => anyhow::Error::new(e).context(failed()),
     })?;
-    if let Some(e) = &result.accuracy {
+    if let Some(Err(why)) = &result.accuracy {
+        note(&format!("warning: {}: --accuracy: no estimate: {why}", file.display()));
+    }
+    if let Some(Ok(e)) = &result.accuracy {
         let worst = e.omega_relative_error.max(e.z_relative_error);
         if worst > ACCURACY_WARNING {
             note(&format!(
