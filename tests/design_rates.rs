@@ -173,3 +173,46 @@ fn the_member_table_is_the_rate_of_every_member() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/shaped_utube.toml");
     member_table_matches_the_measures(&coriolis::load_tube(&path).expect("fixture"));
 }
+
+/// The value of `criterion` on `tube` with `parameter` moved by `delta`.
+fn value_moved(tube: &Tube<f64>, parameter: &Parameter, criterion: Criterion, delta: f64) -> f64 {
+    let moved = parameter.shaped_tube(tube, delta);
+    let a = coriolis::analyze(&moved, &Options::default()).expect("analysis");
+    coriolis::design::criteria(&moved, &a, moved.fluid.mass_flow).value(criterion)
+}
+
+/// The gradient report flags the least and largest criteria whose active member ties others:
+/// on the symmetric U the sensor balance (1 on either side) and the bend radius (12 equal
+/// elements) have a kink, their one-sided differences disagree, and the reported rate is one
+/// of them; omega has no tie and no kink; an asymmetric tube's sensor balance is not tied.
+#[test]
+fn tied_members_are_flagged_where_the_criterion_has_a_kink() {
+    use coriolis::report::run::{analyze_report, AnalyzeRequest};
+    let request = AnalyzeRequest { gradients: true, ..AnalyzeRequest::default() };
+    let tube = common::fixture();
+    let report = analyze_report(&tube, &request, &mut |_| ()).expect("report");
+    let gradients = report.gradients.expect("gradients");
+    let tied = |c: Criterion| gradients.ties.iter().any(|t| t.criterion == c);
+    let parameter = Parameter::parse("node.5.x", &tube).expect("parameter");
+    let row = gradients.parameters.iter().position(|p| *p == parameter).expect("row");
+    let h = 1e-6;
+    for (criterion, kinked) in
+        [(Criterion::SensorBalance, true), (Criterion::BendRadius, true), (Criterion::Omega, false)]
+    {
+        assert_eq!(tied(criterion), kinked, "{criterion:?}");
+        let nominal = value_moved(&tube, &parameter, criterion, 0.0);
+        let right = (value_moved(&tube, &parameter, criterion, h) - nominal) / h;
+        let left = (nominal - value_moved(&tube, &parameter, criterion, -h)) / h;
+        let disagree = (right - left).abs() > 0.1 * right.abs().max(left.abs());
+        assert_eq!(disagree, kinked, "{criterion:?}: right {right}, left {left}");
+        let column = gradients.criteria.iter().position(|c| *c == criterion).expect("column");
+        let reported = gradients.table[row][column];
+        let near = |side: f64| (reported - side).abs() <= 1e-3 * side.abs().max(1e-12);
+        assert!(near(right) || near(left), "{criterion:?}: reported {reported}, sides {left} {right}");
+    }
+    let shaped =
+        coriolis::load_tube(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/shaped_utube.toml")))
+            .expect("fixture");
+    let report = analyze_report(&shaped, &request, &mut |_| ()).expect("report");
+    assert!(!report.gradients.expect("gradients").ties.iter().any(|t| t.criterion == Criterion::SensorBalance));
+}

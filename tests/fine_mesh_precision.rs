@@ -73,7 +73,12 @@ fn imprecise_rows_are_said() {
     };
     let rows =
         vec![row("segment.0.length", 1e-4, 2e-7), row("segment.1.radius", 1e-3, 5e-7), row("node.3.x", 1e-3, 1e-9)];
-    let check = coriolis::verification::check::GradientCheck { nominal: Vec::new(), skipped: Vec::new(), rows };
+    let check = coriolis::verification::check::GradientCheck {
+        nominal: Vec::new(),
+        skipped: Vec::new(),
+        rows,
+        ties: Vec::new(),
+    };
     let text = coriolis::report::gradcheck_text(std::path::Path::new("t.toml"), &check);
     assert!(text.contains("note: 2 row(s) carry a measured rounding"), "{text}");
     assert!(text.contains("largest 2.0e-3 relative: segment.0.length z"), "{text}");

@@ -380,12 +380,38 @@ impl Criterion {
         members.get(active).filter(|v| v.is_finite()).map(|_| active)
     }
 
+    /// The members that tie the active one at the design of `values` (within
+    /// [`TIE_TOLERANCE`] of its value, relative to the value, or for the envelope, whose
+    /// members are coordinates, to their spread): there the criterion has a kink, and its rate,
+    /// the active member's, is one side's (a symmetric U's `sensor_balance`, a bend of equal
+    /// elements' `bend_radius`, a straight leg's `envelope.min.x`). None for a single member.
+    pub fn tied_members(&self, values: &Measures<f64>, s: &Selection) -> Vec<usize> {
+        if self.aggregate() == Aggregate::Single {
+            return Vec::new();
+        }
+        let members = self.members(values, s);
+        let active = self.active(&members);
+        let Some(&best) = members.get(active).filter(|v| v.is_finite()) else { return Vec::new() };
+        let finite = || members.iter().copied().filter(|v| v.is_finite());
+        let scale = match self {
+            Criterion::EnvelopeMin(_) | Criterion::EnvelopeMax(_) => {
+                finite().fold(f64::NEG_INFINITY, f64::max) - finite().fold(f64::INFINITY, f64::min)
+            }
+            _ => best.abs(),
+        };
+        (0..members.len()).filter(|&k| k != active && (members[k] - best).abs() <= TIE_TOLERANCE * scale).collect()
+    }
+
     /// The criterion's value: its active member (`+infinity` if it has none).
     pub fn value(&self, m: &Measures<f64>, s: &Selection) -> f64 {
         let members = self.members(m, s);
         members.get(self.active(&members)).copied().unwrap_or(f64::INFINITY)
     }
 }
+
+/// Relative distance below which two members of a least or largest criterion tie
+/// ([`Criterion::tied_members`]): far below any design change, far above rounding.
+pub const TIE_TOLERANCE: f64 = 1e-9;
 
 /// The element a centreline sample lies on (the inlet sample on the first).
 fn element_of(sample: usize) -> usize {

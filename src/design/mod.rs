@@ -9,6 +9,7 @@ pub mod pressure;
 pub mod problem;
 pub mod rates;
 pub mod sums;
+pub mod ties;
 
 pub use criteria::{criteria, Criteria};
 pub use criterion::Criterion;

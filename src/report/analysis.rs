@@ -453,6 +453,7 @@ impl super::run::AnalyzeReport {
         let mut value = json(file, tube, &self.analysis, &self.criteria);
         if let Some(g) = &self.gradients {
             value["gradients"] = super::gradients_json(g);
+            value["gradient_ties"] = super::gradients::ties_json(&g.ties);
         }
         match &self.accuracy {
             Some(Ok(e)) => value["accuracy"] = accuracy_json(e),

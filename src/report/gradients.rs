@@ -1,6 +1,7 @@
 //! Gradient reports: the hand-derived gradient table of `analyze --gradients` and the three-way
 //! table of `gradcheck`.
 
+use crate::design::ties::Tie;
 use crate::design::Criterion;
 use crate::sensitivity::Parameter;
 use crate::verification::check::{
@@ -32,6 +33,15 @@ pub fn gradcheck_text(file: &Path, check: &GradientCheck) -> String {
     }
     if !check.skipped.is_empty() {
         let _ = writeln!(out, "not checked (this tube has none): {}", check.skipped.join(", "));
+    }
+    if !check.ties.is_empty() {
+        let names: Vec<String> = check.ties.iter().map(Tie::describe).collect();
+        let _ = writeln!(
+            out,
+            "checked through the active member, which ties others here (the criterion has a kink: the rates are \
+             one side's): {}",
+            names.join("; ")
+        );
     }
     let _ = writeln!(
         out,
@@ -96,6 +106,9 @@ pub struct Gradients {
     pub criteria: Vec<Criterion>,
     /// `table[parameter][criterion]`, SI per SI unit of the parameter.
     pub table: Vec<Vec<f64>>,
+    /// The criteria whose active member ties others at this design: their rates are one
+    /// side's ([`Criterion::tied_members`]).
+    pub ties: Vec<Tie>,
 }
 
 /// The criteria the readable gradient table shows.
@@ -126,7 +139,26 @@ pub fn gradients_text(g: &Gradients) -> String {
         }
         out.push('\n');
     }
+    if !g.ties.is_empty() {
+        let _ = writeln!(out, "{TIES_NOTE}");
+        for tie in &g.ties {
+            let _ = writeln!(out, "  {}", tie.describe());
+        }
+    }
     out
+}
+
+/// What the gradients of tied criteria mean (the text report's note above them).
+pub const TIES_NOTE: &str = "One-sided gradients (in --json): the active member of each least or largest criterion \
+    below ties others at this design, where the criterion has a kink; its gradient is the active member's, the \
+    rate to one side only (a problem file's lower bound on a least criterion, or upper bound on a largest, constrains every \
+    member, which has none)";
+
+/// The ties of [`Gradients::ties`] as JSON: a list of `{criterion, active_member, tied_members}`.
+pub fn ties_json(ties: &[Tie]) -> Value {
+    ties.iter()
+        .map(|t| json!({ "criterion": t.criterion.name(), "active_member": t.active, "tied_members": t.tied }))
+        .collect()
 }
 
 /// The gradients as JSON: a list of `{parameter, unit, derivatives: {criterion: value},
@@ -181,6 +213,7 @@ pub fn gradcheck_json(check: &GradientCheck) -> Value {
     json!({
         "criteria": criteria,
         "skipped": check.skipped,
+        "ties": ties_json(&check.ties),
         "rows": rows,
         "all_pass": check.rows.iter().all(|r| r.pass),
         "imprecise_rows": check.rows.iter().filter(|r| r.imprecise).count(),

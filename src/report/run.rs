@@ -9,6 +9,7 @@ use crate::design::measures::Measures;
 use crate::design::optimize::{self, Method, Observer, OptimizationError, OptimizationResult};
 use crate::design::problem::Problem;
 use crate::design::rates::HandRates;
+use crate::design::ties::Tie;
 use crate::design::{Criteria, Criterion, Selection};
 use crate::sensitivity::{Parameter, ParameterError};
 use crate::tube::{Invalid, Tube, LIMITS};
@@ -133,7 +134,8 @@ fn solved_gradients(
     };
     let rates = HandRates::new(tube, &analysis, &state, flow, &criteria)?;
     let table = rates.criteria(&parameters, &criteria, &selection, progress);
-    Ok((analysis, selection, Gradients { parameters, criteria, table }))
+    let ties = Tie::of(&criteria, &measures, &selection);
+    Ok((analysis, selection, Gradients { parameters, criteria, table, ties }))
 }
 
 /// The hand-derived gradients of the named criteria over the named parameters (lists or

@@ -4,6 +4,7 @@
 
 use crate::analysis::{analyze_mesh_converged, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::rates::{dual_measures, HandRates};
+use crate::design::ties::Tie;
 use crate::design::{Criterion, Measures, Selection};
 use crate::sensitivity::finite_difference::{central_difference, step, RELATIVE_STEP};
 use crate::sensitivity::parameter::{Diameter, Parameter};
@@ -274,6 +275,9 @@ pub struct GradientCheck {
     pub skipped: Vec<String>,
     /// One row per parameter and criterion.
     pub rows: Vec<CheckRow>,
+    /// The checked criteria whose active member ties others at the design: the check holds
+    /// the active member, so it confirms that member's rate, the criterion's to one side only.
+    pub ties: Vec<Tie>,
 }
 
 /// The characteristic scale of a parameter used for the near-zero floors.
@@ -477,7 +481,9 @@ pub fn gradient_check(
         rows.extend(checked);
         progress(done + 1);
     }
-    Ok(GradientCheck { nominal, skipped, rows })
+    let checked: Vec<Criterion> = probes.iter().map(|p| p.criterion).collect();
+    let ties = Tie::of(&checked, &measures, &selection);
+    Ok(GradientCheck { nominal, skipped, rows, ties })
 }
 
 #[cfg(test)]
