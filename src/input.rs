@@ -249,7 +249,7 @@ impl Check<'_> {
                     if value.is_some() {
                         return self.fail(
                             &field(name),
-                            "is not a key of a straight segment (it takes `length` and `elements`)",
+                            "is not a key of a straight segment (it takes `length`, `elements`, and `outer_diameter`, `inner_diameter` to override the section)",
                         );
                     }
                 }

@@ -430,7 +430,7 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
         .expect("runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.starts_with("note: --from 0.9") && stderr.contains("valid range"), "{stderr}");
+    assert!(stderr.starts_with("note: the default --from 0.9") && stderr.contains("valid range"), "{stderr}");
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let first = json["points"][0]["factor"].as_f64().expect("factor");
     assert!(first > 0.0472 / 0.0508 && first < 0.93, "{first}");

@@ -65,7 +65,9 @@ fn a_sensor_near_a_node_of_the_drive_mode_is_warned_about() {
         let a = analyze(tube, &Options::default()).expect("analysis");
         criteria(tube, &a, tube.fluid.mass_flow).warnings()
     };
-    assert!(warnings(&tube).is_empty(), "quarter points: {:?}", warnings(&tube));
+    // The straight tube's repeated drive frequency is warned of; nothing about the sensors.
+    let quarter = warnings(&tube);
+    assert!(quarter.iter().all(|w| w.starts_with("the drive frequency is repeated")), "quarter points: {quarter:?}");
     tube.sensors.nodes = [2, 32];
     let near = warnings(&tube);
     assert!(

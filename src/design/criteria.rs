@@ -287,7 +287,7 @@ impl Criteria {
                 "the drive frequency is repeated (the nearest other mode {distance:.1e} of it away, as on a tube \
                  symmetric about its axis): the drive mode is the member of the set that moves the sensors along \
                  their axis, a real tube's smallest asymmetry decides which member is driven, and z has no \
-                 derivatives (--gradients, gradcheck, sweep and optimize refuse it)"
+                 derivatives (--gradients, gradcheck, sweep and SLSQP refuse it; COBYLA optimizes it)"
             )),
             Some(distance) if distance < NEAR_REPEAT_WARNING => out.push(format!(
                 "the nearest other mode is {distance:.1e} of the drive frequency away: the drive mode, z and their \

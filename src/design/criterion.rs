@@ -168,11 +168,14 @@ impl Criterion {
             ["outlet", a] => Outlet(axis(a)?),
             ["outlet_direction", a] => OutletDirection(axis(a)?),
             _ => {
-                let known: Vec<String> = Criterion::all(1).iter().map(|c| c.name()).collect();
-                return Err(format!(
-                    "unknown criterion `{name}`; known: {} (mode.J.omega for any listed J)",
-                    known.join(", ")
-                ));
+                let known: Vec<String> = Criterion::all(1)
+                    .iter()
+                    .map(|c| match c {
+                        ModeOmega(_) => "mode.J.omega (J = 1, 2, ... up to the listed modes)".to_string(),
+                        c => c.name(),
+                    })
+                    .collect();
+                return Err(format!("unknown criterion `{name}`; known: {}", known.join(", ")));
             }
         };
         Ok(found)

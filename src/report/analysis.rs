@@ -2,6 +2,7 @@
 
 use crate::design::criteria::ELEMENT_ROLL_WARNING;
 use crate::design::{Criteria, Criterion};
+use crate::geometry::path::Planarity;
 use crate::geometry::SegmentShape;
 use crate::verification::accuracy::Accuracy;
 use crate::{Analysis, Axial, Tube};
@@ -79,6 +80,8 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
             tidy(a.reference_axis[1]),
             tidy(a.reference_axis[2])
         )
+    } else if a.mesh.planarity() == Planarity::Straight {
+        "straight (in every plane through it: the modes are labelled along / across the sensor axis)".to_string()
     } else {
         "not planar".to_string()
     };

@@ -243,9 +243,10 @@ pub fn sweep(
             let edge = coriolis::sensitivity::sweep::valid_edge(&tube, &parameter, default);
             if edge != default {
                 note(&format!(
-                    "note: {flag} {default} would make the tube invalid; the sweep of {} ends at factor {edge}, \
-                     the edge of the valid range",
-                    parameter.name()
+                    "note: the default {flag} {default} would make the tube invalid; the sweep of {} ends at factor \
+                     {}, the edge of the valid range",
+                    parameter.name(),
+                    shown(edge)
                 ));
             }
             edge
@@ -374,7 +375,16 @@ pub fn optimize(
         }
     };
     let chosen: Vec<optimize::Method> = methods.iter().map(|m| m.method()).collect();
-    let runs = run::optimize_report(&problem, &chosen, &observe).with_context(failed)?;
+    let runs = run::optimize_report(&problem, &chosen, &observe).map_err(|e| match e {
+        // SLSQP needs z's derivatives, which a repeated drive frequency lacks; COBYLA does not.
+        run::RunError::Optimization {
+            cause: optimize::OptimizationError::Start(coriolis::AnalysisError::RepeatedDriveFrequency),
+            ..
+        } if !chosen.contains(&optimize::Method::Cobyla) => {
+            anyhow::anyhow!("{e} (or optimize it with --method cobyla, which needs no derivatives)").context(failed())
+        }
+        e => anyhow::Error::new(e).context(failed()),
+    })?;
     let label = |m: optimize::Method| m.name().to_lowercase();
     let bests: Vec<(optimize::Method, &optimize::OptimizationResult)> = runs
         .iter()

@@ -146,7 +146,12 @@ pub fn write(out: &Output, contents: &str) -> anyhow::Result<()> {
         Ok(file) => file,
         // A folder the user may not write holds a file they may: written in place, as `>` does.
         Err(_) if existing.is_some() => return in_place(&target, contents).with_context(failed),
-        Err(e) => return Err(e).with_context(failed),
+        // The error of the temporary file names its made-up path, not the user's: say the folder.
+        Err(e) => {
+            let folder = directory(&target).display().to_string();
+            return Err(anyhow::anyhow!("cannot create a file in the folder {folder}: {}", e.kind()))
+                .with_context(failed);
+        }
     };
     file.write_all(contents.as_bytes()).and_then(|()| file.as_file().sync_all()).with_context(failed)?;
     if let Some(metadata) = &existing {
