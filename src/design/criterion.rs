@@ -383,17 +383,16 @@ impl Criterion {
         members.get(active).filter(|v| v.is_finite()).map(|_| active)
     }
 
-    /// The members that tie the active one at the design of `values` (within
+    /// The members (of the values `members`, [`Criterion::members`]) that tie the active one (within
     /// [`TIE_TOLERANCE`] of its value, relative to the value, or for the envelope, whose
     /// members are coordinates, to their spread): there the criterion has a kink, and its rate,
     /// the active member's, is one side's (a symmetric U's `sensor_balance`, a bend of equal
     /// elements' `bend_radius`, a straight leg's `envelope.min.x`). None for a single member.
-    pub fn tied_members(&self, values: &Measures<f64>, s: &Selection) -> Vec<usize> {
+    pub fn tied_members(&self, members: &[f64]) -> Vec<usize> {
         if self.aggregate() == Aggregate::Single {
             return Vec::new();
         }
-        let members = self.members(values, s);
-        let active = self.active(&members);
+        let active = self.active(members);
         let Some(&best) = members.get(active).filter(|v| v.is_finite()) else { return Vec::new() };
         let finite = || members.iter().copied().filter(|v| v.is_finite());
         let scale = match self {

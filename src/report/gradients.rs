@@ -154,10 +154,18 @@ pub const TIES_NOTE: &str = "One-sided gradients (in --json): the active member 
     rate to one side only (a problem file's lower bound on a least criterion, or upper bound on a largest, constrains every \
     member, which has none)";
 
-/// The ties of [`Gradients::ties`] as JSON: a list of `{criterion, active_member, tied_members}`.
+/// The ties of [`Gradients::ties`] as JSON: a list of `{criterion, active_member, tied_members,
+/// tied_count}` (the first three tied members named).
 pub fn ties_json(ties: &[Tie]) -> Value {
     ties.iter()
-        .map(|t| json!({ "criterion": t.criterion.name(), "active_member": t.active, "tied_members": t.tied }))
+        .map(|t| {
+            json!({
+                "criterion": t.criterion.name(),
+                "active_member": t.active,
+                "tied_members": t.tied,
+                "tied_count": t.tied_count,
+            })
+        })
         .collect()
 }
 
