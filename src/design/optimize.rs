@@ -447,7 +447,11 @@ pub fn optimize(
             return Err(OptimizationError::TooLarge { variables, rows, bytes });
         }
     }
-    let scale = raw.objective.abs().max(f64::MIN_POSITIVE);
+    // The objective is measured on its start value, or on its natural size where the start
+    // value is 0 or rounding (`maximize outlet.y` from 0 divided by the smallest float).
+    let natural =
+        super::problem::natural_size(problem.objective.criterion, raw.objective, origin.tube.path.mesh().size());
+    let scale = raw.objective.abs().max(natural).max(f64::MIN_POSITIVE);
     // `span` is the chain-rule factor dx/dy of the scaled variables y = (x - lower) / step.
     let span: Vec<f64> = origin.variables.iter().map(|v| v.step).collect();
     let to_si = |y: &[f64]| -> Vec<f64> {
@@ -469,7 +473,14 @@ pub fn optimize(
     let least = RefCell::new(initial.clone());
     observe(start, 1, &initial);
     let failed = RefCell::new(0usize);
+    // The analyses done when the method first asked for a non-finite design (its subproblem
+    // broke down): such a request is answered without an analysis.
+    let diverged: RefCell<Option<usize>> = RefCell::new(None);
     let evaluate = |y: &[f64]| -> Rc<Evaluation> {
+        if y.iter().any(|t| !t.is_finite()) {
+            diverged.borrow_mut().get_or_insert(*count.borrow());
+            return Rc::new(refused(&initial, to_si(y), "a non-finite trial design".to_string()));
+        }
         let x = to_si(y);
         if let Some(e) = cache.borrow().as_ref().filter(|e| e.x == x) {
             return Rc::clone(e);
@@ -477,20 +488,8 @@ pub fn optimize(
         let e = match evaluate_scaled(problem, origin, &x, scale, gradients) {
             Ok(e) => e,
             Err(why) => {
-                // A design the model cannot analyse (e.g. a tube turned into a mechanism by a
-                // long trial step): worse than the start and violating everything, so that the
-                // line search steps back.
                 *failed.borrow_mut() += 1;
-                let mut bad = initial.clone();
-                bad.x = x.clone();
-                bad.refused = Some(why.to_string());
-                bad.objective = initial.objective.abs() * 1e3 + 1.0;
-                bad.gradient.iter_mut().for_each(|g| *g = 0.0);
-                for c in &mut bad.constraints {
-                    c.value = 1.0;
-                    c.gradient.iter_mut().for_each(|g| *g = 0.0);
-                }
-                bad
+                refused(&initial, x.clone(), why.to_string())
             }
         };
         *count.borrow_mut() += 1;
@@ -556,9 +555,22 @@ pub fn optimize(
     let (status, y) = match outcome {
         Ok(pair) | Err(pair) => pair,
     };
-    let returned = to_si(&y);
-    let returned = evaluate_scaled(problem, origin, &returned, scale, gradients)
-        .map_err(|cause| OptimizationError::Design { x: returned, cause })?;
+    let (status, returned) = match diverged.into_inner() {
+        // The iterate is lost: the best (or least infeasible) design seen stands for it.
+        Some(analyses) => (
+            format!(
+                "{status}, its trial designs non-finite after {analyses} analyses (its subproblem broke down, as on \
+                 a violated constraint that the variables do not move)"
+            ),
+            least.borrow().clone(),
+        ),
+        None => {
+            let x = to_si(&y);
+            let returned = evaluate_scaled(problem, origin, &x, scale, gradients)
+                .map_err(|cause| OptimizationError::Design { x, cause })?;
+            (status, returned)
+        }
+    };
     let least = least.into_inner();
     let last = match best.into_inner() {
         Some(b) if !feasible(&returned) || b.objective < returned.objective => b,
@@ -593,6 +605,22 @@ pub fn optimize(
         failed: failed.into_inner(),
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// A design the model cannot analyse (e.g. a tube turned into a mechanism by a long trial
+/// step), at `x`, refused for `why`: worse than the start `initial` and violating everything,
+/// so that the line search steps back.
+fn refused(initial: &Evaluation, x: Vec<f64>, why: String) -> Evaluation {
+    let mut bad = initial.clone();
+    bad.x = x;
+    bad.refused = Some(why);
+    bad.objective = initial.objective.abs() * 1e3 + 1.0;
+    bad.gradient.iter_mut().for_each(|g| *g = 0.0);
+    for c in &mut bad.constraints {
+        c.value = 1.0;
+        c.gradient.iter_mut().for_each(|g| *g = 0.0);
+    }
+    bad
 }
 
 /// KKT residual of a design: `min |grad f + sum_i mu_i grad g_i| / max(|grad f|, 1)` over

@@ -83,6 +83,24 @@ impl Relation {
     }
 }
 
+/// The smallest angle that scales an angle criterion's objective or violation (rad): a skew
+/// or turn bounded by 0 on a tube that has none (rounding, 4e-15 rad) would otherwise count
+/// that rounding as a full violation.
+pub const ANGLE_SCALE_FLOOR: f64 = 1e-2;
+
+/// The natural size of `criterion` whose value on the starting tube of size `size` (m) is
+/// `value`, the least scale of its objective or constraint: the tube's size for a position or
+/// length, 1 for a ratio, at least [`ANGLE_SCALE_FLOOR`] for an angle, else its value (an
+/// objective or a bound at 0, or at rounding, is then measured on that size, not on itself).
+pub fn natural_size(criterion: Criterion, value: f64, size: f64) -> f64 {
+    match criterion.unit() {
+        "m" => size,
+        "1" => 1.0,
+        "rad" => value.abs().max(ANGLE_SCALE_FLOOR),
+        _ => value.abs(),
+    }
+}
+
 /// A constraint on a criterion, with the bound resolved to SI.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Constraint {
@@ -92,9 +110,8 @@ pub struct Constraint {
     pub relation: Relation,
     /// The bound (SI units of the criterion).
     pub bound: f64,
-    /// Scale of the constraint's violation: the larger of `|bound|` and a natural size of the
-    /// criterion (the tube's size for a position or length, 1 for a ratio, else its value on
-    /// the starting tube).
+    /// Scale of the constraint's violation: the larger of `|bound|` and the criterion's
+    /// [`natural_size`] on the starting tube.
     pub scale: f64,
     /// The constraint as written, with the criterion's name, e.g. `outlet.x == start`.
     pub label: String,
@@ -338,12 +355,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
                 return Err(invalid(&key, format!("the starting tube has no {name} to constrain: {why}")));
             }
             let bound = bound(rhs, value).map_err(|m| invalid(&key, m))?;
-            let natural = match criterion.unit() {
-                "m" => size,
-                "1" => 1.0,
-                _ => value.abs(),
-            };
-            let scale = bound.abs().max(natural).max(f64::MIN_POSITIVE);
+            let scale = bound.abs().max(natural_size(criterion, value, size)).max(f64::MIN_POSITIVE);
             let label = format!("{} {op} {rhs}", criterion.name());
             let new = Constraint { criterion, relation, bound, scale, label };
             if let Some(other) = constraints.iter().find(|c| c.criterion == criterion && contradict(c, &new)) {

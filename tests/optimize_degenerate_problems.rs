@@ -1,0 +1,62 @@
+//! Problems that a trial design, a scale or a constraint makes degenerate, on the bundled U:
+//! a violated constraint that the variables do not move (SLSQP's subproblem breaks down and
+//! asks for non-finite designs), an objective that is 0 at the start, and an angle bounded by 0
+//! on a tube that has none but rounding.
+
+use coriolis::design::optimize::{optimize, Method, OptimizationResult, FEASIBILITY_TOLERANCE};
+use coriolis::design::problem::load_problem;
+
+const TUBE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/sultan_hemp_utube.toml");
+
+/// Run `method` on the problem whose file reads `body` after its `tube = ...` line.
+fn run(body: &str, method: Method) -> OptimizationResult {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("problem.toml");
+    std::fs::write(&file, format!("tube = {TUBE:?}\n{body}")).expect("write");
+    let problem = load_problem(&file).expect("problem");
+    optimize(&problem, 0, method, &|_, _, _| ()).expect("optimization")
+}
+
+const LEG_AND_BEND: &str = "[[variable]]\nname = \"segment.0.length\"\nlower = 0.2\nupper = 0.9\n\
+    [[variable]]\nname = \"segment.1.radius\"\nlower = 0.05\nupper = 0.3\n";
+
+#[test]
+fn a_violated_constraint_the_variables_do_not_move_ends_the_run_within_its_budget() {
+    // No element of a planar U is skewed, whatever its legs and bend: SLSQP's subproblem has no
+    // step and asked for NaN designs, each analysed (refused) once per constraint, 77 analyses
+    // for a budget of 60.
+    let body = format!(
+        "objective = \"maximize z\"\nmax_evaluations = 60\nconstraints = [\"element_skew >= 0.01\"]\n{LEG_AND_BEND}"
+    );
+    let result = run(&body, Method::Slsqp);
+    assert!(result.evaluations <= 60, "{} analyses", result.evaluations);
+    assert_eq!(result.failed, 0, "no analysis of a non-finite design");
+    assert!(result.status.contains("non-finite"), "{}", result.status);
+    assert!(result.last.x.iter().all(|x| x.is_finite()), "{:?}", result.last.x);
+}
+
+#[test]
+fn an_objective_at_zero_is_measured_on_its_natural_size() {
+    // The outlet's y is 0 at the start: divided by the smallest float, the objective printed
+    // with 430 digits and the run failed on a non-finite KKT residual.
+    let body = "objective = \"maximize outlet.y\"\nmax_evaluations = 40\n[[variable]]\nname = \"segment.0.length\"\nlower = 0.2\nupper = 0.9\n";
+    for method in [Method::Slsqp, Method::Cobyla] {
+        let result = run(body, method);
+        assert!(result.last.objective.is_finite() && result.last.objective.abs() < 1e3, "{method:?}");
+        // Longer legs take the outlet up: the best design has the longest leg.
+        let leg = result.last.x[0];
+        assert!((leg - 0.9).abs() < 1e-3, "{method:?}: leg {leg}, status {}", result.status);
+    }
+}
+
+#[test]
+fn an_angle_bounded_by_zero_is_not_violated_by_rounding() {
+    // The U's skew is rounding (4e-15 rad): measured on itself, the start violated
+    // `element_skew <= 0` by 100 %, and no design was feasible.
+    let body = format!(
+        "objective = \"maximize z\"\nmax_evaluations = 20\nconstraints = [\"element_skew <= 0\"]\n{LEG_AND_BEND}"
+    );
+    let result = run(&body, Method::Slsqp);
+    assert!(result.initial.worst_violation() <= FEASIBILITY_TOLERANCE, "{}", result.initial.worst_violation());
+    assert!(result.last.worst_violation() <= FEASIBILITY_TOLERANCE, "{}", result.last.worst_violation());
+}
