@@ -60,3 +60,27 @@ fn an_angle_bounded_by_zero_is_not_violated_by_rounding() {
     assert!(result.initial.worst_violation() <= FEASIBILITY_TOLERANCE, "{}", result.initial.worst_violation());
     assert!(result.last.worst_violation() <= FEASIBILITY_TOLERANCE, "{}", result.last.worst_violation());
 }
+
+#[test]
+fn node_bounds_that_pass_a_neighbour_are_warned_of_and_a_sweep_onto_it_is_refused() {
+    // The first leg is 0.225 m along y: node 1 offset by -0.225 m meets the inlet clamp. Each
+    // bound alone makes a valid tube, and the problem was accepted without a word, 11 of its 31
+    // analyses refused.
+    let load = |lower: f64| {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let file = dir.path().join("problem.toml");
+        let body = format!(
+            "tube = {TUBE:?}\nobjective = \"maximize omega\"\n[[variable]]\nname = \"node.1.y\"\nlower = {lower}\nupper = 0.2\n"
+        );
+        std::fs::write(&file, body).expect("write");
+        load_problem(&file).expect("problem")
+    };
+    let warning = load(-0.3).starts[0].collapse_warning().expect("a warning");
+    assert!(warning.contains("`node.1.y` at -2.2500e-1 m (element 0)"), "{warning}");
+    assert!(load(-0.2).starts[0].collapse_warning().is_none());
+    // A sweep's end that collapses the element is refused before any analysis.
+    let tube = coriolis::load_tube(std::path::Path::new(TUBE)).expect("tube");
+    let parameter = coriolis::sensitivity::Parameter::parse("node.1.y", &tube).expect("parameter");
+    let error = coriolis::sensitivity::sweep::shaped_at(&tube, &parameter, 0.0).expect_err("collapsed").to_string();
+    assert!(error.contains("element 0 (nodes 0 and 1)"), "{error}");
+}

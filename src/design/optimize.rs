@@ -127,6 +127,54 @@ impl Start {
     }
 }
 
+impl Start {
+    /// Why a node offset variable's bounds hold tubes the model refuses, if they do: along its
+    /// axis, between its bounds (the other variables at their start), the node meets a
+    /// neighbour, an element shorter than the smallest length (1e-6 m) that the analysis
+    /// refuses. Each bound alone may be valid (the valid offsets of a node are not an interval):
+    /// the chord of each of its elements moves linearly with the offset, so its least length
+    /// between the bounds is that of the segment between the two bounds' chords.
+    pub fn collapse_warning(&self) -> Option<String> {
+        use crate::sensitivity::Parameter;
+        let x0 = self.x0();
+        let collapsed: Vec<String> = self
+            .variables
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| {
+                let Parameter::NodePosition { node, .. } = v.parameter else { return None };
+                let mesh_at = |value: f64| {
+                    let mut x = x0.clone();
+                    x[i] = value;
+                    self.tube_at(&x).path.mesh()
+                };
+                let (low, high) = (mesh_at(v.lower), mesh_at(v.upper));
+                let chord = |m: &crate::geometry::Mesh<f64>, e: usize| m.nodes[e + 1].position - m.nodes[e].position;
+                [node - 1, node].into_iter().find_map(|e| {
+                    let (p, d) = (chord(&low, e), chord(&high, e) - chord(&low, e));
+                    let s = if d.norm_squared() > 0.0 { (-p.dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+                    let least = (p + d * s).norm();
+                    (least < crate::tube::LIMITS.length.min).then(|| {
+                        format!("`{}` at {:.4e} m (element {e})", v.parameter.name(), v.lower + s * (v.upper - v.lower))
+                    })
+                })
+            })
+            .collect();
+        let more = match collapsed.len() {
+            n if n > 3 => format!(" and {} more", n - 3),
+            _ => String::new(),
+        };
+        (!collapsed.is_empty()).then(|| {
+            format!(
+                "{} node offset variable(s) can bring an element's two nodes together between their bounds: {}{more}; \
+                 trial designs there are refused (counted infeasible): keep each node's bounds short of its neighbours",
+                collapsed.len(),
+                collapsed[..collapsed.len().min(3)].join(", ")
+            )
+        })
+    }
+}
+
 /// A criterion's members at a design, with their gradients over the variables (zero without
 /// gradients).
 struct Members {

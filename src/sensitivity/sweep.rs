@@ -135,6 +135,7 @@ pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
 pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
     let shaped = parameter.shaped_tube(tube, swept_value(tube, parameter) * (factor - 1.0));
     shaped.validate()?;
+    shaped.validate_mesh(&shaped.path.mesh())?;
     Ok(shaped)
 }
 

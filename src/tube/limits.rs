@@ -283,15 +283,23 @@ impl Tube<f64> {
             if chord >= LIMITS.length.min {
                 continue;
             }
-            let entry = self.path.node_shapes.iter().position(|s| s.index == e || s.index == e + 1);
-            return Err(Invalid {
-                key: entry.map_or_else(|| "path.segment".to_string(), |k| format!("shape.node[{k}].offset")),
-                message: format!(
-                    "element {e} (nodes {e} and {}) is {chord:.3e} m long once the nodes are moved, below the \
-                     smallest length of {} m: the offsets bring its two nodes together",
-                    e + 1,
-                    shown(LIMITS.length.min)
-                ),
+            let (min, next) = (shown(LIMITS.length.min), e + 1);
+            return Err(match self.path.node_shapes.iter().position(|s| s.index == e || s.index == e + 1) {
+                Some(k) => Invalid {
+                    key: format!("shape.node[{k}].offset"),
+                    message: format!(
+                        "element {e} (nodes {e} and {next}) is {chord:.3e} m long once the nodes are moved, below \
+                         the smallest length of {min} m: the offsets bring its two nodes together"
+                    ),
+                },
+                // The path's own elements: a segment too short for its element count.
+                None => Invalid {
+                    key: format!("path.segment[{}].elements", mesh.segment_of_element.get(e).copied().unwrap_or(0)),
+                    message: format!(
+                        "its element {e} (nodes {e} and {next}) is {chord:.3e} m long, below the smallest length of \
+                         {min} m: use fewer elements or a longer segment"
+                    ),
+                },
             });
         }
         Ok(())

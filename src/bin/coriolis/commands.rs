@@ -344,7 +344,7 @@ pub fn optimize(
     let problem = coriolis::design::problem::load_problem(file)?;
     for start in &problem.starts {
         warn(&start.tube_file, &start.tube);
-        if let Some(warning) = start.box_warning() {
+        for warning in start.box_warning().into_iter().chain(start.collapse_warning()) {
             note(&format!("warning: {}: {warning}", file.display()));
         }
     }
