@@ -61,7 +61,7 @@ fn freeform_optimum_has_six_times_the_u_z_and_meets_every_constraint_when_reread
 /// subproblem: `optimize` refuses it after the first analysis, naming the counts and the limit,
 /// instead of running out of memory.
 #[test]
-fn a_problem_beyond_slsqps_memory_is_refused_up_front() {
+fn a_problem_beyond_either_methods_memory_is_refused_up_front() {
     let dir = tempfile::tempdir().expect("temp dir");
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
     let tube = std::fs::read_to_string(fixtures.join("freeform_utube_256.toml")).expect("tube");
@@ -76,6 +76,16 @@ fn a_problem_beyond_slsqps_memory_is_refused_up_front() {
     let message = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{message}");
     assert!(message.contains("3069 variables") && message.contains("above the limit of 2 GB"), "{message}");
+    // COBYLA's simplex and its constraint values at every vertex: 2.6 GB (it ran to 7.3 GB on
+    // a finer mesh, unguarded).
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize", problem.to_str().expect("utf-8 path"), "--quiet", "--method", "cobyla"])
+        .output()
+        .expect("coriolis runs");
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{message}");
+    assert!(message.contains("COBYLA's dense working arrays for 3069 variables"), "{message}");
+    assert!(message.contains("2.6 GB, above the limit of 2 GB"), "{message}");
 }
 
 /// `max_evaluations` bounds the analyses, the start's included: on the loop, whose scaled start

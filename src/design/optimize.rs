@@ -136,18 +136,14 @@ impl Start {
     /// between the bounds is that of the segment between the two bounds' chords.
     pub fn collapse_warning(&self) -> Option<String> {
         use crate::sensitivity::Parameter;
-        let x0 = self.x0();
         let collapsed: Vec<String> = self
             .variables
             .iter()
-            .enumerate()
-            .filter_map(|(i, v)| {
+            .filter_map(|v| {
                 let Parameter::NodePosition { node, .. } = v.parameter else { return None };
-                let mesh_at = |value: f64| {
-                    let mut x = x0.clone();
-                    x[i] = value;
-                    self.tube_at(&x).path.mesh()
-                };
+                // The others at their start: the starting tube with this one changed.
+                let nominal = v.parameter.nominal(&self.tube);
+                let mesh_at = |value: f64| v.parameter.shaped_tube(&self.tube, value - nominal).path.mesh();
                 let (low, high) = (mesh_at(v.lower), mesh_at(v.upper));
                 let chord = |m: &crate::geometry::Mesh<f64>, e: usize| m.nodes[e + 1].position - m.nodes[e].position;
                 [node - 1, node].into_iter().find_map(|e| {
@@ -339,11 +335,11 @@ pub struct OptimizationResult {
     pub warnings: Vec<String>,
 }
 
-/// The most memory SLSQP's dense subproblem may take (bytes), with the constraint gradients
-/// the evaluations hold: beyond it an optimization is refused up front
-/// ([`OptimizationError::TooLarge`]) instead of running out of memory (or for hours: its
+/// The most memory a method's dense working arrays may take (bytes), SLSQP's with the
+/// constraint gradients the evaluations hold: beyond it an optimization is refused up front
+/// ([`OptimizationError::TooLarge`]) instead of running out of memory (or for hours: SLSQP's
 /// least-squares step costs about `n^2 (m + n)` for `n` variables and `m` rows).
-pub const SLSQP_MEMORY_LIMIT: f64 = 2e9;
+pub const MEMORY_LIMIT: f64 = 2e9;
 
 /// The memory (bytes) of SLSQP for `n` variables, `m` constraint rows of which `meq` are
 /// equalities: its work array (the length that `slsqp`'s Fortran-derived code demands, with
@@ -366,6 +362,16 @@ fn slsqp_bytes(n: usize, m: usize, meq: usize) -> f64 {
     8.0 * (work + m * n1 + 3.0 * m * n)
 }
 
+/// The memory (bytes) of COBYLA for `n` variables and `m` constraint rows: the work array of
+/// `cobyla`'s NLopt-derived code, `n (3 n + 2 M + 11) + 4 M + 6` numbers with `M = m + 2 n`
+/// (the bounds are constraints too): its simplex, its inverse and every constraint's values
+/// at its vertices. (Its sizes are 32-bit integers there, which this limit also keeps from
+/// overflowing.)
+fn cobyla_bytes(n: usize, m: usize) -> f64 {
+    let (n, rows) = (n as f64, (m + 2 * n) as f64);
+    8.0 * (n * (3.0 * n + 2.0 * rows + 11.0) + 4.0 * rows + 6.0)
+}
+
 /// Why an optimization could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OptimizationError {
@@ -375,13 +381,16 @@ pub enum OptimizationError {
     /// The optimization of a start stopped on a bug (a panic in its thread).
     #[error("the optimization stopped on an internal error (a panic); please report it")]
     Panicked,
-    /// SLSQP's dense subproblem would not fit in [`SLSQP_MEMORY_LIMIT`].
+    /// The method's dense working arrays would not fit in [`MEMORY_LIMIT`].
     #[error(
-        "SLSQP's dense subproblem for {variables} variables and {rows} constraint rows would take {:.1} GB, above the limit of {:.0} GB: use fewer variables (node patterns on a coarser mesh, or on every other node) or fewer constraint rows",
+        "{}'s dense working arrays for {variables} variables and {rows} constraint rows would take {:.1} GB, above the limit of {:.0} GB: use fewer variables (node patterns on a coarser mesh, or on every other node) or fewer constraint rows",
+        method.name(),
         *bytes / 1e9,
-        SLSQP_MEMORY_LIMIT / 1e9
+        MEMORY_LIMIT / 1e9
     )]
     TooLarge {
+        /// The method.
+        method: Method,
         /// The design variables.
         variables: usize,
         /// The constraint rows (a criterion's members each give one).
@@ -487,13 +496,13 @@ pub fn optimize(
     let origin = &problem.starts[start];
     let x0 = origin.x0();
     let raw = evaluate_scaled(problem, origin, &x0, 1.0, gradients).map_err(OptimizationError::Start)?;
-    if method == Method::Slsqp {
-        let (variables, rows) = (x0.len(), raw.constraints.len());
-        let equalities = raw.constraints.iter().filter(|c| c.equality).count();
-        let bytes = slsqp_bytes(variables, rows, equalities);
-        if bytes > SLSQP_MEMORY_LIMIT {
-            return Err(OptimizationError::TooLarge { variables, rows, bytes });
-        }
+    let (variables, rows) = (x0.len(), raw.constraints.len());
+    let bytes = match method {
+        Method::Slsqp => slsqp_bytes(variables, rows, raw.constraints.iter().filter(|c| c.equality).count()),
+        Method::Cobyla => cobyla_bytes(variables, rows),
+    };
+    if bytes > MEMORY_LIMIT {
+        return Err(OptimizationError::TooLarge { method, variables, rows, bytes });
     }
     // The objective is measured on its start value, or on its natural size where the start
     // value is 0 or rounding (`maximize outlet.y` from 0 divided by the smallest float).
