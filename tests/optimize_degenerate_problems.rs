@@ -84,3 +84,22 @@ fn node_bounds_that_pass_a_neighbour_are_warned_of_and_a_sweep_onto_it_is_refuse
     let error = coriolis::sensitivity::sweep::shaped_at(&tube, &parameter, 0.0).expect_err("collapsed").to_string();
     assert!(error.contains("element 0 (nodes 0 and 1)"), "{error}");
 }
+
+#[test]
+fn a_run_that_reports_convergence_far_from_an_optimum_is_warned_of() {
+    // On the rolled Omega, SLSQP stops with FtolReached at a KKT residual of 1; on the legs
+    // problem it stops at a verified optimum (1e-10), without the warning.
+    let report = |problem: &str| {
+        let file = format!("{}/fixtures/{problem}", env!("CARGO_MANIFEST_DIR"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .args(["optimize", &file, "--quiet"])
+            .output()
+            .expect("runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let warning = "is far from 0: its steps stalled, and the final design is not a verified local optimum";
+    let rolled = report("optimize_rolled_omega.toml");
+    assert!(rolled.contains("status FtolReached") && rolled.contains(warning), "{rolled}");
+    assert!(!report("optimize_legs.toml").contains(warning));
+}

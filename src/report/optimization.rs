@@ -241,7 +241,22 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
                 "KKT residual (projected gradient with the active constraints): {kkt:.2e} (of an infeasible design)"
             )
         }
-        Some(kkt) => writeln!(out, "KKT residual (projected gradient with the active constraints): {kkt:.2e}"),
+        Some(kkt) => {
+            let _ = writeln!(out, "KKT residual (projected gradient with the active constraints): {kkt:.2e}");
+            // A method's converged status says its steps stopped, not that the design is optimal.
+            let converged = ["FtolReached", "XtolReached", "Success"].iter().any(|s| r.status.starts_with(s));
+            if converged && kkt > KKT_WARNING {
+                writeln!(
+                    out,
+                    "WARNING: {} stopped with status {}, but the KKT residual {kkt:.1e} is far from 0: its steps \
+                     stalled, and the final design is not a verified local optimum",
+                    r.method.name(),
+                    r.status
+                )
+            } else {
+                Ok(())
+            }
+        }
         None => writeln!(
             out,
             "KKT residual: none (the final design's drive frequency is repeated, so its mode has no derivatives)"
@@ -249,6 +264,10 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
     };
     out
 }
+
+/// The KKT residual above which a run that reports convergence is warned of: a verified local
+/// optimum has one near 0 (1.7e-10 on the U's benchmark), a stalled run one near 1.
+const KKT_WARNING: f64 = 1e-2;
 
 /// A run that ended where it started although it analysed other designs: none of them was a
 /// feasible improvement (for instance COBYLA's trial steps across an equality band).
