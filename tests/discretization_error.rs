@@ -233,11 +233,14 @@ nodes = [3, 13]
 #[test]
 fn the_estimate_reports_the_axial_models_cost_apart_from_the_mesh_error() {
     let u = accuracy(&common::fixture()).expect("estimate");
-    let (omega, z) = u.rigid_over_flexible.expect("a rigid tube");
+    let model = u.rigid_over_flexible.expect("a rigid tube").expect("the model error");
+    let (omega, z) = (model.omega_relative, model.z_relative);
     assert!(omega.abs() < 1e-12 && z.abs() < 1e-12, "{omega} {z}");
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/two_rolled_arcs.toml");
     let spatial = coriolis::load_tube(std::path::Path::new(file)).expect("fixture");
-    let (omega, z) = accuracy(&spatial).expect("estimate").rigid_over_flexible.expect("a rigid tube");
+    let model =
+        accuracy(&spatial).expect("estimate").rigid_over_flexible.expect("a rigid tube").expect("the model error");
+    let (omega, z) = (model.omega_relative, model.z_relative);
     let flexible = Tube { axial: Axial::Flexible, ..spatial.clone() };
     let (rigid, classical) = (analyze(&spatial, &Options::default()), analyze(&flexible, &Options::default()));
     let (rigid, classical) = (rigid.expect("rigid"), classical.expect("flexible"));
@@ -264,4 +267,27 @@ fn the_estimate_reports_the_axial_models_cost_apart_from_the_mesh_error() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert!(value["accuracy"]["z_relative_error"].is_f64() && value["accuracy"].get("rigid_over_flexible").is_none());
+}
+
+/// The model error compares the same physical mode: on the U driven in mode 7 (in-plane), the
+/// flexible model's mode 7 is out of plane (the in-plane modes, which stretch the tube, come
+/// down), and comparing the two by number gave a "model error" of 3.6e-3 in omega and -0.92 in
+/// z. The flexible mode matched by its shape is in plane too, and the error is that of its own
+/// analysis.
+#[test]
+fn the_model_error_compares_the_drive_mode_with_the_flexible_mode_of_its_shape() {
+    let mut tube = common::fixture();
+    tube.drive_mode = 7;
+    tube.sensors.nodes = [4, 12];
+    tube.sensors.direction = nalgebra::Vector3::new(1.0, 0.0, 1.0).normalize();
+    let model = accuracy(&tube).expect("estimate").rigid_over_flexible.expect("a rigid tube").expect("model error");
+    assert_ne!(model.flexible_mode, 7);
+    assert!(model.shape_match > 0.95, "{}", model.shape_match);
+    let listed = Options { mode_count: 10 };
+    let rigid = analyze(&tube, &listed).expect("rigid");
+    let flexible = Tube { axial: Axial::Flexible, drive_mode: model.flexible_mode, ..tube.clone() };
+    let flexible = analyze(&flexible, &listed).expect("flexible");
+    assert_eq!(rigid.modes[6].kind, flexible.modes[model.flexible_mode - 1].kind);
+    assert!((model.omega_relative - (rigid.omega / flexible.omega - 1.0)).abs() < 1e-12);
+    assert!((model.z_relative - (rigid.sensitivity / flexible.sensitivity - 1.0)).abs() < 1e-12);
 }

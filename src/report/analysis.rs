@@ -401,15 +401,24 @@ pub fn accuracy_json(e: &Accuracy) -> Value {
         "observed_order": e.observed_order,
         "z_settled": e.z_settled,
     });
-    if let Some((omega, z)) = e.rigid_over_flexible {
-        out["rigid_over_flexible"] = json!({ "omega_relative": omega, "z_relative": z });
+    match &e.rigid_over_flexible {
+        Some(Ok(m)) => {
+            out["rigid_over_flexible"] = json!({
+                "omega_relative": m.omega_relative,
+                "z_relative": m.z_relative,
+                "flexible_mode": m.flexible_mode,
+                "shape_match": m.shape_match,
+            });
+        }
+        Some(Err(why)) => out["rigid_over_flexible_error"] = json!(why),
+        None => {}
     }
     out
 }
 
-/// The readable discretization error estimate of a mesh of `elements` elements (with the axial
-/// model's error for axially rigid elements).
-pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
+/// The readable discretization error estimate of a mesh of `elements` elements driven in mode
+/// `drive_mode` (with the axial model's error for axially rigid elements).
+pub fn accuracy_text(e: &Accuracy, elements: usize, drive_mode: usize) -> String {
     let mut out = format!(
         "\nDiscretization error (Richardson extrapolation from {elements}, {} and {} elements, observed order {:.2})\n",
         2 * elements,
@@ -433,14 +442,23 @@ pub fn accuracy_text(e: &Accuracy, elements: usize) -> String {
              asymptotic range on these meshes): its error estimate is a rough guide; refine the mesh and rerun"
         );
     }
-    match e.rigid_over_flexible {
-        Some((omega, z)) => {
+    match &e.rigid_over_flexible {
+        Some(Ok(m)) => {
+            let renumbered = match m.flexible_mode {
+                j if j == drive_mode => String::new(),
+                j => format!(", whose mode {j} has the drive mode's shape"),
+            };
             let _ = writeln!(
                 out,
                 "  (the mesh error only; the model error of the axially rigid elements, rigid / flexible - 1 on \
-                 this mesh against [model] axial = \"flexible\", which refining does not remove: omega \
-                 {omega:+.2e}, z {z:+.2e})"
+                 this mesh against [model] axial = \"flexible\"{renumbered}, which refining does not remove: \
+                 omega {:+.2e}, z {:+.2e})",
+                m.omega_relative, m.z_relative
             );
+        }
+        Some(Err(why)) => {
+            let _ =
+                writeln!(out, "  (the mesh error only; the axially rigid elements' model error is not known: {why})");
         }
         None => {
             let _ = writeln!(out, "  (the mesh error only; its limit is the classical, axially flexible beam)");
@@ -473,7 +491,7 @@ impl super::run::AnalyzeReport {
             out += &super::gradients_text(g);
         }
         match &self.accuracy {
-            Some(Ok(e)) => out += &accuracy_text(e, self.analysis.element_lengths.len()),
+            Some(Ok(e)) => out += &accuracy_text(e, self.analysis.element_lengths.len(), self.analysis.drive_mode),
             Some(Err(why)) => out += &format!("\nDiscretization error: not estimated: {why}\n"),
             None => {}
         }

@@ -8,16 +8,17 @@
 //! This is the mesh error only: the model's own assumptions (in the
 //! default `[model] axial = "rigid"`, axially rigid elements, section 3.3) are not refined away.
 //! For a rigid tube the estimate also reports what that assumption costs on the tube's mesh: the
-//! relative difference of omega and z from the axially flexible model's
-//! ([`Accuracy::rigid_over_flexible`], one more analysis), which converges to the classical beam.
+//! relative difference of omega and z from the axially flexible model's on the same physical
+//! mode ([`Accuracy::rigid_over_flexible`], [`ModelError`]: two more analyses, the flexible
+//! mode matched by its shape), which converges to the classical beam.
 
-use crate::analysis::{analyze, AnalysisError, Options};
+use crate::analysis::{analyze, Analysis, AnalysisError, Options, MAX_MODES};
 use crate::assembly::Axial;
 use crate::input::MAX_ELEMENTS;
 use crate::tube::Tube;
 
 /// The estimate, SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Accuracy {
     /// Omega extrapolated to an infinitely fine mesh (rad/s).
     pub omega_extrapolated: f64,
@@ -35,11 +36,77 @@ pub struct Accuracy {
     /// its asymptotic range on these meshes (its sensors' phase converges unevenly), and
     /// `z_relative_error` is a rough guide: two tubes read 0.62 of the real error so.
     pub z_settled: bool,
-    /// For `[model] axial = "rigid"`: the model error of that reduction on this mesh,
-    /// `(omega_rigid / omega_flexible - 1, z_rigid / z_flexible - 1)` against the axially
-    /// flexible model on the same mesh (which refining the rigid model does not remove; none for
-    /// a flexible tube).
-    pub rigid_over_flexible: Option<(f64, f64)>,
+    /// For `[model] axial = "rigid"`: the model error of that reduction on this mesh against
+    /// the axially flexible model on the same mesh (which refining the rigid model does not
+    /// remove; none for a flexible tube), or why it could not be had.
+    pub rigid_over_flexible: Option<Result<ModelError, String>>,
+}
+
+/// The axially rigid reduction's error against the flexible model on the same mesh, on the
+/// same physical mode: the flexible mode whose shape matches the rigid drive mode's (the
+/// stretching modes the rigid reduction stiffens can reorder the modes, so the same mode number
+/// may be another mode).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelError {
+    /// `omega_rigid / omega_flexible - 1`.
+    pub omega_relative: f64,
+    /// `z_rigid / z_flexible - 1`.
+    pub z_relative: f64,
+    /// The flexible model's mode (1-based) that matches the drive mode.
+    pub flexible_mode: usize,
+    /// The modal assurance criterion of the two shapes, `(u . v)^2 / (|u|^2 |v|^2)` over the
+    /// nodal displacements (1: the same shape).
+    pub shape_match: f64,
+}
+
+/// Flexible modes beyond the drive mode's number searched for its shape.
+const MODE_SEARCH: usize = 3;
+
+/// The shape match below which no flexible mode counts as the rigid drive mode.
+const MIN_SHAPE_MATCH: f64 = 0.9;
+
+/// The modal assurance criterion `(u . v)^2 / (|u|^2 |v|^2)` of two nodal shapes.
+fn shape_match(u: &[nalgebra::Vector3<f64>], v: &[nalgebra::Vector3<f64>]) -> f64 {
+    let dot = |a: &[nalgebra::Vector3<f64>], b: &[nalgebra::Vector3<f64>]| {
+        a.iter().zip(b).map(|(x, y)| x.dot(y)).sum::<f64>()
+    };
+    dot(u, v).powi(2) / (dot(u, u) * dot(v, v))
+}
+
+/// The model error of `tube` (axially rigid) whose drive mode on this mesh is `rigid`: the
+/// flexible model's modes up to [`MODE_SEARCH`] past the drive mode's number, the one whose
+/// shape matches best, analysed as the drive mode.
+fn model_error(tube: &Tube<f64>, rigid: &Analysis) -> Result<ModelError, String> {
+    let drive = tube.drive_mode;
+    let flexible = Tube { axial: Axial::Flexible, ..tube.clone() };
+    let search = Options { mode_count: (drive + MODE_SEARCH).min(MAX_MODES) };
+    // The modes listed with the lowest driven: the flexible drive mode of the same number may
+    // be another mode, one that leaves a sensor at rest.
+    let listed = analyze(&Tube { drive_mode: 1, ..flexible.clone() }, &search)
+        .map_err(|e| format!("the flexible model's analysis failed: {e}"))?;
+    let shape = &rigid.modes[drive - 1].shape;
+    let (index, best) = listed
+        .modes
+        .iter()
+        .map(|m| shape_match(shape, &m.shape))
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(i, b), (j, m)| if m > b { (j, m) } else { (i, b) });
+    if best < MIN_SHAPE_MATCH {
+        return Err(format!(
+            "no flexible mode up to {} matches the drive mode's shape (best {best:.2}, mode {})",
+            listed.modes.len(),
+            index + 1
+        ));
+    }
+    let matched = Tube { drive_mode: index + 1, ..flexible };
+    let flexible = analyze(&matched, &Options { mode_count: index + 1 })
+        .map_err(|e| format!("the flexible model's mode {} (the drive mode's shape) failed: {e}", index + 1))?;
+    Ok(ModelError {
+        omega_relative: rigid.omega / flexible.omega - 1.0,
+        z_relative: rigid.sensitivity / flexible.sensitivity - 1.0,
+        flexible_mode: index + 1,
+        shape_match: best,
+    })
 }
 
 /// The order assumed when the observed one is undetermined: the element converges at order 2.
@@ -91,7 +158,7 @@ fn extrapolate(f: [f64; 3], p: f64) -> (f64, f64) {
 }
 
 /// Estimate the discretization error of `tube`'s omega and z (three analyses: 1x, 2x, 4x), and
-/// for a rigid tube the axial model's cost (a fourth, flexible, on the tube's mesh).
+/// for a rigid tube the axial model's cost (two more, flexible, on the tube's mesh).
 pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
     let elements: usize = tube.path.segments.iter().map(|s| s.elements).sum();
     if 4 * elements > MAX_REFINED_ELEMENTS {
@@ -100,16 +167,15 @@ pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
     let options = Options { mode_count: tube.drive_mode };
     let mut omega = [0.0; 3];
     let mut z = [0.0; 3];
+    let mut unrefined = None;
     for (k, factor) in [1, 2, 4].into_iter().enumerate() {
         let a = analyze(&tube.refined(factor), &options)?;
         (omega[k], z[k]) = (a.omega, a.sensitivity);
+        unrefined.get_or_insert(a);
     }
-    let rigid_over_flexible = match tube.axial {
-        Axial::Rigid => {
-            let flexible = analyze(&Tube { axial: Axial::Flexible, ..tube.clone() }, &options)?;
-            Some((omega[0] / flexible.omega - 1.0, z[0] / flexible.sensitivity - 1.0))
-        }
-        Axial::Flexible => None,
+    let rigid_over_flexible = match (tube.axial, &unrefined) {
+        (Axial::Rigid, Some(rigid)) => Some(model_error(tube, rigid)),
+        _ => None,
     };
     let p = order(omega).unwrap_or(DEFAULT_ORDER);
     let (omega_extrapolated, omega_relative_error) = extrapolate(omega, p);

@@ -123,7 +123,10 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
                 e.z_relative_error
             ));
         }
-        if let Some((omega, z)) = e.rigid_over_flexible.filter(|(w, z)| w.abs().max(z.abs()) > ACCURACY_WARNING) {
+        let model = e.rigid_over_flexible.as_ref().and_then(|m| m.as_ref().ok());
+        if let Some((omega, z)) =
+            model.map(|m| (m.omega_relative, m.z_relative)).filter(|(w, z)| w.abs().max(z.abs()) > ACCURACY_WARNING)
+        {
             note(&format!(
                 "warning: {}: the axially rigid elements (the paper's reduction) move omega by {omega:+.1e} and z by \
                  {z:+.1e} against [model] axial = \"flexible\" on this mesh: a model error, which refining does not \
