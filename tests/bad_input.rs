@@ -656,11 +656,3 @@ fn a_segment_diameter_against_the_sections_other_is_named_by_both() {
         &["bad.toml", "path.segment[0].outer_diameter", "must be smaller", "[section]'s inner_diameter"],
     );
 }
-
-#[test]
-fn a_segment_too_short_for_its_elements_is_named() {
-    // A bend of radius 3 um in 12 elements: each 0.78 um long, below the smallest length; the
-    // message blamed node offsets the file does not have.
-    let error = error_of("radius = 0.15", "radius = 3e-6");
-    assert_mentions(&error, &["bad.toml", "path.segment[1].elements", "element 2 (nodes 2 and 3)", "fewer elements"]);
-}

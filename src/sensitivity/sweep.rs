@@ -131,10 +131,18 @@ pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
     }
 }
 
-/// The tube with `parameter` at `factor` times its swept value, validated.
-pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
+/// The tube with `parameter` at `factor` times its swept value, its values validated.
+fn shaped_values(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
     let shaped = parameter.shaped_tube(tube, swept_value(tube, parameter) * (factor - 1.0));
     shaped.validate()?;
+    Ok(shaped)
+}
+
+/// The tube with `parameter` at `factor` times its swept value, validated with its mesh (no
+/// element collapsed by a node offset): a sweep's end. (A point inside the range where a node
+/// passes its neighbour is left to the analysis, which refuses it: one failed point.)
+pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
+    let shaped = shaped_values(tube, parameter, factor)?;
     shaped.validate_mesh(&shaped.path.mesh())?;
     Ok(shaped)
 }
@@ -196,8 +204,11 @@ pub fn sweep(
     let factors: Vec<f64> = (0..steps).map(|k| from + (to - from) * k as f64 / (steps - 1) as f64).collect();
     let shaped = factors
         .iter()
-        .map(|&factor| {
-            shaped_at(tube, parameter, factor).map_err(|cause| SweepError::Invalid {
+        .enumerate()
+        .map(|(k, &factor)| {
+            let end = k == 0 || k + 1 == steps;
+            let shaped = if end { shaped_at(tube, parameter, factor) } else { shaped_values(tube, parameter, factor) };
+            shaped.map_err(|cause| SweepError::Invalid {
                 parameter: parameter.name(),
                 unit: parameter.unit(),
                 factor,

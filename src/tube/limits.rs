@@ -272,35 +272,30 @@ impl Tube<f64> {
         Ok(())
     }
 
-    /// Check the shaped mesh (`self.path.mesh()`): every element's chord at least the smallest
-    /// length (1e-6 m). Node offsets can bring two nodes together, which no value's own range
-    /// rules out (the valid offsets of a node are not an interval, so this is not part of
-    /// [`Tube::validate`], which bounds each variable of a problem alone); the error names the
-    /// element and the `[[shape.node]]` entry that moved one of its nodes.
+    /// Check the shaped mesh (`self.path.mesh()`): every element with a node moved by a
+    /// `[[shape.node]]` entry at least the smallest length (1e-6 m) long. Node offsets can bring
+    /// two nodes together, which no value's own range rules out (the valid offsets of a node are
+    /// not an interval, so this is not part of [`Tube::validate`], which bounds each variable of
+    /// a problem alone); the error names the element and the entry. (The path's own elements,
+    /// however short its accepted values make them, are left to the analysis, which resolves
+    /// elements of nanometres.)
     pub fn validate_mesh(&self, mesh: &Mesh<f64>) -> Result<(), Invalid> {
-        for (e, pair) in mesh.nodes.windows(2).enumerate() {
-            let chord = (pair[1].position - pair[0].position).norm();
-            if chord >= LIMITS.length.min {
-                continue;
+        for (k, shape) in self.path.node_shapes.iter().enumerate() {
+            for e in [shape.index.checked_sub(1), Some(shape.index)].into_iter().flatten() {
+                let Some(pair) = mesh.nodes.get(e..=e + 1) else { continue };
+                let chord = (pair[1].position - pair[0].position).norm();
+                if chord < LIMITS.length.min {
+                    return Err(Invalid {
+                        key: format!("shape.node[{k}].offset"),
+                        message: format!(
+                            "element {e} (nodes {e} and {}) is {chord:.3e} m long once the nodes are moved, below \
+                             the smallest length of {} m: the offsets bring its two nodes together",
+                            e + 1,
+                            shown(LIMITS.length.min)
+                        ),
+                    });
+                }
             }
-            let (min, next) = (shown(LIMITS.length.min), e + 1);
-            return Err(match self.path.node_shapes.iter().position(|s| s.index == e || s.index == e + 1) {
-                Some(k) => Invalid {
-                    key: format!("shape.node[{k}].offset"),
-                    message: format!(
-                        "element {e} (nodes {e} and {next}) is {chord:.3e} m long once the nodes are moved, below \
-                         the smallest length of {min} m: the offsets bring its two nodes together"
-                    ),
-                },
-                // The path's own elements: a segment too short for its element count.
-                None => Invalid {
-                    key: format!("path.segment[{}].elements", mesh.segment_of_element.get(e).copied().unwrap_or(0)),
-                    message: format!(
-                        "its element {e} (nodes {e} and {next}) is {chord:.3e} m long, below the smallest length of \
-                         {min} m: use fewer elements or a longer segment"
-                    ),
-                },
-            });
         }
         Ok(())
     }
