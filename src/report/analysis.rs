@@ -425,10 +425,16 @@ pub fn accuracy_text(e: &Accuracy, elements: usize, drive_mode: usize) -> String
         4 * elements,
         e.observed_order
     );
+    // Six decimals for a meter's frequencies; a tiny one (a kilometre-long tube) in exponent
+    // form, whose digits the relative error needs.
+    let omega = match e.omega_extrapolated {
+        w if w.abs() >= 1.0 => format!("{w:.6}"),
+        w => format!("{w:.6e}"),
+    };
     let _ = writeln!(
         out,
-        "  omega  extrapolated {:.6} rad/s, relative error of this mesh {:.2e}",
-        e.omega_extrapolated, e.omega_relative_error
+        "  omega  extrapolated {omega} rad/s, relative error of this mesh {:.2e}",
+        e.omega_relative_error
     );
     let _ = writeln!(
         out,

@@ -17,7 +17,8 @@ fn summary(e: &Evaluation) -> Value {
         "pressure_drop_pa": e.pressure_drop,
         "sensor_balance": e.sensors.balance,
         "sensor_relative_amplitude": e.sensors.relative_amplitude,
-        "worst_constraint": e.worst_violation(),
+        // `+ 0.0` makes a feasible design's -0.0 (the largest of negative margins and 0) a 0.
+        "worst_constraint": e.worst_violation() + 0.0,
         // A criterion the design does not have (no clearance once nothing comes back towards
         // another part) is left out, as `analyze --json` leaves it out: its value is not finite.
         "criteria": e
