@@ -125,9 +125,7 @@ impl Start {
              diameter at its lower bound, {invalid}; trial designs there are refused (counted infeasible)"
         ))
     }
-}
 
-impl Start {
     /// Why a node offset variable's bounds hold tubes the model refuses, if they do: along its
     /// axis, between its bounds (the other variables at their start), the node meets a
     /// neighbour, an element shorter than the smallest length (1e-6 m) that the analysis

@@ -165,18 +165,11 @@ pub fn accuracy(tube: &Tube<f64>) -> Result<Accuracy, AccuracyError> {
         return Err(AccuracyError::TooFine(4 * elements));
     }
     let options = Options { mode_count: tube.drive_mode };
-    let mut omega = [0.0; 3];
-    let mut z = [0.0; 3];
-    let mut unrefined = None;
-    for (k, factor) in [1, 2, 4].into_iter().enumerate() {
-        let a = analyze(&tube.refined(factor), &options)?;
-        (omega[k], z[k]) = (a.omega, a.sensitivity);
-        unrefined.get_or_insert(a);
-    }
-    let rigid_over_flexible = match (tube.axial, &unrefined) {
-        (Axial::Rigid, Some(rigid)) => Some(model_error(tube, rigid)),
-        _ => None,
-    };
+    let analyses =
+        [1, 2, 4].into_iter().map(|factor| analyze(&tube.refined(factor), &options)).collect::<Result<Vec<_>, _>>()?;
+    let omega = [0, 1, 2].map(|k| analyses[k].omega);
+    let z = [0, 1, 2].map(|k| analyses[k].sensitivity);
+    let rigid_over_flexible = (tube.axial == Axial::Rigid).then(|| model_error(tube, &analyses[0]));
     let p = order(omega).unwrap_or(DEFAULT_ORDER);
     let (omega_extrapolated, omega_relative_error) = extrapolate(omega, p);
     let (z_extrapolated, z_relative_error) = extrapolate(z, p);

@@ -68,8 +68,9 @@ enum Command {
         /// Also estimate the mesh's discretization error of omega and z: Richardson
         /// extrapolation from the mesh refined 2 and 4 times (two more analyses of 2n and 4n
         /// elements; JSON key `accuracy`), and for axially rigid elements (the default) their
-        /// model error against `[model] axial = "flexible"` on the same mesh (one more
-        /// analysis); warns of either above 1e-3 relative.
+        /// model error against `[model] axial = "flexible"` on the same mesh, on the flexible
+        /// mode of the drive mode's shape (two more analyses); warns of either above 1e-3
+        /// relative.
         #[arg(long)]
         accuracy: bool,
     },
