@@ -76,7 +76,7 @@ fn node_bounds_that_pass_a_neighbour_are_warned_of_and_a_sweep_onto_it_is_refuse
         load_problem(&file).expect("problem")
     };
     let warning = load(-0.3).starts[0].collapse_warning().expect("a warning");
-    assert!(warning.contains("`node.1.y` at -2.2500e-1 m (element 0)"), "{warning}");
+    assert!(warning.contains("`node.1.y` offset -2.2500e-1 m (element 0)"), "{warning}");
     assert!(load(-0.2).starts[0].collapse_warning().is_none());
     // A sweep's end that collapses the element is refused before any analysis.
     let tube = coriolis::load_tube(std::path::Path::new(TUBE)).expect("tube");

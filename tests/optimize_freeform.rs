@@ -110,3 +110,34 @@ fn no_method_analyses_more_designs_than_max_evaluations() {
         }
     }
 }
+
+/// `bounds = "position"` bounds a node's coordinate, and the report gives the variable in that
+/// quantity: the node's coordinate at the start and at the end, between the bounds as written
+/// (it printed the offsets, with the bounds moved to offsets, so that `0..0.9` read `-0.45..0.45`).
+#[test]
+fn position_bounded_variables_are_reported_as_positions() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("problem.toml");
+    let tube = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/freeform_utube.toml");
+    let body = "objective = \"maximize z\"\nmax_evaluations = 4\n\
+        [[variable]]\nname = \"node.2.y\"\nbounds = \"position\"\nlower = 0.0\nupper = 0.9\n\
+        [[variable]]\nname = \"node.2.x\"\nlower = -0.01\nupper = 0.01\n";
+    std::fs::write(&file, format!("tube = {tube:?}\n{body}")).expect("write");
+    let start = coriolis::load_tube(Path::new(tube)).expect("tube").path.mesh().position(2);
+    let problem = file.to_str().expect("utf-8");
+    let report = json_of(&["optimize", problem, "--quiet", "--json"]);
+    let variables = report["variables"].as_array().expect("variables");
+    let value = |i: usize, key: &str| variables[i][key].as_f64().unwrap_or(f64::NAN);
+    assert_eq!(variables[0]["bounds"], "position");
+    assert_eq!((value(0, "lower"), value(0, "upper")), (0.0, 0.9));
+    assert!((value(0, "initial") - start[1]).abs() <= 1e-15, "{} vs {}", value(0, "initial"), start[1]);
+    assert!((0.0..=0.9).contains(&value(0, "final")), "{}", value(0, "final"));
+    // An offset-bounded variable is its offset, 0 at the start.
+    assert_eq!(variables[1]["bounds"], "offset");
+    assert_eq!((value(1, "initial"), value(1, "lower")), (0.0, -0.01));
+
+    let out = Command::new(env!("CARGO_BIN_EXE_coriolis")).args(["optimize", problem, "--quiet"]).output();
+    let text = String::from_utf8_lossy(&out.expect("coriolis runs").stdout).to_string();
+    let row = text.lines().find(|l| l.contains("node.2.y position (m)")).unwrap_or_else(|| panic!("{text}"));
+    assert!(row.contains(&format!("{:.6e}", start[1])) && row.ends_with("bounds 0..0.9"), "{row}");
+}

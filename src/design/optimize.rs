@@ -149,7 +149,8 @@ impl Start {
                     let s = if d.norm_squared() > 0.0 { (-p.dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
                     let least = (p + d * s).norm();
                     (least < crate::tube::LIMITS.length.min).then(|| {
-                        format!("`{}` at {:.4e} m (element {e})", v.parameter.name(), v.lower + s * (v.upper - v.lower))
+                        let at = v.as_written(v.lower + s * (v.upper - v.lower));
+                        format!("`{}` {} {at:.4e} m (element {e})", v.parameter.name(), v.bounds_kind())
                     })
                 })
             })

@@ -56,6 +56,26 @@ pub struct Variable {
     /// shorter of its two elements and for a node rotation [`ROTATION_STEP`], if smaller (so
     /// that a first step of the optimizer moves a node by about an element, not across the box).
     pub step: f64,
+    /// For `bounds = "position"`: the node's coordinate on the unshaped path (m), which
+    /// [`Variable::as_written`] adds to the offset; `None` for bounds on the value itself.
+    pub position_origin: Option<f64>,
+}
+
+impl Variable {
+    /// A value of the variable (its offset, for a node) as its bounds were written: the
+    /// node's coordinate (m) for `bounds = "position"`, otherwise the value itself.
+    pub fn as_written(&self, value: f64) -> f64 {
+        value + self.position_origin.unwrap_or(0.0)
+    }
+
+    /// The quantity the bounds were written in: `"position"` or `"offset"` (the value itself).
+    pub fn bounds_kind(&self) -> &'static str {
+        if self.position_origin.is_some() {
+            "position"
+        } else {
+            "offset"
+        }
+    }
 }
 
 /// The optimizer's unit of a node rotation variable (rad).
@@ -478,7 +498,8 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) ->
                 Parameter::NodeRotation { .. } => span.min(ROTATION_STEP),
                 _ => span,
             };
-            variables.push((i, Variable { parameter, lower, upper, step }));
+            let position_origin = of_position.then_some(shift);
+            variables.push((i, Variable { parameter, lower, upper, step, position_origin }));
         }
     }
     Ok(variables.into_iter().map(|(_, v)| v).collect())

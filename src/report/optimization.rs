@@ -108,10 +108,11 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
             json!({
                 "name": v.parameter.name(),
                 "unit": v.parameter.unit(),
-                "lower": v.lower,
-                "upper": v.upper,
-                "initial": r.initial.x[i],
-                "final": r.last.x[i],
+                "bounds": v.bounds_kind(),
+                "lower": v.as_written(v.lower),
+                "upper": v.as_written(v.upper),
+                "initial": v.as_written(r.initial.x[i]),
+                "final": v.as_written(r.last.x[i]),
             })
         })
         .collect();
@@ -208,11 +209,15 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
         }
     }
     for (i, v) in start.variables.iter().enumerate() {
-        let label = format!("{} ({})", v.parameter.name(), v.parameter.unit());
+        let quantity = if v.position_origin.is_some() { " position" } else { "" };
+        let label = format!("{}{quantity} ({})", v.parameter.name(), v.parameter.unit());
         let _ = writeln!(
             out,
             "{label:>28} {:>16.6e} {:>16.6e}   bounds {}..{}",
-            r.initial.x[i], r.last.x[i], v.lower, v.upper
+            v.as_written(r.initial.x[i]),
+            v.as_written(r.last.x[i]),
+            v.as_written(v.lower),
+            v.as_written(v.upper)
         );
     }
     let violated = |e: &Evaluation| -> Vec<String> {
