@@ -86,3 +86,23 @@ fn a_criterion_the_tube_lacks_reads_none_not_inf() {
     let numbers = text.split(|c: char| c.is_whitespace() || c == ',' || c == '(' || c == ')');
     assert!(!numbers.into_iter().any(|w| ["inf", "-inf", "NaN"].contains(&w)), "{text}");
 }
+
+/// `optimize --svg` draws the start and each method's optimum, captioned with the objective:
+/// it captioned z whatever the objective, and with `--compare` drew SLSQP's optimum alone.
+#[test]
+fn optimize_svg_shows_the_objective_and_every_compared_method() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let problem = dir.path().join("problem.toml");
+    let body = "objective = \"minimize pressure_drop\"\npressure_mass_flow = 1.0\nmax_evaluations = 12\n\
+        constraints = [\"omega >= 150\"]\n[[variable]]\nname = \"segment.0.length\"\nlower = 0.2\nupper = 0.9\n";
+    std::fs::write(&problem, format!("tube = {:?}\n{body}", common::FIXTURE)).expect("write");
+    let drawing = dir.path().join("shapes.svg");
+    let args = ["optimize", problem.to_str().expect("utf-8"), "--quiet", "--compare", "--svg"];
+    let out = coriolis(&[&args[..], &[drawing.to_str().expect("utf-8")]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let svg = std::fs::read_to_string(&drawing).expect("drawn");
+    for title in ["initial: pressure_drop = ", "optimized (slsqp): pressure_drop = ", "optimized (cobyla): pressure_drop = "] {
+        assert!(svg.contains(title), "no `{title}` in the drawing");
+    }
+    assert!(!svg.contains("z = "), "the objective is the pressure drop");
+}

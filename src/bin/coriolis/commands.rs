@@ -395,18 +395,25 @@ pub fn optimize(
         .collect::<anyhow::Result<_>>()?;
     let value = report::optimize_runs_json(&problem, &runs);
     let json_text = finite_json(&value).with_context(failed)?;
-    let (m, best) = bests[0];
+    let (_, best) = bests[0];
     let drawing = svg_out
         .as_ref()
         .map(|_| {
-            let after = format!(
-                "optimized ({}): z = {:.4e} rad s/kg, {:.2} x",
-                label(m),
-                best.last.z,
-                best.last.z / best.initial.z
-            );
-            let before = format!("initial: z = {:.4e} rad s/kg", best.initial.z);
-            svg::draw_shapes([&before, &after], [&problem.starts[best.start].tube, &best.tube])
+            // The objective, as the problem names it, on the first method's best start and on
+            // each method's optimum.
+            let goal = problem.objective.criterion;
+            let unit = match goal.unit() {
+                "1" => String::new(),
+                unit => format!(" {unit}"),
+            };
+            let shown = |v: f64| format!("{} = {v:.4e}{unit}", goal.name());
+            let before = format!("initial: {}", shown(best.initial.objective_value()));
+            let mut panels = vec![(before, &problem.starts[best.start].tube)];
+            for (m, b) in &bests {
+                let (start, end) = (b.initial.objective_value(), b.last.objective_value());
+                panels.push((format!("optimized ({}): {}, {:.2} x", label(*m), shown(end), end / start), &b.tube));
+            }
+            svg::draw_shapes(&panels)
         })
         .transpose()
         .with_context(failed)?;

@@ -168,7 +168,8 @@ enum Command {
         /// Run both methods from the same start and print them side by side.
         #[arg(long)]
         compare: bool,
-        /// Draw the initial and the optimized tube side by side to this SVG file.
+        /// Draw the initial tube and the optimum of each method run side by side, captioned with
+        /// the objective, to this SVG file.
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
     },

@@ -221,13 +221,14 @@ pub fn draw_sweep(parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Resul
     })
 }
 
-/// The paper's Figure 3: the initial and the optimized tube side by side (plan views in the
-/// first tube's plane, on one scale), clamps and sensors marked; SVG text.
-pub fn draw_shapes(titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> anyhow::Result<String> {
-    let meshes = tubes.map(|t| t.path.mesh());
+/// The paper's Figure 3: the initial tube and the optimized ones side by side (plan views in the
+/// first tube's plane, on one scale), clamps and sensors marked; one panel per `(title, tube)`;
+/// SVG text.
+pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
+    let meshes: Vec<_> = panels.iter().map(|(_, t)| t.path.mesh()).collect();
     let normal = match meshes[0].planarity() {
         coriolis::geometry::path::Planarity::Planar(n) => n,
-        _ => tubes[0].sensors.direction,
+        _ => panels[0].1.sensors.direction,
     };
     let u1 = {
         let chord = meshes[0].nodes[meshes[0].nodes.len() - 1].position - meshes[0].nodes[0].position;
@@ -249,11 +250,12 @@ pub fn draw_shapes(titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> anyhow::Result<
         .collect();
     let all: Vec<(f64, f64)> = flat.iter().flatten().copied().collect();
     let ((x0, x1), (y0, y1)) = window(&all);
-    render((1200, 640), |root| {
-        let panels = root.split_evenly((1, 2));
-        for (k, panel) in panels.iter().enumerate() {
-            let mut chart = ChartBuilder::on(panel)
-                .caption(titles[k], ("sans-serif", 18))
+    let width = 600 * u32::try_from(panels.len()).unwrap_or(1);
+    render((width, 640), |root| {
+        let areas = root.split_evenly((1, panels.len()));
+        for (k, (area, (title, tube))) in areas.iter().zip(panels).enumerate() {
+            let mut chart = ChartBuilder::on(area)
+                .caption(title, ("sans-serif", 18))
                 .margin(15)
                 .x_label_area_size(40)
                 .y_label_area_size(60)
@@ -265,7 +267,7 @@ pub fn draw_shapes(titles: [&str; 2], tubes: [&Tube<f64>; 2]) -> anyhow::Result<
             chart.draw_series(
                 clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
             )?;
-            chart.draw_series(tubes[k].sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?;
+            chart.draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?;
         }
         Ok(())
     })
