@@ -101,7 +101,9 @@ fn optimize_svg_shows_the_objective_and_every_compared_method() {
     let out = coriolis(&[&args[..], &[drawing.to_str().expect("utf-8")]].concat());
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let svg = std::fs::read_to_string(&drawing).expect("drawn");
-    for title in ["initial: pressure_drop = ", "optimized (slsqp): pressure_drop = ", "optimized (cobyla): pressure_drop = "] {
+    for title in
+        ["initial: pressure_drop = ", "optimized (slsqp): pressure_drop = ", "optimized (cobyla): pressure_drop = "]
+    {
         assert!(svg.contains(title), "no `{title}` in the drawing");
     }
     assert!(!svg.contains("z = "), "the objective is the pressure drop");

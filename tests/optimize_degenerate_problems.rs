@@ -1,7 +1,9 @@
 //! Problems that a trial design, a scale or a constraint makes degenerate, on the bundled U:
 //! a violated constraint that the variables do not move (SLSQP's subproblem breaks down and
-//! asks for non-finite designs), an objective that is 0 at the start, and an angle bounded by 0
-//! on a tube that has none but rounding.
+//! asks for non-finite designs), an objective that is 0 at the start, an angle bounded by 0
+//! on a tube that has none but rounding, and a start among several that cannot run.
+
+mod common;
 
 use coriolis::design::optimize::{optimize, Method, OptimizationResult, FEASIBILITY_TOLERANCE};
 use coriolis::design::problem::load_problem;
@@ -102,4 +104,44 @@ fn a_run_that_reports_convergence_far_from_an_optimum_is_warned_of() {
     let rolled = report("optimize_rolled_omega.toml");
     assert!(rolled.contains("status FtolReached") && rolled.contains(warning), "{rolled}");
     assert!(!report("optimize_legs.toml").contains(warning));
+}
+
+/// One start of several that cannot run (a straight tube: its drive frequency is repeated, and
+/// SLSQP needs z's derivatives) is reported in its row, and the others run: it aborted the
+/// whole run. With that start alone the run fails, naming it.
+#[test]
+fn a_start_that_cannot_run_does_not_stop_the_others() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let straight = dir.path().join("straight.toml");
+    let tube = common::straight_tube(0.9, 12, nalgebra::Vector3::z());
+    std::fs::write(&straight, coriolis::input::tube_file_text(&tube)).expect("write");
+    let body = "objective = \"maximize z\"\nmax_evaluations = 10\n\
+        [[variable]]\nname = \"segment.0.length\"\nlower = 0.2\nupper = 0.95\n";
+    let problem = dir.path().join("problem.toml");
+    let run = |starts: &str| {
+        std::fs::write(&problem, format!("starts = [{starts}]\n{body}")).expect("write");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .args(["optimize", problem.to_str().expect("utf-8"), "--quiet", "--json"])
+            .output()
+            .expect("coriolis runs");
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).to_string(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (ok, stdout, stderr) = run(&format!("{TUBE:?}, {:?}", straight.display().to_string()));
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("SLSQP could not run from") && stderr.contains("straight.toml"), "{stderr}");
+    assert!(stderr.contains("--method cobyla"), "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+    let rows = report["starts"].as_array().expect("starts");
+    assert_eq!(rows.len(), 2);
+    assert!(rows[0]["final_objective"].as_f64().is_some_and(f64::is_finite), "{}", rows[0]);
+    assert!(rows[1]["error"].as_str().is_some_and(|e| e.contains("repeated")), "{}", rows[1]);
+    assert_eq!(report["start"].as_str(), Some(TUBE));
+
+    let (ok, _, stderr) = run(&format!("{:?}", straight.display().to_string()));
+    assert!(!ok && stderr.contains("straight.toml") && stderr.contains("repeated"), "{stderr}");
+    assert!(stderr.contains("--method cobyla"), "COBYLA needs no derivatives: {stderr}");
 }

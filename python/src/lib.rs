@@ -198,7 +198,7 @@ fn optimize(py: Python<'_>, problem: String, method: String, compare: bool) -> P
         };
         let runs = run::optimize_report(&parsed, &methods, &|_, _, _| cancel.check())
             .map_err(|e| PyValueError::new_err(format!("{problem}: optimization: {e}")))?;
-        let best = coriolis::design::optimize::best(&parsed, &runs[0].1)
+        let best = coriolis::design::optimize::best(&parsed, &runs[0].results)
             .ok_or_else(|| PyValueError::new_err(format!("{problem}: optimization: no result")))?;
         let tube = coriolis::input::tube_file_text(&best.tube);
         Ok((text_of(&problem, &report::optimize_runs_json(&parsed, &runs))?, tube))

@@ -437,24 +437,37 @@ pub fn evaluate(problem: &Problem, start: &Start, x: &[f64], gradients: bool) ->
 /// evaluation (from several threads when the starts run in parallel).
 pub type Observer<'a> = &'a (dyn Fn(usize, usize, &Evaluation) + Sync);
 
-/// Solve `problem` from each of its starts, in parallel on the machine's cores; the results in
-/// the order of the starts.
-pub fn optimize_starts(
-    problem: &Problem,
-    method: Method,
-    observe: Observer<'_>,
-) -> Vec<Result<OptimizationResult, OptimizationError>> {
+/// The runs of one method from the starts of a problem: the results of the starts it could
+/// optimize and the starts it could not (by index, with why), each in the order of the starts.
+#[derive(Debug)]
+pub struct MethodRuns {
+    /// The method.
+    pub method: Method,
+    /// A result per start that ran.
+    pub results: Vec<OptimizationResult>,
+    /// The starts that could not run (a tube that cannot be analysed, a problem too large).
+    pub failed: Vec<(usize, OptimizationError)>,
+}
+
+/// Solve `problem` from each of its starts, in parallel on the machine's cores; a start that
+/// cannot run does not stop the others.
+pub fn optimize_starts(problem: &Problem, method: Method, observe: Observer<'_>) -> MethodRuns {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut results = Vec::with_capacity(problem.starts.len());
+    let mut runs = MethodRuns { method, results: Vec::new(), failed: Vec::new() };
     let indices: Vec<usize> = (0..problem.starts.len()).collect();
     for batch in indices.chunks(threads) {
         std::thread::scope(|scope| {
             let handles: Vec<_> =
-                batch.iter().map(|&k| scope.spawn(move || optimize(problem, k, method, observe))).collect();
-            results.extend(handles.into_iter().map(|h| h.join().unwrap_or(Err(OptimizationError::Panicked))));
+                batch.iter().map(|&k| (k, scope.spawn(move || optimize(problem, k, method, observe)))).collect();
+            for (k, handle) in handles {
+                match handle.join().unwrap_or(Err(OptimizationError::Panicked)) {
+                    Ok(result) => runs.results.push(result),
+                    Err(cause) => runs.failed.push((k, cause)),
+                }
+            }
         });
     }
-    results
+    runs
 }
 
 /// The best of several results of `problem`: the feasible one with the best objective

@@ -2,7 +2,7 @@
 //! side-by-side comparison of methods.
 
 use crate::design::optimize::kkt_residual;
-use crate::design::optimize::{Evaluation, OptimizationResult, FEASIBILITY_TOLERANCE};
+use crate::design::optimize::{Evaluation, MethodRuns, OptimizationResult, FEASIBILITY_TOLERANCE};
 use crate::design::problem::Problem;
 use crate::design::Criterion;
 use serde_json::{json, Value};
@@ -80,25 +80,32 @@ fn grouped(names: &[String]) -> Vec<String> {
 /// The most members of one constraint that the text report names one by one.
 const LISTED_MEMBERS: usize = 4;
 
-/// One row per start: its file, final objective and z, feasibility, analyses, wall time.
-fn starts_json(problem: &Problem, results: &[OptimizationResult]) -> Vec<Value> {
-    results
+/// One row per start, in the order of the starts: its file, final objective and z,
+/// feasibility, analyses, wall time; or, for a start that could not run, why (`error`).
+fn starts_json(problem: &Problem, runs: &MethodRuns) -> Vec<Value> {
+    let tube = |k: usize| problem.starts[k].tube_file.display().to_string();
+    let mut rows: Vec<(usize, Value)> = runs
+        .results
         .iter()
         .map(|r| {
-            json!({
-                "tube": problem.starts[r.start].tube_file.display().to_string(),
+            let row = json!({
+                "tube": tube(r.start),
                 "final_objective": r.last.objective_value(),
                 "final_sensitivity_rad_s_per_kg": r.last.z,
                 "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
                 "evaluations": r.evaluations,
                 "wall_time_s": r.seconds,
-            })
+            });
+            (r.start, row)
         })
-        .collect()
+        .chain(runs.failed.iter().map(|(k, cause)| (*k, json!({"tube": tube(*k), "error": cause.to_string()}))))
+        .collect();
+    rows.sort_by_key(|(k, _)| *k);
+    rows.into_iter().map(|(_, row)| row).collect()
 }
 
 /// The optimization report as JSON: the best start's run in full, and a row per start.
-pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &OptimizationResult) -> Value {
+pub fn optimize_json(problem: &Problem, runs: &MethodRuns, r: &OptimizationResult) -> Value {
     let start = &problem.starts[r.start];
     let variables: Vec<Value> = start
         .variables
@@ -123,7 +130,7 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
         "failed_evaluations": r.failed,
         "wall_time_s": r.seconds,
         "start": start.tube_file.display().to_string(),
-        "starts": starts_json(problem, results),
+        "starts": starts_json(problem, runs),
         "initial": summary(&r.initial),
         "final": summary(&r.last),
         "variables": variables,
@@ -139,17 +146,17 @@ pub fn optimize_json(problem: &Problem, results: &[OptimizationResult], r: &Opti
     report
 }
 
-/// The readable optimization report: with several starts, a table of them, then the best
-/// start's run in full.
-pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResult], r: &OptimizationResult) -> String {
+/// The readable optimization report: with several starts, a table of them (a start that could
+/// not run with why), then the best start's run in full.
+pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &OptimizationResult) -> String {
     let start = &problem.starts[r.start];
     let mut out = String::new();
-    if results.len() > 1 {
-        let reference = results.iter().find(|s| s.start == 0).map_or(r.initial.z, |s| s.initial.z);
+    if problem.starts.len() > 1 {
+        let reference = runs.results.iter().find(|s| s.start == 0).map_or(r.initial.z, |s| s.initial.z);
         let _ = writeln!(
             out,
             "{} starts ({}), z relative to the first start's:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
-            results.len(),
+            problem.starts.len(),
             r.method.name(),
             "start",
             problem.objective.criterion.name(),
@@ -158,12 +165,17 @@ pub fn optimize_text(file: &Path, problem: &Problem, results: &[OptimizationResu
             "analyses",
             "time (s)"
         );
-        for s in results {
+        for (k, start) in problem.starts.iter().enumerate() {
+            let name = start.tube_file.display().to_string();
+            if let Some((_, cause)) = runs.failed.iter().find(|(j, _)| *j == k) {
+                let _ = writeln!(out, "{name:<40} could not run: {cause}");
+                continue;
+            }
+            let Some(s) = runs.results.iter().find(|s| s.start == k) else { continue };
             let feasible = s.last.worst_violation() <= FEASIBILITY_TOLERANCE;
             let _ = writeln!(
                 out,
-                "{:<40} {:>14.6e} {:>10.4} {:>9} {:>10} {:>9.2}{}",
-                problem.starts[s.start].tube_file.display().to_string(),
+                "{name:<40} {:>14.6e} {:>10.4} {:>9} {:>10} {:>9.2}{}",
                 s.last.objective_value(),
                 s.last.z / reference,
                 if feasible { "yes" } else { "no" },
@@ -314,15 +326,12 @@ pub fn comparison_text(problem: &Problem, runs: &[(&str, &OptimizationResult)], 
 /// The JSON of `optimize --json` for the runs of each method: the report of [`optimize_json`]
 /// for the best start, or, with several methods, an object of them keyed by the method's name in
 /// lower case (`slsqp`, `cobyla`).
-pub fn optimize_runs_json(
-    problem: &Problem,
-    runs: &[(crate::design::optimize::Method, Vec<OptimizationResult>)],
-) -> Value {
+pub fn optimize_runs_json(problem: &Problem, runs: &[MethodRuns]) -> Value {
     let reports: serde_json::Map<String, Value> = runs
         .iter()
-        .filter_map(|(method, results)| {
-            let best = crate::design::optimize::best(problem, results)?;
-            Some((method.name().to_lowercase(), optimize_json(problem, results, best)))
+        .filter_map(|runs| {
+            let best = crate::design::optimize::best(problem, &runs.results)?;
+            Some((runs.method.name().to_lowercase(), optimize_json(problem, runs, best)))
         })
         .collect();
     match &reports.values().collect::<Vec<_>>()[..] {

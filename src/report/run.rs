@@ -6,7 +6,7 @@ use super::gradients::Gradients;
 use crate::analysis::{analyze_mesh, analyze_with_state, Analysis, AnalysisError, Options};
 use crate::design::criteria::criteria_under;
 use crate::design::measures::Measures;
-use crate::design::optimize::{self, Method, Observer, OptimizationError, OptimizationResult};
+use crate::design::optimize::{self, Method, MethodRuns, Observer, OptimizationError};
 use crate::design::problem::Problem;
 use crate::design::rates::HandRates;
 use crate::design::ties::Tie;
@@ -215,27 +215,27 @@ fn criteria_listed(list: &str, modes: usize) -> Result<Vec<Criterion>, String> {
     }
 }
 
-/// Run `optimize`: every start of `problem` with each of `methods`, the results per method in
-/// the order of the starts.
+/// Run `optimize`: every start of `problem` with each of `methods`, the runs per method. A
+/// start that cannot run is reported in its method's runs ([`MethodRuns::failed`]); only a
+/// method that could run from no start is an error (the first start's failure).
 pub fn optimize_report(
     problem: &Problem,
     methods: &[Method],
     observe: Observer<'_>,
-) -> Result<Vec<(Method, Vec<OptimizationResult>)>, RunError> {
+) -> Result<Vec<MethodRuns>, RunError> {
     methods
         .iter()
         .map(|&method| {
-            let results = optimize::optimize_starts(problem, method, observe)
-                .into_iter()
-                .enumerate()
-                .map(|(k, r)| {
-                    r.map_err(|cause| RunError::Optimization {
+            let mut runs = optimize::optimize_starts(problem, method, observe);
+            if runs.results.is_empty() {
+                if let Some((k, cause)) = runs.failed.drain(..).next() {
+                    return Err(RunError::Optimization {
                         start: problem.starts[k].tube_file.display().to_string(),
                         cause,
-                    })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            Ok((method, results))
+                    });
+                }
+            }
+            Ok(runs)
         })
         .collect()
 }

@@ -378,21 +378,31 @@ pub fn optimize(
         }
     };
     let chosen: Vec<optimize::Method> = methods.iter().map(|m| m.method()).collect();
-    let runs = run::optimize_report(&problem, &chosen, &observe).map_err(|e| match e {
-        // SLSQP needs z's derivatives, which a repeated drive frequency lacks; COBYLA does not.
-        run::RunError::Optimization {
-            cause: optimize::OptimizationError::Start(coriolis::AnalysisError::RepeatedDriveFrequency),
-            ..
-        } if !chosen.contains(&optimize::Method::Cobyla) => {
-            anyhow::anyhow!("{e} (or optimize it with --method cobyla, which needs no derivatives)").context(failed())
+    // SLSQP needs z's derivatives, which a repeated drive frequency lacks; COBYLA does not.
+    let hint = |cause: &optimize::OptimizationError| match cause {
+        optimize::OptimizationError::Start(coriolis::AnalysisError::RepeatedDriveFrequency)
+            if !chosen.contains(&optimize::Method::Cobyla) =>
+        {
+            " (or optimize it with --method cobyla, which needs no derivatives)"
         }
-        e => anyhow::Error::new(e).context(failed()),
+        _ => "",
+    };
+    let runs = run::optimize_report(&problem, &chosen, &observe).map_err(|e| match &e {
+        run::RunError::Optimization { cause, .. } => anyhow::anyhow!("{e}{}", hint(cause)).context(failed()),
+        _ => anyhow::Error::new(e).context(failed()),
     })?;
     let label = |m: optimize::Method| m.name().to_lowercase();
     let bests: Vec<(optimize::Method, &optimize::OptimizationResult)> = runs
         .iter()
-        .map(|(m, results)| optimize::best(&problem, results).map(|b| (*m, b)).with_context(failed))
+        .map(|r| optimize::best(&problem, &r.results).map(|b| (r.method, b)).with_context(failed))
         .collect::<anyhow::Result<_>>()?;
+    for r in &runs {
+        for (k, cause) in &r.failed {
+            let start = problem.starts[*k].tube_file.display();
+            let why = format!("{cause}{}", hint(cause));
+            note(&format!("warning: {}: {} could not run from {start}: {why}", file.display(), r.method.name()));
+        }
+    }
     let value = report::optimize_runs_json(&problem, &runs);
     let json_text = finite_json(&value).with_context(failed)?;
     let (_, best) = bests[0];
@@ -420,14 +430,11 @@ pub fn optimize(
     if json {
         print(&format!("{json_text}\n"))?;
     } else {
-        let mut text: String = runs
-            .iter()
-            .zip(&bests)
-            .map(|((_, results), (_, b))| report::optimize_text(file, &problem, results, b))
-            .collect();
+        let mut text: String =
+            runs.iter().zip(&bests).map(|(r, (_, b))| report::optimize_text(file, &problem, r, b)).collect();
         if runs.len() > 1 {
             let of_first = |r: &optimize::OptimizationResult| r.initial.objective_value();
-            let first = runs[0].1.iter().find(|r| r.start == 0).map_or(of_first(best), of_first);
+            let first = runs[0].results.iter().find(|r| r.start == 0).map_or(of_first(best), of_first);
             let labels: Vec<String> = bests.iter().map(|(m, _)| label(*m)).collect();
             let pairs: Vec<_> = labels.iter().zip(&bests).map(|(l, (_, r))| (l.as_str(), *r)).collect();
             text += &report::comparison_text(&problem, &pairs, first);
