@@ -158,6 +158,9 @@ pub enum ModeKind {
     AlongSensor,
     /// Non-planar tube: motion mostly across the sensor direction.
     AcrossSensor,
+    /// Straight tube: motion mostly along the tube (the stretching modes of
+    /// `axial = "flexible"`, which the rigid reduction does not have).
+    Axial,
     /// No translation to speak of (less than [`TORSION_SHARE`] of the modal mass moves): the
     /// tube twists about its centreline, as a straight tube's torsion modes do.
     Torsion,
@@ -174,6 +177,7 @@ impl ModeKind {
             ModeKind::InPlane => "in-plane",
             ModeKind::AlongSensor => "along-sensor",
             ModeKind::AcrossSensor => "across-sensor",
+            ModeKind::Axial => "axial",
             ModeKind::Torsion => "torsion",
         }
     }
@@ -297,20 +301,23 @@ fn positions(motion: &[nalgebra::SVector<f64, 7>]) -> Vec<Vector3<f64>> {
 }
 
 /// Summarize a mode of frequency `omega` (at unit modal mass) by the share of its motion along
-/// `axis`, or as torsion where the masses `lumped` at the nodes (kg) hardly move.
+/// `axis` (the plane's normal if `planar`), as torsion where the masses `lumped` at the nodes
+/// (kg) hardly move, or as axial where a straight tube (its direction `line`) moves along itself.
 fn classify(
     omega: f64,
     displacements: Vec<Vector3<f64>>,
     lumped: &[f64],
     axis: &Vector3<f64>,
     planar: bool,
+    line: Option<&Vector3<f64>>,
 ) -> ModeSummary {
     let total: f64 = displacements.iter().map(|u| u.norm_squared()).sum();
-    let along: f64 = displacements.iter().map(|u| u.dot(axis).powi(2)).sum();
-    let share = along / total;
+    let share_along = |axis: &Vector3<f64>| displacements.iter().map(|u| u.dot(axis).powi(2)).sum::<f64>() / total;
+    let share = share_along(axis);
     let translating: f64 = displacements.iter().zip(lumped).map(|(u, m)| m * u.norm_squared()).sum();
     let kind = match (planar, share > 0.5) {
         _ if translating < TORSION_SHARE => ModeKind::Torsion,
+        _ if line.is_some_and(|line| share_along(line) > 0.5) => ModeKind::Axial,
         (true, true) => ModeKind::OutOfPlane,
         (true, false) => ModeKind::InPlane,
         (false, true) => ModeKind::AlongSensor,
@@ -787,10 +794,13 @@ fn solve(
         confirm_drive_order(tube, &chain, &solution)?;
     }
     let modes = &solution.modes;
-    let (planar, reference_axis) = match mesh.planarity() {
+    let planarity = mesh.planarity();
+    let (planar, reference_axis) = match planarity {
         Planarity::Planar(normal) => (true, normal),
         _ => (false, tube.sensors.direction),
     };
+    let line = matches!(planarity, Planarity::Straight)
+        .then(|| (mesh.nodes[mesh.nodes.len() - 1].position - mesh.nodes[0].position).normalize());
     // Half of each element's mass (tube and fluid) at each of its nodes.
     let mut lumped = vec![0.0; mesh.nodes.len()];
     for (k, (section, element)) in mesh.sections.iter().zip(&elements).enumerate() {
@@ -810,7 +820,7 @@ fn solve(
             } else {
                 nodal_displacements(&transfer, &modes.shapes.column(j).into_owned())
             };
-            classify(modes.omegas[j], displacements, &lumped, &reference_axis, planar)
+            classify(modes.omegas[j], displacements, &lumped, &reference_axis, planar, line.as_ref())
         })
         .collect();
 

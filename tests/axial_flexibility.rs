@@ -52,6 +52,14 @@ fn a_straight_tube_converges_to_the_rod_frequency() {
     assert!((order - 2.0).abs() < 0.1, "order {order}");
     assert!(common::relative(limit, rod) < 1e-5, "limit {limit} against the rod's {rod}");
     assert!(common::relative(flexible[2], rod) < 1e-3, "32 elements: {} against {rod}", flexible[2]);
+    // The mode list calls the rod's first two modes axial (it called them across-sensor), and
+    // no bending or torsion mode.
+    let listed = analysis(&with_axial(&base.refined(4), Axial::Flexible), 12);
+    let axial: Vec<f64> = listed.modes.iter().filter(|m| m.kind == ModeKind::Axial).map(|m| m.omega).collect();
+    let kinds: Vec<_> = listed.modes.iter().map(|m| (m.omega, m.kind)).collect();
+    assert_eq!(axial.len(), 2, "{kinds:?}");
+    assert_eq!(axial[0], flexible[2], "{kinds:?}");
+    assert!(common::relative(axial[1], 2.0 * rod) < 4e-3, "the rod's second mode: {} against {}", axial[1], 2.0 * rod);
     // Rigid: eps_1 = 0 in all elements but the last, clamped at the inlet, and the last closes
     // the loop at the outlet clamp: no node can move along the tube at all.
     let rigid = analysis(&with_axial(&base, Axial::Rigid), 40);
