@@ -79,6 +79,65 @@ fn the_roll_left_by_nodes_turned_about_crossed_axes_is_warned_of() {
     assert!(!report(&base).contains("largest element roll"));
 }
 
+/// The roll is the criterion `element_roll`: the warning's value, with rates that pass the
+/// three-way check, and a bound on it that an optimizer meets (it could only be warned of).
+#[test]
+fn the_element_roll_is_a_criterion_an_optimizer_can_bound() {
+    use coriolis::design::optimize::{optimize, Method, FEASIBILITY_TOLERANCE};
+    use coriolis::design::Criterion;
+    use coriolis::sensitivity::Parameter;
+    let base = coriolis::load_tube(std::path::Path::new(SPATIAL)).expect("fixture is valid");
+    let crossed = turned(&turned(&base, 4, Vector3::new(0.4, 0.0, 0.0)), 5, Vector3::new(0.0, 0.0, 0.4));
+    let a = analyze(&crossed, &Options::default()).expect("the tube is analysed");
+    let c = criteria(&crossed, &a, crossed.fluid.mass_flow);
+    assert_eq!(c.value(Criterion::ElementRoll), c.largest_element_roll.0);
+
+    let names = ["node.4.rot_x", "node.5.rot_z", "node.5.rot_y", "node.4.y", "segment.1.roll"];
+    let parameters: Vec<Parameter> = names.iter().map(|n| Parameter::parse(n, &crossed).expect("name")).collect();
+    let modes = coriolis::verification::check::listed_modes(&crossed);
+    let check =
+        coriolis::verification::check::gradient_check(&crossed, &parameters, &[Criterion::ElementRoll], &mut |_| ())
+            .expect("check");
+    let rows: Vec<_> = check.rows.iter().filter(|r| r.quantity.contains("element_roll")).collect();
+    assert_eq!(
+        rows.len(),
+        names.len(),
+        "{modes} modes: {:?}",
+        check.rows.iter().map(|r| &r.quantity).collect::<Vec<_>>()
+    );
+    for row in rows {
+        assert!(
+            row.pass,
+            "{} {}: hand {:e} dual {:e} fd {:e}",
+            row.parameter, row.quantity, row.hand, row.dual, row.fd
+        );
+    }
+    assert!(check.rows.iter().any(|r| r.quantity.contains("element_roll") && r.hand.abs() > 1e-3), "a rate that moves");
+
+    // Bounded at 1 degree from its 2.8 degrees, with the turns of the free nodes free.
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let tube_file = dir.path().join("crossed.toml");
+    std::fs::write(&tube_file, coriolis::input::tube_file_text(&crossed)).expect("written");
+    let problem_file = dir.path().join("problem.toml");
+    let bound = 1f64.to_radians();
+    std::fs::write(
+        &problem_file,
+        format!(
+            "tube = \"crossed.toml\"\nobjective = \"maximize z\"\nmax_evaluations = 60\n\
+             constraints = [\"element_roll <= {bound}\"]\n\
+             [[variable]]\nname = \"node.*.rot_*\"\nlower = -1.0\nupper = 1.0\n"
+        ),
+    )
+    .expect("written");
+    let problem = coriolis::design::problem::load_problem(&problem_file).expect("problem");
+    let result = optimize(&problem, 0, Method::Slsqp, &|_, _, _| ()).expect("optimization");
+    assert!(result.initial.worst_violation() > 0.5, "the start violates it");
+    let worst = result.last.worst_constraint().map(|c| (c.name.clone(), c.value));
+    assert!(result.last.worst_violation() <= FEASIBILITY_TOLERANCE, "{}: {worst:?}", result.status);
+    let roll = result.last.criteria.iter().find(|(c, _)| *c == Criterion::ElementRoll).expect("constrained").1;
+    assert!(roll <= bound * (1.0 + 1e-5), "{} deg", roll.to_degrees());
+}
+
 #[test]
 fn a_half_turn_about_the_tangent_is_not_warned_of_as_a_turn() {
     let base = common::fixture();

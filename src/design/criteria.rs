@@ -7,9 +7,6 @@ use super::criterion::Criterion;
 use super::measures::{Measures, Selection};
 use super::pressure::{pressure_drop, PressureDrop};
 use crate::analysis::{analyze_mesh, Analysis, Options};
-use crate::element::deformation;
-use crate::geometry::euler::rotation_matrix;
-use crate::geometry::path::Mesh;
 use crate::modal::measurement::along;
 use crate::tube::Tube;
 use nalgebra::Vector3;
@@ -167,12 +164,11 @@ fn smallest_centreline_radius(m: &Measures<f64>) -> (f64, usize, f64) {
         .fold((f64::INFINITY, 0, f64::INFINITY), |best, r| if r.0 < best.0 { r } else { best })
 }
 
-/// The largest [`Criteria::largest_element_roll`] over the elements of `mesh`, and its element.
-fn largest_element_roll(mesh: &Mesh<f64>) -> (f64, usize) {
-    let triads: Vec<_> = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler)).collect();
-    triads
-        .windows(2)
-        .map(|t| deformation::torsion_ratio(&t[0], &t[1]).clamp(-1.0, 1.0).asin().abs())
+/// The largest [`Criteria::largest_element_roll`] over the elements, and its element.
+fn largest_element_roll(m: &Measures<f64>) -> (f64, usize) {
+    m.rolls
+        .iter()
+        .map(|r| r.abs())
         .enumerate()
         .fold((0.0, 0), |best, (e, roll)| if roll > best.0 { (roll, e) } else { best })
 }
@@ -196,7 +192,7 @@ pub struct Criteria {
     pub smallest_centreline_radius: (f64, usize, f64),
     /// The largest roll of an element's end triads against each other about its axis (rad)
     /// and its element: `asin` of eq. (1)'s stress-free torsion over `l^0`
-    /// ([`deformation::torsion_ratio`]). Zero on a path's own mesh; a node's rotation turns its
+    /// ([`Criterion::ElementRoll`], [`crate::element::deformation::torsion_ratio`]). Zero on a path's own mesh; a node's rotation turns its
     /// triad without roll about its tangent, and what is left is the second-order roll of
     /// neighbouring nodes turned about different axes.
     pub largest_element_roll: (f64, usize),
@@ -411,7 +407,7 @@ pub fn criteria_under(tube: &Tube<f64>, analysis: &Analysis, selection: &Selecti
         envelope_max: Vector3::from_fn(|a, _| value(Criterion::EnvelopeMax(a))),
         smallest_bend_radius: value(Criterion::BendRadius),
         smallest_centreline_radius: smallest_centreline_radius(&measures),
-        largest_element_roll: largest_element_roll(&analysis.mesh),
+        largest_element_roll: largest_element_roll(&measures),
         smallest_clearance: value(Criterion::Clearance),
         coriolis_mode: selection.coriolis.map(|j| (j + 1, analysis.modes[j].omega)),
         frequency_ratio: finite(value(Criterion::FrequencyRatio)),

@@ -78,6 +78,12 @@ pub enum Criterion {
     /// components with either sign, smooth through 0, so that a bound on it has rates at a
     /// smooth start.
     ElementSkew,
+    /// `element_roll`: the largest roll of an element's end triads against each other about its
+    /// axis, `asin` of eq. (1)'s stress-free torsion over `l^0` (rad): 0 on a path's own mesh;
+    /// node rotations about axes that are not parallel leave it, and eq. (1) reads it into the
+    /// bending of the element's ends. Its members are each element's roll with either sign,
+    /// smooth through 0.
+    ElementRoll,
     /// `outlet.X`: the outlet clamp's position along axis X, m.
     Outlet(usize),
     /// `outlet_direction.X`: component X of the outlet clamp's tangent.
@@ -101,7 +107,15 @@ impl Criterion {
         for make in [EnvelopeMin, EnvelopeMax, Extent] {
             list.extend((0..3).map(make));
         }
-        list.extend([BendRadius, BendRadiusPerDiameter, Clearance, ClearancePerDiameter, ElementTurn, ElementSkew]);
+        list.extend([
+            BendRadius,
+            BendRadiusPerDiameter,
+            Clearance,
+            ClearancePerDiameter,
+            ElementTurn,
+            ElementSkew,
+            ElementRoll,
+        ]);
         list.extend((0..3).map(Outlet));
         list.extend((0..3).map(OutletDirection));
         list
@@ -131,6 +145,7 @@ impl Criterion {
             ClearancePerDiameter => "clearance_per_diameter".into(),
             ElementTurn => "element_turn".into(),
             ElementSkew => "element_skew".into(),
+            ElementRoll => "element_roll".into(),
             Outlet(a) => format!("outlet.{}", AXES[a]),
             OutletDirection(a) => format!("outlet_direction.{}", AXES[a]),
         }
@@ -165,6 +180,7 @@ impl Criterion {
             ["clearance_per_diameter"] => ClearancePerDiameter,
             ["element_turn"] => ElementTurn,
             ["element_skew"] => ElementSkew,
+            ["element_roll"] => ElementRoll,
             ["outlet", a] => Outlet(axis(a)?),
             ["outlet_direction", a] => OutletDirection(axis(a)?),
             _ => {
@@ -187,7 +203,7 @@ impl Criterion {
         match self {
             Omega | ModeOmega(_) => "rad/s",
             SensorAmplitude => "m/sqrt(kg)",
-            ElementTurn | ElementSkew => "rad",
+            ElementTurn | ElementSkew | ElementRoll => "rad",
             Sensitivity => "rad s/kg",
             TimeLag => "s^2/kg",
             PressureDrop | WallStress => "Pa",
@@ -233,7 +249,7 @@ impl Criterion {
             SensorAmplitude | SensorBalance | ModeSeparation | EnvelopeMin(_) | BendRadius | BendRadiusPerDiameter => {
                 Aggregate::Min
             }
-            EnvelopeMax(_) | ElementTurn | ElementSkew | WallStress => Aggregate::Max,
+            EnvelopeMax(_) | ElementTurn | ElementSkew | ElementRoll | WallStress => Aggregate::Max,
             _ => Aggregate::Single,
         }
     }
@@ -248,6 +264,7 @@ impl Criterion {
             BendRadius | BendRadiusPerDiameter => m.lengths.len(),
             ElementTurn => m.turns.len(),
             ElementSkew => 6 * m.turns.len(),
+            ElementRoll => 2 * m.rolls.len(),
             // Without a design pressure the tube has no wall stress to speak of: one member, none.
             WallStress if m.hoop_stresses.iter().all(|s| s.re() == 0.0) => 1,
             WallStress => m.hoop_stresses.len(),
@@ -314,6 +331,9 @@ impl Criterion {
                     -skew[axis]
                 }
             }
+            // Member 2 e + side: element e's roll, signed.
+            ElementRoll if k % 2 == 0 => m.rolls[k / 2],
+            ElementRoll => -m.rolls[k / 2],
             WallStress if m.hoop_stresses[k].re() == 0.0 => infinite(),
             WallStress => m.hoop_stresses[k],
             Outlet(a) => m.origin[a] + m.samples[m.samples.len() - 1][a],
@@ -339,6 +359,7 @@ impl Criterion {
             Clearance | ClearancePerDiameter => samples(s.clearance),
             BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => vec![k],
             ElementSkew => vec![k / 6],
+            ElementRoll => vec![k / 2],
             Outlet(_) | OutletDirection(_) => vec![last],
         })
     }
@@ -355,6 +376,7 @@ impl Criterion {
             EnvelopeMin(_) | EnvelopeMax(_) => format!("sample {k}"),
             BendRadius | BendRadiusPerDiameter | ElementTurn | WallStress => format!("element {k}"),
             ElementSkew => format!("element {} {}{}", k / 6, ["+", "-"][k % 2], ["x", "y", "z"][(k % 6) / 2]),
+            ElementRoll => format!("element {} {}", k / 2, ["+", "-"][k % 2]),
             ModeSeparation => format!("mode {}", if k < s.drive { k + 1 } else { k + 2 }),
             SensorAmplitude => format!("sensor {}", k + 1),
             SensorBalance => format!("sensor {} over sensor {}", k + 1, 2 - k),

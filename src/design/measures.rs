@@ -8,8 +8,9 @@
 
 use super::pressure::pressure_drop_pascal;
 use crate::analysis::Analysis;
+use crate::element::deformation::torsion_ratio;
 use crate::element::inertia::hermite;
-use crate::geometry::euler::{tangent, turn_angle};
+use crate::geometry::euler::{rotation_matrix, tangent, turn_angle};
 use crate::geometry::path::{rotation_between, Mesh};
 use crate::scalar::Real;
 use crate::tube::Fluid;
@@ -41,6 +42,16 @@ pub fn centreline<T: Real>(mesh: &Mesh<T>, lengths: &[T]) -> Vec<(T, Vector3<T>)
     points
 }
 
+/// The angle (rad) whose sine is `ratio`, held at `+-pi/2` beyond `+-1` (the rounding of a
+/// half turn of roll), where `asin` has no rate.
+fn roll_angle<T: Real>(ratio: T) -> T {
+    if ratio.re().abs() < 1.0 {
+        ratio.asin()
+    } else {
+        T::c(std::f64::consts::FRAC_PI_2.copysign(ratio.re()))
+    }
+}
+
 /// The quantities of one tube (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Measures<T> {
@@ -61,6 +72,9 @@ pub struct Measures<T> {
     pub tangents: Vec<Vector3<T>>,
     /// Each element's turn: the angle between its two node triads (rad).
     pub turns: Vec<T>,
+    /// Each element's roll: the signed angle of its end triads' relative roll about its axis,
+    /// `asin` of eq. (1)'s stress-free torsion over `l^0` ([`torsion_ratio`], rad).
+    pub rolls: Vec<T>,
     /// The inlet point (m), [`Mesh::origin`].
     pub origin: Vector3<T>,
     /// Centreline samples relative to the inlet (m): the inlet, then `SAMPLES_PER_ELEMENT` per
@@ -98,6 +112,8 @@ impl<T: Real> Measures<T> {
         let Modal { omega, z, sensor_amplitudes, modes } = modal;
         let tangents = mesh.nodes.iter().map(|n| tangent(&n.euler)).collect();
         let turns = mesh.nodes.windows(2).map(|pair| turn_angle(&pair[0].euler, &pair[1].euler)).collect();
+        let triads: Vec<_> = mesh.nodes.iter().map(|n| rotation_matrix(&n.euler)).collect();
+        let rolls = triads.windows(2).map(|t| roll_angle(torsion_ratio(&t[0], &t[1]))).collect();
         let samples = centreline(mesh, &lengths).into_iter().map(|(_, x)| x).collect();
         let chords = mesh
             .nodes
@@ -126,6 +142,7 @@ impl<T: Real> Measures<T> {
             length,
             tangents,
             turns,
+            rolls,
             origin: mesh.origin,
             samples,
             chords,
@@ -157,6 +174,7 @@ impl<T: nalgebra::Scalar + Copy> Measures<T> {
             length: f(self.length),
             tangents: points(&self.tangents),
             turns: all(&self.turns),
+            rolls: all(&self.rolls),
             origin: self.origin.map(&f),
             samples: points(&self.samples),
             chords: points(&self.chords),

@@ -393,7 +393,7 @@ impl Directions for Group {
     }
 }
 
-/// Copy the entries of the elements `window` (their lengths, turns, chords, diameters and hoop
+/// Copy the entries of the elements `window` (their lengths, turns, rolls, chords, diameters and hoop
 /// stresses, their nodes' tangents, their centreline samples) into `m` from `source`, whose element 0 is
 /// element `offset` of `m`.
 fn splice<D: Copy>(m: &mut Measures<D>, source: &Measures<D>, window: Range<usize>, offset: usize) {
@@ -401,6 +401,7 @@ fn splice<D: Copy>(m: &mut Measures<D>, source: &Measures<D>, window: Range<usiz
     let (from, to) = (first - offset, last - offset);
     m.lengths[first..last].copy_from_slice(&source.lengths[from..to]);
     m.turns[first..last].copy_from_slice(&source.turns[from..to]);
+    m.rolls[first..last].copy_from_slice(&source.rolls[from..to]);
     m.diameters[first..last].copy_from_slice(&source.diameters[from..to]);
     m.hoop_stresses[first..last].copy_from_slice(&source.hoop_stresses[from..to]);
     m.chords[first..last].copy_from_slice(&source.chords[from..to]);

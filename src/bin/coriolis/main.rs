@@ -92,7 +92,8 @@ enum Command {
         /// tube's mass flow), mode.J.omega (rad/s, J = 1..6), frequency_ratio, mode_separation,
         /// envelope.{min,max}.{x,y,z} (m), extent.{x,y,z} (m), bend_radius (m),
         /// bend_radius_per_diameter, clearance (m), clearance_per_diameter, element_turn (rad),
-        /// element_skew (rad), wall_stress (Pa), outlet.{x,y,z} (m), outlet_direction.{x,y,z}.
+        /// element_skew (rad), element_roll (rad), wall_stress (Pa), outlet.{x,y,z} (m),
+        /// outlet_direction.{x,y,z}.
         #[arg(long, value_name = "LIST", default_value = "all")]
         criteria: String,
         /// Also write the rows as CSV to this file.
