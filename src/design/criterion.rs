@@ -332,7 +332,7 @@ impl Criterion {
                 }
             }
             // Member 2 e + side: element e's roll, signed.
-            ElementRoll if k % 2 == 0 => m.rolls[k / 2],
+            ElementRoll if k.is_multiple_of(2) => m.rolls[k / 2],
             ElementRoll => -m.rolls[k / 2],
             WallStress if m.hoop_stresses[k].re() == 0.0 => infinite(),
             WallStress => m.hoop_stresses[k],
