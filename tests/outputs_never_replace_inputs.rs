@@ -101,12 +101,20 @@ fn outputs_are_written_whole_and_nothing_else_is_left() {
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "u.svg"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("--csv u.svg: exists and is not a folder"), "{}", stderr(&out));
-    // A failed analysis writes nothing.
+    // A failed analysis writes nothing, and makes no CSV folder (it made an empty one).
     std::fs::write(s.path("bad.toml"), common::fixture_text().replacen("radius = 0.15", "radius = -1", 1))
         .expect("bad tube");
-    let out = s.run(&["analyze", "bad.toml", "--svg", "bad.svg"]);
+    let out = s.run(&["analyze", "bad.toml", "--svg", "bad.svg", "--csv", "tables/bad"]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(!s.path("bad.svg").exists());
+    assert!(!s.path("bad.svg").exists() && !s.path("tables").exists());
+    // A successful one makes the folder, its parents too.
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "tables/good"]);
+    assert!(out.status.success() && s.path("tables/good/modes.csv").exists(), "{}", stderr(&out));
+    // A folder under a file, and a drawing where the folder would be, are refused up front.
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "u.svg/tables"]);
+    assert!(stderr(&out).contains("--csv u.svg/tables: u.svg exists and is not a folder"), "{}", stderr(&out));
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "both", "--svg", "both"]);
+    assert!(!out.status.success() && !s.path("both").exists(), "{}", stderr(&out));
 }
 
 #[test]

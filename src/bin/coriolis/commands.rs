@@ -76,20 +76,26 @@ const ACCURACY_WARNING: f64 = 1e-3;
 pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode> {
     let AnalyzeFlags { json, svg: svg_file, csv, modes, pressure_flow, gradients, accuracy, quiet } = *flags;
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
-    // The CSV folder is made if it is missing; its files are checked like every output.
+    // The CSV folder is made, if it is missing, once the analysis has succeeded (a failed run
+    // leaves nothing behind); the files of an existing one are checked like every output.
     if let Some(dir) = csv {
-        if !dir.exists() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: --csv {}: cannot create the folder", file.display(), dir.display()))?;
-        } else if !dir.is_dir() {
+        // The folder, or the nearest of its parents that exists, must be a folder.
+        let existing = dir.ancestors().find(|a| a.as_os_str().is_empty() || a.exists()).unwrap_or(Path::new("."));
+        if !existing.as_os_str().is_empty() && !existing.is_dir() {
+            let what = if existing == dir { String::new() } else { format!("{} ", existing.display()) };
             anyhow::bail!(
-                "{}: --csv {}: exists and is not a folder (--csv names the folder for the CSV files)",
+                "{}: --csv {}: {what}exists and is not a folder (--csv names the folder for the CSV files)",
                 file.display(),
                 dir.display()
             );
         }
+        let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        if svg_file.is_some_and(|svg| absolute(svg) == absolute(dir)) {
+            anyhow::bail!("{}: --svg and --csv name the same path {}", file.display(), dir.display());
+        }
     }
     let csv_paths: Vec<std::path::PathBuf> = csv
+        .filter(|dir| dir.is_dir())
         .map(|dir| ["nodes.csv", "modes.csv", "mode_shapes.csv", "drive_mode_shape.csv"].map(|f| dir.join(f)).to_vec())
         .unwrap_or_default();
     let outputs: Vec<Output> =
@@ -167,6 +173,8 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
         }
     }
     if let Some(dir) = csv {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: --csv {}: cannot create the folder", file.display(), dir.display()))?;
         for (name, contents) in report::csv_files(&tube, analysis) {
             let path = dir.join(name);
             output::write(&Output { flag: "--csv", path: &path }, &contents).with_context(about(file))?;
