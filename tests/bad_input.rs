@@ -396,29 +396,31 @@ fn problem_file_with_an_empty_tube_names_the_file_and_key() {
 
 #[test]
 fn a_sweep_that_leaves_the_valid_range_is_refused_before_any_analysis() {
-    use coriolis::sensitivity::sweep::{sweep, valid_edge, SweepError};
+    use coriolis::sensitivity::sweep::{sweep, valid_edge, Span, SweepError};
     let tube = common::fixture();
     let outer = coriolis::sensitivity::Parameter::parse("outer_diameter", &tube).expect("parameter");
     // 0.9 x 50.8 mm is below the 47.2 mm inner diameter.
-    let error = sweep(&tube, &outer, 0.9, 1.1, 5, &mut |_| ()).expect_err("crosses the inner diameter");
-    let SweepError::Invalid { factor, cause, edge, .. } = &error else { panic!("{error}") };
-    assert_eq!(*factor, 0.9);
+    let error = sweep(&tube, &outer, Span::Factors(0.9, 1.1), 5, &mut |_| ()).expect_err("crosses the inner diameter");
+    let SweepError::Invalid { factor, cause, edge_factor: Some(edge), .. } = &error else { panic!("{error}") };
+    assert_eq!(*factor, Some(0.9));
     assert!(cause.key.ends_with("inner_diameter"), "{error}");
     let touching = 0.0472 / 0.0508;
     assert!(*edge > touching && *edge < touching * 1.001, "{error}");
-    assert_eq!(*edge, valid_edge(&tube, &outer, 0.9));
-    assert!(sweep(&tube, &outer, *edge, 1.1, 3, &mut |_| ()).is_ok(), "the edge itself is valid");
+    // The bisected edge to 6 digits, on the valid side.
+    let exact = valid_edge(&tube, &outer, 0.9);
+    assert!(*edge >= exact && *edge - exact < 1e-6, "{edge} against {exact}");
+    assert!(sweep(&tube, &outer, Span::Factors(*edge, 1.1), 3, &mut |_| ()).is_ok(), "the edge itself is valid");
     // An angle past a full turn, a negative length.
     let angle = coriolis::sensitivity::Parameter::parse("segment.1.angle", &tube).expect("parameter");
-    let error = sweep(&tube, &angle, 1.0, 2.5, 3, &mut |_| ()).expect_err("450 degrees").to_string();
+    let error = sweep(&tube, &angle, Span::Factors(1.0, 2.5), 3, &mut |_| ()).expect_err("450 degrees").to_string();
     assert_mentions(&error, &["segment[1].angle", "360"]);
     let length = coriolis::sensitivity::Parameter::parse("segment.0.length", &tube).expect("parameter");
     assert_mentions(
-        &sweep(&tube, &length, -1.0, 1.0, 3, &mut |_| ()).expect_err("negative").to_string(),
+        &sweep(&tube, &length, Span::Factors(-1.0, 1.0), 3, &mut |_| ()).expect_err("negative").to_string(),
         &["length", "positive"],
     );
     // Too many points are refused up front, not allocated.
-    let error = sweep(&tube, &length, 0.9, 1.1, usize::MAX, &mut |_| ()).expect_err("too many");
+    let error = sweep(&tube, &length, Span::Factors(0.9, 1.1), usize::MAX, &mut |_| ()).expect_err("too many");
     assert!(matches!(error, SweepError::BadRange { .. }), "{error}");
 }
 
@@ -433,7 +435,8 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
     assert!(stderr.starts_with("note: the default --from 0.9") && stderr.contains("valid range"), "{stderr}");
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let first = json["points"][0]["factor"].as_f64().expect("factor");
-    assert!(first > 0.0472 / 0.0508 && first < 0.93, "{first}");
+    // 90 % of the way to the edge, where the wall is a tenth of its own (the edge is no wall).
+    assert_eq!(first, 0.9364, "{stderr}");
     // A range the user gives is kept, and refused when it leaves the valid range.
     let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
         .args(["sweep", common::FIXTURE, "--param", "outer_diameter", "--from", "0.5", "--to", "1.1"])
@@ -441,10 +444,11 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
         .expect("runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "a range the arguments give: {stderr}");
-    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid down to factor"]);
+    assert_mentions(&stderr, &["sultan_hemp_utube.toml", "--from 0.5", "inner_diameter", "valid down to"]);
     // The edge, named to 6 digits on the valid side: where the wall reaches 1e-4 of the outer
-    // diameter, 0.0472 / (1 - 1e-4) / 0.0508 = 0.92922677... (rounded up, into the valid range).
-    assert_mentions(&stderr, &["from factor 1 the tube stays valid down to factor 0.929227"]);
+    // diameter, 0.0472 / (1 - 1e-4) = 0.04720472 m, factor 0.92922677... (rounded up, into the
+    // valid range).
+    assert_mentions(&stderr, &["the tube stays valid down to 0.0472048 m (factor 0.929227)"]);
 }
 
 /// The error message for the fixture with `entries` (`[[shape.node]]` tables) appended.

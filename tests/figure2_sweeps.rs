@@ -2,7 +2,7 @@
 //! slopes between neighbouring sweep points, and the gap shrinks as the grid is refined.
 
 mod common;
-use coriolis::sensitivity::sweep::{sweep, SweepError};
+use coriolis::sensitivity::sweep::{sweep, Span, SweepError};
 use coriolis::sensitivity::Parameter;
 use std::process::Command;
 
@@ -12,7 +12,7 @@ use std::process::Command;
 fn largest_gap(name: &str, from: f64, to: f64, steps: usize) -> (f64, f64) {
     let tube = common::fixture();
     let parameter = Parameter::parse(name, &tube).expect("name");
-    let swept = sweep(&tube, &parameter, from, to, steps, &mut |_| ()).expect("sweep");
+    let swept = sweep(&tube, &parameter, Span::Factors(from, to), steps, &mut |_| ()).expect("sweep");
     assert!(swept.failures.is_empty(), "{:?}", swept.failures);
     let points = swept.points;
     assert_eq!(points.len(), steps);
@@ -43,20 +43,32 @@ fn derivatives_match_the_slopes_and_refining_the_grid_closes_the_gap() {
 fn bad_sweeps_are_refused_with_a_reason() {
     let tube = common::fixture();
     let rotation = Parameter::parse("node.8.rot_z", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &rotation, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
+    assert!(matches!(
+        sweep(&tube, &rotation, Span::Factors(0.9, 1.1), 9, &mut |_| ()),
+        Err(SweepError::ZeroNominal(..))
+    ));
     // A node coordinate is measured from the inlet clamp: the first leg's nodes are level with
     // it in x ...
     let leg_x = Parameter::parse("node.1.x", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
+    assert!(matches!(sweep(&tube, &leg_x, Span::Factors(0.9, 1.1), 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
     // ... and, on a U whose legs lean by 1e-12, 2e-13 m from it: zero all the same.
     let text = common::fixture_text().replace("direction = [0.0, 1.0, 0.0]", "direction = [1e-12, 1.0, 0.0]");
     let leaning = coriolis::parse_tube(&text, "leaning U").expect("valid");
     let x = coriolis::sensitivity::sweep::swept_value(&leaning, &leg_x);
     assert!(x != 0.0 && x.abs() < 1e-12, "the test wants a rounding-level coordinate: {x:e}");
-    assert!(matches!(sweep(&leaning, &leg_x, 0.9, 1.1, 9, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
+    assert!(matches!(
+        sweep(&leaning, &leg_x, Span::Factors(0.9, 1.1), 9, &mut |_| ()),
+        Err(SweepError::ZeroNominal(..))
+    ));
     let diameter = Parameter::parse("outer_diameter", &tube).expect("name");
-    assert!(matches!(sweep(&tube, &diameter, 1.1, 1.0, 9, &mut |_| ()), Err(SweepError::BadRange { .. })));
-    assert!(matches!(sweep(&tube, &diameter, 1.0, 1.1, 2, &mut |_| ()), Err(SweepError::BadRange { .. })));
+    assert!(matches!(
+        sweep(&tube, &diameter, Span::Factors(1.1, 1.0), 9, &mut |_| ()),
+        Err(SweepError::BadRange { .. })
+    ));
+    assert!(matches!(
+        sweep(&tube, &diameter, Span::Factors(1.0, 1.1), 2, &mut |_| ()),
+        Err(SweepError::BadRange { .. })
+    ));
 }
 
 /// A node coordinate's factor moves the node by the same distance wherever the tube is placed:
@@ -68,8 +80,8 @@ fn a_node_sweep_does_not_depend_on_where_the_tube_is_placed() {
     let text = common::fixture_text().replace("start = [-0.15, 0.0, 0.0]", "start = [0.35, 1.0, -2.0]");
     let moved = coriolis::parse_tube(&text, "moved U").expect("valid");
     let apex_y = Parameter::parse("node.8.y", &tube).expect("name");
-    let here = sweep(&tube, &apex_y, 0.99, 1.01, 3, &mut |_| ()).expect("sweep");
-    let there = sweep(&moved, &apex_y, 0.99, 1.01, 3, &mut |_| ()).expect("sweep");
+    let here = sweep(&tube, &apex_y, Span::Factors(0.99, 1.01), 3, &mut |_| ()).expect("sweep");
+    let there = sweep(&moved, &apex_y, Span::Factors(0.99, 1.01), 3, &mut |_| ()).expect("sweep");
     assert_eq!(here.points.len(), 3);
     for (a, b) in here.points.iter().zip(&there.points) {
         assert!((a.value - b.value).abs() <= 1e-12, "swept value {} here, {} there", a.value, b.value);
@@ -117,10 +129,10 @@ fn sweep_command_writes_csv_and_svg() {
 fn a_failed_point_leaves_the_rest_of_the_sweep() {
     let tube = common::fixture();
     let apex = Parameter::parse("node.8.y", &tube).expect("name");
-    let swept = sweep(&tube, &apex, 0.7, 1.9, 7, &mut |_| ()).expect("sweep");
+    let swept = sweep(&tube, &apex, Span::Factors(0.7, 1.9), 7, &mut |_| ()).expect("sweep");
     assert_eq!(swept.failures.len(), 1, "{:?}", swept.failures);
     let failed = &swept.failures[0];
-    assert_eq!(failed.factor, 0.7);
+    assert_eq!(failed.factor, Some(0.7));
     assert!(failed.cause.to_string().contains("sensor node 2"), "{}", failed.cause);
     assert_eq!(swept.points.len(), 6);
     assert!(swept.points[0].d_omega_difference.is_none(), "no slope next to the failed point");
@@ -149,4 +161,103 @@ fn a_sweep_through_an_inverted_element_warns_at_those_points() {
     let table = String::from_utf8_lossy(&small.stdout);
     assert!(table.contains("1.0000e-7"), "{table}{}", String::from_utf8_lossy(&small.stderr));
     assert!(stdout.lines().count() > 9, "{stdout}");
+}
+
+/// A parameter whose nominal value is 0 (the U's apex offset out of its plane) is swept by its
+/// values: each point is the analysis of the tube at that value, the hand-derived rates match
+/// the slopes, and the U's symmetry about its plane shows (omega even in the offset, its rate 0
+/// at 0). By factors it is refused, pointing to values.
+#[test]
+fn a_parameter_at_zero_is_swept_by_its_values() {
+    let tube = common::fixture();
+    let apex_z = Parameter::parse("node.8.z", &tube).expect("name");
+    assert!(matches!(sweep(&tube, &apex_z, Span::Factors(0.9, 1.1), 5, &mut |_| ()), Err(SweepError::ZeroNominal(..))));
+    let swept = sweep(&tube, &apex_z, Span::Values(-0.02, 0.02), 5, &mut |_| ()).expect("sweep");
+    assert!(swept.failures.is_empty() && swept.points.len() == 5, "{:?}", swept.failures);
+    let options = coriolis::Options::default();
+    for p in &swept.points {
+        assert_eq!(p.factor, None);
+        let a = coriolis::analyze(&apex_z.shaped_tube(&tube, p.value), &options).expect("analysis");
+        assert!((a.omega - p.omega).abs() <= 1e-12 * a.omega, "{}: {} against {}", p.value, p.omega, a.omega);
+        assert!(
+            (a.sensitivity - p.z).abs() <= 1e-10 * a.sensitivity,
+            "{}: {:e} against {:e}",
+            p.value,
+            p.z,
+            a.sensitivity
+        );
+    }
+    let [low, _, middle, _, high] = &swept.points[..] else { panic!("5 points") };
+    assert!((low.omega - high.omega).abs() <= 1e-9 * middle.omega, "{} and {}", low.omega, high.omega);
+    assert!(middle.d_omega.abs() <= 1e-6, "{}", middle.d_omega);
+    let scale = swept.points.iter().map(|p| p.d_omega.abs()).fold(0.0, f64::max);
+    for p in &swept.points[1..4] {
+        let slope = p.d_omega_difference.expect("inside");
+        assert!((slope - p.d_omega).abs() < 0.05 * scale, "{}: slope {slope} against {}", p.value, p.d_omega);
+    }
+    // Neighbours on one value (steps below the rounding) are refused, not divided by 0.
+    let length = Parameter::parse("segment.0.length", &tube).expect("name");
+    let tiny = sweep(&tube, &length, Span::Factors(1.0, 1.0 + f64::EPSILON), 5, &mut |_| ());
+    assert!(matches!(tiny, Err(SweepError::Unresolved { .. })), "{tiny:?}");
+}
+
+/// A whole-tube diameter shifts every segment's; where a segment overrides it there is no one
+/// value to sweep or bound, and both say so (they took the first segment's as the value).
+#[test]
+fn a_whole_tube_diameter_whose_segments_differ_is_not_swept_or_bounded() {
+    let text = common::fixture_text().replacen(
+        "elements = 2",
+        "elements = 2\nouter_diameter = 0.06\ninner_diameter = 0.05",
+        1,
+    );
+    let tube = coriolis::parse_tube(&text, "U with a thick inlet leg").expect("valid");
+    let outer = Parameter::parse("outer_diameter", &tube).expect("name");
+    let error = sweep(&tube, &outer, Span::Factors(0.99, 1.01), 3, &mut |_| ()).expect_err("no one value").to_string();
+    assert!(
+        error.contains("segment 0: 0.06 m, segment 1: 0.0508 m") && error.contains("segment.K.outer_diameter"),
+        "{error}"
+    );
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("thick.toml"), &text).expect("write");
+    let problem = dir.path().join("problem.toml");
+    let body = "tube = \"thick.toml\"\nobjective = \"maximize z\"\n[[variable]]\nname = \"outer_diameter\"\nlower = 0.0585\nupper = 0.07\n";
+    std::fs::write(&problem, body).expect("write");
+    let error = coriolis::design::problem::load_problem(&problem).expect_err("no one value").to_string();
+    assert!(error.contains("variable[0].name") && error.contains("differ"), "{error}");
+    // Its rates stay: the rate of the shift.
+    let segment = Parameter::parse("segment.0.outer_diameter", &tube).expect("name");
+    assert!(sweep(&tube, &segment, Span::Factors(0.99, 1.01), 3, &mut |_| ()).is_ok());
+}
+
+/// `sweep --absolute` takes values, the hint of a refused sweep by factors names it, and it
+/// needs both ends.
+#[test]
+fn the_sweep_command_sweeps_values_with_absolute() {
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_coriolis")).args(args).output().expect("runs");
+    let out = run(&["sweep", common::FIXTURE, "--param", "node.8.rot_z"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--absolute --from A --to B (in rad)"), "{stderr}");
+    let out = run(&[
+        "sweep",
+        common::FIXTURE,
+        "--param",
+        "node.8.rot_z",
+        "--absolute",
+        "--from",
+        "-0.1",
+        "--to",
+        "0.1",
+        "--steps",
+        "3",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let values: Vec<f64> =
+        json["points"].as_array().expect("points").iter().map(|p| p["value"].as_f64().unwrap_or(f64::NAN)).collect();
+    assert_eq!(values, [-0.1, 0.0, 0.1]);
+    assert!(json["points"][0].get("factor").is_none(), "no factor of 0");
+    let out = run(&["sweep", common::FIXTURE, "--param", "node.8.rot_z", "--absolute", "--from", "-0.1"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }

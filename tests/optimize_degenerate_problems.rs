@@ -83,7 +83,9 @@ fn node_bounds_that_pass_a_neighbour_are_warned_of_and_a_sweep_onto_it_is_refuse
     // A sweep's end that collapses the element is refused before any analysis.
     let tube = coriolis::load_tube(std::path::Path::new(TUBE)).expect("tube");
     let parameter = coriolis::sensitivity::Parameter::parse("node.1.y", &tube).expect("parameter");
-    let error = coriolis::sensitivity::sweep::shaped_at(&tube, &parameter, 0.0).expect_err("collapsed").to_string();
+    // Node 1 at the inlet's height: its offset takes it down by its whole coordinate.
+    let change = -coriolis::sensitivity::sweep::swept_value(&tube, &parameter);
+    let error = coriolis::sensitivity::sweep::shaped_at(&tube, &parameter, change).expect_err("collapsed").to_string();
     assert!(error.contains("element 0 (nodes 0 and 1)"), "{error}");
 }
 

@@ -447,7 +447,11 @@ fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) ->
             if let Some((other, _)) = variables.iter().find(|(_, w)| w.parameter == parameter) {
                 return Err(invalid(&key, format!("`{name}` is already a variable (variable[{other}])")));
             }
-            let nominal = parameter.nominal(tube);
+            let nominal = parameter.single_value(tube).map_err(|cause| ProblemError::Parameter {
+                file: file.to_string(),
+                key: format!("{start}{key}.name"),
+                cause,
+            })?;
             if nominal < lower || nominal > upper {
                 let unit = parameter.unit();
                 // Tube files give angles in degrees, problem bounds in SI (rad).

@@ -12,7 +12,8 @@ fn slope(x: Option<f64>) -> String {
 }
 
 /// The sweep as CSV (SI units; the slopes are empty at the ends and next to a failed point,
-/// which has no row: [`sweep_json`] and the table name the failures).
+/// which has no row: [`sweep_json`] and the table name the failures; the factor is empty in a
+/// sweep by values of a parameter whose nominal value is 0).
 pub fn sweep_csv(parameter: &Parameter, sweep: &Sweep) -> String {
     let unit = parameter.unit();
     let mut out = format!(
@@ -23,7 +24,7 @@ pub fn sweep_csv(parameter: &Parameter, sweep: &Sweep) -> String {
         let _ = writeln!(
             out,
             "{},{:e},{:e},{:e},{},{:e},{:e},{}",
-            p.factor,
+            p.factor.map_or_else(String::new, |f| f.to_string()),
             p.value,
             p.omega,
             p.d_omega,
@@ -57,15 +58,16 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
         format!("rad s/kg/{unit}"),
         format!("rad s/kg/{unit}")
     );
+    let factor = |f: Option<f64>| f.map_or_else(|| "-".to_string(), |f| decimal(f, 4));
     let mut rows: Vec<(f64, String)> = sweep
         .failures
         .iter()
-        .map(|f| (f.factor, format!("{:>10} {:>13.6e}  not analysed: {}", decimal(f.factor, 4), f.value, f.cause)))
+        .map(|f| (f.value, format!("{:>10} {:>13.6e}  not analysed: {}", factor(f.factor), f.value, f.cause)))
         .collect();
     for p in &sweep.points {
         let row = format!(
             "{:>10} {:>13.6e} {:>12.4} {:>14.6e} {:>14} {:>13.6e} {:>14.6e} {:>14}",
-            decimal(p.factor, 4),
+            factor(p.factor),
             p.value,
             p.omega,
             p.d_omega,
@@ -74,7 +76,7 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
             p.d_z,
             p.d_z_difference.map_or("-".to_string(), |v| format!("{v:.6e}"))
         );
-        rows.push((p.factor, row));
+        rows.push((p.value, row));
     }
     rows.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (_, row) in rows {
@@ -84,20 +86,23 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
 }
 
 /// The sweep as JSON: the points, with `units` naming the unit of each of their keys, and the
-/// `failures` (factor, value, cause) of the points whose analysis failed.
+/// `failures` (factor, value, cause) of the points whose analysis failed; `factor` is left out
+/// in a sweep by values of a parameter whose nominal value is 0.
 pub fn sweep_json(parameter: &Parameter, sweep: &Sweep) -> Value {
     let rows: Vec<Value> = sweep
         .points
         .iter()
         .map(|p| {
             let mut row = json!({
-                "factor": p.factor,
                 "value": p.value,
                 "omega_rad_s": p.omega,
                 "d_omega": p.d_omega,
                 "sensitivity_rad_s_per_kg": p.z,
                 "d_sensitivity": p.d_z,
             });
+            if let Some(factor) = p.factor {
+                row["factor"] = json!(factor);
+            }
             // The difference slopes exist between neighbours only: left out at the ends.
             if let (Some(d_omega), Some(d_z)) = (p.d_omega_difference, p.d_z_difference) {
                 row["d_omega_difference"] = json!(d_omega);
@@ -119,7 +124,13 @@ pub fn sweep_json(parameter: &Parameter, sweep: &Sweep) -> Value {
     let failures: Vec<Value> = sweep
         .failures
         .iter()
-        .map(|f| json!({ "factor": f.factor, "value": f.value, "cause": f.cause.to_string() }))
+        .map(|f| {
+            let mut row = json!({ "value": f.value, "cause": f.cause.to_string() });
+            if let Some(factor) = f.factor {
+                row["factor"] = json!(factor);
+            }
+            row
+        })
         .collect();
     json!({ "parameter": parameter.name(), "unit": unit, "units": units, "points": rows, "failures": failures })
 }

@@ -220,6 +220,34 @@ impl Parameter {
         }
     }
 
+    /// The parameter's one value, to sweep or to bound ([`Parameter::nominal`]): a whole-tube
+    /// diameter shifts every segment's by the same amount and has one value only where the
+    /// segments share it (an error names two that differ: bound or sweep `segment.K.*` then).
+    pub fn single_value(&self, tube: &Tube<f64>) -> Result<f64, ParameterError> {
+        if let Parameter::Section { diameter, segment: None } = *self {
+            let of = |k: usize| {
+                let s = tube.path.segments[k].section;
+                if diameter == Diameter::Outer {
+                    s.outer_diameter
+                } else {
+                    s.inner_diameter
+                }
+            };
+            if let Some(k) = (1..tube.path.segments.len()).find(|&k| of(k) != of(0)) {
+                let name = self.name();
+                return Err(ParameterError {
+                    name: name.clone(),
+                    message: format!(
+                        "the segments' {name}s differ (segment 0: {} m, segment {k}: {} m): `{name}` shifts every                          segment's by the same amount and has no one value to sweep or bound; use                          `segment.K.{name}`",
+                        crate::tube::shown(of(0)),
+                        crate::tube::shown(of(k))
+                    ),
+                });
+            }
+        }
+        Ok(self.nominal(tube))
+    }
+
     /// The tube with this parameter changed by `delta` (SI); a node parameter adds the node's
     /// `[[shape.node]]` entry if it has none.
     pub fn shaped_tube(&self, tube: &Tube<f64>, delta: f64) -> Tube<f64> {

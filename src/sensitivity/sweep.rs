@@ -2,7 +2,7 @@
 //! parameter, with the central-difference slopes between neighbouring points (the crosses).
 
 use super::hand::HandSensitivity;
-use super::parameter::Parameter;
+use super::parameter::{Parameter, ParameterError};
 use super::shape_rates::ShapeRate;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::{shown, Invalid, Tube};
@@ -10,11 +10,30 @@ use crate::tube::{shown, Invalid, Tube};
 /// Most points of one sweep (each is a full analysis with derivatives).
 pub const MAX_STEPS: usize = 10_000;
 
+/// The range of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Span {
+    /// From the first to the second factor of the parameter's [`swept_value`].
+    Factors(f64, f64),
+    /// From the first to the second value of the parameter (SI: m, or rad for angles and
+    /// rotations; a node coordinate measured from the inlet clamp, as [`swept_value`]): also for
+    /// a parameter whose nominal value is 0 (an arc's roll, a node's rotation).
+    Values(f64, f64),
+}
+
+impl Span {
+    fn ends(&self) -> (f64, f64) {
+        match *self {
+            Span::Factors(from, to) | Span::Values(from, to) => (from, to),
+        }
+    }
+}
+
 /// One point of a sweep (SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SweepPoint {
-    /// The parameter value as a factor of its nominal value.
-    pub factor: f64,
+    /// The parameter value as a factor of its swept value (none where that is 0).
+    pub factor: Option<f64>,
     /// The parameter value (m or rad).
     pub value: f64,
     /// Drive frequency (rad/s).
@@ -34,8 +53,8 @@ pub struct SweepPoint {
 /// A point of a sweep whose analysis failed (the others are still swept).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepFailure {
-    /// The parameter value as a factor of its nominal value.
-    pub factor: f64,
+    /// The parameter value as a factor of its swept value (none where that is 0).
+    pub factor: Option<f64>,
     /// The parameter value (m or rad).
     pub value: f64,
     /// Why the analysis failed there.
@@ -45,62 +64,96 @@ pub struct SweepFailure {
 /// A sweep: the points analysed, and those whose analysis failed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
-    /// The analysed points, in the order of the factors.
+    /// The analysed points, in the order of the values.
     pub points: Vec<SweepPoint>,
     /// The points whose analysis failed.
     pub failures: Vec<SweepFailure>,
+}
+
+/// ` (factor F)` for a message, or nothing.
+fn factor_note(factor: Option<f64>) -> String {
+    factor.map_or_else(String::new, |f| format!(" (factor {})", shown(f)))
 }
 
 /// Why a sweep could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
     /// The analysis failed at every point (the first failure).
-    #[error("at {parameter} = {} (factor {}), as at every other point: {cause}", shown(*.value), shown(*.factor))]
+    #[error("at {parameter} = {}{}, as at every other point: {cause}", shown(*.value), factor_note(*.factor))]
     Analysis {
         /// Parameter name.
         parameter: String,
         /// Its value there.
         value: f64,
         /// The factor.
-        factor: f64,
+        factor: Option<f64>,
         /// The failure.
         cause: AnalysisError,
     },
     /// The parameter's nominal value is zero (a node coordinate: level with the inlet clamp,
-    /// within 1e-9 of the tube's size), so factors of it are meaningless.
+    /// within 1e-9 of the tube's size), so factors of it are meaningless ([`Span::Values`]
+    /// sweeps it).
     #[error("{0}: its nominal value is 0{1}, so it cannot be swept by factors of it")]
     ZeroNominal(String, &'static str),
+    /// The parameter has no one value to sweep.
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
     #[error(
-        "at factor {} ({parameter} = {} {unit}) {cause}; from factor 1 the tube stays valid {} factor {}",
-        shown(*.factor), shown(significant(*.value)), if *.edge < 1.0 { "down to" } else { "up to" }, shown(toward_one(*.edge))
+        "at {parameter} = {} {unit}{} {cause}; from its nominal value the tube stays valid {} {} {unit}{}",
+        shown(significant(*.value)), factor_note(*.factor), if *.edge < *.nominal { "down to" } else { "up to" },
+        shown(*.edge), factor_note(*.edge_factor)
     )]
     Invalid {
         /// Parameter name.
         parameter: String,
         /// Its unit (m or rad).
         unit: &'static str,
-        /// The first invalid factor.
-        factor: f64,
-        /// The parameter value there.
+        /// The first invalid value.
         value: f64,
+        /// Its factor (a sweep by factors).
+        factor: Option<f64>,
         /// What the validation said.
-        cause: Invalid,
-        /// The factor between 1 and `factor` nearest `factor` at which the tube is still valid.
+        cause: Box<Invalid>,
+        /// The swept value at the nominal tube.
+        nominal: f64,
+        /// The value between the nominal one and `value` nearest `value` at which the tube is
+        /// still valid, to 6 significant digits rounded toward the nominal (valid itself).
         edge: f64,
+        /// Its factor (a sweep by factors).
+        edge_factor: Option<f64>,
     },
     /// Fewer than 3 or more than [`MAX_STEPS`] points, or an empty or non-finite range.
     #[error(
-        "a sweep needs 3 ..= {MAX_STEPS} steps and finite factors with from < to (got {steps} steps from {} to {})",
+        "a sweep needs 3 ..= {MAX_STEPS} steps and finite ends with from < to (got {steps} steps from {} to {})",
         shown(*.from), shown(*.to)
     )]
     BadRange {
-        /// Requested first factor.
+        /// Requested first end.
         from: f64,
-        /// Requested last factor.
+        /// Requested last end.
         to: f64,
         /// Requested number of points.
         steps: usize,
+    },
+    /// Neighbouring points that are one value: steps below the rounding of the parameter.
+    #[error(
+        "{steps} steps from {} to {} put neighbouring points on one value of {parameter} ({} {unit}): the steps are below its rounding",
+        shown(*.from), shown(*.to), shown(*.value)
+    )]
+    Unresolved {
+        /// Parameter name.
+        parameter: String,
+        /// Its unit.
+        unit: &'static str,
+        /// Requested first end.
+        from: f64,
+        /// Requested last end.
+        to: f64,
+        /// Requested number of points.
+        steps: usize,
+        /// The value two neighbours share.
+        value: f64,
     },
 }
 
@@ -109,12 +162,21 @@ fn significant(x: f64) -> f64 {
     format!("{x:.5e}").parse().unwrap_or(x)
 }
 
-/// A factor at the edge of the valid range to 6 significant digits, rounded toward 1 (the
-/// valid side), so that the factor a message names is valid itself.
-fn toward_one(edge: f64) -> f64 {
+/// `edge` to 6 significant digits, rounded toward `inside` (the valid side), so that the value
+/// a message names is valid itself.
+fn toward(edge: f64, inside: f64) -> f64 {
+    if edge == 0.0 || !edge.is_finite() {
+        return edge;
+    }
     let scale = 10f64.powi(5 - edge.abs().log10().floor() as i32);
-    let round = if edge < 1.0 { f64::ceil } else { f64::floor };
-    round(edge * scale) / scale
+    let round = if edge < inside { f64::ceil } else { f64::floor };
+    let rounded = round(edge * scale) / scale;
+    // Rounding may not cross the valid side's value itself.
+    if (rounded - inside) * (edge - inside) < 0.0 {
+        inside
+    } else {
+        rounded
+    }
 }
 
 /// The value a sweep scales: the parameter's nominal value, except for a node's offset
@@ -131,32 +193,31 @@ pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
     }
 }
 
-/// The tube with `parameter` at `factor` times its swept value, its values validated.
-fn shaped_values(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
-    let shaped = parameter.shaped_tube(tube, swept_value(tube, parameter) * (factor - 1.0));
+/// The tube with `parameter` changed by `change` (SI) from its nominal value, its values
+/// validated.
+fn shaped_values(tube: &Tube<f64>, parameter: &Parameter, change: f64) -> Result<Tube<f64>, Invalid> {
+    let shaped = parameter.shaped_tube(tube, change);
     shaped.validate()?;
     Ok(shaped)
 }
 
-/// The tube with `parameter` at `factor` times its swept value, validated with its mesh (no
-/// element collapsed by a node offset): a sweep's end. (A point inside the range where a node
-/// passes its neighbour is left to the analysis, which refuses it: one failed point.)
-pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> Result<Tube<f64>, Invalid> {
-    let shaped = shaped_values(tube, parameter, factor)?;
+/// The tube with `parameter` changed by `change` (SI) from its nominal value, validated with
+/// its mesh (no element collapsed by a node offset): a sweep's end. (A point inside the range
+/// where a node passes its neighbour is left to the analysis, which refuses it: one failed
+/// point.)
+pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, change: f64) -> Result<Tube<f64>, Invalid> {
+    let shaped = shaped_values(tube, parameter, change)?;
     shaped.validate_mesh(&shaped.path.mesh())?;
     Ok(shaped)
 }
 
-/// The factor between 1 (the nominal tube, assumed valid) and `factor` nearest `factor` at which
-/// the shaped tube is still valid (bisection to rounding; `factor` itself if it is valid). The
-/// validity of one dimension is an interval around its nominal value (sizes positive, walls
-/// thinner than the tube, arcs up to 360 degrees), so this is the edge of the valid range.
-pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
-    let valid = |f: f64| shaped_at(tube, parameter, f).is_ok();
-    if valid(factor) {
-        return factor;
+/// The point between `inside` (valid) and `target` nearest `target` at which `valid` holds
+/// (bisection to rounding; `target` itself if it is valid).
+fn edge_between(valid: impl Fn(f64) -> bool, inside: f64, target: f64) -> f64 {
+    if valid(target) {
+        return target;
     }
-    let (mut good, mut bad) = (1.0, factor);
+    let (mut good, mut bad) = (inside, target);
     for _ in 0..200 {
         let mid = 0.5 * (good + bad);
         if mid == good || mid == bad {
@@ -171,22 +232,39 @@ pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
     good
 }
 
-/// Sweep `parameter` over `steps` values from `from` to `to` times its [`swept_value`], `progress`
-/// told after each point. Every point is validated before the first analysis; an invalid one is
-/// refused with the valid edge named. A point whose analysis fails is reported among the
-/// failures and the others are swept (an error only if every point fails); the difference
-/// slopes are taken where both neighbours were analysed.
+/// The factor between 1 (the nominal tube, assumed valid) and `factor` nearest `factor` at which
+/// the shaped tube is still valid (bisection to rounding; `factor` itself if it is valid). The
+/// validity of one dimension is an interval around its nominal value (sizes positive, walls
+/// thinner than the tube, arcs up to 360 degrees), so this is the edge of the valid range.
+pub fn valid_edge(tube: &Tube<f64>, parameter: &Parameter, factor: f64) -> f64 {
+    let nominal = swept_value(tube, parameter);
+    edge_between(|f| shaped_at(tube, parameter, nominal * (f - 1.0)).is_ok(), 1.0, factor)
+}
+
+/// The value of `parameter` ([`swept_value`]) between its nominal one and `value` nearest
+/// `value` at which the tube is still valid, as [`valid_edge`] for factors.
+pub fn valid_value_edge(tube: &Tube<f64>, parameter: &Parameter, value: f64) -> f64 {
+    let nominal = swept_value(tube, parameter);
+    edge_between(|v| shaped_at(tube, parameter, v - nominal).is_ok(), nominal, value)
+}
+
+/// Sweep `parameter` over `steps` points of `span`, `progress` told after each point. Every
+/// point is validated before the first analysis; an invalid one is refused with the valid edge
+/// named. A point whose analysis fails is reported among the failures and the others are swept
+/// (an error only if every point fails); the difference slopes are taken where both neighbours
+/// were analysed.
 pub fn sweep(
     tube: &Tube<f64>,
     parameter: &Parameter,
-    from: f64,
-    to: f64,
+    span: Span,
     steps: usize,
     progress: crate::Progress<'_>,
 ) -> Result<Sweep, SweepError> {
+    let (from, to) = span.ends();
     if !(3..=MAX_STEPS).contains(&steps) || !from.is_finite() || !to.is_finite() || from >= to {
         return Err(SweepError::BadRange { from, to, steps });
     }
+    parameter.single_value(tube)?;
     let nominal = swept_value(tube, parameter);
     // A node coordinate the path puts level with the inlet may come out as rounding: as zero as
     // an exact 0 for a sweep by factors.
@@ -194,36 +272,63 @@ pub fn sweep(
         Parameter::NodePosition { .. } => 1e-9 * tube.path.mesh().size(),
         _ => 0.0,
     };
-    if nominal.abs() <= rounding {
+    let zero = nominal.abs() <= rounding;
+    if zero && matches!(span, Span::Factors(..)) {
         let why = match parameter {
             Parameter::NodePosition { .. } => " (to rounding; a node coordinate is measured from the inlet clamp)",
             _ => "",
         };
         return Err(SweepError::ZeroNominal(parameter.name(), why));
     }
-    let factors: Vec<f64> = (0..steps).map(|k| from + (to - from) * k as f64 / (steps - 1) as f64).collect();
-    let shaped = factors
+    // Each point: its factor (if any), its value and its change from the nominal value.
+    let grid: Vec<(Option<f64>, f64, f64)> = (0..steps)
+        .map(|k| {
+            let t = from + (to - from) * k as f64 / (steps - 1) as f64;
+            match span {
+                Span::Factors(..) => (Some(t), nominal * t, nominal * (t - 1.0)),
+                Span::Values(..) => ((!zero).then(|| t / nominal), t, t - nominal),
+            }
+        })
+        .collect();
+    if let Some(pair) = grid.windows(2).find(|pair| pair[0].1 == pair[1].1) {
+        let (parameter, unit, value) = (parameter.name(), parameter.unit(), pair[0].1);
+        return Err(SweepError::Unresolved { parameter, unit, from, to, steps, value });
+    }
+    let shaped = grid
         .iter()
         .enumerate()
-        .map(|(k, &factor)| {
+        .map(|(k, &(factor, value, change))| {
             let end = k == 0 || k + 1 == steps;
-            let shaped = if end { shaped_at(tube, parameter, factor) } else { shaped_values(tube, parameter, factor) };
-            shaped.map_err(|cause| SweepError::Invalid {
-                parameter: parameter.name(),
-                unit: parameter.unit(),
-                factor,
-                value: nominal * factor,
-                cause,
-                edge: valid_edge(tube, parameter, factor),
+            let shaped = if end { shaped_at(tube, parameter, change) } else { shaped_values(tube, parameter, change) };
+            shaped.map_err(|cause| {
+                let (edge, edge_factor) = match factor {
+                    Some(f) if matches!(span, Span::Factors(..)) => {
+                        let edge = valid_edge(tube, parameter, f);
+                        (toward(nominal * edge, nominal), Some(toward(edge, 1.0)))
+                    }
+                    _ => {
+                        let edge = toward(valid_value_edge(tube, parameter, value), nominal);
+                        (edge, (!zero).then(|| edge / nominal))
+                    }
+                };
+                SweepError::Invalid {
+                    parameter: parameter.name(),
+                    unit: parameter.unit(),
+                    value,
+                    factor,
+                    cause: Box::new(cause),
+                    nominal,
+                    edge,
+                    edge_factor,
+                }
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
     let options = Options { mode_count: tube.drive_mode };
-    let mut grid: Vec<Result<SweepPoint, SweepFailure>> = Vec::with_capacity(steps);
-    for (done, (&factor, shaped)) in factors.iter().zip(shaped).enumerate() {
-        let (value, delta) = (nominal * factor, nominal * (factor - 1.0));
+    let mut points: Vec<Result<SweepPoint, SweepFailure>> = Vec::with_capacity(steps);
+    for (done, (&(factor, value, change), shaped)) in grid.iter().zip(shaped).enumerate() {
         let point =
-            analyze_with_state(&shaped, parameter.shaped_mesh(tube, delta), &options).and_then(|(analysis, state)| {
+            analyze_with_state(&shaped, parameter.shaped_mesh(tube, change), &options).and_then(|(analysis, state)| {
                 let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum())?;
                 // The production (adjoint) form, whose sensors' fields take the closure from the
                 // balance on long chains (the forward form's z rates lose 1e-4 at 1024 elements).
@@ -241,19 +346,19 @@ pub fn sweep(
                     d_z_difference: None,
                 })
             });
-        grid.push(point.map_err(|cause| SweepFailure { factor, value, cause }));
+        points.push(point.map_err(|cause| SweepFailure { factor, value, cause }));
         progress(done + 1);
     }
     for k in 1..steps - 1 {
-        if let (Ok(before), Ok(after)) = (&grid[k - 1], &grid[k + 1]) {
+        if let (Ok(before), Ok(after)) = (&points[k - 1], &points[k + 1]) {
             let span = after.value - before.value;
             let slopes = ((after.omega - before.omega) / span, (after.z - before.z) / span);
-            if let Ok(point) = &mut grid[k] {
+            if let Ok(point) = &mut points[k] {
                 (point.d_omega_difference, point.d_z_difference) = (Some(slopes.0), Some(slopes.1));
             }
         }
     }
-    let (points, failures): (Vec<_>, Vec<_>) = grid.into_iter().partition(Result::is_ok);
+    let (points, failures): (Vec<_>, Vec<_>) = points.into_iter().partition(Result::is_ok);
     let points: Vec<SweepPoint> = points.into_iter().flatten().collect();
     let mut failures = failures.into_iter().filter_map(Result::err);
     if points.is_empty() {

@@ -224,22 +224,36 @@ pub fn gradcheck(
     }
 }
 
-/// The sweep's default range, clipped to where the tube is valid.
+/// The sweep's default range of factors, taken in short of the edge where the tube is valid.
 const DEFAULT_FACTORS: (f64, f64) = (0.9, 1.1);
 
+/// How far toward the edge of the valid range a clipped default end goes: the edge itself is
+/// a degenerate tube (a wall of no thickness, an element turned by 180 degrees).
+const DEFAULT_EDGE_SHARE: f64 = 0.9;
+
+/// The range of `coriolis sweep` on the command line.
+pub struct SweepRange {
+    /// `--from`.
+    pub from: Option<f64>,
+    /// `--to`.
+    pub to: Option<f64>,
+    /// `--absolute`: the ends are values, not factors.
+    pub absolute: bool,
+    /// `--steps`.
+    pub steps: u32,
+}
+
 /// `coriolis sweep`: one parameter over a range (Figure 2), as a table, JSON, CSV or SVG.
-#[allow(clippy::too_many_arguments)]
 pub fn sweep(
     file: &Path,
     param: &str,
-    from: Option<f64>,
-    to: Option<f64>,
-    steps: u32,
+    range: &SweepRange,
     csv: Option<&Path>,
     svg_file: Option<&Path>,
     json: bool,
     quiet: bool,
 ) -> anyhow::Result<ExitCode> {
+    use coriolis::sensitivity::sweep::{self as sweeping, Span, SweepError};
     let csv_out = csv.map(|path| Output { flag: "--csv", path });
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     let outputs: Vec<Output> = csv_out.into_iter().chain(svg_out).collect();
@@ -248,52 +262,77 @@ pub fn sweep(
     let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
         .with_context(|| BadArgument(format!("{}: --param", file.display())))?;
     warn_design(file, &tube);
-    // A default end is moved in to the edge of the valid range; a given one is kept.
-    let end = |given: Option<f64>, default: f64, flag: &str| {
-        given.unwrap_or_else(|| {
-            let edge = coriolis::sensitivity::sweep::valid_edge(&tube, &parameter, default);
-            if edge != default {
+    let span = if range.absolute {
+        let (Some(from), Some(to)) = (range.from, range.to) else {
+            let why = format!(
+                "--absolute needs --from and --to, the values of {} ({}) at the ends",
+                parameter.name(),
+                parameter.unit()
+            );
+            return Err(anyhow::anyhow!(why).context(BadArgument(format!("{}: sweep", file.display()))));
+        };
+        Span::Values(from, to)
+    } else {
+        // A default end that would make the tube invalid is taken in short of the edge of the
+        // valid range; a given one is kept.
+        let end = |given: Option<f64>, default: f64, flag: &str| {
+            given.unwrap_or_else(|| {
+                let edge = sweeping::valid_edge(&tube, &parameter, default);
+                if edge == default {
+                    return default;
+                }
+                // To 4 decimals, toward 1 (the valid side).
+                let share = 1e4 * DEFAULT_EDGE_SHARE * (edge - 1.0);
+                let end = 1.0 + if edge < 1.0 { share.ceil() } else { share.floor() } / 1e4;
                 note(&format!(
-                    "note: the default {flag} {default} would make the tube invalid; the sweep of {} ends at factor \
-                     {}, the edge of the valid range",
+                    "note: the default {flag} {default} would make the tube invalid (the valid range ends at factor \
+                     {edge:.6}); the sweep of {} ends at factor {end}, {:.0} % of the way there",
                     parameter.name(),
-                    shown(edge)
+                    100.0 * DEFAULT_EDGE_SHARE
                 ));
-            }
-            edge
-        })
+                end
+            })
+        };
+        Span::Factors(end(range.from, DEFAULT_FACTORS.0, "--from"), end(range.to, DEFAULT_FACTORS.1, "--to"))
     };
     let default = |given: Option<f64>| if given.is_some() { "" } else { " (default)" };
-    let (from_note, to_note) = (default(from), default(to));
-    let (from, to) = (end(from, DEFAULT_FACTORS.0, "--from"), end(to, DEFAULT_FACTORS.1, "--to"));
+    let (from_note, to_note) = (default(range.from), default(range.to));
+    let absolute = if range.absolute { " --absolute" } else { "" };
     let failed = || {
+        let (from, to) = match span {
+            Span::Factors(from, to) | Span::Values(from, to) => (from, to),
+        };
         format!(
-            "{}: sweep --param {} --from {}{from_note} --to {}{to_note}",
+            "{}: sweep --param {}{absolute} --from {}{from_note} --to {}{to_note}",
             file.display(),
             parameter.name(),
             shown(from),
             shown(to)
         )
     };
-    let bar = output::progress_bar(steps as usize, "sweep", quiet);
-    use coriolis::sensitivity::sweep::SweepError;
-    let swept = match coriolis::sensitivity::sweep::sweep(&tube, &parameter, from, to, steps as usize, &mut |done| {
-        bar.set_position(done as u64)
-    }) {
-        Ok(swept) => swept,
-        // An analysis that fails is the tube's; a range, a factor or a parameter that cannot be
-        // swept is the arguments' (exit status 2).
-        Err(e @ SweepError::Analysis { .. }) => return Err(anyhow::Error::new(e).context(failed())),
-        Err(e) => return Err(anyhow::Error::new(e).context(BadArgument(failed()))),
-    };
+    let bar = output::progress_bar(range.steps as usize, "sweep", quiet);
+    let swept =
+        match sweeping::sweep(&tube, &parameter, span, range.steps as usize, &mut |done| bar.set_position(done as u64))
+        {
+            Ok(swept) => swept,
+            // An analysis that fails is the tube's; a range, a factor or a parameter that cannot be
+            // swept is the arguments' (exit status 2).
+            Err(e @ SweepError::Analysis { .. }) => return Err(anyhow::Error::new(e).context(failed())),
+            Err(e @ SweepError::ZeroNominal(..)) => {
+                let hint = format!("; sweep its values with --absolute --from A --to B (in {})", parameter.unit());
+                return Err(anyhow::anyhow!("{e}{hint}").context(BadArgument(failed())));
+            }
+            Err(e) => return Err(anyhow::Error::new(e).context(BadArgument(failed()))),
+        };
     bar.finish_and_clear();
+    let factor = |f: Option<f64>| f.map_or_else(String::new, |f| format!(" (factor {})", factor_shown(f)));
     for f in &swept.failures {
         note(&format!(
-            "warning: {}: {} = {} (factor {}) could not be analysed, the sweep goes on without it: {}",
+            "warning: {}: {} = {}{} could not be analysed, the sweep goes on without it: {}",
             file.display(),
             parameter.name(),
             shown(f.value),
-            factor_shown(f.factor),
+            factor(f.factor),
             f.cause
         ));
     }
@@ -303,16 +342,17 @@ pub fn sweep(
     let kind = |w: &str| w.split(|c: char| c.is_ascii_digit()).next().unwrap_or("").to_string();
     let nominal: Vec<String> =
         coriolis::design::criteria::design_warnings(&tube, tube.fluid.mass_flow).iter().map(|w| kind(w)).collect();
+    let swept_value = sweeping::swept_value(&tube, &parameter);
     for p in &swept.points {
-        let Ok(shaped) = coriolis::sensitivity::sweep::shaped_at(&tube, &parameter, p.factor) else { continue };
+        let Ok(shaped) = sweeping::shaped_at(&tube, &parameter, p.value - swept_value) else { continue };
         for warning in coriolis::design::criteria::design_warnings(&shaped, tube.fluid.mass_flow) {
             if !nominal.contains(&kind(&warning)) {
                 note(&format!(
-                    "warning: {}: at {} = {} (factor {}): {warning}",
+                    "warning: {}: at {} = {}{}: {warning}",
                     file.display(),
                     parameter.name(),
                     shown(p.value),
-                    factor_shown(p.factor)
+                    factor(p.factor)
                 ));
             }
         }
@@ -322,7 +362,7 @@ pub fn sweep(
         .iter()
         .map(|out| match out.flag {
             "--csv" => Ok(report::sweep_csv(&parameter, &swept)),
-            _ => svg::draw_sweep(&parameter, &swept.points),
+            _ => svg::draw_sweep(&parameter, &swept),
         })
         .collect::<anyhow::Result<Vec<_>>>()
         .with_context(failed)?;

@@ -115,14 +115,22 @@ enum Command {
         #[arg(long, value_name = "NAME")]
         param: String,
         /// First value, as a factor of the nominal value (of a node coordinate: its distance
-        /// from the inlet clamp along that axis) [default: 0.9, or the edge of the valid range if
-        /// that is nearer, e.g. where an outer diameter meets the inner one]. A given factor is
-        /// never changed: one that makes the tube invalid is refused.
+        /// from the inlet clamp along that axis), or with --absolute the value itself
+        /// [default: 0.9; where that makes the tube invalid, 90 % of the way to the edge of the
+        /// valid range, e.g. where an outer diameter meets the inner one]. A given end is never
+        /// changed: one that makes the tube invalid is refused.
         #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
         from: Option<f64>,
-        /// Last value, as a factor of the nominal value [default: 1.1, or the edge of the valid range].
+        /// Last value, as a factor of the nominal value or with --absolute the value itself
+        /// [default: 1.1, or 90 % of the way to the edge of the valid range].
         #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
         to: Option<f64>,
+        /// --from and --to are values of the parameter, not factors: SI, m, or rad for angles
+        /// and rotations (tube files give angles in degrees); a node coordinate is measured from
+        /// the inlet clamp. Needed for a parameter whose nominal value is 0 (an arc's roll, a
+        /// node's rotation, a node level with the inlet).
+        #[arg(long, requires_all = ["from", "to"])]
+        absolute: bool,
         /// Number of values (3 to 10000).
         #[arg(long, value_name = "N", default_value_t = 9,
               value_parser = clap::value_parser!(u32).range(3..=coriolis::sensitivity::sweep::MAX_STEPS as i64))]
@@ -228,8 +236,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Gradcheck { tube, params, criteria, csv, json, quiet } => {
             gradcheck(&tube, &params, &criteria, csv.as_deref(), json, quiet)
         }
-        Command::Sweep { tube, param, from, to, steps, csv, svg, json, quiet } => {
-            sweep(&tube, &param, from, to, steps, csv.as_deref(), svg.as_deref(), json, quiet)
+        Command::Sweep { tube, param, from, to, absolute, steps, csv, svg, json, quiet } => {
+            let range = commands::SweepRange { from, to, absolute, steps };
+            sweep(&tube, &param, &range, csv.as_deref(), svg.as_deref(), json, quiet)
         }
         Command::Optimize { problem, output, write_infeasible, quiet, json, method, compare, svg } => {
             let methods = if compare { vec![MethodArg::Slsqp, MethodArg::Cobyla] } else { vec![method] };

@@ -1,7 +1,7 @@
 //! SVG drawing of a tube: plan and side views, clamps, sensors, and the drive mode shape.
 
 use coriolis::report::tidy;
-use coriolis::sensitivity::sweep::SweepPoint;
+use coriolis::sensitivity::sweep::{Sweep, SweepPoint};
 use coriolis::sensitivity::Parameter;
 use coriolis::{Analysis, Tube};
 use nalgebra::Vector3;
@@ -161,10 +161,29 @@ fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
+/// The analysed points of a sweep in runs between its failed points (a line is not drawn
+/// across a point that has no value).
+fn runs(sweep: &Sweep) -> Vec<&[SweepPoint]> {
+    let points = &sweep.points;
+    let mut runs = Vec::new();
+    let mut start = 0;
+    for k in 1..=points.len() {
+        let broken = k == points.len()
+            || sweep.failures.iter().any(|f| (points[k - 1].value..points[k].value).contains(&f.value));
+        if broken {
+            runs.push(&points[start..k]);
+            start = k;
+        }
+    }
+    runs
+}
+
 /// The paper's Figure 2 for one parameter: value panels of omega and z, and derivative panels
-/// with the hand-derived derivative as a line and the central-difference slopes as crosses; SVG
-/// text.
-pub fn draw_sweep(parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Result<String> {
+/// with the hand-derived derivative as a line (broken at a failed point) and the
+/// central-difference slopes as crosses; SVG text.
+pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String> {
+    let points = &sweep.points;
+    let runs = runs(sweep);
     render((1100, 820), |root| {
         let root = root.titled(&format!("Sweep of {} ({})", parameter.name(), parameter.unit()), ("sans-serif", 22))?;
         let panels = root.split_evenly((2, 2));
@@ -189,7 +208,9 @@ pub fn draw_sweep(parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Resul
                 .y_label_area_size(80)
                 .build_cartesian_2d(x_range.clone(), range(points.iter().map(pick)))?;
             chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).y_label_formatter(&tick).draw()?;
-            chart.draw_series(LineSeries::new(points.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
+            for run in &runs {
+                chart.draw_series(LineSeries::new(run.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
+            }
             chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
 
             let all = points.iter().map(rate).chain(points.iter().filter_map(slope));
@@ -205,10 +226,14 @@ pub fn draw_sweep(parameter: &Parameter, points: &[SweepPoint]) -> anyhow::Resul
                 .y_desc(rate_label.as_str())
                 .y_label_formatter(&tick)
                 .draw()?;
-            chart
-                .draw_series(LineSeries::new(points.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?
-                .label("hand-derived")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+            for (k, run) in runs.iter().enumerate() {
+                let line =
+                    chart.draw_series(LineSeries::new(run.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?;
+                if k == 0 {
+                    line.label("hand-derived")
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+                }
+            }
             chart
                 .draw_series(
                     points.iter().filter_map(|p| slope(p).map(|s| Cross::new((p.value, s), 6, RED.stroke_width(2)))),
@@ -271,4 +296,36 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::runs;
+    use coriolis::sensitivity::sweep::{Sweep, SweepFailure, SweepPoint};
+
+    /// The line of a sweep breaks at a failed point (it was drawn straight through it) and
+    /// nowhere else.
+    #[test]
+    fn a_sweep_line_breaks_at_a_failed_point() {
+        let point = |value: f64| SweepPoint {
+            factor: Some(value),
+            value,
+            omega: 1.0,
+            d_omega: 0.0,
+            d_omega_difference: None,
+            z: 1.0,
+            d_z: 0.0,
+            d_z_difference: None,
+        };
+        let failed = |value: f64| SweepFailure {
+            factor: Some(value),
+            value,
+            cause: coriolis::AnalysisError::RepeatedDriveFrequency,
+        };
+        let sweep = Sweep { points: [1.0, 2.0, 4.0, 5.0].map(point).to_vec(), failures: vec![failed(3.0)] };
+        let lengths: Vec<usize> = runs(&sweep).iter().map(|r| r.len()).collect();
+        assert_eq!(lengths, [2, 2]);
+        let ends = Sweep { points: [2.0, 3.0].map(point).to_vec(), failures: vec![failed(1.0), failed(4.0)] };
+        assert_eq!(runs(&ends).iter().map(|r| r.len()).collect::<Vec<_>>(), [2]);
+    }
 }
