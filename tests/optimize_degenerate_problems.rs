@@ -143,6 +143,24 @@ fn a_start_that_cannot_run_does_not_stop_the_others() {
     assert!(rows[1]["error"].as_str().is_some_and(|e| e.contains("repeated")), "{}", rows[1]);
     assert_eq!(report["start"].as_str(), Some(TUBE));
 
+    // With the broken start first, the `start` bounds are its values, and the table's z is
+    // relative to the best start's: both said.
+    std::fs::write(
+        &problem,
+        format!(
+            "starts = [{:?}, {TUBE:?}]\nconstraints = [\"length <= 2 * start\"]\n{body}",
+            straight.display().to_string()
+        ),
+    )
+    .expect("write");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+        .args(["optimize", problem.to_str().expect("utf-8"), "--quiet"])
+        .output()
+        .expect("coriolis runs");
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stderr.contains("length <= 2 * start take the first start's values"), "{stderr}");
+    assert!(stdout.contains("z relative to") && stdout.contains("(the first start could not run)"), "{stdout}");
+
     let (ok, _, stderr) = run(&format!("{:?}", straight.display().to_string()));
     assert!(!ok && stderr.contains("straight.toml") && stderr.contains("repeated"), "{stderr}");
     assert!(stderr.contains("--method cobyla"), "COBYLA needs no derivatives: {stderr}");

@@ -152,10 +152,14 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
     let start = &problem.starts[r.start];
     let mut out = String::new();
     if problem.starts.len() > 1 {
-        let reference = runs.results.iter().find(|s| s.start == 0).map_or(r.initial.z, |s| s.initial.z);
+        // z relative to the first start's, or where that could not run to the best one's.
+        let (reference, of) = match runs.results.iter().find(|s| s.start == 0) {
+            Some(first) => (first.initial.z, "the first start's".to_string()),
+            None => (r.initial.z, format!("{}'s (the first start could not run)", start.tube_file.display())),
+        };
         let _ = writeln!(
             out,
-            "{} starts ({}), z relative to the first start's:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
+            "{} starts ({}), z relative to {of}:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
             problem.starts.len(),
             r.method.name(),
             "start",

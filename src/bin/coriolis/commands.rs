@@ -451,6 +451,17 @@ pub fn optimize(
             note(&format!("warning: {}: {} could not run from {start}: {why}", file.display(), r.method.name()));
         }
     }
+    // Bounds written as `start` are the first start's values, whichever starts run.
+    let relative: Vec<&str> =
+        problem.constraints.iter().filter(|c| c.label.contains("start")).map(|c| c.label.as_str()).collect();
+    if !relative.is_empty() && runs.iter().any(|r| r.failed.iter().any(|(k, _)| *k == 0)) {
+        note(&format!(
+            "warning: {}: {} take the first start's values ({}), which could not run: check them against the other starts",
+            file.display(),
+            relative.join(", "),
+            problem.starts[0].tube_file.display()
+        ));
+    }
     let value = report::optimize_runs_json(&problem, &runs);
     let json_text = finite_json(&value).with_context(failed)?;
     let (_, best) = bests[0];
