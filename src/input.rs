@@ -432,7 +432,8 @@ pub fn load_tube(path: &FsPath) -> Result<Tube<f64>, InputError> {
 /// A tube file that [`parse_tube`] reads back to the same tube (full precision, SI units,
 /// angles in degrees; every segment states its diameters).
 pub fn tube_file_text(tube: &Tube<f64>) -> String {
-    let v = |x: &Vector3<f64>| format!("[{:?}, {:?}, {:?}]", x[0], x[1], x[2]);
+    // `+ 0.0`: a component of -0 is written 0.
+    let v = |x: &Vector3<f64>| format!("[{:?}, {:?}, {:?}]", x[0] + 0.0, x[1] + 0.0, x[2] + 0.0);
     let (m, f, first) = (&tube.material, &tube.fluid, tube.path.segments[0].section);
     let mut out = format!(
         "[material]\nyoungs_modulus = {:?}\nshear_modulus = {:?}\ndensity = {:?}\n\n\

@@ -246,8 +246,19 @@ fn unphysical_poisson_ratio() {
     // nu = -0.2 is auxetic: accepted, with a warning.
     let text = common::fixture_text().replacen("shear_modulus = 80e9", "shear_modulus = 130e9", 1);
     let tube = parse_tube(&text, "auxetic.toml").expect("nu = -0.2 is accepted");
-    assert!(tube.warnings().iter().any(|w| w.contains("Poisson")), "{:?}", tube.warnings());
+    assert!(tube.warnings().iter().any(|w| w.contains("Poisson") && w.contains("auxetic")), "{:?}", tube.warnings());
     assert!(common::fixture().warnings().is_empty());
+    // An angle that reads as radians is warned of (3.14159 degrees made a nearly straight U).
+    let text = common::fixture_text().replacen("angle = 180.0", "angle = 3.14159", 1);
+    let warnings = parse_tube(&text, "radians.toml").expect("accepted").warnings().join("; ");
+    assert!(
+        warnings.contains("path.segment[1].angle = 3.14159 degrees: is that 180 degrees written in radians"),
+        "{warnings}"
+    );
+    // nu = 0 is no auxetic wall: said as what it is.
+    let text = common::fixture_text().replacen("youngs_modulus = 208e9", "youngs_modulus = 160e9", 1);
+    let warnings = parse_tube(&text, "cork.toml").expect("nu = 0 is accepted").warnings().join("; ");
+    assert!(warnings.contains("Poisson's ratio E / (2 G) - 1 = 0 is 0") && !warnings.contains("auxetic"), "{warnings}");
     // nu a hair above -1 is accepted with a warning that does not round it to the excluded -1.
     let text = common::fixture_text().replacen("youngs_modulus = 208e9", "youngs_modulus = 1e3", 1);
     let tube = parse_tube(&text, "nearly -1.toml").expect("nu = -1 + 6e-9 is accepted");

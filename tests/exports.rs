@@ -107,4 +107,10 @@ fn optimize_svg_shows_the_objective_and_every_compared_method() {
         assert!(svg.contains(title), "no `{title}` in the drawing");
     }
     assert!(!svg.contains("z = "), "the objective is the pressure drop");
+    // The JSON names the objective, and the bound the shortest leg sits on.
+    let out = coriolis(&[&args[..4], &["--json"]].concat());
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(report["slsqp"]["objective"], "minimize pressure_drop", "{report}");
+    assert_eq!(report["slsqp"]["objective_unit"], "Pa");
+    assert_eq!(report["slsqp"]["active_bounds"][0], "segment.0.length (lower)", "{report}");
 }

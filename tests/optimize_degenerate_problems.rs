@@ -165,3 +165,33 @@ fn a_start_that_cannot_run_does_not_stop_the_others() {
     assert!(!ok && stderr.contains("straight.toml") && stderr.contains("repeated"), "{stderr}");
     assert!(stderr.contains("--method cobyla"), "COBYLA needs no derivatives: {stderr}");
 }
+
+/// Constraints that are valid but can hardly be meant are warned of when the problem is read:
+/// one given twice, an angle bound in degrees where problem files take rad, and a bound that
+/// a criterion that is never negative meets on every tube or on none. A sensible problem has none.
+#[test]
+fn constraints_that_can_hardly_be_meant_are_warned_of() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("problem.toml");
+    let write = |constraints: &str| {
+        std::fs::write(
+            &file,
+            format!("tube = {TUBE:?}\nobjective = \"maximize z\"\nconstraints = [{constraints}]\n{LEG_AND_BEND}"),
+        )
+        .expect("write");
+        load_problem(&file).expect("problem").warnings()
+    };
+    let warnings = write(
+        "\"omega >= 150\", \"element_turn <= 15\", \"omega >= 150\", \"length >= -2 * start\", \"pressure_drop <= -1\"",
+    );
+    let all = warnings.join("\n");
+    assert_eq!(warnings.len(), 4, "{all}");
+    assert!(all.contains("`omega >= 150` is the same constraint as `omega >= 150`"), "{all}");
+    assert!(
+        all.contains("`element_turn <= 15`: 15 rad is more than a half turn") && all.contains("0.261799 rad"),
+        "{all}"
+    );
+    assert!(all.contains("`length >= -2 * start` (a bound of -2.74") && all.contains("holds for every tube"), "{all}");
+    assert!(all.contains("`pressure_drop <= -1` (a bound of -1) holds for no tube"), "{all}");
+    assert!(write("\"omega >= 150\", \"element_turn <= 0.26\", \"length <= 2 * start\"").is_empty());
+}

@@ -232,6 +232,30 @@ impl Criterion {
         }
     }
 
+    /// Whether the criterion is never negative on any tube (a frequency, a length, a ratio of
+    /// them, a turn).
+    pub fn nonnegative(&self) -> bool {
+        use Criterion::*;
+        matches!(
+            self,
+            Omega
+                | ModeOmega(_)
+                | SensorAmplitude
+                | SensorBalance
+                | Length
+                | PressureDrop
+                | WallStress
+                | FrequencyRatio
+                | ModeSeparation
+                | Extent(_)
+                | BendRadius
+                | BendRadiusPerDiameter
+                | Clearance
+                | ClearancePerDiameter
+                | ElementTurn
+        )
+    }
+
     /// Whether the criterion reads the sensors' amplitude ratio.
     pub fn reads_sensors(&self) -> bool {
         matches!(self, Criterion::SensorAmplitude | Criterion::SensorBalance)

@@ -144,15 +144,21 @@ impl Start {
                 let mesh_at = |value: f64| v.parameter.shaped_tube(&self.tube, value - nominal).path.mesh();
                 let (low, high) = (mesh_at(v.lower), mesh_at(v.upper));
                 let chord = |m: &crate::geometry::Mesh<f64>, e: usize| m.nodes[e + 1].position - m.nodes[e].position;
-                [node - 1, node].into_iter().find_map(|e| {
-                    let (p, d) = (chord(&low, e), chord(&high, e) - chord(&low, e));
-                    let s = if d.norm_squared() > 0.0 { (-p.dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
-                    let least = (p + d * s).norm();
-                    (least < crate::tube::LIMITS.length.min).then(|| {
-                        let at = v.as_written(v.lower + s * (v.upper - v.lower));
-                        format!("`{}` {} {at:.4e} m (element {e})", v.parameter.name(), v.bounds_kind())
+                // Each of the node's two elements that collapses, where.
+                let met: Vec<String> = [node - 1, node]
+                    .into_iter()
+                    .filter_map(|e| {
+                        let (p, d) = (chord(&low, e), chord(&high, e) - chord(&low, e));
+                        let s =
+                            if d.norm_squared() > 0.0 { (-p.dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+                        let least = (p + d * s).norm();
+                        (least < crate::tube::LIMITS.length.min).then(|| {
+                            let at = v.as_written(v.lower + s * (v.upper - v.lower));
+                            format!("{} {at:.4e} m (element {e})", v.bounds_kind())
+                        })
                     })
-                })
+                    .collect();
+                (!met.is_empty()).then(|| format!("`{}` {}", v.parameter.name(), met.join(" and ")))
             })
             .collect();
         let more = match collapsed.len() {
@@ -692,6 +698,27 @@ fn refused(initial: &Evaluation, x: Vec<f64>, why: String) -> Evaluation {
     bad
 }
 
+/// Which bound of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The lower bound.
+    Lower,
+    /// The upper bound.
+    Upper,
+}
+
+/// The bounds design `e` sits on (within `1e-6` of the bound's span): each variable's index
+/// and side.
+pub fn bounds_reached(start: &Start, e: &Evaluation) -> Vec<(usize, Side)> {
+    let mut out = Vec::new();
+    for (i, v) in start.variables.iter().enumerate() {
+        let near = |bound: f64| (e.x[i] - bound).abs() <= FEASIBILITY_TOLERANCE * (v.upper - v.lower);
+        out.extend(near(v.lower).then_some((i, Side::Lower)));
+        out.extend(near(v.upper).then_some((i, Side::Upper)));
+    }
+    out
+}
+
 /// KKT residual of a design: `min |grad f + sum_i mu_i grad g_i| / max(|grad f|, 1)` over
 /// multipliers `mu_i >= 0` of the active constraints (`g > -1e-6`, and both sides of every
 /// equality) and of the bounds the design sits on (within `1e-6` of the bound's span, the same
@@ -715,14 +742,10 @@ pub fn kkt_residual(start: &Start, e: &Evaluation) -> Option<f64> {
         .filter(|c| c.equality || c.value > -FEASIBILITY_TOLERANCE)
         .map(|c| (0..n).map(|i| c.gradient[i] * span[i]).collect())
         .collect();
-    for (i, v) in start.variables.iter().enumerate() {
-        let unit = |sign: f64| (0..n).map(|k| if k == i { sign } else { 0.0 }).collect::<Vec<f64>>();
-        if (e.x[i] - v.lower).abs() <= FEASIBILITY_TOLERANCE * span[i] {
-            columns.push(unit(-1.0)); // x >= lower, i.e. lower - x <= 0
-        }
-        if (e.x[i] - v.upper).abs() <= FEASIBILITY_TOLERANCE * span[i] {
-            columns.push(unit(1.0));
-        }
+    for (i, side) in bounds_reached(start, e) {
+        // x >= lower is lower - x <= 0.
+        let sign = if side == Side::Lower { -1.0 } else { 1.0 };
+        columns.push((0..n).map(|k| if k == i { sign } else { 0.0 }).collect());
     }
     let g = nalgebra::DVector::from_fn(n, |i, _| e.gradient[i] * span[i]);
     let scale = g.norm().max(1.0);

@@ -387,6 +387,49 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     Ok(Problem { starts, objective, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations })
 }
 
+impl Problem {
+    /// Constraints that are valid but can hardly be meant: one given twice, an angle bounded
+    /// beyond a half turn (which it never reaches: degrees written where problem files take
+    /// rad), a criterion that is never negative bounded so that every tube, or none, meets it.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (i, c) in self.constraints.iter().enumerate() {
+            let same = |d: &Constraint| (d.criterion, d.relation, d.bound) == (c.criterion, c.relation, c.bound);
+            if let Some(first) = self.constraints[..i].iter().find(|d| same(d)) {
+                out.push(format!("`{}` is the same constraint as `{}`", c.label, first.label));
+            }
+            if c.criterion.unit() == "rad" && c.bound.abs() > std::f64::consts::PI {
+                out.push(format!(
+                    "`{}`: {} rad is more than a half turn, which {} never reaches: problem files give angles in \
+                     rad ({} degrees would be {:.6} rad)",
+                    c.label,
+                    shown(c.bound),
+                    c.criterion.name(),
+                    shown(c.bound),
+                    c.bound.to_radians()
+                ));
+            }
+            if c.criterion.nonnegative() {
+                let every = match c.relation {
+                    Relation::AtLeast => c.bound <= 0.0,
+                    Relation::AtMost | Relation::Equal => false,
+                };
+                let none = matches!(c.relation, Relation::AtMost | Relation::Equal) && c.bound < 0.0;
+                if every || none {
+                    let which = if every { "every" } else { "no" };
+                    out.push(format!(
+                        "`{}` (a bound of {}) holds for {which} tube: {} is never negative",
+                        c.label,
+                        shown(c.bound),
+                        c.criterion.name()
+                    ));
+                }
+            }
+        }
+        out
+    }
+}
+
 /// The variables of a problem on one starting tube: patterns expanded, bounds checked.
 fn variables(raw: &[VariableFile], tube: &Tube<f64>, file: &str, start: &str) -> Result<Vec<Variable>, ProblemError> {
     let invalid = |key: &str, message: String| ProblemError::Invalid {

@@ -87,8 +87,9 @@ pub fn text(file: &Path, tube: &Tube<f64>, a: &Analysis, criteria: &Criteria) ->
     };
     let _ = writeln!(
         out,
-        "  {} segments, {} elements, {} nodes, {} DOFs, centreline length {} m, {plane}",
+        "  {} segment{}, {} elements, {} nodes, {} DOFs, centreline length {} m, {plane}",
         tube.path.segments.len(),
+        if tube.path.segments.len() == 1 { "" } else { "s" },
         a.element_lengths.len(),
         a.mesh.nodes.len(),
         a.dofs,

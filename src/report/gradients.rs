@@ -258,5 +258,6 @@ fn relative_rounding(r: &CheckRow) -> f64 {
 
 /// A row's numbers in table order: hand, dual, fd, the fd step and the three disagreements.
 fn numbers(r: &CheckRow) -> [f64; 7] {
-    [r.hand, r.dual, r.fd, r.fd_step, r.rel_hand_dual, r.rel_hand_fd, r.rel_dual_fd]
+    // `+ 0.0`: a rate of -0 prints as 0.
+    [r.hand, r.dual, r.fd, r.fd_step, r.rel_hand_dual, r.rel_hand_fd, r.rel_dual_fd].map(|x| x + 0.0)
 }

@@ -1,7 +1,7 @@
 //! The `optimize` report: initial vs final criteria, active constraints, KKT residual, and the
 //! side-by-side comparison of methods.
 
-use crate::design::optimize::kkt_residual;
+use crate::design::optimize::{bounds_reached, kkt_residual, Side};
 use crate::design::optimize::{Evaluation, MethodRuns, OptimizationResult, FEASIBILITY_TOLERANCE};
 use crate::design::problem::Problem;
 use crate::design::Criterion;
@@ -55,6 +55,16 @@ fn active(e: &Evaluation) -> Vec<String> {
         .collect();
     names.dedup();
     names
+}
+
+/// The variables the final design holds at a bound: `segment.0.length (lower)`.
+fn at_bounds(start: &crate::design::problem::Start, e: &Evaluation) -> Vec<String> {
+    bounds_reached(start, e)
+        .into_iter()
+        .map(|(i, side)| {
+            format!("{} ({})", start.variables[i].parameter.name(), if side == Side::Lower { "lower" } else { "upper" })
+        })
+        .collect()
 }
 
 /// Constraint names for the text report, the members of one constraint (`NAME [member]`) given
@@ -134,7 +144,10 @@ pub fn optimize_json(problem: &Problem, runs: &MethodRuns, r: &OptimizationResul
         "initial": summary(&r.initial),
         "final": summary(&r.last),
         "variables": variables,
+        "objective": format!("{} {}", if problem.objective.maximize { "maximize" } else { "minimize" }, problem.objective.criterion.name()),
+        "objective_unit": problem.objective.criterion.unit(),
         "active_constraints": active(&r.last),
+        "active_bounds": at_bounds(start, &r.last),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
         "warnings": r.warnings.iter().cloned().chain(stalled(r)).collect::<Vec<_>>(),
@@ -254,6 +267,12 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
     let active = grouped(&active(&r.last));
     let _ =
         writeln!(out, "active constraints: {}", if active.is_empty() { "none".to_string() } else { active.join(", ") });
+    let bounds = at_bounds(start, &r.last);
+    let _ = writeln!(
+        out,
+        "variables at a bound: {}",
+        if bounds.is_empty() { "none".to_string() } else { bounds.join(", ") }
+    );
     let feasible = violated(&r.last).is_empty();
     let _ = match kkt_residual(start, &r.last) {
         // Stationarity says nothing of a design that violates a constraint.

@@ -288,8 +288,9 @@ impl Tube<f64> {
                     return Err(Invalid {
                         key: format!("shape.node[{k}].offset"),
                         message: format!(
-                            "element {e} (nodes {e} and {}) is {chord:.3e} m long once the nodes are moved, below \
-                             the smallest length of {} m: the offsets bring its two nodes together",
+                            "with node {}'s offset, element {e} (nodes {e} and {}) is {chord:.3e} m long, below the \
+                             smallest length of {} m: the offsets bring its two nodes together",
+                            shape.index,
                             e + 1,
                             shown(LIMITS.length.min)
                         ),
@@ -312,10 +313,31 @@ impl Tube<f64> {
         let mut out = Vec::new();
         let poisson = self.poisson_ratio();
         if !(poisson > 0.0 && poisson < 0.5) {
+            // (0.5 and above are refused.)
+            let what =
+                if poisson < 0.0 { "negative: an auxetic wall" } else { "0: a wall that does not contract sideways" };
             out.push(format!(
-                "material: Poisson's ratio E / (2 G) - 1 = {poisson} is outside (0, 0.5): auxetic or incompressible \
-                 walls are rare; check shear_modulus"
+                "material: Poisson's ratio E / (2 G) - 1 = {} is {what}, which tube walls rarely are; check shear_modulus",
+                shown(poisson)
             ));
+        }
+        // An arc's angle or roll that reads as a round angle in radians (3.14159 for 180).
+        for (k, segment) in self.path.segments.iter().enumerate() {
+            let SegmentShape::Arc { angle, roll, .. } = segment.shape else { continue };
+            for (key, value) in [("angle", angle), ("roll", roll)] {
+                let written = degrees(value);
+                let round = (1..=12)
+                    .map(|n| n as f64 * std::f64::consts::FRAC_PI_6)
+                    .chain([std::f64::consts::FRAC_PI_4 * 3.0, std::f64::consts::FRAC_PI_4]);
+                if let Some(radians) = round.into_iter().find(|r| ((written.abs() - r) / r).abs() < 1e-3) {
+                    out.push(format!(
+                        "path.segment[{k}].{key} = {} degrees: is that {:.0} degrees written in radians? Tube \
+                         files give angles in degrees",
+                        shown(written),
+                        radians.to_degrees().copysign(written)
+                    ));
+                }
+            }
         }
         // Per node, the angle by which its rotation turns its triad (degrees: its swing's,
         // Path::swung_node_shapes); per element, its arc's turn.

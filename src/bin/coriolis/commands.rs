@@ -331,7 +331,7 @@ pub fn sweep(
             "warning: {}: {} = {}{} could not be analysed, the sweep goes on without it: {}",
             file.display(),
             parameter.name(),
-            shown(f.value),
+            value_shown(f.value),
             factor(f.factor),
             f.cause
         ));
@@ -351,7 +351,7 @@ pub fn sweep(
                     "warning: {}: at {} = {}{}: {warning}",
                     file.display(),
                     parameter.name(),
-                    shown(p.value),
+                    value_shown(p.value),
                     factor(p.factor)
                 ));
             }
@@ -371,6 +371,12 @@ pub fn sweep(
         output::write(out, &contents).with_context(about(file))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A sweep's value to 12 significant digits (`nominal * factor` makes 0.57 read
+/// 0.5700000000000001).
+fn value_shown(value: f64) -> String {
+    shown(format!("{value:.11e}").parse().unwrap_or(value))
 }
 
 /// A sweep's factor to 12 digits (`from + (to - from) k / (steps - 1)` makes 0.4 read
@@ -393,6 +399,9 @@ pub fn optimize(
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
     let outputs: Vec<Output> = tube_out.into_iter().chain(svg_out).collect();
     let problem = coriolis::design::problem::load_problem(file)?;
+    for warning in problem.warnings() {
+        note(&format!("warning: {}: {warning}", file.display()));
+    }
     for start in &problem.starts {
         warn(&start.tube_file, &start.tube);
         for warning in start.box_warning().into_iter().chain(start.collapse_warning()) {
