@@ -72,7 +72,11 @@ impl Range {
         }
         if self.min > 0.0 && value <= 0.0 {
             // A number written below the smallest double (1e-400) is read as 0.
-            let read = if value == 0.0 { " (a number below about 5e-324 reads as 0)" } else { "" };
+            let read = if value == 0.0 {
+                " (a number below about 5e-324 reads as 0, and so does a change lost to the rounding of the value it changes)"
+            } else {
+                ""
+            };
             return fail(format!("must be positive, got {}{read}", shown(value)));
         }
         if value < self.min || value > self.max {
