@@ -27,7 +27,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["analyze", "gradients", "gradcheck", "optimize", "Tube"]
+__all__ = ["analyze", "gradients", "gradcheck", "sweep", "optimize", "Tube"]
 __version__ = _core.__version__
 
 Tube = Union[str, "os.PathLike[str]", Mapping[str, Any]]
@@ -171,6 +171,45 @@ def gradcheck(tube: Tube, params: Union[str, list] = "all", criteria: Union[str,
     """
     kind, text = _source(tube)
     return json.loads(_core.gradcheck(kind, text, _names("params", params), _names("criteria", criteria)))
+
+
+def _end(name: str, value: Any) -> float | None:
+    """A sweep's end (a factor, or a value with ``absolute``) or None for the default."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}: expected a number or None, got {type(value).__name__}")
+    return float(value)
+
+
+def sweep(
+    tube: Tube,
+    param: str,
+    *,
+    from_: float | None = None,
+    to: float | None = None,
+    steps: int = 9,
+    absolute: bool = False,
+) -> dict:
+    """``coriolis sweep TUBE --param PARAM --json``: omega, z and their hand-derived derivatives
+    (with the central-difference slopes between neighbours) over ``steps`` points from ``from_``
+    to ``to``, factors of the nominal value (default 0.9 and 1.1, taken in short of the edge
+    where the tube would be invalid, said in ``notes``) or, with ``absolute``, the parameter's
+    values (SI: m, rad; both ends needed), as for a parameter whose nominal value is 0. The
+    points' columns are also numpy arrays under ``columns`` (``value``, ``omega_rad_s``,
+    ``d_omega``, ``sensitivity_rad_s_per_kg``, ``d_sensitivity``). A point that cannot be
+    analysed is listed under ``failures``; an invalid range raises ValueError.
+    """
+    kind, text = _source(tube)
+    if not isinstance(param, str):
+        raise TypeError(f"param: expected a parameter name, got {type(param).__name__}")
+    raw = _core.sweep(
+        kind, text, param, (_end("from_", from_), _end("to", to)), _count("steps", steps), _flag("absolute", absolute)
+    )
+    result = json.loads(raw)
+    keys = ["value", "omega_rad_s", "d_omega", "sensitivity_rad_s_per_kg", "d_sensitivity"]
+    result["columns"] = {k: np.asarray([p[k] for p in result["points"]], dtype=float) for k in keys}
+    return result
 
 
 def optimize(problem: Union[str, "os.PathLike[str]"], *, method: str = "slsqp", compare: bool = False) -> dict:

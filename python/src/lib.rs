@@ -1,5 +1,5 @@
 //! The Python module `coriolis._core`: the command line's computations ([`coriolis::report`])
-//! behind four functions that take a tube (a file, a TOML text or its JSON form) or a problem
+//! behind five functions that take a tube (a file, a TOML text or its JSON form) or a problem
 //! file and return the JSON text of the matching command; `coriolis/__init__.py` turns it into
 //! dictionaries with numpy arrays. An error is a `ValueError` with the command line's message.
 //! Each computation runs off the Python thread ([`interruptible`]): other Python threads go on
@@ -179,6 +179,39 @@ fn gradcheck(py: Python<'_>, kind: String, source: String, params: String, crite
     })
 }
 
+/// `sweep`: the JSON of `coriolis sweep TUBE --param NAME --json` over `steps` points between
+/// the `ends` (factors, or with `absolute` values; a factor not given at its default, as the
+/// command line takes it), with `notes` for default ends taken in short of the valid range.
+#[pyfunction]
+fn sweep(
+    py: Python<'_>,
+    kind: String,
+    source: String,
+    param: String,
+    ends: (Option<f64>, Option<f64>),
+    steps: usize,
+    absolute: bool,
+) -> PyResult<String> {
+    let (from, to) = ends;
+    use coriolis::sensitivity::sweep::{factors_or_default, sweep, Span};
+    interruptible(py, move |cancel| {
+        let (tube, label) = tube_of(&kind, &source)?;
+        let fail = |e: String| PyValueError::new_err(format!("{label}: sweep: {e}"));
+        let parameter =
+            coriolis::sensitivity::Parameter::parse(param.trim(), &tube).map_err(|e| fail(e.to_string()))?;
+        let (span, clipped) = match (absolute, from, to) {
+            (true, Some(from), Some(to)) => (Span::Values(from, to), Vec::new()),
+            (true, ..) => return Err(fail("absolute needs from_ and to, the values at the ends".to_string())),
+            (false, ..) => factors_or_default(&tube, &parameter, from, to),
+        };
+        let swept = sweep(&tube, &parameter, span, steps, &mut |_| cancel.check()).map_err(|e| fail(e.to_string()))?;
+        let mut value = report::sweep_json(&parameter, &swept);
+        let flag = |first: bool| if first { "from_" } else { "to" };
+        value["notes"] = clipped.iter().map(|end| end.describe(flag(end.first), &parameter)).collect();
+        text_of(&label, &value)
+    })
+}
+
 /// `optimize`: the JSON of `coriolis optimize PROBLEM --json` (`method` `slsqp` or `cobyla`,
 /// or both with `compare`), and the optimized tube file's text (the best start's, of the first
 /// method).
@@ -211,6 +244,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(gradients, m)?)?;
     m.add_function(wrap_pyfunction!(gradcheck, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -248,6 +248,69 @@ pub fn valid_value_edge(tube: &Tube<f64>, parameter: &Parameter, value: f64) -> 
     edge_between(|v| shaped_at(tube, parameter, v - nominal).is_ok(), nominal, value)
 }
 
+/// The default range of a sweep by factors.
+pub const DEFAULT_FACTORS: (f64, f64) = (0.9, 1.1);
+
+/// How far toward the edge of the valid range a default end that would leave it goes: the edge
+/// itself is a degenerate tube (a wall of no thickness, an element turned by 180 degrees).
+pub const DEFAULT_EDGE_SHARE: f64 = 0.9;
+
+/// A default end of a sweep by factors taken in short of the edge of the valid range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClippedEnd {
+    /// The first end (`--from`) or the last.
+    pub first: bool,
+    /// The default factor, which would make the tube invalid.
+    pub default: f64,
+    /// The factor where the valid range ends.
+    pub edge: f64,
+    /// The factor the sweep ends at: [`DEFAULT_EDGE_SHARE`] of the way to the edge, to 4
+    /// decimals toward 1.
+    pub end: f64,
+}
+
+impl ClippedEnd {
+    /// What was done, for a note; `flag` names the end (`--from`, `from_`).
+    pub fn describe(&self, flag: &str, parameter: &Parameter) -> String {
+        format!(
+            "the default {flag} {} would make the tube invalid (the valid range ends at factor {:.6}); the sweep of \
+             {} ends at factor {}, {:.0} % of the way there",
+            self.default,
+            self.edge,
+            parameter.name(),
+            self.end,
+            100.0 * DEFAULT_EDGE_SHARE
+        )
+    }
+}
+
+/// A sweep by factors from `from` to `to`, an end not given at its [`DEFAULT_FACTORS`] value or,
+/// where that would make the tube invalid, in short of the edge ([`ClippedEnd`]); a given end
+/// is kept (and refused by [`sweep`] if it makes the tube invalid).
+pub fn factors_or_default(
+    tube: &Tube<f64>,
+    parameter: &Parameter,
+    from: Option<f64>,
+    to: Option<f64>,
+) -> (Span, Vec<ClippedEnd>) {
+    let mut clipped = Vec::new();
+    let mut end = |given: Option<f64>, default: f64, first: bool| {
+        given.unwrap_or_else(|| {
+            let edge = valid_edge(tube, parameter, default);
+            if edge == default {
+                return default;
+            }
+            // To 4 decimals, toward 1 (the valid side).
+            let share = 1e4 * DEFAULT_EDGE_SHARE * (edge - 1.0);
+            let end = 1.0 + if edge < 1.0 { share.ceil() } else { share.floor() } / 1e4;
+            clipped.push(ClippedEnd { first, default, edge, end });
+            end
+        })
+    };
+    let span = Span::Factors(end(from, DEFAULT_FACTORS.0, true), end(to, DEFAULT_FACTORS.1, false));
+    (span, clipped)
+}
+
 /// Sweep `parameter` over `steps` points of `span`, `progress` told after each point. Every
 /// point is validated before the first analysis; an invalid one is refused with the valid edge
 /// named. A point whose analysis fails is reported among the failures and the others are swept

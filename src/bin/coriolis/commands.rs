@@ -224,13 +224,6 @@ pub fn gradcheck(
     }
 }
 
-/// The sweep's default range of factors, taken in short of the edge where the tube is valid.
-const DEFAULT_FACTORS: (f64, f64) = (0.9, 1.1);
-
-/// How far toward the edge of the valid range a clipped default end goes: the edge itself is
-/// a degenerate tube (a wall of no thickness, an element turned by 180 degrees).
-const DEFAULT_EDGE_SHARE: f64 = 0.9;
-
 /// The range of `coriolis sweep` on the command line.
 pub struct SweepRange {
     /// `--from`.
@@ -273,27 +266,11 @@ pub fn sweep(
         };
         Span::Values(from, to)
     } else {
-        // A default end that would make the tube invalid is taken in short of the edge of the
-        // valid range; a given one is kept.
-        let end = |given: Option<f64>, default: f64, flag: &str| {
-            given.unwrap_or_else(|| {
-                let edge = sweeping::valid_edge(&tube, &parameter, default);
-                if edge == default {
-                    return default;
-                }
-                // To 4 decimals, toward 1 (the valid side).
-                let share = 1e4 * DEFAULT_EDGE_SHARE * (edge - 1.0);
-                let end = 1.0 + if edge < 1.0 { share.ceil() } else { share.floor() } / 1e4;
-                note(&format!(
-                    "note: the default {flag} {default} would make the tube invalid (the valid range ends at factor \
-                     {edge:.6}); the sweep of {} ends at factor {end}, {:.0} % of the way there",
-                    parameter.name(),
-                    100.0 * DEFAULT_EDGE_SHARE
-                ));
-                end
-            })
-        };
-        Span::Factors(end(range.from, DEFAULT_FACTORS.0, "--from"), end(range.to, DEFAULT_FACTORS.1, "--to"))
+        let (span, clipped) = sweeping::factors_or_default(&tube, &parameter, range.from, range.to);
+        for end in clipped {
+            note(&format!("note: {}", end.describe(if end.first { "--from" } else { "--to" }, &parameter)));
+        }
+        span
     };
     let default = |given: Option<f64>| if given.is_some() { "" } else { " (default)" };
     let (from_note, to_note) = (default(range.from), default(range.to));
