@@ -447,7 +447,7 @@ fn the_sweep_command_clips_its_default_range_and_says_so() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let first = json["points"][0]["factor"].as_f64().expect("factor");
     // 90 % of the way to the edge, where the wall is a tenth of its own (the edge is no wall).
-    assert_eq!(first, 0.9364, "{stderr}");
+    assert_eq!(first, 0.93631, "{stderr}");
     // A range the user gives is kept, and refused when it leaves the valid range.
     let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
         .args(["sweep", common::FIXTURE, "--param", "outer_diameter", "--from", "0.5", "--to", "1.1"])

@@ -112,5 +112,6 @@ fn optimize_svg_shows_the_objective_and_every_compared_method() {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(report["slsqp"]["objective"], "minimize pressure_drop", "{report}");
     assert_eq!(report["slsqp"]["objective_unit"], "Pa");
-    assert_eq!(report["slsqp"]["active_bounds"][0], "segment.0.length (lower)", "{report}");
+    assert_eq!(report["slsqp"]["active_bounds"][0], serde_json::json!({"name": "segment.0.length", "side": "lower"}));
+    assert!(report["slsqp"]["reference_start"].as_str().is_some_and(|s| s.ends_with("sultan_hemp_utube.toml")));
 }

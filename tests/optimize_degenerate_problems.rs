@@ -159,7 +159,33 @@ fn a_start_that_cannot_run_does_not_stop_the_others() {
         .expect("coriolis runs");
     let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(stderr.contains("length <= 2 * start take the first start's values"), "{stderr}");
-    assert!(stdout.contains("z relative to") && stdout.contains("(the first start could not run)"), "{stdout}");
+    // The table's z is relative to the first start's, which was analysed when the problem was
+    // read (it claimed so while dividing by the best start's).
+    let ratio = |name: &str| {
+        let row =
+            stdout.lines().find(|l| l.starts_with(name) && l.contains("<- best")).unwrap_or_else(|| panic!("{stdout}"));
+        row.split_whitespace().nth(2).and_then(|r| r.parse::<f64>().ok()).unwrap_or(f64::NAN)
+    };
+    let z_straight = coriolis::analyze(&tube, &coriolis::Options::default()).expect("analysed").sensitivity;
+    let report: serde_json::Value = serde_json::from_slice(
+        &std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .args(["optimize", problem.to_str().expect("utf-8"), "--quiet", "--json"])
+            .output()
+            .expect("coriolis runs")
+            .stdout,
+    )
+    .expect("JSON");
+    let z_best = report["final"]["sensitivity_rad_s_per_kg"].as_f64().expect("z");
+    let shown = ratio(TUBE);
+    assert!((shown - z_best / z_straight).abs() < 1e-3 * shown, "{shown} against {}: {stdout}", z_best / z_straight);
+
+    // A first start that cannot be analysed has no values for `start` bounds: refused, named.
+    let deaf = dir.path().join("deaf.toml");
+    let text = std::fs::read_to_string(TUBE).expect("fixture");
+    std::fs::write(&deaf, text.replacen("[sensors]", "[sensors]\ndirection = [1.0, 0.0, 0.0]", 1)).expect("write");
+    let (ok, _, stderr) = run(&format!("{:?}, {TUBE:?}", deaf.display().to_string()));
+    assert!(!ok && stderr.contains("starts[0]: the starting tube") && stderr.contains("deaf.toml"), "{stderr}");
+    assert!(stderr.contains("the reference of `start` bounds"), "{stderr}");
 
     let (ok, _, stderr) = run(&format!("{:?}", straight.display().to_string()));
     assert!(!ok && stderr.contains("straight.toml") && stderr.contains("repeated"), "{stderr}");
@@ -186,7 +212,7 @@ fn constraints_that_can_hardly_be_meant_are_warned_of() {
     );
     let all = warnings.join("\n");
     assert_eq!(warnings.len(), 4, "{all}");
-    assert!(all.contains("`omega >= 150` is the same constraint as `omega >= 150`"), "{all}");
+    assert!(all.contains("`omega >= 150` is given twice"), "{all}");
     assert!(
         all.contains("`element_turn <= 15`: 15 rad is more than a half turn") && all.contains("0.261799 rad"),
         "{all}"

@@ -231,7 +231,7 @@ fn bad_problem_files_are_refused_with_the_key() {
         ("constraints = [\"outlet == start\", \"outlet.x <= 0.1\"]", "contradicts `outlet.x == start`"),
         ("objective = \"maximize stiffness\"", "unknown criterion"),
         ("objective = \"z\"", "maximize CRITERION"),
-        ("objective = \"minimize wall_stress\"", "objective: the starting tube has no wall_stress to optimize"),
+        ("objective = \"minimize wall_stress\"", "has no wall_stress to optimize"),
         ("", "objective: missing: write e.g. objective = \"maximize z\""),
         ("pressure_mass_flow = -1.0", "pressure_mass_flow"),
         ("design_pressure = -4e6", "design_pressure: must be 0 or positive"),

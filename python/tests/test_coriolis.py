@@ -259,7 +259,7 @@ def test_sweep_mirrors_the_cli():
     py = coriolis.sweep(FIXTURE, "outer_diameter", steps=3)
     assert py["points"] == cli("sweep", str(FIXTURE), "--param", "outer_diameter", "--steps", "3", "--json")["points"]
     # The default first end is taken in short of the wall's edge, and said.
-    assert py["points"][0]["factor"] == 0.9364 and "from_ 0.9" in py["notes"][0]
+    assert py["points"][0]["factor"] == 0.93631 and "from_ 0.9" in py["notes"][0]
     assert py["columns"]["omega_rad_s"].shape == (3,)
     # A parameter at 0 by its values, as `--absolute`.
     rolled = coriolis.sweep(FIXTURE, "segment.1.roll", from_=-0.1, to=0.1, steps=3, absolute=True)

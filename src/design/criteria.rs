@@ -247,7 +247,8 @@ impl Criteria {
             ));
         }
         let (roll, element) = self.largest_element_roll;
-        if roll > ELEMENT_ROLL_WARNING {
+        // Above by more than rounding: an optimum that meets a bound of 1 degree exactly.
+        if roll > ELEMENT_ROLL_WARNING * (1.0 + 1e-6) {
             out.push(format!(
                 "the end triads of element {element} are rolled against each other by {:.2} deg about its axis: eq. (1) \
                  reads such a torsion of the stress-free shape into the bending of the element's two ends (a roll of \

@@ -233,12 +233,17 @@ impl Criterion {
     }
 
     /// Whether the criterion is never negative on any tube (a frequency, a length, a ratio of
-    /// them, a turn).
+    /// them, a turn, z (the phase lead of the leading sensor), the largest of signed members
+    /// taken with both signs).
     pub fn nonnegative(&self) -> bool {
         use Criterion::*;
         matches!(
             self,
             Omega
+                | Sensitivity
+                | TimeLag
+                | ElementSkew
+                | ElementRoll
                 | ModeOmega(_)
                 | SensorAmplitude
                 | SensorBalance

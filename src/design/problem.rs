@@ -68,12 +68,13 @@ impl Variable {
         value + self.position_origin.unwrap_or(0.0)
     }
 
-    /// The quantity the bounds were written in: `"position"` or `"offset"` (the value itself).
+    /// The quantity the bounds were written in: `"position"` (a node's coordinate), `"offset"`
+    /// (a node's offset) or `"value"` (any other parameter's value).
     pub fn bounds_kind(&self) -> &'static str {
-        if self.position_origin.is_some() {
-            "position"
-        } else {
-            "offset"
+        match (self.position_origin, self.parameter) {
+            (Some(_), _) => "position",
+            (None, Parameter::NodePosition { .. }) => "offset",
+            (None, _) => "value",
         }
     }
 }
@@ -161,6 +162,9 @@ pub struct Problem {
     pub pressure_mass_flow: f64,
     /// Largest number of function evaluations.
     pub max_evaluations: usize,
+    /// The objective criterion's value and z on the first start, the reference of `start`
+    /// bounds and of the reports' ratios (SI).
+    pub reference: (f64, f64),
 }
 
 /// A problem with a problem file.
@@ -345,14 +349,20 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             format!("must be 1 ..= {MAX_EVALUATIONS} analyses, got {}", raw.max_evaluations),
         ));
     }
+    // The first start is the reference of `start` bounds: it must be analysed, and have every
+    // criterion the problem names.
+    let reference_key = if several { "starts[0]" } else { "tube" };
+    let reference = format!("the starting tube {}", starts[0].tube_file.display());
+    let reference =
+        if several { format!("{reference} (the first start, the reference of `start` bounds)") } else { reference };
     let start = analyze_mesh(tube, tube.path.mesh(), &Options::default())
-        .map_err(|e| invalid("tube", format!("the starting tube cannot be analysed: {e}")))?;
+        .map_err(|e| invalid(reference_key, format!("{reference} cannot be analysed: {e}")))?;
     let measures = Measures::of(&start, &tube.fluid, pressure_mass_flow);
     let selection = Selection::of(&start);
     let goal = objective.criterion;
     if !goal.value(&measures, &selection).is_finite() {
         let (name, why) = (goal.name(), goal.why_absent());
-        return Err(invalid("objective", format!("the starting tube has no {name} to optimize: {why}")));
+        return Err(invalid("objective", format!("{reference} has no {name} to optimize: {why}")));
     }
     let size = start.mesh.size();
     let mut constraints: Vec<Constraint> = Vec::new();
@@ -372,7 +382,7 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             let value = criterion.value(&measures, &selection);
             if !value.is_finite() {
                 let (name, why) = (criterion.name(), criterion.why_absent());
-                return Err(invalid(&key, format!("the starting tube has no {name} to constrain: {why}")));
+                return Err(invalid(&key, format!("{reference} has no {name} to constrain: {why}")));
             }
             let bound = bound(rhs, value).map_err(|m| invalid(&key, m))?;
             let scale = bound.abs().max(natural_size(criterion, value, size)).max(f64::MIN_POSITIVE);
@@ -384,7 +394,8 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             constraints.push(new);
         }
     }
-    Ok(Problem { starts, objective, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations })
+    let reference = (goal.value(&measures, &selection), start.sensitivity);
+    Ok(Problem { starts, objective, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations, reference })
 }
 
 impl Problem {
@@ -396,7 +407,8 @@ impl Problem {
         for (i, c) in self.constraints.iter().enumerate() {
             let same = |d: &Constraint| (d.criterion, d.relation, d.bound) == (c.criterion, c.relation, c.bound);
             if let Some(first) = self.constraints[..i].iter().find(|d| same(d)) {
-                out.push(format!("`{}` is the same constraint as `{}`", c.label, first.label));
+                let twice = if first.label == c.label { String::new() } else { format!(" (as `{}`)", first.label) };
+                out.push(format!("`{}` is given twice{twice}", c.label));
             }
             if c.criterion.unit() == "rad" && c.bound.abs() > std::f64::consts::PI {
                 out.push(format!(

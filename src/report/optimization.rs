@@ -61,10 +61,17 @@ fn active(e: &Evaluation) -> Vec<String> {
 fn at_bounds(start: &crate::design::problem::Start, e: &Evaluation) -> Vec<String> {
     bounds_reached(start, e)
         .into_iter()
-        .map(|(i, side)| {
-            format!("{} ({})", start.variables[i].parameter.name(), if side == Side::Lower { "lower" } else { "upper" })
-        })
+        .map(|(i, side)| format!("{} ({})", start.variables[i].parameter.name(), side_name(side)))
         .collect()
+}
+
+/// `lower` or `upper`.
+fn side_name(side: Side) -> &'static str {
+    if side == Side::Lower {
+        "lower"
+    } else {
+        "upper"
+    }
 }
 
 /// Constraint names for the text report, the members of one constraint (`NAME [member]`) given
@@ -147,7 +154,11 @@ pub fn optimize_json(problem: &Problem, runs: &MethodRuns, r: &OptimizationResul
         "objective": format!("{} {}", if problem.objective.maximize { "maximize" } else { "minimize" }, problem.objective.criterion.name()),
         "objective_unit": problem.objective.criterion.unit(),
         "active_constraints": active(&r.last),
-        "active_bounds": at_bounds(start, &r.last),
+        "active_bounds": bounds_reached(start, &r.last)
+            .into_iter()
+            .map(|(i, side)| json!({"name": start.variables[i].parameter.name(), "side": side_name(side)}))
+            .collect::<Vec<_>>(),
+        "reference_start": problem.starts[0].tube_file.display().to_string(),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
         "warnings": r.warnings.iter().cloned().chain(stalled(r)).collect::<Vec<_>>(),
@@ -165,14 +176,11 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
     let start = &problem.starts[r.start];
     let mut out = String::new();
     if problem.starts.len() > 1 {
-        // z relative to the first start's, or where that could not run to the best one's.
-        let (reference, of) = match runs.results.iter().find(|s| s.start == 0) {
-            Some(first) => (first.initial.z, "the first start's".to_string()),
-            None => (r.initial.z, format!("{}'s (the first start could not run)", start.tube_file.display())),
-        };
+        // z relative to the first start's ([`Problem::reference`]), whether or not it ran.
+        let reference = problem.reference.1;
         let _ = writeln!(
             out,
-            "{} starts ({}), z relative to {of}:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
+            "{} starts ({}), z relative to the first start's:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
             problem.starts.len(),
             r.method.name(),
             "start",
@@ -323,22 +331,30 @@ fn stalled(r: &OptimizationResult) -> Option<String> {
     })
 }
 
-/// The side-by-side comparison of methods on one problem: the objective's final value relative
-/// to the first start's.
-pub fn comparison_text(problem: &Problem, runs: &[(&str, &OptimizationResult)], reference: f64) -> String {
-    let ratio = format!("final {0} / start", problem.objective.criterion.name());
+/// The side-by-side comparison of methods on one problem: each method's best design, its
+/// objective relative to the first start's ([`Problem::reference`]), and with several starts the
+/// start it came from.
+pub fn comparison_text(problem: &Problem, runs: &[(&str, &OptimizationResult)]) -> String {
+    let several = problem.starts.len() > 1;
+    let of = if several { "first start" } else { "start" };
+    let ratio = format!("final {} / {of}", problem.objective.criterion.name());
     let width = ratio.len().max(14);
     let mut out =
-        format!("\n{:<8} {ratio:>width$} {:>18} {:>10} {:>10}\n", "method", "worst constraint", "analyses", "time (s)");
+        format!("\n{:<8} {ratio:>width$} {:>18} {:>10} {:>10}", "method", "worst constraint", "analyses", "time (s)");
+    out += if several { "   from start\n" } else { "\n" };
     for (name, r) in runs {
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{name:<8} {:>width$.4} {:>18.2e} {:>10} {:>10.3}",
-            r.last.objective_value() / reference,
+            r.last.objective_value() / problem.reference.0,
             r.last.worst_violation() + 0.0,
             r.evaluations,
             r.seconds
         );
+        if several {
+            let _ = write!(out, "   {}", problem.starts[r.start].tube_file.display());
+        }
+        out.push('\n');
     }
     for warning in runs.iter().filter_map(|(_, r)| stalled(r)) {
         let _ = writeln!(out, "WARNING: {warning}");

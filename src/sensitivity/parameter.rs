@@ -238,7 +238,7 @@ impl Parameter {
                 return Err(ParameterError {
                     name: name.clone(),
                     message: format!(
-                        "the segments' {name}s differ (segment 0: {} m, segment {k}: {} m): `{name}` shifts every                          segment's by the same amount and has no one value to sweep or bound; use                          `segment.K.{name}`",
+                        "the segments' {name}s differ (segment 0: {} m, segment {k}: {} m): `{name}` shifts every segment's by the same amount and has no one value to sweep or bound; use `segment.K.{name}`",
                         crate::tube::shown(of(0)),
                         crate::tube::shown(of(k))
                     ),
@@ -252,6 +252,34 @@ impl Parameter {
     /// `[[shape.node]]` entry if it has none.
     pub fn shaped_tube(&self, tube: &Tube<f64>, delta: f64) -> Tube<f64> {
         Tube { path: self.shaped_path(tube, delta), ..tube.clone() }
+    }
+
+    /// The tube with this parameter set to `value` (SI; a node's offset or rotation component),
+    /// exactly: `nominal + (value - nominal)` may miss it by a rounding (a length of 1e-6 m read
+    /// 9.99999999973e-7 from 0.45 m).
+    pub fn valued_tube(&self, tube: &Tube<f64>, value: f64) -> Tube<f64> {
+        let mut path = tube.path.clone();
+        match *self {
+            Parameter::NodePosition { node, axis } => node_shape(&mut path, node).offset[axis] = value,
+            Parameter::NodeRotation { node, axis } => node_shape(&mut path, node).rotation[axis] = value,
+            Parameter::Section { diameter, segment } => {
+                for (k, s) in path.segments.iter_mut().enumerate() {
+                    if segment.is_none_or(|only| only == k) {
+                        match diameter {
+                            Diameter::Outer => s.section.outer_diameter = value,
+                            Diameter::Inner => s.section.inner_diameter = value,
+                        }
+                    }
+                }
+            }
+            Parameter::Segment { segment, dimension } => match (&mut path.segments[segment].shape, dimension) {
+                (SegmentShape::Straight { length }, _) => *length = value,
+                (SegmentShape::Arc { radius, .. }, Dimension::Radius) => *radius = value,
+                (SegmentShape::Arc { angle, .. }, Dimension::Angle) => *angle = value,
+                (SegmentShape::Arc { roll, .. }, _) => *roll = value,
+            },
+        }
+        Tube { path, ..tube.clone() }
     }
 
     /// The path of `tube` in scalar `T`, with this parameter changed by `delta`.

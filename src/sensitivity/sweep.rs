@@ -7,6 +7,11 @@ use super::shape_rates::ShapeRate;
 use crate::analysis::{analyze_with_state, AnalysisError, Options};
 use crate::tube::{shown, Invalid, Tube};
 
+/// The least distance of neighbouring points relative to the size of the values (the largest
+/// magnitude of the range and the nominal value): closer, their difference slopes would be
+/// rounding (a relative step `h` carries a relative rounding of about `1e-16 / h`).
+pub const RESOLUTION: f64 = 1e-10;
+
 /// Most points of one sweep (each is a full analysis with derivatives).
 pub const MAX_STEPS: usize = 10_000;
 
@@ -136,9 +141,9 @@ pub enum SweepError {
         /// Requested number of points.
         steps: usize,
     },
-    /// Neighbouring points that are one value: steps below the rounding of the parameter.
+    /// Neighbouring points closer than [`RESOLUTION`] of the values' size.
     #[error(
-        "{steps} steps from {} to {} put neighbouring points on one value of {parameter} ({} {unit}): the steps are below its rounding",
+        "{steps} steps from {} to {} put neighbouring points of {parameter} closer than 1e-10 of its size (at {} {unit}): their differences would be rounding",
         shown(*.from), shown(*.to), shown(*.value)
     )]
     Unresolved {
@@ -193,11 +198,29 @@ pub fn swept_value(tube: &Tube<f64>, parameter: &Parameter) -> f64 {
     }
 }
 
-/// The tube with `parameter` changed by `change` (SI) from its nominal value, its values
-/// validated.
-fn shaped_values(tube: &Tube<f64>, parameter: &Parameter, change: f64) -> Result<Tube<f64>, Invalid> {
-    let shaped = parameter.shaped_tube(tube, change);
+/// A point of a sweep: its parameter changed by an amount, or set to a value.
+#[derive(Clone, Copy, Debug)]
+enum Change {
+    /// By this much (SI) from the nominal value.
+    By(f64),
+    /// To this value (SI), exactly ([`Parameter::valued_tube`]).
+    To(f64),
+}
+
+/// The tube with `parameter` changed as `change` says, its values validated.
+fn shaped_values(tube: &Tube<f64>, parameter: &Parameter, change: Change) -> Result<Tube<f64>, Invalid> {
+    let shaped = match change {
+        Change::By(delta) => parameter.shaped_tube(tube, delta),
+        Change::To(value) => parameter.valued_tube(tube, value),
+    };
     shaped.validate()?;
+    Ok(shaped)
+}
+
+/// [`shaped_at`] for a [`Change`].
+fn shaped_end(tube: &Tube<f64>, parameter: &Parameter, change: Change) -> Result<Tube<f64>, Invalid> {
+    let shaped = shaped_values(tube, parameter, change)?;
+    shaped.validate_mesh(&shaped.path.mesh())?;
     Ok(shaped)
 }
 
@@ -206,9 +229,7 @@ fn shaped_values(tube: &Tube<f64>, parameter: &Parameter, change: f64) -> Result
 /// where a node passes its neighbour is left to the analysis, which refuses it: one failed
 /// point.)
 pub fn shaped_at(tube: &Tube<f64>, parameter: &Parameter, change: f64) -> Result<Tube<f64>, Invalid> {
-    let shaped = shaped_values(tube, parameter, change)?;
-    shaped.validate_mesh(&shaped.path.mesh())?;
-    Ok(shaped)
+    shaped_end(tube, parameter, Change::By(change))
 }
 
 /// The point between `inside` (valid) and `target` nearest `target` at which `valid` holds
@@ -264,8 +285,8 @@ pub struct ClippedEnd {
     pub default: f64,
     /// The factor where the valid range ends.
     pub edge: f64,
-    /// The factor the sweep ends at: [`DEFAULT_EDGE_SHARE`] of the way to the edge, to 4
-    /// decimals toward 1.
+    /// The factor the sweep ends at: [`DEFAULT_EDGE_SHARE`] of the way to the edge, the way to
+    /// 4 significant digits toward 1.
     pub end: f64,
 }
 
@@ -300,9 +321,11 @@ pub fn factors_or_default(
             if edge == default {
                 return default;
             }
-            // To 4 decimals, toward 1 (the valid side).
-            let share = 1e4 * DEFAULT_EDGE_SHARE * (edge - 1.0);
-            let end = 1.0 + if edge < 1.0 { share.ceil() } else { share.floor() } / 1e4;
+            // The way from 1 to 4 significant digits, rounded toward 1 (the valid side), so that
+            // a range ending close to 1 keeps its end off the nominal value.
+            let way = DEFAULT_EDGE_SHARE * (edge - 1.0);
+            let scale = 10f64.powi(3 - way.abs().log10().floor() as i32);
+            let end = 1.0 + (way * scale).trunc() / scale;
             clipped.push(ClippedEnd { first, default, edge, end });
             end
         })
@@ -343,17 +366,23 @@ pub fn sweep(
         };
         return Err(SweepError::ZeroNominal(parameter.name(), why));
     }
-    // Each point: its factor (if any), its value and its change from the nominal value.
-    let grid: Vec<(Option<f64>, f64, f64)> = (0..steps)
+    // Each point: its factor (if any), its value and its change from the nominal value (a
+    // value is set exactly, but a node coordinate is measured from the inlet, its offset not).
+    let grid: Vec<(Option<f64>, f64, Change)> = (0..steps)
         .map(|k| {
             let t = from + (to - from) * k as f64 / (steps - 1) as f64;
-            match span {
-                Span::Factors(..) => (Some(t), nominal * t, nominal * (t - 1.0)),
-                Span::Values(..) => ((!zero).then(|| t / nominal), t, t - nominal),
+            match (span, parameter) {
+                (Span::Factors(..), _) => (Some(t), nominal * t, Change::By(nominal * (t - 1.0))),
+                (Span::Values(..), Parameter::NodePosition { .. }) => {
+                    ((!zero).then(|| t / nominal), t, Change::By(t - nominal))
+                }
+                (Span::Values(..), _) => ((!zero).then(|| t / nominal), t, Change::To(t)),
             }
         })
         .collect();
-    if let Some(pair) = grid.windows(2).find(|pair| pair[0].1 == pair[1].1) {
+    // Neighbours closer than RESOLUTION of the values' size give slopes of rounding.
+    let size = grid.iter().map(|p| p.1.abs()).fold(nominal.abs(), f64::max);
+    if let Some(pair) = grid.windows(2).find(|pair| (pair[1].1 - pair[0].1).abs() <= RESOLUTION * size) {
         let (parameter, unit, value) = (parameter.name(), parameter.unit(), pair[0].1);
         return Err(SweepError::Unresolved { parameter, unit, from, to, steps, value });
     }
@@ -362,7 +391,7 @@ pub fn sweep(
         .enumerate()
         .map(|(k, &(factor, value, change))| {
             let end = k == 0 || k + 1 == steps;
-            let shaped = if end { shaped_at(tube, parameter, change) } else { shaped_values(tube, parameter, change) };
+            let shaped = if end { shaped_end(tube, parameter, change) } else { shaped_values(tube, parameter, change) };
             shaped.map_err(|cause| {
                 let (edge, edge_factor) = match factor {
                     Some(f) if matches!(span, Span::Factors(..)) => {
@@ -389,26 +418,25 @@ pub fn sweep(
         .collect::<Result<Vec<_>, _>>()?;
     let options = Options { mode_count: tube.drive_mode };
     let mut points: Vec<Result<SweepPoint, SweepFailure>> = Vec::with_capacity(steps);
-    for (done, (&(factor, value, change), shaped)) in grid.iter().zip(shaped).enumerate() {
-        let point =
-            analyze_with_state(&shaped, parameter.shaped_mesh(tube, change), &options).and_then(|(analysis, state)| {
-                let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum())?;
-                // The production (adjoint) form, whose sensors' fields take the closure from the
-                // balance on long chains (the forward form's z rates lose 1e-4 at 1024 elements).
-                let gradients = hand.mesh_gradients(&[], false);
-                let shape = ShapeRate::new(&shaped, &analysis.mesh, parameter);
-                let (d_omega, d_z) = (gradients.omega.along(&shape), gradients.z.along(&shape));
-                Ok(SweepPoint {
-                    factor,
-                    value,
-                    omega: analysis.omega,
-                    d_omega,
-                    d_omega_difference: None,
-                    z: analysis.sensitivity,
-                    d_z,
-                    d_z_difference: None,
-                })
-            });
+    for (done, (&(factor, value, _), shaped)) in grid.iter().zip(shaped).enumerate() {
+        let point = analyze_with_state(&shaped, shaped.path.mesh(), &options).and_then(|(analysis, state)| {
+            let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum())?;
+            // The production (adjoint) form, whose sensors' fields take the closure from the
+            // balance on long chains (the forward form's z rates lose 1e-4 at 1024 elements).
+            let gradients = hand.mesh_gradients(&[], false);
+            let shape = ShapeRate::new(&shaped, &analysis.mesh, parameter);
+            let (d_omega, d_z) = (gradients.omega.along(&shape), gradients.z.along(&shape));
+            Ok(SweepPoint {
+                factor,
+                value,
+                omega: analysis.omega,
+                d_omega,
+                d_omega_difference: None,
+                z: analysis.sensitivity,
+                d_z,
+                d_z_difference: None,
+            })
+        });
         points.push(point.map_err(|cause| SweepFailure { factor, value, cause }));
         progress(done + 1);
     }

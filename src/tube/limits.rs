@@ -337,7 +337,7 @@ impl Tube<f64> {
                     out.push(format!(
                         "path.segment[{k}].{key} = {} degrees: is that {:.0} degrees written in radians? Tube \
                          files give angles in degrees",
-                        shown(written),
+                        shown(format!("{written:.9e}").parse().unwrap_or(written)),
                         radians.to_degrees().copysign(written)
                     ));
                 }

@@ -462,11 +462,33 @@ pub fn optimize(
                 unit => format!(" {unit}"),
             };
             let shown = |v: f64| format!("{} = {v:.4e}{unit}", goal.name());
-            let before = format!("initial: {}", shown(best.initial.objective_value()));
+            // With several starts each panel names its start, and the ratios are to the first's.
+            let several = problem.starts.len() > 1;
+            let from = |k: usize| {
+                if several {
+                    format!(" from {}", problem.starts[k].tube_file.display())
+                } else {
+                    String::new()
+                }
+            };
+            let before = format!("initial{}: {}", from(best.start), shown(best.initial.objective_value()));
             let mut panels = vec![(before, &problem.starts[best.start].tube)];
             for (m, b) in &bests {
-                let (start, end) = (b.initial.objective_value(), b.last.objective_value());
-                panels.push((format!("optimized ({}): {}, {:.2} x", label(*m), shown(end), end / start), &b.tube));
+                let end = b.last.objective_value();
+                let start = if several { problem.reference.0 } else { b.initial.objective_value() };
+                let infeasible =
+                    if b.last.worst_violation() > optimize::FEASIBILITY_TOLERANCE { ", INFEASIBLE" } else { "" };
+                let of = if several { " the first start's" } else { "" };
+                panels.push((
+                    format!(
+                        "optimized ({}){}: {}, {:.2} x{of}{infeasible}",
+                        label(*m),
+                        from(b.start),
+                        shown(end),
+                        end / start
+                    ),
+                    &b.tube,
+                ));
             }
             svg::draw_shapes(&panels)
         })
@@ -478,11 +500,9 @@ pub fn optimize(
         let mut text: String =
             runs.iter().zip(&bests).map(|(r, (_, b))| report::optimize_text(file, &problem, r, b)).collect();
         if runs.len() > 1 {
-            let of_first = |r: &optimize::OptimizationResult| r.initial.objective_value();
-            let first = runs[0].results.iter().find(|r| r.start == 0).map_or(of_first(best), of_first);
             let labels: Vec<String> = bests.iter().map(|(m, _)| label(*m)).collect();
             let pairs: Vec<_> = labels.iter().zip(&bests).map(|(l, (_, r))| (l.as_str(), *r)).collect();
-            text += &report::comparison_text(&problem, &pairs, first);
+            text += &report::comparison_text(&problem, &pairs);
         }
         print(&text)?;
     }

@@ -119,16 +119,16 @@ enum Command {
         /// [default: 0.9; where that makes the tube invalid, 90 % of the way to the edge of the
         /// valid range, e.g. where an outer diameter meets the inner one]. A given end is never
         /// changed: one that makes the tube invalid is refused.
-        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
+        #[arg(long, value_name = "END", allow_hyphen_values = true, value_parser = finite)]
         from: Option<f64>,
         /// Last value, as a factor of the nominal value or with --absolute the value itself
         /// [default: 1.1, or 90 % of the way to the edge of the valid range].
-        #[arg(long, value_name = "FACTOR", allow_hyphen_values = true, value_parser = finite)]
+        #[arg(long, value_name = "END", allow_hyphen_values = true, value_parser = finite)]
         to: Option<f64>,
         /// --from and --to are values of the parameter, not factors: SI, m, or rad for angles
         /// and rotations (tube files give angles in degrees); a node coordinate is measured from
         /// the inlet clamp. Needed for a parameter whose nominal value is 0 (an arc's roll, a
-        /// node's rotation, a node level with the inlet).
+        /// node's rotation, a node level with the inlet). Needs both --from and --to.
         #[arg(long, requires_all = ["from", "to"])]
         absolute: bool,
         /// Number of values (3 to 10000).
