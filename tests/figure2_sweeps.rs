@@ -16,13 +16,14 @@ fn largest_gap(name: &str, from: f64, to: f64, steps: usize) -> (f64, f64) {
     assert!(swept.failures.is_empty(), "{:?}", swept.failures);
     let points = swept.points;
     assert_eq!(points.len(), steps);
-    let scale_omega = points.iter().map(|p| p.d_omega.abs()).fold(0.0, f64::max);
-    let scale_z = points.iter().map(|p| p.d_z.abs()).fold(0.0, f64::max);
+    let rate = |x: Option<f64>| x.expect("a separated drive mode has rates");
+    let scale_omega = points.iter().map(|p| rate(p.d_omega).abs()).fold(0.0, f64::max);
+    let scale_z = points.iter().map(|p| rate(p.d_z).abs()).fold(0.0, f64::max);
     let gap = |exact: f64, slope: Option<f64>| slope.map_or(0.0, |s| (s - exact).abs());
     points.iter().fold((0.0, 0.0), |(w, z), p| {
         (
-            f64::max(w, gap(p.d_omega, p.d_omega_difference) / scale_omega),
-            f64::max(z, gap(p.d_z, p.d_z_difference) / scale_z),
+            f64::max(w, gap(rate(p.d_omega), p.d_omega_difference) / scale_omega),
+            f64::max(z, gap(rate(p.d_z), p.d_z_difference) / scale_z),
         )
     })
 }
@@ -189,11 +190,12 @@ fn a_parameter_at_zero_is_swept_by_its_values() {
     }
     let [low, _, middle, _, high] = &swept.points[..] else { panic!("5 points") };
     assert!((low.omega - high.omega).abs() <= 1e-9 * middle.omega, "{} and {}", low.omega, high.omega);
-    assert!(middle.d_omega.abs() <= 1e-6, "{}", middle.d_omega);
-    let scale = swept.points.iter().map(|p| p.d_omega.abs()).fold(0.0, f64::max);
+    let rate = |p: &coriolis::sensitivity::sweep::SweepPoint| p.d_omega.expect("separated modes");
+    assert!(rate(middle).abs() <= 1e-6, "{}", rate(middle));
+    let scale = swept.points.iter().map(|p| rate(p).abs()).fold(0.0, f64::max);
     for p in &swept.points[1..4] {
         let slope = p.d_omega_difference.expect("inside");
-        assert!((slope - p.d_omega).abs() < 0.05 * scale, "{}: slope {slope} against {}", p.value, p.d_omega);
+        assert!((slope - rate(p)).abs() < 0.05 * scale, "{}: slope {slope} against {}", p.value, rate(p));
     }
     // Neighbours on one value (steps below the rounding) are refused, not divided by 0.
     let length = Parameter::parse("segment.0.length", &tube).expect("name");
@@ -260,4 +262,22 @@ fn the_sweep_command_sweeps_values_with_absolute() {
     assert!(json["points"][0].get("factor").is_none(), "no factor of 0");
     let out = run(&["sweep", common::FIXTURE, "--param", "node.8.rot_z", "--absolute", "--from", "-0.1"]);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A sweep through a straight tube, whose drive frequency is repeated: that point has omega and
+/// z (as `analyze` gives them) and no rates; it was reported as a failed point.
+#[test]
+fn a_point_with_a_repeated_drive_frequency_has_values_and_no_rates() {
+    let tube = common::straight_tube(1.0, 10, nalgebra::Vector3::z());
+    let middle = Parameter::parse("node.5.y", &tube).expect("name");
+    let swept = sweep(&tube, &middle, Span::Values(-0.01, 0.01), 3, &mut |_| ()).expect("sweep");
+    assert!(swept.failures.is_empty(), "{:?}", swept.failures);
+    let straight = &swept.points[1];
+    assert_eq!(straight.value, 0.0);
+    assert!(straight.d_omega.is_none() && straight.d_z.is_none(), "{straight:?}");
+    let a = coriolis::analyze(&tube, &coriolis::Options::default()).expect("analysis");
+    assert!(common::relative(straight.omega, a.omega) < 1e-12, "{} against {}", straight.omega, a.omega);
+    assert!(common::relative(straight.z, a.sensitivity) < 1e-9, "{:e} against {:e}", straight.z, a.sensitivity);
+    // Bent by 1 cm either way, the planes separate and the rates exist.
+    assert!(swept.points[0].d_omega.is_some() && swept.points[2].d_z.is_some(), "{:?}", swept.points);
 }

@@ -197,8 +197,9 @@ def sweep(
     where the tube would be invalid, said in ``notes``) or, with ``absolute``, the parameter's
     values (SI: m, rad; both ends needed), as for a parameter whose nominal value is 0. The
     points' columns are also numpy arrays under ``columns`` (``value``, ``omega_rad_s``,
-    ``d_omega``, ``sensitivity_rad_s_per_kg``, ``d_sensitivity``). A point that cannot be
-    analysed is listed under ``failures``; an invalid range raises ValueError.
+    ``d_omega``, ``sensitivity_rad_s_per_kg``, ``d_sensitivity``; NaN for the rates of a point
+    whose drive frequency is repeated, which has none). A point that cannot be analysed is listed
+    under ``failures``; an invalid range raises ValueError.
     """
     kind, text = _source(tube)
     if not isinstance(param, str):
@@ -208,7 +209,8 @@ def sweep(
     )
     result = json.loads(raw)
     keys = ["value", "omega_rad_s", "d_omega", "sensitivity_rad_s_per_kg", "d_sensitivity"]
-    result["columns"] = {k: np.asarray([p[k] for p in result["points"]], dtype=float) for k in keys}
+    # A point without rates (a repeated drive frequency) has NaN in the rate columns.
+    result["columns"] = {k: np.asarray([p.get(k, math.nan) for p in result["points"]], dtype=float) for k in keys}
     return result
 
 

@@ -23,14 +23,14 @@ pub fn sweep_csv(parameter: &Parameter, sweep: &Sweep) -> String {
     for p in &sweep.points {
         let _ = writeln!(
             out,
-            "{},{:e},{:e},{:e},{},{:e},{:e},{}",
+            "{},{:e},{:e},{},{},{:e},{},{}",
             p.factor.map_or_else(String::new, |f| f.to_string()),
             p.value,
             p.omega,
-            p.d_omega,
+            slope(p.d_omega),
             slope(p.d_omega_difference),
             p.z,
-            p.d_z,
+            slope(p.d_z),
             slope(p.d_z_difference)
         );
     }
@@ -59,6 +59,7 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
         format!("rad s/kg/{unit}")
     );
     let factor = |f: Option<f64>| f.map_or_else(|| "-".to_string(), |f| decimal(f, 4));
+    let rate = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6e}"));
     let mut rows: Vec<(f64, String)> = sweep
         .failures
         .iter()
@@ -66,15 +67,15 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
         .collect();
     for p in &sweep.points {
         let row = format!(
-            "{:>10} {:>13.6e} {:>12.4} {:>14.6e} {:>14} {:>13.6e} {:>14.6e} {:>14}",
+            "{:>10} {:>13.6e} {:>12.4} {:>14} {:>14} {:>13.6e} {:>14} {:>14}",
             factor(p.factor),
             p.value,
             p.omega,
-            p.d_omega,
-            p.d_omega_difference.map_or("-".to_string(), |v| format!("{v:.6e}")),
+            rate(p.d_omega),
+            rate(p.d_omega_difference),
             p.z,
-            p.d_z,
-            p.d_z_difference.map_or("-".to_string(), |v| format!("{v:.6e}"))
+            rate(p.d_z),
+            rate(p.d_z_difference)
         );
         rows.push((p.value, row));
     }
@@ -96,10 +97,13 @@ pub fn sweep_json(parameter: &Parameter, sweep: &Sweep) -> Value {
             let mut row = json!({
                 "value": p.value,
                 "omega_rad_s": p.omega,
-                "d_omega": p.d_omega,
                 "sensitivity_rad_s_per_kg": p.z,
-                "d_sensitivity": p.d_z,
             });
+            // No rates where the drive frequency is repeated: left out.
+            if let (Some(d_omega), Some(d_z)) = (p.d_omega, p.d_z) {
+                row["d_omega"] = json!(d_omega);
+                row["d_sensitivity"] = json!(d_z);
+            }
             if let Some(factor) = p.factor {
                 row["factor"] = json!(factor);
             }

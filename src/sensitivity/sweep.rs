@@ -4,7 +4,7 @@
 use super::hand::HandSensitivity;
 use super::parameter::{Parameter, ParameterError};
 use super::shape_rates::ShapeRate;
-use crate::analysis::{analyze_with_state, AnalysisError, Options};
+use crate::analysis::{analyze_mesh, analyze_with_state, AnalysisError, Options};
 use crate::tube::{shown, Invalid, Tube};
 
 /// The least distance of neighbouring points relative to the size of the values (the largest
@@ -43,14 +43,15 @@ pub struct SweepPoint {
     pub value: f64,
     /// Drive frequency (rad/s).
     pub omega: f64,
-    /// Hand-derived `d omega / dp`.
-    pub d_omega: f64,
+    /// Hand-derived `d omega / dp` (none where the drive frequency is repeated: the drive mode,
+    /// a combination of the repeated set, has no rates there).
+    pub d_omega: Option<f64>,
     /// Central-difference slope of omega between the neighbouring points (none at the ends).
     pub d_omega_difference: Option<f64>,
     /// Measurement sensitivity (rad s/kg).
     pub z: f64,
-    /// Hand-derived `dz/dp`.
-    pub d_z: f64,
+    /// Hand-derived `dz/dp` (none where the drive frequency is repeated).
+    pub d_z: Option<f64>,
     /// Central-difference slope of z between the neighbouring points.
     pub d_z_difference: Option<f64>,
 }
@@ -419,23 +420,31 @@ pub fn sweep(
     let options = Options { mode_count: tube.drive_mode };
     let mut points: Vec<Result<SweepPoint, SweepFailure>> = Vec::with_capacity(steps);
     for (done, (&(factor, value, _), shaped)) in grid.iter().zip(shaped).enumerate() {
-        let point = analyze_with_state(&shaped, shaped.path.mesh(), &options).and_then(|(analysis, state)| {
+        let rated = analyze_with_state(&shaped, shaped.path.mesh(), &options).and_then(|(analysis, state)| {
             let hand = HandSensitivity::new(&shaped, &analysis, &state, analysis.phase_difference.signum())?;
             // The production (adjoint) form, whose sensors' fields take the closure from the
             // balance on long chains (the forward form's z rates lose 1e-4 at 1024 elements).
             let gradients = hand.mesh_gradients(&[], false);
             let shape = ShapeRate::new(&shaped, &analysis.mesh, parameter);
-            let (d_omega, d_z) = (gradients.omega.along(&shape), gradients.z.along(&shape));
-            Ok(SweepPoint {
-                factor,
-                value,
-                omega: analysis.omega,
-                d_omega,
-                d_omega_difference: None,
-                z: analysis.sensitivity,
-                d_z,
-                d_z_difference: None,
-            })
+            let rates = (Some(gradients.omega.along(&shape)), Some(gradients.z.along(&shape)));
+            Ok((analysis, rates))
+        });
+        // A repeated drive frequency (a straight tube) has omega and z, but no rates.
+        let rated = match rated {
+            Err(AnalysisError::RepeatedDriveFrequency) => {
+                analyze_mesh(&shaped, shaped.path.mesh(), &options).map(|analysis| (analysis, (None, None)))
+            }
+            other => other,
+        };
+        let point = rated.map(|(analysis, (d_omega, d_z))| SweepPoint {
+            factor,
+            value,
+            omega: analysis.omega,
+            d_omega,
+            d_omega_difference: None,
+            z: analysis.sensitivity,
+            d_z,
+            d_z_difference: None,
         });
         points.push(point.map_err(|cause| SweepFailure { factor, value, cause }));
         progress(done + 1);

@@ -154,9 +154,12 @@ fn tick(v: &f64) -> String {
     }
 }
 
-/// A data range with a margin (and some width if all values are equal).
+/// A data range with a margin (and some width if all values are equal; 0..1 without values).
 fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if lo > hi {
+        return 0.0..1.0;
+    }
     let pad = ((hi - lo) * 0.08).max(1e-9 * hi.abs().max(lo.abs()).max(1e-300));
     (lo - pad)..(hi + pad)
 }
@@ -193,7 +196,7 @@ pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String
         type Slope = fn(&SweepPoint) -> Option<f64>;
         let values: [(&str, String, Pick); 2] =
             [("omega", "omega (rad/s)".to_string(), |p| p.omega), ("z", "z (rad s/kg)".to_string(), |p| p.z)];
-        let rates: [(&str, String, Pick, Slope); 2] = [
+        let rates: [(&str, String, Slope, Slope); 2] = [
             ("d omega/dp", format!("d omega/dp (rad/s/{unit})"), |p| p.d_omega, |p| p.d_omega_difference),
             ("dz/dp", format!("dz/dp (rad s/kg/{unit})"), |p| p.d_z, |p| p.d_z_difference),
         ];
@@ -213,7 +216,7 @@ pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String
             }
             chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
 
-            let all = points.iter().map(rate).chain(points.iter().filter_map(slope));
+            let all = points.iter().filter_map(rate).chain(points.iter().filter_map(slope));
             let mut chart = ChartBuilder::on(&panels[2 + column])
                 .caption(rate_name, ("sans-serif", 18))
                 .margin(12)
@@ -226,9 +229,13 @@ pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String
                 .y_desc(rate_label.as_str())
                 .y_label_formatter(&tick)
                 .draw()?;
-            for (k, run) in runs.iter().enumerate() {
-                let line =
-                    chart.draw_series(LineSeries::new(run.iter().map(|p| (p.value, rate(p))), BLUE.stroke_width(2)))?;
+            // Broken also where a point has no rate (a repeated drive frequency).
+            let pieces = runs.iter().flat_map(|run| run.split(|p| rate(p).is_none())).filter(|piece| !piece.is_empty());
+            for (k, piece) in pieces.enumerate() {
+                let line = chart.draw_series(LineSeries::new(
+                    piece.iter().filter_map(|p| rate(p).map(|r| (p.value, r))),
+                    BLUE.stroke_width(2),
+                ))?;
                 if k == 0 {
                     line.label("hand-derived")
                         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
@@ -311,10 +318,10 @@ mod tests {
             factor: Some(value),
             value,
             omega: 1.0,
-            d_omega: 0.0,
+            d_omega: Some(0.0),
             d_omega_difference: None,
             z: 1.0,
-            d_z: 0.0,
+            d_z: Some(0.0),
             d_z_difference: None,
         };
         let failed = |value: f64| SweepFailure {
