@@ -162,9 +162,11 @@ pub struct Problem {
     pub pressure_mass_flow: f64,
     /// Largest number of function evaluations.
     pub max_evaluations: usize,
-    /// The objective criterion's value and z on the first start, the reference of `start`
-    /// bounds and of the reports' ratios (SI).
-    pub reference: (f64, f64),
+    /// The objective criterion's value on the first start, the reference of `start` bounds and
+    /// of the reports' ratios (SI).
+    pub reference_objective: f64,
+    /// z on the first start (rad s/kg), the reference of the reports' ratios of z.
+    pub reference_z: f64,
 }
 
 /// A problem with a problem file.
@@ -394,8 +396,15 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
             constraints.push(new);
         }
     }
-    let reference = (goal.value(&measures, &selection), start.sensitivity);
-    Ok(Problem { starts, objective, constraints, pressure_mass_flow, max_evaluations: raw.max_evaluations, reference })
+    Ok(Problem {
+        starts,
+        objective,
+        constraints,
+        pressure_mass_flow,
+        max_evaluations: raw.max_evaluations,
+        reference_objective: goal.value(&measures, &selection),
+        reference_z: start.sensitivity,
+    })
 }
 
 impl Problem {
@@ -422,11 +431,8 @@ impl Problem {
                 ));
             }
             if c.criterion.nonnegative() {
-                let every = match c.relation {
-                    Relation::AtLeast => c.bound <= 0.0,
-                    Relation::AtMost | Relation::Equal => false,
-                };
-                let none = matches!(c.relation, Relation::AtMost | Relation::Equal) && c.bound < 0.0;
+                let at_least = c.relation == Relation::AtLeast;
+                let (every, none) = (at_least && c.bound <= 0.0, !at_least && c.bound < 0.0);
                 if every || none {
                     let which = if every { "every" } else { "no" };
                     out.push(format!(

@@ -176,8 +176,8 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
     let start = &problem.starts[r.start];
     let mut out = String::new();
     if problem.starts.len() > 1 {
-        // z relative to the first start's ([`Problem::reference`]), whether or not it ran.
-        let reference = problem.reference.1;
+        // z relative to the first start's, whether or not it ran.
+        let reference = problem.reference_z;
         let _ = writeln!(
             out,
             "{} starts ({}), z relative to the first start's:\n{:<40} {:>14} {:>10} {:>9} {:>10} {:>9}",
@@ -332,7 +332,7 @@ fn stalled(r: &OptimizationResult) -> Option<String> {
 }
 
 /// The side-by-side comparison of methods on one problem: each method's best design, its
-/// objective relative to the first start's ([`Problem::reference`]), and with several starts the
+/// objective relative to the first start's ([`Problem::reference_objective`]), and with several starts the
 /// start it came from.
 pub fn comparison_text(problem: &Problem, runs: &[(&str, &OptimizationResult)]) -> String {
     let several = problem.starts.len() > 1;
@@ -346,7 +346,7 @@ pub fn comparison_text(problem: &Problem, runs: &[(&str, &OptimizationResult)]) 
         let _ = write!(
             out,
             "{name:<8} {:>width$.4} {:>18.2e} {:>10} {:>10.3}",
-            r.last.objective_value() / problem.reference.0,
+            r.last.objective_value() / problem.reference_objective,
             r.last.worst_violation() + 0.0,
             r.evaluations,
             r.seconds

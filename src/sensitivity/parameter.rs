@@ -225,14 +225,7 @@ impl Parameter {
     /// segments share it (an error names two that differ: bound or sweep `segment.K.*` then).
     pub fn single_value(&self, tube: &Tube<f64>) -> Result<f64, ParameterError> {
         if let Parameter::Section { diameter, segment: None } = *self {
-            let of = |k: usize| {
-                let s = tube.path.segments[k].section;
-                if diameter == Diameter::Outer {
-                    s.outer_diameter
-                } else {
-                    s.inner_diameter
-                }
-            };
+            let of = |k: usize| Parameter::Section { diameter, segment: Some(k) }.nominal(tube);
             if let Some(k) = (1..tube.path.segments.len()).find(|&k| of(k) != of(0)) {
                 let name = self.name();
                 return Err(ParameterError {
@@ -259,25 +252,8 @@ impl Parameter {
     /// 9.99999999973e-7 from 0.45 m).
     pub fn valued_tube(&self, tube: &Tube<f64>, value: f64) -> Tube<f64> {
         let mut path = tube.path.clone();
-        match *self {
-            Parameter::NodePosition { node, axis } => node_shape(&mut path, node).offset[axis] = value,
-            Parameter::NodeRotation { node, axis } => node_shape(&mut path, node).rotation[axis] = value,
-            Parameter::Section { diameter, segment } => {
-                for (k, s) in path.segments.iter_mut().enumerate() {
-                    if segment.is_none_or(|only| only == k) {
-                        match diameter {
-                            Diameter::Outer => s.section.outer_diameter = value,
-                            Diameter::Inner => s.section.inner_diameter = value,
-                        }
-                    }
-                }
-            }
-            Parameter::Segment { segment, dimension } => match (&mut path.segments[segment].shape, dimension) {
-                (SegmentShape::Straight { length }, _) => *length = value,
-                (SegmentShape::Arc { radius, .. }, Dimension::Radius) => *radius = value,
-                (SegmentShape::Arc { angle, .. }, Dimension::Angle) => *angle = value,
-                (SegmentShape::Arc { roll, .. }, _) => *roll = value,
-            },
+        for x in self.entries(&mut path) {
+            *x = value;
         }
         Tube { path, ..tube.clone() }
     }
@@ -285,30 +261,35 @@ impl Parameter {
     /// The path of `tube` in scalar `T`, with this parameter changed by `delta`.
     fn shaped_path<T: Real>(&self, tube: &Tube<f64>, delta: T) -> Path<T> {
         let mut path = tube.path.map(T::c);
-        match *self {
-            Parameter::NodePosition { node, axis } => node_shape(&mut path, node).offset[axis] += delta,
-            Parameter::NodeRotation { node, axis } => node_shape(&mut path, node).rotation[axis] += delta,
-            Parameter::Section { diameter, segment } => {
-                for (k, s) in path.segments.iter_mut().enumerate() {
-                    if segment.is_none_or(|only| only == k) {
-                        match diameter {
-                            Diameter::Outer => s.section.outer_diameter += delta,
-                            Diameter::Inner => s.section.inner_diameter += delta,
-                        }
-                    }
-                }
-            }
-            Parameter::Segment { segment, dimension } => {
-                let shape = &mut path.segments[segment].shape;
-                match (shape, dimension) {
-                    (SegmentShape::Straight { length }, _) => *length += delta,
-                    (SegmentShape::Arc { radius, .. }, Dimension::Radius) => *radius += delta,
-                    (SegmentShape::Arc { angle, .. }, Dimension::Angle) => *angle += delta,
-                    (SegmentShape::Arc { roll, .. }, _) => *roll += delta,
-                }
-            }
+        for x in self.entries(&mut path) {
+            *x += delta;
         }
         path
+    }
+
+    /// The numbers of `path` that this parameter is (every segment's diameter for a whole-tube
+    /// one); a node parameter adds the node's `[[shape.node]]` entry if it has none.
+    fn entries<'p, T: Real>(&self, path: &'p mut Path<T>) -> Vec<&'p mut T> {
+        match *self {
+            Parameter::NodePosition { node, axis } => vec![&mut node_shape(path, node).offset[axis]],
+            Parameter::NodeRotation { node, axis } => vec![&mut node_shape(path, node).rotation[axis]],
+            Parameter::Section { diameter, segment } => path
+                .segments
+                .iter_mut()
+                .enumerate()
+                .filter(|(k, _)| segment.is_none_or(|only| only == *k))
+                .map(|(_, s)| match diameter {
+                    Diameter::Outer => &mut s.section.outer_diameter,
+                    Diameter::Inner => &mut s.section.inner_diameter,
+                })
+                .collect(),
+            Parameter::Segment { segment, dimension } => vec![match (&mut path.segments[segment].shape, dimension) {
+                (SegmentShape::Straight { length }, _) => length,
+                (SegmentShape::Arc { radius, .. }, Dimension::Radius) => radius,
+                (SegmentShape::Arc { angle, .. }, Dimension::Angle) => angle,
+                (SegmentShape::Arc { roll, .. }, _) => roll,
+            }],
+        }
     }
 
     /// The mesh of `tube` with this parameter changed by `delta` from its nominal value.

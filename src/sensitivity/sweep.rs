@@ -5,7 +5,7 @@ use super::hand::HandSensitivity;
 use super::parameter::{Parameter, ParameterError};
 use super::shape_rates::ShapeRate;
 use crate::analysis::{analyze_mesh, analyze_with_state, AnalysisError, Options};
-use crate::tube::{shown, Invalid, Tube};
+use crate::tube::{shown, significant, Invalid, Tube};
 
 /// The least distance of neighbouring points relative to the size of the values (the largest
 /// magnitude of the range and the nominal value): closer, their difference slopes would be
@@ -107,7 +107,7 @@ pub enum SweepError {
     /// A point of the range makes the tube invalid (checked for every point before any analysis).
     #[error(
         "at {parameter} = {} {unit}{} {cause}; from its nominal value the tube stays valid {} {} {unit}{}",
-        shown(significant(*.value)), factor_note(*.factor), if *.edge < *.nominal { "down to" } else { "up to" },
+        shown(significant(*.value, 6)), factor_note(*.factor), if *.edge < *.nominal { "down to" } else { "up to" },
         shown(*.edge), factor_note(*.edge_factor)
     )]
     Invalid {
@@ -161,11 +161,6 @@ pub enum SweepError {
         /// The value two neighbours share.
         value: f64,
     },
-}
-
-/// `x` to 6 significant digits, for messages.
-fn significant(x: f64) -> f64 {
-    format!("{x:.5e}").parse().unwrap_or(x)
 }
 
 /// `edge` to 6 significant digits, rounded toward `inside` (the valid side), so that the value

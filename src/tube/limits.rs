@@ -32,6 +32,11 @@ pub fn shown(x: f64) -> String {
     }
 }
 
+/// `x` to `digits` significant digits, for messages (`0.5700000000000001` as `0.57`).
+pub fn significant(x: f64, digits: usize) -> f64 {
+    format!("{x:.*e}", digits.saturating_sub(1)).parse().unwrap_or(x)
+}
+
 /// `text` (a parser's message) with every number of more than 24 digits in exponent form: serde
 /// writes a float it did not expect in full, `1e-300` as 300 digits.
 pub fn with_short_numbers(text: &str) -> String {
@@ -330,14 +335,14 @@ impl Tube<f64> {
             let SegmentShape::Arc { angle, roll, .. } = segment.shape else { continue };
             for (key, value) in [("angle", angle), ("roll", roll)] {
                 let written = degrees(value);
-                let round = (1..=12)
+                let mut round = (1..=12)
                     .map(|n| n as f64 * std::f64::consts::FRAC_PI_6)
                     .chain([std::f64::consts::FRAC_PI_4 * 3.0, std::f64::consts::FRAC_PI_4]);
-                if let Some(radians) = round.into_iter().find(|r| ((written.abs() - r) / r).abs() < 1e-3) {
+                if let Some(radians) = round.find(|r| ((written.abs() - r) / r).abs() < 1e-3) {
                     out.push(format!(
                         "path.segment[{k}].{key} = {} degrees: is that {:.0} degrees written in radians? Tube \
                          files give angles in degrees",
-                        shown(format!("{written:.9e}").parse().unwrap_or(written)),
+                        shown(significant(written, 10)),
                         radians.to_degrees().copysign(written)
                     ));
                 }

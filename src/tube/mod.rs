@@ -64,4 +64,4 @@ pub struct Tube<T> {
 
 mod limits;
 mod refine;
-pub use limits::{shown, with_short_numbers, Invalid, Range, LIMITS};
+pub use limits::{shown, significant, with_short_numbers, Invalid, Range, LIMITS};

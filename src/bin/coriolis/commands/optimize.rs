@@ -125,7 +125,7 @@ pub fn optimize(
             let mut panels = vec![(before, &problem.starts[best.start].tube)];
             for (m, b) in &bests {
                 let end = b.last.objective_value();
-                let start = if several { problem.reference.0 } else { b.initial.objective_value() };
+                let start = if several { problem.reference_objective } else { b.initial.objective_value() };
                 let infeasible =
                     if b.last.worst_violation() > optimize::FEASIBILITY_TOLERANCE { ", INFEASIBLE" } else { "" };
                 let of = if several { " the first start's" } else { "" };

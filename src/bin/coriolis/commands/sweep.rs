@@ -5,7 +5,7 @@ use crate::output::{self, check_outputs, finite_json, note, print, BadArgument, 
 use crate::svg;
 use anyhow::Context;
 use coriolis::report;
-use coriolis::tube::shown;
+use coriolis::tube::{shown, significant};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -138,7 +138,7 @@ pub fn sweep(
 /// A sweep's value to 12 significant digits (`nominal * factor` makes 0.57 read
 /// 0.5700000000000001).
 fn value_shown(value: f64) -> String {
-    shown(format!("{value:.11e}").parse().unwrap_or(value))
+    shown(significant(value, 12))
 }
 
 /// A sweep's factor to 12 digits (`from + (to - from) k / (steps - 1)` makes 0.4 read
