@@ -115,3 +115,29 @@ fn optimize_svg_shows_the_objective_and_every_compared_method() {
     assert_eq!(report["slsqp"]["active_bounds"][0], serde_json::json!({"name": "segment.0.length", "side": "lower"}));
     assert!(report["slsqp"]["reference_start"].as_str().is_some_and(|s| s.ends_with("sultan_hemp_utube.toml")));
 }
+
+#[test]
+fn analyze_json_says_the_designs_warnings_on_standard_error_too() {
+    // A flow far from small for the tube: the report warns that omega and z are the small-flow
+    // model's. A script reading the JSON must see it on standard error as the text report's
+    // reader sees it on standard output.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let fixture = std::fs::read_to_string(common::FIXTURE).expect("fixture");
+    let tube = dir.path().join("large_flow.toml");
+    std::fs::write(&tube, fixture.replace("mass_flow = 1e-3 ", "mass_flow = 300.0 ")).expect("written");
+    let tube = tube.to_str().expect("utf-8");
+    let out = coriolis(&["analyze", tube, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let warnings = value["criteria"]["warnings"].as_array().expect("criteria.warnings");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains("the flow is not small"))));
+    for warning in warnings {
+        let warning = warning.as_str().expect("text");
+        assert!(stderr.contains(&format!("warning: {tube}: {warning}")), "{warning}\nnot in\n{stderr}");
+    }
+    // The text report lists them once, on standard output.
+    let text = coriolis(&["analyze", tube]);
+    assert!(!String::from_utf8_lossy(&text.stderr).contains("the flow is not small"));
+    assert!(String::from_utf8_lossy(&text.stdout).contains("WARNING: at Q = 3e2 kg/s"));
+}

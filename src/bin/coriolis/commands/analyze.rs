@@ -109,6 +109,13 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
             ));
         }
     }
+    // The text report lists the design's warnings; JSON holds them in `criteria.warnings`,
+    // and standard error says them too, for a script that reads only the numbers.
+    if json {
+        for warning in result.criteria.warnings() {
+            note(&format!("warning: {}: {warning}", file.display()));
+        }
+    }
     let analysis = &result.analysis;
     if analysis.modes.len() < modes as usize {
         note(&format!(
