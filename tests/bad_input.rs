@@ -299,7 +299,7 @@ fn extra_array_entries() {
 fn a_number_too_small_to_represent_is_named_as_read_as_zero() {
     assert_mentions(
         &error_of("outer_diameter = 0.0508", "outer_diameter = 1e-400"),
-        &["outer_diameter", "must be positive, got 0", "reads as 0"],
+        &["outer_diameter", "must be positive, got 0", "below about 5e-324 reads as"],
     );
 }
 

@@ -136,9 +136,13 @@ fn analyze_reports_the_estimate_and_warns_about_a_coarse_mesh() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     let accuracy = &value["accuracy"];
-    for key in
-        ["omega_rad_s_extrapolated", "z_extrapolated", "omega_relative_error", "z_relative_error", "observed_order"]
-    {
+    for key in [
+        "omega_rad_s_extrapolated",
+        "sensitivity_rad_s_per_kg_extrapolated",
+        "omega_relative_error",
+        "z_relative_error",
+        "observed_order",
+    ] {
         assert!(accuracy[key].is_f64(), "{key} in {accuracy}");
     }
     let error = |key: &str| accuracy[key].as_f64().expect("error");

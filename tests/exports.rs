@@ -141,3 +141,29 @@ fn analyze_json_says_the_designs_warnings_on_standard_error_too() {
     assert!(!String::from_utf8_lossy(&text.stderr).contains("the flow is not small"));
     assert!(String::from_utf8_lossy(&text.stdout).contains("WARNING: at Q = 3e2 kg/s"));
 }
+
+#[test]
+fn every_json_criterion_value_has_its_unit() {
+    let out = coriolis(&["analyze", common::FIXTURE, "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let keys = |v: &serde_json::Value| v.as_object().expect("a map").keys().cloned().collect::<Vec<_>>();
+    let criteria = &value["criteria"];
+    assert_eq!(keys(&criteria["by_name"]), keys(&criteria["units"]));
+    let units = &criteria["units"];
+    for (name, unit) in [("z", "rad s/kg"), ("omega", "rad/s"), ("element_turn", "rad"), ("frequency_ratio", "1")] {
+        assert_eq!(units[name], unit, "{name}");
+    }
+    let problem = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_legs.toml");
+    let out = coriolis(&["optimize", problem, "--json", "--quiet"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for design in ["initial", "final"] {
+        let summary = &value[design];
+        assert_eq!(keys(&summary["criteria"]), keys(&summary["criteria_units"]), "{design}");
+        assert!(!keys(&summary["criteria"]).is_empty(), "{design}");
+        for (name, unit) in summary["criteria_units"].as_object().expect("a map") {
+            assert_eq!(units[name], *unit, "{design}: {name}");
+        }
+    }
+}

@@ -115,6 +115,10 @@ fn outputs_are_written_whole_and_nothing_else_is_left() {
     assert!(stderr(&out).contains("--csv u.svg/tables: u.svg exists and is not a folder"), "{}", stderr(&out));
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "both", "--svg", "both"]);
     assert!(!out.status.success() && !s.path("both").exists(), "{}", stderr(&out));
+    // A file name that ends in a separator names a folder: said so (it was "Not a directory").
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "drawings/"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("--svg drawings/: names a directory (it ends in /), not a file"), "{}", stderr(&out));
 }
 
 #[test]

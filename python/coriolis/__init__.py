@@ -21,6 +21,7 @@ import json
 import math
 import numbers
 import os
+import sys
 from typing import Any, Mapping, Union
 
 import numpy as np
@@ -76,6 +77,8 @@ def _count(name: str, value: Any) -> int:
         raise TypeError(f"{name}: expected an integer, got {type(value).__name__} {value!r}")
     if value < 1:
         raise ValueError(f"{name}: must be 1 or more, got {value}")
+    if value > sys.maxsize:
+        raise ValueError(f"{name}: {value} is too large")
     return int(value)
 
 
@@ -87,12 +90,11 @@ def _flag(name: str, value: Any) -> bool:
 
 
 def _flow(value: Any) -> float | None:
-    """A mass flow argument (kg/s) or None; its range is checked by the command line's layer
-    (its messages name it ``--pressure-flow``)."""
+    """The ``pressure_flow`` argument (kg/s) or None; its range is checked by the module's core."""
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"mass_flow: expected a number (kg/s) or None, got {type(value).__name__}")
+        raise TypeError(f"pressure_flow: expected a number (kg/s) or None, got {type(value).__name__}")
     return float(value)
 
 
@@ -100,12 +102,13 @@ def _vectors(rows: list) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, 3)
 
 
-def analyze(tube: Tube, *, modes: int = 6, mass_flow: float | None = None, accuracy: bool = False) -> dict:
+def analyze(tube: Tube, *, modes: int = 6, pressure_flow: float | None = None, accuracy: bool = False) -> dict:
     """``coriolis analyze --json``: omega (rad/s), z (rad s/kg), the listed modes, the criteria.
 
     ``modes`` is the number of modes to list (``--modes``, 1 to 100; the list reaches the drive
-    mode and the mode above it); ``mass_flow`` is the flow (kg/s) of the reported pressure drop
-    (``--pressure-flow``; default: the tube's ``fluid.mass_flow``); ``accuracy`` adds the
+    mode and the mode above it); ``pressure_flow`` is the flow (kg/s) of the reported pressure drop
+    (``--pressure-flow``; default: the tube's ``fluid.mass_flow``, which also sets the flow of the
+    phase difference and which a dict tube changes); ``accuracy`` adds the
     discretization error estimate (``--accuracy``). Numpy arrays: ``node_positions_m`` (nodes x
     3, m), each mode's ``shape_m_per_sqrt_kg`` (nodes x 3, m/sqrt(kg): at unit modal mass) and
     ``drive_mode_shape`` (nodes x 3, complex, m/sqrt(kg)).
@@ -114,7 +117,7 @@ def analyze(tube: Tube, *, modes: int = 6, mass_flow: float | None = None, accur
     argument of the wrong type.
     """
     kind, text = _source(tube)
-    raw = _core.analyze(kind, text, _count("modes", modes), _flow(mass_flow), _flag("accuracy", accuracy))
+    raw = _core.analyze(kind, text, _count("modes", modes), _flow(pressure_flow), _flag("accuracy", accuracy))
     result = json.loads(raw)
     result["node_positions_m"] = _vectors([n["position_m"] for n in result["nodes"]])
     for mode in result["modes"]:
@@ -140,7 +143,7 @@ def gradients(
     criteria: Union[str, list] = "all",
     *,
     modes: int = 6,
-    mass_flow: float | None = None,
+    pressure_flow: float | None = None,
 ) -> dict:
     """The hand-derived gradients of ``analyze --gradients``: ``parameters`` and ``criteria``
     (name lists, with ``parameter_units`` and ``criterion_units``) and ``jacobian``, a numpy
@@ -148,13 +151,13 @@ def gradients(
 
     ``params`` and ``criteria`` are ``"all"``, a comma-separated string or a list of names
     (``outer_diameter``, ``segment.1.angle``, ``node.8.y``; ``omega``, ``z``, ``mode.2.omega``, as
-    ``gradcheck --help`` lists them); ``modes`` and ``mass_flow`` are ``analyze``'s (``--modes``,
+    ``gradcheck --help`` lists them); ``modes`` and ``pressure_flow`` are ``analyze``'s (``--modes``,
     ``--pressure-flow``: the pressure drop's rates at that flow). Raises ValueError for a name
     or a tube the model refuses, TypeError for an argument of the wrong type.
     """
     kind, text = _source(tube)
     raw = _core.gradients(
-        kind, text, _names("params", params), _names("criteria", criteria), _count("modes", modes), _flow(mass_flow)
+        kind, text, _names("params", params), _names("criteria", criteria), _count("modes", modes), _flow(pressure_flow)
     )
     result = json.loads(raw)
     shape = (len(result["criteria"]), len(result["parameters"]))

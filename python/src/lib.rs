@@ -109,22 +109,29 @@ fn checked_modes(modes: usize) -> PyResult<usize> {
     }
 }
 
-/// `analyze`: the JSON of `coriolis analyze --json` (with `accuracy` if asked); `mass_flow` is
-/// the flow of the pressure drop (kg/s, `--pressure-flow`).
+/// `pressure_flow` (kg/s) in the range the command line's `--pressure-flow` accepts.
+fn checked_pressure_flow(flow: Option<f64>) -> PyResult<Option<f64>> {
+    flow.map(|q| coriolis::tube::LIMITS.mass_flow.check("pressure_flow", q))
+        .transpose()
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// `analyze`: the JSON of `coriolis analyze --json` (with `accuracy` if asked); `pressure_flow`
+/// is the flow of the pressure drop (kg/s, `--pressure-flow`).
 #[pyfunction]
-#[pyo3(signature = (kind, source, modes, mass_flow, accuracy))]
+#[pyo3(signature = (kind, source, modes, pressure_flow, accuracy))]
 fn analyze(
     py: Python<'_>,
     kind: String,
     source: String,
     modes: usize,
-    mass_flow: Option<f64>,
+    pressure_flow: Option<f64>,
     accuracy: bool,
 ) -> PyResult<String> {
-    let modes = checked_modes(modes)?;
+    let (modes, pressure_flow) = (checked_modes(modes)?, checked_pressure_flow(pressure_flow)?);
     interruptible(py, move |cancel| {
         let (tube, label) = tube_of(&kind, &source)?;
-        let request = run::AnalyzeRequest { modes, pressure_flow: mass_flow, gradients: false, accuracy };
+        let request = run::AnalyzeRequest { modes, pressure_flow, gradients: false, accuracy };
         let result = run::analyze_report(&tube, &request, &mut |_| cancel.check())
             .map_err(|e| PyValueError::new_err(format!("{label}: analysis failed: {e}")))?;
         text_of(&label, &result.json(Path::new(&label), &tube))
@@ -135,7 +142,7 @@ fn analyze(
 /// `jacobian[criterion][parameter]` (SI per SI), the values of `analyze --gradients` with
 /// `--modes` and `--pressure-flow`.
 #[pyfunction]
-#[pyo3(signature = (kind, source, params, criteria, modes, mass_flow))]
+#[pyo3(signature = (kind, source, params, criteria, modes, pressure_flow))]
 fn gradients(
     py: Python<'_>,
     kind: String,
@@ -143,12 +150,12 @@ fn gradients(
     params: String,
     criteria: String,
     modes: usize,
-    mass_flow: Option<f64>,
+    pressure_flow: Option<f64>,
 ) -> PyResult<String> {
-    let modes = checked_modes(modes)?;
+    let (modes, pressure_flow) = (checked_modes(modes)?, checked_pressure_flow(pressure_flow)?);
     interruptible(py, move |cancel| {
         let (tube, label) = tube_of(&kind, &source)?;
-        let g = run::gradients_report(&tube, &params, &criteria, modes, mass_flow, &mut |_| cancel.check())
+        let g = run::gradients_report(&tube, &params, &criteria, modes, pressure_flow, &mut |_| cancel.check())
             .map_err(|e| PyValueError::new_err(format!("{label}: gradients failed: {e}")))?;
         let jacobian: Vec<Vec<f64>> =
             (0..g.criteria.len()).map(|c| g.table.iter().map(|row| row[c]).collect()).collect();

@@ -71,7 +71,7 @@ def test_the_axial_model_is_a_tube_key(tmp_path):
 
 
 def test_accuracy_and_pressure_flow_mirror_the_flags():
-    result = coriolis.analyze(FIXTURE, accuracy=True, mass_flow=1.0)
+    result = coriolis.analyze(FIXTURE, accuracy=True, pressure_flow=1.0)
     reference = cli("analyze", str(FIXTURE), "--json", "--accuracy", "--pressure-flow", "1")
     assert result["accuracy"] == reference["accuracy"]
     assert result["criteria"]["pressure_drop_pa"] == reference["criteria"]["pressure_drop_pa"]
@@ -146,9 +146,14 @@ def test_bad_arguments_are_value_errors():
         coriolis.optimize(ROOT / "fixtures" / "optimize_legs.toml", method="newton")
     with pytest.raises(ValueError, match="cannot read"):
         coriolis.analyze("no_such_tube.toml")
-    for call in [lambda: coriolis.analyze(FIXTURE, mass_flow=0.0), lambda: coriolis.gradients(FIXTURE, mass_flow=1e300)]:
-        with pytest.raises(ValueError, match="--pressure-flow"):
+    for call in [
+        lambda: coriolis.analyze(FIXTURE, pressure_flow=0.0),
+        lambda: coriolis.gradients(FIXTURE, pressure_flow=1e300),
+    ]:
+        # Named as the argument is, not as the command line's flag; not an analysis failure.
+        with pytest.raises(ValueError, match=r"^pressure_flow: ") as error:
             call()
+        assert "failed" not in str(error.value)
     # A NaN in a dictionary is named by its key (the JSON parser's column was).
     tube = tomllib.loads(FIXTURE.read_text())
     tube["path"]["segment"][0]["length"] = float("nan")
@@ -172,6 +177,9 @@ def test_arguments_of_the_wrong_type_are_type_errors():
             call()
     with pytest.raises(ValueError, match="modes"):
         coriolis.analyze(FIXTURE, modes=-1)
+    # Beyond a machine integer: a ValueError naming it (a bare OverflowError named nothing).
+    with pytest.raises(ValueError, match="modes: .* is too large"):
+        coriolis.analyze(FIXTURE, modes=2**70)
 
 
 def test_dictionaries_take_numpy_values_and_keep_every_bit(tmp_path):
@@ -196,7 +204,7 @@ def test_dictionaries_take_numpy_values_and_keep_every_bit(tmp_path):
 def test_gradients_take_the_modes_and_the_pressure_flow():
     """`gradients` has `analyze --gradients`'s `--modes` and `--pressure-flow`: the pressure drop's
     rates at that flow (they were always at the tube's), and `mode.7.omega` with 8 modes."""
-    g = coriolis.gradients(FIXTURE, "segment.0.length", "pressure_drop,mode.7.omega", modes=8, mass_flow=1.0)
+    g = coriolis.gradients(FIXTURE, "segment.0.length", "pressure_drop,mode.7.omega", modes=8, pressure_flow=1.0)
     expected = cli("analyze", str(FIXTURE), "--gradients", "--json", "--modes", "8", "--pressure-flow", "1")
     row = next(r for r in expected["gradients"] if r["parameter"] == "segment.0.length")
     assert g["jacobian"][0, 0] == row["derivatives"]["pressure_drop"]

@@ -278,6 +278,12 @@ fn criteria_json(c: &Criteria) -> Value {
             .filter(|(_, v)| v.is_finite() || v.is_nan())
             .map(|(k, v)| (k.name(), json!(v)))
             .collect::<serde_json::Map<_, _>>(),
+        "units": c
+            .named
+            .iter()
+            .filter(|(_, v)| v.is_finite() || v.is_nan())
+            .map(|(k, _)| (k.name(), json!(k.unit())))
+            .collect::<serde_json::Map<_, _>>(),
     });
     let optional = [
         ("smallest_bend_radius_m", Some(c.smallest_bend_radius).filter(|r| *r != f64::INFINITY).map(|r| json!(r))),
@@ -396,7 +402,7 @@ fn axial_meaning(axial: Axial) -> &'static str {
 pub fn accuracy_json(e: &Accuracy) -> Value {
     let mut out = json!({
         "omega_rad_s_extrapolated": e.omega_extrapolated,
-        "z_extrapolated": e.z_extrapolated,
+        "sensitivity_rad_s_per_kg_extrapolated": e.z_extrapolated,
         "omega_relative_error": e.omega_relative_error,
         "z_relative_error": e.z_relative_error,
         "observed_order": e.observed_order,

@@ -27,6 +27,12 @@ fn summary(e: &Evaluation) -> Value {
             .filter(|(_, value)| value.is_finite())
             .map(|(c, value)| (c.name(), json!(value)))
             .collect::<serde_json::Map<_, _>>(),
+        "criteria_units": e
+            .criteria
+            .iter()
+            .filter(|(_, value)| value.is_finite())
+            .map(|(c, _)| (c.name(), json!(c.unit())))
+            .collect::<serde_json::Map<_, _>>(),
     })
 }
 
@@ -229,7 +235,9 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
         ("time lag (s^2/kg)", |e| e.z / e.omega),
         ("pressure drop (Pa)", |e| e.pressure_drop),
         ("sensor balance (1)", |e| e.sensors.balance),
-        ("sensor amplitude (relative)", |e| e.sensors.relative_amplitude),
+        // Not the criterion `sensor_amplitude` (m/sqrt(kg)): the weaker sensor over the mode's
+        // largest translation, JSON `sensor_relative_amplitude`.
+        ("sensor rel. amplitude (1)", |e| e.sensors.relative_amplitude),
         ("worst constraint (<= 1e-6 ok)", |e| e.worst_violation()),
     ] {
         // `+ 0.0`: a worst constraint of -0 prints as 0.

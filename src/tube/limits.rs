@@ -78,7 +78,8 @@ impl Range {
         if self.min > 0.0 && value <= 0.0 {
             // A number written below the smallest double (1e-400) is read as 0.
             let read = if value == 0.0 {
-                " (a number below about 5e-324 reads as 0, and so does a change lost to the rounding of the value it changes)"
+                " (0 is also what a number written below about 5e-324 reads as, or a change lost to the rounding of \
+                 the value it changes)"
             } else {
                 ""
             };
@@ -181,7 +182,8 @@ impl Section<f64> {
 
 impl Tube<f64> {
     /// Check every value against [`LIMITS`] and the physical ranges; the error names the
-    /// tube-file key. Segment sections are named `path.segment[K]`.
+    /// tube-file key. One section shared by every segment is named `section` (the tube file's
+    /// table); segments that differ, `path.segment[K]`.
     pub fn validate(&self) -> Result<(), Invalid> {
         let (m, f) = (&self.material, &self.fluid);
         LIMITS.modulus.check("material.youngs_modulus", m.youngs_modulus)?;
@@ -211,6 +213,10 @@ impl Tube<f64> {
         LIMITS.design_pressure.check("fluid.design_pressure", f.design_pressure)?;
         for (axis, x) in ["x", "y", "z"].iter().zip(self.path.start.iter()) {
             LIMITS.coordinate.check(&format!("path.start.{axis}"), *x)?;
+        }
+        let first = self.path.segments.first().map(|s| s.section);
+        if let Some(shared) = first.filter(|f| self.path.segments.iter().all(|s| s.section == *f)) {
+            shared.validate("section")?;
         }
         for (i, s) in self.path.segments.iter().enumerate() {
             let key = format!("path.segment[{i}]");
@@ -399,5 +405,20 @@ mod tests {
         }
         let long = format!("floating point `{}`, expected 0.9292267809458111 at line 12", 1e-300);
         assert_eq!(with_short_numbers(&long), "floating point `1e-300`, expected 0.9292267809458111 at line 12");
+    }
+
+    /// A shared section is the tube file's `[section]` (a swept or optimized `inner_diameter`
+    /// was blamed on `path.segment[0]`, a key the file does not have); a segment's own, by its
+    /// segment.
+    #[test]
+    fn a_shared_section_is_named_section_and_a_segments_own_by_its_segment() {
+        let text = include_str!("../../fixtures/sultan_hemp_utube.toml");
+        let mut tube = crate::parse_tube(text, "u.toml").expect("the fixture");
+        for s in &mut tube.path.segments {
+            s.section.inner_diameter = s.section.outer_diameter * 1.01;
+        }
+        assert_eq!(tube.validate().map_err(|e| e.key), Err("section.inner_diameter".to_string()));
+        tube.path.segments[2].section.outer_diameter *= 1.5;
+        assert_eq!(tube.validate().map_err(|e| e.key), Err("path.segment[0].inner_diameter".to_string()));
     }
 }

@@ -97,6 +97,14 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[Output]) -> anyhow::Result<()>
         if out.path.is_dir() {
             bail!("{} {}: is a directory, not a file", out.flag, out.path.display());
         }
+        if out.path.as_os_str().to_string_lossy().ends_with(std::path::MAIN_SEPARATOR) {
+            bail!(
+                "{} {}: names a directory (it ends in {}), not a file",
+                out.flag,
+                out.path.display(),
+                std::path::MAIN_SEPARATOR
+            );
+        }
         // The folder the file will be in: that of a symbolic link's target.
         let target = followed(out.path).with_context(|| format!("{} {}", out.flag, out.path.display()))?;
         let dir = directory(&target);
