@@ -220,4 +220,22 @@ fn constraints_that_can_hardly_be_meant_are_warned_of() {
     assert!(all.contains("`length >= -2 * start` (a bound of -2.74") && all.contains("holds for every tube"), "{all}");
     assert!(all.contains("`pressure_drop <= -1` (a bound of -1) holds for no tube"), "{all}");
     assert!(write("\"omega >= 150\", \"element_turn <= 0.26\", \"length <= 2 * start\"").is_empty());
+    // An arc's roll bounded beyond a half turn (the tube stays valid to 360 degrees).
+    let roll = |bound: f64| {
+        std::fs::write(
+            &file,
+            format!(
+                "tube = {TUBE:?}\nobjective = \"maximize z\"\n{LEG_AND_BEND}\
+                 [[variable]]\nname = \"segment.1.roll\"\nlower = {}\nupper = {bound}\n",
+                -bound
+            ),
+        )
+        .expect("write");
+        load_problem(&file).expect("problem").warnings()
+    };
+    let warnings = roll(5.0);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].starts_with("`segment.1.roll`: a bound of -5 rad is more than a half turn"), "{warnings:?}");
+    assert!(warnings[0].contains("0.087266 rad"), "{warnings:?}");
+    assert!(roll(0.5).is_empty());
 }

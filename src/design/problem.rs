@@ -28,7 +28,7 @@ use super::measures::{Measures, Selection};
 use crate::analysis::{analyze_mesh, Options};
 use crate::input::{load_tube, InputError};
 
-use crate::sensitivity::{Parameter, ParameterError};
+use crate::sensitivity::{Dimension, Parameter, ParameterError};
 use crate::tube::{shown, Tube, LIMITS};
 use serde::Deserialize;
 use std::path::Path;
@@ -408,9 +408,11 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
 }
 
 impl Problem {
-    /// Constraints that are valid but can hardly be meant: one given twice, an angle bounded
-    /// beyond a half turn (which it never reaches: degrees written where problem files take
-    /// rad), a criterion that is never negative bounded so that every tube, or none, meets it.
+    /// Constraints and variables that are valid but can hardly be meant: a constraint given
+    /// twice, an angle bounded beyond a half turn (which it never reaches: degrees written where
+    /// problem files take rad), a criterion that is never negative bounded so that every tube, or
+    /// none, meets it, an arc's roll bounded beyond a half turn (a roll and the roll a full turn
+    /// away are one bend: degrees again).
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         for (i, c) in self.constraints.iter().enumerate() {
@@ -442,6 +444,24 @@ impl Problem {
                         c.criterion.name()
                     ));
                 }
+            }
+        }
+        let rolls = self
+            .starts
+            .first()
+            .into_iter()
+            .flat_map(|s| &s.variables)
+            .filter(|v| matches!(v.parameter, Parameter::Segment { dimension: Dimension::Roll, .. }));
+        for v in rolls {
+            if let Some(bound) = [v.lower, v.upper].into_iter().find(|b| b.abs() > std::f64::consts::PI) {
+                out.push(format!(
+                    "`{}`: a bound of {} rad is more than a half turn, and a roll and the roll a full turn away \
+                     are one bend: problem files give angles in rad ({} degrees would be {:.6} rad)",
+                    v.parameter.name(),
+                    shown(bound),
+                    shown(bound),
+                    bound.to_radians()
+                ));
             }
         }
         out
