@@ -60,7 +60,7 @@ pub enum Criterion {
     /// `bend_radius_per_diameter`: smallest element bend radius over its outer diameter.
     BendRadiusPerDiameter,
     /// `clearance`: smallest distance between parts of the centreline that come back towards
-    /// each other (see [`super::criteria::clearance_pair`]), m.
+    /// each other (see [`super::clearance::clearance_pair`]), m.
     Clearance,
     /// `clearance_per_diameter`: that distance over the mean outer diameter of the two parts.
     ClearancePerDiameter,

@@ -226,7 +226,7 @@ impl Selection {
         let drive = analysis.drive_mode - 1;
         let coriolis = analysis.coriolis_mode;
         let points = centreline(&analysis.mesh, &analysis.element_lengths);
-        let clearance = super::criteria::clearance_pair(&points).map(|(i, j, _)| (i, j));
+        let clearance = super::clearance::clearance_pair(&points).map(|(i, j, _)| (i, j));
         let extremes = [0, 1, 2].map(|axis| {
             let coordinate = |i: &usize| points[*i].1[axis];
             let least = (0..points.len()).min_by(|a, b| coordinate(a).total_cmp(&coordinate(b))).unwrap_or(0);

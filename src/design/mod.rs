@@ -1,6 +1,7 @@
 //! Design criteria of a meter tube beyond omega and z (section 2 of the paper): size, shape
 //! limits for manufacture, the separation of the eigenfrequencies, and the pressure drop.
 
+pub mod clearance;
 pub mod criteria;
 pub mod criterion;
 pub mod measures;
