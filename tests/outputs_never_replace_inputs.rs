@@ -133,7 +133,7 @@ fn an_infeasible_optimization_exits_4_and_keeps_output_unwritten() {
     let written = coriolis::load_tube(&s.path("best.toml")).expect("the written tube reads back");
     assert!(written.path.segments.len() == 3);
     let header = std::fs::read_to_string(s.path("best.toml")).expect("written");
-    assert!(header.lines().nth(1).is_some_and(|l| l.starts_with("# INFEASIBLE (written by --write-infeasible)")));
+    assert!(header.lines().nth(1).is_some_and(|l| l.starts_with("# INFEASIBLE: worst scaled constraint")));
     // The feasible problem exits 0 and writes the tube, its header naming the objective.
     let s = Scratch::new("feasible", "");
     let out = s.run(&["optimize", "problem.toml", "--quiet", "--output", "best.toml"]);

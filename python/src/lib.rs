@@ -240,7 +240,7 @@ fn optimize(py: Python<'_>, problem: String, method: String, compare: bool) -> P
             .map_err(|e| PyValueError::new_err(format!("{problem}: optimization: {e}")))?;
         let best = coriolis::design::optimize::best(&parsed, &runs[0].results)
             .ok_or_else(|| PyValueError::new_err(format!("{problem}: optimization: no result")))?;
-        let tube = coriolis::input::tube_file_text(&best.tube);
+        let tube = report::optimized_tube_file(Path::new(&problem), &parsed, best);
         Ok((text_of(&problem, &report::optimize_runs_json(&parsed, &runs))?, tube))
     })
 }

@@ -102,11 +102,16 @@ def test_gradcheck_passes_like_the_cli():
     assert [r["hand"] for r in check["rows"]] == [r["hand"] for r in reference["rows"]]
 
 
-def test_optimize_reaches_the_cli_optimum_and_its_tube_file():
+def test_optimize_reaches_the_cli_optimum_and_its_tube_file(tmp_path):
     problem = ROOT / "fixtures" / "optimize_legs.toml"
     result = coriolis.optimize(problem)
     reference = cli("optimize", str(problem), "--json", "--quiet")
     assert [v["final"] for v in result["variables"]] == [v["final"] for v in reference["variables"]]
+    # The text --output writes, its header comment included (it was left out).
+    written = tmp_path / "best.toml"
+    subprocess.run([str(BIN), "optimize", str(problem), "--quiet", "--output", str(written)], capture_output=True, check=True)
+    assert result["tube_file"].startswith("# Optimized by `coriolis optimize ")
+    assert result["tube_file"] == written.read_text()
     reread = coriolis.analyze(result["tube_file"])
     assert reread["sensitivity_rad_s_per_kg"] == pytest.approx(result["final"]["sensitivity_rad_s_per_kg"], rel=1e-12)
 

@@ -26,5 +26,5 @@ pub fn first_null(value: &serde_json::Value) -> Option<String> {
 
 pub use analysis::{accuracy_json, accuracy_text, csv_files, json, text, tidy};
 pub use gradients::{gradcheck_csv, gradcheck_json, gradcheck_text, gradients_json, gradients_text, Gradients};
-pub use optimization::{comparison_text, optimize_json, optimize_runs_json, optimize_text};
+pub use optimization::{comparison_text, optimize_json, optimize_runs_json, optimize_text, optimized_tube_file};
 pub use sweep::{sweep_csv, sweep_json, sweep_text};

@@ -387,6 +387,48 @@ pub fn optimize_runs_json(problem: &Problem, runs: &[MethodRuns]) -> Value {
     }
 }
 
+/// The optimized tube's file, as `optimize --output` writes it: a comment saying which problem
+/// (`file`) and method made it from which start, the objective reached, z, whether it is
+/// infeasible (`--write-infeasible`), and the flow of the problem's pressure drop where the tube's
+/// differs; then the tube file.
+pub fn optimized_tube_file(file: &Path, problem: &Problem, best: &OptimizationResult) -> String {
+    let feasible = best.last.worst_violation() <= FEASIBILITY_TOLERANCE;
+    let origin = &problem.starts[best.start].tube_file;
+    let goal = problem.objective.criterion;
+    let (start, end) = (best.initial.objective_value(), best.last.objective_value());
+    let header = format!(
+        "# Optimized by `coriolis optimize {}` ({}) from {}: {} {} = {:e}{} ({:.4} x the start's){}.{}{}\n\n",
+        file.display(),
+        best.method.name(),
+        origin.display(),
+        if problem.objective.maximize { "maximize" } else { "minimize" },
+        goal.name(),
+        end,
+        // A ratio has unit "1": no unit printed.
+        if goal.unit() == "1" { String::new() } else { format!(" {}", goal.unit()) },
+        end / start,
+        if goal == Criterion::Sensitivity { String::new() } else { format!("; z = {:e} rad s/kg", best.last.z) },
+        if feasible {
+            String::new()
+        } else {
+            format!(
+                "\n# INFEASIBLE: worst scaled constraint {:e} (feasible at most {FEASIBILITY_TOLERANCE:e}).",
+                best.last.worst_violation()
+            )
+        },
+        if problem.pressure_mass_flow == best.tube.fluid.mass_flow {
+            String::new()
+        } else {
+            format!(
+                "\n# The problem's pressure drop is at pressure_mass_flow = {:e} kg/s: `coriolis analyze \
+                 --pressure-flow {:e}` reproduces it (this file's mass_flow sets the phase).",
+                problem.pressure_mass_flow, problem.pressure_mass_flow
+            )
+        }
+    );
+    header + &crate::input::tube_file_text(&best.tube)
+}
+
 #[cfg(test)]
 mod tests {
     use super::grouped;

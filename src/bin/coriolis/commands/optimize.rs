@@ -162,44 +162,7 @@ pub fn optimize(
     }
     if let Some(out) = &tube_out {
         if feasible || write_infeasible {
-            let origin = &problem.starts[best.start].tube_file;
-            let goal = problem.objective.criterion;
-            let (start, end) = (best.initial.objective_value(), best.last.objective_value());
-            let header = format!(
-                "# Optimized by `coriolis optimize {}` ({}) from {}: {} {} = {:e}{} ({:.4} x the start's){}.{}{}\n\n",
-                file.display(),
-                best.method.name(),
-                origin.display(),
-                if problem.objective.maximize { "maximize" } else { "minimize" },
-                goal.name(),
-                end,
-                // A ratio has unit "1": no unit printed.
-                if goal.unit() == "1" { String::new() } else { format!(" {}", goal.unit()) },
-                end / start,
-                if goal == coriolis::design::Criterion::Sensitivity {
-                    String::new()
-                } else {
-                    format!("; z = {:e} rad s/kg", best.last.z)
-                },
-                if feasible {
-                    String::new()
-                } else {
-                    format!(
-                        "\n# INFEASIBLE (written by --write-infeasible): worst scaled constraint {:e}.",
-                        best.last.worst_violation()
-                    )
-                },
-                if problem.pressure_mass_flow == best.tube.fluid.mass_flow {
-                    String::new()
-                } else {
-                    format!(
-                        "\n# The problem's pressure drop is at pressure_mass_flow = {:e} kg/s: `coriolis analyze \
-                         --pressure-flow {:e}` reproduces it (this file's mass_flow sets the phase).",
-                        problem.pressure_mass_flow, problem.pressure_mass_flow
-                    )
-                }
-            );
-            let text = header + &coriolis::input::tube_file_text(&best.tube);
+            let text = report::optimized_tube_file(file, &problem, best);
             output::write(out, &text).with_context(about(file))?;
         }
     }
