@@ -93,19 +93,24 @@ fn node_bounds_that_pass_a_neighbour_are_warned_of_and_a_sweep_onto_it_is_refuse
 fn a_run_that_reports_convergence_far_from_an_optimum_is_warned_of() {
     // On the rolled Omega, SLSQP stops with FtolReached at a KKT residual of 1; on the legs
     // problem it stops at a verified optimum (1e-10), without the warning.
-    let report = |problem: &str| {
+    let report = |problem: &str, json: bool| {
         let file = format!("{}/fixtures/{problem}", env!("CARGO_MANIFEST_DIR"));
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_coriolis"))
             .args(["optimize", &file, "--quiet"])
+            .args(json.then_some("--json"))
             .output()
             .expect("runs");
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         String::from_utf8_lossy(&out.stdout).to_string()
     };
     let warning = "is far from 0: its steps stalled, and the final design is not a verified local optimum";
-    let rolled = report("optimize_rolled_omega.toml");
+    let rolled = report("optimize_rolled_omega.toml", false);
     assert!(rolled.contains("status FtolReached") && rolled.contains(warning), "{rolled}");
-    assert!(!report("optimize_legs.toml").contains(warning));
+    assert!(!report("optimize_legs.toml", false).contains(warning));
+    // The JSON's warnings hold it too (they did not: a script never saw it).
+    let json: serde_json::Value = serde_json::from_str(&report("optimize_rolled_omega.toml", true)).expect("JSON");
+    let warnings = json["warnings"].as_array().expect("warnings");
+    assert!(warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains(warning))), "{warnings:?}");
 }
 
 /// One start of several that cannot run (a straight tube: its drive frequency is repeated, and

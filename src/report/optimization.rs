@@ -3,7 +3,7 @@
 
 use crate::design::optimize::{bounds_reached, kkt_residual, Side};
 use crate::design::optimize::{Evaluation, MethodRuns, OptimizationResult, FEASIBILITY_TOLERANCE};
-use crate::design::problem::Problem;
+use crate::design::problem::{Problem, Start};
 use crate::design::Criterion;
 use serde_json::{json, Value};
 use std::fmt::Write;
@@ -167,7 +167,7 @@ pub fn optimize_json(problem: &Problem, runs: &MethodRuns, r: &OptimizationResul
         "reference_start": problem.starts[0].tube_file.display().to_string(),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
-        "warnings": r.warnings.iter().cloned().chain(stalled(r)).collect::<Vec<_>>(),
+        "warnings": r.warnings.iter().cloned().chain(stalled(r)).chain(unverified(start, r)).collect::<Vec<_>>(),
     });
     // Left out where the final design has no derivatives (a repeated drive frequency).
     if let Some(kkt) = kkt_residual(start, &r.last) {
@@ -300,18 +300,9 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
         }
         Some(kkt) => {
             let _ = writeln!(out, "KKT residual (projected gradient with the active constraints): {kkt:.2e}");
-            // A method's converged status says its steps stopped, not that the design is optimal.
-            let converged = ["FtolReached", "XtolReached", "Success"].iter().any(|s| r.status.starts_with(s));
-            if converged && kkt > KKT_WARNING {
-                writeln!(
-                    out,
-                    "WARNING: {} stopped with status {}, but the KKT residual {kkt:.1e} is far from 0: its steps \
-                     stalled, and the final design is not a verified local optimum",
-                    r.method.name(),
-                    r.status
-                )
-            } else {
-                Ok(())
+            match unverified(start, r) {
+                Some(warning) => writeln!(out, "WARNING: {warning}"),
+                None => Ok(()),
             }
         }
         None => writeln!(
@@ -325,6 +316,20 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
 /// The KKT residual above which a run that reports convergence is warned of: a verified local
 /// optimum has one near 0 (1.7e-10 on the U's benchmark), a stalled run one near 1.
 const KKT_WARNING: f64 = 1e-2;
+
+/// A feasible design a method says it converged to whose KKT residual is far from 0: its steps
+/// stalled (a converged status says the steps stopped, not that the design is optimal).
+fn unverified(start: &Start, r: &OptimizationResult) -> Option<String> {
+    let converged = ["FtolReached", "XtolReached", "Success"].iter().any(|s| r.status.starts_with(s));
+    let feasible = r.last.worst_violation() <= FEASIBILITY_TOLERANCE;
+    let kkt = kkt_residual(start, &r.last).filter(|&kkt| converged && feasible && kkt > KKT_WARNING)?;
+    Some(format!(
+        "{} stopped with status {}, but the KKT residual {kkt:.1e} is far from 0: its steps stalled, and the final \
+         design is not a verified local optimum",
+        r.method.name(),
+        r.status
+    ))
+}
 
 /// A run that ended where it started although it analysed other designs: none of them was a
 /// feasible improvement (for instance COBYLA's trial steps across an equality band).
