@@ -1,7 +1,7 @@
 //! The `optimize` report: initial vs final criteria, active constraints, KKT residual, and the
 //! side-by-side comparison of methods.
 
-use crate::design::optimize::{bounds_reached, kkt_residual, Side};
+use crate::design::optimize::{bounds_reached, kkt_residual, SecondOrder, Side};
 use crate::design::optimize::{Evaluation, MethodRuns, OptimizationResult, FEASIBILITY_TOLERANCE};
 use crate::design::problem::{Problem, Start};
 use crate::design::Criterion;
@@ -167,7 +167,8 @@ pub fn optimize_json(problem: &Problem, runs: &MethodRuns, r: &OptimizationResul
         "reference_start": problem.starts[0].tube_file.display().to_string(),
         "initially_violated": r.initial.constraints.iter().filter(|c| c.value > FEASIBILITY_TOLERANCE).map(|c| c.name.clone()).collect::<Vec<_>>(),
         "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
-        "warnings": r.warnings.iter().cloned().chain(stalled(r)).chain(unverified(start, r)).collect::<Vec<_>>(),
+        "warnings": r.warnings.iter().cloned().chain(stalled(r)).chain(unverified(start, r)).chain(saddle(start, r)).collect::<Vec<_>>(),
+        "second_order": second_order_json(r),
     });
     // Left out where the final design has no derivatives (a repeated drive frequency).
     if let Some(kkt) = kkt_residual(start, &r.last) {
@@ -310,6 +311,10 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
             "KKT residual: none (the final design's drive frequency is repeated, so its mode has no derivatives)"
         ),
     };
+    let _ = writeln!(out, "second-order check: {}", second_order_text(r));
+    if let Some(warning) = saddle(start, r) {
+        let _ = writeln!(out, "WARNING: {warning}");
+    }
     out
 }
 
@@ -328,6 +333,64 @@ fn unverified(start: &Start, r: &OptimizationResult) -> Option<String> {
          design is not a verified local optimum",
         r.method.name(),
         r.status
+    ))
+}
+
+/// The second-order check of a run's final design as JSON: `{"checked": false, "why"}`, or
+/// `{"checked": true, "free_directions", "least_curvature" (absent at a vertex), "saddle"}`,
+/// with `saddles_left`.
+fn second_order_json(r: &OptimizationResult) -> Value {
+    let mut out = match &r.second_order {
+        SecondOrder::Unchecked(why) => json!({"checked": false, "why": why}),
+        SecondOrder::Vertex => json!({"checked": true, "free_directions": 0, "saddle": false}),
+        SecondOrder::Curvature { least, free, .. } => json!({
+            "checked": true,
+            "free_directions": free,
+            "least_curvature": least,
+            "saddle": r.second_order.is_saddle(),
+        }),
+    };
+    out["saddles_left"] = json!(r.saddles_left);
+    out
+}
+
+/// The second-order check of a run's final design, in words.
+fn second_order_text(r: &OptimizationResult) -> String {
+    let left = match r.saddles_left {
+        0 => String::new(),
+        n => format!("; the run left {n} saddle point(s) before it"),
+    };
+    let what = match &r.second_order {
+        SecondOrder::Unchecked(why) => format!("not made ({why})"),
+        SecondOrder::Vertex => "no free direction (the active constraints and bounds fix the design)".to_string(),
+        SecondOrder::Curvature { least, free, .. } => format!(
+            "least curvature of the Lagrangian along the {free} free direction(s) {least:+.2e} ({})",
+            if r.second_order.is_saddle() { "a saddle point" } else { "a local optimum" }
+        ),
+    };
+    what + &left
+}
+
+/// A final design that is a saddle point (the run could not leave it): the variables that move
+/// most along the direction in which the objective improves.
+fn saddle(start: &Start, r: &OptimizationResult) -> Option<String> {
+    let SecondOrder::Curvature { least, direction, .. } = &r.second_order else { return None };
+    if !r.second_order.is_saddle() {
+        return None;
+    }
+    let spans: Vec<f64> = start.variables.iter().map(|v| v.upper - v.lower).collect();
+    let mut moves: Vec<(usize, f64)> = direction.iter().zip(&spans).map(|(d, s)| d / s).enumerate().collect();
+    moves.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+    let named: Vec<String> = moves
+        .iter()
+        .take(3)
+        .filter(|(_, m)| m.abs() > 1e-3)
+        .map(|(i, m)| format!("{} {}", start.variables[*i].parameter.name(), if *m > 0.0 { "up" } else { "down" }))
+        .collect();
+    Some(format!(
+        "the final design is a saddle point, not a local optimum: the Lagrangian curves down ({least:+.2e}) along \
+         {} (or the opposite way); start from a design moved that way, or compare with --method cobyla",
+        named.join(", ")
     ))
 }
 

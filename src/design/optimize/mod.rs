@@ -16,7 +16,7 @@ mod start;
 
 pub use evaluation::{evaluate, ConstraintValue, Evaluation, EQUALITY_TOLERANCE, FEASIBILITY_TOLERANCE};
 pub use methods::{Method, MEMORY_LIMIT};
-pub use optimality::{bounds_reached, kkt_residual, Side};
+pub use optimality::{bounds_reached, kkt_residual, SecondOrder, Side, SADDLE_CURVATURE, SECOND_ORDER_MAX_VARIABLES};
 
 use super::criteria::design_warnings;
 use super::problem::Problem;
@@ -25,6 +25,9 @@ use crate::tube::Tube;
 use evaluation::{evaluate_scaled, refused};
 use std::cell::RefCell;
 use std::rc::Rc;
+
+/// The most saddle points a run leaves ([`OptimizationResult::saddles_left`]).
+pub const MAX_SADDLES: usize = 3;
 
 /// The outcome of an optimization.
 #[derive(Clone, Debug)]
@@ -47,6 +50,11 @@ pub struct OptimizationResult {
     pub failed: usize,
     /// Wall time of the run (s).
     pub seconds: f64,
+    /// The second-order check of the final design ([`SecondOrder`]).
+    pub second_order: SecondOrder,
+    /// The saddle points the method ended on and left (each a run of the method anew from a
+    /// step along the direction of negative curvature).
+    pub saddles_left: usize,
     /// What `analyze` warns of on the optimized tube ([`design_warnings`]).
     pub warnings: Vec<String>,
 }
@@ -225,41 +233,87 @@ pub fn optimize(
         e
     };
     let bounds: Vec<(f64, f64)> = origin.variables.iter().map(|v| (0.0, (v.upper - v.lower) / v.step)).collect();
-    let (status, y) =
-        methods::run(method, &evaluate, &span, &y0, &bounds, initial.constraints.len(), problem.max_evaluations);
-    let (status, returned) = match diverged.into_inner() {
-        // The iterate is lost: the best (or least infeasible) design seen stands for it.
-        Some(analyses) => (
-            format!(
-                "{status}, its trial designs non-finite after {analyses} analyses (its subproblem broke down, as on \
-                 a violated constraint that the variables do not move)"
+    let to_y =
+        |x: &[f64]| -> Vec<f64> { origin.variables.iter().zip(x).map(|(v, x)| (x - v.lower) / v.step).collect() };
+    // The method runs from the start, and again from next to each saddle point it ends on (a
+    // first-order point whose Lagrangian curves down along a free direction: [`SecondOrder`]),
+    // at most `MAX_SADDLES` times, within the one budget of analyses.
+    let mut from = y0.clone();
+    let mut saddles_left = 0;
+    let (status, last, second_order) = loop {
+        let budget = problem.max_evaluations.saturating_sub(*count.borrow() - 1).max(1);
+        let (status, y) = methods::run(method, &evaluate, &span, &from, &bounds, initial.constraints.len(), budget);
+        let (status, returned) = match diverged.take() {
+            // The iterate is lost: the best (or least infeasible) design seen stands for it.
+            Some(analyses) => (
+                format!(
+                    "{status}, its trial designs non-finite after {analyses} analyses (its subproblem broke down, as \
+                     on a violated constraint that the variables do not move)"
+                ),
+                least.borrow().clone(),
             ),
-            least.borrow().clone(),
-        ),
-        None => {
-            let x = to_si(&y);
-            let returned = evaluate_scaled(problem, origin, &x, scale, gradients)
-                .map_err(|cause| OptimizationError::Design { x, cause })?;
-            (status, returned)
+            None => {
+                let x = to_si(&y);
+                let returned = evaluate_scaled(problem, origin, &x, scale, gradients)
+                    .map_err(|cause| OptimizationError::Design { x, cause })?;
+                (status, returned)
+            }
+        };
+        let last = match best.borrow().as_ref() {
+            Some(b) if !feasible(&returned) || b.objective < returned.objective => b.clone(),
+            // Nothing feasible: the design closest to it, not the method's last iterate.
+            None if least.borrow().worst_violation() < returned.worst_violation() => least.borrow().clone(),
+            _ => returned,
+        };
+        // A derivative-free run has no gradients: one more (uncounted) evaluation with them, so
+        // that the final design's KKT residual can be checked like that of a gradient-based run;
+        // a design with a repeated drive frequency has none, and keeps its values alone.
+        let last = if gradients {
+            last
+        } else {
+            match evaluate_scaled(problem, origin, &last.x, scale, true) {
+                Ok(with_rates) => with_rates,
+                Err(AnalysisError::RepeatedDriveFrequency) => last,
+                Err(cause) => return Err(OptimizationError::Design { x: last.x.clone(), cause }),
+            }
+        };
+        let status = match saddles_left {
+            0 => status,
+            n => format!("{status} (after leaving {n} saddle point(s))"),
+        };
+        let free = origin.variables.len();
+        if *count.borrow() + free + 4 > problem.max_evaluations {
+            let why = format!("the budget of {} analyses is spent", problem.max_evaluations);
+            break (status, last, SecondOrder::Unchecked(why));
         }
-    };
-    let least = least.into_inner();
-    let last = match best.into_inner() {
-        Some(b) if !feasible(&returned) || b.objective < returned.objective => b,
-        // Nothing feasible: the design closest to it, not the method's last iterate.
-        None if least.worst_violation() < returned.worst_violation() => least,
-        _ => returned,
-    };
-    // A derivative-free run has no gradients: one more (uncounted) evaluation with them, so
-    // that the final design's KKT residual can be checked like that of a gradient-based run;
-    // a design with a repeated drive frequency has none, and keeps its values alone.
-    let last = if gradients {
-        last
-    } else {
-        match evaluate_scaled(problem, origin, &last.x, scale, true) {
-            Ok(with_rates) => with_rates,
-            Err(AnalysisError::RepeatedDriveFrequency) => last,
-            Err(cause) => return Err(OptimizationError::Design { x: last.x.clone(), cause }),
+        // The probes are analyses too: counted and observed.
+        let probe = SecondOrder::probe(origin, &last, |x| {
+            let e = evaluate_scaled(problem, origin, x, scale, true).ok()?;
+            *count.borrow_mut() += 1;
+            observe(start, *count.borrow(), &e);
+            Some(e)
+        });
+        let SecondOrder::Curvature { direction, .. } = &probe else { break (status, last, probe) };
+        if !probe.is_saddle() || saddles_left == MAX_SADDLES {
+            break (status, last, probe);
+        }
+        // A step along the direction of negative curvature, either way (at a saddle the
+        // gradient along it vanishes), as long as it gains: the next run starts there.
+        let here = to_y(&last.x);
+        let step = |t: f64| -> Vec<f64> {
+            let x: Vec<f64> = last.x.iter().zip(direction).map(|(x, d)| x + t * d).collect();
+            to_y(&to_si(&to_y(&x)))
+        };
+        let gain = [0.1, -0.1, 0.03, -0.03].into_iter().map(step).find(|y| {
+            let e = evaluate(y);
+            y != &here && feasible(&e) && e.objective < last.objective
+        });
+        match gain {
+            Some(y) => {
+                saddles_left += 1;
+                from = y;
+            }
+            None => break (status, last, probe),
         }
     };
     let evaluations = count.into_inner();
@@ -276,5 +330,7 @@ pub fn optimize(
         evaluations,
         failed: failed.into_inner(),
         seconds: started.elapsed().as_secs_f64(),
+        second_order,
+        saddles_left,
     })
 }

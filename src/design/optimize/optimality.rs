@@ -1,4 +1,5 @@
-//! Whether a design is a local optimum: the bounds it sits on and its KKT residual.
+//! Whether a design is a local optimum: the bounds it sits on, its KKT residual (first order) and
+//! the curvature of its Lagrangian along its free directions (second order).
 
 use super::evaluation::{Evaluation, FEASIBILITY_TOLERANCE};
 use crate::design::problem::Start;
@@ -39,27 +40,186 @@ pub fn kkt_residual(start: &Start, e: &Evaluation) -> Option<f64> {
     if !e.has_gradients {
         return None;
     }
-    let n = e.x.len();
-    let span: Vec<f64> = start.variables.iter().map(|v| v.upper - v.lower).collect();
-    let mut columns: Vec<Vec<f64>> = e
-        .constraints
-        .iter()
-        .filter(|c| c.equality || c.value > -FEASIBILITY_TOLERANCE)
-        .map(|c| (0..n).map(|i| c.gradient[i] * span[i]).collect())
-        .collect();
-    for (i, side) in bounds_reached(start, e) {
-        // x >= lower is lower - x <= 0.
-        let sign = if side == Side::Lower { -1.0 } else { 1.0 };
-        columns.push((0..n).map(|k| if k == i { sign } else { 0.0 }).collect());
-    }
-    let g = nalgebra::DVector::from_fn(n, |i, _| e.gradient[i] * span[i]);
+    let (g, active) = (scaled_gradient(start, &e.gradient), Active::of(start, e));
     let scale = g.norm().max(1.0);
-    if columns.is_empty() {
+    if active.columns.ncols() == 0 {
         return Some(g.norm() / scale);
     }
-    let a = nalgebra::DMatrix::from_fn(n, columns.len(), |i, j| columns[j][i]);
-    let mu = non_negative_least_squares(&a, &(-&g));
-    Some((&g + a * mu).norm() / scale)
+    let mu = non_negative_least_squares(&active.columns, &(-&g));
+    Some((&g + &active.columns * mu).norm() / scale)
+}
+
+/// `dx/du` of each variable: its bounds' span (`u = (x - lower) / span`, the scaled variables
+/// of [`kkt_residual`] and [`SecondOrder`]).
+fn spans(start: &Start) -> Vec<f64> {
+    start.variables.iter().map(|v| v.upper - v.lower).collect()
+}
+
+/// A gradient over the SI variables as one over the scaled variables `u`.
+fn scaled_gradient(start: &Start, gradient: &[f64]) -> nalgebra::DVector<f64> {
+    nalgebra::DVector::from_iterator(gradient.len(), gradient.iter().zip(spans(start)).map(|(g, s)| g * s))
+}
+
+/// The active set of a design in the scaled variables: the gradients of its active
+/// constraints (`g > -1e-6`, and both sides of every equality; their indices in `constraints`),
+/// then a unit column per bound it sits on, with the sign that pushes back into the box.
+struct Active {
+    constraints: Vec<usize>,
+    columns: nalgebra::DMatrix<f64>,
+}
+
+impl Active {
+    fn of(start: &Start, e: &Evaluation) -> Self {
+        let n = e.x.len();
+        let constraints: Vec<usize> = (0..e.constraints.len())
+            .filter(|&k| e.constraints[k].equality || e.constraints[k].value > -FEASIBILITY_TOLERANCE)
+            .collect();
+        let mut columns: Vec<nalgebra::DVector<f64>> =
+            constraints.iter().map(|&k| scaled_gradient(start, &e.constraints[k].gradient)).collect();
+        for (i, side) in bounds_reached(start, e) {
+            // x >= lower is lower - x <= 0.
+            let sign = if side == Side::Lower { -1.0 } else { 1.0 };
+            columns.push(nalgebra::DVector::from_fn(n, |k, _| if k == i { sign } else { 0.0 }));
+        }
+        let columns =
+            if columns.is_empty() { nalgebra::DMatrix::zeros(n, 0) } else { nalgebra::DMatrix::from_columns(&columns) };
+        Active { constraints, columns }
+    }
+
+    /// An orthonormal basis (columns) of the free directions: those along which every active
+    /// constraint and bound stays at first order.
+    fn free_directions(&self) -> nalgebra::DMatrix<f64> {
+        let n = self.columns.nrows();
+        let mut projector = nalgebra::DMatrix::<f64>::identity(n, n);
+        if self.columns.ncols() > 0 {
+            let svd = self.columns.clone().svd(true, false);
+            let largest = svd.singular_values.max();
+            let u = svd.u.expect("asked for");
+            for (j, &sigma) in svd.singular_values.iter().enumerate() {
+                if sigma > 1e-10 * largest {
+                    projector -= u.column(j) * u.column(j).transpose();
+                }
+            }
+        }
+        let eigen = projector.symmetric_eigen();
+        let kept: Vec<_> =
+            (0..n).filter(|&j| eigen.eigenvalues[j] > 0.5).map(|j| eigen.eigenvectors.column(j).into_owned()).collect();
+        if kept.is_empty() {
+            nalgebra::DMatrix::zeros(n, 0)
+        } else {
+            nalgebra::DMatrix::from_columns(&kept)
+        }
+    }
+}
+
+/// The largest number of variables whose final design [`SecondOrder::probe`] checks: the check
+/// analyses one design per free direction.
+pub const SECOND_ORDER_MAX_VARIABLES: usize = 32;
+
+/// Below this least curvature (scaled problem) a design is a saddle point (or a maximum of the
+/// minimized objective): a step of a tenth of the bounds' span along its direction gains at
+/// least 5e-6 of the objective's start value.
+pub const SADDLE_CURVATURE: f64 = -1e-3;
+
+/// The step (in the scaled variables) of the differences of the Lagrangian's gradient.
+const PROBE_STEP: f64 = 1e-4;
+
+/// The second-order check of a design: the curvature of the Lagrangian
+/// `f + sum_i mu_i g_i` (the multipliers of [`kkt_residual`]) along the free directions of its
+/// active set, in the scaled problem (the objective over its start's magnitude, each variable
+/// over its bounds' span). A first-order point (KKT residual near 0) is a local minimum where
+/// the least curvature is not negative; where it is, as at the symmetric design of a problem
+/// whose start is symmetric and whose constraints let it break the symmetry, the design is a
+/// saddle point, and the objective improves along `direction`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SecondOrder {
+    /// Not checked, and why (an infeasible design, too many variables, no derivatives).
+    Unchecked(String),
+    /// No free direction: the active constraints and bounds fix the design.
+    Vertex,
+    /// The least eigenvalue of the projected Hessian of the Lagrangian, by differences of its
+    /// exact gradient, over `free` directions.
+    Curvature {
+        /// The least curvature.
+        least: f64,
+        /// The free directions.
+        free: usize,
+        /// Its direction (SI change of each variable per unit of the scaled variables).
+        direction: Vec<f64>,
+    },
+}
+
+impl SecondOrder {
+    /// Check design `e` of `start`, whose gradients at a design `x` (SI) `gradient_at` gives
+    /// (objective's, then each constraint's; `None` where it cannot be analysed, which leaves
+    /// the design unchecked).
+    pub fn probe(
+        start: &Start,
+        e: &Evaluation,
+        mut gradient_at: impl FnMut(&[f64]) -> Option<Evaluation>,
+    ) -> SecondOrder {
+        let n = e.x.len();
+        if !e.has_gradients {
+            return SecondOrder::Unchecked("the design has no derivatives".to_string());
+        }
+        if e.worst_violation() > FEASIBILITY_TOLERANCE {
+            return SecondOrder::Unchecked("the design is infeasible".to_string());
+        }
+        if n > SECOND_ORDER_MAX_VARIABLES {
+            return SecondOrder::Unchecked(format!("{n} variables, above {SECOND_ORDER_MAX_VARIABLES}"));
+        }
+        let active = Active::of(start, e);
+        let mu = if active.columns.ncols() == 0 {
+            nalgebra::DVector::zeros(0)
+        } else {
+            non_negative_least_squares(&active.columns, &(-scaled_gradient(start, &e.gradient)))
+        };
+        // The Lagrangian's gradient (scaled) at an evaluation, with the multipliers at `e`.
+        let lagrangian = |at: &Evaluation| {
+            let mut g = scaled_gradient(start, &at.gradient);
+            for (&k, m) in active.constraints.iter().zip(mu.iter()) {
+                g += scaled_gradient(start, &at.constraints[k].gradient) * *m;
+            }
+            g
+        };
+        let z = active.free_directions();
+        let free = z.ncols();
+        if free == 0 {
+            return SecondOrder::Vertex;
+        }
+        let span = spans(start);
+        let base = lagrangian(e);
+        let mut hz = nalgebra::DMatrix::<f64>::zeros(n, free);
+        for j in 0..free {
+            // Forward, or backward where the step would leave the box.
+            let u: Vec<f64> = (0..n).map(|i| (e.x[i] - start.variables[i].lower) / span[i]).collect();
+            let inside = |h: f64| (0..n).all(|i| (0.0..=1.0).contains(&(u[i] + h * z[(i, j)])));
+            let h = if inside(PROBE_STEP) { PROBE_STEP } else { -PROBE_STEP };
+            let x: Vec<f64> = (0..n).map(|i| e.x[i] + h * z[(i, j)] * span[i]).collect();
+            let Some(at) = gradient_at(&x) else {
+                return SecondOrder::Unchecked("a design next to it could not be analysed".to_string());
+            };
+            if at.constraints.len() != e.constraints.len() {
+                return SecondOrder::Unchecked("a design next to it has other constraint rows".to_string());
+            }
+            hz.set_column(j, &((lagrangian(&at) - &base) / h));
+        }
+        let reduced = z.transpose() * hz;
+        let reduced = (&reduced + reduced.transpose()) * 0.5;
+        let eigen = reduced.symmetric_eigen();
+        let j = eigen.eigenvalues.imin();
+        let w = &z * eigen.eigenvectors.column(j);
+        SecondOrder::Curvature {
+            least: eigen.eigenvalues[j],
+            free,
+            direction: (0..n).map(|i| w[i] * span[i]).collect(),
+        }
+    }
+
+    /// Whether the check found a saddle point ([`SADDLE_CURVATURE`]).
+    pub fn is_saddle(&self) -> bool {
+        matches!(self, SecondOrder::Curvature { least, .. } if *least < SADDLE_CURVATURE)
+    }
 }
 
 /// `argmin |A x - b|` over `x >= 0`: Lawson and Hanson's active-set method ("Solving Least
