@@ -8,20 +8,21 @@ mod common;
 use coriolis::design::optimize::{evaluate, optimize, Evaluation, Method, SecondOrder};
 use coriolis::design::problem::{load_problem, Problem};
 
-/// Maximize z of the U over its two legs, its bend radius and its outer diameter, under a
-/// least omega, an envelope height and a mode separation, plus `extra` constraints.
+/// `fixtures/optimize_unequal_legs.toml` (maximize z of the U over its two legs, its bend
+/// radius and its outer diameter, under a least omega, an envelope height and a mode
+/// separation), with `extra` constraints.
 fn problem(extra: &str) -> Problem {
     let dir = tempfile::tempdir().expect("temp dir");
-    let file = dir.path().join("problem.toml");
-    let text = format!(
-        "tube = {:?}\nobjective = \"maximize z\"\nmax_evaluations = 200\n\
-         constraints = [\"omega >= 400\", \"envelope.max.y <= 0.7\", \"mode_separation >= 0.1\"{extra}]\n\
-         [[variable]]\nname = \"segment.0.length\"\nlower = 0.2\nupper = 0.8\n\
-         [[variable]]\nname = \"segment.2.length\"\nlower = 0.2\nupper = 0.8\n\
-         [[variable]]\nname = \"segment.1.radius\"\nlower = 0.08\nupper = 0.25\n\
-         [[variable]]\nname = \"outer_diameter\"\nlower = 0.049\nupper = 0.06\n",
-        common::FIXTURE
+    let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
+    let text = std::fs::read_to_string(format!("{fixtures}/optimize_unequal_legs.toml")).expect("fixture");
+    let bounds = "\"mode_separation >= 0.1\"";
+    assert!(text.contains(bounds));
+    let text = text.replacen(bounds, &format!("{bounds}{extra}"), 1).replacen(
+        "tube = \"sultan_hemp_utube.toml\"",
+        &format!("tube = {:?}", common::FIXTURE),
+        1,
     );
+    let file = dir.path().join("problem.toml");
     std::fs::write(&file, text).expect("write");
     load_problem(&file).expect("problem")
 }

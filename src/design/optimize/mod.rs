@@ -281,8 +281,10 @@ pub fn optimize(
             0 => status,
             n => format!("{status} (after leaving {n} saddle point(s))"),
         };
-        let free = origin.variables.len();
-        if *count.borrow() + free + 4 > problem.max_evaluations {
+        // The probes (one analysis per free direction, at most one per variable) and the steps
+        // off a saddle must fit in the budget.
+        let n = origin.variables.len();
+        if n <= SECOND_ORDER_MAX_VARIABLES && *count.borrow() + n + 4 > problem.max_evaluations {
             let why = format!("the budget of {} analyses is spent", problem.max_evaluations);
             break (status, last, SecondOrder::Unchecked(why));
         }
