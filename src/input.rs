@@ -430,7 +430,8 @@ pub fn load_tube(path: &FsPath) -> Result<Tube<f64>, InputError> {
 }
 
 /// A tube file that [`parse_tube`] reads back to the same tube (full precision, SI units,
-/// angles in degrees; every segment states its diameters).
+/// angles in degrees; `[section]` holds the first segment's diameters, and a segment states its own where
+/// they differ).
 pub fn tube_file_text(tube: &Tube<f64>) -> String {
     // `+ 0.0`: a component of -0 is written 0.
     let v = |x: &Vector3<f64>| format!("[{:?}, {:?}, {:?}]", x[0] + 0.0, x[1] + 0.0, x[2] + 0.0);
@@ -467,10 +468,15 @@ pub fn tube_file_text(tube: &Tube<f64>) -> String {
                 )
             }
         }
-        out += &format!(
-            "elements = {}\nouter_diameter = {:?}\ninner_diameter = {:?}\n",
-            s.elements, s.section.outer_diameter, s.section.inner_diameter
-        );
+        out += &format!("elements = {}\n", s.elements);
+        // A segment's own diameter only where it differs from [section] (the first segment's):
+        // an edit of [section] then changes every segment that shares it.
+        if s.section.outer_diameter != first.outer_diameter {
+            out += &format!("outer_diameter = {:?}\n", s.section.outer_diameter);
+        }
+        if s.section.inner_diameter != first.inner_diameter {
+            out += &format!("inner_diameter = {:?}\n", s.section.inner_diameter);
+        }
     }
     for n in &tube.path.node_shapes {
         out += &format!(

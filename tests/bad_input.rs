@@ -219,15 +219,33 @@ fn bad_argument_values_exit_with_status_2_and_name_the_option() {
 
 #[test]
 fn written_tube_files_read_back_to_the_same_tube() {
-    for tube in [common::fixture(), common::spatial_tube()] {
+    // Segments with their own outer, or inner, diameter.
+    let mut own = common::fixture();
+    own.path.segments[1].section.outer_diameter = 0.052;
+    own.path.segments[2].section.inner_diameter = 0.046;
+    for tube in [common::fixture(), common::spatial_tube(), own] {
         let text = coriolis::input::tube_file_text(&tube);
         let back = parse_tube(&text, "written.toml").expect("reads back");
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
         assert_eq!(back.path.segments.len(), tube.path.segments.len());
         for (a, b) in back.path.segments.iter().zip(&tube.path.segments) {
             assert_eq!(a.elements, b.elements);
-            assert!(close(a.section.outer_diameter, b.section.outer_diameter));
+            assert_eq!(a.section, b.section);
         }
+        // A segment states a diameter only where it differs from [section], so that an edit of
+        // [section] changes the whole tube (written in every segment, it changed nothing).
+        let stated = text.matches("outer_diameter = ").count() + text.matches("inner_diameter = ").count();
+        let first = tube.path.segments[0].section;
+        let differing: usize = tube
+            .path
+            .segments
+            .iter()
+            .map(|s| {
+                usize::from(s.section.outer_diameter != first.outer_diameter)
+                    + usize::from(s.section.inner_diameter != first.inner_diameter)
+            })
+            .sum();
+        assert_eq!(stated, 2 + differing, "{text}");
         let (a, b) =
             (analyze(&back, &Options::default()).expect("back"), analyze(&tube, &Options::default()).expect("tube"));
         assert!(close(a.omega, b.omega) && close(a.sensitivity, b.sensitivity));

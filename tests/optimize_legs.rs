@@ -196,6 +196,17 @@ fn bad_problem_files_are_refused_with_the_key() {
         let error = load_problem(&file).expect_err(expected).to_string();
         assert!(error.contains(expected) && error.contains("problem.toml"), "{expected}: {error}");
     }
+    // A tube file where the problem file belongs is said to be one (its first key was all).
+    let error = load_problem(std::path::Path::new(&tube)).expect_err("a tube file").to_string();
+    assert!(error.contains("unknown field") && error.contains("this is a tube file"), "{error}");
+    let problem = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/optimize_legs.toml");
+    std::fs::write(
+        dir.join("misspelt.toml"),
+        std::fs::read_to_string(problem).expect("fixture").replace("objective", "objectiv"),
+    )
+    .expect("write");
+    let error = load_problem(&dir.join("misspelt.toml")).expect_err("misspelt").to_string();
+    assert!(error.contains("objectiv") && !error.contains("tube file"), "{error}");
     let file = dir.join("no_variables.toml");
     std::fs::write(&file, format!("tube = \"{tube}\"\nobjective = \"maximize z\"\n")).expect("write");
     let error = load_problem(&file).expect_err("no variables").to_string();

@@ -274,8 +274,18 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     let invalid =
         |key: &str, message: String| ProblemError::Invalid { file: file.clone(), key: key.to_string(), message };
     let text = std::fs::read_to_string(path).map_err(|e| invalid("(file)", format!("cannot read: {e}")))?;
-    let raw: ProblemFile = crate::input::from_toml(&text)
-        .map_err(|(key, message)| invalid(key.as_deref().unwrap_or("(syntax)"), message))?;
+    let raw: ProblemFile = crate::input::from_toml(&text).map_err(|(key, message)| {
+        // A tube file given where a problem file belongs: said so, not just its first key.
+        let tube_file = crate::input::parse_tube(&text, &file).is_ok();
+        let message = match tube_file {
+            true => format!(
+                "{message}\n(this is a tube file: `optimize` takes a problem file, which names its starting \
+                 tube with `tube = \"...\"` and gives `objective`, `constraints` and `[[variable]]`s)"
+            ),
+            false => message,
+        };
+        invalid(key.as_deref().unwrap_or("(syntax)"), message)
+    })?;
     let named: Vec<(String, &String)> = match (&raw.tube, &raw.starts) {
         (Some(tube), None) => vec![("tube".to_string(), tube)],
         (None, Some(starts)) if !starts.is_empty() && starts.len() <= MAX_STARTS => {
