@@ -1,7 +1,7 @@
 //! The `optimize` report: initial vs final criteria, active constraints, KKT residual, and the
 //! side-by-side comparison of methods.
 
-use crate::design::optimize::{bounds_reached, kkt_residual, SecondOrder, Side};
+use crate::design::optimize::{bounds_reached, kkt_residual, SecondOrder, Side, FIRST_ORDER_TOLERANCE};
 use crate::design::optimize::{Evaluation, MethodRuns, OptimizationResult, FEASIBILITY_TOLERANCE};
 use crate::design::problem::{Problem, Start};
 use crate::design::Criterion;
@@ -318,16 +318,12 @@ pub fn optimize_text(file: &Path, problem: &Problem, runs: &MethodRuns, r: &Opti
     out
 }
 
-/// The KKT residual above which a run that reports convergence is warned of: a verified local
-/// optimum has one near 0 (1.7e-10 on the U's benchmark), a stalled run one near 1.
-const KKT_WARNING: f64 = 1e-2;
-
 /// A feasible design a method says it converged to whose KKT residual is far from 0: its steps
 /// stalled (a converged status says the steps stopped, not that the design is optimal).
 fn unverified(start: &Start, r: &OptimizationResult) -> Option<String> {
     let converged = ["FtolReached", "XtolReached", "Success"].iter().any(|s| r.status.starts_with(s));
     let feasible = r.last.worst_violation() <= FEASIBILITY_TOLERANCE;
-    let kkt = kkt_residual(start, &r.last).filter(|&kkt| converged && feasible && kkt > KKT_WARNING)?;
+    let kkt = kkt_residual(start, &r.last).filter(|&kkt| converged && feasible && kkt > FIRST_ORDER_TOLERANCE)?;
     Some(format!(
         "{} stopped with status {}, but the KKT residual {kkt:.1e} is far from 0: its steps stalled, and the final \
          design is not a verified local optimum",

@@ -16,7 +16,10 @@ mod start;
 
 pub use evaluation::{evaluate, ConstraintValue, Evaluation, EQUALITY_TOLERANCE, FEASIBILITY_TOLERANCE};
 pub use methods::{Method, MEMORY_LIMIT};
-pub use optimality::{bounds_reached, kkt_residual, SecondOrder, Side, SADDLE_CURVATURE, SECOND_ORDER_MAX_VARIABLES};
+pub use optimality::{
+    bounds_reached, kkt_residual, SecondOrder, Side, FIRST_ORDER_TOLERANCE, SADDLE_CURVATURE,
+    SECOND_ORDER_MAX_VARIABLES,
+};
 
 use super::criteria::design_warnings;
 use super::problem::Problem;

@@ -112,6 +112,11 @@ impl Active {
     }
 }
 
+/// The KKT residual below which a design counts as a first-order point: a verified local
+/// optimum has one near 0 (1.7e-10 on the U's benchmark), a stalled run one near 1 (the reports
+/// warn of a run that says it converged above it).
+pub const FIRST_ORDER_TOLERANCE: f64 = 1e-2;
+
 /// The largest number of variables whose final design [`SecondOrder::probe`] checks: the check
 /// analyses one design per free direction.
 pub const SECOND_ORDER_MAX_VARIABLES: usize = 32;
@@ -167,6 +172,13 @@ impl SecondOrder {
         }
         if n > SECOND_ORDER_MAX_VARIABLES {
             return SecondOrder::Unchecked(format!("{n} variables, above {SECOND_ORDER_MAX_VARIABLES}"));
+        }
+        // Away from a first-order point the curvature says nothing of a saddle.
+        match kkt_residual(start, e) {
+            Some(kkt) if kkt > FIRST_ORDER_TOLERANCE => {
+                return SecondOrder::Unchecked(format!("not a first-order point: KKT residual {kkt:.1e}"))
+            }
+            _ => {}
         }
         let active = Active::of(start, e);
         let mu = if active.columns.ncols() == 0 {
