@@ -45,6 +45,22 @@ pub enum AnalysisError {
     /// The eigen analysis failed.
     #[error(transparent)]
     Modal(#[from] ModalError),
+    /// The reduced stiffness is singular where an element's chord stands far across a node's
+    /// tangent: a stress-free centreline (the cubic of eq. 9) that sharp is beyond eq. (1).
+    #[error(
+        "the reduced stiffness matrix is not positive definite, and element {element}'s chord stands at {degrees:.1} \
+         degrees to node {node}'s tangent: a stress-free centreline (the cubic of eq. 9) that sharp is beyond what \
+         eq. (1) represents, and its stiffness can be singular there; keep each node's tangent near its elements' \
+         chords (turn the node with its `rotation`, or move it less)"
+    )]
+    SkewedChord {
+        /// The element (0-based).
+        element: usize,
+        /// Its node whose tangent the chord stands across.
+        node: usize,
+        /// The angle between the chord and the tangent (degrees).
+        degrees: f64,
+    },
     /// The analysis of a design near the tube's, formed by a check (a sample of a difference
     /// quotient, a rounding probe), failed: the tube's own analysis did not.
     #[error("{design} could not be analysed (the tube itself could): {source}")]
@@ -745,7 +761,40 @@ pub enum Solver {
 
 /// The pipeline: elements, transfer functions, eigen solution, then the measurement of
 /// eqs. (17)-(19) and the mode list.
+/// The element whose chord stands most across one of its nodes' tangents: the element, the
+/// node and the angle (degrees), where it exceeds [`SKEWED_CHORD_DEGREES`].
+fn skewed_chord(mesh: &Mesh<f64>) -> Option<(usize, usize, f64)> {
+    let cosines = (0..mesh.element_count()).flat_map(|e| {
+        let chord = (mesh.nodes[e + 1].position - mesh.nodes[e].position).normalize();
+        [e, e + 1].map(|j| (e, j, chord.dot(&crate::geometry::euler::tangent(&mesh.nodes[j].euler))))
+    });
+    let (element, node, cosine) = cosines.min_by(|a, b| a.2.total_cmp(&b.2))?;
+    let degrees = cosine.clamp(-1.0, 1.0).acos().to_degrees();
+    (degrees > SKEWED_CHORD_DEGREES).then_some((element, node, degrees))
+}
+
+/// The angle between an element's chord and a node's tangent beyond which a singular reduced
+/// stiffness is blamed on that element ([`AnalysisError::SkewedChord`]).
+const SKEWED_CHORD_DEGREES: f64 = 60.0;
+
 fn solve(
+    tube: &Tube<f64>,
+    mesh: Mesh<f64>,
+    options: &Options,
+    path: Solver,
+    accuracy: Accuracy,
+) -> Result<Solved, AnalysisError> {
+    let skewed = skewed_chord(&mesh);
+    solve_raw(tube, mesh, options, path, accuracy).map_err(|e| match (e, skewed) {
+        (AnalysisError::Modal(ModalError::StiffnessNotPositiveDefinite), Some((element, node, degrees))) => {
+            AnalysisError::SkewedChord { element, node, degrees }
+        }
+        (e, _) => e,
+    })
+}
+
+/// [`solve`], a singular stiffness not yet blamed on an element.
+fn solve_raw(
     tube: &Tube<f64>,
     mesh: Mesh<f64>,
     options: &Options,

@@ -130,6 +130,16 @@ fn a_nearly_repeated_drive_frequency_is_warned_of() {
     });
     assert!(near(&tube), "5e-6 apart");
     assert!(!near(&common::fixture()));
+    // Within 1e-6 the analysis takes the frequency as repeated (its mode has no rates): the
+    // warning says so too (it said "nearly repeated" down to 1e-9).
+    tube.path.node_shapes[0].offset = Vector3::new(0.0, 1e-5, 0.0);
+    let a = analyze_mesh(&tube, tube.path.mesh(), &Options::default()).expect("analysis");
+    let warnings = criteria(&tube, &a, tube.fluid.mass_flow).warnings();
+    let separation =
+        a.modes.iter().map(|m| (m.omega / a.modes[0].omega - 1.0).abs()).filter(|d| *d > 0.0).fold(1.0, f64::min);
+    assert!(separation > 1e-9 && separation < 1e-6, "{separation}");
+    assert!(warnings.iter().any(|w| w.starts_with("the drive frequency is repeated")), "{warnings:?}");
+    assert!(!warnings.iter().any(|w| w.contains("nearest other mode is")), "{warnings:?}");
 }
 
 /// A node rotation that, with its element's arc, may turn the element's triads by a half turn or

@@ -295,3 +295,21 @@ fn the_model_error_compares_the_drive_mode_with_the_flexible_mode_of_its_shape()
     assert!((model.omega_relative - (rigid.omega / flexible.omega - 1.0)).abs() < 1e-12);
     assert!((model.z_relative - (rigid.sensitivity / flexible.sensitivity - 1.0)).abs() < 1e-12);
 }
+
+/// The in-plane drive mode of a U whose sensors see only in-plane motion (mode 2, sensors along
+/// the legs' x): the flexible model's modes were listed driven in mode 1, which leaves the
+/// sensors at rest, and the model error was "not known" for every such tube. The listing now
+/// drives the lowest mode that moves the sensors.
+#[test]
+fn the_model_error_of_a_drive_mode_whose_sensors_mode_1_leaves_at_rest() {
+    let mut tube = common::fixture();
+    tube.drive_mode = 2;
+    tube.sensors.direction = nalgebra::Vector3::x();
+    let model = accuracy(&tube).expect("estimate").rigid_over_flexible.expect("a rigid tube").expect("model error");
+    let flexible = Tube { axial: Axial::Flexible, drive_mode: model.flexible_mode, ..tube.clone() };
+    let (rigid, flexible) = (analyze(&tube, &Options::default()), analyze(&flexible, &Options::default()));
+    let (rigid, flexible) = (rigid.expect("rigid"), flexible.expect("flexible"));
+    assert!((model.omega_relative - (rigid.omega / flexible.omega - 1.0)).abs() < 1e-12);
+    // The in-plane mode, stiffened by the rigid elements (README: about 1 %).
+    assert!(model.omega_relative > 5e-3, "{}", model.omega_relative);
+}

@@ -140,6 +140,46 @@ fn a_failed_point_leaves_the_rest_of_the_sweep() {
     assert!(swept.points[1..5].iter().all(|p| p.d_omega_difference.is_some() && p.d_z_difference.is_some()));
 }
 
+/// `sweep --json` holds the notes of default ends taken in short of the valid range (they went
+/// to standard error alone; Python's result had them), and an empty list where there are none.
+#[test]
+fn sweep_json_holds_its_notes() {
+    let notes = |param: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_coriolis"))
+            .args(["sweep", common::FIXTURE, "--param", param, "--steps", "3", "--json"])
+            .output()
+            .expect("runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let value: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        (value["notes"].as_array().expect("notes").clone(), stderr)
+    };
+    let (clipped, stderr) = notes("inner_diameter");
+    assert_eq!(clipped.len(), 1, "{clipped:?}");
+    let note = clipped[0].as_str().expect("text");
+    assert!(note.contains("--to") && stderr.contains(note), "{note}\n{stderr}");
+    assert!(notes("node.8.y").0.is_empty());
+}
+
+/// A sweep whose every point fails says whether they failed alike: the apex lowered to the bend's
+/// centre (node.8.y = 0.45) makes element 8's chord stand across node 9's tangent, and the
+/// other two points leave a sensor at rest; the message said "as at every other point".
+#[test]
+fn a_sweep_that_fails_everywhere_says_whether_the_points_failed_alike() {
+    let tube = common::fixture();
+    let apex = Parameter::parse("node.8.y", &tube).expect("name");
+    let error = sweep(&tube, &apex, Span::Values(0.3, 0.45), 3, &mut |_| ()).expect_err("every point fails");
+    let SweepError::Analysis { otherwise, .. } = &error else { panic!("{error}") };
+    assert_eq!(*otherwise, 1, "{error}");
+    assert!(error.to_string().contains("and at every other point (1 of them for other reasons)"), "{error}");
+    let error = sweep(&tube, &apex, Span::Values(0.3, 0.35), 3, &mut |_| ()).expect_err("every point fails");
+    assert!(error.to_string().contains("as at every other point"), "{error}");
+    // The point at the centre itself: its element and node named, not "a mechanism".
+    let centre = coriolis::sensitivity::sweep::shaped_at(&tube, &apex, 0.45 - 0.6).expect("valid");
+    let why = coriolis::analyze(&centre, &coriolis::Options::default()).expect_err("singular").to_string();
+    assert!(why.contains("element 8's chord stands at 90.0 degrees to node 9's tangent"), "{why}");
+}
+
 /// A sweep that passes through designs the model misstates says so at those points: the top of
 /// the inlet leg lowered below its middle node turns the first element back on itself (walls
 /// that overlap, a kinked centreline), which the sweep ran through without a word; the nominal

@@ -211,11 +211,15 @@ fn sweep(
             (true, ..) => return Err(fail("absolute needs from_ and to, the values at the ends".to_string())),
             (false, ..) => factors_or_default(&tube, &parameter, from, to),
         };
-        let swept = sweep(&tube, &parameter, span, steps, &mut |_| cancel.check()).map_err(|e| fail(e.to_string()))?;
-        let mut value = report::sweep_json(&parameter, &swept);
+        let swept = sweep(&tube, &parameter, span, steps, &mut |_| cancel.check()).map_err(|e| match e {
+            coriolis::sensitivity::sweep::SweepError::ZeroNominal(..) => {
+                fail(format!("{e}; sweep its values with absolute=True, from_=A, to=B (in {})", parameter.unit()))
+            }
+            e => fail(e.to_string()),
+        })?;
         let flag = |first: bool| if first { "from_" } else { "to" };
-        value["notes"] = clipped.iter().map(|end| end.describe(flag(end.first), &parameter)).collect();
-        text_of(&label, &value)
+        let notes: Vec<String> = clipped.iter().map(|end| end.describe(flag(end.first), &parameter)).collect();
+        text_of(&label, &report::sweep_json(&parameter, &swept, &notes))
     })
 }
 

@@ -273,13 +273,17 @@ def test_sweep_mirrors_the_cli():
     assert py["points"] == cli("sweep", str(FIXTURE), "--param", "outer_diameter", "--steps", "3", "--json")["points"]
     # The default first end is taken in short of the wall's edge, and said.
     assert py["points"][0]["factor"] == 0.93631 and "from_ 0.9" in py["notes"][0]
+    # The command line's JSON holds its notes too, in its own words.
+    notes = cli("sweep", str(FIXTURE), "--param", "outer_diameter", "--steps", "3", "--json")["notes"]
+    assert notes == [py["notes"][0].replace("from_", "--from")]
     assert py["columns"]["omega_rad_s"].shape == (3,)
     # A parameter at 0 by its values, as `--absolute`.
     rolled = coriolis.sweep(FIXTURE, "segment.1.roll", from_=-0.1, to=0.1, steps=3, absolute=True)
     args = ("sweep", str(FIXTURE), "--param", "segment.1.roll", "--absolute", "--from", "-0.1", "--to", "0.1")
     assert rolled["points"] == cli(*args, "--steps", "3", "--json")["points"]
     assert list(rolled["columns"]["value"]) == [-0.1, 0.0, 0.1] and "factor" not in rolled["points"][0]
-    with pytest.raises(ValueError, match="nominal value is 0"):
+    # With the hint in Python's words (the command line's named --absolute).
+    with pytest.raises(ValueError, match=r"nominal value is 0.*absolute=True, from_=A, to=B \(in rad\)"):
         coriolis.sweep(FIXTURE, "segment.1.roll")
     with pytest.raises(ValueError, match="absolute needs"):
         coriolis.sweep(FIXTURE, "segment.1.roll", from_=-0.1, absolute=True)

@@ -280,11 +280,12 @@ impl Criteria {
         }
         match self.nearest_mode_distance {
             // An exact repeat, at rounding: a straight tube's two planes.
-            Some(distance) if distance < NEAR_REPEAT_FLOOR => out.push(format!(
+            Some(distance) if distance <= NEAR_REPEAT_FLOOR => out.push(format!(
                 "the drive frequency is repeated (the nearest other mode {distance:.1e} of it away, as on a tube \
                  symmetric about its axis): the drive mode is the member of the set that moves the sensors along \
                  their axis, a real tube's smallest asymmetry decides which member is driven, and z has no \
-                 derivatives (--gradients, gradcheck, sweep and SLSQP refuse it; COBYLA optimizes it)"
+                 derivatives (--gradients, gradcheck and SLSQP refuse it, sweep gives omega and z without rates, COBYLA \
+                 optimizes it)"
             )),
             Some(distance) if distance < NEAR_REPEAT_WARNING => out.push(format!(
                 "the nearest other mode is {distance:.1e} of the drive frequency away: the drive mode, z and their \
@@ -301,9 +302,9 @@ impl Criteria {
 /// The mode separation below which the drive frequency counts as nearly repeated and is warned
 /// of ([`Criteria::warnings`]).
 pub const NEAR_REPEAT_WARNING: f64 = 1e-4;
-/// The separation below which it is the rounding of an exact repeat, warned of as a repeated
-/// drive frequency.
-const NEAR_REPEAT_FLOOR: f64 = 1e-9;
+/// The separation at or below which the drive frequency is warned of as repeated: the one below
+/// which the analysis takes it as repeated (its mode then has no rates).
+const NEAR_REPEAT_FLOOR: f64 = crate::analysis::REPEATED_FREQUENCY_TOLERANCE;
 
 /// The design criteria of an analysed `tube`, the pressure drop at `mass_flow` (kg/s).
 pub fn criteria(tube: &Tube<f64>, analysis: &Analysis, mass_flow: f64) -> Criteria {

@@ -88,8 +88,9 @@ pub fn sweep_text(file: &Path, parameter: &Parameter, sweep: &Sweep) -> String {
 
 /// The sweep as JSON: the points, with `units` naming the unit of each of their keys, and the
 /// `failures` (factor, value, cause) of the points whose analysis failed; `factor` is left out
-/// in a sweep by values of a parameter whose nominal value is 0.
-pub fn sweep_json(parameter: &Parameter, sweep: &Sweep) -> Value {
+/// in a sweep by values of a parameter whose nominal value is 0; `notes`, what the command said
+/// of its range (default ends taken in short of the valid range).
+pub fn sweep_json(parameter: &Parameter, sweep: &Sweep, notes: &[String]) -> Value {
     let rows: Vec<Value> = sweep
         .points
         .iter()
@@ -136,5 +137,12 @@ pub fn sweep_json(parameter: &Parameter, sweep: &Sweep) -> Value {
             row
         })
         .collect();
-    json!({ "parameter": parameter.name(), "unit": unit, "units": units, "points": rows, "failures": failures })
+    json!({
+        "parameter": parameter.name(),
+        "unit": unit,
+        "units": units,
+        "points": rows,
+        "failures": failures,
+        "notes": notes,
+    })
 }

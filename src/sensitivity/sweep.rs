@@ -78,14 +78,24 @@ pub struct Sweep {
 
 /// ` (factor F)` for a message, or nothing.
 fn factor_note(factor: Option<f64>) -> String {
-    factor.map_or_else(String::new, |f| format!(" (factor {})", shown(f)))
+    // Nine digits: a factor found by bisection has seventeen.
+    factor.map_or_else(String::new, |f| format!(" (factor {})", shown(significant(f, 9))))
 }
 
 /// Why a sweep could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SweepError {
-    /// The analysis failed at every point (the first failure).
-    #[error("at {parameter} = {}{}, as at every other point: {cause}", shown(*.value), factor_note(*.factor))]
+    /// The analysis failed at every point (the first failure, and how many of the others
+    /// failed otherwise).
+    #[error(
+        "at {parameter} = {}{}, {}: {cause}",
+        shown(*.value),
+        factor_note(*.factor),
+        match *.otherwise {
+            0 => "as at every other point".to_string(),
+            n => format!("and at every other point ({n} of them for other reasons)"),
+        }
+    )]
     Analysis {
         /// Parameter name.
         parameter: String,
@@ -95,6 +105,8 @@ pub enum SweepError {
         factor: Option<f64>,
         /// The failure.
         cause: AnalysisError,
+        /// The other points whose failure differs from it.
+        otherwise: usize,
     },
     /// The parameter's nominal value is zero (a node coordinate: level with the inlet clamp,
     /// within 1e-9 of the tube's size), so factors of it are meaningless ([`Span::Values`]
@@ -458,7 +470,8 @@ pub fn sweep(
     let mut failures = failures.into_iter().filter_map(Result::err);
     if points.is_empty() {
         let SweepFailure { factor, value, cause } = failures.next().ok_or(SweepError::BadRange { from, to, steps })?;
-        return Err(SweepError::Analysis { parameter: parameter.name(), value, factor, cause });
+        let otherwise = failures.filter(|f| f.cause != cause).count();
+        return Err(SweepError::Analysis { parameter: parameter.name(), value, factor, cause, otherwise });
     }
     Ok(Sweep { points, failures: failures.collect() })
 }

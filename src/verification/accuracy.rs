@@ -80,10 +80,19 @@ fn model_error(tube: &Tube<f64>, rigid: &Analysis) -> Result<ModelError, String>
     let drive = tube.drive_mode;
     let flexible = Tube { axial: Axial::Flexible, ..tube.clone() };
     let search = Options { mode_count: (drive + MODE_SEARCH).min(MAX_MODES) };
-    // The modes listed with the lowest driven: the flexible drive mode of the same number may
-    // be another mode, one that leaves a sensor at rest.
-    let listed = analyze(&Tube { drive_mode: 1, ..flexible.clone() }, &search)
-        .map_err(|e| format!("the flexible model's analysis failed: {e}"))?;
+    // The modes listed, driven in the lowest mode that moves the sensors (the listed undamped
+    // modes are the same whichever is driven): the flexible drive mode of the same number may
+    // be another mode, one that leaves a sensor at rest, and so may mode 1 (the in-plane drive
+    // mode of a U whose out-of-plane mode 1 its sensors do not see).
+    let driven = |lowest: usize| analyze(&Tube { drive_mode: lowest, ..flexible.clone() }, &search);
+    let mut listed = driven(1);
+    for lowest in 2..=search.mode_count {
+        if !matches!(listed, Err(AnalysisError::SensorAtRest { .. })) {
+            break;
+        }
+        listed = driven(lowest);
+    }
+    let listed = listed.map_err(|e| format!("the flexible model's analysis failed: {e}"))?;
     let shape = &rigid.modes[drive - 1].shape;
     let (index, best) = listed
         .modes

@@ -133,24 +133,38 @@ pub fn draw(tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<String> {
                     .draw()?;
             }
         }
+        let axis = |u: &Vector3<f64>| format!("[{:.3}, {:.3}, {:.3}]", tidy(u[0]), tidy(u[1]), tidy(u[2]));
         let note = format!(
-            "u3 = [{:.3}, {:.3}, {:.3}] ({}); u1, u2 in the plan",
-            tidy(axes[2][0]),
-            tidy(axes[2][1]),
-            tidy(axes[2][2]),
-            if a.planar { "tube plane normal" } else { "sensor direction" }
+            "view axes: u1 = {}, u2 = {}, u3 = {} ({}); the plan view looks along -u3",
+            axis(&axes[0]),
+            axis(&axes[1]),
+            axis(&axes[2]),
+            if a.planar { "the tube plane's normal" } else { "the sensor direction" }
         );
         root.draw(&Text::new(note, (20, 600), ("sans-serif", 14)))?;
         Ok(())
     })
 }
 
-/// Axis tick labels with four significant digits.
-fn tick(v: &f64) -> String {
-    if *v == 0.0 || (1e-2..1e4).contains(&v.abs()) {
-        format!("{v:.4}").trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        format!("{v:.3e}")
+/// Axis tick labels for an axis over `axis`: four decimals (or four significant digits in
+/// exponent form, outside 1e-2..1e4), or as many more as tell ticks a tenth of its span apart
+/// (a sweep's z over a narrow range read 7.737e-3 at every tick); `0`, never `-0`.
+fn tick(axis: &std::ops::Range<f64>) -> impl Fn(&f64) -> String {
+    let step = (axis.end - axis.start).abs() / 10.0;
+    move |v: &f64| {
+        if v.abs() <= 1e-9 * step || *v == 0.0 {
+            return "0".to_string();
+        }
+        // Digits past those a tick step needs, at least the plain format's.
+        let needed =
+            |resolution: f64| if step > 0.0 { (resolution / step).log10().ceil().max(0.0) as usize } else { 0 };
+        if (1e-2..1e4).contains(&v.abs()) {
+            let decimals = needed(1.0).clamp(4, 15);
+            format!("{v:.decimals$}").trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            let decimals = needed(v.abs()).clamp(3, 15);
+            format!("{v:.decimals$e}")
+        }
     }
 }
 
@@ -204,30 +218,39 @@ pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String
         for (column, ((name, label, pick), (rate_name, rate_label, rate, slope))) in
             values.iter().zip(rates).enumerate()
         {
+            let y_range = range(points.iter().map(pick));
             let mut chart = ChartBuilder::on(&panels[column])
                 .caption(*name, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(80)
-                .build_cartesian_2d(x_range.clone(), range(points.iter().map(pick)))?;
-            chart.configure_mesh().x_desc(x_label.as_str()).y_desc(label.as_str()).y_label_formatter(&tick).draw()?;
+                .build_cartesian_2d(x_range.clone(), y_range.clone())?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label.as_str())
+                .y_desc(label.as_str())
+                .x_label_formatter(&tick(&x_range))
+                .y_label_formatter(&tick(&y_range))
+                .draw()?;
             for run in &runs {
                 chart.draw_series(LineSeries::new(run.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
             }
             chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
 
             let all = points.iter().filter_map(rate).chain(points.iter().filter_map(slope));
+            let y_range = range(all);
             let mut chart = ChartBuilder::on(&panels[2 + column])
                 .caption(rate_name, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(80)
-                .build_cartesian_2d(x_range.clone(), range(all))?;
+                .build_cartesian_2d(x_range.clone(), y_range.clone())?;
             chart
                 .configure_mesh()
                 .x_desc(x_label.as_str())
                 .y_desc(rate_label.as_str())
-                .y_label_formatter(&tick)
+                .x_label_formatter(&tick(&x_range))
+                .y_label_formatter(&tick(&y_range))
                 .draw()?;
             // Broken also where a point has no rate (a repeated drive frequency).
             let pieces = runs.iter().flat_map(|run| run.split(|p| rate(p).is_none())).filter(|piece| !piece.is_empty());
@@ -282,6 +305,8 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
         .collect();
     let all: Vec<(f64, f64)> = flat.iter().flatten().copied().collect();
     let ((x0, x1), (y0, y1)) = window(&all);
+    let axis = |u: &Vector3<f64>| format!("[{:.3}, {:.3}, {:.3}]", tidy(u[0]), tidy(u[1]), tidy(u[2]));
+    let (x_label, y_label) = (format!("u1 = {} (m)", axis(&u1)), format!("u2 = {} (m)", axis(&u2)));
     let width = 600 * u32::try_from(panels.len()).unwrap_or(1);
     render((width, 640), |root| {
         let areas = root.split_evenly((1, panels.len()));
@@ -292,14 +317,31 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
                 .x_label_area_size(40)
                 .y_label_area_size(60)
                 .build_cartesian_2d(x0..x1, y0..y1)?;
-            chart.configure_mesh().x_desc("u1 (m)").y_desc("u2 (m)").draw()?;
-            chart.draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?;
+            chart.configure_mesh().x_desc(x_label.as_str()).y_desc(y_label.as_str()).draw()?;
+            chart
+                .draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?
+                .label("centreline")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
             let points = &flat[k];
             let clamps = [points[0], points[points.len() - 1]];
-            chart.draw_series(
-                clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
-            )?;
-            chart.draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?;
+            chart
+                .draw_series(
+                    clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
+                )?
+                .label("clamp")
+                .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
+            chart
+                .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?
+                .label("sensor")
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            if k == 0 {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::LowerRight)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()?;
+            }
         }
         Ok(())
     })
@@ -307,7 +349,21 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::runs;
+    use super::{runs, tick};
+
+    /// Ticks a tenth of the axis apart read apart (a narrow z axis read 7.737e-3 at every tick),
+    /// an ordinary axis as before (four decimals, or four digits in exponent form), 0 as `0`.
+    #[test]
+    fn tick_labels_tell_neighbouring_ticks_apart() {
+        let narrow = tick(&(7.73695e-3..7.73709e-3));
+        let labels: Vec<String> = (0..7).map(|k| narrow(&(7.73696e-3 + 2e-8 * k as f64))).collect();
+        assert!(labels.windows(2).all(|w| w[0] != w[1]), "{labels:?}");
+        assert_eq!(tick(&(500.0..540.0))(&520.0), "520");
+        assert_eq!(tick(&(0.0..1.0))(&0.25), "0.25");
+        assert_eq!(tick(&(1.0e-3..2.0e-3))(&1.5e-3), "1.500e-3");
+        assert_eq!(tick(&(-1.0..1.0))(&-1e-17), "0");
+        assert_eq!(tick(&(0.44..0.46))(&0.4525), "0.4525");
+    }
     use coriolis::sensitivity::sweep::{Sweep, SweepFailure, SweepPoint};
 
     /// The line of a sweep breaks at a failed point (it was drawn straight through it) and

@@ -40,6 +40,9 @@ pub fn sweep(
     let parameter = coriolis::sensitivity::Parameter::parse(param.trim(), &tube)
         .with_context(|| BadArgument(format!("{}: --param", file.display())))?;
     warn_design(file, &tube);
+    // The notes of default ends taken in short of the valid range, said once the sweep ran (a
+    // parameter the sweep refuses needs none).
+    let mut notes = Vec::new();
     let span = if range.absolute {
         let (Some(from), Some(to)) = (range.from, range.to) else {
             let why = format!(
@@ -52,9 +55,7 @@ pub fn sweep(
         Span::Values(from, to)
     } else {
         let (span, clipped) = sweeping::factors_or_default(&tube, &parameter, range.from, range.to);
-        for end in clipped {
-            note(&format!("note: {}", end.describe(if end.first { "--from" } else { "--to" }, &parameter)));
-        }
+        notes = clipped.iter().map(|end| end.describe(if end.first { "--from" } else { "--to" }, &parameter)).collect();
         span
     };
     let default = |given: Option<f64>| if given.is_some() { "" } else { " (default)" };
@@ -87,6 +88,9 @@ pub fn sweep(
             Err(e) => return Err(anyhow::Error::new(e).context(BadArgument(failed()))),
         };
     bar.finish_and_clear();
+    for text in &notes {
+        note(&format!("note: {text}"));
+    }
     let factor = |f: Option<f64>| f.map_or_else(String::new, |f| format!(" (factor {})", factor_shown(f)));
     for f in &swept.failures {
         note(&format!(
@@ -119,7 +123,7 @@ pub fn sweep(
             }
         }
     }
-    let json_text = finite_json(&report::sweep_json(&parameter, &swept)).with_context(failed)?;
+    let json_text = finite_json(&report::sweep_json(&parameter, &swept, &notes)).with_context(failed)?;
     let drawing = outputs
         .iter()
         .map(|out| match out.flag {
