@@ -98,14 +98,20 @@ pub fn draw(tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<String> {
                 .x_label_area_size(40)
                 .y_label_area_size(60)
                 .build_cartesian_2d(x0..x1, y0..y1)?;
-            chart.configure_mesh().x_desc(xl).y_desc(yl).draw()?;
+            chart
+                .configure_mesh()
+                .x_desc(xl)
+                .y_desc(yl)
+                .x_label_formatter(&tick(&(x0..x1)))
+                .y_label_formatter(&tick(&(y0..y1)))
+                .draw()?;
             chart
                 .draw_series(LineSeries::new(rest.clone(), BLACK.stroke_width(2)))?
                 .label("tube at rest")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
             chart
                 .draw_series(LineSeries::new(moved.clone(), BLUE.stroke_width(2)))?
-                .label("drive mode shape (real part, scaled)")
+                .label("drive mode (real part; largest motion 0.15 x the tube's size)")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
             chart.draw_series(rest.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
             let clamps = [rest[0], rest[rest.len() - 1]];
@@ -205,7 +211,10 @@ pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String
         let root = root.titled(&format!("Sweep of {} ({})", parameter.name(), parameter.unit()), ("sans-serif", 22))?;
         let panels = root.split_evenly((2, 2));
         let unit = parameter.unit();
-        let x_label = format!("{} ({unit})", parameter.name());
+        // A node coordinate is swept as measured from the inlet clamp (`sweep::swept_value`).
+        let from_inlet = matches!(parameter, Parameter::NodePosition { .. });
+        let x_label =
+            format!("{} ({unit}{})", parameter.name(), if from_inlet { ", from the inlet clamp" } else { "" });
         type Pick = fn(&SweepPoint) -> f64;
         type Slope = fn(&SweepPoint) -> Option<f64>;
         let values: [(&str, String, Pick); 2] =
@@ -317,7 +326,13 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
                 .x_label_area_size(40)
                 .y_label_area_size(60)
                 .build_cartesian_2d(x0..x1, y0..y1)?;
-            chart.configure_mesh().x_desc(x_label.as_str()).y_desc(y_label.as_str()).draw()?;
+            chart
+                .configure_mesh()
+                .x_desc(x_label.as_str())
+                .y_desc(y_label.as_str())
+                .x_label_formatter(&tick(&(x0..x1)))
+                .y_label_formatter(&tick(&(y0..y1)))
+                .draw()?;
             chart
                 .draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?
                 .label("centreline")

@@ -129,9 +129,15 @@ pub fn optimize(
                 let infeasible =
                     if b.last.worst_violation() > optimize::FEASIBILITY_TOLERANCE { ", INFEASIBLE" } else { "" };
                 let of = if several { " the first start's" } else { "" };
+                // What `analyze` warns of on the optimum (a sensor near a node of the mode, a
+                // kink): the figure alone would hide it.
+                let warned = match b.warnings.len() {
+                    0 => String::new(),
+                    n => format!(", {n} warning(s): see the report"),
+                };
                 panels.push((
                     format!(
-                        "optimized ({}){}: {}, {:.2} x{of}{infeasible}",
+                        "optimized ({}){}: {}, {:.2} x{of}{infeasible}{warned}",
                         label(*m),
                         from(b.start),
                         shown(end),
