@@ -288,7 +288,12 @@ pub fn optimize(
         // off a saddle must fit in the budget.
         let n = origin.variables.len();
         if n <= SECOND_ORDER_MAX_VARIABLES && *count.borrow() + n + 4 > problem.max_evaluations {
-            let why = format!("the budget of {} analyses is spent", problem.max_evaluations);
+            let why = format!(
+                "max_evaluations = {} leaves too few analyses for it: {} done, up to {} more needed",
+                problem.max_evaluations,
+                count.borrow(),
+                n + 4
+            );
             break (status, last, SecondOrder::Unchecked(why));
         }
         // The probes are analyses too: counted and observed.
