@@ -27,6 +27,11 @@ fn problem(extra: &str) -> Problem {
     load_problem(&file).expect("problem")
 }
 
+/// The fixture's `max_evaluations`.
+fn free_problem_budget() -> usize {
+    problem("").max_evaluations
+}
+
 #[test]
 fn slsqp_leaves_the_saddle_point_of_a_symmetric_start() {
     // The legs held equal (the outlet at the inlet's height): the best symmetric design.
@@ -38,6 +43,8 @@ fn slsqp_leaves_the_saddle_point_of_a_symmetric_start() {
     assert_eq!(symmetric.saddles_left, 0);
     // Free legs: the symmetric optimum is a saddle point of the free problem, left once.
     assert!(free.saddles_left >= 1, "{}", free.status);
+    // The probes and the new runs stay within the one budget.
+    assert!(free.evaluations <= free_problem_budget(), "{} analyses", free.evaluations);
     assert!(free.last.worst_violation() <= coriolis::design::optimize::FEASIBILITY_TOLERANCE);
     let (a, b) = legs(&free);
     assert!((a - b).abs() > 0.05, "legs {a} {b}");
