@@ -115,6 +115,10 @@ fn outputs_are_written_whole_and_nothing_else_is_left() {
     assert!(stderr(&out).contains("--csv u.svg/tables: u.svg exists and is not a folder"), "{}", stderr(&out));
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "both", "--svg", "both"]);
     assert!(!out.status.success() && !s.path("both").exists(), "{}", stderr(&out));
+    // A drawing into the CSV folder that the run makes (it was refused: "does not exist").
+    let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--csv", "tables/new", "--svg", "tables/new/u.svg"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(s.path("tables/new/u.svg").exists() && s.path("tables/new/nodes.csv").exists());
     // A file name that ends in a separator names a folder: said so (it was "Not a directory").
     let out = s.run(&["analyze", "sultan_hemp_utube.toml", "--svg", "drawings/"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));

@@ -36,6 +36,7 @@ const ACCURACY_WARNING: f64 = 1e-3;
 pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode> {
     let AnalyzeFlags { json, svg: svg_file, csv, modes, pressure_flow, gradients, accuracy, quiet } = *flags;
     let svg_out = svg_file.map(|path| Output { flag: "--svg", path });
+    let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     // The CSV folder is made, if it is missing, once the analysis has succeeded (a failed run
     // leaves nothing behind); the files of an existing one are checked like every output.
     if let Some(dir) = csv {
@@ -49,7 +50,6 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
                 dir.display()
             );
         }
-        let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
         if svg_file.is_some_and(|svg| absolute(svg) == absolute(dir)) {
             anyhow::bail!("{}: --svg and --csv name the same path {}", file.display(), dir.display());
         }
@@ -58,8 +58,14 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
         .filter(|dir| dir.is_dir())
         .map(|dir| ["nodes.csv", "modes.csv", "mode_shapes.csv", "drive_mode_shape.csv"].map(|f| dir.join(f)).to_vec())
         .unwrap_or_default();
-    let outputs: Vec<Output> =
-        svg_out.into_iter().chain(csv_paths.iter().map(|path| Output { flag: "--csv", path })).collect();
+    // A drawing inside the CSV folder that the run will make: its folder is checked as that one.
+    let in_new_csv_folder =
+        |svg: &Path| csv.is_some_and(|dir| !dir.exists() && absolute(svg).parent().is_some_and(|p| p == absolute(dir)));
+    let outputs: Vec<Output> = svg_out
+        .into_iter()
+        .filter(|out| !in_new_csv_folder(out.path))
+        .chain(csv_paths.iter().map(|path| Output { flag: "--csv", path }))
+        .collect();
     check_outputs(&[file], &outputs).with_context(about(file))?;
     let tube = load_tube(file)?;
     let failed = || format!("{}: analysis failed", file.display());
@@ -133,6 +139,11 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
     } else {
         print(&result.text(file, &tube))?;
     }
+    // The CSV folder first: the drawing may go into it.
+    if let Some(dir) = csv {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: --csv {}: cannot create the folder", file.display(), dir.display()))?;
+    }
     if let (Some(out), Some(drawing)) = (&svg_out, drawing) {
         output::write(out, &drawing).with_context(about(file))?;
         if !json {
@@ -140,8 +151,6 @@ pub fn analyze(file: &Path, flags: &AnalyzeFlags<'_>) -> anyhow::Result<ExitCode
         }
     }
     if let Some(dir) = csv {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: --csv {}: cannot create the folder", file.display(), dir.display()))?;
         for (name, contents) in report::csv_files(&tube, analysis) {
             let path = dir.join(name);
             output::write(&Output { flag: "--csv", path: &path }, &contents).with_context(about(file))?;
