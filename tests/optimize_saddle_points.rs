@@ -12,6 +12,11 @@ use coriolis::design::problem::{load_problem, Problem};
 /// radius and its outer diameter, under a least omega, an envelope height and a mode
 /// separation), with `extra` constraints.
 fn problem(extra: &str) -> Problem {
+    edited(extra, &|text| text)
+}
+
+/// [`problem`] with its text changed by `edit` too.
+fn edited(extra: &str, edit: &dyn Fn(String) -> String) -> Problem {
     let dir = tempfile::tempdir().expect("temp dir");
     let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures");
     let text = std::fs::read_to_string(format!("{fixtures}/optimize_unequal_legs.toml")).expect("fixture");
@@ -23,7 +28,7 @@ fn problem(extra: &str) -> Problem {
         1,
     );
     let file = dir.path().join("problem.toml");
-    std::fs::write(&file, text).expect("write");
+    std::fs::write(&file, edit(text)).expect("write");
     load_problem(&file).expect("problem")
 }
 
@@ -56,8 +61,8 @@ fn slsqp_leaves_the_saddle_point_of_a_symmetric_start() {
     let free_problem = problem("");
     let start = &free_problem.starts[0];
     let at = evaluate(&free_problem, start, &symmetric.last.x, true).expect("analysed");
-    let check = SecondOrder::probe(start, &at, |x| evaluate(&free_problem, start, x, true).ok());
-    let SecondOrder::Curvature { least, direction, free } = &check else { panic!("{check:?}") };
+    let check = SecondOrder::probe(start, &at, 10, |x| evaluate(&free_problem, start, x, true).ok());
+    let SecondOrder::Curvature { least, direction, free, .. } = &check else { panic!("{check:?}") };
     assert_eq!(*free, 1);
     let scaled = least / free_problem.reference_z;
     assert!(scaled < coriolis::design::optimize::SADDLE_CURVATURE, "{scaled}");
@@ -99,8 +104,8 @@ fn the_check_reads_the_curvature_of_a_known_lagrangian() {
     // Alone, the least is -2b along u1; the equality's free directions are (1, 1)/sqrt(2), which
     // sees (2a - 2b)/2 = a - b, and the two other variables, which see 0.
     for (equality, free, expected) in [(false, 4, -2.0 * b), (true, 3, a - b)] {
-        let check = SecondOrder::probe(start, &design(&centre, equality), |x| Some(design(x, equality)));
-        let SecondOrder::Curvature { least, free: f, direction } = &check else { panic!("{check:?}") };
+        let check = SecondOrder::probe(start, &design(&centre, equality), 10, |x| Some(design(x, equality)));
+        let SecondOrder::Curvature { least, free: f, direction, .. } = &check else { panic!("{check:?}") };
         assert_eq!(*f, free);
         assert!((least - expected).abs() < 1e-6 * expected.abs(), "{least} against {expected}");
         let u: Vec<f64> = (0..4).map(|i| direction[i] / span[i]).collect();
@@ -109,4 +114,26 @@ fn the_check_reads_the_curvature_of_a_known_lagrangian() {
             / ((0..4).map(|i| u[i] * u[i]).sum::<f64>() * (0..4).map(|i| along[i] * along[i]).sum::<f64>()).sqrt();
         assert!(cosine.abs() > 1.0 - 1e-9, "{direction:?}");
     }
+}
+
+/// The check fits a tight budget (one analysis per free direction, here 1): at 36 analyses it
+/// was skipped as "the budget is spent" after 29, and the saddle came back without a word.
+#[test]
+fn a_tight_budget_still_leaves_the_saddle() {
+    let tight = edited("", &|text| text.replacen("max_evaluations = 200", "max_evaluations = 36", 1));
+    let run = optimize(&tight, 0, Method::Slsqp, &|_, _, _| ()).expect("runs");
+    assert!(run.saddles_left >= 1 && run.evaluations <= 36, "{} in {}", run.status, run.evaluations);
+}
+
+/// A direction of negative curvature that meets a bound at once promises no gain worth a
+/// restart: with the legs bounded below just under the symmetric design (0.334 against
+/// 0.3343 m), the check reads it as a local optimum in practice and warns of nothing.
+#[test]
+fn a_saddle_direction_cut_short_by_a_bound_is_no_saddle() {
+    let bounded = edited("", &|text| text.replace("lower = 0.2\n", "lower = 0.334\n"));
+    let run = optimize(&bounded, 0, Method::Slsqp, &|_, _, _| ()).expect("runs");
+    let SecondOrder::Curvature { least, room, .. } = &run.second_order else { panic!("{:?}", run.second_order) };
+    assert!(*least < coriolis::design::optimize::SADDLE_CURVATURE && *room < 0.01, "{least} {room}");
+    assert!(!run.second_order.is_saddle() && run.second_order.promised_gain() < 1e-6);
+    assert_eq!(run.saddles_left, 0);
 }

@@ -1,7 +1,9 @@
 //! The `optimize` report: initial vs final criteria, active constraints, KKT residual, and the
 //! side-by-side comparison of methods.
 
-use crate::design::optimize::{bounds_reached, kkt_residual, SecondOrder, Side, FIRST_ORDER_TOLERANCE};
+use crate::design::optimize::{
+    bounds_reached, kkt_residual, SecondOrder, Side, FIRST_ORDER_TOLERANCE, SADDLE_CURVATURE,
+};
 use crate::design::optimize::{Evaluation, MethodRuns, OptimizationResult, FEASIBILITY_TOLERANCE};
 use crate::design::problem::{Problem, Start};
 use crate::design::Criterion;
@@ -118,6 +120,8 @@ fn starts_json(problem: &Problem, runs: &MethodRuns) -> Vec<Value> {
                 "feasible": r.last.worst_violation() <= FEASIBILITY_TOLERANCE,
                 "evaluations": r.evaluations,
                 "wall_time_s": r.seconds,
+                "status": r.status,
+                "second_order": second_order_json(r),
             });
             (r.start, row)
         })
@@ -332,17 +336,20 @@ fn unverified(start: &Start, r: &OptimizationResult) -> Option<String> {
     ))
 }
 
-/// The second-order check of a run's final design as JSON: `{"checked": false, "why"}`, or
-/// `{"checked": true, "free_directions", "least_curvature" (absent at a vertex), "saddle"}`,
-/// with `saddles_left`.
+/// The second-order check of a run's final design as JSON (no `null`s: a key without a value
+/// is left out): `checked`, then `why` where it was not made, else `free_directions`, `saddle`
+/// and (where there are free directions) `least_curvature`, `room` and `promised_gain`; and
+/// `saddles_left`.
 fn second_order_json(r: &OptimizationResult) -> Value {
     let mut out = match &r.second_order {
         SecondOrder::Unchecked(why) => json!({"checked": false, "why": why}),
         SecondOrder::Vertex => json!({"checked": true, "free_directions": 0, "saddle": false}),
-        SecondOrder::Curvature { least, free, .. } => json!({
+        SecondOrder::Curvature { least, free, room, .. } => json!({
             "checked": true,
             "free_directions": free,
             "least_curvature": least,
+            "room": room,
+            "promised_gain": r.second_order.promised_gain(),
             "saddle": r.second_order.is_saddle(),
         }),
     };
@@ -359,9 +366,20 @@ fn second_order_text(r: &OptimizationResult) -> String {
     let what = match &r.second_order {
         SecondOrder::Unchecked(why) => format!("not made ({why})"),
         SecondOrder::Vertex => "no free direction (the active constraints and bounds fix the design)".to_string(),
-        SecondOrder::Curvature { least, free, .. } => format!(
-            "least curvature of the Lagrangian along the {free} free direction(s) {least:+.2e} ({})",
-            if r.second_order.is_saddle() { "a saddle point" } else { "a local optimum" }
+        SecondOrder::Curvature { least, free, room, .. } => format!(
+            "least curvature of the Lagrangian (of the minimized objective over its start's size) along the {free} \
+             free direction(s) {least:+.2e} ({})",
+            if r.second_order.is_saddle() {
+                "a saddle point".to_string()
+            } else if *least < SADDLE_CURVATURE {
+                format!(
+                    "negative, but its direction meets a bound within {room:.1e} of the spans, for a gain of at \
+                     most {:.1e}: a local optimum in practice",
+                    r.second_order.promised_gain()
+                )
+            } else {
+                "a local optimum".to_string()
+            }
         ),
     };
     what + &left
@@ -385,8 +403,10 @@ fn saddle(start: &Start, r: &OptimizationResult) -> Option<String> {
         .collect();
     Some(format!(
         "the final design is a saddle point, not a local optimum: the Lagrangian curves down ({least:+.2e}) along \
-         {} (or the opposite way); start from a design moved that way, or compare with --method cobyla",
-        named.join(", ")
+         {} (or the opposite way), which promises about {:.1e} of the objective within the bounds; start from a \
+         design moved that way, or compare with --method cobyla",
+        named.join(", "),
+        r.second_order.promised_gain()
     ))
 }
 
@@ -459,9 +479,13 @@ pub fn optimized_tube_file(file: &Path, problem: &Problem, best: &OptimizationRe
     let feasible = best.last.worst_violation() <= FEASIBILITY_TOLERANCE;
     let origin = &problem.starts[best.start].tube_file;
     let goal = problem.objective.criterion;
-    let (start, end) = (best.initial.objective_value(), best.last.objective_value());
+    // With several starts the ratio is to the first start's, as in the reports.
+    let several = problem.starts.len() > 1;
+    let start = if several { problem.reference_objective } else { best.initial.objective_value() };
+    let end = best.last.objective_value();
+    let of = if several { "the first start's" } else { "the start's" };
     let header = format!(
-        "# Optimized by `coriolis optimize {}` ({}) from {}: {} {} = {:e}{} ({:.4} x the start's){}.{}{}\n\n",
+        "# Optimized by `coriolis optimize {}` ({}) from {}: {} {} = {:e}{} ({:.4} x {of}){}.{}{}\n\n",
         file.display(),
         best.method.name(),
         origin.display(),

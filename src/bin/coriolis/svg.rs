@@ -315,7 +315,7 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
     let all: Vec<(f64, f64)> = flat.iter().flatten().copied().collect();
     let ((x0, x1), (y0, y1)) = window(&all);
     let axis = |u: &Vector3<f64>| format!("[{:.3}, {:.3}, {:.3}]", tidy(u[0]), tidy(u[1]), tidy(u[2]));
-    let (x_label, y_label) = (format!("u1 = {} (m)", axis(&u1)), format!("u2 = {} (m)", axis(&u2)));
+    let (x_label, y_label) = (format!("along u1 = {} (m)", axis(&u1)), format!("along u2 = {} (m)", axis(&u2)));
     let width = 600 * u32::try_from(panels.len()).unwrap_or(1);
     render((width, 640), |root| {
         let areas = root.split_evenly((1, panels.len()));

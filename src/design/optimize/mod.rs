@@ -284,20 +284,9 @@ pub fn optimize(
             0 => status,
             n => format!("{status} (after leaving {n} saddle point(s))"),
         };
-        // The probes (one analysis per free direction, at most one per variable) and the steps
-        // off a saddle must fit in the budget.
-        let n = origin.variables.len();
-        if n <= SECOND_ORDER_MAX_VARIABLES && *count.borrow() + n + 4 > problem.max_evaluations {
-            let why = format!(
-                "max_evaluations = {} leaves too few analyses for it: {} done, up to {} more needed",
-                problem.max_evaluations,
-                count.borrow(),
-                n + 4
-            );
-            break (status, last, SecondOrder::Unchecked(why));
-        }
-        // The probes are analyses too: counted and observed.
-        let probe = SecondOrder::probe(origin, &last, |x| {
+        // The probes are analyses too: counted and observed, within the budget.
+        let left = |count: &RefCell<usize>| problem.max_evaluations.saturating_sub(*count.borrow());
+        let probe = SecondOrder::probe(origin, &last, left(&count), |x| {
             let e = evaluate_scaled(problem, origin, x, scale, true).ok()?;
             *count.borrow_mut() += 1;
             observe(start, *count.borrow(), &e);
@@ -314,7 +303,8 @@ pub fn optimize(
             let x: Vec<f64> = last.x.iter().zip(direction).map(|(x, d)| x + t * d).collect();
             to_y(&to_si(&to_y(&x)))
         };
-        let gain = [0.1, -0.1, 0.03, -0.03].into_iter().map(step).find(|y| {
+        let trials = left(&count).min(4);
+        let gain = [0.1, -0.1, 0.03, -0.03].into_iter().take(trials).map(step).find(|y| {
             let e = evaluate(y);
             y != &here && feasible(&e) && e.objective < last.objective
         });

@@ -122,9 +122,14 @@ pub const FIRST_ORDER_TOLERANCE: f64 = 1e-2;
 pub const SECOND_ORDER_MAX_VARIABLES: usize = 32;
 
 /// Below this least curvature (scaled problem) a design is a saddle point (or a maximum of the
-/// minimized objective): a step of a tenth of the bounds' span along its direction gains at
-/// least 5e-6 of the objective's start value.
+/// minimized objective), where the box lets it step a tenth of the bounds' spans along its
+/// direction: that step gains at least [`SADDLE_GAIN`].
 pub const SADDLE_CURVATURE: f64 = -1e-3;
+
+/// The least gain (of the objective over its start's magnitude) that a step along the direction
+/// of negative curvature, as long as the box allows up to a tenth of the spans, must promise for
+/// the design to count as a saddle point: a direction that meets a bound sooner gains less.
+pub const SADDLE_GAIN: f64 = 5e-6;
 
 /// The step (in the scaled variables) of the differences of the Lagrangian's gradient.
 const PROBE_STEP: f64 = 1e-4;
@@ -151,16 +156,19 @@ pub enum SecondOrder {
         free: usize,
         /// Its direction (SI change of each variable per unit of the scaled variables).
         direction: Vec<f64>,
+        /// How far the box lets the design go along it, the farther way (scaled variables).
+        room: f64,
     },
 }
 
 impl SecondOrder {
     /// Check design `e` of `start`, whose gradients at a design `x` (SI) `gradient_at` gives
     /// (objective's, then each constraint's; `None` where it cannot be analysed, which leaves
-    /// the design unchecked).
+    /// the design unchecked), in at most `budget` analyses (one per free direction).
     pub fn probe(
         start: &Start,
         e: &Evaluation,
+        budget: usize,
         mut gradient_at: impl FnMut(&[f64]) -> Option<Evaluation>,
     ) -> SecondOrder {
         let n = e.x.len();
@@ -199,6 +207,11 @@ impl SecondOrder {
         if free == 0 {
             return SecondOrder::Vertex;
         }
+        if free > budget {
+            return SecondOrder::Unchecked(format!(
+                "max_evaluations leaves {budget} analyses, and the check needs {free}, one per free direction"
+            ));
+        }
         let span = spans(start);
         let base = lagrangian(e);
         let mut hz = nalgebra::DMatrix::<f64>::zeros(n, free);
@@ -221,16 +234,38 @@ impl SecondOrder {
         let eigen = reduced.symmetric_eigen();
         let j = eigen.eigenvalues.imin();
         let w = &z * eigen.eigenvectors.column(j);
+        // The longest step either way along w that keeps every variable in its box.
+        let u: Vec<f64> = (0..n).map(|i| (e.x[i] - start.variables[i].lower) / span[i]).collect();
+        let reach = |sign: f64| {
+            (0..n)
+                .filter(|&i| w[i] != 0.0)
+                .map(|i| if sign * w[i] > 0.0 { (1.0 - u[i]) / (sign * w[i]) } else { u[i] / (-sign * w[i]) })
+                .fold(f64::INFINITY, f64::min)
+                .max(0.0)
+        };
         SecondOrder::Curvature {
             least: eigen.eigenvalues[j],
             free,
             direction: (0..n).map(|i| w[i] * span[i]).collect(),
+            room: reach(1.0).max(reach(-1.0)),
         }
     }
 
-    /// Whether the check found a saddle point ([`SADDLE_CURVATURE`]).
+    /// The gain (of the scaled objective) that a step along the direction of negative curvature
+    /// promises to second order, as far as the box allows up to a tenth of the spans; 0 where
+    /// the curvature is not negative or the check was not made.
+    pub fn promised_gain(&self) -> f64 {
+        match self {
+            SecondOrder::Curvature { least, room, .. } if *least < 0.0 => 0.5 * -least * room.min(0.1).powi(2),
+            _ => 0.0,
+        }
+    }
+
+    /// Whether the check found a saddle point: a curvature below [`SADDLE_CURVATURE`] along a
+    /// direction that promises at least [`SADDLE_GAIN`] within the box.
     pub fn is_saddle(&self) -> bool {
         matches!(self, SecondOrder::Curvature { least, .. } if *least < SADDLE_CURVATURE)
+            && self.promised_gain() >= SADDLE_GAIN
     }
 }
 
