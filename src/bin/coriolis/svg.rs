@@ -5,6 +5,7 @@ use coriolis::sensitivity::sweep::{Sweep, SweepPoint};
 use coriolis::sensitivity::Parameter;
 use coriolis::{Analysis, Tube};
 use nalgebra::Vector3;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -46,6 +47,58 @@ fn window(points: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
     let half = 0.5 * (x1 - x0).max(y1 - y0).max(1e-6) * 1.15;
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
     ((cx - half, cx + half), (cy - half, cy + half))
+}
+
+/// A chart of a tube's drawing in metres.
+type Plane<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// One panel of a tube's drawing: captioned, over `window`, its axes labelled `labels`.
+fn plane<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    caption: &str,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    (x_label, y_label): (&str, &str),
+) -> anyhow::Result<Plane<'a, 'b>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&tick(&(x0..x1)))
+        .y_label_formatter(&tick(&(y0..y1)))
+        .draw()?;
+    Ok(chart)
+}
+
+/// The clamps (black squares at the ends of `points`) and the `sensors` (red dots), with their
+/// legend entries.
+fn clamps_and_sensors(chart: &mut Plane, points: &[(f64, f64)], sensors: &[usize]) -> anyhow::Result<()> {
+    let clamps = [points[0], points[points.len() - 1]];
+    chart
+        .draw_series(clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())))?
+        .label("clamp")
+        .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
+    chart
+        .draw_series(sensors.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?
+        .label("sensor")
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+    Ok(())
+}
+
+/// The legend of a panel, at its lower right.
+fn legend<'a, 'b: 'a>(chart: &mut Plane<'a, 'b>) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 /// Paint onto an SVG canvas of `size` pixels with `paint`; the SVG text (written by the caller,
@@ -92,19 +145,7 @@ pub fn draw(tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<String> {
             let moved: Vec<(f64, f64)> = deformed.iter().map(flat).collect();
             let all: Vec<(f64, f64)> = rest.iter().chain(&moved).copied().collect();
             let ((x0, x1), (y0, y1)) = window(&all);
-            let mut chart = ChartBuilder::on(panel)
-                .caption(name, ("sans-serif", 18))
-                .margin(15)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(x0..x1, y0..y1)?;
-            chart
-                .configure_mesh()
-                .x_desc(xl)
-                .y_desc(yl)
-                .x_label_formatter(&tick(&(x0..x1)))
-                .y_label_formatter(&tick(&(y0..y1)))
-                .draw()?;
+            let mut chart = plane(panel, name, ((x0, x1), (y0, y1)), (xl, yl))?;
             chart
                 .draw_series(LineSeries::new(rest.clone(), BLACK.stroke_width(2)))?
                 .label("tube at rest")
@@ -114,29 +155,14 @@ pub fn draw(tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<String> {
                 .label("drive mode (real part; largest motion 0.15 x the tube's size)")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
             chart.draw_series(rest.iter().map(|&p| Circle::new(p, 2, BLACK.filled())))?;
-            let clamps = [rest[0], rest[rest.len() - 1]];
-            chart
-                .draw_series(
-                    clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
-                )?
-                .label("clamp")
-                .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
-            chart
-                .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(rest[i], 7, RED.filled())))?
-                .label("sensor")
-                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            clamps_and_sensors(&mut chart, &rest, &tube.sensors.nodes)?;
             chart.draw_series(
                 tube.sensors.nodes.iter().map(|&i| {
                     EmptyElement::at(rest[i]) + Text::new(format!("node {i}"), (10, -20), ("sans-serif", 14))
                 }),
             )?;
             if v == 2 {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::LowerRight)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .draw()?;
+                legend(&mut chart)?;
             }
         }
         let axis = |u: &Vector3<f64>| format!("[{:.3}, {:.3}, {:.3}]", tidy(u[0]), tidy(u[1]), tidy(u[2]));
@@ -320,42 +346,14 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
     render((width, 640), |root| {
         let areas = root.split_evenly((1, panels.len()));
         for (k, (area, (title, tube))) in areas.iter().zip(panels).enumerate() {
-            let mut chart = ChartBuilder::on(area)
-                .caption(title, ("sans-serif", 18))
-                .margin(15)
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(x0..x1, y0..y1)?;
-            chart
-                .configure_mesh()
-                .x_desc(x_label.as_str())
-                .y_desc(y_label.as_str())
-                .x_label_formatter(&tick(&(x0..x1)))
-                .y_label_formatter(&tick(&(y0..y1)))
-                .draw()?;
+            let mut chart = plane(area, title, ((x0, x1), (y0, y1)), (&x_label, &y_label))?;
             chart
                 .draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?
                 .label("centreline")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
-            let points = &flat[k];
-            let clamps = [points[0], points[points.len() - 1]];
-            chart
-                .draw_series(
-                    clamps.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-7, -7), (7, 7)], BLACK.filled())),
-                )?
-                .label("clamp")
-                .legend(|(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], BLACK.filled()));
-            chart
-                .draw_series(tube.sensors.nodes.iter().map(|&i| Circle::new(points[i], 7, RED.filled())))?
-                .label("sensor")
-                .legend(|(x, y)| Circle::new((x + 10, y), 5, RED.filled()));
+            clamps_and_sensors(&mut chart, &flat[k], &tube.sensors.nodes)?;
             if k == 0 {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::LowerRight)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .draw()?;
+                legend(&mut chart)?;
             }
         }
         Ok(())
