@@ -154,7 +154,9 @@ enum Command {
     /// bounds; `*` patterns such as `node.*.x`; `bounds = "position"` for node coordinates), the
     /// objective ("maximize CRITERION" or "minimize CRITERION") and constraints ("CRITERION <=
     /// BOUND", ">=", "=="; BOUND a number in SI units, `start` or `N * start`); criteria names as
-    /// in `gradcheck --help`.
+    /// in `gradcheck --help`. The report checks the final design to first order (the KKT
+    /// residual) and, with at most 32 variables, to second order; a saddle point is left by
+    /// running the method again from a step off it, within `max_evaluations`.
     Optimize {
         /// Problem file (TOML); its `tube` (or `starts`) is found relative to it.
         problem: PathBuf,
