@@ -52,18 +52,24 @@ fn window(points: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
 /// A chart of a tube's drawing in metres.
 type Plane<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// One panel of a tube's drawing: captioned, over `window`, its axes labelled `labels`.
+/// The margin and the width of the y labels' area of a panel (pixels): a tube's drawing, a sweep's.
+const TUBE_PANEL: (u32, u32) = (15, 60);
+const SWEEP_PANEL: (u32, u32) = (12, 80);
+
+/// One panel: captioned, over `window`, its axes labelled `labels` and ticked by [`tick`], with
+/// `layout`'s margin and y label area ([`TUBE_PANEL`], [`SWEEP_PANEL`]).
 fn plane<'a, 'b>(
     area: &'a DrawingArea<SVGBackend<'b>, Shift>,
     caption: &str,
     ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
     (x_label, y_label): (&str, &str),
+    (margin, y_label_area): (u32, u32),
 ) -> anyhow::Result<Plane<'a, 'b>> {
     let mut chart = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 18))
-        .margin(15)
+        .margin(margin)
         .x_label_area_size(40)
-        .y_label_area_size(60)
+        .y_label_area_size(y_label_area)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
@@ -145,7 +151,7 @@ pub fn draw(tube: &Tube<f64>, a: &Analysis) -> anyhow::Result<String> {
             let moved: Vec<(f64, f64)> = deformed.iter().map(flat).collect();
             let all: Vec<(f64, f64)> = rest.iter().chain(&moved).copied().collect();
             let ((x0, x1), (y0, y1)) = window(&all);
-            let mut chart = plane(panel, name, ((x0, x1), (y0, y1)), (xl, yl))?;
+            let mut chart = plane(panel, name, ((x0, x1), (y0, y1)), (xl, yl), TUBE_PANEL)?;
             chart
                 .draw_series(LineSeries::new(rest.clone(), BLACK.stroke_width(2)))?
                 .label("tube at rest")
@@ -253,40 +259,17 @@ pub fn draw_sweep(parameter: &Parameter, sweep: &Sweep) -> anyhow::Result<String
         for (column, ((name, label, pick), (rate_name, rate_label, rate, slope))) in
             values.iter().zip(rates).enumerate()
         {
-            let y_range = range(points.iter().map(pick));
-            let mut chart = ChartBuilder::on(&panels[column])
-                .caption(*name, ("sans-serif", 18))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(80)
-                .build_cartesian_2d(x_range.clone(), y_range.clone())?;
-            chart
-                .configure_mesh()
-                .x_desc(x_label.as_str())
-                .y_desc(label.as_str())
-                .x_label_formatter(&tick(&x_range))
-                .y_label_formatter(&tick(&y_range))
-                .draw()?;
+            let window = |y: std::ops::Range<f64>| ((x_range.start, x_range.end), (y.start, y.end));
+            let values = window(range(points.iter().map(pick)));
+            let mut chart = plane(&panels[column], name, values, (&x_label, label), SWEEP_PANEL)?;
             for run in &runs {
                 chart.draw_series(LineSeries::new(run.iter().map(|p| (p.value, pick(p))), BLUE.stroke_width(2)))?;
             }
             chart.draw_series(points.iter().map(|p| Circle::new((p.value, pick(p)), 3, BLUE.filled())))?;
 
             let all = points.iter().filter_map(rate).chain(points.iter().filter_map(slope));
-            let y_range = range(all);
-            let mut chart = ChartBuilder::on(&panels[2 + column])
-                .caption(rate_name, ("sans-serif", 18))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(80)
-                .build_cartesian_2d(x_range.clone(), y_range.clone())?;
-            chart
-                .configure_mesh()
-                .x_desc(x_label.as_str())
-                .y_desc(rate_label.as_str())
-                .x_label_formatter(&tick(&x_range))
-                .y_label_formatter(&tick(&y_range))
-                .draw()?;
+            let mut chart =
+                plane(&panels[2 + column], rate_name, window(range(all)), (&x_label, &rate_label), SWEEP_PANEL)?;
             // Broken also where a point has no rate (a repeated drive frequency).
             let pieces = runs.iter().flat_map(|run| run.split(|p| rate(p).is_none())).filter(|piece| !piece.is_empty());
             for (k, piece) in pieces.enumerate() {
@@ -346,7 +329,7 @@ pub fn draw_shapes(panels: &[(String, &Tube<f64>)]) -> anyhow::Result<String> {
     render((width, 640), |root| {
         let areas = root.split_evenly((1, panels.len()));
         for (k, (area, (title, tube))) in areas.iter().zip(panels).enumerate() {
-            let mut chart = plane(area, title, ((x0, x1), (y0, y1)), (&x_label, &y_label))?;
+            let mut chart = plane(area, title, ((x0, x1), (y0, y1)), (&x_label, &y_label), TUBE_PANEL)?;
             chart
                 .draw_series(LineSeries::new(flat[k].clone(), BLUE.stroke_width(3)))?
                 .label("centreline")
