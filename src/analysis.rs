@@ -759,42 +759,34 @@ pub enum Solver {
     Dense,
 }
 
-/// The pipeline: elements, transfer functions, eigen solution, then the measurement of
-/// eqs. (17)-(19) and the mode list.
-/// The element whose chord stands most across one of its nodes' tangents: the element, the
-/// node and the angle (degrees), where it exceeds [`SKEWED_CHORD_DEGREES`].
-fn skewed_chord(mesh: &Mesh<f64>) -> Option<(usize, usize, f64)> {
+/// The analysis error of a failed eigen solution on `mesh`: a singular stiffness where an
+/// element's chord stands across a node's tangent by more than [`SKEWED_CHORD_DEGREES`] is
+/// blamed on that element ([`AnalysisError::SkewedChord`]).
+fn blamed(e: ModalError, mesh: &Mesh<f64>) -> AnalysisError {
+    if e != ModalError::StiffnessNotPositiveDefinite {
+        return e.into();
+    }
     let cosines = (0..mesh.element_count()).flat_map(|e| {
         let chord = (mesh.nodes[e + 1].position - mesh.nodes[e].position).normalize();
         [e, e + 1].map(|j| (e, j, chord.dot(&crate::geometry::euler::tangent(&mesh.nodes[j].euler))))
     });
-    let (element, node, cosine) = cosines.min_by(|a, b| a.2.total_cmp(&b.2))?;
-    let degrees = cosine.clamp(-1.0, 1.0).acos().to_degrees();
-    (degrees > SKEWED_CHORD_DEGREES).then_some((element, node, degrees))
+    let skewed =
+        cosines.min_by(|a, b| a.2.total_cmp(&b.2)).map(|(e, j, c)| (e, j, c.clamp(-1.0, 1.0).acos().to_degrees()));
+    match skewed {
+        Some((element, node, degrees)) if degrees > SKEWED_CHORD_DEGREES => {
+            AnalysisError::SkewedChord { element, node, degrees }
+        }
+        _ => e.into(),
+    }
 }
 
 /// The angle between an element's chord and a node's tangent beyond which a singular reduced
 /// stiffness is blamed on that element ([`AnalysisError::SkewedChord`]).
 const SKEWED_CHORD_DEGREES: f64 = 60.0;
 
+/// The pipeline: elements, transfer functions, eigen solution, then the measurement of
+/// eqs. (17)-(19) and the mode list.
 fn solve(
-    tube: &Tube<f64>,
-    mesh: Mesh<f64>,
-    options: &Options,
-    path: Solver,
-    accuracy: Accuracy,
-) -> Result<Solved, AnalysisError> {
-    let skewed = skewed_chord(&mesh);
-    solve_raw(tube, mesh, options, path, accuracy).map_err(|e| match (e, skewed) {
-        (AnalysisError::Modal(ModalError::StiffnessNotPositiveDefinite), Some((element, node, degrees))) => {
-            AnalysisError::SkewedChord { element, node, degrees }
-        }
-        (e, _) => e,
-    })
-}
-
-/// [`solve`], a singular stiffness not yet blamed on an element.
-fn solve_raw(
     tube: &Tube<f64>,
     mesh: Mesh<f64>,
     options: &Options,
@@ -818,9 +810,9 @@ fn solve_raw(
     // a list of other modes at all reaches one mode past the drive mode.
     let wanted = if wanted > 1 { wanted.max(tube.drive_mode + 1).min(MAX_MODES).min(available) } else { wanted };
     let fast = match path {
-        Solver::Chain => match chain_solution(tube, &chain, wanted, 1, accuracy)? {
+        Solver::Chain => match chain_solution(tube, &chain, wanted, 1, accuracy).map_err(|e| blamed(e, &mesh))? {
             Some(solution) => Some(solution),
-            None => chain_solution(tube, &chain, wanted, 2, accuracy)?,
+            None => chain_solution(tube, &chain, wanted, 2, accuracy).map_err(|e| blamed(e, &mesh))?,
         },
         Solver::Dense => None,
     };
@@ -833,7 +825,7 @@ fn solve_raw(
             };
             return Err(AnalysisError::TooLargeForDense { elements: elements.len(), limit: DENSE_ELEMENT_LIMIT, why });
         }
-        None => (Solver::Dense, dense_solution(tube, &chain, wanted)?),
+        None => (Solver::Dense, dense_solution(tube, &chain, wanted).map_err(|e| blamed(e, &mesh))?),
     };
     if let Err(lost) = confirm_drive_order(tube, &chain, &solution) {
         // The iteration from rest ended on another eigenpair: count to the drive mode instead.

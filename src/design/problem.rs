@@ -417,6 +417,12 @@ pub fn load_problem(path: &Path) -> Result<Problem, ProblemError> {
     })
 }
 
+/// The reminder for an angle bound that reads as degrees: `problem files give angles in rad
+/// (15 degrees would be 0.261799 rad)`.
+fn in_radians(bound: f64) -> String {
+    format!("problem files give angles in rad ({} degrees would be {:.6} rad)", shown(bound), bound.to_radians())
+}
+
 impl Problem {
     /// Constraints and variables that are valid but can hardly be meant: a constraint given
     /// twice, an angle bounded beyond a half turn (which it never reaches: degrees written where
@@ -433,13 +439,11 @@ impl Problem {
             }
             if c.criterion.unit() == "rad" && c.bound.abs() > std::f64::consts::PI {
                 out.push(format!(
-                    "`{}`: {} rad is more than a half turn, which {} never reaches: problem files give angles in \
-                     rad ({} degrees would be {:.6} rad)",
+                    "`{}`: {} rad is more than a half turn, which {} never reaches: {}",
                     c.label,
                     shown(c.bound),
                     c.criterion.name(),
-                    shown(c.bound),
-                    c.bound.to_radians()
+                    in_radians(c.bound)
                 ));
             }
             if c.criterion.nonnegative() {
@@ -466,11 +470,10 @@ impl Problem {
             if let Some(bound) = [v.lower, v.upper].into_iter().find(|b| b.abs() > std::f64::consts::PI) {
                 out.push(format!(
                     "`{}`: a bound of {} rad is more than a half turn, and a roll and the roll a full turn away \
-                     are one bend: problem files give angles in rad ({} degrees would be {:.6} rad)",
+                     are one bend: {}",
                     v.parameter.name(),
                     shown(bound),
-                    shown(bound),
-                    bound.to_radians()
+                    in_radians(bound)
                 ));
             }
         }

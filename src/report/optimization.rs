@@ -66,7 +66,7 @@ fn active(e: &Evaluation) -> Vec<String> {
 }
 
 /// The variables the final design holds at a bound: `segment.0.length (lower)`.
-fn at_bounds(start: &crate::design::problem::Start, e: &Evaluation) -> Vec<String> {
+fn at_bounds(start: &Start, e: &Evaluation) -> Vec<String> {
     bounds_reached(start, e)
         .into_iter()
         .map(|(i, side)| format!("{} ({})", start.variables[i].parameter.name(), side_name(side)))

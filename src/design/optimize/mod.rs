@@ -17,7 +17,7 @@ mod start;
 pub use evaluation::{evaluate, ConstraintValue, Evaluation, EQUALITY_TOLERANCE, FEASIBILITY_TOLERANCE};
 pub use methods::{Method, MEMORY_LIMIT};
 pub use optimality::{
-    bounds_reached, kkt_residual, SecondOrder, Side, FIRST_ORDER_TOLERANCE, SADDLE_CURVATURE,
+    bounds_reached, kkt_residual, SecondOrder, Side, FIRST_ORDER_TOLERANCE, SADDLE_CURVATURE, SADDLE_GAIN,
     SECOND_ORDER_MAX_VARIABLES,
 };
 

@@ -37,16 +37,20 @@ pub fn bounds_reached(start: &Start, e: &Evaluation) -> Vec<(usize, Side)> {
 /// Lawson and Hanson's active-set method. `None` without gradients (a final design with a
 /// repeated drive frequency, whose mode has no rates).
 pub fn kkt_residual(start: &Start, e: &Evaluation) -> Option<f64> {
-    if !e.has_gradients {
-        return None;
-    }
+    e.has_gradients.then(|| stationarity(start, e).2)
+}
+
+/// The active set of design `e` (which has gradients), the multipliers of [`kkt_residual`]
+/// (one per column of the active set) and the residual itself.
+fn stationarity(start: &Start, e: &Evaluation) -> (Active, nalgebra::DVector<f64>, f64) {
     let (g, active) = (scaled_gradient(start, &e.gradient), Active::of(start, e));
     let scale = g.norm().max(1.0);
     if active.columns.ncols() == 0 {
-        return Some(g.norm() / scale);
+        return (active, nalgebra::DVector::zeros(0), g.norm() / scale);
     }
     let mu = non_negative_least_squares(&active.columns, &(-&g));
-    Some((&g + &active.columns * mu).norm() / scale)
+    let residual = (&g + &active.columns * &mu).norm() / scale;
+    (active, mu, residual)
 }
 
 /// `dx/du` of each variable: its bounds' span (`u = (x - lower) / span`, the scaled variables
@@ -181,19 +185,11 @@ impl SecondOrder {
         if n > SECOND_ORDER_MAX_VARIABLES {
             return SecondOrder::Unchecked(format!("{n} variables, above {SECOND_ORDER_MAX_VARIABLES}"));
         }
+        let (active, mu, kkt) = stationarity(start, e);
         // Away from a first-order point the curvature says nothing of a saddle.
-        match kkt_residual(start, e) {
-            Some(kkt) if kkt > FIRST_ORDER_TOLERANCE => {
-                return SecondOrder::Unchecked(format!("not a first-order point: KKT residual {kkt:.1e}"))
-            }
-            _ => {}
+        if kkt > FIRST_ORDER_TOLERANCE {
+            return SecondOrder::Unchecked(format!("not a first-order point: KKT residual {kkt:.1e}"));
         }
-        let active = Active::of(start, e);
-        let mu = if active.columns.ncols() == 0 {
-            nalgebra::DVector::zeros(0)
-        } else {
-            non_negative_least_squares(&active.columns, &(-scaled_gradient(start, &e.gradient)))
-        };
         // The Lagrangian's gradient (scaled) at an evaluation, with the multipliers at `e`.
         let lagrangian = |at: &Evaluation| {
             let mut g = scaled_gradient(start, &at.gradient);
@@ -213,11 +209,11 @@ impl SecondOrder {
             ));
         }
         let span = spans(start);
+        let u: Vec<f64> = (0..n).map(|i| (e.x[i] - start.variables[i].lower) / span[i]).collect();
         let base = lagrangian(e);
         let mut hz = nalgebra::DMatrix::<f64>::zeros(n, free);
         for j in 0..free {
             // Forward, or backward where the step would leave the box.
-            let u: Vec<f64> = (0..n).map(|i| (e.x[i] - start.variables[i].lower) / span[i]).collect();
             let inside = |h: f64| (0..n).all(|i| (0.0..=1.0).contains(&(u[i] + h * z[(i, j)])));
             let h = if inside(PROBE_STEP) { PROBE_STEP } else { -PROBE_STEP };
             let x: Vec<f64> = (0..n).map(|i| e.x[i] + h * z[(i, j)] * span[i]).collect();
@@ -235,7 +231,6 @@ impl SecondOrder {
         let j = eigen.eigenvalues.imin();
         let w = &z * eigen.eigenvectors.column(j);
         // The longest step either way along w that keeps every variable in its box.
-        let u: Vec<f64> = (0..n).map(|i| (e.x[i] - start.variables[i].lower) / span[i]).collect();
         let reach = |sign: f64| {
             (0..n)
                 .filter(|&i| w[i] != 0.0)
